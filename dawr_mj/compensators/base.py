@@ -1,0 +1,58 @@
+"""The shape every anti-windup compensator shares.
+
+The controller state obeys eq. (8) with the section-5 PID (A_c = 0, B_c = [1 0]):
+
+    x_c' = e - xi
+
+and a compensator chooses the correction `xi` (and may keep a state of its own). All arrays carry
+a leading batch axis: `(rows, m)` for `rows` runs of one robot with `m` outputs. States are
+advanced with the plant's semi-implicit Euler rule (NOTES.md sec. 3): `x_c` with the values of
+step k, any velocity-like state before the position-like state that integrates it.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from dawr_mj.gains import PidGains
+
+
+@dataclass(frozen=True)
+class StepSignals:
+    """What a compensator may read at step k. Shapes (rows, m) unless said.
+
+    e, de: tracking error and its rate (eq. 6). x_c: controller state. excess_accel: the output
+    acceleration the saturation withheld, B_p-part of eq. (18): J_y M(q)^-1 (u - sat(u)).
+    u, sat_u: (rows, nu) commanded and applied actuator forces. h: step [s].
+    """
+
+    e: np.ndarray
+    de: np.ndarray
+    x_c: np.ndarray
+    excess_accel: np.ndarray
+    u: np.ndarray
+    sat_u: np.ndarray
+    h: float
+
+
+class Compensator(ABC):
+    """One anti-windup law. `advance` returns x_c at step k+1 and updates the law's own state."""
+
+    name: ClassVar[str]
+    needs_excess_accel: ClassVar[bool] = False
+    """Whether `excess_accel` must be computed for this law (it costs one M^-1 solve per row)."""
+
+    def __init__(self, gains: PidGains, rows: int):
+        self.gains = gains
+        self.rows = rows
+        m = gains.kp.size
+        self.x_aw = np.zeros((rows, 2, m))
+        """(rows, 2, m): position part [:, 0] and velocity part [:, 1] of x_aw (zero if unused)."""
+
+    @abstractmethod
+    def advance(self, s: StepSignals) -> np.ndarray:
+        """x_c at step k+1, shape (rows, m)."""

@@ -1,0 +1,42 @@
+"""The feedback-linearising controller in normal form, eqs. (5)-(9), with the PID of section 5."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dawr_mj.friction import CoulombViscous, NoFriction
+from dawr_mj.gains import PidGains
+from dawr_mj.model import RobotModel
+
+
+class NormalFormController:
+    """Eq. (9) with alpha of eq. (5), in joint coordinates:
+
+        u = M(q) qdd_cmd + C(q, qd) qd + G(q) + F_hat(qd) + ff,
+        a_y = y_d'' - kp e - kd e' - ki x_c          (beta + D_c psi + C_c x_c)
+        qdd_cmd = J_y^-1 a_y
+
+    The first three terms are one inverse-dynamics call, rnea(q, qd, qdd_cmd). F_hat is the
+    controller's friction estimate (eq. 4; the `+sigma_2 qd` sign, NOTES.md sec. 1) and `ff` the
+    output's feedforward (the wall force for section 5.2, eq. 41).
+    """
+
+    def __init__(self, model: RobotModel, output, gains: PidGains, friction: CoulombViscous | NoFriction):
+        self.model = model
+        self.output = output
+        self.gains = gains
+        self.friction = friction
+
+    def output_accel_command(self, e: np.ndarray, de: np.ndarray, ydd_d: np.ndarray, x_c: np.ndarray) -> np.ndarray:
+        """a_y = y_d'' - kp e - kd e' - ki x_c: (..., m)."""
+        g = self.gains
+        return ydd_d - g.kp * e - g.kd * de - g.ki * x_c
+
+    def force(self, q: np.ndarray, qd: np.ndarray, y: np.ndarray, a_y: np.ndarray) -> np.ndarray:
+        """u of eq. (9) for one row: (nv,)."""
+        qdd = self.output.joint_accel(q, a_y)
+        return (
+            self.model.inverse_dynamics(q, qd, qdd)
+            + self.friction.force(qd)
+            + self.output.feedforward(q, y)
+        )

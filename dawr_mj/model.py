@@ -1,0 +1,103 @@
+"""The controller's model of the robot: Pinocchio built from the same URDF as the plant.
+
+It supplies the terms of eq. (1) that eqs. (5)-(9) need: `M_R(q)`, `C_R(q, qd) qd`, `G_R(q)`, as
+one inverse-dynamics call, and `M_R(q)^-1 tau` (the compensator's input, eq. 18) as one
+forward-dynamics call on a gravity-free copy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from dawr_mj.errors import ModelParityError
+
+
+class RobotModel:
+    """Pinocchio model and data for one robot. Vectors are in the joint order of `joint_names`."""
+
+    def __init__(self, urdf: Path):
+        self.model = pin.buildModelFromUrdf(str(urdf))
+        if self.model.nq != self.model.nv:
+            raise ValueError(f"{urdf}: only revolute and prismatic joints are supported (nq == nv)")
+        self.data = self.model.createData()
+        self.free_model = self.model.copy()
+        self.free_model.gravity.linear[:] = 0.0  # M^-1 tau, with nothing else acting
+        self.free_data = self.free_model.createData()
+        self.nv = self.model.nv
+        self.joint_names = [self.model.names[i] for i in range(1, self.model.njoints)]
+        self._zero = np.zeros(self.nv)
+
+    def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """M(q) qdd + C(q, qd) qd + G(q): (nv,) [N or N m]."""
+        return pin.rnea(self.model, self.data, q, qd, qdd).copy()
+
+    def inverse_inertia_times(self, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """M(q)^-1 tau: (nv,). Forward dynamics with zero velocity and no gravity."""
+        return pin.aba(self.free_model, self.free_data, q, self._zero, tau).copy()
+
+    def inertia(self, q: np.ndarray) -> np.ndarray:
+        """M(q): (nv, nv), symmetric."""
+        M = pin.crba(self.model, self.data, q)
+        return np.triu(M) + np.triu(M, 1).T
+
+    def coriolis_times_qd(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """C(q, qd) qd: (nv,)."""
+        return pin.nonLinearEffects(self.model, self.data, q, qd) - self.gravity(q)
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """G(q): (nv,)."""
+        return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+
+
+@dataclass(frozen=True)
+class ParityReport:
+    """Largest absolute differences between Pinocchio and MuJoCo over the sampled states."""
+
+    inertia: float
+    coriolis: float
+    gravity: float
+    samples: int
+
+    @property
+    def worst(self) -> float:
+        return max(self.inertia, self.coriolis, self.gravity)
+
+
+def parity(model: RobotModel, mj_model: mujoco.MjModel, *, samples: int = 8, seed: int = 0) -> ParityReport:
+    """Compare M, C qd and G of Pinocchio and MuJoCo at random states (same joint order)."""
+    rng = np.random.default_rng(seed)
+    data = mujoco.MjData(mj_model)
+    full = np.zeros((mj_model.nv, mj_model.nv))
+    worst = np.zeros(3)
+    for _ in range(samples):
+        q = rng.uniform(-1.0, 1.0, model.nv)
+        qd = rng.uniform(-1.0, 1.0, model.nv)
+        data.qpos[:], data.qvel[:] = q, 0.0
+        mujoco.mj_forward(mj_model, data)
+        gravity_mj = data.qfrc_bias.copy()
+        mujoco.mj_fullM(mj_model, data, full)
+        data.qvel[:] = qd
+        mujoco.mj_forward(mj_model, data)
+        coriolis_mj = data.qfrc_bias - gravity_mj
+        diffs = (
+            np.abs(model.inertia(q) - full).max(),
+            np.abs(model.coriolis_times_qd(q, qd) - coriolis_mj).max(),
+            np.abs(model.gravity(q) - gravity_mj).max(),
+        )
+        worst = np.maximum(worst, diffs)
+    return ParityReport(*map(float, worst), samples=samples)
+
+
+def require_parity(report: ParityReport, tolerance: float, *, what: str) -> None:
+    """Refuse a plant/model pair that differ beyond `tolerance`."""
+    if report.worst > tolerance:
+        raise ModelParityError(
+            f"{what}: Pinocchio and MuJoCo disagree: max |dM| = {report.inertia:.3g}, "
+            f"max |d(C qd)| = {report.coriolis:.3g}, max |dG| = {report.gravity:.3g} "
+            f"(tolerance {tolerance:g}); check the URDF's inertias, or declare a perturbed model"
+        )

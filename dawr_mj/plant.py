@@ -1,0 +1,182 @@
+"""The plant: MuJoCo built from a URDF with torque-limited actuators and, optionally, a wall.
+
+Two compiled models share one description: the saturated plant, whose actuators clamp `ctrl` to
+their `ctrlrange` (sat of eq. 1), and the unsaturated twin, identical but for the clamp. One
+`MjData` per batch row. MuJoCo adds nothing the controller's model does not know of: no armature,
+no joint damping, no joint limits unless asked, and no collisions except end effector vs wall.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+INTEGRATORS = {
+    "euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+}
+
+# Constraint impedance of the wall contact. With d this small MuJoCo's soft contact force is
+# (k pen + b pen') / A to within d of the other forces: a pure spring-damper (see `WallContact`).
+WALL_IMPEDANCE = 1e-4
+
+
+@dataclass(frozen=True)
+class WallContact:
+    """A plane through `point` with unit `normal` towards the robot, and the robot's contact sphere.
+
+    MuJoCo's contact with `solref = (-k_s, -b_s)` and impedance d gives the normal force
+    f = (k_s pen + b_s pen') / A + O(d), where A is the contact's `efc_diagA` (the inverse of its
+    effective mass, from the body's `invweight0`). So `k_s = stiffness * A` turns a stiffness in
+    N/m into MuJoCo's parameters; likewise the damping.
+    """
+
+    point: np.ndarray
+    normal: np.ndarray
+    stiffness: float
+    damping: float
+    body: str
+    sphere_center: np.ndarray
+    sphere_radius: float
+
+
+@dataclass(frozen=True)
+class PlantDescription:
+    """Everything needed to compile the plant. Shapes: per joint arrays are (nv,)."""
+
+    urdf: Path
+    timestep: float
+    integrator: str
+    effort_limit: np.ndarray
+    joint_limits: bool
+    wall: WallContact | None
+
+
+class Plant:
+    """MuJoCo models (saturated and twin) and the `MjData` of every batch row."""
+
+    def __init__(self, description: PlantDescription, *, saturated_rows: int, twin_rows: int):
+        self.description = description
+        self.model = compile_plant(description, saturated=True)
+        self.twin_model = compile_plant(description, saturated=False)
+        self.nv = self.model.nv
+        self.joint_names = [self.model.joint(i).name for i in range(self.model.njnt)]
+        models = [self.model] * saturated_rows + [self.twin_model] * twin_rows
+        self.models = models
+        self.datas = [mujoco.MjData(m) for m in models]
+        self._contact_pair = 0 if description.wall is not None else None
+
+    @property
+    def rows(self) -> int:
+        return len(self.datas)
+
+    def reset(self, q0: np.ndarray) -> None:
+        for m, d in zip(self.models, self.datas):
+            mujoco.mj_resetData(m, d)
+            d.qpos[:] = q0
+            mujoco.mj_forward(m, d)
+
+    def wall_force(self, row: int) -> float:
+        """Normal force [N] the wall exerted on the robot during the last step (0 without contact)."""
+        d = self.datas[row]
+        total = 0.0
+        if d.ncon:
+            force = np.zeros(6)
+            for i in range(d.ncon):
+                mujoco.mj_contactForce(self.models[row], d, i, force)
+                total += force[0]
+        return total
+
+    def wall_penetration(self, row: int) -> float:
+        """Depth [m] of the contact sphere behind the wall plane (negative: clear of it)."""
+        wall = self.description.wall
+        d = self.datas[row]
+        body = self.models[row].body(wall.body).id
+        center = d.xpos[body] + d.xmat[body].reshape(3, 3) @ wall.sphere_center
+        return float(wall.sphere_radius - (center - wall.point) @ wall.normal)
+
+
+def compile_plant(description: PlantDescription, *, saturated: bool) -> mujoco.MjModel:
+    """Compile the plant; `saturated=False` gives the twin, whose actuators do not clamp."""
+    spec = mujoco.MjSpec.from_file(str(description.urdf))
+    spec.option.timestep = description.timestep
+    spec.option.integrator = INTEGRATORS[description.integrator]
+    for geom in spec.geoms:
+        geom.contype = 0
+        geom.conaffinity = 0
+    for joint in spec.joints:
+        joint.armature = 0.0
+        joint.damping = np.zeros_like(np.asarray(joint.damping, dtype=float))
+        joint.frictionloss = 0.0
+        joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        if not description.joint_limits:
+            joint.limited = mujoco.mjtLimited.mjLIMITED_FALSE
+    for j, joint in enumerate(spec.joints):
+        actuator = spec.add_actuator(name=f"{joint.name}_motor", target=joint.name)
+        actuator.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        actuator.set_to_motor()
+        limit = float(description.effort_limit[j])
+        actuator.ctrlrange = [-limit, limit]
+        actuator.ctrllimited = (
+            mujoco.mjtLimited.mjLIMITED_TRUE if saturated else mujoco.mjtLimited.mjLIMITED_FALSE
+        )
+    if description.wall is not None:
+        _add_wall(spec, description.wall)
+    model = spec.compile()
+    if description.wall is not None:
+        _calibrate_wall(model, description.wall)
+    return model
+
+
+def _add_wall(spec: mujoco.MjSpec, wall: WallContact) -> None:
+    body = spec.body(wall.body)
+    tip = body.add_geom(
+        name="ee_contact",
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=[wall.sphere_radius, 0, 0],
+        pos=list(wall.sphere_center),
+        contype=0,
+        conaffinity=0,
+        rgba=[0.9, 0.3, 0.2, 1],
+    )
+    plane = spec.worldbody.add_geom(
+        name="wall",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[0.5, 0.5, 0.01],
+        pos=list(wall.point),
+        quat=list(_quat_z_to(wall.normal)),
+        contype=0,
+        conaffinity=0,
+        rgba=[0.6, 0.6, 0.7, 0.5],
+    )
+    pair = spec.add_pair()
+    pair.geomname1 = tip.name
+    pair.geomname2 = plane.name
+    pair.condim = 1
+    pair.margin = 0.0
+    pair.gap = 0.0
+    pair.solimp = [WALL_IMPEDANCE, WALL_IMPEDANCE, 0.001, 0.5, 2.0]
+
+
+def _calibrate_wall(model: mujoco.MjModel, wall: WallContact) -> None:
+    """Set the pair's solref so that the force is stiffness x penetration (+ damping x rate)."""
+    body = model.body(wall.body).id
+    inv_mass = model.body_invweight0[body, 0]  # the world side adds nothing
+    model.pair_solref[0] = [-wall.stiffness * inv_mass, -wall.damping * inv_mass]
+
+
+def _quat_z_to(normal: np.ndarray) -> np.ndarray:
+    """Unit quaternion (w, x, y, z) turning +z onto `normal`."""
+    n = np.asarray(normal, dtype=float) / np.linalg.norm(normal)
+    z = np.array([0.0, 0.0, 1.0])
+    axis = np.cross(z, n)
+    s, c = np.linalg.norm(axis), float(z @ n)
+    if s < 1e-12:
+        return np.array([1.0, 0, 0, 0]) if c > 0 else np.array([0.0, 1.0, 0, 0])
+    angle = np.arctan2(s, c)
+    axis /= s
+    return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])

@@ -1,0 +1,78 @@
+"""One scenario end to end: build, simulate, compute metrics, write `metrics.json`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from dawr_mj.artifacts import write_json
+from dawr_mj.build import Experiment, build
+from dawr_mj.metrics import METRICS, compute_metrics, default_band
+from dawr_mj.scenario import Scenario
+from dawr_mj.simulate import TWIN, simulate
+from dawr_mj.trace import RunResult
+
+
+@dataclass
+class ScenarioOutcome:
+    """A finished scenario: its traces and its metrics per compensator (arrays per output)."""
+
+    experiment: Experiment
+    result: RunResult
+    metrics: dict[str, dict[str, np.ndarray]]
+
+    @property
+    def output_names(self) -> list[str]:
+        return list(self.experiment.output.names)
+
+    def metrics_document(self) -> dict:
+        """The `metrics.json` contract: {"scenario", "compensators": {COMP: {METRIC: VALUE}}}."""
+        names = self.output_names
+
+        def shape(values: np.ndarray):
+            if len(names) == 1:
+                return float(values[0])
+            return {name: float(v) for name, v in zip(names, values)}
+
+        compensators = {}
+        for comp, metrics in self.metrics.items():
+            entry = {metric: shape(metrics[metric]) for metric in METRICS}
+            trace = self.result.traces.get(comp) or self.result.twin
+            entry["status"] = trace.status
+            if trace.status != "ok":
+                entry["diverged_at"] = trace.diverged_at
+                entry["reason"] = trace.reason
+            compensators[comp] = entry
+        unsat = compensators.pop(TWIN)
+        return {
+            "scenario": self.experiment.scenario.name,
+            "outputs": names,
+            "compensators": compensators,
+            "unsaturated": unsat,
+        }
+
+
+def run_scenario(scenario: Scenario, *, compensators: list[str] | None = None) -> ScenarioOutcome:
+    experiment = build(scenario)
+    result = simulate(experiment, compensators)
+    band = scenario.metrics.settling_band
+    band = (
+        np.full(len(experiment.output.names), band)
+        if band is not None
+        else default_band(experiment.reference.step)
+    )
+    metrics = {}
+    for label, trace in [*result.traces.items(), (TWIN, result.twin)]:
+        metrics[label] = compute_metrics(
+            trace, result.twin, release_time=result.release_time, band=band, h=result.timestep
+        )
+    return ScenarioOutcome(experiment, result, metrics)
+
+
+def write_outputs(outcome: ScenarioOutcome, out_dir: Path) -> list[Path]:
+    """Write metrics.json into out_dir; returns the files written."""
+    path = Path(out_dir) / "metrics.json"
+    write_json(path, outcome.metrics_document())
+    return [path]

@@ -1,0 +1,406 @@
+"""Scenario files: the YAML schema, safe loading, `--set` overrides and error reporting.
+
+A scenario is validated into an immutable `Scenario` (pydantic models with `extra="forbid"`, frozen).
+Every problem becomes a `Problem` naming the file, the dotted field path, the value and what is
+allowed; all problems of a document are reported together in one `ScenarioError`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from dawr_mj.errors import Problem, ScenarioError
+
+MAX_FILE_BYTES = 1_000_000
+MAX_ALIASES = 64
+
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+PerJoint = Finite | list[Finite]
+PerJointPositive = Positive | list[Positive]
+PerJointNonNegative = NonNegative | list[NonNegative]
+Vector3 = Annotated[list[Finite], Field(min_length=3, max_length=3)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class RobotSpec(_Strict):
+    """Which arm: a URDF path (relative to the scenario file) or a registered robot name."""
+
+    urdf: str | None = None
+    name: str | None = None
+    effort_limit: PerJointPositive | None = None
+    """Actuator limit per joint [N or N m]; default: the URDF's effort limits."""
+    effort_scale: Positive = 1.0
+    """Factor on the effort limits (a lighter actuator than the URDF's)."""
+    initial_q: PerJoint | None = None
+    """Initial joint positions [m or rad]; default zero."""
+
+    @model_validator(mode="after")
+    def _one_source(self) -> RobotSpec:
+        if (self.urdf is None) == (self.name is None):
+            raise ValueError("give exactly one of 'urdf' (a path) or 'name' (a registered robot)")
+        return self
+
+
+class FrictionSpec(_Strict):
+    """Joint friction of the plant. `eq4`: f_c sgn(qd) + sigma_2 qd applied exactly (eq. 4)."""
+
+    law: Literal["eq4", "none"] = "eq4"
+    coulomb: PerJointNonNegative = 0.0
+    """f_c [N or N m]."""
+    viscous: PerJointNonNegative = 0.0
+    """sigma_2 [N s/m or N m s/rad]."""
+
+
+class FrictionEstimate(_Strict):
+    """The controller's own eq. (4) parameters; default: the plant's."""
+
+    coulomb: PerJointNonNegative = 0.0
+    viscous: PerJointNonNegative = 0.0
+
+
+class EndEffectorSpec(_Strict):
+    """The contact sphere on the robot: the only robot geometry that can touch the wall."""
+
+    body: str
+    point: Vector3 = [0.0, 0.0, 0.0]
+    """Sphere centre in the body's frame [m]."""
+    radius: Positive = 0.01
+    """[m]"""
+
+
+class WallSpec(_Strict):
+    """A compliant wall: a plane through `point` whose `normal` points towards the robot."""
+
+    point: Vector3
+    normal: Vector3
+    stiffness: Positive
+    """k_e [N/m]: static contact force = stiffness x penetration."""
+    damping: NonNegative = 0.0
+    """[N s/m]"""
+    end_effector: EndEffectorSpec
+
+    @field_validator("normal")
+    @classmethod
+    def _nonzero(cls, v: list[float]) -> list[float]:
+        if math.hypot(*v) < 1e-9:
+            raise ValueError("the wall normal must be a nonzero vector")
+        return v
+
+
+class PlantSpec(_Strict):
+    timestep: Positive
+    """Physics step h [s]."""
+    integrator: Literal["euler", "implicitfast", "rk4"] = "euler"
+    """`euler` is MuJoCo's semi-implicit Euler: the one for which Theorem 1 is exact."""
+    friction: FrictionSpec = FrictionSpec()
+    wall: WallSpec | None = None
+    joint_limits: bool = False
+    """Let MuJoCo enforce the URDF's joint ranges (forces the controller's model does not know)."""
+
+
+class GainsSpec(_Strict):
+    """PID gains of section 5.
+
+    `level: force`: K_P, K_D, K_I as the paper writes them, divided by the output's inertia
+    (M for position, M / k_e for force; eqs. 35, 42). `level: acceleration`: kp, kd, ki directly
+    [1/s^2, 1/s, 1/s^3].
+    """
+
+    level: Literal["force", "acceleration"]
+    kp: PerJointPositive
+    kd: PerJointPositive
+    ki: PerJointPositive
+
+
+class ControllerSpec(_Strict):
+    output: Literal["position", "force"] = "position"
+    """`position`: y = q (eq. 6). `force`: y = f_e, the wall's contact force (section 5.2)."""
+    gains: GainsSpec
+    friction_estimate: FrictionEstimate | None = None
+
+
+class PrefilterSpec(_Strict):
+    """Eq. (37): a0 / (s^2 + a1 s + a0), unit DC gain."""
+
+    a1: Positive = 11.4
+    a0: Positive = 130.0
+
+
+class ReferenceSpec(_Strict):
+    kind: Literal["prefiltered_step"] = "prefiltered_step"
+    step: PerJoint
+    """r: the step's size per output, from the output's initial value [m, rad or N]."""
+    prefilter: PrefilterSpec = PrefilterSpec()
+
+
+class DisturbanceSpec(_Strict):
+    """A generalised force d of eq. (1) on one joint over [start, end).
+
+    Eq. (1) puts d on the left, `M qdd + ... + d = sat(u) - F`: a positive value pushes the joint
+    towards negative q (against the paper's positive step).
+    """
+
+    kind: Literal["joint_force"] = "joint_force"
+    joint: str
+    value: Finite
+    """[N or N m]"""
+    start: NonNegative
+    end: Positive
+
+    @model_validator(mode="after")
+    def _ordered(self) -> DisturbanceSpec:
+        if self.end <= self.start:
+            raise ValueError(f"end ({self.end}) must be after start ({self.start})")
+        return self
+
+
+class MetricsSpec(_Strict):
+    settling_band: Positive | None = None
+    """Half-width of the settling band in output units; default 2 % of the largest |step|."""
+    release_time: NonNegative | None = None
+    """t_r for the overshoot; default: the end of the last disturbance."""
+
+
+CompensatorName = Literal["none", "daw"]
+
+
+class Scenario(_Strict):
+    """One experiment: a robot, a plant, a controller, a reference, disturbances, compensators."""
+
+    name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")]
+    description: str = ""
+    duration: Positive
+    """[s]"""
+    robot: RobotSpec
+    plant: PlantSpec
+    controller: ControllerSpec
+    reference: ReferenceSpec
+    disturbances: list[DisturbanceSpec] = []
+    compensators: Annotated[list[CompensatorName], Field(min_length=1)] = ["none", "daw"]
+    metrics: MetricsSpec = MetricsSpec()
+
+    source: str = ""
+    """The file this scenario was read from (set by the loader, not by the file)."""
+
+    @field_validator("compensators")
+    @classmethod
+    def _unique(cls, v: list[str]) -> list[str]:
+        if len(set(v)) != len(v):
+            raise ValueError("each compensator may be listed once")
+        return v
+
+    @model_validator(mode="after")
+    def _windows_inside_run(self) -> Scenario:
+        for d in self.disturbances:
+            if d.end > self.duration + 1e-12:
+                raise ValueError(
+                    f"disturbance window [{d.start}, {d.end}) ends after the run's duration "
+                    f"{self.duration}"
+                )
+        if self.controller.output == "force" and self.plant.wall is None:
+            raise ValueError("controller.output 'force' needs a plant.wall to press on")
+        return self
+
+    @property
+    def base_dir(self) -> Path:
+        return Path(self.source).parent if self.source else Path.cwd()
+
+
+# --------------------------------------------------------------------------------------------
+# Loading
+
+
+class _LimitedLoader(yaml.SafeLoader):
+    """SafeLoader that refuses documents using many aliases (expansion bombs)."""
+
+    def __init__(self, stream: Any):
+        super().__init__(stream)
+        self._aliases = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if self.check_event(yaml.AliasEvent):
+            self._aliases += 1
+            if self._aliases > MAX_ALIASES:
+                raise yaml.YAMLError(f"more than {MAX_ALIASES} aliases: refused")
+        return super().compose_node(parent, index)
+
+
+def read_yaml(path: str | Path) -> Any:
+    """Read one YAML document safely; every failure is a `ScenarioError` naming the file."""
+    path = Path(path)
+    name = str(path)
+    if not path.is_file():
+        raise ScenarioError([Problem(name, "", str(path), "no such file")])
+    size = path.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise ScenarioError(
+            [Problem(name, "", f"{size} bytes", f"a scenario file must be under {MAX_FILE_BYTES} bytes")]
+        )
+    try:
+        text = path.read_text(encoding="utf-8")
+        return yaml.load(text, Loader=_LimitedLoader)  # noqa: S506 - SafeLoader subclass
+    except UnicodeDecodeError as exc:
+        raise ScenarioError([Problem(name, "", "binary data", f"a UTF-8 YAML file ({exc.reason})")]) from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "document"
+        reason = getattr(exc, "problem", None) or str(exc)
+        raise ScenarioError([Problem(name, "", where, f"valid YAML ({reason})")]) from None
+
+
+def apply_overrides(doc: Any, overrides: list[str], *, file: str = "") -> Any:
+    """Apply `a.b.c=value` overrides (value parsed as YAML) to a plain document, in order."""
+    for item in overrides:
+        key, sep, raw = item.partition("=")
+        if not sep or not key:
+            raise ScenarioError([Problem(file, "--set", item, "use the form key.path=value")])
+        try:
+            value = yaml.safe_load(raw)
+        except yaml.YAMLError:
+            raise ScenarioError([Problem(file, key, raw, "a YAML value")]) from None
+        if not isinstance(doc, dict):
+            raise ScenarioError([Problem(file, "", type(doc).__name__, "a mapping at the top level")])
+        node: Any = doc
+        parts = key.split(".")
+        for depth, part in enumerate(parts[:-1]):
+            node = _child(node, part, file, ".".join(parts[: depth + 1]), create=True)
+        last = parts[-1]
+        if isinstance(node, list):
+            index = _index(node, last, file, key)
+            node[index] = value
+        else:
+            node[last] = value
+    return doc
+
+
+def _child(node: Any, part: str, file: str, path: str, *, create: bool) -> Any:
+    if isinstance(node, list):
+        return node[_index(node, part, file, path)]
+    if isinstance(node, dict):
+        if part not in node or node[part] is None:
+            if not create:
+                raise KeyError(part)
+            node[part] = {}
+        return node[part]
+    raise ScenarioError([Problem(file, path, node, "a mapping or list to descend into")])
+
+
+def _index(node: list, part: str, file: str, path: str) -> int:
+    try:
+        index = int(part)
+        node[index]
+    except (ValueError, IndexError):
+        raise ScenarioError(
+            [Problem(file, path, part, f"an index from 0 to {len(node) - 1}")]
+        ) from None
+    return index
+
+
+def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
+    """Read, override and validate a scenario file."""
+    doc = read_yaml(path)
+    return validate_scenario(doc, file=str(path), overrides=overrides)
+
+
+def validate_scenario(doc: Any, *, file: str = "", overrides: list[str] | None = None) -> Scenario:
+    """Validate a plain document (after applying `overrides`) into a `Scenario`."""
+    if overrides:
+        doc = apply_overrides(doc, list(overrides), file=file)
+    if not isinstance(doc, dict):
+        raise ScenarioError([Problem(file, "", type(doc).__name__, "a mapping of scenario fields")])
+    if "source" in doc:
+        raise ScenarioError([Problem(file, "source", doc["source"], "no such field; the loader sets it")])
+    try:
+        return Scenario.model_validate({**doc, "source": file})
+    except ValidationError as exc:
+        raise ScenarioError(problems_from_validation(exc, file, Scenario)) from None
+
+
+def problems_from_validation(exc: ValidationError, file: str, root: type[BaseModel]) -> list[Problem]:
+    """Turn pydantic's errors into our Problems, one per error, with a suggestion for typos."""
+    problems = []
+    for err in exc.errors(include_url=False):
+        loc = [str(p) for p in err["loc"]]
+        # pydantic reports unions as one error per member; keep the path, drop the member tag
+        loc = [p for p in loc if not _is_union_tag(p)]
+        field = ".".join(loc)
+        kind = err["type"]
+        value = err.get("input")
+        if kind == "extra_forbidden":
+            allowed = _allowed_keys(root, loc[:-1])
+            close = difflib.get_close_matches(loc[-1], allowed, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            message = f"unknown field{hint}; allowed: {', '.join(sorted(allowed))}"
+        elif kind == "missing":
+            value = "nothing"
+            message = "this field is required"
+        else:
+            message = _message(err)
+        problems.append(Problem(file, field, value, message))
+    return _dedupe(problems)
+
+
+def _is_union_tag(part: str) -> bool:
+    return part in {"float", "list[float]", "str", "int", "bool"} or part.startswith(
+        ("list[", "function-", "constrained-", "tagged-union")
+    )
+
+
+def _message(err: dict) -> str:
+    msg = err["msg"]
+    msg = msg.replace("Value error, ", "")
+    replacements = {
+        "finite_number": "must be a finite number (not NaN or infinity)",
+    }
+    return replacements.get(err["type"], msg[:1].lower() + msg[1:])
+
+
+def _dedupe(problems: list[Problem]) -> list[Problem]:
+    seen: dict[str, Problem] = {}
+    for p in problems:
+        # several union members fail for one field: keep the first explanation per field
+        seen.setdefault(p.field, p)
+    return list(seen.values())
+
+
+def _allowed_keys(root: type[BaseModel], loc: list[str]) -> list[str]:
+    model: Any = root
+    for part in loc:
+        if part.isdigit():
+            continue
+        field = model.model_fields.get(part) if hasattr(model, "model_fields") else None
+        if field is None:
+            return []
+        model = _model_of(field.annotation)
+        if model is None:
+            return []
+    keys = list(model.model_fields) if hasattr(model, "model_fields") else []
+    return [k for k in keys if k != "source"]
+
+
+def _model_of(annotation: Any) -> Any:
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in getattr(annotation, "__args__", ()) or ():
+        found = _model_of(arg)
+        if found is not None:
+            return found
+    return None

@@ -1,0 +1,108 @@
+"""The closed loop: every compensator's saturated run and the unsaturated twin, stepped together.
+
+Rows of one batch: row i < n runs compensator i with the saturating actuators; the last row is
+the twin, the same controller on actuators that do not clamp (its x_aw stays zero since
+u = sat(u)). Per step k, for every row (NOTES.md sec. 3 fixes the order):
+
+1. measure y_k, y'_k; error e_k, e'_k against the shared reference samples;
+2. u_k from eq. (9); plant forces -F(qd_k) (friction law) and -d(t_k) (eq. 1);
+3. MuJoCo steps the row (semi-implicit Euler) and applies sat(u_k);
+4. the compensator advances x_c and its own state with the step-k values.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from dawr_mj.build import Experiment
+from dawr_mj.compensators import COMPENSATORS, Compensator, StepSignals
+from dawr_mj.disturbance import sample_all
+from dawr_mj.plant import Plant
+from dawr_mj.trace import RunResult, Trace
+
+TWIN = "unsaturated"
+_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
+
+
+def simulate(exp: Experiment, compensators: list[str] | None = None) -> RunResult:
+    """Run the scenario's compensators (or `compensators`) and the twin; return all traces."""
+    names = list(compensators or exp.scenario.compensators)
+    rows = len(names) + 1
+    plant = Plant(exp.plant, saturated_rows=len(names), twin_rows=1)
+    plant.reset(exp.q0)
+    laws: list[Compensator] = [COMPENSATORS[n](exp.gains, 1) for n in names]
+    laws.append(COMPENSATORS["none"](exp.gains, 1))
+
+    h, n, nv = exp.timestep, exp.steps, exp.model.nv
+    m = len(exp.output.names)
+    t = np.arange(n) * h
+    y_d, dy_d, ddy_d = exp.reference.sample(t)
+    dist = sample_all(exp.disturbances, t, nv)
+
+    rec = {
+        "q": np.zeros((rows, n, nv)), "qd": np.zeros((rows, n, nv)),
+        "y": np.zeros((rows, n, m)), "dy": np.zeros((rows, n, m)),
+        "x_c": np.zeros((rows, n, m)), "x_aw": np.zeros((rows, n, 2, m)),
+        "u": np.zeros((rows, n, nv)), "sat_u": np.zeros((rows, n, nv)), "f_wall": np.zeros((rows, n)),
+    }
+    x_c = np.zeros((rows, m))
+    alive = [True] * rows
+    length = [n] * rows
+    failure: list[tuple[float, str] | None] = [None] * rows
+    controller, output, model = exp.controller, exp.output, exp.model
+
+    for k in range(n):
+        for r in range(rows):
+            if not alive[r]:
+                continue
+            d = plant.datas[r]
+            q, qd = d.qpos.copy(), d.qvel.copy()
+            y, dy = output.measure(plant, r, q, qd)
+            e, de = y - y_d[k], dy - dy_d[k]
+            a_y = controller.output_accel_command(e, de, ddy_d[k], x_c[r])
+            u = controller.force(q, qd, y, a_y)
+            if not (np.all(np.isfinite(u)) and np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+                alive[r], length[r], failure[r] = False, k, (k * h, "non-finite state or control")
+                continue
+            d.ctrl[:] = u
+            d.qfrc_applied[:] = -exp.plant_friction.force(qd) - dist[k]
+            mujoco.mj_step(plant.models[r], d)
+            bad = [w for w in _WARNINGS if d.warning[w].number > 0]
+            sat_u = d.actuator_force.copy()
+            law = laws[r]
+            excess = u - sat_u
+            excess_accel = (
+                output.output_accel(q, model.inverse_inertia_times(q, excess))
+                if law.needs_excess_accel
+                else np.zeros(m)
+            )
+            signals = StepSignals(
+                e=e[None], de=de[None], x_c=x_c[r][None], excess_accel=np.atleast_1d(excess_accel)[None],
+                u=u[None], sat_u=sat_u[None], h=h,
+            )
+            rec["q"][r, k], rec["qd"][r, k], rec["y"][r, k], rec["dy"][r, k] = q, qd, y, dy
+            rec["x_c"][r, k], rec["x_aw"][r, k] = x_c[r], law.x_aw[0]
+            rec["u"][r, k], rec["sat_u"][r, k] = u, sat_u
+            rec["f_wall"][r, k] = plant.wall_force(r) if exp.plant.wall is not None else 0.0
+            x_c[r] = law.advance(signals)[0]
+            if bad:
+                reason = "MuJoCo warning: " + ", ".join(mujoco.mjtWarning(w).name for w in bad)
+                alive[r], length[r], failure[r] = False, k + 1, ((k + 1) * h, reason)
+
+    labels = names + [TWIN]
+    traces = {}
+    for r, label in enumerate(labels):
+        cut = length[r]
+        traces[label] = Trace(
+            label=label, saturated=r < len(names), t=t[:cut],
+            q=rec["q"][r, :cut], qd=rec["qd"][r, :cut], y=rec["y"][r, :cut], dy=rec["dy"][r, :cut],
+            y_d=y_d[:cut], x_c=rec["x_c"][r, :cut], x_aw=rec["x_aw"][r, :cut],
+            u=rec["u"][r, :cut], sat_u=rec["sat_u"][r, :cut], f_wall=rec["f_wall"][r, :cut], d=dist[:cut],
+            status="ok" if failure[r] is None else "diverged",
+            diverged_at=None if failure[r] is None else failure[r][0],
+            reason="" if failure[r] is None else failure[r][1],
+            output_names=list(exp.output.names), joint_names=list(exp.model.joint_names),
+        )
+    twin = traces.pop(TWIN)
+    return RunResult(scenario=exp.scenario, traces=traces, twin=twin, release_time=exp.release_time, timestep=h)

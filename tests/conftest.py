@@ -1,0 +1,50 @@
+import functools
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIOS = ROOT / "scenarios"
+
+
+@functools.cache
+def paper_outcome(name: str):
+    """The shipped paper scenario, run once per test session (it takes seconds)."""
+    from dawr_mj.run import run_scenario
+    from dawr_mj.scenario import load_scenario
+
+    return run_scenario(load_scenario(SCENARIOS / f"{name}.yaml"))
+
+
+def run_cli(*args: str, cwd: Path | None = None, timeout: float = 600) -> subprocess.CompletedProcess:
+    """The real `dawr-mj` in a subprocess, importing this checkout."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run(
+        [sys.executable, "-m", "dawr_mj", *args],
+        cwd=cwd or ROOT, env=env, capture_output=True, text=True, timeout=timeout,
+    )
+
+
+@pytest.fixture
+def write_scenario(tmp_path):
+    """Write a scenario document (dict or text) to a file; returns its path."""
+    import yaml
+
+    def write(doc, name: str = "scenario.yaml") -> Path:
+        path = tmp_path / name
+        path.write_text(doc if isinstance(doc, str) else yaml.safe_dump(doc), encoding="utf-8")
+        return path
+
+    return write
+
+
+def paper_document(name: str = "paper_position") -> dict:
+    """The shipped scenario as a plain dict, with the URDF path made absolute."""
+    import yaml
+
+    doc = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
+    doc["robot"]["urdf"] = str((SCENARIOS / doc["robot"]["urdf"]).resolve())
+    return doc

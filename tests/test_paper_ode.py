@@ -1,0 +1,79 @@
+"""The MuJoCo runs of section 5 against a plain ODE integration of eqs. (32)-(44).
+
+The reference solution below uses nothing from the project and no MuJoCo: the paper's equations
+written out, integrated with RK4 at 0.05 ms (the prefilter integrated alongside).
+"""
+
+import math
+
+import pytest
+
+from tests.conftest import paper_outcome
+
+M, SIGMA2, FC, ULIM = 6.67, 48.54, 25.0, 100.0
+
+
+def _sgn(x):
+    return (x > 0) - (x < 0)
+
+
+def _simulate(*, force: bool, daw: bool, h: float, t_end: float):
+    """Eqs. (32)-(37) (position) or (38)-(44) (force); returns (t, y, y_d) lists."""
+    if force:
+        k_e, KP, KD, KI, r, d_on = 1000.0, 10.0, 5.0, 10.0, 50.0, (1.0, 6.0)
+        g = k_e / M  # eq. (42)
+    else:
+        k_e, KP, KD, KI, r, d_on = 0.0, 1000.0, 500.0, 4000.0, 0.1, (1.0, 4.0)
+        g = 1.0 / M  # eq. (35)
+    kp, kd, ki = g * KP, g * KD, g * KI
+
+    def deriv(t, s):
+        q, v, xc, p, w, yd, dyd = s
+        ddyd = 130.0 * (r - yd) - 11.4 * dyd  # eqs. (37), (44)
+        f_dist = 98.0 if d_on[0] <= t < d_on[1] else 0.0
+        fric = FC * _sgn(v) + SIGMA2 * v
+        if force:
+            y, dy = k_e * q, k_e * v
+            # eq. (41), with the +sigma_2 sign of NOTES.md sec. 1
+            u = fric + y + (M / k_e) * (ddyd - kp * (y - yd) - kd * (dy - dyd) - ki * xc)
+        else:
+            y, dy = q, v
+            u = fric + M * (ddyd - kp * (y - yd) - kd * (dy - dyd) - ki * xc)  # eq. (34)
+        sat = max(-ULIM, min(ULIM, u))
+        a = (sat - fric - f_dist - k_e * q) / M  # eqs. (32), (38)
+        aw_in = g * (u - sat) if daw else 0.0  # eq. (18): B_p K_aw (u - sat(u))
+        return (v, a, (y - yd) + (p if daw else 0.0), w, -kp * p - kd * w + aw_in, dyd, ddyd)
+
+    s = (0.0,) * 7
+    t, out = 0.0, ([], [], [])
+    for _ in range(int(round(t_end / h))):
+        y = s[0] * (k_e if force else 1.0)
+        out[0].append(t), out[1].append(y), out[2].append(s[5])
+        k1 = deriv(t, s)
+        k2 = deriv(t + h / 2, tuple(a + h / 2 * b for a, b in zip(s, k1)))
+        k3 = deriv(t + h / 2, tuple(a + h / 2 * b for a, b in zip(s, k2)))
+        k4 = deriv(t + h, tuple(a + h * b for a, b in zip(s, k3)))
+        s = tuple(a + h / 6 * (b + 2 * c + 2 * d + e) for a, b, c, d, e in zip(s, k1, k2, k3, k4))
+        t += h
+    return out
+
+
+def _overshoot(t, y, yd, release):
+    """NOTES.md sec. 4: max(0, max over t >= t_r of -s e), s = sign(e(t_r))."""
+    i = next(k for k, tk in enumerate(t) if tk >= release - 1e-12)
+    s = math.copysign(1.0, y[i] - yd[i])
+    return max(0.0, max(-s * (yk - ydk) for yk, ydk in zip(y[i:], yd[i:])))
+
+
+@pytest.mark.parametrize(
+    ("scenario", "force", "release", "tolerance"),
+    [("paper_position", False, 4.0, 0.03), ("paper_force", True, 6.0, 0.05)],
+)
+@pytest.mark.parametrize("compensator", ["none", "daw"])
+def test_overshoot_matches_plain_ode(scenario, force, release, tolerance, compensator):
+    t, y, yd = _simulate(force=force, daw=compensator == "daw", h=5e-5, t_end=release + 4.0)
+    expected = _overshoot(t, y, yd, release)
+    outcome = paper_outcome(scenario)
+    measured = outcome.metrics[compensator]["overshoot"][0]
+    assert expected > 0
+    assert measured == pytest.approx(expected, rel=tolerance), (measured, expected)
