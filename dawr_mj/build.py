@@ -136,7 +136,7 @@ def build(scenario: Scenario) -> Experiment:
     violations = check_assumptions(gains)
     if violations:
         raise ScenarioError([
-            Problem(file, "controller.gains", {"kp": list(gains.kp), "kd": list(gains.kd), "ki": list(gains.ki)}, v.describe(output.names))
+            Problem(file, "controller.gains", g.model_dump(), v.describe(output.names))
             for v in violations
         ])
 

@@ -1,0 +1,58 @@
+"""The real `dawr-mj` command in a subprocess."""
+
+import json
+
+from tests.conftest import paper_document, run_cli
+
+
+def test_run_prints_a_table_and_writes_metrics(tmp_path):
+    out = tmp_path / "run"
+    proc = run_cli("run", "scenarios/paper_position.yaml", "--out", str(out), "--no-rerun",
+                   "--set", "duration=6.0")
+    assert proc.returncode == 0, proc.stderr
+    assert "compensator" in proc.stdout and "daw" in proc.stdout and "none" in proc.stdout
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["scenario"] == "paper_position"
+    for comp in ("none", "daw"):
+        for metric in ("overshoot", "peak_abs_xc", "iae", "settling_time", "saturated_fraction", "J"):
+            assert metric in doc["compensators"][comp]
+    assert doc["compensators"]["daw"]["overshoot"] < doc["compensators"]["none"]["overshoot"]
+
+
+def _bad(tmp_path, write_scenario, mutate):
+    doc = paper_document()
+    mutate(doc)
+    path = write_scenario(doc)
+    out = tmp_path / "out"
+    proc = run_cli("run", str(path), "--out", str(out), "--no-rerun")
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert not out.exists()  # nothing half-written
+    return proc.stderr
+
+
+def test_unknown_key_exits_2_naming_the_field(tmp_path, write_scenario):
+    err = _bad(tmp_path, write_scenario, lambda d: d["plant"].update(timestepp=1))
+    assert "plant.timestepp" in err and "scenario.yaml" in err
+
+
+def test_wrong_type_exits_2(tmp_path, write_scenario):
+    err = _bad(tmp_path, write_scenario, lambda d: d.update(duration="long"))
+    assert "field 'duration'" in err and "'long'" in err
+
+
+def test_non_hurwitz_gains_exit_2(tmp_path, write_scenario):
+    err = _bad(tmp_path, write_scenario,
+               lambda d: d["controller"].update(gains={"level": "acceleration", "kp": 1, "kd": 1, "ki": 9}))
+    assert "controller.gains" in err and "Assumption 2" in err
+
+
+def test_missing_scenario_file_exits_2(tmp_path):
+    proc = run_cli("run", str(tmp_path / "nope.yaml"))
+    assert proc.returncode == 2 and "nope.yaml" in proc.stderr and "no such file" in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_bad_set_override_exits_2():
+    proc = run_cli("run", "scenarios/paper_position.yaml", "--set", "plant.timestep=-1", "--no-rerun")
+    assert proc.returncode == 2 and "plant.timestep" in proc.stderr and "Traceback" not in proc.stderr

@@ -1,0 +1,106 @@
+"""Scenario validation: every problem names the file, the field, the value and what is allowed."""
+
+import pytest
+
+from dawr_mj.build import build
+from dawr_mj.errors import ScenarioError
+from dawr_mj.scenario import apply_overrides, load_scenario, validate_scenario
+from tests.conftest import SCENARIOS, paper_document
+
+
+def _problems(doc, file="s.yaml"):
+    with pytest.raises(ScenarioError) as info:
+        build(validate_scenario(doc, file=file))
+    return info.value.problems
+
+
+def test_shipped_paper_scenarios_load():
+    for name in ("paper_position", "paper_force"):
+        s = load_scenario(SCENARIOS / f"{name}.yaml")
+        assert s.name == name
+
+
+def test_unknown_key_is_named_with_a_suggestion():
+    doc = paper_document()
+    doc["controller"]["gains"]["kpp"] = 3
+    (p,) = _problems(doc)
+    assert p.field == "controller.gains.kpp"
+    assert "did you mean 'kp'" in p.allowed and p.file == "s.yaml"
+
+
+def test_wrong_type_is_named():
+    doc = paper_document()
+    doc["plant"]["timestep"] = "fast"
+    (p,) = _problems(doc)
+    assert p.field == "plant.timestep" and p.value == "fast"
+
+
+def test_non_positive_values_are_refused():
+    doc = paper_document()
+    doc["duration"] = -1
+    doc["robot"]["effort_limit"] = 0
+    fields = {p.field for p in _problems(doc)}
+    assert {"duration", "robot.effort_limit"} <= fields
+
+
+def test_nan_is_refused():
+    doc = paper_document()
+    doc["reference"]["step"] = float("nan")
+    (p,) = _problems(doc)
+    assert p.field == "reference.step" and "finite" in p.allowed
+
+
+def test_missing_urdf_file_is_named():
+    doc = paper_document()
+    doc["robot"]["urdf"] = "no/such.urdf"
+    (p,) = _problems(doc)
+    assert p.field == "robot.urdf" and "no/such.urdf" in str(p)
+
+
+def test_non_hurwitz_gains_are_refused_with_eigenvalues():
+    doc = paper_document()
+    doc["controller"]["gains"] = {"level": "acceleration", "kp": 1.0, "kd": 1.0, "ki": 5.0}
+    (p,) = _problems(doc)
+    assert p.field == "controller.gains" and "Assumption 2" in p.allowed and "eigenvalues" in p.allowed
+
+
+def test_unknown_joint_lists_the_joints():
+    doc = paper_document()
+    doc["disturbances"][0]["joint"] = "elbow"
+    (p,) = _problems(doc)
+    assert p.field == "disturbances.0.joint" and "slider" in p.allowed
+
+
+def test_disturbance_window_outside_the_run():
+    doc = paper_document()
+    doc["disturbances"][0]["end"] = 99.0
+    (p,) = _problems(doc)
+    assert "duration" in p.allowed
+
+
+def test_overrides_set_nested_fields_and_list_items():
+    doc = apply_overrides(paper_document(), ["plant.timestep=0.002", "disturbances.0.value=50"])
+    assert doc["plant"]["timestep"] == 0.002 and doc["disturbances"][0]["value"] == 50
+
+
+def test_override_of_a_bad_index_is_named():
+    with pytest.raises(ScenarioError, match=r"disturbances.5"):
+        apply_overrides(paper_document(), ["disturbances.5.value=1"])
+
+
+def test_yaml_alias_bombs_are_refused(tmp_path):
+    lines = ["a0: &a0 [x, x, x, x, x, x, x, x, x, x]"]
+    for i in range(1, 12):
+        prev = f"*a{i - 1}"
+        lines.append(f"a{i}: &a{i} [{', '.join([prev] * 10)}]")
+    path = tmp_path / "bomb.yaml"
+    path.write_text("\n".join(lines))
+    with pytest.raises(ScenarioError, match="aliases"):
+        load_scenario(path)
+
+
+def test_python_tags_are_not_executed(tmp_path):
+    path = tmp_path / "evil.yaml"
+    path.write_text("name: !!python/object/apply:os.system ['echo hacked']\n")
+    with pytest.raises(ScenarioError, match="valid YAML"):
+        load_scenario(path)
