@@ -15,6 +15,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from dawr_mj import fastloop
 from dawr_mj.build import Experiment
 from dawr_mj.compensators import COMPENSATORS, Compensator, StepSignals
 from dawr_mj.disturbance import sample_all
@@ -25,9 +26,23 @@ TWIN = "unsaturated"
 _WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
 
 
-def simulate(exp: Experiment, compensators: list[str] | None = None) -> RunResult:
-    """Run the scenario's compensators (or `compensators`) and the twin; return all traces."""
+def simulate(exp: Experiment, compensators: list[str] | None = None, *, fast: bool = True) -> RunResult:
+    """Run the scenario's compensators (or `compensators`) and the twin; return all traces.
+
+    With `fast` (the default) an experiment the batched loop supports runs there
+    (`fastloop.py`); it gives the same numbers as the reference loop below, which runs otherwise.
+    """
     names = list(compensators or exp.scenario.compensators)
+    if fast and fastloop.supports(exp):
+        rows = fastloop.run_rows(exp, [*names, TWIN], [True] * len(names) + [False])
+        twin = rows.pop()
+        traces = {trace.label: trace for trace in rows}
+        return RunResult(scenario=exp.scenario, traces=traces, twin=twin, release_time=exp.release_time, timestep=exp.timestep)
+    return simulate_reference(exp, names)
+
+
+def simulate_reference(exp: Experiment, names: list[str]) -> RunResult:
+    """The plain loop: one row at a time, every step as the module docstring lists it."""
     rows = len(names) + 1
     plant = Plant(exp.plant, saturated_rows=len(names), twin_rows=1)
     plant.reset(exp.q0)

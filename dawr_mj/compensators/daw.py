@@ -2,9 +2,23 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from dawr_mj.compensators.base import Compensator, StepSignals
+
+
+@numba.njit(cache=True)
+def _advance(x_c, x_aw, e, excess_accel, kp, kd, h, x_c_next):
+    """One semi-implicit Euler step of eq. (18) and eq. (8), in place on x_aw; see the class."""
+    rows, m = x_c.shape
+    for r in range(rows):
+        for j in range(m):
+            p, w = x_aw[r, 0, j], x_aw[r, 1, j]
+            x_c_next[r, j] = x_c[r, j] + h * (e[r, j] + p)
+            w_next = w + h * (-kp[j] * p - kd[j] * w + excess_accel[r, j])
+            x_aw[r, 1, j] = w_next
+            x_aw[r, 0, j] = p + h * w_next
 
 
 class DynamicAntiWindup(Compensator):
@@ -22,9 +36,6 @@ class DynamicAntiWindup(Compensator):
     needs_excess_accel = True
 
     def advance(self, s: StepSignals) -> np.ndarray:
-        p, w = self.x_aw[:, 0], self.x_aw[:, 1]
-        x_c_next = s.x_c + s.h * (s.e + p)
-        w_next = w + s.h * (-self.gains.kp * p - self.gains.kd * w + s.excess_accel)
-        self.x_aw[:, 1] = w_next
-        self.x_aw[:, 0] = p + s.h * w_next
+        x_c_next = np.empty_like(s.x_c)
+        _advance(s.x_c, self.x_aw, s.e, s.excess_accel, self.gains.kp, self.gains.kd, s.h, x_c_next)
         return x_c_next

@@ -1,0 +1,45 @@
+"""The batched loop gives the reference loop's numbers."""
+
+import numpy as np
+import pytest
+
+from dawr_mj import fastloop
+from dawr_mj.build import build
+from dawr_mj.scenario import validate_scenario
+from dawr_mj.simulate import simulate
+from tests.conftest import paper_document
+
+FIELDS = ("q", "qd", "y", "y_d", "x_c", "x_aw", "u", "sat_u", "d")
+
+
+def _compare(exp, tolerance):
+    fast = simulate(exp, fast=True)
+    reference = simulate(exp, fast=False)
+    assert fastloop.supports(exp)
+    pairs = [(fast.traces[c], reference.traces[c]) for c in reference.traces] + [(fast.twin, reference.twin)]
+    for a, b in pairs:
+        assert a.t.shape == b.t.shape and a.status == b.status
+        for field in FIELDS:
+            x, y = getattr(a, field), getattr(b, field)
+            assert x.shape == y.shape, field
+            scale = max(1.0, float(np.max(np.abs(y))))
+            assert np.max(np.abs(x - y)) <= tolerance * scale, (a.label, field)
+
+
+def test_fast_loop_equals_reference_on_the_paper_position_experiment():
+    doc = paper_document()
+    doc["duration"] = 6.0
+    _compare(build(validate_scenario(doc, file="t.yaml")), 1e-12)
+
+
+@pytest.mark.parametrize("coulomb", [0.0, 25.0])
+def test_fast_loop_equals_reference_with_other_friction_estimates(coulomb):
+    doc = paper_document()
+    doc["duration"] = 5.0
+    doc["controller"]["friction_estimate"] = {"coulomb": coulomb, "viscous": 30.0}
+    _compare(build(validate_scenario(doc, file="t.yaml")), 1e-12)
+
+
+def test_wall_experiments_use_the_reference_loop():
+    exp = build(validate_scenario(paper_document("paper_force"), file="t.yaml"))
+    assert not fastloop.supports(exp)
