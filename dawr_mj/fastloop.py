@@ -15,8 +15,6 @@ as joint forces. `supports(exp)` says whether an experiment qualifies; `simulate
 
 from __future__ import annotations
 
-import math
-
 import mujoco
 import numba
 import numpy as np
@@ -29,6 +27,9 @@ from dawr_mj.friction import CoulombViscous, NoFriction
 from dawr_mj.outputs import JointPositions
 from dawr_mj.plant import Plant
 from dawr_mj.trace import Trace
+
+HUGE = 1e10  # MuJoCo's mjMAXVAL: it rejects larger controls, positions and velocities
+DIVERGED_CONTROL = "non-finite or huge (>= 1e10) control: the closed loop is unstable"
 
 
 
@@ -154,10 +155,10 @@ def run_rows(exp: Experiment, compensators: list[str], saturated: list[bool]) ->
                           e, de, accel, friction_hat, applied)
         pin.rneaInParallel(1, pool, qk.T, qdk.T, accel.T, uk.T)
         uk += friction_hat
-        if not math.isfinite(uk.sum()):
-            for r in [r for r in alive if not np.all(np.isfinite(uk[r]))]:
+        if not np.abs(uk).max() < HUGE:  # also catches NaN
+            for r in [r for r in alive if not np.all(np.abs(uk[r]) < HUGE)]:
                 del alive[r]
-                length[r], failure[r] = k, (k * h, "non-finite state or control")
+                length[r], failure[r] = k, (k * h, DIVERGED_CONTROL)
         expected_time = (k + 1) * h
         q_next, qd_next = q[k + 1], qd[k + 1]
         for r, (model, data, ctrl, qfrc, force, qpos, qvel) in list(alive.items()):

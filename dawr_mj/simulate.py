@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from dawr_mj import fastloop
+from dawr_mj.fastloop import DIVERGED_CONTROL, HUGE
 from dawr_mj.build import Experiment
 from dawr_mj.compensators import COMPENSATORS, Compensator, StepSignals
 from dawr_mj.disturbance import sample_all
@@ -23,7 +24,12 @@ from dawr_mj.plant import Plant
 from dawr_mj.trace import RunResult, Trace
 
 TWIN = "unsaturated"
-_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
+_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADCTRL,
+)
 
 
 def simulate(exp: Experiment, compensators: list[str] | None = None, *, fast: bool = True) -> RunResult:
@@ -77,8 +83,8 @@ def simulate_reference(exp: Experiment, names: list[str]) -> RunResult:
             e, de = y - y_d[k], dy - dy_d[k]
             a_y = controller.output_accel_command(e, de, ddy_d[k], x_c[r])
             u = controller.force(q, qd, y, a_y)
-            if not (np.all(np.isfinite(u)) and np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-                alive[r], length[r], failure[r] = False, k, (k * h, "non-finite state or control")
+            if not (np.all(np.abs(u) < HUGE) and np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+                alive[r], length[r], failure[r] = False, k, (k * h, DIVERGED_CONTROL)
                 continue
             d.ctrl[:] = u
             d.qfrc_applied[:] = -exp.plant_friction.force(qd) - dist[k]

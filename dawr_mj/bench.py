@@ -1,0 +1,141 @@
+"""`dawr-mj bench`: the closed loop's cost per step against the compiled floor, in one process.
+
+The floor is what the compiled libraries cost anyway, per plant-step: one `mujoco.mj_step` plus
+Pinocchio's `M` (crba) and nonlinear effects (C qd + G) on the same model. Everything is timed
+in this process, after a warm-up, `repeats` times; medians are reported, and ratios are taken
+between medians of one run of this command (absolute times on a shared machine mean little).
+
+- `single_ratio`: one saturated run with DAW and its unsaturated twin (two plant-steps per
+  time step), time per plant-step / floor. `single_step_ratio` is the same per time step.
+- `batch_ratio`: a batch of `batch` rows (DAW rows and one twin), time per run-step / floor.
+- `reference_ratio`: the plain reference loop, per plant-step / floor.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from dawr_mj import fastloop
+from dawr_mj.build import Experiment, build
+from dawr_mj.plant import compile_plant
+from dawr_mj.scenario import load_scenario
+from dawr_mj.simulate import TWIN, simulate_reference
+
+ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_SCENARIO = ROOT / "scenarios" / "bench_panda.yaml"
+
+
+def _median_time(fn, repeats: int) -> float:
+    fn()  # warm-up: JIT compilation, caches, first-touch of buffers
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def floor_loop(exp: Experiment, steps: int) -> None:
+    """The bare loop the ratios are taken against: mj_step + crba + nonLinearEffects."""
+    model = compile_plant(exp.plant, saturated=True)
+    data = mujoco.MjData(model)
+    data.qpos[:] = exp.q0
+    pm, pd = exp.model.model, exp.model.data
+    for _ in range(steps):
+        mujoco.mj_step(model, data)
+        pin.crba(pm, pd, data.qpos)
+        pin.nonLinearEffects(pm, pd, data.qpos, data.qvel)
+
+
+def _with_steps(exp: Experiment, steps: int) -> Experiment:
+    exp = Experiment(**{**exp.__dict__, "steps": steps})
+    return exp
+
+
+def measure(scenario: Path = DEFAULT_SCENARIO, *, steps: int = 2000, repeats: int = 5, batch: int = 16) -> dict:
+    """All the loop timings on one scenario's robot; see the module docstring for the keys."""
+    exp = _with_steps(build(load_scenario(scenario)), steps)
+    floor = _median_time(lambda: floor_loop(exp, steps), repeats) / steps
+    single = _median_time(lambda: fastloop.run_rows(exp, ["daw", TWIN], [True, False]), repeats) / steps
+    rows = ["daw"] * (batch - 1) + [TWIN]
+    batched = _median_time(lambda: fastloop.run_rows(exp, rows, [True] * (batch - 1) + [False]), repeats) / steps
+    reference = _median_time(lambda: simulate_reference(exp, ["daw"]), max(1, repeats // 2)) / steps
+    us = 1e6
+    return {
+        "scenario": str(scenario),
+        "robot_dof": exp.model.nv,
+        "steps": steps,
+        "repeats": repeats,
+        "batch": batch,
+        "floor_us": floor * us,
+        "single_us_per_step": single * us,
+        "single_us_per_plant_step": single / 2 * us,
+        "single_ratio": single / 2 / floor,
+        "single_step_ratio": single / floor,
+        "batch_us_per_run_step": batched / batch * us,
+        "batch_ratio": batched / batch / floor,
+        "reference_us_per_plant_step": reference / 2 * us,
+        "reference_ratio": reference / 2 / floor,
+    }
+
+
+def scaling(scenarios: dict[int, Path], batches: tuple[int, ...] = (1, 4, 16, 64), *, steps: int = 1000, repeats: int = 3) -> list[dict]:
+    """Per run-step cost and ratio to that robot's floor, by joint count and batch size."""
+    table = []
+    for dof, path in sorted(scenarios.items()):
+        exp = _with_steps(build(load_scenario(path)), steps)
+        floor = _median_time(lambda: floor_loop(exp, steps), repeats) / steps
+        for b in batches:
+            rows = ["daw"] * max(1, b - 1) + [TWIN] if b > 1 else ["daw"]
+            sat = [True] * (len(rows) - 1) + [False] if b > 1 else [True]
+            t = _median_time(lambda: fastloop.run_rows(exp, rows, sat), repeats) / steps
+            table.append({"dof": dof, "batch": len(rows), "floor_us": floor * 1e6,
+                          "us_per_run_step": t / len(rows) * 1e6, "ratio": t / len(rows) / floor})
+    return table
+
+
+def end_to_end(scenario: Path) -> dict:
+    """Wall time of `dawr-mj run SCENARIO --no-rerun` in a fresh process, split into imports and the rest."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    imports = "import dawr_mj.cli, dawr_mj.run, dawr_mj.scenario, dawr_mj.table"
+    with tempfile.TemporaryDirectory() as out:
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-c", imports], env=env, check=True)
+        import_s = time.perf_counter() - start
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "dawr_mj", "run", str(scenario), "--no-rerun", "--out", out],
+                       env=env, check=True, capture_output=True)
+        total_s = time.perf_counter() - start
+    exp = build(load_scenario(scenario))
+    sim_s = _median_time(lambda: fastloop.run_rows(exp, [*exp.scenario.compensators, TWIN], [True] * len(exp.scenario.compensators) + [False]), 1)
+    return {"scenario": str(scenario), "total_s": total_s, "imports_s": import_s, "simulation_s": sim_s,
+            "other_s": max(0.0, total_s - import_s - sim_s)}
+
+
+def machine() -> dict:
+    cpu = platform.processor() or ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import numba
+
+    return {
+        "cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
+        "mujoco": mujoco.__version__, "pinocchio": pin.__version__, "numpy": np.__version__,
+        "numba": numba.__version__,
+    }
