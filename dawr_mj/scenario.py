@@ -10,13 +10,15 @@ from __future__ import annotations
 import difflib
 import math
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, get_args, get_origin
 
 import yaml
 from pydantic import (
     BaseModel,
+    BeforeValidator,
     ConfigDict,
     Field,
+    TypeAdapter,
     ValidationError,
     field_validator,
     model_validator,
@@ -179,7 +181,120 @@ class MetricsSpec(_Strict):
     """t_r for the overshoot; default: the end of the last disturbance."""
 
 
-CompensatorName = Literal["none", "daw"]
+CompensatorName = Literal["none", "daw", "conditional", "backcalc", "clamp"]
+
+
+def _named(value: Any) -> Any:
+    """A bare name in the `compensators` list stands for a mapping with no parameters."""
+    if isinstance(value, str):
+        return {"name": value}
+    if isinstance(value, dict):
+        return value
+    raise ValueError(
+        "a compensator name or a mapping such as {name: backcalc, tracking_time: 0.1}"
+    )
+
+
+class NoneSpec(_Strict):
+    """No anti-windup: the integrator runs on."""
+
+    name: Literal["none"]
+
+
+class DawSpec(_Strict):
+    """The paper's compensator, eq. (18)."""
+
+    name: Literal["daw"]
+
+
+class ConditionalSpec(_Strict):
+    """Conditional integration: hold x_c while integrating e would deepen the saturation."""
+
+    name: Literal["conditional"]
+
+
+class BackcalcSpec(_Strict):
+    """Back-calculation (tracking) anti-windup."""
+
+    name: Literal["backcalc"]
+    tracking_time: PerJointPositive | None = None
+    """T_t [s] per output; default sqrt(kd / ki) (= sqrt(T_i T_d))."""
+
+
+class ClampSpec(_Strict):
+    """The integrator state clamped to [-limit, limit] per output."""
+
+    name: Literal["clamp"]
+    limit: PerJointPositive | None = None
+    """[output units x s]; default: the x_c whose integral term alone demands the actuator limit."""
+
+
+CompensatorSpec = Annotated[
+    Annotated[NoneSpec | DawSpec | ConditionalSpec | BackcalcSpec | ClampSpec, Field(discriminator="name")],
+    BeforeValidator(_named),
+]
+_SPEC_ADAPTER: TypeAdapter = TypeAdapter(CompensatorSpec)
+_SPEC_MODELS = {
+    cls.model_fields["name"].annotation.__args__[0]: cls
+    for cls in (NoneSpec, DawSpec, ConditionalSpec, BackcalcSpec, ClampSpec)
+}
+_SPEC_TAGS = tuple(_SPEC_MODELS)
+
+MetricName = Literal[
+    "overshoot", "peak_abs_xc", "xc_at_release", "iae", "settling_time", "saturated_fraction", "J"
+]
+"""The metrics an `expect:` block may bound (the metrics module's METRICS)."""
+
+
+class JointBound(_Strict):
+    """Bounds on one metric of one compensator; see `Bound`."""
+
+    max: Finite | None = None
+    min: Finite | None = None
+    relative_to: str | None = None
+    """Another compensator of the scenario, or `unsaturated` (the twin)."""
+    max_ratio: NonNegative | None = None
+    min_ratio: NonNegative | None = None
+
+    @model_validator(mode="after")
+    def _consistent(self) -> JointBound:
+        ratios = self.max_ratio is not None or self.min_ratio is not None
+        if ratios != (self.relative_to is not None):
+            raise ValueError("'relative_to' and 'max_ratio'/'min_ratio' go together")
+        for low, high in (("min", "max"), ("min_ratio", "max_ratio")):
+            lo, hi = getattr(self, low), getattr(self, high)
+            if lo is not None and hi is not None and lo > hi:
+                raise ValueError(f"{low} ({lo}) must not exceed {high} ({hi})")
+        if not self._has_bounds():
+            raise ValueError(self._empty_message())
+        return self
+
+    def _has_bounds(self) -> bool:
+        return any(getattr(self, k) is not None for k in ("max", "min", "max_ratio", "min_ratio"))
+
+    def _empty_message(self) -> str:
+        return "give at least one of max, min, max_ratio, min_ratio (with relative_to)"
+
+
+class Bound(JointBound):
+    """What a metric must satisfy (expectations module).
+
+    `max`/`min` bound the value; `relative_to: OTHER` with `max_ratio`/`min_ratio` bound
+    value / OTHER's value. With several outputs the bounds hold for every output (the worst one
+    is reported); `joints: {NAME: {...}}` adds bounds for single outputs.
+    """
+
+    joints: dict[str, JointBound] = {}
+
+    def _has_bounds(self) -> bool:
+        return bool(self.joints) or super()._has_bounds()
+
+    def _empty_message(self) -> str:
+        return super()._empty_message()[:-1] + ", or joints: {NAME: {...}})"
+
+
+Expectations = dict[str, dict[MetricName, Bound]]
+"""`expect:` compensator -> metric -> bound."""
 
 
 class Scenario(_Strict):
@@ -194,18 +309,36 @@ class Scenario(_Strict):
     controller: ControllerSpec
     reference: ReferenceSpec
     disturbances: list[DisturbanceSpec] = []
-    compensators: Annotated[list[CompensatorName], Field(min_length=1)] = ["none", "daw"]
+    compensators: Annotated[list[CompensatorSpec], Field(min_length=1, validate_default=True)] = [
+        "none",
+        "daw",
+    ]
+    """Names, or mappings {name: NAME, PARAMETER: VALUE} for laws with parameters."""
     metrics: MetricsSpec = MetricsSpec()
+    expect: Expectations = {}
+    """Bounds on the metrics that `dawr-mj check` evaluates (expectations module)."""
 
     source: str = ""
     """The file this scenario was read from (set by the loader, not by the file)."""
 
     @field_validator("compensators")
     @classmethod
-    def _unique(cls, v: list[str]) -> list[str]:
-        if len(set(v)) != len(v):
+    def _unique(cls, v: list) -> list:
+        names = [spec.name for spec in v]
+        if len(set(names)) != len(names):
             raise ValueError("each compensator may be listed once")
         return v
+
+    @property
+    def compensator_names(self) -> list[str]:
+        return [spec.name for spec in self.compensators]
+
+    def compensator_spec(self, name: str) -> BaseModel:
+        """The listed entry for `name`, or that law with default parameters if not listed."""
+        for spec in self.compensators:
+            if spec.name == name:
+                return spec
+        return _SPEC_ADAPTER.validate_python(name)
 
     @model_validator(mode="after")
     def _windows_inside_run(self) -> Scenario:
@@ -329,29 +462,61 @@ def validate_scenario(doc: Any, *, file: str = "", overrides: list[str] | None =
     if "source" in doc:
         raise ScenarioError([Problem(file, "source", doc["source"], "no such field; the loader sets it")])
     try:
-        return Scenario.model_validate({**doc, "source": file})
+        scenario = Scenario.model_validate({**doc, "source": file})
     except ValidationError as exc:
         raise ScenarioError(problems_from_validation(exc, file, Scenario)) from None
+    problems = expectation_problems(scenario)
+    if problems:
+        raise ScenarioError(problems)
+    return scenario
+
+
+TWIN_NAME = "unsaturated"
+"""What `expect:` calls the unsaturated twin (the simulate module's row label)."""
+
+
+def expectation_problems(scenario: Scenario) -> list[Problem]:
+    """`expect:` may name only the scenario's compensators (and the twin) as subject and reference."""
+    listed = scenario.compensator_names
+    allowed = f"one of the scenario's compensators ({', '.join(listed)}) or '{TWIN_NAME}' (the twin)"
+    other = "another" + allowed[3:]
+    problems = []
+    for comp, metrics in scenario.expect.items():
+        if comp not in listed and comp != TWIN_NAME:
+            problems.append(Problem(scenario.source, f"expect.{comp}", comp, allowed))
+            continue
+        for metric, bound in metrics.items():
+            for path, b in [(f"expect.{comp}.{metric}", bound)] + [
+                (f"expect.{comp}.{metric}.joints.{j}", jb) for j, jb in bound.joints.items()
+            ]:
+                ref = b.relative_to
+                if ref is not None and (ref == comp or (ref not in listed and ref != TWIN_NAME)):
+                    problems.append(Problem(scenario.source, f"{path}.relative_to", ref, other))
+    return problems
 
 
 def problems_from_validation(exc: ValidationError, file: str, root: type[BaseModel]) -> list[Problem]:
     """Turn pydantic's errors into our Problems, one per error, with a suggestion for typos."""
     problems = []
     for err in exc.errors(include_url=False):
-        loc = [str(p) for p in err["loc"]]
+        raw = [str(p) for p in err["loc"] if str(p) != "[key]"]  # a bad mapping key: the key is the path
         # pydantic reports unions as one error per member; keep the path, drop the member tag
-        loc = [p for p in loc if not _is_union_tag(p)]
+        loc = _walk(root, [p for p in raw if not _is_union_tag(p)])[0]
         field = ".".join(loc)
         kind = err["type"]
         value = err.get("input")
         if kind == "extra_forbidden":
-            allowed = _allowed_keys(root, loc[:-1])
+            allowed = _allowed_keys(root, [p for p in raw[:-1] if not _is_union_tag(p)])
             close = difflib.get_close_matches(loc[-1], allowed, n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else ""
             message = f"unknown field{hint}; allowed: {', '.join(sorted(allowed))}"
         elif kind == "missing":
             value = "nothing"
             message = "this field is required"
+        elif kind in ("union_tag_invalid", "union_tag_not_found"):
+            ctx = err.get("ctx", {})
+            value = ctx.get("tag", value)
+            message = f"a compensator name, one of: {', '.join(_SPEC_TAGS)}"
         else:
             message = _message(err)
         problems.append(Problem(file, field, value, message))
@@ -382,25 +547,43 @@ def _dedupe(problems: list[Problem]) -> list[Problem]:
 
 
 def _allowed_keys(root: type[BaseModel], loc: list[str]) -> list[str]:
-    model: Any = root
-    for part in loc:
-        if part.isdigit():
-            continue
-        field = model.model_fields.get(part) if hasattr(model, "model_fields") else None
-        if field is None:
-            return []
-        model = _model_of(field.annotation)
-        if model is None:
-            return []
-    keys = list(model.model_fields) if hasattr(model, "model_fields") else []
+    model = _walk(root, loc)[1]
+    keys = list(model.model_fields) if model is not None else []
     return [k for k in keys if k != "source"]
 
 
-def _model_of(annotation: Any) -> Any:
+def _walk(root: type[BaseModel], loc: list[str]) -> tuple[list[str], Any]:
+    """Follow an error location through the schema: (the path without union-member tags, the
+    model it ends in, or None). Mapping keys (e.g. `expect.daw`) and list indices are skipped."""
+    models: list[Any] = [root]
+    keys = 0
+    clean = []
+    for part in loc:
+        if keys:
+            keys -= 1
+        elif part.isdigit():
+            pass
+        elif part in _SPEC_MODELS and _SPEC_MODELS[part] in models:
+            # a discriminated union names the member its `name` chose; the member is the model
+            models = [_SPEC_MODELS[part]]
+            continue
+        else:
+            field = next((m.model_fields[part] for m in models if part in m.model_fields), None)
+            models, keys = ([], 0) if field is None else _shape(field.annotation)
+        clean.append(part)
+    return clean, models[0] if len(models) == 1 else None
+
+
+def _shape(annotation: Any) -> tuple[list[Any], int]:
+    """The models a field's value may be, and how many mapping levels lie in between."""
+    depth = 0
+    while get_origin(annotation) is dict:
+        annotation = get_args(annotation)[1]
+        depth += 1
+    return _models_in(annotation), depth
+
+
+def _models_in(annotation: Any) -> list[Any]:
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return annotation
-    for arg in getattr(annotation, "__args__", ()) or ():
-        found = _model_of(arg)
-        if found is not None:
-            return found
-    return None
+        return [annotation]
+    return [m for arg in getattr(annotation, "__args__", ()) or () for m in _models_in(arg)]

@@ -17,6 +17,7 @@ import numpy as np
 
 from dawr_mj.build import Experiment
 from dawr_mj.compensators import COMPENSATORS, Compensator, StepSignals
+from dawr_mj.compensators.factory import make_compensator
 from dawr_mj.disturbance import sample_all
 from dawr_mj.plant import Plant
 from dawr_mj.trace import RunResult, Trace
@@ -27,11 +28,11 @@ _WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
 
 def simulate(exp: Experiment, compensators: list[str] | None = None) -> RunResult:
     """Run the scenario's compensators (or `compensators`) and the twin; return all traces."""
-    names = list(compensators or exp.scenario.compensators)
+    names = list(compensators or exp.scenario.compensator_names)
     rows = len(names) + 1
     plant = Plant(exp.plant, saturated_rows=len(names), twin_rows=1)
     plant.reset(exp.q0)
-    laws: list[Compensator] = [COMPENSATORS[n](exp.gains, 1) for n in names]
+    laws: list[Compensator] = [make_compensator(exp, n, 1) for n in names]
     laws.append(COMPENSATORS["none"](exp.gains, 1))
 
     h, n, nv = exp.timestep, exp.steps, exp.model.nv

@@ -39,6 +39,42 @@ class StepSignals:
     h: float
 
 
+@dataclass(frozen=True)
+class LoopFacts:
+    """What a law may know of the loop besides the gains, fixed when the run is built.
+
+    effort_limit: (nu,) actuator limits [N or N m]; sat clamps u_i to [-limit_i, limit_i].
+    accel_to_force: (m, nu), row j = M(q0) J_y^-1 e_j: the actuator forces that a unit output
+    acceleration of output j demands at the initial configuration (eq. 9's M J_y^-1 factor).
+    timestep: h [s], the step the laws are advanced with.
+    """
+
+    gains: PidGains
+    effort_limit: np.ndarray
+    accel_to_force: np.ndarray
+    timestep: float
+
+    def __post_init__(self) -> None:
+        for name in ("effort_limit", "accel_to_force"):
+            value = np.array(getattr(self, name), dtype=float, ndmin=1)
+            value.flags.writeable = False
+            object.__setattr__(self, name, value)
+        if self.accel_to_force.shape != (self.gains.kp.size, self.effort_limit.size):
+            raise ValueError(
+                f"accel_to_force must be (outputs, actuators) = ({self.gains.kp.size}, "
+                f"{self.effort_limit.size}), got {self.accel_to_force.shape}"
+            )
+
+
+def per_output(value: np.ndarray | float, gains: PidGains, what: str) -> np.ndarray:
+    """A law's parameter as a read-only (m,) array of positive finite numbers."""
+    array = np.broadcast_to(np.asarray(value, dtype=float), gains.ki.shape).copy()
+    if not np.all(np.isfinite(array) & (array > 0.0)):
+        raise ValueError(f"{what} must be positive and finite per output, got {array.tolist()}")
+    array.flags.writeable = False
+    return array
+
+
 class Compensator(ABC):
     """One anti-windup law. `advance` returns x_c at step k+1 and updates the law's own state."""
 
@@ -52,6 +88,11 @@ class Compensator(ABC):
         m = gains.kp.size
         self.x_aw = np.zeros((rows, 2, m))
         """(rows, 2, m): position part [:, 0] and velocity part [:, 1] of x_aw (zero if unused)."""
+
+    @classmethod
+    def from_params(cls, facts: LoopFacts, rows: int, **params: np.ndarray) -> Compensator:
+        """The law for a scenario entry: `params` are its parameters given, each (m,)."""
+        return cls(facts.gains, rows, **params)
 
     @abstractmethod
     def advance(self, s: StepSignals) -> np.ndarray:
