@@ -21,12 +21,20 @@ def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="dawr-mj", description="Anti-windup experiments on robot arms (MuJoCo + Pinocchio).")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    run = sub.add_parser("run", help="run a scenario: table, metrics.json, recording, figures")
-    run.add_argument("scenario", type=Path)
-    run.add_argument("--out", type=Path, default=None, help="output folder (default: runs/NAME)")
-    run.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
-                     help="override a scenario field (value parsed as YAML); repeatable")
-    run.add_argument("--no-rerun", action="store_true", help="do not write recording.rrd")
+    for command, text in (
+        ("run", "run a scenario: table, metrics.json, recording, figures"),
+        ("compare", "run every compensator on a scenario: table, metrics.json, overlay figure"),
+    ):
+        run = sub.add_parser(command, help=text)
+        run.add_argument("scenario", type=Path)
+        run.add_argument("--out", type=Path, default=None, help="output folder (default: runs/NAME)")
+        run.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
+                         help="override a scenario field (value parsed as YAML); repeatable")
+        run.add_argument("--no-rerun", action="store_true", help="do not write recording.rrd")
+
+    check = sub.add_parser("check", help="run scenarios, evaluate their expect: blocks; exit 1 if any fails")
+    check.add_argument("paths", type=Path, nargs="*", default=[Path("scenarios")], metavar="PATH",
+                       help="scenario files or folders (default: scenarios/)")
 
     sub.add_parser("models", help="list the robots that load")
     return parser
@@ -35,8 +43,10 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        if args.command == "run":
+        if args.command in ("run", "compare"):
             return _run(args)
+        if args.command == "check":
+            return _check(args)
         if args.command == "models":
             return _models()
     except DawrError as exc:
@@ -46,12 +56,14 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(args) -> int:
+    from dawr_mj.compensators import COMPENSATORS
     from dawr_mj.run import run_scenario, write_outputs
     from dawr_mj.scenario import load_scenario
     from dawr_mj.table import metrics_table
 
     scenario = load_scenario(args.scenario, args.overrides)
-    outcome = run_scenario(scenario)
+    # compare: every registered law side by side, with the scenario's parameters where it lists them
+    outcome = run_scenario(scenario, compensators=list(COMPENSATORS) if args.command == "compare" else None)
     out = args.out or Path("runs") / scenario.name
     print(f"{scenario.name}: {scenario.description}")
     print(metrics_table(outcome.metrics, outcome.output_names))
@@ -62,6 +74,22 @@ def _run(args) -> int:
     for path in written:
         print(f"wrote {path}")
     return EXIT_OK
+
+
+def _check(args) -> int:
+    from dawr_mj.expectations import checks_table, prepare, run_checks, scenario_files
+
+    experiments = prepare(scenario_files(args.paths))
+    total = failed = 0
+    for outcome, checks in run_checks(experiments):
+        scenario = outcome.experiment.scenario
+        bad = sum(not c.passed for c in checks)
+        print(f"{scenario.name} ({scenario.source}): {len(checks) - bad} of {len(checks)} hold")
+        print(checks_table(checks))
+        print()
+        total, failed = total + len(checks), failed + bad
+    print(f"{total - failed} of {total} expectations hold" + (f"; {failed} FAILED" if failed else ""))
+    return EXIT_FAILED if failed else EXIT_OK
 
 
 def _models() -> int:

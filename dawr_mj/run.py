@@ -9,6 +9,7 @@ import numpy as np
 
 from dawr_mj.artifacts import write_json
 from dawr_mj.build import Experiment, build
+from dawr_mj.figures import write_figures
 from dawr_mj.metrics import METRICS, compute_metrics, default_band
 from dawr_mj.scenario import Scenario
 from dawr_mj.simulate import TWIN, simulate
@@ -55,7 +56,12 @@ class ScenarioOutcome:
 
 
 def run_scenario(scenario: Scenario, *, compensators: list[str] | None = None) -> ScenarioOutcome:
-    experiment = build(scenario)
+    return run_experiment(build(scenario), compensators=compensators)
+
+
+def run_experiment(experiment: Experiment, *, compensators: list[str] | None = None) -> ScenarioOutcome:
+    """Simulate a built scenario (its compensators, or `compensators`) and compute the metrics."""
+    scenario = experiment.scenario
     result = simulate(experiment, compensators)
     band = scenario.metrics.settling_band
     band = (
@@ -72,7 +78,8 @@ def run_scenario(scenario: Scenario, *, compensators: list[str] | None = None) -
 
 
 def write_outputs(outcome: ScenarioOutcome, out_dir: Path) -> list[Path]:
-    """Write metrics.json into out_dir; returns the files written."""
+    """Write metrics.json and the figures (overlay.png, COMP.png) into out_dir; returns the files."""
     path = Path(out_dir) / "metrics.json"
     write_json(path, outcome.metrics_document())
-    return [path]
+    figures = write_figures(outcome.result, Path(out_dir), effort_limit=outcome.experiment.plant.effort_limit)
+    return [path, *figures]

@@ -28,3 +28,14 @@ disturbances:
 compensators: [none, daw]
 metrics:
   settling_band: 1.0           # 1 N
+# The paper's claims (sec. 5.2), checked by `dawr-mj check`. Measured at 0.1 ms: overshoot none
+# 38.9 N, daw 2.75 N (ratio 0.071); peak |x_c| none 160, daw 10.2 (ratio 0.064). J(daw) / J(none)
+# is 5e-11, not round-off: the wall force is measured one step late and contact acts (NOTES.md
+# sec. 3), so J is small but not zero.
+expect:
+  none:
+    overshoot: {min: 30.0}                 # without AW: big overshoot after the release at 6 s
+  daw:
+    overshoot: {max: 3.5, relative_to: none, max_ratio: 0.1}
+    peak_abs_xc: {relative_to: none, max_ratio: 0.1}
+    J: {relative_to: none, max_ratio: 1.0e-9}

@@ -23,3 +23,13 @@ disturbances:
 compensators: [none, daw]
 metrics:
   settling_band: 0.002         # 2 mm
+# The paper's claims (sec. 5.1, Theorem 1), checked by `dawr-mj check`. Measured at 1 ms:
+# overshoot none 0.239 m, daw 0.0305 m (ratio 0.128); peak |x_c| none 0.130, daw 0.0324
+# (ratio 0.25); J(daw) / J(none) ~ 1e-30, round-off (NOTES.md sec. 3).
+expect:
+  none:
+    overshoot: {min: 0.2}                  # without AW the integrator winds up: big overshoot
+  daw:
+    overshoot: {max: 0.04, relative_to: none, max_ratio: 0.2}
+    peak_abs_xc: {relative_to: none, max_ratio: 0.35}   # small x_c
+    J: {relative_to: none, max_ratio: 1.0e-12}          # Theorem 1: x_c equals the twin's

@@ -1,0 +1,241 @@
+"""The `expect:` blocks of scenarios: bounds on the metrics, evaluated after a run.
+
+A scenario's `expect:` maps compensator -> metric -> bound (schema: `scenario.Bound`):
+
+    expect:
+      none: {overshoot: {min: 0.2}}                          # the experiment does wind up
+      daw:
+        overshoot: {max: 0.04, relative_to: none, max_ratio: 0.2}
+        J: {relative_to: none, max_ratio: 1.0e-12}           # Theorem 1
+      clamp:
+        overshoot: {max: 0.1, joints: {elbow: {max: 0.05}}}  # all outputs, and one of them
+
+Each key of a bound is one `Check`: `max`/`min` bound the metric, `max_ratio`/`min_ratio` bound
+metric / (the same metric of `relative_to`), output by output. Without `joints` a bound holds for
+every output and the check reports the worst one; under `joints` for the named output only.
+A `settling_time` of "never" counts as +infinity (shown "inf"). A check on a run that diverged fails.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from dawr_mj.build import Experiment, build
+from dawr_mj.errors import Problem, ScenarioError
+from dawr_mj.run import ScenarioOutcome, run_experiment
+from dawr_mj.scenario import TWIN_NAME, JointBound, Scenario, load_scenario, read_yaml
+
+KINDS = ("max", "min", "max_ratio", "min_ratio")
+_SYMBOL = {"max": "<=", "min": ">=", "max_ratio": "<=", "min_ratio": ">="}
+
+
+@dataclass(frozen=True)
+class Check:
+    """One bound of one metric of one compensator, evaluated.
+
+    `output` is the output the check reports: the named one, or the worst of all. `measured` is
+    what is compared with `bound`: the metric itself, or for ratio kinds value / reference_value.
+    """
+
+    scenario: str
+    compensator: str
+    metric: str
+    kind: str
+    bound: float
+    output: str
+    every_output: bool
+    """True when the bound holds for all outputs and `output` is the worst one."""
+    value: float
+    relative_to: str | None
+    reference_value: float | None
+    measured: float
+    passed: bool
+    note: str = ""
+    """Why a check failed regardless of the numbers (a diverged run)."""
+
+    def bound_text(self) -> str:
+        text = f"{_SYMBOL[self.kind]} {_fmt(self.bound)}"
+        return f"{text} x {self.relative_to}" if self.relative_to else text
+
+    def measured_text(self) -> str:
+        if self.relative_to is None:
+            return _fmt(self.value)
+        return f"{_fmt(self.measured)} ({_fmt(self.value)} / {_fmt(self.reference_value)})"
+
+
+def joint_problems(scenario: Scenario, output_names: list[str]) -> list[Problem]:
+    """`joints:` keys that are not outputs of the built scenario (known only after `build`)."""
+    problems = []
+    for comp, metrics in scenario.expect.items():
+        for metric, bound in metrics.items():
+            for joint in bound.joints:
+                if joint not in output_names:
+                    problems.append(Problem(
+                        scenario.source, f"expect.{comp}.{metric}.joints.{joint}", joint,
+                        f"one of the scenario's outputs: {', '.join(output_names)}",
+                    ))
+    return problems
+
+
+def evaluate(outcome: ScenarioOutcome) -> list[Check]:
+    """Every check of the scenario's `expect:` block against the outcome's metrics, in order."""
+    scenario = outcome.experiment.scenario
+    names = outcome.output_names
+    checks = []
+    for comp, metrics in scenario.expect.items():
+        for metric, bound in metrics.items():
+            scopes = [(None, bound)] + [(names.index(j), jb) for j, jb in bound.joints.items()]
+            for index, joint_bound in scopes:
+                checks += _evaluate_bound(outcome, comp, metric, joint_bound, index)
+    return checks
+
+
+def _evaluate_bound(outcome: ScenarioOutcome, comp: str, metric: str, bound: JointBound,
+                    index: int | None) -> list[Check]:
+    names = outcome.output_names
+    selected = list(range(len(names))) if index is None else [index]
+    values = _values(outcome, comp, metric)[selected]
+    ref = bound.relative_to
+    ref_values = _values(outcome, ref, metric)[selected] if ref else np.full(len(selected), np.nan)
+    note = "; ".join(filter(None, (_divergence(outcome, comp), ref and _divergence(outcome, ref))))
+    checks = []
+    for kind in KINDS:
+        limit = getattr(bound, kind)
+        if limit is None:
+            continue
+        relative = kind.endswith("ratio")
+        upper = kind.startswith("max")
+        measured = _ratio(values, ref_values) if relative else values
+        pick = _worst(measured, upper=upper)
+        value = float(measured[pick])
+        holds = value <= limit if upper else value >= limit  # False for NaN: undefined fails
+        checks.append(Check(
+            scenario=outcome.experiment.scenario.name, compensator=comp, metric=metric, kind=kind,
+            bound=float(limit), output=names[selected[pick]],
+            every_output=index is None and len(names) > 1,
+            value=float(values[pick]), relative_to=ref if relative else None,
+            reference_value=float(ref_values[pick]) if relative else None,
+            measured=value, passed=bool(holds and not note), note=note,
+        ))
+    return checks
+
+
+def _worst(measured: np.ndarray, *, upper: bool) -> int:
+    """The output nearest to breaking the bound: the largest against an upper bound, the
+    smallest against a lower one; an undefined (NaN) value is the worst of all."""
+    nan = np.nonzero(np.isnan(measured))[0]
+    if nan.size:
+        return int(nan[0])
+    return int(np.argmax(measured) if upper else np.argmin(measured))
+
+
+def _values(outcome: ScenarioOutcome, comp: str, metric: str) -> np.ndarray:
+    values = np.array(outcome.metrics[comp][metric], dtype=float)
+    if metric == "settling_time":
+        values = np.where(np.isnan(values), np.inf, values)  # "never settles" is slower than any bound
+    return values
+
+
+def _ratio(values: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """values / reference; 0 / 0 is 1 (equal), x / 0 is +-infinity."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = values / reference
+    return np.where((values == 0) & (reference == 0), 1.0, ratio)
+
+
+def _divergence(outcome: ScenarioOutcome, comp: str) -> str:
+    trace = outcome.result.twin if comp == TWIN_NAME else outcome.result.traces[comp]
+    if trace.status == "ok":
+        return ""
+    return f"{comp} diverged at t = {trace.diverged_at:.6g} s"
+
+
+def checks_table(checks: list[Check]) -> str:
+    """One row per check: compensator, metric, output, measured, bound, PASS/FAIL."""
+    header = ["compensator", "metric", "output", "measured", "bound", "result"]
+    rows = []
+    for c in checks:
+        output = f"{c.output} (worst)" if c.every_output else c.output
+        result = "PASS" if c.passed else "FAIL" + (f" ({c.note})" if c.note else "")
+        rows.append([c.compensator, c.metric, output, c.measured_text(), c.bound_text(), result])
+    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
+    lines = [
+        "  ".join(cell.ljust(w) for cell, w in zip(r, widths, strict=True)).rstrip() for r in [header, *rows]
+    ]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def _fmt(value: float | None) -> str:
+    if value is None:
+        return "-"
+    if math.isnan(value):
+        return "nan"
+    if math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    if value == 0 or 1e-3 <= abs(value) < 1e4:
+        return f"{value:.4g}"
+    return f"{value:.3e}"
+
+
+# --------------------------------------------------------------------------------------------
+# Finding and running scenarios
+
+
+def scenario_files(paths: list[Path]) -> list[Path]:
+    """The scenario files to check: named files as given; in a folder (searched recursively,
+    sorted) every *.yaml / *.yml whose top level has an `expect:` key, so that sweep specs and
+    scenarios without expectations beside them are passed over.
+    """
+    files = []
+    for path in paths:
+        if path.is_dir():
+            found = sorted(p for p in path.rglob("*") if p.suffix in (".yaml", ".yml") and p.is_file())
+            found = [p for p in found if _has_expect(p)]
+            if not found:
+                raise ScenarioError([Problem(str(path), "expect", "no scenario with one",
+                                             "a folder holding at least one scenario with an expect: block")])
+            files += found
+        elif path.is_file():
+            files.append(path)
+        else:
+            raise ScenarioError([Problem(str(path), "", str(path), "an existing scenario file or folder")])
+    return files
+
+
+def _has_expect(path: Path) -> bool:
+    doc = read_yaml(path)
+    return isinstance(doc, dict) and "expect" in doc
+
+
+def prepare(files: list[Path]) -> list[Experiment]:
+    """Load and build every scenario, so that all bad input is reported before anything runs."""
+    experiments, problems = [], []
+    for file in files:
+        try:
+            scenario = load_scenario(file)
+            if not scenario.expect:
+                wanted = "an expect: block with at least one bound; nothing to check"
+                raise ScenarioError([Problem(str(file), "expect", scenario.expect, wanted)])
+            experiment = build(scenario)
+            joint = joint_problems(scenario, list(experiment.output.names))
+            if joint:
+                raise ScenarioError(joint)
+            experiments.append(experiment)
+        except ScenarioError as exc:
+            problems += exc.problems
+    if problems:
+        raise ScenarioError(problems)
+    return experiments
+
+
+def run_checks(experiments: list[Experiment]) -> Iterator[tuple[ScenarioOutcome, list[Check]]]:
+    """Run each scenario's compensators and evaluate its expectations, one scenario at a time."""
+    for experiment in experiments:
+        outcome = run_experiment(experiment)
+        yield outcome, evaluate(outcome)
