@@ -22,6 +22,7 @@ import pinocchio as pin
 
 from dawr_mj.build import Experiment
 from dawr_mj.compensators import COMPENSATORS, StepSignals
+from dawr_mj.compensators.factory import make_compensator
 from dawr_mj.disturbance import sample_all
 from dawr_mj.friction import CoulombViscous, NoFriction
 from dawr_mj.outputs import JointPositions
@@ -97,10 +98,11 @@ def run_rows(exp: Experiment, compensators: list[str], saturated: list[bool]) ->
     for r, label in enumerate(labels):
         groups.setdefault((label if saturated[r] else "none", saturated[r]), []).append(r)
     laws = []
-    for (name, _), idx in groups.items():
+    for (name, is_saturated), idx in groups.items():
         if idx != list(range(idx[0], idx[-1] + 1)):
             raise ValueError("rows of one compensator must be adjacent")
-        laws.append((COMPENSATORS[name](exp.gains, len(idx)), slice(idx[0], idx[-1] + 1)))
+        law = make_compensator(exp, name, len(idx)) if is_saturated else COMPENSATORS["none"](exp.gains, len(idx))
+        laws.append((law, slice(idx[0], idx[-1] + 1)))
     needs_excess = any(law.needs_excess_accel for law, _ in laws)
 
     t = np.arange(n) * h

@@ -19,6 +19,7 @@ from dawr_mj import fastloop
 from dawr_mj.fastloop import DIVERGED_CONTROL, HUGE
 from dawr_mj.build import Experiment
 from dawr_mj.compensators import COMPENSATORS, Compensator, StepSignals
+from dawr_mj.compensators.factory import make_compensator
 from dawr_mj.disturbance import sample_all
 from dawr_mj.plant import Plant
 from dawr_mj.trace import RunResult, Trace
@@ -38,7 +39,7 @@ def simulate(exp: Experiment, compensators: list[str] | None = None, *, fast: bo
     With `fast` (the default) an experiment the batched loop supports runs there
     (`fastloop.py`); it gives the same numbers as the reference loop below, which runs otherwise.
     """
-    names = list(compensators or exp.scenario.compensators)
+    names = list(compensators or exp.scenario.compensator_names)
     if fast and fastloop.supports(exp):
         rows = fastloop.run_rows(exp, [*names, TWIN], [True] * len(names) + [False])
         twin = rows.pop()
@@ -52,7 +53,7 @@ def simulate_reference(exp: Experiment, names: list[str]) -> RunResult:
     rows = len(names) + 1
     plant = Plant(exp.plant, saturated_rows=len(names), twin_rows=1)
     plant.reset(exp.q0)
-    laws: list[Compensator] = [COMPENSATORS[n](exp.gains, 1) for n in names]
+    laws: list[Compensator] = [make_compensator(exp, n, 1) for n in names]
     laws.append(COMPENSATORS["none"](exp.gains, 1))
 
     h, n, nv = exp.timestep, exp.steps, exp.model.nv
