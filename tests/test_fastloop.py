@@ -29,6 +29,7 @@ def _compare(exp, tolerance):
 def test_fast_loop_equals_reference_on_the_paper_position_experiment():
     doc = paper_document()
     doc["duration"] = 6.0
+    doc["compensators"] = ["none", "daw", "conditional", "backcalc", "clamp"]
     _compare(build(validate_scenario(doc, file="t.yaml")), 1e-12)
 
 
