@@ -2,21 +2,23 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from dawr_mj.errors import Problem, ScenarioError
-from dawr_mj.friction import CoulombViscous, NoFriction
-from dawr_mj.gains import PidGains, check_assumptions
-from dawr_mj.model import RobotModel, parity, require_parity
-from dawr_mj.outputs import JointPositions, WallForce
-from dawr_mj.plant import PlantDescription, WallContact, compile_plant
-from dawr_mj.reference import PrefilteredStep
-from dawr_mj.disturbance import JointForce
 from dawr_mj.controller import NormalFormController
-from dawr_mj.robots import resolve_urdf
-from dawr_mj.scenario import Scenario
+from dawr_mj.disturbance import EndEffectorWrench, JointForce
+from dawr_mj.errors import ModelParityError, Problem, ScenarioError
+from dawr_mj.friction import CoulombViscous, FrictionLaw, LuGre, MujocoJointFriction, NoFriction
+from dawr_mj.gains import PidGains, check_assumptions
+from dawr_mj.model import ParityReport, RobotModel, parity, require_parity
+from dawr_mj.outputs import JointPositions, WallForce
+from dawr_mj.payload import Payload
+from dawr_mj.plant import PlantDescription, WallContact, compile_plant
+from dawr_mj.reference import MinimumJerk, PrefilteredStep, Sinusoid
+from dawr_mj.robots import known_robots, resolve_urdf
+from dawr_mj.scenario import EndEffectorWrenchSpec, MinimumJerkSpec, Scenario, SinusoidSpec
+from dawr_mj.urdf import RobotDescription, UrdfError, load_description
 
 PARITY_TOLERANCE = 1e-8
 
@@ -31,12 +33,17 @@ class Experiment:
     output: JointPositions | WallForce
     controller: NormalFormController
     gains: PidGains
-    plant_friction: CoulombViscous | NoFriction
-    reference: PrefilteredStep
+    plant_friction: FrictionLaw
+    reference: PrefilteredStep | MinimumJerk | Sinusoid
     disturbances: list[JointForce]
     q0: np.ndarray
     steps: int
     release_time: float | None
+    wrenches: list[EndEffectorWrench] = field(default_factory=list)
+    """End-effector pushes; each row's MuJoCo applies them (their d depends on the row's q)."""
+    parity: ParityReport | None = None
+    """Pinocchio (unperturbed) vs MuJoCo at load time."""
+    robot: RobotDescription | None = None
 
     @property
     def timestep(self) -> float:
@@ -54,41 +61,84 @@ def per_joint(value, n: int, *, file: str, field: str) -> np.ndarray:
 
 
 def build(scenario: Scenario) -> Experiment:
+    """Validate what the schema cannot (joint and link names, per-joint sizes, parity) and build."""
     file = scenario.source
     urdf = resolve_urdf(name=scenario.robot.name, urdf=scenario.robot.urdf, base_dir=scenario.base_dir, file=file)
-    model = RobotModel(urdf)
-    nv = model.nv
-    names = model.joint_names
+    entry = known_robots().get(scenario.robot.name) if scenario.robot.name else None
+    end_effector = entry.end_effector if entry else None
+    locked = scenario.robot.locked if scenario.robot.locked is not None else dict(entry.locked if entry else {})
+    try:
+        robot = load_description(urdf, locked=locked)
+    except UrdfError as exc:
+        where = "robot.locked" if exc.field == "locked" else ("robot.urdf" if scenario.robot.urdf else "robot.name")
+        raise ScenarioError([Problem(file, where, locked if exc.field == "locked" else str(urdf), str(exc))]) from None
+    nv = len(robot.joints)
+    names = list(robot.joints)
 
     def pj(value, field):
         return per_joint(value, nv, file=file, field=field)
 
+    def link(body, field):
+        body = body or end_effector
+        if body is None:
+            raise ScenarioError([Problem(file, field, None, "name a link: this robot has no default end effector")])
+        if body not in robot.links:
+            raise ScenarioError([Problem(file, field, body, f"one of the robot's links: {', '.join(robot.links)}")])
+        return body
+
     if scenario.robot.effort_limit is not None:
         limit = pj(scenario.robot.effort_limit, "robot.effort_limit")
     else:
-        limit = np.asarray(model.model.effortLimit, dtype=float).copy()
+        limit = np.asarray(robot.effort, dtype=float).copy()
         if np.any(limit <= 0) or not np.all(np.isfinite(limit)):
             raise ScenarioError([Problem(file, "robot.effort_limit", None, "the URDF has no usable effort limits; give them here")])
     limit = limit * scenario.robot.effort_scale
     q0 = pj(scenario.robot.initial_q, "robot.initial_q") if scenario.robot.initial_q is not None else np.zeros(nv)
 
+    payload = None
+    if scenario.robot.payload is not None:
+        spec = scenario.robot.payload
+        payload = Payload(
+            body=link(spec.body, "robot.payload.body"), mass=spec.mass, point=np.asarray(spec.point),
+            radius=spec.radius, known=spec.known,
+        )
+
     plant_spec = scenario.plant
     wall = None
     if plant_spec.wall is not None:
         w = plant_spec.wall
-        if w.end_effector.body not in [model.model.frames[i].name for i in range(model.model.nframes)]:
-            bodies = sorted({model.model.frames[i].name for i in range(model.model.nframes)} - {"universe"})
-            raise ScenarioError([Problem(file, "plant.wall.end_effector.body", w.end_effector.body, f"one of the robot's links: {', '.join(bodies)}")])
         normal = np.asarray(w.normal, dtype=float)
         wall = WallContact(
             point=np.asarray(w.point, dtype=float),
             normal=normal / np.linalg.norm(normal),
             stiffness=w.stiffness,
             damping=w.damping,
-            body=w.end_effector.body,
+            body=link(w.end_effector.body, "plant.wall.end_effector.body"),
             sphere_center=np.asarray(w.end_effector.point, dtype=float),
             sphere_radius=w.end_effector.radius,
         )
+
+    friction = plant_spec.friction
+    coulomb = pj(friction.coulomb, "plant.friction.coulomb")
+    viscous = pj(friction.viscous, "plant.friction.viscous")
+    plant_friction: FrictionLaw
+    if friction.law == "eq4":
+        plant_friction = CoulombViscous(coulomb, viscous)
+    elif friction.law == "mujoco":
+        plant_friction = MujocoJointFriction(coulomb, viscous)
+    elif friction.law == "lugre":
+        stiction = coulomb if friction.stiction is None else pj(friction.stiction, "plant.friction.stiction")
+        if np.any(coulomb + stiction <= 0):
+            raise ScenarioError([Problem(file, "plant.friction.coulomb", friction.coulomb, "LuGre needs coulomb > 0 or stiction > 0 on every joint (eq. 3)")])
+        plant_friction = LuGre(
+            coulomb, stiction, pj(friction.stribeck_velocity, "plant.friction.stribeck_velocity"),
+            pj(friction.bristle_stiffness, "plant.friction.bristle_stiffness"),
+            pj(friction.bristle_damping, "plant.friction.bristle_damping"), viscous,
+        )
+    else:
+        plant_friction = NoFriction()
+    mujoco_friction = isinstance(plant_friction, MujocoJointFriction)
+
     description = PlantDescription(
         urdf=urdf,
         timestep=plant_spec.timestep,
@@ -96,22 +146,43 @@ def build(scenario: Scenario) -> Experiment:
         effort_limit=limit,
         joint_limits=plant_spec.joint_limits,
         wall=wall,
+        robot=robot,
+        joint_damping=viscous if mujoco_friction else None,
+        joint_frictionloss=coulomb if mujoco_friction else None,
+        payload=payload,
     )
-    require_parity(parity(model, compile_plant(description, saturated=True)), PARITY_TOLERANCE, what=str(urdf))
+    # Parity of the *unperturbed* model (payload included) with the plant; the scenario's
+    # deliberate perturbations are applied afterwards to the controller's copy.
+    nominal = RobotModel(robot, payload=payload)
+    mj_model = compile_plant(description, saturated=True)
+    mj_names = [mj_model.joint(i).name for i in range(mj_model.njnt)]
+    if nominal.joint_names != names or mj_names != names:
+        raise ModelParityError(
+            f"{urdf}: joint order differs: URDF {names}, Pinocchio {nominal.joint_names}, MuJoCo {mj_names}"
+        )
+    report = parity(nominal, mj_model)
+    require_parity(report, scenario.model.parity_tolerance, what=str(urdf))
+    perturbed = scenario.model.mass_scale != 1.0 or (payload is not None and not payload.known)
+    model = (
+        RobotModel(robot, mass_scale=scenario.model.mass_scale, payload=payload if payload and payload.known else None)
+        if perturbed
+        else nominal
+    )
 
-    friction = plant_spec.friction
-    if friction.law == "eq4":
-        plant_friction = CoulombViscous(pj(friction.coulomb, "plant.friction.coulomb"), pj(friction.viscous, "plant.friction.viscous"))
-    else:
-        plant_friction = NoFriction()
     estimate = scenario.controller.friction_estimate
-    if estimate is None:
-        controller_friction = plant_friction
-    else:
+    if estimate is not None:
         controller_friction = CoulombViscous(
             pj(estimate.coulomb, "controller.friction_estimate.coulomb"),
             pj(estimate.viscous, "controller.friction_estimate.viscous"),
         )
+    elif friction.law == "none":
+        controller_friction = NoFriction()
+    else:
+        # eq. (4) with the plant's f_c and sigma_2: exact for `eq4`, the steady-state part of
+        # LuGre without its Stribeck bump, the same numbers MuJoCo's frictionloss/damping use
+        controller_friction = CoulombViscous(coulomb, viscous)
+    if scenario.model.friction_scale != 1.0 and isinstance(controller_friction, CoulombViscous):
+        controller_friction = controller_friction.scaled(scenario.model.friction_scale)
 
     if scenario.controller.output == "force":
         w = plant_spec.wall
@@ -128,11 +199,17 @@ def build(scenario: Scenario) -> Experiment:
     g = scenario.controller.gains
     def po(value, field):
         return per_joint(value, m, file=file, field=field)
-    kp, kd, ki = po(g.kp, "controller.gains.kp"), po(g.kd, "controller.gains.kd"), po(g.ki, "controller.gains.ki")
-    if g.level == "force":
-        gains = PidGains.from_force_level(kp, kd, ki, output.inertia(model, q0))
+    if g.level == "frequency":
+        gains = PidGains.from_poles(
+            po(g.wn, "controller.gains.wn"), po(g.zeta, "controller.gains.zeta"),
+            po(g.integral_pole, "controller.gains.integral_pole"),
+        )
     else:
-        gains = PidGains(kp, kd, ki)
+        kp, kd, ki = po(g.kp, "controller.gains.kp"), po(g.kd, "controller.gains.kd"), po(g.ki, "controller.gains.ki")
+        if g.level == "force":
+            gains = PidGains.from_force_level(kp, kd, ki, output.inertia(model, q0))
+        else:
+            gains = PidGains(kp, kd, ki)
     violations = check_assumptions(gains)
     if violations:
         raise ScenarioError([
@@ -140,11 +217,16 @@ def build(scenario: Scenario) -> Experiment:
             for v in violations
         ])
 
-    ref = scenario.reference
-    reference = PrefilteredStep(initial=y0, step=po(ref.step, "reference.step"), a1=ref.prefilter.a1, a0=ref.prefilter.a0)
+    reference = _reference(scenario, y0, po)
 
-    disturbances = []
+    disturbances, wrenches = [], []
     for i, dist in enumerate(scenario.disturbances):
+        if isinstance(dist, EndEffectorWrenchSpec):
+            wrenches.append(EndEffectorWrench(
+                link(dist.body, f"disturbances.{i}.body"), np.asarray(dist.point), np.asarray(dist.force),
+                np.asarray(dist.torque), dist.start, dist.end,
+            ))
+            continue
         if dist.joint not in names:
             raise ScenarioError([Problem(file, f"disturbances.{i}.joint", dist.joint, f"one of the robot's joints: {', '.join(names)}")])
         disturbances.append(JointForce(names.index(dist.joint), dist.value, dist.start, dist.end))
@@ -168,4 +250,25 @@ def build(scenario: Scenario) -> Experiment:
         q0=q0,
         steps=steps,
         release_time=release,
+        wrenches=wrenches,
+        parity=report,
+        robot=robot,
     )
+
+
+def _reference(scenario: Scenario, y0: np.ndarray, po) -> PrefilteredStep | MinimumJerk | Sinusoid:
+    """The scenario's reference for outputs starting at y0; `po` checks per-output sizes."""
+    ref = scenario.reference
+    if isinstance(ref, MinimumJerkSpec):
+        offsets = np.array([po(move.to, f"reference.moves.{i}.to") for i, move in enumerate(ref.moves)])
+        return MinimumJerk(
+            initial=y0, offsets=offsets, starts=np.array([mv.start for mv in ref.moves]),
+            durations=np.array([mv.duration for mv in ref.moves]),
+        )
+    if isinstance(ref, SinusoidSpec):
+        return Sinusoid(
+            initial=y0, amplitude=po(ref.amplitude, "reference.amplitude"),
+            frequency=po(ref.frequency, "reference.frequency"), phase=po(ref.phase, "reference.phase"),
+            offset=po(ref.offset, "reference.offset"),
+        )
+    return PrefilteredStep(initial=y0, step=po(ref.step, "reference.step"), a1=ref.prefilter.a1, a0=ref.prefilter.a0)

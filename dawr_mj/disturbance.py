@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
 
@@ -30,3 +31,42 @@ def sample_all(disturbances: list[JointForce], t: np.ndarray, nv: int) -> np.nda
     for dist in disturbances:
         total += dist.sample(t, nv)
     return total
+
+
+@dataclass(frozen=True)
+class EndEffectorWrench:
+    """A push on link `body`: `force` [N] and `torque` [N m] in the world frame at `point`
+    (the link's frame [m]), on [start, end).
+
+    MuJoCo applies J(q)^T [force; torque] at the point (`mj_applyFT`, with MuJoCo's own
+    Jacobian); in eq. (1) this is d = -J^T [force; torque], which is what the trace records.
+    """
+
+    body: str
+    point: np.ndarray
+    force: np.ndarray
+    torque: np.ndarray
+    start: float
+    end: float
+
+    def __post_init__(self) -> None:
+        for name in ("point", "force", "torque"):
+            value = np.array(getattr(self, name), dtype=float)
+            if value.shape != (3,):
+                raise ValueError(f"{name} must have 3 entries, got shape {value.shape}")
+            value.flags.writeable = False
+            object.__setattr__(self, name, value)
+
+    def active(self, t: float) -> bool:
+        """Whether the push acts at time t [s] (same window rule as `JointForce`)."""
+        return self.start - 1e-12 <= t < self.end - 1e-12
+
+    def generalized_force(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+        """J(q)^T [force; torque]: (nv,), at the state in `data` (its kinematics are refreshed)."""
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        body = model.body(self.body).id
+        point = data.xpos[body] + data.xmat[body].reshape(3, 3) @ self.point
+        qfrc = np.zeros(model.nv)
+        mujoco.mj_applyFT(model, data, self.force, self.torque, point, body, qfrc)
+        return qfrc

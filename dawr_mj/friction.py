@@ -3,6 +3,11 @@
 The plant applies `-F` (eq. 1 has `sat(u) - F_R` on the right); the controller adds its own
 estimate `+F_hat` (eq. 9 with alpha of eq. 5). When both use the same law and parameters the
 friction cancels exactly, which Theorem 1's exact identity relies on.
+
+As a plant law, every class offers `plant_force(qd, z, h) -> (F, z_next)`: the force to apply
+during one step from the velocity at its start, and the law's own state after the step (an
+empty array for the static laws, the bristle deflection for LuGre). `MujocoJointFriction` is
+applied by MuJoCo itself (joint `frictionloss` and `damping`), so its `plant_force` is zero.
 """
 
 from __future__ import annotations
@@ -12,8 +17,27 @@ from dataclasses import dataclass
 import numpy as np
 
 
+class FrictionLaw:
+    """What the simulation loop asks of a plant friction law (see the module docstring)."""
+
+    state_size: int = 0
+    """Entries of the law's state per joint."""
+
+    def force(self, qd: np.ndarray) -> np.ndarray:
+        """qd: (..., nv) [m/s or rad/s] -> F: (..., nv), for a law without state."""
+        raise NotImplementedError
+
+    def initial_state(self, nv: int) -> np.ndarray:
+        """The law's state at rest: (state_size * nv,)."""
+        return np.zeros(self.state_size * nv)
+
+    def plant_force(self, qd: np.ndarray, z: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+        """F to apply over one step of h [s] from velocity qd (nv,), and the state after it."""
+        return self.force(qd), z
+
+
 @dataclass(frozen=True)
-class NoFriction:
+class NoFriction(FrictionLaw):
     """F = 0."""
 
     def force(self, qd: np.ndarray) -> np.ndarray:
@@ -21,8 +45,21 @@ class NoFriction:
         return np.zeros_like(qd)
 
 
+def _frozen_arrays(obj, names: tuple[str, ...], *, positive: tuple[str, ...] = ()) -> None:
+    """Validate 1-D finite arrays >= 0 (> 0 for `positive`), store read-only copies on a frozen obj."""
+    for name in names:
+        value = np.array(getattr(obj, name), dtype=float, ndmin=1)
+        strict = name in positive
+        bad = np.any(value <= 0) if strict else np.any(value < 0)
+        if value.ndim != 1 or bad or not np.all(np.isfinite(value)):
+            bound = "> 0" if strict else ">= 0"
+            raise ValueError(f"{name} must be a 1-D array of finite values {bound}, got {value!r}")
+        value.flags.writeable = False
+        object.__setattr__(obj, name, value)
+
+
 @dataclass(frozen=True)
-class CoulombViscous:
+class CoulombViscous(FrictionLaw):
     """Eq. (4): F_j = f_c,j sgn(qd_j) + sigma_2,j qd_j, with sgn(0) = 0.
 
     coulomb: (nv,) f_c [N or N m]; viscous: (nv,) sigma_2 [N s/m or N m s/rad].
@@ -32,14 +69,90 @@ class CoulombViscous:
     viscous: np.ndarray
 
     def __post_init__(self) -> None:
-        for name in ("coulomb", "viscous"):
-            value = np.asarray(getattr(self, name), dtype=float)
-            if value.ndim != 1 or np.any(value < 0) or not np.all(np.isfinite(value)):
-                raise ValueError(f"{name} must be a 1-D array of finite values >= 0, got {value!r}")
-            value = value.copy()
-            value.flags.writeable = False
-            object.__setattr__(self, name, value)
+        _frozen_arrays(self, ("coulomb", "viscous"))
 
     def force(self, qd: np.ndarray) -> np.ndarray:
         """qd: (..., nv) [m/s or rad/s] -> F: (..., nv)."""
         return self.coulomb * np.sign(qd) + self.viscous * qd
+
+    def scaled(self, factor: float) -> CoulombViscous:
+        """The same law with f_c and sigma_2 times `factor` (a deliberately wrong estimate)."""
+        return CoulombViscous(self.coulomb * factor, self.viscous * factor)
+
+
+@dataclass(frozen=True)
+class MujocoJointFriction(FrictionLaw):
+    """MuJoCo's own joint friction: `frictionloss` f_c [N m] and `damping` sigma_2 [N m s/rad].
+
+    Set on the MjSpec joints (`PlantDescription.joint_frictionloss`, `joint_damping`); MuJoCo then
+    applies them inside its step, so the loop adds nothing (`force` is zero). They differ from
+    eq. (4) on purpose: the dry friction is a soft constraint solved with the contacts (it holds
+    a joint at rest up to f_c instead of chattering), and MuJoCo's Euler integrates the damping
+    implicitly, `(M + h D) v+ = ...`. The controller's eq. (4) estimate therefore cancels them only
+    approximately, and Theorem 1 is no longer exact.
+    """
+
+    coulomb: np.ndarray
+    viscous: np.ndarray
+
+    def __post_init__(self) -> None:
+        _frozen_arrays(self, ("coulomb", "viscous"))
+
+    def force(self, qd: np.ndarray) -> np.ndarray:
+        """Zero: MuJoCo applies this law itself. qd: (..., nv) -> (..., nv)."""
+        return np.zeros_like(qd)
+
+
+@dataclass(frozen=True)
+class LuGre(FrictionLaw):
+    """Eqs. (2)-(3), per joint j, with the bristle deflection z_j as the law's state:
+
+        F   = sigma_0 z + sigma_1 z' + sigma_2 qd
+        z'  = qd - alpha(qd) |qd| z,     alpha(qd) = sigma_0 / (f_c + (f_s - f_c) exp(-(qd / qd_s)^2))
+
+    Integrated per step semi-implicitly (the decay term at the new z, which stays stable for stiff
+    bristles): z+ = (z + h qd) / (1 + h alpha |qd|), z' = (z+ - z) / h, and F from z+, z'. At a
+    steady velocity F tends to (f_c + (f_s - f_c) exp(-(qd/qd_s)^2)) sgn(qd) + sigma_2 qd: eq. (4)
+    plus the Stribeck bump, which is what the controller's eq. (4) estimate misses.
+
+    The bristle spring sigma_0 against the joint's inertia I oscillates at sqrt(sigma_0 / I); the
+    plant's step h must resolve it (h sqrt(sigma_0 / I) well below 2), or the stuck joint rings.
+
+    Per-joint (nv,) arrays: coulomb f_c, stiction f_s [N m], stribeck_velocity qd_s [rad/s] (> 0),
+    stiffness sigma_0 [N m/rad] (> 0), damping sigma_1 [N m s/rad], viscous sigma_2 [N m s/rad].
+    """
+
+    coulomb: np.ndarray
+    stiction: np.ndarray
+    stribeck_velocity: np.ndarray
+    stiffness: np.ndarray
+    damping: np.ndarray
+    viscous: np.ndarray
+    state_size = 1
+
+    def __post_init__(self) -> None:
+        _frozen_arrays(
+            self, ("coulomb", "stiction", "stribeck_velocity", "stiffness", "damping", "viscous"),
+            positive=("stribeck_velocity", "stiffness"),
+        )
+        if np.any(self.coulomb + self.stiction <= 0):
+            raise ValueError("LuGre needs f_c > 0 or f_s > 0 on every joint (alpha of eq. 3 is finite)")
+
+    def alpha(self, qd: np.ndarray) -> np.ndarray:
+        """Eq. (3) [1/rad]: sigma_0 / g(qd). qd: (nv,)."""
+        g = self.coulomb + (self.stiction - self.coulomb) * np.exp(-((qd / self.stribeck_velocity) ** 2))
+        return self.stiffness / g
+
+    def steady_state(self, qd: np.ndarray) -> np.ndarray:
+        """F at constant velocity qd (z' = 0): (nv,)."""
+        return self.stiffness / self.alpha(qd) * np.sign(qd) + self.viscous * qd
+
+    def force(self, qd: np.ndarray) -> np.ndarray:
+        """LuGre has a state: use `plant_force`."""
+        raise TypeError("LuGre friction has a bristle state; call plant_force(qd, z, h)")
+
+    def plant_force(self, qd: np.ndarray, z: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+        """One semi-implicit step of eq. (2): qd, z (nv,) -> F (nv,), z+ (nv,)."""
+        z_next = (z + h * qd) / (1.0 + h * self.alpha(qd) * np.abs(qd))
+        dz = (z_next - z) / h
+        return self.stiffness * z_next + self.damping * dz + self.viscous * qd, z_next

@@ -33,6 +33,21 @@ class PidGains:
         inertia = np.asarray(inertia, dtype=float)
         return cls(np.asarray(kp) / inertia, np.asarray(kd) / inertia, np.asarray(ki) / inertia)
 
+    @classmethod
+    def from_poles(cls, wn: np.ndarray, zeta: np.ndarray, integral_pole: np.ndarray) -> PidGains:
+        """Gains placing the poles of matrix (17) per output, each argument (m,):
+
+            s^3 + kd s^2 + kp s + ki = (s^2 + 2 zeta wn s + wn^2)(s + p),   p = integral_pole wn
+            kd = 2 zeta wn + p,   kp = wn^2 + 2 zeta wn p,   ki = wn^2 p
+
+        wn [rad/s] > 0, zeta > 0, integral_pole > 0: every pole is in the open left half plane, so
+        Assumption 2 holds, and kp, kd > 0 makes Assumption 1 hold. zeta = integral_pole = 1 is a
+        triple pole at -wn (kp = 3 wn^2, kd = 3 wn, ki = wn^3).
+        """
+        wn, zeta, ratio = (np.asarray(v, dtype=float) for v in (wn, zeta, integral_pole))
+        p = ratio * wn
+        return cls(wn**2 + 2.0 * zeta * wn * p, 2.0 * zeta * wn + p, wn**2 * p)
+
     def aw_matrix(self, j: int) -> np.ndarray:
         """A_p + B_p D_c for output j: [[0, 1], [-kp, -kd]] (Assumption 1; A_aw of eq. 36)."""
         return np.array([[0.0, 1.0], [-self.kp[j], -self.kd[j]]])

@@ -15,15 +15,41 @@ import numpy as np
 import pinocchio as pin
 
 from dawr_mj.errors import ModelParityError
+from dawr_mj.payload import Payload
+from dawr_mj.urdf import RobotDescription, load_description
 
 
 class RobotModel:
-    """Pinocchio model and data for one robot. Vectors are in the joint order of `joint_names`."""
+    """Pinocchio model and data for one robot. Vectors are in the joint order of `joint_names`.
 
-    def __init__(self, urdf: Path):
-        self.model = pin.buildModelFromUrdf(str(urdf))
+    `urdf`: a path or a `RobotDescription` (whose locked joints are removed with
+    `buildReducedModel` at their locked positions). `mass_scale`: factor on every link's mass and
+    rotational inertia (a deliberately wrong model). `payload`: a payload the model knows of.
+    """
+
+    def __init__(self, urdf: Path | RobotDescription, *, mass_scale: float = 1.0, payload: Payload | None = None):
+        description = urdf if isinstance(urdf, RobotDescription) else load_description(Path(urdf))
+        self.description = description
+        full = pin.buildModelFromXML(description.xml)
+        if description.locked:
+            q_lock = pin.neutral(full)
+            for name, value in description.locked.items():
+                q_lock[full.idx_qs[full.getJointId(name)]] = value
+            full = pin.buildReducedModel(full, [full.getJointId(n) for n in description.locked], q_lock)
+        self.model = full
         if self.model.nq != self.model.nv:
-            raise ValueError(f"{urdf}: only revolute and prismatic joints are supported (nq == nv)")
+            raise ValueError(f"{description.path}: only revolute and prismatic joints are supported (nq == nv)")
+        if mass_scale != 1.0:
+            for i in range(1, self.model.njoints):
+                inertia = self.model.inertias[i]
+                self.model.inertias[i] = pin.Inertia(
+                    inertia.mass * mass_scale, inertia.lever, inertia.inertia * mass_scale
+                )
+        if payload is not None:
+            frame = self.model.frames[self.model.getFrameId(payload.body, pin.BODY)]
+            sphere = pin.Inertia(payload.mass, np.zeros(3), np.eye(3) * payload.rotational_inertia)
+            at = frame.placement * pin.SE3(np.eye(3), np.asarray(payload.point))
+            self.model.inertias[frame.parentJoint] += at.act(sphere)
         self.data = self.model.createData()
         self.free_model = self.model.copy()
         self.free_model.gravity.linear[:] = 0.0  # M^-1 tau, with nothing else acting

@@ -4,6 +4,18 @@ Two compiled models share one description: the saturated plant, whose actuators 
 their `ctrlrange` (sat of eq. 1), and the unsaturated twin, identical but for the clamp. One
 `MjData` per batch row. MuJoCo adds nothing the controller's model does not know of: no armature,
 no joint damping, no joint limits unless asked, and no collisions except end effector vs wall.
+
+What MuJoCo's URDF import would otherwise add, and what is done about it:
+- `<dynamics damping friction>` become joint `damping` / `frictionloss`: zeroed (a friction law
+  may set them on purpose, `MujocoJointFriction`); `armature`, `stiffness`, `gravcomp`: zeroed;
+- `<limit lower upper>` become joint ranges that MuJoCo enforces: off unless asked, and never for
+  joints that were `continuous`;
+- `<mimic>` becomes an equality constraint: `RobotDescription` refuses unlocked mimic joints and
+  the equalities of locked ones are deleted;
+- `fusestatic` (default on for URDF) merges links held by fixed joints into their parents. The
+  merged inertia is the same, but the links' names vanish, and the end effector or a payload may
+  be attached to one of them: off. Geometry is dropped before import (`dawr_mj.urdf`), so no
+  inertia is ever taken from geoms (`inertiafromgeom` has nothing to use).
 """
 
 from __future__ import annotations
@@ -13,6 +25,9 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+
+from dawr_mj.payload import Payload
+from dawr_mj.urdf import RobotDescription, load_description
 
 INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -54,6 +69,13 @@ class PlantDescription:
     effort_limit: np.ndarray
     joint_limits: bool
     wall: WallContact | None
+    robot: RobotDescription | None = None
+    """The sanitised URDF with its locked joints; default: `urdf` read with nothing locked."""
+    joint_damping: np.ndarray | None = None
+    """(nv,) MuJoCo joint `damping` [N m s/rad]: a friction law MuJoCo applies itself."""
+    joint_frictionloss: np.ndarray | None = None
+    """(nv,) MuJoCo joint `frictionloss` [N m]: dry friction as a constraint of MuJoCo's solver."""
+    payload: Payload | None = None
 
 
 class Plant:
@@ -102,19 +124,40 @@ class Plant:
 
 def compile_plant(description: PlantDescription, *, saturated: bool) -> mujoco.MjModel:
     """Compile the plant; `saturated=False` gives the twin, whose actuators do not clamp."""
-    spec = mujoco.MjSpec.from_file(str(description.urdf))
+    robot = description.robot or load_description(description.urdf)
+    spec = mujoco.MjSpec.from_string(robot.xml)
+    spec.compiler.fusestatic = False
     spec.option.timestep = description.timestep
     spec.option.integrator = INTEGRATORS[description.integrator]
+    for equality in list(spec.equalities):
+        spec.delete(equality)  # only mimic joints make these, and those are locked
+    for joint in list(spec.joints):
+        if joint.name in robot.locked:
+            _lock(spec, joint, robot.locked[joint.name])
+    for body in spec.bodies:
+        body.gravcomp = 0.0
     for geom in spec.geoms:
         geom.contype = 0
         geom.conaffinity = 0
-    for joint in spec.joints:
+    names = [joint.name for joint in spec.joints]
+    if tuple(names) != robot.joints:
+        raise ValueError(f"{robot.path}: MuJoCo's joint order {names} differs from the URDF's {list(robot.joints)}")
+    for j, joint in enumerate(spec.joints):
         joint.armature = 0.0
+        joint.stiffness = np.zeros_like(np.asarray(joint.stiffness, dtype=float))
         joint.damping = np.zeros_like(np.asarray(joint.damping, dtype=float))
         joint.frictionloss = 0.0
         joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
-        if not description.joint_limits:
+        if not description.joint_limits or joint.name in robot.continuous:
             joint.limited = mujoco.mjtLimited.mjLIMITED_FALSE
+        if description.joint_damping is not None:
+            damping = np.zeros_like(np.asarray(joint.damping, dtype=float))
+            damping[0] = description.joint_damping[j]
+            joint.damping = damping
+        if description.joint_frictionloss is not None:
+            joint.frictionloss = float(description.joint_frictionloss[j])
+    if description.payload is not None:
+        _add_payload(spec, description.payload)
     for j, joint in enumerate(spec.joints):
         actuator = spec.add_actuator(name=f"{joint.name}_motor", target=joint.name)
         actuator.trntype = mujoco.mjtTrn.mjTRN_JOINT
@@ -130,6 +173,46 @@ def compile_plant(description: PlantDescription, *, saturated: bool) -> mujoco.M
     if description.wall is not None:
         _calibrate_wall(model, description.wall)
     return model
+
+
+def _lock(spec: mujoco.MjSpec, joint, value: float) -> None:
+    """Delete `joint` and put its body where the joint at `value` would hold it.
+
+    A hinge at `pos` with unit `axis` (body frame) turns the body about that line; a slide moves it
+    along `axis`. The body's pose in its parent is composed with that motion.
+    """
+    body = joint.parent
+    axis = np.asarray(joint.axis, dtype=float)
+    axis = axis / np.linalg.norm(axis)
+    pos, quat = np.asarray(body.pos, dtype=float), np.asarray(body.quat, dtype=float)
+    quat = quat / np.linalg.norm(quat)
+    if joint.type == mujoco.mjtJoint.mjJNT_SLIDE:
+        shift = np.zeros(3)
+        mujoco.mju_rotVecQuat(shift, axis * value, quat)
+        body.pos = pos + shift
+    elif joint.type == mujoco.mjtJoint.mjJNT_HINGE:
+        turn = np.zeros(4)
+        mujoco.mju_axisAngle2Quat(turn, axis, value)
+        anchor = np.asarray(joint.pos, dtype=float)
+        moved = np.zeros(3)
+        mujoco.mju_rotVecQuat(moved, -anchor, turn)
+        offset = np.zeros(3)
+        mujoco.mju_rotVecQuat(offset, anchor + moved, quat)
+        new_quat = np.zeros(4)
+        mujoco.mju_mulQuat(new_quat, quat, turn)
+        body.pos, body.quat = pos + offset, new_quat
+    else:
+        raise ValueError(f"cannot lock joint '{joint.name}' of type {joint.type}")
+    spec.delete(joint)
+
+
+def _add_payload(spec: mujoco.MjSpec, payload: Payload) -> None:
+    """A jointless child body carrying the payload's mass and inertia (no geometry)."""
+    child = spec.body(payload.body).add_body(name="payload", pos=list(payload.point))
+    child.explicitinertial = True
+    child.mass = payload.mass
+    child.ipos = [0.0, 0.0, 0.0]
+    child.inertia = [payload.rotational_inertia] * 3
 
 
 def _add_wall(spec: mujoco.MjSpec, wall: WallContact) -> None:

@@ -49,3 +49,93 @@ class PrefilteredStep:
             rate = (p1 * p2 * (e1 - e2) / (p1 - p2)).real
             accel = (p1 * p2 * (p1 * e1 - p2 * e2) / (p1 - p2)).real
         return self.initial + r * shape, r * rate, r * accel
+
+
+def _frozen(obj, name: str) -> np.ndarray:
+    value = np.array(getattr(obj, name), dtype=float, ndmin=1)
+    value.flags.writeable = False
+    object.__setattr__(obj, name, value)
+    return value
+
+
+@dataclass(frozen=True)
+class MinimumJerk:
+    """Rest-to-rest minimum-jerk moves, one after another, holding still in between.
+
+    Move i goes by `offsets[i] - offsets[i-1]` (offsets[-1] = 0) over [starts[i], starts[i] + durations[i]]:
+        y_d = y0 + sum_i D_i s(tau_i),   tau_i = clip((t - starts_i) / durations_i, 0, 1)
+        s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5    (zero velocity and acceleration at both ends)
+    with y_d', y_d'' from s' = 30 tau^2 (1 - tau)^2 / T and s'' = 60 tau (1 - tau)(1 - 2 tau) / T^2.
+
+    initial: (m,) y0; offsets: (n_moves, m) targets relative to y0; starts, durations: (n_moves,) [s].
+    """
+
+    initial: np.ndarray
+    offsets: np.ndarray
+    starts: np.ndarray
+    durations: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ("initial", "offsets", "starts", "durations"):
+            _frozen(self, name)
+        if self.offsets.ndim != 2 or self.offsets.shape[0] != self.starts.size or self.starts.size != self.durations.size:
+            raise ValueError("offsets must be (n_moves, m) with one start and one duration per move")
+        if np.any(self.durations <= 0):
+            raise ValueError(f"move durations must be > 0, got {self.durations}")
+        ends = self.starts + self.durations
+        if np.any(self.starts[1:] < ends[:-1] - 1e-12):
+            raise ValueError("moves must not overlap")
+
+    @property
+    def step(self) -> np.ndarray:
+        """Largest |offset| per output over the moves: (m,) (sets the default settling band)."""
+        return np.max(np.abs(self.offsets), axis=0)
+
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """t: (n,) [s] -> y_d, y_d', y_d'': each (n, m)."""
+        t = np.asarray(t, dtype=float)[:, None]
+        m = self.initial.size
+        y = np.tile(self.initial, (t.shape[0], 1))
+        dy, ddy = np.zeros_like(y), np.zeros_like(y)
+        previous = np.zeros(m)
+        for offset, start, duration in zip(self.offsets, self.starts, self.durations):
+            delta = offset - previous
+            tau = np.clip((t - start) / duration, 0.0, 1.0)
+            inside = (tau > 0.0) & (tau < 1.0)
+            y += delta * tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+            dy += inside * delta * 30.0 * tau**2 * (1.0 - tau) ** 2 / duration
+            ddy += inside * delta * 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / duration**2
+            previous = offset
+        return y, dy, ddy
+
+
+@dataclass(frozen=True)
+class Sinusoid:
+    """y_d = y0 + offset + amplitude sin(2 pi frequency t + phase), per output.
+
+    initial, offset, amplitude [m, rad or N], frequency [Hz] (> 0), phase [rad]: each (m,).
+    """
+
+    initial: np.ndarray
+    amplitude: np.ndarray
+    frequency: np.ndarray
+    phase: np.ndarray
+    offset: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ("initial", "amplitude", "frequency", "phase", "offset"):
+            _frozen(self, name)
+        if np.any(self.frequency <= 0):
+            raise ValueError(f"frequency must be > 0, got {self.frequency}")
+
+    @property
+    def step(self) -> np.ndarray:
+        """|amplitude|: (m,) (sets the default settling band)."""
+        return np.abs(self.amplitude)
+
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """t: (n,) [s] -> y_d, y_d', y_d'': each (n, m)."""
+        w = 2.0 * np.pi * self.frequency
+        angle = w * np.asarray(t, dtype=float)[:, None] + self.phase
+        y = self.initial + self.offset + self.amplitude * np.sin(angle)
+        return y, self.amplitude * w * np.cos(angle), -self.amplitude * w**2 * np.sin(angle)

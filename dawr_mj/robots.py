@@ -1,9 +1,13 @@
-"""Where robot descriptions come from: the URDFs shipped in `models/` and those named by the scenario."""
+"""Where robot descriptions come from: the URDFs shipped in `models/`, the arms of
+example-robot-data (by name) and any URDF a scenario names by path."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import importlib.metadata
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 
 from dawr_mj.errors import Problem, ScenarioError
 
@@ -12,11 +16,76 @@ MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 
 @dataclass(frozen=True)
 class RobotEntry:
-    """A robot the harness can load by name."""
+    """A robot the harness can load by name.
+
+    locked: joints held fixed by default, name -> position [m or rad] (e.g. the Panda's fingers).
+    end_effector: the link a push or the wall's contact sphere attaches to by default.
+    """
 
     name: str
     urdf: Path
     description: str
+    locked: Mapping[str, float] = field(default_factory=dict)
+    end_effector: str | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "locked", MappingProxyType(dict(self.locked)))
+
+
+@dataclass(frozen=True)
+class _Arm:
+    path: str
+    """Relative to example-robot-data's `robots/` folder."""
+    description: str
+    end_effector: str
+    locked: tuple[tuple[str, float], ...] = ()
+
+
+# Arms of example-robot-data 6.x that load with equal dynamics in MuJoCo and Pinocchio.
+_EXAMPLE_ROBOT_DATA_ARMS = {
+    "panda": _Arm(
+        "panda_description/urdf/panda.urdf", "Franka Emika Panda, 7 DOF, fingers locked closed",
+        "panda_hand", (("panda_finger_joint1", 0.0), ("panda_finger_joint2", 0.0)),
+    ),
+    "ur5": _Arm("ur_description/urdf/ur5_robot.urdf", "Universal Robots UR5, 6 DOF", "wrist_3_link"),
+    "ur10": _Arm("ur_description/urdf/ur10_robot.urdf", "Universal Robots UR10, 6 DOF", "wrist_3_link"),
+    "kinova": _Arm(
+        "kinova_description/robots/kinova.urdf", "Kinova Jaco2 j2s6s200, 6 DOF (3 continuous joints)",
+        "j2s6s200_end_effector",
+    ),
+    "z1": _Arm(
+        "z1_description/urdf/z1.urdf", "Unitree Z1, 6 DOF, gripper locked", "link06", (("jointGripper", 0.0),),
+    ),
+    "xarm7": _Arm("xarm_description/urdf/xarm7.urdf", "UFactory xArm7, 7 DOF", "link7"),
+}
+
+
+def example_robot_data_dir() -> Path | None:
+    """example-robot-data's `robots/` folder inside the installed wheel, or None if not installed."""
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        return None
+    folder = Path(dist.locate_file("cmeel.prefix/share/example-robot-data/robots"))
+    return folder if folder.is_dir() else None
+
+
+def example_robot_data_arms() -> dict[str, RobotEntry]:
+    """The arms of `_EXAMPLE_ROBOT_DATA_ARMS` whose URDF is installed."""
+    folder = example_robot_data_dir()
+    if folder is None:
+        return {}
+    robots = {}
+    for name, arm in _EXAMPLE_ROBOT_DATA_ARMS.items():
+        urdf = folder / arm.path
+        if urdf.is_file():
+            robots[name] = RobotEntry(name, urdf, arm.description, dict(arm.locked), arm.end_effector)
+    return robots
+
+
+def known_robots() -> dict[str, RobotEntry]:
+    """Every robot loadable by name: the shipped ones first, then example-robot-data's arms."""
+    return {**shipped_robots(), **example_robot_data_arms()}
 
 
 def shipped_robots() -> dict[str, RobotEntry]:
@@ -38,7 +107,7 @@ def resolve_urdf(*, name: str | None, urdf: str | None, base_dir: Path, file: st
         if not path.is_file():
             raise ScenarioError([Problem(file, "robot.urdf", urdf, f"an existing URDF file (looked for {path})")])
         return path
-    robots = shipped_robots()
+    robots = known_robots()
     if name not in robots:
         raise ScenarioError(
             [Problem(file, "robot.name", name, f"one of the known robots: {', '.join(sorted(robots))}")]

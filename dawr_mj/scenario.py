@@ -16,7 +16,9 @@ import yaml
 from pydantic import (
     BaseModel,
     ConfigDict,
+    Discriminator,
     Field,
+    Tag,
     ValidationError,
     field_validator,
     model_validator,
@@ -40,6 +42,21 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+class PayloadSpec(_Strict):
+    """A mass carried at the end effector: a solid sphere fixed to a link."""
+
+    mass: Positive
+    """[kg]"""
+    body: str | None = None
+    """The link carrying it; default: the registered robot's end effector."""
+    point: Vector3 = [0.0, 0.0, 0.0]
+    """Centre in the link's frame [m]."""
+    radius: Positive = 0.05
+    """[m]"""
+    known: bool = True
+    """Whether the controller's model carries it too; if not, it is a disturbance (eq. 1's d)."""
+
+
 class RobotSpec(_Strict):
     """Which arm: a URDF path (relative to the scenario file) or a registered robot name."""
 
@@ -51,6 +68,10 @@ class RobotSpec(_Strict):
     """Factor on the effort limits (a lighter actuator than the URDF's)."""
     initial_q: PerJoint | None = None
     """Initial joint positions [m or rad]; default zero."""
+    locked: dict[str, Finite] | None = None
+    """Joints held fixed, name -> position [m or rad], removed from plant and model alike;
+    default: the registered robot's (the Panda's fingers); `{}` locks nothing."""
+    payload: PayloadSpec | None = None
 
     @model_validator(mode="after")
     def _one_source(self) -> RobotSpec:
@@ -60,13 +81,27 @@ class RobotSpec(_Strict):
 
 
 class FrictionSpec(_Strict):
-    """Joint friction of the plant. `eq4`: f_c sgn(qd) + sigma_2 qd applied exactly (eq. 4)."""
+    """Joint friction of the plant, one law for all joints, parameters per joint.
 
-    law: Literal["eq4", "none"] = "eq4"
+    `eq4`: f_c sgn(qd) + sigma_2 qd applied exactly (eq. 4). `mujoco`: MuJoCo's own joint
+    `frictionloss` = f_c (dry friction solved as a constraint) and `damping` = sigma_2 (integrated
+    implicitly by MuJoCo's Euler). `lugre`: eqs. (2)-(3) with a bristle state per joint.
+    `none`: no friction.
+    """
+
+    law: Literal["eq4", "none", "mujoco", "lugre"] = "eq4"
     coulomb: PerJointNonNegative = 0.0
     """f_c [N or N m]."""
     viscous: PerJointNonNegative = 0.0
     """sigma_2 [N s/m or N m s/rad]."""
+    stiction: PerJointNonNegative | None = None
+    """LuGre f_s [N or N m], the breakaway level; default: f_c (no Stribeck dip)."""
+    stribeck_velocity: PerJointPositive = 0.01
+    """LuGre qd_s [m/s or rad/s] of eq. (3)."""
+    bristle_stiffness: PerJointPositive = 1.0e4
+    """LuGre sigma_0 [N/m or N m/rad]."""
+    bristle_damping: PerJointNonNegative = 10.0
+    """LuGre sigma_1 [N s/m or N m s/rad]."""
 
 
 class FrictionEstimate(_Strict):
@@ -121,13 +156,36 @@ class GainsSpec(_Strict):
 
     `level: force`: K_P, K_D, K_I as the paper writes them, divided by the output's inertia
     (M for position, M / k_e for force; eqs. 35, 42). `level: acceleration`: kp, kd, ki directly
-    [1/s^2, 1/s, 1/s^3].
+    [1/s^2, 1/s, 1/s^3]. `level: frequency`: the closed-loop poles of the linearised loop
+    (matrix 17), s^3 + kd s^2 + kp s + ki = (s^2 + 2 zeta wn s + wn^2)(s + integral_pole wn):
+    a pair with natural frequency `wn` [rad/s] and damping ratio `zeta`, and a real pole at
+    `integral_pole` x wn (see `PidGains.from_poles`).
     """
 
-    level: Literal["force", "acceleration"]
-    kp: PerJointPositive
-    kd: PerJointPositive
-    ki: PerJointPositive
+    level: Literal["force", "acceleration", "frequency"]
+    kp: PerJointPositive | None = None
+    kd: PerJointPositive | None = None
+    ki: PerJointPositive | None = None
+    wn: PerJointPositive | None = None
+    zeta: PerJointPositive = 1.0
+    integral_pole: PerJointPositive = 1.0
+
+    @model_validator(mode="after")
+    def _complete(self) -> GainsSpec:
+        pid = {"kp": self.kp, "kd": self.kd, "ki": self.ki}
+        if self.level == "frequency":
+            if self.wn is None:
+                raise ValueError("level 'frequency' needs wn (and optionally zeta, integral_pole)")
+            given = [k for k, v in pid.items() if v is not None]
+            if given:
+                raise ValueError(f"level 'frequency' takes wn, zeta, integral_pole, not {', '.join(given)}")
+        else:
+            missing = [k for k, v in pid.items() if v is None]
+            if missing:
+                raise ValueError(f"level '{self.level}' needs kp, kd and ki; missing: {', '.join(missing)}")
+            if self.wn is not None:
+                raise ValueError(f"wn belongs to level 'frequency', not '{self.level}'")
+        return self
 
 
 class ControllerSpec(_Strict):
@@ -145,13 +203,86 @@ class PrefilterSpec(_Strict):
 
 
 class ReferenceSpec(_Strict):
+    """The paper's step through the prefilter of eq. (37)."""
+
     kind: Literal["prefiltered_step"] = "prefiltered_step"
     step: PerJoint
     """r: the step's size per output, from the output's initial value [m, rad or N]."""
     prefilter: PrefilterSpec = PrefilterSpec()
 
 
-class DisturbanceSpec(_Strict):
+class MoveSpec(_Strict):
+    """One rest-to-rest minimum-jerk move over [start, start + duration]."""
+
+    to: PerJoint
+    """Target per output, as an offset from the initial value [m, rad or N]."""
+    start: NonNegative
+    duration: Positive
+
+
+class MinimumJerkSpec(_Strict):
+    """Minimum-jerk moves, one after the other; the output holds still between them."""
+
+    kind: Literal["minimum_jerk"]
+    moves: Annotated[list[MoveSpec], Field(min_length=1)]
+
+    @model_validator(mode="after")
+    def _sequential(self) -> MinimumJerkSpec:
+        for i in range(1, len(self.moves)):
+            before, move = self.moves[i - 1], self.moves[i]
+            if move.start < before.start + before.duration - 1e-12:
+                raise ValueError(
+                    f"move {i} starts at {move.start} s, before move {i - 1} ends at "
+                    f"{before.start + before.duration} s"
+                )
+        return self
+
+
+class SinusoidSpec(_Strict):
+    """y_d = y0 + offset + amplitude sin(2 pi frequency t + phase), per output."""
+
+    kind: Literal["sinusoid"]
+    amplitude: PerJoint
+    """[m, rad or N]"""
+    frequency: PerJointPositive
+    """[Hz]"""
+    phase: PerJoint = 0.0
+    """[rad]"""
+    offset: PerJoint = 0.0
+    """[m, rad or N]"""
+
+
+def _kind(default: str):
+    def kind(value: Any) -> str | None:
+        if isinstance(value, dict):
+            return value.get("kind", default)
+        return getattr(value, "kind", default)
+
+    return kind
+
+
+AnyReference = Annotated[
+    Annotated[ReferenceSpec, Tag("prefiltered_step")]
+    | Annotated[MinimumJerkSpec, Tag("minimum_jerk")]
+    | Annotated[SinusoidSpec, Tag("sinusoid")],
+    Discriminator(_kind("prefiltered_step")),
+]
+
+
+class _Window(_Strict):
+    """A time window [start, end) [s]."""
+
+    start: NonNegative
+    end: Positive
+
+    @model_validator(mode="after")
+    def _ordered(self) -> _Window:
+        if self.end <= self.start:
+            raise ValueError(f"end ({self.end}) must be after start ({self.start})")
+        return self
+
+
+class DisturbanceSpec(_Window):
     """A generalised force d of eq. (1) on one joint over [start, end).
 
     Eq. (1) puts d on the left, `M qdd + ... + d = sat(u) - F`: a positive value pushes the joint
@@ -162,14 +293,43 @@ class DisturbanceSpec(_Strict):
     joint: str
     value: Finite
     """[N or N m]"""
-    start: NonNegative
-    end: Positive
 
-    @model_validator(mode="after")
-    def _ordered(self) -> DisturbanceSpec:
-        if self.end <= self.start:
-            raise ValueError(f"end ({self.end}) must be after start ({self.start})")
-        return self
+
+class EndEffectorWrenchSpec(_Window):
+    """A push on the arm: a wrench in the world frame at a point of a link, over [start, end).
+
+    Unlike `joint_force` (which gives d itself), this is the force the person exerts on the robot;
+    MuJoCo applies J(q)^T [force; torque] at the point, so eq. (1)'s d = -J^T [force; torque].
+    """
+
+    kind: Literal["ee_wrench"]
+    body: str | None = None
+    """The link pushed; default: the registered robot's end effector."""
+    point: Vector3 = [0.0, 0.0, 0.0]
+    """Where the force acts, in the link's frame [m]."""
+    force: Vector3
+    """[N], world frame."""
+    torque: Vector3 = [0.0, 0.0, 0.0]
+    """[N m], world frame."""
+
+
+AnyDisturbance = Annotated[
+    Annotated[DisturbanceSpec, Tag("joint_force")] | Annotated[EndEffectorWrenchSpec, Tag("ee_wrench")],
+    Discriminator(_kind("joint_force")),
+]
+
+UNION_TAGS = frozenset({"prefiltered_step", "minimum_jerk", "sinusoid", "joint_force", "ee_wrench"})
+
+
+class ModelSpec(_Strict):
+    """The controller's model: Pinocchio from the plant's URDF, deliberately perturbed if asked."""
+
+    mass_scale: Positive = 1.0
+    """Factor on every link's mass and rotational inertia in the model (not the plant)."""
+    friction_scale: NonNegative = 1.0
+    """Factor on the controller's friction estimate (eq. 4's f_c and sigma_2)."""
+    parity_tolerance: Positive = 1e-8
+    """Largest |difference| of M, C qd, G between the unperturbed model and MuJoCo [N m] allowed."""
 
 
 class MetricsSpec(_Strict):
@@ -192,10 +352,11 @@ class Scenario(_Strict):
     robot: RobotSpec
     plant: PlantSpec
     controller: ControllerSpec
-    reference: ReferenceSpec
-    disturbances: list[DisturbanceSpec] = []
+    reference: AnyReference
+    disturbances: list[AnyDisturbance] = []
     compensators: Annotated[list[CompensatorName], Field(min_length=1)] = ["none", "daw"]
     metrics: MetricsSpec = MetricsSpec()
+    model: ModelSpec = ModelSpec()
 
     source: str = ""
     """The file this scenario was read from (set by the loader, not by the file)."""
@@ -338,17 +499,22 @@ def problems_from_validation(exc: ValidationError, file: str, root: type[BaseMod
     """Turn pydantic's errors into our Problems, one per error, with a suggestion for typos."""
     problems = []
     for err in exc.errors(include_url=False):
-        loc = [str(p) for p in err["loc"]]
+        raw = [str(p) for p in err["loc"]]
         # pydantic reports unions as one error per member; keep the path, drop the member tag
-        loc = [p for p in loc if not _is_union_tag(p)]
+        loc = [p for p in raw if not _is_union_tag(p)]
         field = ".".join(loc)
         kind = err["type"]
         value = err.get("input")
         if kind == "extra_forbidden":
-            allowed = _allowed_keys(root, loc[:-1])
+            allowed = _allowed_keys(root, raw[:-1])
             close = difflib.get_close_matches(loc[-1], allowed, n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else ""
             message = f"unknown field{hint}; allowed: {', '.join(sorted(allowed))}"
+        elif kind == "union_tag_invalid":
+            tags = err.get("ctx", {}).get("expected_tags", "")
+            value = err.get("ctx", {}).get("tag", value)
+            message = f"unknown kind; allowed: {tags.replace(chr(39), '')}"
+            field = f"{field}.kind"
         elif kind == "missing":
             value = "nothing"
             message = "this field is required"
@@ -359,7 +525,7 @@ def problems_from_validation(exc: ValidationError, file: str, root: type[BaseMod
 
 
 def _is_union_tag(part: str) -> bool:
-    return part in {"float", "list[float]", "str", "int", "bool"} or part.startswith(
+    return part in UNION_TAGS or part in {"float", "list[float]", "str", "int", "bool"} or part.startswith(
         ("list[", "function-", "constrained-", "tagged-union")
     )
 
@@ -382,25 +548,35 @@ def _dedupe(problems: list[Problem]) -> list[Problem]:
 
 
 def _allowed_keys(root: type[BaseModel], loc: list[str]) -> list[str]:
-    model: Any = root
+    """The field names of the model at `loc` (raw pydantic location, union tags included)."""
+    annotation: Any = root
     for part in loc:
         if part.isdigit():
             continue
-        field = model.model_fields.get(part) if hasattr(model, "model_fields") else None
-        if field is None:
-            return []
-        model = _model_of(field.annotation)
+        model = _model_of(annotation, tag=part if part in UNION_TAGS else None)
         if model is None:
             return []
-    keys = list(model.model_fields) if hasattr(model, "model_fields") else []
+        if part in UNION_TAGS:
+            annotation = model
+            continue
+        field = model.model_fields.get(part)
+        if field is None:
+            return []
+        annotation = field.annotation
+    model = _model_of(annotation)
+    keys = list(model.model_fields) if model is not None else []
     return [k for k in keys if k != "source"]
 
 
-def _model_of(annotation: Any) -> Any:
+def _model_of(annotation: Any, *, tag: str | None = None) -> Any:
+    """The first pydantic model inside `annotation`; with `tag`, the one whose `kind` is `tag`."""
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return annotation
-    for arg in getattr(annotation, "__args__", ()) or ():
-        found = _model_of(arg)
+        if tag is None or "kind" not in annotation.model_fields:
+            return annotation
+        kind = annotation.model_fields["kind"].annotation
+        return annotation if tag in getattr(kind, "__args__", ()) else None
+    for arg in (getattr(annotation, "__args__", ()) or ()) + tuple(getattr(annotation, "__metadata__", ())):
+        found = _model_of(arg, tag=tag) if not isinstance(arg, (Tag, Discriminator)) else None
         if found is not None:
             return found
     return None

@@ -5,7 +5,8 @@ the twin, the same controller on actuators that do not clamp (its x_aw stays zer
 u = sat(u)). Per step k, for every row (NOTES.md sec. 3 fixes the order):
 
 1. measure y_k, y'_k; error e_k, e'_k against the shared reference samples;
-2. u_k from eq. (9); plant forces -F(qd_k) (friction law) and -d(t_k) (eq. 1);
+2. u_k from eq. (9); plant forces -F(qd_k) (friction law, advancing its own state if it has one)
+   and -d(t_k) (eq. 1): joint forces, and end-effector pushes J(q_k)^T f from the row's own q_k;
 3. MuJoCo steps the row (semi-implicit Euler) and applies sat(u_k);
 4. the compensator advances x_c and its own state with the step-k values.
 """
@@ -39,12 +40,15 @@ def simulate(exp: Experiment, compensators: list[str] | None = None) -> RunResul
     t = np.arange(n) * h
     y_d, dy_d, ddy_d = exp.reference.sample(t)
     dist = sample_all(exp.disturbances, t, nv)
+    friction = exp.plant_friction
+    z = [friction.initial_state(nv) for _ in range(rows)]
 
     rec = {
         "q": np.zeros((rows, n, nv)), "qd": np.zeros((rows, n, nv)),
         "y": np.zeros((rows, n, m)), "dy": np.zeros((rows, n, m)),
         "x_c": np.zeros((rows, n, m)), "x_aw": np.zeros((rows, n, 2, m)),
         "u": np.zeros((rows, n, nv)), "sat_u": np.zeros((rows, n, nv)), "f_wall": np.zeros((rows, n)),
+        "d": np.zeros((rows, n, nv)),
     }
     x_c = np.zeros((rows, m))
     alive = [True] * rows
@@ -65,8 +69,13 @@ def simulate(exp: Experiment, compensators: list[str] | None = None) -> RunResul
             if not (np.all(np.isfinite(u)) and np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
                 alive[r], length[r], failure[r] = False, k, (k * h, "non-finite state or control")
                 continue
+            d_k = dist[k].copy()
+            for push in exp.wrenches:
+                if push.active(t[k]):
+                    d_k -= push.generalized_force(plant.models[r], d)
+            friction_force, z[r] = friction.plant_force(qd, z[r], h)
             d.ctrl[:] = u
-            d.qfrc_applied[:] = -exp.plant_friction.force(qd) - dist[k]
+            d.qfrc_applied[:] = -friction_force - d_k
             mujoco.mj_step(plant.models[r], d)
             bad = [w for w in _WARNINGS if d.warning[w].number > 0]
             sat_u = d.actuator_force.copy()
@@ -83,7 +92,7 @@ def simulate(exp: Experiment, compensators: list[str] | None = None) -> RunResul
             )
             rec["q"][r, k], rec["qd"][r, k], rec["y"][r, k], rec["dy"][r, k] = q, qd, y, dy
             rec["x_c"][r, k], rec["x_aw"][r, k] = x_c[r], law.x_aw[0]
-            rec["u"][r, k], rec["sat_u"][r, k] = u, sat_u
+            rec["u"][r, k], rec["sat_u"][r, k], rec["d"][r, k] = u, sat_u, d_k
             rec["f_wall"][r, k] = plant.wall_force(r) if exp.plant.wall is not None else 0.0
             x_c[r] = law.advance(signals)[0]
             if bad:
@@ -98,7 +107,7 @@ def simulate(exp: Experiment, compensators: list[str] | None = None) -> RunResul
             label=label, saturated=r < len(names), t=t[:cut],
             q=rec["q"][r, :cut], qd=rec["qd"][r, :cut], y=rec["y"][r, :cut], dy=rec["dy"][r, :cut],
             y_d=y_d[:cut], x_c=rec["x_c"][r, :cut], x_aw=rec["x_aw"][r, :cut],
-            u=rec["u"][r, :cut], sat_u=rec["sat_u"][r, :cut], f_wall=rec["f_wall"][r, :cut], d=dist[:cut],
+            u=rec["u"][r, :cut], sat_u=rec["sat_u"][r, :cut], f_wall=rec["f_wall"][r, :cut], d=rec["d"][r, :cut],
             status="ok" if failure[r] is None else "diverged",
             diverged_at=None if failure[r] is None else failure[r][0],
             reason="" if failure[r] is None else failure[r][1],
