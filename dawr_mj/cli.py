@@ -65,10 +65,18 @@ def _run(args) -> int:
 
 
 def _models() -> int:
-    from dawr_mj.robots import shipped_robots
+    from dawr_mj.robots import known_robots, load_check
 
-    for name, entry in shipped_robots().items():
-        print(f"{name:16s} {entry.urdf}")
+    rows = [("name", "DOF", "effort limits [N or N m]", "parity", "description")]
+    for name, entry in known_robots().items():
+        check = load_check(entry)
+        limits = " ".join(f"{v:g}" for v in check.effort) if check.ok else "-"
+        parity = f"{check.parity:.1e}" if check.ok else f"does not load: {check.error}"
+        summary = entry.description.split(". ")[0].split(" (")[0]  # first clause: one line per robot
+        rows.append((name, str(check.dof) if check.ok else "-", limits, parity, summary))
+    widths = [max(len(r[i]) for r in rows) for i in range(4)]
+    for row in rows:
+        print("  ".join(cell.ljust(w) for cell, w in zip(row[:4], widths)) + "  " + row[4])
     return EXIT_OK
 
 

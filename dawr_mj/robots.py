@@ -50,7 +50,7 @@ _EXAMPLE_ROBOT_DATA_ARMS = {
     "ur5": _Arm("ur_description/urdf/ur5_robot.urdf", "Universal Robots UR5, 6 DOF", "wrist_3_link"),
     "ur10": _Arm("ur_description/urdf/ur10_robot.urdf", "Universal Robots UR10, 6 DOF", "wrist_3_link"),
     "kinova": _Arm(
-        "kinova_description/robots/kinova.urdf", "Kinova Jaco2 j2s6s200, 6 DOF (3 continuous joints)",
+        "kinova_description/robots/kinova.urdf", "Kinova Jaco2 j2s6s200, 6 DOF, 3 of them continuous",
         "j2s6s200_end_effector",
     ),
     "z1": _Arm(
@@ -96,6 +96,39 @@ def shipped_robots() -> dict[str, RobotEntry]:
         if urdf.is_file():
             robots[folder.name] = RobotEntry(folder.name, urdf, _first_comment(urdf))
     return robots
+
+
+@dataclass(frozen=True)
+class LoadCheck:
+    """Whether a robot loads: its DOF, the URDF's effort limits, the parity of Pinocchio with MuJoCo."""
+
+    ok: bool
+    dof: int = 0
+    effort: tuple[float, ...] = ()
+    parity: float = float("nan")
+    """Largest |difference| of M, C qd, G at random states [N m] (`model.parity`)."""
+    error: str = ""
+
+
+def load_check(entry: RobotEntry) -> LoadCheck:
+    """Load `entry` as a scenario would (locked joints, MuJoCo plant, Pinocchio model) and compare."""
+    import numpy as np
+
+    from dawr_mj.model import RobotModel, parity
+    from dawr_mj.plant import PlantDescription, compile_plant
+    from dawr_mj.urdf import load_description
+
+    try:
+        robot = load_description(entry.urdf, locked=entry.locked)
+        model = RobotModel(robot)
+        plant = PlantDescription(
+            urdf=entry.urdf, timestep=1e-3, integrator="euler", effort_limit=np.ones(model.nv),
+            joint_limits=False, wall=None, robot=robot,
+        )
+        report = parity(model, compile_plant(plant, saturated=True))
+    except Exception as exc:  # noqa: BLE001 - the listing reports any failure to load
+        return LoadCheck(False, error=f"{type(exc).__name__}: {exc}")
+    return LoadCheck(True, model.nv, robot.effort, report.worst)
 
 
 def resolve_urdf(*, name: str | None, urdf: str | None, base_dir: Path, file: str) -> Path:

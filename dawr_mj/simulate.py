@@ -112,6 +112,9 @@ def simulate(exp: Experiment, compensators: list[str] | None = None) -> RunResul
             diverged_at=None if failure[r] is None else failure[r][0],
             reason="" if failure[r] is None else failure[r][1],
             output_names=list(exp.output.names), joint_names=list(exp.model.joint_names),
+            mujoco_warnings={
+                mujoco.mjtWarning(i).name: int(w.number) for i, w in enumerate(plant.datas[r].warning) if w.number
+            },
         )
     twin = traces.pop(TWIN)
     return RunResult(scenario=exp.scenario, traces=traces, twin=twin, release_time=exp.release_time, timestep=h)

@@ -28,14 +28,32 @@ def _fmt(value: float) -> str:
 
 
 def metrics_table(metrics: dict[str, dict[str, np.ndarray]], output_names: list[str]) -> str:
-    """One row per compensator (per output when there are several)."""
-    header = ["compensator"] + (["output"] if len(output_names) > 1 else []) + [c[1] for c in COLUMNS]
-    rows = []
+    """One row per compensator (per output when there are several).
+
+    With several outputs each compensator is a block of rows, one per output (names left-aligned),
+    and a rule separates the blocks, so a 7-joint arm reads as one block per compensator.
+    """
+    several = len(output_names) > 1
+    header = ["compensator"] + (["output"] if several else []) + [c[1] for c in COLUMNS]
+    blocks = []
     for comp, values in metrics.items():
+        block = []
         for j, name in enumerate(output_names):
-            row = [comp if j == 0 else ""] + ([name] if len(output_names) > 1 else [])
+            row = [comp if j == 0 else ""] + ([name] if several else [])
             row += [_fmt(float(values[key][j])) for key, _ in COLUMNS]
-            rows.append(row)
+            block.append(row)
+        blocks.append(block)
+    rows = [row for block in blocks for row in block]
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
-    line = lambda r: "  ".join(cell.rjust(w) if i else cell.ljust(w) for i, (cell, w) in enumerate(zip(r, widths)))  # noqa: E731
-    return "\n".join([line(header), "  ".join("-" * w for w in widths), *map(line, rows)])
+    left = 2 if several else 1  # compensator and output name columns read left to right
+
+    def line(r):
+        return "  ".join(cell.ljust(w) if i < left else cell.rjust(w) for i, (cell, w) in enumerate(zip(r, widths)))
+
+    rule = "  ".join("-" * w for w in widths)
+    lines = [line(header), rule]
+    for b, block in enumerate(blocks):
+        if several and b:
+            lines.append(rule)
+        lines.extend(map(line, block))
+    return "\n".join(lines)

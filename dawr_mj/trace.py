@@ -36,6 +36,8 @@ class Trace:
     reason: str = ""
     output_names: list[str] = field(default_factory=list)
     joint_names: list[str] = field(default_factory=list)
+    mujoco_warnings: dict[str, int] = field(default_factory=dict)
+    """Every MuJoCo warning the row's `MjData` raised (name -> count); empty for a clean run."""
 
     @property
     def e(self) -> np.ndarray:

@@ -48,3 +48,14 @@ def paper_document(name: str = "paper_position") -> dict:
     doc = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
     doc["robot"]["urdf"] = str((SCENARIOS / doc["robot"]["urdf"]).resolve())
     return doc
+
+
+# any shipped scenario, run once per session the same way
+shipped_outcome = paper_outcome
+
+
+def shipped_document(name: str) -> dict:
+    """A shipped arm scenario as a plain dict (robots by name: no paths to fix)."""
+    import yaml
+
+    return yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
