@@ -9,8 +9,9 @@ What makes it fast, with the numbers unchanged (a test compares it with the refe
   otherwise, exactly);
 - the PID and compensator arithmetic runs on (rows, m) arrays.
 
-It covers joint-position outputs, friction laws with a `force(qd)` method and disturbances given
-as joint forces. `supports(exp)` says whether an experiment qualifies; `simulate` uses it.
+It covers joint-position outputs, eq. (4) friction (or none) in plant and controller, joint-force
+disturbances and end-effector pushes. `supports(exp)` says whether an experiment qualifies;
+`simulate` uses it.
 """
 
 from __future__ import annotations
@@ -66,10 +67,11 @@ def _eq4_parameters(law) -> tuple[np.ndarray, np.ndarray]:
 
 def supports(exp: Experiment) -> bool:
     """Whether the batched loop implements everything this experiment uses."""
+    eq4 = (CoulombViscous, NoFriction)
     return (
         isinstance(exp.output, JointPositions)
-        and isinstance(exp.plant_friction, (CoulombViscous, NoFriction))
-        and isinstance(exp.controller.friction, (CoulombViscous, NoFriction))
+        and type(exp.plant_friction) in eq4
+        and type(exp.controller.friction) in eq4
         and exp.plant.wall is None
     )
 
@@ -108,6 +110,8 @@ def run_rows(exp: Experiment, compensators: list[str], saturated: list[bool]) ->
     t = np.arange(n) * h
     reference = np.stack(exp.reference.sample(t), axis=1)  # (n, 3, m)
     dist = sample_all(exp.disturbances, t, nv)
+    pushes = list(exp.wrenches)
+    d_rows = np.zeros((n, rows, nv)) if pushes else None  # d per row: a push depends on the pose
     # Recorded arrays, time-major so that each step's rows are contiguous.
     q = np.zeros((n + 1, rows, nv))
     qd = np.zeros((n + 1, rows, nv))
@@ -163,6 +167,14 @@ def run_rows(exp: Experiment, compensators: list[str], saturated: list[bool]) ->
                 length[r], failure[r] = k, (k * h, DIVERGED_CONTROL)
         expected_time = (k + 1) * h
         q_next, qd_next = q[k + 1], qd[k + 1]
+        if pushes:
+            d_rows[k] = dist[k]
+            for push in pushes:
+                if push.active(t[k]):
+                    for r, (model, data, *_) in alive.items():
+                        wrench = push.generalized_force(model, data)  # J^T f: d = -J^T f (eq. 1)
+                        d_rows[k, r] -= wrench
+                        applied[r] += wrench
         for r, (model, data, ctrl, qfrc, force, qpos, qvel) in list(alive.items()):
             ctrl[:] = uk[r]
             qfrc[:] = applied[r]
@@ -191,7 +203,8 @@ def run_rows(exp: Experiment, compensators: list[str], saturated: list[bool]) ->
             label=label, saturated=saturated[r], t=t[:cut],
             q=q[:cut, r].copy(), qd=qd[:cut, r].copy(), y=q[:cut, r].copy(), dy=qd[:cut, r].copy(),
             y_d=reference[:cut, 0], x_c=x_c[:cut, r].copy(), x_aw=x_aw[:cut, r].copy(),
-            u=u[:cut, r].copy(), sat_u=sat_u[:cut, r].copy(), f_wall=np.zeros(cut), d=dist[:cut],
+            u=u[:cut, r].copy(), sat_u=sat_u[:cut, r].copy(), f_wall=np.zeros(cut),
+            d=dist[:cut] if d_rows is None else d_rows[:cut, r].copy(),
             status="ok" if failure[r] is None else "diverged",
             diverged_at=None if failure[r] is None else failure[r][0],
             reason="" if failure[r] is None else failure[r][1],

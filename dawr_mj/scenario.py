@@ -17,8 +17,10 @@ from pydantic import (
     BaseModel,
     BeforeValidator,
     ConfigDict,
+    Discriminator,
     Field,
     TypeAdapter,
+    Tag,
     ValidationError,
     field_validator,
     model_validator,
@@ -42,6 +44,21 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+class PayloadSpec(_Strict):
+    """A mass carried at the end effector: a solid sphere fixed to a link."""
+
+    mass: Positive
+    """[kg]"""
+    body: str | None = None
+    """The link carrying it; default: the registered robot's end effector."""
+    point: Vector3 = [0.0, 0.0, 0.0]
+    """Centre in the link's frame [m]."""
+    radius: Positive = 0.05
+    """[m]"""
+    known: bool = True
+    """Whether the controller's model carries it too; if not, it is a disturbance (eq. 1's d)."""
+
+
 class RobotSpec(_Strict):
     """Which arm: a URDF path (relative to the scenario file) or a registered robot name."""
 
@@ -53,6 +70,10 @@ class RobotSpec(_Strict):
     """Factor on the effort limits (a lighter actuator than the URDF's)."""
     initial_q: PerJoint | None = None
     """Initial joint positions [m or rad]; default zero."""
+    locked: dict[str, Finite] | None = None
+    """Joints held fixed, name -> position [m or rad], removed from plant and model alike;
+    default: the registered robot's (the Panda's fingers); `{}` locks nothing."""
+    payload: PayloadSpec | None = None
 
     @model_validator(mode="after")
     def _one_source(self) -> RobotSpec:
@@ -62,13 +83,27 @@ class RobotSpec(_Strict):
 
 
 class FrictionSpec(_Strict):
-    """Joint friction of the plant. `eq4`: f_c sgn(qd) + sigma_2 qd applied exactly (eq. 4)."""
+    """Joint friction of the plant, one law for all joints, parameters per joint.
 
-    law: Literal["eq4", "none"] = "eq4"
+    `eq4`: f_c sgn(qd) + sigma_2 qd applied exactly (eq. 4). `mujoco`: MuJoCo's own joint
+    `frictionloss` = f_c (dry friction solved as a constraint) and `damping` = sigma_2 (integrated
+    implicitly by MuJoCo's Euler). `lugre`: eqs. (2)-(3) with a bristle state per joint.
+    `none`: no friction.
+    """
+
+    law: Literal["eq4", "none", "mujoco", "lugre"] = "eq4"
     coulomb: PerJointNonNegative = 0.0
     """f_c [N or N m]."""
     viscous: PerJointNonNegative = 0.0
     """sigma_2 [N s/m or N m s/rad]."""
+    stiction: PerJointNonNegative | None = None
+    """LuGre f_s [N or N m], the breakaway level; default: f_c (no Stribeck dip)."""
+    stribeck_velocity: PerJointPositive = 0.01
+    """LuGre qd_s [m/s or rad/s] of eq. (3)."""
+    bristle_stiffness: PerJointPositive = 1.0e4
+    """LuGre sigma_0 [N/m or N m/rad]."""
+    bristle_damping: PerJointNonNegative = 10.0
+    """LuGre sigma_1 [N s/m or N m s/rad]."""
 
 
 class FrictionEstimate(_Strict):
@@ -123,13 +158,36 @@ class GainsSpec(_Strict):
 
     `level: force`: K_P, K_D, K_I as the paper writes them, divided by the output's inertia
     (M for position, M / k_e for force; eqs. 35, 42). `level: acceleration`: kp, kd, ki directly
-    [1/s^2, 1/s, 1/s^3].
+    [1/s^2, 1/s, 1/s^3]. `level: frequency`: the closed-loop poles of the linearised loop
+    (matrix 17), s^3 + kd s^2 + kp s + ki = (s^2 + 2 zeta wn s + wn^2)(s + integral_pole wn):
+    a pair with natural frequency `wn` [rad/s] and damping ratio `zeta`, and a real pole at
+    `integral_pole` x wn (see `PidGains.from_poles`).
     """
 
-    level: Literal["force", "acceleration"]
-    kp: PerJointPositive
-    kd: PerJointPositive
-    ki: PerJointPositive
+    level: Literal["force", "acceleration", "frequency"]
+    kp: PerJointPositive | None = None
+    kd: PerJointPositive | None = None
+    ki: PerJointPositive | None = None
+    wn: PerJointPositive | None = None
+    zeta: PerJointPositive = 1.0
+    integral_pole: PerJointPositive = 1.0
+
+    @model_validator(mode="after")
+    def _complete(self) -> GainsSpec:
+        pid = {"kp": self.kp, "kd": self.kd, "ki": self.ki}
+        if self.level == "frequency":
+            if self.wn is None:
+                raise ValueError("level 'frequency' needs wn (and optionally zeta, integral_pole)")
+            given = [k for k, v in pid.items() if v is not None]
+            if given:
+                raise ValueError(f"level 'frequency' takes wn, zeta, integral_pole, not {', '.join(given)}")
+        else:
+            missing = [k for k, v in pid.items() if v is None]
+            if missing:
+                raise ValueError(f"level '{self.level}' needs kp, kd and ki; missing: {', '.join(missing)}")
+            if self.wn is not None:
+                raise ValueError(f"wn belongs to level 'frequency', not '{self.level}'")
+        return self
 
 
 class ControllerSpec(_Strict):
@@ -147,13 +205,86 @@ class PrefilterSpec(_Strict):
 
 
 class ReferenceSpec(_Strict):
+    """The paper's step through the prefilter of eq. (37)."""
+
     kind: Literal["prefiltered_step"] = "prefiltered_step"
     step: PerJoint
     """r: the step's size per output, from the output's initial value [m, rad or N]."""
     prefilter: PrefilterSpec = PrefilterSpec()
 
 
-class DisturbanceSpec(_Strict):
+class MoveSpec(_Strict):
+    """One rest-to-rest minimum-jerk move over [start, start + duration]."""
+
+    to: PerJoint
+    """Target per output, as an offset from the initial value [m, rad or N]."""
+    start: NonNegative
+    duration: Positive
+
+
+class MinimumJerkSpec(_Strict):
+    """Minimum-jerk moves, one after the other; the output holds still between them."""
+
+    kind: Literal["minimum_jerk"]
+    moves: Annotated[list[MoveSpec], Field(min_length=1)]
+
+    @model_validator(mode="after")
+    def _sequential(self) -> MinimumJerkSpec:
+        for i in range(1, len(self.moves)):
+            before, move = self.moves[i - 1], self.moves[i]
+            if move.start < before.start + before.duration - 1e-12:
+                raise ValueError(
+                    f"move {i} starts at {move.start} s, before move {i - 1} ends at "
+                    f"{before.start + before.duration} s"
+                )
+        return self
+
+
+class SinusoidSpec(_Strict):
+    """y_d = y0 + offset + amplitude sin(2 pi frequency t + phase), per output."""
+
+    kind: Literal["sinusoid"]
+    amplitude: PerJoint
+    """[m, rad or N]"""
+    frequency: PerJointPositive
+    """[Hz]"""
+    phase: PerJoint = 0.0
+    """[rad]"""
+    offset: PerJoint = 0.0
+    """[m, rad or N]"""
+
+
+def _kind(default: str):
+    def kind(value: Any) -> str | None:
+        if isinstance(value, dict):
+            return value.get("kind", default)
+        return getattr(value, "kind", default)
+
+    return kind
+
+
+AnyReference = Annotated[
+    Annotated[ReferenceSpec, Tag("prefiltered_step")]
+    | Annotated[MinimumJerkSpec, Tag("minimum_jerk")]
+    | Annotated[SinusoidSpec, Tag("sinusoid")],
+    Discriminator(_kind("prefiltered_step")),
+]
+
+
+class _Window(_Strict):
+    """A time window [start, end) [s]."""
+
+    start: NonNegative
+    end: Positive
+
+    @model_validator(mode="after")
+    def _ordered(self) -> _Window:
+        if self.end <= self.start:
+            raise ValueError(f"end ({self.end}) must be after start ({self.start})")
+        return self
+
+
+class DisturbanceSpec(_Window):
     """A generalised force d of eq. (1) on one joint over [start, end).
 
     Eq. (1) puts d on the left, `M qdd + ... + d = sat(u) - F`: a positive value pushes the joint
@@ -164,14 +295,49 @@ class DisturbanceSpec(_Strict):
     joint: str
     value: Finite
     """[N or N m]"""
-    start: NonNegative
-    end: Positive
 
-    @model_validator(mode="after")
-    def _ordered(self) -> DisturbanceSpec:
-        if self.end <= self.start:
-            raise ValueError(f"end ({self.end}) must be after start ({self.start})")
-        return self
+
+class EndEffectorWrenchSpec(_Window):
+    """A push on the arm: a wrench in the world frame at a point of a link, over [start, end).
+
+    Unlike `joint_force` (which gives d itself), this is the force the person exerts on the robot;
+    MuJoCo applies J(q)^T [force; torque] at the point, so eq. (1)'s d = -J^T [force; torque].
+    """
+
+    kind: Literal["ee_wrench"]
+    body: str | None = None
+    """The link pushed; default: the registered robot's end effector."""
+    point: Vector3 = [0.0, 0.0, 0.0]
+    """Where the force acts, in the link's frame [m]."""
+    force: Vector3
+    """[N], world frame."""
+    torque: Vector3 = [0.0, 0.0, 0.0]
+    """[N m], world frame."""
+
+
+AnyDisturbance = Annotated[
+    Annotated[DisturbanceSpec, Tag("joint_force")] | Annotated[EndEffectorWrenchSpec, Tag("ee_wrench")],
+    Discriminator(_kind("joint_force")),
+]
+
+_KIND_MODELS = {
+    "prefiltered_step": ReferenceSpec,
+    "minimum_jerk": MinimumJerkSpec,
+    "sinusoid": SinusoidSpec,
+    "joint_force": DisturbanceSpec,
+    "ee_wrench": EndEffectorWrenchSpec,
+}
+
+
+class ModelSpec(_Strict):
+    """The controller's model: Pinocchio from the plant's URDF, deliberately perturbed if asked."""
+
+    mass_scale: Positive = 1.0
+    """Factor on every link's mass and rotational inertia in the model (not the plant)."""
+    friction_scale: NonNegative = 1.0
+    """Factor on the controller's friction estimate (eq. 4's f_c and sigma_2)."""
+    parity_tolerance: Positive = 1e-8
+    """Largest |difference| of M, C qd, G between the unperturbed model and MuJoCo [N m] allowed."""
 
 
 class MetricsSpec(_Strict):
@@ -239,6 +405,8 @@ _SPEC_MODELS = {
     for cls in (NoneSpec, DawSpec, ConditionalSpec, BackcalcSpec, ClampSpec)
 }
 _SPEC_TAGS = tuple(_SPEC_MODELS)
+_TAGGED_MODELS = {**_KIND_MODELS, **_SPEC_MODELS}
+"""Every tag a discriminated union may put in an error location, and the model it names."""
 
 MetricName = Literal[
     "overshoot", "peak_abs_xc", "xc_at_release", "iae", "settling_time", "saturated_fraction", "J"
@@ -307,14 +475,15 @@ class Scenario(_Strict):
     robot: RobotSpec
     plant: PlantSpec
     controller: ControllerSpec
-    reference: ReferenceSpec
-    disturbances: list[DisturbanceSpec] = []
+    reference: AnyReference
+    disturbances: list[AnyDisturbance] = []
     compensators: Annotated[list[CompensatorSpec], Field(min_length=1, validate_default=True)] = [
         "none",
         "daw",
     ]
     """Names, or mappings {name: NAME, PARAMETER: VALUE} for laws with parameters."""
     metrics: MetricsSpec = MetricsSpec()
+    model: ModelSpec = ModelSpec()
     expect: Expectations = {}
     """Bounds on the metrics that `dawr-mj check` evaluates (expectations module)."""
 
@@ -500,13 +669,13 @@ def problems_from_validation(exc: ValidationError, file: str, root: type[BaseMod
     problems = []
     for err in exc.errors(include_url=False):
         raw = [str(p) for p in err["loc"] if str(p) != "[key]"]  # a bad mapping key: the key is the path
-        # pydantic reports unions as one error per member; keep the path, drop the member tag
-        loc = _walk(root, [p for p in raw if not _is_union_tag(p)])[0]
+        # pydantic reports unions as one error per member: `_walk` drops the member tags
+        loc = _walk(root, [p for p in raw if not _is_type_tag(p)])[0]
         field = ".".join(loc)
         kind = err["type"]
         value = err.get("input")
         if kind == "extra_forbidden":
-            allowed = _allowed_keys(root, [p for p in raw[:-1] if not _is_union_tag(p)])
+            allowed = _allowed_keys(root, [p for p in raw[:-1] if not _is_type_tag(p)])
             close = difflib.get_close_matches(loc[-1], allowed, n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else ""
             message = f"unknown field{hint}; allowed: {', '.join(sorted(allowed))}"
@@ -516,14 +685,19 @@ def problems_from_validation(exc: ValidationError, file: str, root: type[BaseMod
         elif kind in ("union_tag_invalid", "union_tag_not_found"):
             ctx = err.get("ctx", {})
             value = ctx.get("tag", value)
-            message = f"a compensator name, one of: {', '.join(_SPEC_TAGS)}"
+            if loc and loc[0] == "compensators":
+                message = f"a compensator name, one of: {', '.join(_SPEC_TAGS)}"
+            else:
+                message = f"unknown kind; allowed: {ctx.get('expected_tags', '').replace(chr(39), '')}"
+                field = f"{field}.kind"
         else:
             message = _message(err)
         problems.append(Problem(file, field, value, message))
     return _dedupe(problems)
 
 
-def _is_union_tag(part: str) -> bool:
+def _is_type_tag(part: str) -> bool:
+    """pydantic's names for the members of a plain union (`float`, `list[float]`, ...)."""
     return part in {"float", "list[float]", "str", "int", "bool"} or part.startswith(
         ("list[", "function-", "constrained-", "tagged-union")
     )
@@ -563,9 +737,9 @@ def _walk(root: type[BaseModel], loc: list[str]) -> tuple[list[str], Any]:
             keys -= 1
         elif part.isdigit():
             pass
-        elif part in _SPEC_MODELS and _SPEC_MODELS[part] in models:
-            # a discriminated union names the member its `name` chose; the member is the model
-            models = [_SPEC_MODELS[part]]
+        elif part in _TAGGED_MODELS and _TAGGED_MODELS[part] in models:
+            # a discriminated union names the member its tag chose; the member is the model
+            models = [_TAGGED_MODELS[part]]
             continue
         else:
             field = next((m.model_fields[part] for m in models if part in m.model_fields), None)

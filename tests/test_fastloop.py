@@ -44,3 +44,12 @@ def test_fast_loop_equals_reference_with_other_friction_estimates(coulomb):
 def test_wall_experiments_use_the_reference_loop():
     exp = build(validate_scenario(paper_document("paper_force"), file="t.yaml"))
     assert not fastloop.supports(exp)
+
+
+def test_fast_loop_equals_reference_on_an_arm_pushed_at_the_hand():
+    from dawr_mj.scenario import load_scenario
+    from tests.conftest import SCENARIOS
+
+    scenario = load_scenario(SCENARIOS / "panda_push.yaml", ["duration=2.0", "disturbances.0.start=0.5",
+                                                            "disturbances.0.end=1.5"])
+    _compare(build(scenario), 1e-9)
