@@ -29,7 +29,7 @@ import pinocchio as pin
 from dawr_mj import fastloop
 from dawr_mj.build import Experiment, build
 from dawr_mj.plant import compile_plant
-from dawr_mj.scenario import load_scenario
+from dawr_mj.scenario import load_scenario, read_yaml, validate_scenario
 from dawr_mj.simulate import TWIN, simulate_reference
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -90,15 +90,32 @@ def measure(scenario: Path = DEFAULT_SCENARIO, *, steps: int = 2000, repeats: in
     }
 
 
-def scaling(scenarios: dict[int, Path], batches: tuple[int, ...] = (1, 4, 16, 64), *, steps: int = 1000, repeats: int = 3) -> list[dict]:
-    """Per run-step cost and ratio to that robot's floor, by joint count and batch size."""
+def _panda_with(dof: int, scenario: Path) -> Experiment:
+    """The bench scenario's Panda with all but its first `dof` joints locked at their start."""
+    doc = read_yaml(scenario)
+    q0 = list(doc["robot"]["initial_q"])
+    doc["robot"]["locked"] = {f"panda_joint{j + 1}": q0[j] for j in range(dof, 7)}
+    doc["robot"]["locked"].update({"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0})
+    doc["robot"]["initial_q"] = q0[:dof]
+    for move in doc["reference"]["moves"]:
+        move["to"] = move["to"][:dof]
+    return build(validate_scenario(doc, file=str(scenario)))
+
+
+def scaling(scenario: Path = DEFAULT_SCENARIO, *, dofs=(1, 2, 6, 7), batches=(1, 4, 16, 64),
+            steps: int = 1000, repeats: int = 3) -> list[dict]:
+    """Per run-step cost and its ratio to that arm's floor, by joint count and batch size.
+
+    The arms are the bench Panda with joints locked from the tip down, so only the joint count
+    changes. A batch of b > 1 is b - 1 DAW rows and the twin; b = 1 is one DAW row alone.
+    """
     table = []
-    for dof, path in sorted(scenarios.items()):
-        exp = _with_steps(build(load_scenario(path)), steps)
+    for dof in dofs:
+        exp = _with_steps(_panda_with(dof, scenario), steps)
         floor = _median_time(lambda: floor_loop(exp, steps), repeats) / steps
         for b in batches:
-            rows = ["daw"] * max(1, b - 1) + [TWIN] if b > 1 else ["daw"]
-            sat = [True] * (len(rows) - 1) + [False] if b > 1 else [True]
+            rows = ["daw"] * (b - 1) + [TWIN] if b > 1 else ["daw"]
+            sat = [True] * (b - 1) + [False] if b > 1 else [True]
             t = _median_time(lambda: fastloop.run_rows(exp, rows, sat), repeats) / steps
             table.append({"dof": dof, "batch": len(rows), "floor_us": floor * 1e6,
                           "us_per_run_step": t / len(rows) * 1e6, "ratio": t / len(rows) / floor})
@@ -139,3 +156,38 @@ def machine() -> dict:
         "mujoco": mujoco.__version__, "pinocchio": pin.__version__, "numpy": np.__version__,
         "numba": numba.__version__,
     }
+
+
+def format_report(report: dict) -> str:
+    """The bench's numbers as a short human-readable report."""
+    m = report["machine"]
+    lines = [
+        f"machine: {m['cpu']} ({m['cores']} cores); python {m['python']}, mujoco {m['mujoco']}, "
+        f"pinocchio {m['pinocchio']}, numpy {m['numpy']}, numba {m['numba']}",
+        f"robot: {report['robot_dof']}-DOF ({report['scenario']}); {report['steps']} steps x "
+        f"{report['repeats']} repeats, medians",
+        f"floor (mj_step + crba + nonLinearEffects): {report['floor_us']:.2f} us per plant-step",
+        f"single run + twin:  {report['single_us_per_plant_step']:.2f} us per plant-step  "
+        f"= {report['single_ratio']:.2f} x floor  ({report['single_us_per_step']:.2f} us per time step "
+        f"= {report['single_step_ratio']:.2f} x)",
+        f"batch of {report['batch']}:       {report['batch_us_per_run_step']:.2f} us per run-step    "
+        f"= {report['batch_ratio']:.2f} x floor",
+        f"reference loop:     {report['reference_us_per_plant_step']:.2f} us per plant-step  "
+        f"= {report['reference_ratio']:.2f} x floor",
+    ]
+    if "recording" in report:
+        r = report["recording"]
+        lines.append(f"recording: {r['run_s']:.3f} s run, {r['record_s']:.3f} s recording = "
+                     f"+{100 * r['overhead']:.1f} %")
+    if "scaling" in report:
+        lines.append("scaling (us per run-step, ratio to that arm's floor):")
+        lines.append("  dof  batch  floor_us  us/run-step  ratio")
+        for row in report["scaling"]:
+            lines.append(f"  {row['dof']:>3}  {row['batch']:>5}  {row['floor_us']:8.2f}  "
+                         f"{row['us_per_run_step']:11.2f}  {row['ratio']:5.2f}")
+    if "end_to_end" in report:
+        e = report["end_to_end"]
+        lines.append(f"end to end `dawr-mj run {Path(e['scenario']).name} --no-rerun`: {e['total_s']:.2f} s = "
+                     f"imports {e['imports_s']:.2f} s + simulation {e['simulation_s']:.2f} s + "
+                     f"other {e['other_s']:.2f} s")
+    return "\n".join(lines)

@@ -37,6 +37,13 @@ def _parser() -> argparse.ArgumentParser:
                        help="scenario files or folders (default: scenarios/)")
 
     sub.add_parser("models", help="list the robots that load")
+
+    bench = sub.add_parser("bench", help="time the closed loop against the compiled floor")
+    bench.add_argument("--json", action="store_true", help="print one JSON document instead of a report")
+    bench.add_argument("--steps", type=int, default=2000, help="plant steps per timed run (default 2000)")
+    bench.add_argument("--repeats", type=int, default=5, help="timed repetitions, median reported (default 5)")
+    bench.add_argument("--batch", type=int, default=16, help="rows of the batched run (default 16)")
+    bench.add_argument("--quick", action="store_true", help="skip the scaling table and the end-to-end run")
     return parser
 
 
@@ -49,6 +56,8 @@ def main(argv: list[str] | None = None) -> int:
             return _check(args)
         if args.command == "models":
             return _models()
+        if args.command == "bench":
+            return _bench(args)
     except DawrError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -105,6 +114,26 @@ def _models() -> int:
     widths = [max(len(r[i]) for r in rows) for i in range(4)]
     for row in rows:
         print("  ".join(cell.ljust(w) for cell, w in zip(row[:4], widths)) + "  " + row[4])
+    return EXIT_OK
+
+
+
+def _bench(args) -> int:
+    import json
+
+    from dawr_mj import bench
+
+    if args.steps < 10 or args.repeats < 1 or args.batch < 2:
+        print("error: bench needs --steps >= 10, --repeats >= 1 and --batch >= 2", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    report = {"machine": bench.machine(), **bench.measure(steps=args.steps, repeats=args.repeats, batch=args.batch)}
+    if not args.quick:
+        report["scaling"] = bench.scaling(repeats=max(1, args.repeats // 2))
+        report["end_to_end"] = bench.end_to_end(bench.ROOT / "scenarios" / "paper_position.yaml")
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(bench.format_report(report))
     return EXIT_OK
 
 
