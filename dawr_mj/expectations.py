@@ -28,7 +28,15 @@ import numpy as np
 from dawr_mj.build import Experiment, build
 from dawr_mj.errors import Problem, ScenarioError
 from dawr_mj.run import ScenarioOutcome, run_experiment
-from dawr_mj.scenario import TWIN_NAME, JointBound, Scenario, load_scenario, read_yaml
+from dawr_mj.scenario import (
+    TWIN_NAME,
+    Bound,
+    JointBound,
+    Scenario,
+    expectation_problems,
+    load_scenario,
+    read_yaml,
+)
 
 KINDS = ("max", "min", "max_ratio", "min_ratio")
 _SYMBOL = {"max": "<=", "min": ">=", "max_ratio": "<=", "min_ratio": ">="}
@@ -82,27 +90,54 @@ def joint_problems(scenario: Scenario, output_names: list[str]) -> list[Problem]
     return problems
 
 
+@dataclass(frozen=True)
+class Measured:
+    """What expectations are judged on: metrics per compensator (each an (m,) array, as
+    `ScenarioOutcome.metrics`, the twin under 'unsaturated'), the output names, and why a
+    compensator's run is unusable ("" when it finished)."""
+
+    scenario: str
+    metrics: dict[str, dict[str, np.ndarray]]
+    output_names: list[str]
+    failures: dict[str, str]
+
+
+def measured(outcome: ScenarioOutcome) -> Measured:
+    """The outcome's metrics, with a note for every run that diverged."""
+    runs = {**outcome.result.traces, TWIN_NAME: outcome.result.twin}
+    failures = {
+        label: f"{label} diverged at t = {trace.diverged_at:.6g} s"
+        for label, trace in runs.items()
+        if trace.status != "ok"
+    }
+    return Measured(outcome.experiment.scenario.name, outcome.metrics, outcome.output_names, failures)
+
+
 def evaluate(outcome: ScenarioOutcome) -> list[Check]:
     """Every check of the scenario's `expect:` block against the outcome's metrics, in order."""
-    scenario = outcome.experiment.scenario
-    names = outcome.output_names
+    return evaluate_expect(outcome.experiment.scenario.expect, measured(outcome))
+
+
+def evaluate_expect(expect: dict[str, dict[str, Bound]], data: Measured) -> list[Check]:
+    """Every check of an `expect:` block (validated, joint names known to exist), in order."""
+    names = data.output_names
     checks = []
-    for comp, metrics in scenario.expect.items():
+    for comp, metrics in expect.items():
         for metric, bound in metrics.items():
             scopes = [(None, bound)] + [(names.index(j), jb) for j, jb in bound.joints.items()]
             for index, joint_bound in scopes:
-                checks += _evaluate_bound(outcome, comp, metric, joint_bound, index)
+                checks += _evaluate_bound(data, comp, metric, joint_bound, index)
     return checks
 
 
-def _evaluate_bound(outcome: ScenarioOutcome, comp: str, metric: str, bound: JointBound,
+def _evaluate_bound(data: Measured, comp: str, metric: str, bound: JointBound,
                     index: int | None) -> list[Check]:
-    names = outcome.output_names
+    names = data.output_names
     selected = list(range(len(names))) if index is None else [index]
-    values = _values(outcome, comp, metric)[selected]
+    values = _values(data, comp, metric)[selected]
     ref = bound.relative_to
-    ref_values = _values(outcome, ref, metric)[selected] if ref else np.full(len(selected), np.nan)
-    note = "; ".join(filter(None, (_divergence(outcome, comp), ref and _divergence(outcome, ref))))
+    ref_values = _values(data, ref, metric)[selected] if ref else np.full(len(selected), np.nan)
+    note = "; ".join(filter(None, (data.failures.get(comp), ref and data.failures.get(ref))))
     checks = []
     for kind in KINDS:
         limit = getattr(bound, kind)
@@ -110,12 +145,12 @@ def _evaluate_bound(outcome: ScenarioOutcome, comp: str, metric: str, bound: Joi
             continue
         relative = kind.endswith("ratio")
         upper = kind.startswith("max")
-        measured = _ratio(values, ref_values) if relative else values
-        pick = _worst(measured, upper=upper)
-        value = float(measured[pick])
+        compared = _ratio(values, ref_values) if relative else values
+        pick = _worst(compared, upper=upper)
+        value = float(compared[pick])
         holds = value <= limit if upper else value >= limit  # False for NaN: undefined fails
         checks.append(Check(
-            scenario=outcome.experiment.scenario.name, compensator=comp, metric=metric, kind=kind,
+            scenario=data.scenario, compensator=comp, metric=metric, kind=kind,
             bound=float(limit), output=names[selected[pick]],
             every_output=index is None and len(names) > 1,
             value=float(values[pick]), relative_to=ref if relative else None,
@@ -134,8 +169,8 @@ def _worst(measured: np.ndarray, *, upper: bool) -> int:
     return int(np.argmax(measured) if upper else np.argmin(measured))
 
 
-def _values(outcome: ScenarioOutcome, comp: str, metric: str) -> np.ndarray:
-    values = np.array(outcome.metrics[comp][metric], dtype=float)
+def _values(data: Measured, comp: str, metric: str) -> np.ndarray:
+    values = np.array(data.metrics[comp][metric], dtype=float)
     if metric == "settling_time":
         values = np.where(np.isnan(values), np.inf, values)  # "never settles" is slower than any bound
     return values
@@ -146,13 +181,6 @@ def _ratio(values: np.ndarray, reference: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = values / reference
     return np.where((values == 0) & (reference == 0), 1.0, ratio)
-
-
-def _divergence(outcome: ScenarioOutcome, comp: str) -> str:
-    trace = outcome.result.twin if comp == TWIN_NAME else outcome.result.traces[comp]
-    if trace.status == "ok":
-        return ""
-    return f"{comp} diverged at t = {trace.diverged_at:.6g} s"
 
 
 def checks_table(checks: list[Check]) -> str:
@@ -222,6 +250,9 @@ def prepare(files: list[Path]) -> list[Experiment]:
             if not scenario.expect:
                 wanted = "an expect: block with at least one bound; nothing to check"
                 raise ScenarioError([Problem(str(file), "expect", scenario.expect, wanted)])
+            unlisted = expectation_problems(scenario, scenario.compensator_names)
+            if unlisted:
+                raise ScenarioError(unlisted)
             experiment = build(scenario)
             joint = joint_problems(scenario, list(experiment.output.names))
             if joint:

@@ -475,14 +475,20 @@ TWIN_NAME = "unsaturated"
 """What `expect:` calls the unsaturated twin (the simulate module's row label)."""
 
 
-def expectation_problems(scenario: Scenario) -> list[Problem]:
-    """`expect:` may name only the scenario's compensators (and the twin) as subject and reference."""
-    listed = scenario.compensator_names
-    allowed = f"one of the scenario's compensators ({', '.join(listed)}) or '{TWIN_NAME}' (the twin)"
+def expectation_problems(scenario: Scenario, runs: list[str] | None = None) -> list[Problem]:
+    """Compensators that `expect:` names (as subject or `relative_to`) but that are not in `runs`.
+
+    At load time `runs` is every known law, so only unknown names are errors (a `--set` that
+    drops a compensator leaves `run` usable); `dawr-mj check` passes the scenario's own list.
+    """
+    known = runs is None
+    names = list(get_args(CompensatorName)) if known else runs
+    whose = "known" if known else "scenario's"
+    allowed = f"one of the {whose} compensators ({', '.join(names)}) or '{TWIN_NAME}' (the twin)"
     other = "another" + allowed[3:]
     problems = []
     for comp, metrics in scenario.expect.items():
-        if comp not in listed and comp != TWIN_NAME:
+        if comp not in names and comp != TWIN_NAME:
             problems.append(Problem(scenario.source, f"expect.{comp}", comp, allowed))
             continue
         for metric, bound in metrics.items():
@@ -490,7 +496,7 @@ def expectation_problems(scenario: Scenario) -> list[Problem]:
                 (f"expect.{comp}.{metric}.joints.{j}", jb) for j, jb in bound.joints.items()
             ]:
                 ref = b.relative_to
-                if ref is not None and (ref == comp or (ref not in listed and ref != TWIN_NAME)):
+                if ref is not None and (ref == comp or (ref not in names and ref != TWIN_NAME)):
                     problems.append(Problem(scenario.source, f"{path}.relative_to", ref, other))
     return problems
 

@@ -11,12 +11,14 @@ SCENARIOS = ROOT / "scenarios"
 
 
 @functools.cache
-def paper_outcome(name: str):
-    """The shipped paper scenario, run once per test session (it takes seconds)."""
+def paper_outcome(name: str, compensators: tuple[str, ...] | None = None):
+    """The shipped paper scenario (its compensators, or `compensators`), run once per test
+    session (it takes seconds)."""
     from dawr_mj.run import run_scenario
     from dawr_mj.scenario import load_scenario
 
-    return run_scenario(load_scenario(SCENARIOS / f"{name}.yaml"))
+    chosen = list(compensators) if compensators is not None else None
+    return run_scenario(load_scenario(SCENARIOS / f"{name}.yaml"), compensators=chosen)
 
 
 def run_cli(*args: str, cwd: Path | None = None, timeout: float = 600) -> subprocess.CompletedProcess:
