@@ -1,0 +1,101 @@
+"""Figures: PNG files of the promised pixel size, the same bytes for the same traces, written by
+`run` and `compare`."""
+
+import json
+import struct
+
+import numpy as np
+import pytest
+
+from dawr_mj.figures import BUCKETS, _envelope, pixel_size, write_figures
+from dawr_mj.scenario import validate_scenario
+from dawr_mj.trace import RunResult, Trace
+from tests.conftest import SCENARIOS, paper_document, paper_outcome, run_cli
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _png_size(path) -> tuple[int, int]:
+    data = path.read_bytes()
+    assert data[:8] == PNG_SIGNATURE and data[12:16] == b"IHDR", path
+    return struct.unpack(">II", data[16:24])
+
+
+def test_paper_figures_are_pngs_of_the_promised_size_and_deterministic(tmp_path):
+    outcome = paper_outcome("paper_position")
+    limit = outcome.experiment.plant.effort_limit
+    first = write_figures(outcome.result, tmp_path / "a", effort_limit=limit)
+    assert [p.name for p in first] == ["overlay.png", "none.png", "daw.png"]
+    assert pixel_size(1) == (800, 900)
+    for path in first:
+        assert _png_size(path) == (800, 900)
+    second = write_figures(outcome.result, tmp_path / "b", effort_limit=limit)
+    assert [p.read_bytes() for p in first] == [p.read_bytes() for p in second]
+    assert not list((tmp_path / "a").glob(".*.tmp"))  # nothing left of the atomic writes
+
+
+def _trace(label, t, saturated, scale):
+    n = t.size
+    y = np.stack([np.sin(t) * scale, np.cos(t) * scale], axis=1)
+    u = 3.0 * y
+    return Trace(
+        label=label, saturated=saturated, t=t, q=y.copy(), qd=np.zeros((n, 2)), y=y, dy=np.zeros((n, 2)),
+        y_d=np.zeros((n, 2)), x_c=0.1 * y, x_aw=np.zeros((n, 2, 2)), u=u, sat_u=np.clip(u, -2.0, 2.0),
+        f_wall=np.zeros(n), d=np.zeros((n, 2)), output_names=["shoulder", "elbow"],
+        joint_names=["shoulder", "elbow"],
+    )
+
+
+def test_a_column_per_output(tmp_path):
+    t = np.linspace(0.0, 5.0, 200)
+    result = RunResult(
+        scenario=validate_scenario(paper_document()),  # for its name and disturbance window
+        traces={"none": _trace("none", t, True, 1.0)}, twin=_trace("unsaturated", t, False, 0.5),
+        release_time=None, timestep=t[1] - t[0],
+    )
+    paths = write_figures(result, tmp_path, effort_limit=np.array([2.0, 2.0]))
+    assert pixel_size(2) == (1600, 900)
+    assert [_png_size(p) for p in paths] == [(1600, 900), (1600, 900)]
+
+
+def test_long_lines_keep_their_extremes_when_thinned():
+    t = np.arange(100_000) * 1e-4
+    v = np.sin(40 * t) + (np.arange(t.size) % 2)  # chattering, as u does on a stuck slider
+    v[54_321] = 7.0  # one spike
+    tt, vv = _envelope(t, v)
+    assert tt.size == 2 * BUCKETS and np.all(np.diff(tt) >= 0)
+    assert vv.max() == 7.0 and vv.min() == v.min()
+    short = np.arange(10.0)
+    assert _envelope(short, short)[1] is short
+
+
+def test_run_writes_the_figures_beside_metrics_json(tmp_path):
+    result = run_cli("run", str(SCENARIOS / "paper_position.yaml"), "--out", str(tmp_path), "--no-rerun")
+    assert result.returncode == 0, result.stderr
+    for name in ("metrics.json", "overlay.png", "none.png", "daw.png"):
+        assert f"wrote {tmp_path / name}" in result.stdout
+    assert _png_size(tmp_path / "overlay.png") == (800, 900)
+
+
+def test_compare_runs_every_compensator_with_the_scenarios_parameters(tmp_path):
+    result = run_cli(
+        "compare", str(SCENARIOS / "paper_position.yaml"), "--out", str(tmp_path),
+        "--set", "compensators=[none, {name: clamp, limit: 0.01}]",
+    )
+    assert result.returncode == 0, result.stderr
+    table = result.stdout.splitlines()
+    assert [line.split()[0] for line in table[3:9]] == [
+        "none", "daw", "conditional", "backcalc", "clamp", "unsaturated",
+    ]
+    doc = json.loads((tmp_path / "metrics.json").read_text())
+    assert list(doc["compensators"]) == ["none", "daw", "conditional", "backcalc", "clamp"]
+    assert doc["compensators"]["clamp"]["peak_abs_xc"] == pytest.approx(0.01, rel=1e-12)  # --set's limit
+    for name in ("overlay", "none", "daw", "conditional", "backcalc", "clamp"):
+        assert _png_size(tmp_path / f"{name}.png") == (800, 900)
+
+
+def test_compare_bad_set_is_bad_input(tmp_path):
+    result = run_cli("compare", str(SCENARIOS / "paper_position.yaml"), "--set", "compensators=[pid]")
+    assert result.returncode == 2
+    assert "field 'compensators.0': got 'pid'; a compensator name, one of: none, daw" in result.stderr
+    assert "Traceback" not in result.stderr
