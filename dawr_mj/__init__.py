@@ -3,8 +3,17 @@
 from __future__ import annotations
 
 from dawr_mj.build import Experiment, build
-from dawr_mj.compensators import COMPENSATORS, Compensator, DynamicAntiWindup, NoCompensator
+from dawr_mj.compensators import (
+    COMPENSATORS,
+    BackCalculation,
+    Compensator,
+    ConditionalIntegration,
+    DynamicAntiWindup,
+    IntegratorClamp,
+    NoCompensator,
+)
 from dawr_mj.errors import DawrError, ModelParityError, Problem, ScenarioError, SimulationDiverged
+from dawr_mj.expectations import Check, evaluate
 from dawr_mj.gains import PidGains, check_assumptions
 from dawr_mj.metrics import METRICS, compute_metrics
 from dawr_mj.run import ScenarioOutcome, run_scenario
@@ -17,10 +26,14 @@ __version__ = "0.1.0"
 __all__ = [
     "COMPENSATORS",
     "METRICS",
+    "BackCalculation",
+    "Check",
     "Compensator",
+    "ConditionalIntegration",
     "DawrError",
     "DynamicAntiWindup",
     "Experiment",
+    "IntegratorClamp",
     "ModelParityError",
     "NoCompensator",
     "PidGains",
@@ -34,6 +47,7 @@ __all__ = [
     "build",
     "check_assumptions",
     "compute_metrics",
+    "evaluate",
     "load_scenario",
     "run_scenario",
     "simulate",

@@ -9,7 +9,6 @@ import numpy as np
 
 from dawr_mj.artifacts import write_json
 from dawr_mj.build import Experiment, build
-from dawr_mj.figures import write_figures
 from dawr_mj.metrics import METRICS, compute_metrics, default_band
 from dawr_mj.scenario import Scenario
 from dawr_mj.simulate import TWIN, simulate
@@ -79,6 +78,8 @@ def run_experiment(experiment: Experiment, *, compensators: list[str] | None = N
 
 def write_outputs(outcome: ScenarioOutcome, out_dir: Path) -> list[Path]:
     """Write metrics.json and the figures (overlay.png, COMP.png) into out_dir; returns the files."""
+    from dawr_mj.figures import write_figures  # matplotlib takes 0.3 s to import: only writers pay it
+
     path = Path(out_dir) / "metrics.json"
     write_json(path, outcome.metrics_document())
     figures = write_figures(outcome.result, Path(out_dir), effort_limit=outcome.experiment.plant.effort_limit)

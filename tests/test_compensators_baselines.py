@@ -6,6 +6,8 @@ from typing import get_args
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from dawr_mj.build import build
 from dawr_mj.compensators import (
@@ -18,6 +20,7 @@ from dawr_mj.compensators import (
 )
 from dawr_mj.compensators.clamp import default_limit
 from dawr_mj.compensators.factory import loop_facts, make_compensator
+from dawr_mj.compensators.none import NoCompensator
 from dawr_mj.errors import ScenarioError
 from dawr_mj.gains import PidGains
 from dawr_mj.scenario import CompensatorName, validate_scenario
@@ -37,6 +40,33 @@ def test_registry_matches_the_scenario_schema():
     assert list(COMPENSATORS) == list(get_args(CompensatorName))
     assert list(COMPENSATORS) == ["none", "daw", "conditional", "backcalc", "clamp"]
     assert all(COMPENSATORS[name].name == name for name in COMPENSATORS)
+
+
+finite = st.floats(-1e3, 1e3, allow_nan=False)
+
+
+@given(e=st.lists(finite, min_size=2, max_size=2), x_c=st.lists(st.floats(-0.5, 0.5), min_size=2, max_size=2),
+       h=st.floats(1e-5, 1e-2))
+def test_without_saturation_every_baseline_is_the_plain_integrator(e, x_c, h):
+    """a = 0 (u = sat(u)) and x_c inside the clamp's box after the step: the laws coincide."""
+    s = _signals(e=e, x_c=x_c, excess_accel=[0.0, 0.0], h=h)
+    plain = NoCompensator(GAINS, 1).advance(s)
+    box = float(np.max(np.abs(plain))) + 1.0
+    laws = (ConditionalIntegration(GAINS, 1), BackCalculation(GAINS, 1), IntegratorClamp(GAINS, 1, limit=box))
+    for law in laws:
+        np.testing.assert_array_equal(law.advance(s), plain, err_msg=law.name)
+
+
+@given(e=finite, x_c=st.floats(-2.0, 2.0), limit=st.floats(1e-3, 2.0))
+def test_clamp_never_leaves_its_box(e, x_c, limit):
+    law = IntegratorClamp(PidGains([1.0], [8.0], [2.0]), 1, limit=limit)
+    x = law.advance(_signals(e=[e], x_c=[x_c], excess_accel=[0.0], h=1e-2))
+    assert -limit <= x[0, 0] <= limit
+
+
+def test_loop_facts_refuse_a_coupling_of_the_wrong_shape():
+    with pytest.raises(ValueError, match=r"must be \(outputs, actuators\) = \(2, 1\), got \(1, 1\)"):
+        LoopFacts(GAINS, effort_limit=[1.0], accel_to_force=[[1.0]], timestep=1e-3)
 
 
 # ---- conditional integration: hold while a_j e_j < 0
