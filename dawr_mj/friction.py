@@ -87,7 +87,8 @@ class MujocoJointFriction(FrictionLaw):
     Set on the MjSpec joints (`PlantDescription.joint_frictionloss`, `joint_damping`); MuJoCo then
     applies them inside its step, so the loop adds nothing (`force` is zero). They differ from
     eq. (4) on purpose: the dry friction is a soft constraint solved with the contacts (it holds
-    a joint at rest up to f_c instead of chattering), and MuJoCo's Euler integrates the damping
+    a joint at rest up to f_c instead of chattering, with a slow creep set by the constraint's
+    softness), and MuJoCo's Euler integrates the damping
     implicitly, `(M + h D) v+ = ...`. The controller's eq. (4) estimate therefore cancels them only
     approximately, and Theorem 1 is no longer exact.
     """
