@@ -29,6 +29,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-rerun", action="store_true", help="do not write recording.rrd")
 
     sub.add_parser("models", help="list the robots that load")
+
+    replay = sub.add_parser("replay", help="open a recording (run folder or .rrd file) in the rerun viewer")
+    replay.add_argument("path", type=Path)
     return parser
 
 
@@ -39,6 +42,10 @@ def main(argv: list[str] | None = None) -> int:
             return _run(args)
         if args.command == "models":
             return _models()
+        if args.command == "replay":
+            from dawr_mj.replay import replay
+
+            return replay(args.path)
     except DawrError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -58,7 +65,7 @@ def _run(args) -> int:
     for label, trace in [*outcome.result.traces.items(), ("unsaturated", outcome.result.twin)]:
         if trace.status != "ok":
             print(f"{label}: diverged at t = {trace.diverged_at:.6g} s: {trace.reason}")
-    written = write_outputs(outcome, out)
+    written = write_outputs(outcome, out, recording=not args.no_rerun)
     for path in written:
         print(f"wrote {path}")
     return EXIT_OK

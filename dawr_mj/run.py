@@ -71,8 +71,16 @@ def run_scenario(scenario: Scenario, *, compensators: list[str] | None = None) -
     return ScenarioOutcome(experiment, result, metrics)
 
 
-def write_outputs(outcome: ScenarioOutcome, out_dir: Path) -> list[Path]:
-    """Write metrics.json into out_dir; returns the files written."""
+def write_outputs(outcome: ScenarioOutcome, out_dir: Path, *, recording: bool = True) -> list[Path]:
+    """Write metrics.json (and, unless `recording` is False, recording.rrd) into out_dir.
+
+    Returns the files written.
+    """
     path = Path(out_dir) / "metrics.json"
     write_json(path, outcome.metrics_document())
-    return [path]
+    written = [path]
+    if recording:
+        from dawr_mj.recording import RECORDING_FILE, write_recording  # rerun loads only when asked
+
+        written.append(write_recording(outcome, Path(out_dir) / RECORDING_FILE))
+    return written

@@ -1,0 +1,480 @@
+"""Rerun recordings of a finished scenario, for replay in the rerun viewer.
+
+`write_recording(outcome, path)` writes one `.rrd` file holding every compensator's saturated run
+and the unsaturated twin, a 3D scene per run (the URDF arm driven by the run's joint values, the
+wall, the end-effector path and the contact force) and a blueprint, embedded in the file, that
+opens the 3D view beside time-series panels overlaying the runs.
+
+Every time-varying value is on the timeline `sim_time` (a duration: the simulation time t_k of
+sample k, rounded to whole nanoseconds). Entity paths, with RUN a compensator (`none`, `daw`, ...) or `unsaturated`
+(the twin), JOINT a joint of the URDF and OUTPUT a controlled output:
+
+    RUN/JOINT/q            joint position q [m or rad]
+    RUN/JOINT/u            commanded force u of eq. (9) [N or N m]
+    RUN/JOINT/sat_u        applied force sat(u) [N or N m]
+    RUN/JOINT/d            disturbance force d [N or N m]
+    RUN/OUTPUT/q_d         reference of a joint-position output (OUTPUT = JOINT); or
+    RUN/wall/f_e, f_d      the wall-force output and its reference [N] (force control, sec. 5.2)
+    RUN/OUTPUT/e           tracking error y - y_d
+    RUN/OUTPUT/x_c         controller state x_c (the PID's integral of e + x_aw,pos, eq. 8)
+    RUN/OUTPUT/x_aw/pos    compensator state, position part (eq. 18)
+    RUN/OUTPUT/x_aw/vel    compensator state, velocity part
+    RUN/wall/f_wall        normal force the wall exerts on the robot [N] (scenarios with a wall)
+
+    RUN/ROBOT/...          the URDF's visual geometry, as rerun's URDF loader logs it (ROBOT is
+                           the URDF's robot name); its frames are named RUN/LINK
+    RUN/scene              the run's place in the 3D view (runs stand side by side along y)
+    RUN/scene/joints/JOINT joint transform over time (from the run's q)
+    RUN/scene/end_effector the end-effector point over time; .../path its whole path
+    RUN/scene/wall         the wall plane (point and normal of the scenario)
+    RUN/scene/contact_force  the wall's force on the robot as an arrow at the contact point
+    info                   the scenario, the metrics table and the legend, as markdown
+
+So for the paper's slider, `daw/slider/x_c` is DAW's integrator state and `unsaturated/slider/q`
+the twin's position. Time series are sent whole, sample for sample, so they equal the trace's
+arrays (float64). The 3D scene is sampled every `view_period` [s] (1 ms by default): the
+viewer shows the latest sample at the time cursor, and the file stays small for 0.1 ms runs.
+Contact-force arrows are scaled so that the largest contact force of the recording is drawn half
+as long as the scene is large; `info` states the scale.
+"""
+
+from __future__ import annotations
+
+import os
+import sysconfig
+import tempfile
+import time
+import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, NamedTuple
+from xml.etree import ElementTree
+
+import numpy as np
+import pinocchio as pin
+import rerun as rr
+import rerun.blueprint as rrb
+from rerun.urdf import UrdfTree
+
+from dawr_mj.plant import _quat_z_to
+from dawr_mj.simulate import TWIN, simulate
+from dawr_mj.table import metrics_table
+from dawr_mj.trace import Trace
+
+if TYPE_CHECKING:  # run.py writes recordings: importing it here would point upwards
+    from dawr_mj.run import ScenarioOutcome
+
+TIMELINE = "sim_time"
+RECORDING_FILE = "recording.rrd"
+APPLICATION_ID = "dawr_mj"
+VIEW_PERIOD = 1e-3  # [s] between 3D samples
+WALL_GROUP = "wall"
+
+# Known runs keep their colour across recordings; other baselines take the palette in order.
+RUN_COLORS = {"none": (214, 39, 40), "daw": (31, 119, 180), TWIN: (90, 90, 90)}
+PALETTE = ((44, 160, 44), (255, 127, 14), (148, 103, 189), (140, 86, 75), (227, 119, 194), (23, 190, 207))
+REFERENCE_COLOR = (0, 0, 0)
+
+# The joint types whose value moves the child link; fixed joints stay as the URDF loader logs them.
+_MOVING_JOINTS = ("revolute", "continuous", "prismatic")
+
+
+@dataclass(frozen=True)
+class RecordingLayout:
+    """Which entity holds what, for one outcome: shared by the logging and by the blueprint.
+
+    `outputs` are the controlled outputs as entity groups (the joint names for joint-position
+    control, `wall` for the wall-force output); `y_name`, `yd_name` the leaves of the output and
+    its reference (`q`/`q_d` or `f_e`/`f_d`); `robot` the URDF's robot name, under which rerun's
+    URDF loader logs the geometry.
+    """
+
+    runs: tuple[str, ...]
+    joints: tuple[str, ...]
+    outputs: tuple[str, ...]
+    y_name: str
+    yd_name: str
+    has_wall: bool
+    robot: str
+
+    @classmethod
+    def of(cls, outcome: ScenarioOutcome) -> RecordingLayout:
+        exp = outcome.experiment
+        joints = tuple(exp.model.joint_names)
+        force = exp.scenario.controller.output == "force"
+        return cls(
+            runs=(*outcome.result.traces, TWIN),
+            joints=joints,
+            outputs=(WALL_GROUP,) if force else joints,
+            y_name="f_e" if force else "q",
+            yd_name="f_d" if force else "q_d",
+            has_wall=exp.plant.wall is not None,
+            robot=ElementTree.parse(exp.plant.urdf).getroot().get("name", "robot"),
+        )
+
+    @property
+    def outputs_are_joints(self) -> bool:
+        return self.outputs == self.joints
+
+    def path(self, *parts: str) -> str:
+        """`RUN/GROUP/LEAF` with each part escaped (joint names may hold any character)."""
+        return "/".join(rr.escape_entity_path_part(p) for p in parts)
+
+    def color(self, run: str) -> tuple[int, int, int]:
+        if run in RUN_COLORS:
+            return RUN_COLORS[run]
+        others = [r for r in self.runs if r not in RUN_COLORS]
+        return PALETTE[others.index(run) % len(PALETTE)]
+
+
+def write_recording(outcome: ScenarioOutcome, path: Path, *, view_period: float = VIEW_PERIOD) -> Path:
+    """Write `outcome` as a rerun recording with its blueprint to `path`, atomically.
+
+    Rerun streams to the file as data is logged, so it writes to a temporary file beside `path`
+    and renames it when the stream is closed: a crash never leaves half a recording.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    layout = RecordingLayout.of(outcome)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        # An explicit stream with its own id: never the global recording, and two recordings
+        # written by one process stay two recordings.
+        rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
+        rec.save(tmp, default_blueprint=build_blueprint(layout, outcome))
+        rec.send_recording_name(outcome.experiment.scenario.name)
+        log_outcome(rec, outcome, layout, view_period=view_period)
+        rec.flush()
+        rec.disconnect()  # closes the file and writes its footer
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def log_outcome(
+    rec: rr.RecordingStream,
+    outcome: ScenarioOutcome,
+    layout: RecordingLayout,
+    *,
+    view_period: float = VIEW_PERIOD,
+) -> None:
+    """Log every run's signals and 3D scene to `rec` (see the module docstring for the paths)."""
+    result = outcome.result
+    traces = {**result.traces, TWIN: result.twin}
+    rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)  # URDFs are z-up
+    for run in layout.runs:
+        _log_signals(rec, layout, run, traces[run])
+    scene = _SceneGeometry.of(outcome, traces, view_period=view_period)
+    for i, run in enumerate(layout.runs):
+        _log_scene(rec, layout, run, traces[run], scene, offset=scene.offset(i, len(layout.runs)))
+    info = _info_markdown(outcome, layout, scene)
+    rec.log("info", rr.TextDocument(info, media_type="text/markdown"), static=True)
+
+
+def _sim_time(t: np.ndarray) -> rr.TimeColumn:
+    """The `sim_time` column for sample times t [s], rounded to whole nanoseconds.
+
+    Rerun stores durations in integer nanoseconds and truncates float seconds (1.025 s would
+    become 1.024999999 s), so the rounding is done here, once, the same way for every entity.
+    """
+    return rr.TimeColumn(TIMELINE, duration=np.round(np.asarray(t) * 1e9).astype("timedelta64[ns]"))
+
+
+def _log_signals(rec: rr.RecordingStream, layout: RecordingLayout, run: str, trace: Trace) -> None:
+    times = [_sim_time(trace.t)]
+    color = layout.color(run)
+
+    def send(parts: tuple[str, ...], values: np.ndarray, name: str, *, rgb=color, width: float = 1.5) -> None:
+        entity = layout.path(run, *parts)
+        columns = rr.Scalars.columns(scalars=np.asarray(values, dtype=float))
+        rec.send_columns(entity, indexes=times, columns=columns)
+        rec.log(entity, rr.SeriesLines(colors=[rgb], names=[name], widths=[width]), static=True)
+
+    light = tuple(int(c + (255 - c) * 0.55) for c in color)  # u drawn paler than sat(u)
+    for j, joint in enumerate(layout.joints):
+        send((joint, "q"), trace.q[:, j], run)
+        send((joint, "u"), trace.u[:, j], f"{run} u", rgb=light, width=1.0)
+        send((joint, "sat_u"), trace.sat_u[:, j], f"{run} sat(u)", width=2.0)
+        send((joint, "d"), trace.d[:, j], run)
+    for i, group in enumerate(layout.outputs):
+        if not layout.outputs_are_joints:
+            send((group, layout.y_name), trace.y[:, i], run)
+        send((group, layout.yd_name), trace.y_d[:, i], "reference", rgb=REFERENCE_COLOR, width=1.0)
+        send((group, "e"), trace.e[:, i], run)
+        send((group, "x_c"), trace.x_c[:, i], run)
+        send((group, "x_aw", "pos"), trace.x_aw[:, 0, i], run)
+        send((group, "x_aw", "vel"), trace.x_aw[:, 1, i], run)
+    if layout.has_wall:
+        send((WALL_GROUP, "f_wall"), trace.f_wall, run)
+
+
+@dataclass(frozen=True)
+class _SceneGeometry:
+    """What the 3D scenes of all runs share: the URDF, the end-effector point, sizes and scales.
+
+    `ee_frame` and `ee_point` name the end effector: the wall's contact sphere centre when the
+    scenario has a wall, else the origin of the deepest body frame of the Pinocchio model.
+    """
+
+    urdf: Path
+    model: pin.Model
+    ee_frame: int
+    ee_point: np.ndarray
+    stride: int
+    size: float
+    spacing: float
+    force_scale: float  # [m/N]
+    wall: object
+
+    @classmethod
+    def of(cls, outcome: ScenarioOutcome, traces: dict[str, Trace], *, view_period: float) -> _SceneGeometry:
+        exp = outcome.experiment
+        model = exp.model.model
+        wall = exp.plant.wall
+        if wall is not None:
+            ee_frame, ee_point = model.getFrameId(wall.body), np.asarray(wall.sphere_center, dtype=float)
+        else:
+            bodies = [i for i, f in enumerate(model.frames) if f.type == pin.FrameType.BODY]
+            ee_frame = max(bodies, key=lambda i: (model.frames[i].parentJoint, i))
+            ee_point = np.zeros(3)
+        stride = max(1, int(round(view_period / exp.timestep)))
+        # Size the scene from where every frame goes (a tenth of the 3D samples is plenty).
+        data = model.createData()
+        points = []
+        for trace in traces.values():
+            for q in trace.q[:: stride * 10]:
+                pin.framesForwardKinematics(model, data, q)
+                points.extend(f.translation for f in data.oMf)
+        points = np.array(points) if points else np.zeros((1, 3))
+        extent = points.max(axis=0) - points.min(axis=0)
+        size = max(float(np.linalg.norm(extent)), 0.2)
+        f_max = max((float(np.abs(t.f_wall).max()) for t in traces.values() if len(t.f_wall)), default=0.0)
+        return cls(
+            urdf=exp.plant.urdf,
+            model=model,
+            ee_frame=ee_frame,
+            ee_point=ee_point,
+            stride=stride,
+            size=size,
+            spacing=float(extent[1]) + size,
+            force_scale=0.5 * size / f_max if f_max > 0 else 0.0,
+            wall=wall,
+        )
+
+    def offset(self, index: int, count: int) -> list[float]:
+        """Where run `index` of `count` stands: side by side along y, centred on the origin."""
+        return [0.0, (index - (count - 1) / 2) * self.spacing, 0.0]
+
+    def end_effector(self, q: np.ndarray) -> np.ndarray:
+        """End-effector point in the robot's base frame for each row of q: (n, 3) [m]."""
+        data = self.model.createData()
+        out = np.empty((len(q), 3))
+        for k, qk in enumerate(q):
+            pin.forwardKinematics(self.model, data, qk)
+            placement = pin.updateFramePlacement(self.model, data, self.ee_frame)
+            out[k] = placement.translation + placement.rotation @ self.ee_point
+        return out
+
+
+def _log_scene(
+    rec: rr.RecordingStream, layout: RecordingLayout, run: str, trace: Trace, scene: _SceneGeometry, *, offset
+) -> None:
+    """The URDF arm of one run, its joint motion, end-effector path, wall and contact force."""
+    base = layout.path(run, "scene")
+    with _ros_package_path(scene.urdf):
+        tree = UrdfTree.from_file_path(
+            scene.urdf, entity_path_prefix=run, frame_prefix=f"{run}/",
+            static_transform_entity_path=f"{base}/urdf_transforms",
+        )
+        robot = f"/{layout.path(run, layout.robot)}"
+        # The collision shapes repeat the visual ones and would double the file for mesh arms.
+        rec.send_chunks(tree.stream().drop(content=f"{robot}/collision_geometries/**"))
+    # The run's implicit frame tf#/RUN/scene carries the offset; the URDF's root link hangs off it,
+    # so everything logged under RUN/scene is in the robot's base frame.
+    rec.log(base, rr.Transform3D(translation=offset), static=True)
+    rec.log(
+        f"{base}/mount",
+        rr.Transform3D(parent_frame=f"tf#/{base}", child_frame=f"{run}/{tree.root_link().name}"),
+        static=True,
+    )
+    rec.log(
+        f"{base}/name",
+        rr.Points3D([[0.0, 0.0, -0.1 * scene.size]], radii=[0.0], labels=[run], colors=[layout.color(run)]),
+        static=True,
+    )
+
+    sample = slice(None, None, scene.stride)
+    times = [_sim_time(trace.t[sample])]
+    q = trace.q[sample]
+    if len(q) == 0:
+        return
+    names = list(trace.joint_names)
+    for joint in tree.joints():
+        if joint.joint_type in _MOVING_JOINTS and joint.mimic is None and joint.name in names:
+            values = q[:, names.index(joint.name)]
+            columns = joint.compute_transform_columns(values.tolist(), clamp=False)
+            entity = f"{base}/joints/{rr.escape_entity_path_part(joint.name)}"
+            rec.send_columns(entity, indexes=times, columns=columns)
+
+    color = layout.color(run)
+    ee = scene.end_effector(q)
+    rec.send_columns(f"{base}/end_effector", indexes=times, columns=rr.Points3D.columns(positions=ee))
+    marker = rr.Points3D.from_fields(colors=[color], radii=[0.01 * scene.size])
+    rec.log(f"{base}/end_effector", marker, static=True)
+    rec.log(f"{base}/path", rr.LineStrips3D([ee], colors=[color], radii=[0.002 * scene.size]), static=True)
+
+    wall = scene.wall
+    if wall is None:
+        return
+    w, x, y, z = _quat_z_to(wall.normal)
+    thickness = 0.005 * scene.size
+    rec.log(
+        f"{base}/wall",
+        rr.Boxes3D(
+            centers=[np.asarray(wall.point) - wall.normal * thickness],
+            half_sizes=[[0.3 * scene.size, 0.3 * scene.size, thickness]],
+            quaternions=[rr.Quaternion(xyzw=[x, y, z, w])],
+            colors=[(150, 150, 170, 120)],
+            fill_mode="solid",
+        ),
+        static=True,
+    )
+    # The arrow starts where the contact sphere meets the wall and shows the force on the robot.
+    contact = ee - wall.sphere_radius * wall.normal
+    vectors = trace.f_wall[sample, None] * scene.force_scale * wall.normal[None, :]
+    rec.send_columns(
+        f"{base}/contact_force", indexes=times,
+        columns=rr.Arrows3D.columns(origins=contact, vectors=vectors),
+    )
+    rec.log(f"{base}/contact_force", rr.Arrows3D.from_fields(colors=[color]), static=True)
+
+
+@contextmanager
+def _ros_package_path(urdf: Path) -> Iterator[None]:
+    """Let rerun's URDF loader resolve `package://NAME/...` meshes while inside the block.
+
+    The loader searches ROS_PACKAGE_PATH. Candidates: every folder above the URDF whose child is
+    named like a package the URDF uses, and example-robot-data's installed data folder.
+    """
+    text = Path(urdf).read_text(encoding="utf-8", errors="replace")
+    packages = {chunk.split("/", 1)[0] for chunk in text.split("package://")[1:]}
+    if not packages:
+        yield
+        return
+    roots = [p.parent for p in Path(urdf).resolve().parents if p.name in packages]
+    shared = Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix" / "share"
+    roots += [shared] if shared.is_dir() else []
+    before = os.environ.get("ROS_PACKAGE_PATH")
+    os.environ["ROS_PACKAGE_PATH"] = os.pathsep.join([*map(str, roots), *([before] if before else [])])
+    try:
+        yield
+    finally:
+        if before is None:
+            os.environ.pop("ROS_PACKAGE_PATH", None)
+        else:
+            os.environ["ROS_PACKAGE_PATH"] = before
+
+
+def build_blueprint(layout: RecordingLayout, outcome: ScenarioOutcome) -> rrb.Blueprint:
+    """The opening layout: the 3D scene (and `info`) beside time series that overlay the runs.
+
+    One tab per joint-position output (q vs q_d, x_c, u vs sat(u)); for the wall-force output one
+    tab with f_e vs f_d, x_c and each joint's u vs sat(u). A wall adds the contact force.
+    """
+    runs, p = layout.runs, layout.path
+
+    def series(name: str, entities: list[str]) -> rrb.TimeSeriesView:
+        return rrb.TimeSeriesView(
+            name=name, origin="/", contents=[f"/{e}" for e in entities], plot_legend=rrb.Corner2D.LeftTop
+        )
+
+    def effort(joint: str) -> rrb.TimeSeriesView:
+        return series(f"{joint}: u vs sat(u)", [p(r, joint, leaf) for r in runs for leaf in ("u", "sat_u")])
+
+    tabs = []
+    for output in layout.outputs:
+        panels = [
+            series(
+                f"{output}: {layout.y_name} vs {layout.yd_name}",
+                [p(r, output, layout.y_name if not layout.outputs_are_joints else "q") for r in runs]
+                + [p(TWIN, output, layout.yd_name)],
+            ),
+            series(f"{output}: x_c", [p(r, output, "x_c") for r in runs]),
+        ]
+        panels += [effort(output)] if layout.outputs_are_joints else [effort(j) for j in layout.joints]
+        if layout.has_wall and layout.outputs_are_joints:
+            panels.append(series("contact force f_wall", [p(r, WALL_GROUP, "f_wall") for r in runs]))
+        tabs.append(rrb.Vertical(*panels, name=output))
+    right = tabs[0] if len(tabs) == 1 else rrb.Tabs(*tabs)
+    scene_contents = []
+    for r in runs:
+        scene_contents += [f"/{p(r, 'scene')}/**", f"/{p(r, layout.robot)}/**"]
+    left = rrb.Vertical(
+        rrb.Spatial3DView(name="arm", origin="/", contents=scene_contents),
+        rrb.TextDocumentView(name="info", origin="/info"),
+        row_shares=[3, 1],
+    )
+    return rrb.Blueprint(
+        rrb.Horizontal(left, right, column_shares=[1, 1]),
+        rrb.TimePanel(timeline=TIMELINE),
+        collapse_panels=False,
+    )
+
+
+def _info_markdown(outcome: ScenarioOutcome, layout: RecordingLayout, scene: _SceneGeometry) -> str:
+    scenario = outcome.experiment.scenario
+    h = outcome.result.timestep
+    lines = [
+        f"# {scenario.name}",
+        "",
+        scenario.description,
+        "",
+        f"Time step {h:g} s; the 3D scene is sampled every {scene.stride * h:g} s.",
+        "",
+        "```",
+        metrics_table(outcome.metrics, outcome.output_names),
+        "```",
+        "",
+        "Runs (left to right in the 3D view): " + ", ".join(layout.runs) + ".",
+    ]
+    if scene.force_scale > 0:
+        lines.append(f"Contact-force arrows: {scene.force_scale * 1000:.3g} mm per N.")
+    return "\n".join(lines) + "\n"
+
+
+class RecordingOverhead(NamedTuple):
+    """The cost of writing the recording, measured in one process."""
+
+    run_seconds: float
+    """Wall time of the simulation (all compensators and the twin) [s]."""
+    recording_seconds: float
+    """Wall time of `write_recording` for that outcome [s]."""
+    ratio: float
+    """(run + recording) / run: how much longer `dawr-mj run` takes with the recording."""
+    file_bytes: int
+    """Size of the written `.rrd` [bytes]."""
+
+
+def measure_overhead(outcome: ScenarioOutcome) -> RecordingOverhead:
+    """Time the simulation of `outcome`'s experiment again, then its recording, in this process.
+
+    The run is timed as `simulate` of the same experiment and compensators (build and metrics
+    are small beside it); the recording goes to a temporary folder that is removed.
+    """
+    start = time.perf_counter()
+    simulate(outcome.experiment, list(outcome.result.traces))
+    run_seconds = time.perf_counter() - start
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / RECORDING_FILE
+        start = time.perf_counter()
+        write_recording(outcome, path)
+        recording_seconds = time.perf_counter() - start
+        size = path.stat().st_size
+    ratio = (run_seconds + recording_seconds) / run_seconds
+    return RecordingOverhead(run_seconds, recording_seconds, ratio, size)

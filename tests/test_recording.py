@@ -1,0 +1,340 @@
+"""Recordings read back with rerun's own reader hold the runs' arrays, sample for sample."""
+
+import os
+
+import numpy as np
+import pinocchio as pin
+import pyarrow as pa
+import pytest
+from rerun.chunk import RrdReader
+
+from dawr_mj.recording import (
+    RECORDING_FILE,
+    TIMELINE,
+    RecordingLayout,
+    measure_overhead,
+    write_recording,
+)
+from dawr_mj.run import run_scenario
+from dawr_mj.scenario import load_scenario, validate_scenario
+from tests.conftest import SCENARIOS, paper_outcome
+
+SIGNALS = ("q", "q_d", "e", "x_c", "x_aw/pos", "x_aw/vel", "u", "sat_u", "d")
+
+
+def read_entities(path) -> dict[str, dict]:
+    """Every entity of the first recording in `path`: its temporal rows and its static components.
+
+    Returns {entity: {"time": ns (n,), COMPONENT: [row values], "static": {COMPONENT: value}}},
+    the temporal rows of all chunks joined and sorted by `sim_time`.
+    """
+    entities: dict[str, dict] = {}
+    for chunk in RrdReader(path).stream():
+        entry = entities.setdefault(chunk.entity_path, {"static": {}, "rows": []})
+        batch = chunk.to_record_batch()
+        columns = {name: batch.column(name) for name in batch.schema.names if name != "rerun.controls.RowId"}
+        if chunk.is_static:
+            entry["static"].update({name: values.to_pylist()[-1] for name, values in columns.items()})
+        else:
+            times = columns.pop(TIMELINE).cast(pa.int64()).to_pylist()  # [ns]
+            values = [column.to_pylist() for column in columns.values()]
+            rows = zip(times, *values, strict=True)
+            entry["rows"] += [dict(zip(columns, row, strict=True), time=t) for t, *row in rows]
+    for entry in entities.values():
+        entry["rows"].sort(key=lambda row: row["time"])
+    return entities
+
+
+def series(entities, entity) -> tuple[np.ndarray, np.ndarray]:
+    rows = entities[f"/{entity}"]["rows"]
+    return np.array([r["time"] for r in rows]), np.array([r["Scalars:scalars"][0] for r in rows])
+
+
+def sim_time_ns(t: np.ndarray) -> np.ndarray:
+    """The timeline holds durations in whole nanoseconds: t_k rounded."""
+    return np.round(t * 1e9).astype(np.int64)
+
+
+@pytest.fixture(scope="module")
+def position(tmp_path_factory):
+    outcome = paper_outcome("paper_position")
+    path = write_recording(outcome, tmp_path_factory.mktemp("position") / RECORDING_FILE)
+    return outcome, path, read_entities(path)
+
+
+@pytest.fixture(scope="module")
+def force(tmp_path_factory):
+    # 1.5 s of sec. 5.2 (0.1 ms steps): in contact from the start, saturated on [1, 1.4) s
+    overrides = ["duration=1.5", "disturbances.0.end=1.4"]
+    outcome = run_scenario(load_scenario(SCENARIOS / "paper_force.yaml", overrides))
+    path = write_recording(outcome, tmp_path_factory.mktemp("force") / RECORDING_FILE)
+    return outcome, path, read_entities(path)
+
+
+def test_position_signals_equal_the_traces(position):
+    outcome, _, entities = position
+    result = outcome.result
+    traces = {**result.traces, "unsaturated": result.twin}
+    assert set(traces) == {"none", "daw", "unsaturated"}
+    for run, trace in traces.items():
+        expected = {
+            "q": trace.q[:, 0], "q_d": trace.y_d[:, 0], "e": trace.e[:, 0], "x_c": trace.x_c[:, 0],
+            "x_aw/pos": trace.x_aw[:, 0, 0], "x_aw/vel": trace.x_aw[:, 1, 0],
+            "u": trace.u[:, 0], "sat_u": trace.sat_u[:, 0], "d": trace.d[:, 0],
+        }
+        for leaf in SIGNALS:
+            times, values = series(entities, f"{run}/slider/{leaf}")
+            np.testing.assert_array_equal(times, sim_time_ns(trace.t), err_msg=f"{run}/slider/{leaf}")
+            np.testing.assert_array_equal(values, expected[leaf], err_msg=f"{run}/slider/{leaf}")
+
+
+def test_position_run_differs_between_compensators(position):
+    """The stored x_c is each run's own: windup without DAW, not with it (sec. 5.1)."""
+    _, _, entities = position
+    _, xc_none = series(entities, "none/slider/x_c")
+    _, xc_daw = series(entities, "daw/slider/x_c")
+    assert np.abs(xc_none).max() > 3 * np.abs(xc_daw).max()
+
+
+def test_position_has_no_wall_entities(position):
+    _, _, entities = position
+    assert not [e for e in entities if "wall" in e or "contact_force" in e]
+
+
+def test_series_are_styled_per_run(position):
+    _, _, entities = position
+    names = {run: entities[f"/{run}/slider/x_c"]["static"]["SeriesLines:names"] for run in ("none", "daw")}
+    assert names == {"none": ["none"], "daw": ["daw"]}
+    colors = {run: entities[f"/{run}/slider/x_c"]["static"]["SeriesLines:colors"] for run in ("none", "daw")}
+    assert colors["none"] != colors["daw"]
+
+
+def test_joint_transforms_follow_q(position):
+    """The slider's joint transform moves the carriage frame by q along the URDF's x axis."""
+    outcome, _, entities = position
+    trace = outcome.result.traces["daw"]
+    rows = entities["/daw/scene/joints/slider"]["rows"]
+    stride = 1  # the paper's 1 ms step equals the 3D sampling period
+    np.testing.assert_array_equal([r["time"] for r in rows], sim_time_ns(trace.t[::stride]))
+    assert {r["Transform3D:parent_frame"][0] for r in rows} == {"daw/base"}
+    assert {r["Transform3D:child_frame"][0] for r in rows} == {"daw/carriage"}
+    translation = np.array([r["Transform3D:translation"][0] for r in rows])
+    np.testing.assert_allclose(translation[:, 0], trace.q[:, 0], atol=1e-7)  # stored as float32
+    np.testing.assert_array_equal(translation[:, 1:], 0.0)
+
+
+def test_urdf_geometry_and_frames(position):
+    """The carriage box of the URDF, in the run's carriage frame, mounted on the run's scene."""
+    _, _, entities = position
+    for run in ("none", "daw", "unsaturated"):
+        visual = entities[f"/{run}/skill_assist_slider/visual_geometries/carriage/visual_0"]["static"]
+        assert visual["CoordinateFrame:frame"] == [f"{run}/carriage"]
+        np.testing.assert_allclose(visual["Boxes3D:half_sizes"], [[0.05, 0.05, 0.025]], rtol=1e-6)
+        mount = entities[f"/{run}/scene/mount"]["static"]
+        assert mount["Transform3D:parent_frame"] == [f"tf#/{run}/scene"]
+        assert mount["Transform3D:child_frame"] == [f"{run}/base"]
+        assert not [e for e in entities if e.startswith(f"/{run}/skill_assist_slider/collision_geometries")]
+    offsets = [entities[f"/{run}/scene"]["static"]["Transform3D:translation"][0] for run in ("none", "daw")]
+    assert offsets[0][1] != offsets[1][1]  # side by side, not on top of each other
+
+
+def test_end_effector_path_is_forward_kinematics(position):
+    outcome, _, entities = position
+    trace = outcome.result.traces["none"]
+    model = outcome.experiment.model.model
+    data = model.createData()
+    frame = model.getFrameId("carriage")
+    expected = []
+    for q in trace.q:
+        pin.framesForwardKinematics(model, data, q)
+        expected.append(data.oMf[frame].translation.copy())
+    points = np.array([r["Points3D:positions"][0] for r in entities["/none/scene/end_effector"]["rows"]])
+    np.testing.assert_allclose(points, expected, atol=1e-7)
+    path = np.array(entities["/none/scene/path"]["static"]["LineStrips3D:strips"][0])
+    np.testing.assert_allclose(path, expected, atol=1e-7)
+
+
+def test_blueprint_and_name_are_embedded(position):
+    outcome, path, entities = position
+    reader = RrdReader(path)
+    assert len(reader.recordings()) == 1
+    assert [b.application_id for b in reader.blueprints()] == ["dawr_mj"]
+    assert entities["/__properties"]["static"]["RecordingInfo:name"] == ["paper_position"]
+    info = entities["/info"]["static"]["TextDocument:text"][0]
+    assert "paper_position" in info and "daw" in info and "J (eq. 12)" in info
+
+
+def test_blueprint_views_name_existing_entities(position):
+    """Every entity a time-series panel lists was logged (a typo would show an empty plot)."""
+    import rerun.blueprint as rrb
+
+    from dawr_mj.recording import build_blueprint
+
+    outcome, _, entities = position
+    layout = RecordingLayout.of(outcome)
+    blueprint = build_blueprint(layout, outcome)
+    views = []
+    pending = list(blueprint.root_container.contents)
+    while pending:
+        item = pending.pop()
+        if isinstance(item, rrb.View):
+            views.append(item)
+        else:
+            pending.extend(item.contents)
+    plots = [v for v in views if v.class_identifier == "TimeSeries"]
+    assert sorted(v.name for v in plots) == ["slider: q vs q_d", "slider: u vs sat(u)", "slider: x_c"]
+    for view in plots:
+        for expression in view.contents:
+            assert expression in entities, f"{view.name}: {expression}"
+
+
+def test_force_output_and_wall(force):
+    outcome, _, entities = force
+    result = outcome.result
+    traces = {**result.traces, "unsaturated": result.twin}
+    for run, trace in traces.items():
+        for leaf, values in {
+            "f_e": trace.y[:, 0], "f_d": trace.y_d[:, 0], "e": trace.e[:, 0], "x_c": trace.x_c[:, 0],
+            "x_aw/pos": trace.x_aw[:, 0, 0], "x_aw/vel": trace.x_aw[:, 1, 0], "f_wall": trace.f_wall,
+        }.items():
+            times, stored = series(entities, f"{run}/wall/{leaf}")
+            np.testing.assert_array_equal(times, sim_time_ns(trace.t), err_msg=f"{run}/wall/{leaf}")
+            np.testing.assert_array_equal(stored, values, err_msg=f"{run}/wall/{leaf}")
+        _, q = series(entities, f"{run}/slider/q")
+        np.testing.assert_array_equal(q, trace.q[:, 0])
+        assert f"/{run}/slider/q_d" not in entities  # the reference belongs to the force output
+
+
+def test_contact_force_arrows(force):
+    """Sampled every 1 ms (10 steps of 0.1 ms); each arrow is f_wall along the wall normal."""
+    outcome, _, entities = force
+    wall = outcome.experiment.plant.wall
+    scales = []
+    for run, trace in {**outcome.result.traces, "unsaturated": outcome.result.twin}.items():
+        rows = entities[f"/{run}/scene/contact_force"]["rows"]
+        np.testing.assert_array_equal([r["time"] for r in rows], sim_time_ns(trace.t[::10]))
+        vectors = np.array([r["Arrows3D:vectors"][0] for r in rows])
+        np.testing.assert_array_equal(vectors[:, 1:], 0.0)
+        loaded = trace.f_wall[::10] > 1.0
+        assert loaded.sum() > 100
+        scales += list(vectors[loaded, 0] / (trace.f_wall[::10][loaded] * wall.normal[0]))
+        origins = np.array([r["Arrows3D:origins"][0] for r in rows])
+        # the contact sphere (centre 0.04 m ahead of the carriage, radius 0.01 m) meets the wall there
+        np.testing.assert_allclose(origins[:, 0], trace.q[::10, 0] + 0.05, atol=1e-6)
+    assert min(scales) > 0
+    np.testing.assert_allclose(scales, scales[0], rtol=1e-5)  # one scale for every run
+
+
+def test_write_is_atomic_and_replaces(tmp_path):
+    outcome = paper_outcome("paper_position")
+    target = tmp_path / RECORDING_FILE
+    target.write_bytes(b"old")
+    write_recording(outcome, target)
+    assert os.listdir(tmp_path) == [RECORDING_FILE]
+    assert target.read_bytes()[:3] == b"RRF"
+
+
+ARM_URDF = """<?xml version="1.0"?>
+<robot name="two_link">
+  <link name="base"/>
+  <link name="upper">
+    <inertial><origin xyz="0 0 0.15"/><mass value="2.0"/>
+      <inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.002"/></inertial>
+    <visual><origin xyz="0 0 0.15"/><geometry><cylinder radius="0.03" length="0.3"/></geometry></visual>
+  </link>
+  <link name="fore">
+    <inertial><origin xyz="0 0 0.1"/><mass value="1.0"/>
+      <inertia ixx="0.005" ixy="0" ixz="0" iyy="0.005" iyz="0" izz="0.001"/></inertial>
+    <visual><origin xyz="0 0 0.1"/><geometry><box size="0.04 0.04 0.2"/></geometry></visual>
+  </link>
+  <link name="tool">
+    <inertial><mass value="0.1"/>
+      <inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial>
+  </link>
+  <joint name="shoulder" type="revolute">
+    <parent link="base"/><child link="upper"/><axis xyz="0 1 0"/>
+    <limit effort="30" lower="-3" upper="3" velocity="5"/>
+  </joint>
+  <joint name="elbow" type="revolute">
+    <parent link="upper"/><child link="fore"/><origin xyz="0 0 0.3"/><axis xyz="0 1 0"/>
+    <limit effort="10" lower="-3" upper="3" velocity="5"/>
+  </joint>
+  <joint name="flange" type="fixed">
+    <parent link="fore"/><child link="tool"/><origin xyz="0 0 0.2"/>
+  </joint>
+</robot>
+"""
+
+
+@pytest.fixture(scope="module")
+def arm(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("arm")
+    (folder / "two_link.urdf").write_text(ARM_URDF)
+    doc = {
+        "name": "two_link_step",
+        "duration": 0.3,
+        "robot": {"urdf": str(folder / "two_link.urdf"), "initial_q": [0.2, -0.4]},
+        "plant": {"timestep": 0.002, "friction": {"law": "none"}},
+        "controller": {"gains": {"level": "acceleration", "kp": 400.0, "kd": 40.0, "ki": 800.0}},
+        "reference": {"step": [0.5, 0.3]},
+        "disturbances": [{"joint": "elbow", "value": 15.0, "start": 0.05, "end": 0.2}],
+        "compensators": ["none", "daw"],
+    }
+    outcome = run_scenario(validate_scenario(doc, file="two_link.yaml"))
+    path = write_recording(outcome, folder / RECORDING_FILE)
+    return outcome, read_entities(path)
+
+
+def test_arm_joints_rotate_by_q(arm):
+    """Each revolute joint's transform is the rotation by q about its axis, after its origin."""
+    outcome, entities = arm
+    trace = outcome.result.traces["daw"]
+    for j, (joint, origin) in enumerate([("shoulder", 0.0), ("elbow", 0.3)]):
+        rows = entities[f"/daw/scene/joints/{joint}"]["rows"]
+        quat = np.array([r["Transform3D:quaternion"][0] for r in rows])  # x y z w
+        np.testing.assert_allclose(quat[:, 1], np.sin(trace.q[:, j] / 2), atol=1e-6)
+        np.testing.assert_allclose(quat[:, 3], np.cos(trace.q[:, j] / 2), atol=1e-6)
+        np.testing.assert_allclose(quat[:, [0, 2]], 0.0, atol=1e-7)
+        translation = np.array([r["Transform3D:translation"][0] for r in rows])
+        np.testing.assert_allclose(translation, [[0, 0, origin]] * len(rows), atol=1e-7)
+    assert "/daw/scene/joints/flange" not in entities  # fixed: the URDF loader's static transform
+
+
+def test_arm_signals_per_joint_and_end_effector(arm):
+    outcome, entities = arm
+    trace = outcome.result.twin
+    for j, joint in enumerate(["shoulder", "elbow"]):
+        _, x_c = series(entities, f"unsaturated/{joint}/x_c")
+        np.testing.assert_array_equal(x_c, trace.x_c[:, j])
+        _, sat_u = series(entities, f"unsaturated/{joint}/sat_u")
+        np.testing.assert_array_equal(sat_u, trace.sat_u[:, j])
+    # the end effector is the deepest body frame, the tool 0.2 m past the elbow
+    q1, q2 = trace.q[:, 0], trace.q[:, 1]
+    expected_x = 0.3 * np.sin(q1) + 0.2 * np.sin(q1 + q2)
+    expected_z = 0.3 * np.cos(q1) + 0.2 * np.cos(q1 + q2)
+    rows = entities["/unsaturated/scene/end_effector"]["rows"]
+    points = np.array([r["Points3D:positions"][0] for r in rows])
+    np.testing.assert_allclose(points[:, 0], expected_x, atol=1e-6)
+    np.testing.assert_allclose(points[:, 2], expected_z, atol=1e-6)
+    geometry = [e for e in entities if e.startswith("/unsaturated/two_link/visual_geometries/")]
+    assert len(geometry) == 2
+
+
+def test_arm_blueprint_has_a_tab_per_joint(arm):
+    import rerun.blueprint as rrb
+
+    from dawr_mj.recording import build_blueprint
+
+    outcome, _ = arm
+    blueprint = build_blueprint(RecordingLayout.of(outcome), outcome)
+    right = blueprint.root_container.contents[1]
+    assert isinstance(right, rrb.Tabs)
+    assert [tab.name for tab in right.contents] == ["shoulder", "elbow"]
+
+
+def test_measure_overhead_reports_both_times():
+    outcome = paper_outcome("paper_position")
+    cost = measure_overhead(outcome)
+    assert cost.run_seconds > 0 and cost.recording_seconds > 0
+    assert cost.ratio == pytest.approx((cost.run_seconds + cost.recording_seconds) / cost.run_seconds)
+    assert cost.file_bytes > 100_000
