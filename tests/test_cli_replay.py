@@ -1,0 +1,92 @@
+"""`dawr-mj run` writes recording.rrd (or not, with --no-rerun); `dawr-mj replay` opens it."""
+
+import json
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from tests.conftest import SCENARIOS, run_cli
+
+SHORT = ["--set", "duration=2", "--set", "disturbances.0.end=1.5"]  # 2 s of sec. 5.1
+
+
+@pytest.fixture(scope="module")
+def run_folders(tmp_path_factory):
+    """One run with the recording and one without, through the real command line."""
+    base = tmp_path_factory.mktemp("runs")
+    scenario = str(SCENARIOS / "paper_position.yaml")
+    with_rrd = run_cli("run", scenario, "--out", str(base / "with"), *SHORT)
+    without = run_cli("run", scenario, "--out", str(base / "without"), "--no-rerun", *SHORT)
+    return base, with_rrd, without
+
+
+@pytest.fixture
+def no_display(monkeypatch):
+    """The environment of a headless machine: run_cli passes os.environ on to the subprocess."""
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+
+
+def test_run_writes_the_recording(run_folders):
+    base, proc, _ = run_folders
+    assert proc.returncode == 0, proc.stderr
+    rrd = base / "with" / "recording.rrd"
+    assert f"wrote {rrd}" in proc.stdout
+    assert sorted(p.name for p in (base / "with").iterdir()) == ["metrics.json", "recording.rrd"]
+    # 2 s at 1 ms: 2000 samples of DAW's x_c, the last one below the metrics' peak |x_c|
+    rows = [c for c in RrdReader(rrd).stream() if c.entity_path == "/daw/slider/x_c" and not c.is_static]
+    values = np.concatenate([c.to_record_batch().column("Scalars:scalars").flatten() for c in rows])
+    assert values.shape == (2000,)
+    peak = json.loads((base / "with" / "metrics.json").read_text())["compensators"]["daw"]["peak_abs_xc"]
+    assert np.abs(values).max() == pytest.approx(peak, rel=1e-12)
+
+
+def test_no_rerun_writes_no_recording(run_folders):
+    base, _, proc = run_folders
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(p.name for p in (base / "without").iterdir()) == ["metrics.json"]
+    assert "recording.rrd" not in proc.stdout
+
+
+def test_replay_without_display_prints_the_command(run_folders, no_display):
+    base, _, _ = run_folders
+    proc = run_cli("replay", str(base / "with"))
+    assert proc.returncode == 0, proc.stderr
+    assert "no display" in proc.stdout
+    assert f"  rerun {base / 'with' / 'recording.rrd'}" in proc.stdout.splitlines()
+
+
+def test_replay_accepts_the_rrd_file_itself(run_folders, no_display):
+    base, _, _ = run_folders
+    rrd = base / "with" / "recording.rrd"
+    proc = run_cli("replay", str(rrd))
+    assert proc.returncode == 0, proc.stderr
+    assert f"  rerun {rrd}" in proc.stdout.splitlines()
+
+
+def test_replay_missing_path_is_bad_input(tmp_path):
+    missing = tmp_path / "nothing_here"
+    proc = run_cli("replay", str(missing))
+    assert proc.returncode == 2
+    expected = f"error: {missing}: no such file or folder; give a run folder or an .rrd file"
+    assert proc.stderr.strip() == expected
+    assert "Traceback" not in proc.stderr
+
+
+def test_replay_folder_without_recording_is_bad_input(run_folders):
+    base, _, _ = run_folders
+    proc = run_cli("replay", str(base / "without"))
+    assert proc.returncode == 2
+    folder = base / "without"
+    assert f"error: {folder}: no recording.rrd in this folder (was the run made with --no-rerun?)" in (
+        proc.stderr
+    )
+
+
+def test_replay_of_a_file_that_is_no_recording_is_bad_input(run_folders):
+    base, _, _ = run_folders
+    metrics = base / "with" / "metrics.json"
+    proc = run_cli("replay", str(metrics))
+    assert proc.returncode == 2
+    assert f"error: {metrics}: not a rerun recording" in proc.stderr
