@@ -6,8 +6,8 @@ wall, the end-effector path and the contact force) and a blueprint, embedded in 
 opens the 3D view beside time-series panels overlaying the runs.
 
 Every time-varying value is on the timeline `sim_time` (a duration: the simulation time t_k of
-sample k, rounded to whole nanoseconds). Entity paths, with RUN a compensator (`none`, `daw`, ...) or `unsaturated`
-(the twin), JOINT a joint of the URDF and OUTPUT a controlled output:
+sample k, rounded to whole nanoseconds). Entity paths, with RUN a compensator (`none`, `daw`, ...)
+or `unsaturated` (the twin), JOINT a joint of the URDF and OUTPUT a controlled output:
 
     RUN/JOINT/q            joint position q [m or rad]
     RUN/JOINT/u            commanded force u of eq. (9) [N or N m]
@@ -23,17 +23,22 @@ sample k, rounded to whole nanoseconds). Entity paths, with RUN a compensator (`
 
     RUN/ROBOT/...          the URDF's visual geometry, as rerun's URDF loader logs it (ROBOT is
                            the URDF's robot name); its frames are named RUN/LINK
-    RUN/scene              the run's place in the 3D view (runs stand side by side along y)
+    RUN/scene              the run's place in the 3D view (runs stand side by side along y);
+                           RUN/scene/mount hangs the URDF's root link there, and
+                           RUN/scene/urdf_transforms holds the URDF's fixed joint transforms
     RUN/scene/joints/JOINT joint transform over time (from the run's q)
-    RUN/scene/end_effector the end-effector point over time; .../path its whole path
+    RUN/scene/end_effector the end-effector point over time
+    RUN/scene/path         the end effector's whole path
+    RUN/scene/name         the run's name, under its robot
     RUN/scene/wall         the wall plane (point and normal of the scenario)
-    RUN/scene/contact_force  the wall's force on the robot as an arrow at the contact point
-    info                   the scenario, the metrics table and the legend, as markdown
+    RUN/scene/contact_force  the wall's force on the robot, an arrow at the contact point
+    info                   the scenario, the metrics table and the run order, as markdown
 
 So for the paper's slider, `daw/slider/x_c` is DAW's integrator state and `unsaturated/slider/q`
 the twin's position. Time series are sent whole, sample for sample, so they equal the trace's
-arrays (float64). The 3D scene is sampled every `view_period` [s] (1 ms by default): the
-viewer shows the latest sample at the time cursor, and the file stays small for 0.1 ms runs.
+arrays (float64). The 3D scene is sampled every `view_period` [s] (5 ms by default, or every
+step if steps are longer): the viewer shows the latest sample at the time cursor, and the forward
+kinematics behind it stay cheap beside the simulation.
 Contact-force arrows are scaled so that the largest contact force of the recording is drawn half
 as long as the scene is large; `info` states the scale.
 """
@@ -58,7 +63,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.urdf import UrdfTree
 
-from dawr_mj.plant import _quat_z_to
+from dawr_mj.plant import WallContact, _quat_z_to
 from dawr_mj.simulate import TWIN, simulate
 from dawr_mj.table import metrics_table
 from dawr_mj.trace import Trace
@@ -69,7 +74,8 @@ if TYPE_CHECKING:  # run.py writes recordings: importing it here would point upw
 TIMELINE = "sim_time"
 RECORDING_FILE = "recording.rrd"
 APPLICATION_ID = "dawr_mj"
-VIEW_PERIOD = 1e-3  # [s] between 3D samples
+VIEW_PERIOD = 5e-3  # [s] between 3D samples: 200 per simulated second, smooth even in slow motion
+SIZING_SAMPLES = 100  # configurations per run that size the 3D scene
 WALL_GROUP = "wall"
 
 # Known runs keep their colour across recordings; other baselines take the palette in order.
@@ -230,7 +236,7 @@ class _SceneGeometry:
     size: float
     spacing: float
     force_scale: float  # [m/N]
-    wall: object
+    wall: WallContact | None
 
     @classmethod
     def of(cls, outcome: ScenarioOutcome, traces: dict[str, Trace], *, view_period: float) -> _SceneGeometry:
@@ -244,14 +250,15 @@ class _SceneGeometry:
             ee_frame = max(bodies, key=lambda i: (model.frames[i].parentJoint, i))
             ee_point = np.zeros(3)
         stride = max(1, int(round(view_period / exp.timestep)))
-        # Size the scene from where every frame goes (a tenth of the 3D samples is plenty).
+        # Size the scene from where the frames go, over a few configurations spread over each run.
         data = model.createData()
-        points = []
+        points = [np.zeros(3)]
         for trace in traces.values():
-            for q in trace.q[:: stride * 10]:
+            picks = np.linspace(0, len(trace.q) - 1, min(SIZING_SAMPLES, len(trace.q))).astype(int)
+            for q in trace.q[picks]:
                 pin.framesForwardKinematics(model, data, q)
                 points.extend(f.translation for f in data.oMf)
-        points = np.array(points) if points else np.zeros((1, 3))
+        points = np.array(points)
         extent = points.max(axis=0) - points.min(axis=0)
         size = max(float(np.linalg.norm(extent)), 0.2)
         f_max = max((float(np.abs(t.f_wall).max()) for t in traces.values() if len(t.f_wall)), default=0.0)
@@ -402,7 +409,7 @@ def build_blueprint(layout: RecordingLayout, outcome: ScenarioOutcome) -> rrb.Bl
         panels = [
             series(
                 f"{output}: {layout.y_name} vs {layout.yd_name}",
-                [p(r, output, layout.y_name if not layout.outputs_are_joints else "q") for r in runs]
+                [p(r, output, layout.y_name) for r in runs]
                 + [p(TWIN, output, layout.yd_name)],
             ),
             series(f"{output}: x_c", [p(r, output, "x_c") for r in runs]),

@@ -11,6 +11,7 @@ from rerun.chunk import RrdReader
 from dawr_mj.recording import (
     RECORDING_FILE,
     TIMELINE,
+    VIEW_PERIOD,
     RecordingLayout,
     measure_overhead,
     write_recording,
@@ -48,6 +49,11 @@ def read_entities(path) -> dict[str, dict]:
 def series(entities, entity) -> tuple[np.ndarray, np.ndarray]:
     rows = entities[f"/{entity}"]["rows"]
     return np.array([r["time"] for r in rows]), np.array([r["Scalars:scalars"][0] for r in rows])
+
+
+def view_stride(trace) -> int:
+    """The documented 3D sampling: every VIEW_PERIOD, or every step if steps are longer."""
+    return max(1, round(VIEW_PERIOD / (trace.t[1] - trace.t[0])))
 
 
 def sim_time_ns(t: np.ndarray) -> np.ndarray:
@@ -114,12 +120,13 @@ def test_joint_transforms_follow_q(position):
     outcome, _, entities = position
     trace = outcome.result.traces["daw"]
     rows = entities["/daw/scene/joints/slider"]["rows"]
-    stride = 1  # the paper's 1 ms step equals the 3D sampling period
+    stride = view_stride(trace)
+    assert stride == 5  # 5 ms of 1 ms steps
     np.testing.assert_array_equal([r["time"] for r in rows], sim_time_ns(trace.t[::stride]))
     assert {r["Transform3D:parent_frame"][0] for r in rows} == {"daw/base"}
     assert {r["Transform3D:child_frame"][0] for r in rows} == {"daw/carriage"}
     translation = np.array([r["Transform3D:translation"][0] for r in rows])
-    np.testing.assert_allclose(translation[:, 0], trace.q[:, 0], atol=1e-7)  # stored as float32
+    np.testing.assert_allclose(translation[:, 0], trace.q[::stride, 0], atol=1e-7)  # stored as float32
     np.testing.assert_array_equal(translation[:, 1:], 0.0)
 
 
@@ -145,7 +152,7 @@ def test_end_effector_path_is_forward_kinematics(position):
     data = model.createData()
     frame = model.getFrameId("carriage")
     expected = []
-    for q in trace.q:
+    for q in trace.q[:: view_stride(trace)]:
         pin.framesForwardKinematics(model, data, q)
         expected.append(data.oMf[frame].translation.copy())
     points = np.array([r["Points3D:positions"][0] for r in entities["/none/scene/end_effector"]["rows"]])
@@ -206,21 +213,23 @@ def test_force_output_and_wall(force):
 
 
 def test_contact_force_arrows(force):
-    """Sampled every 1 ms (10 steps of 0.1 ms); each arrow is f_wall along the wall normal."""
+    """Sampled every 5 ms (50 steps of 0.1 ms); each arrow is f_wall along the wall normal."""
     outcome, _, entities = force
     wall = outcome.experiment.plant.wall
     scales = []
+    stride = view_stride(outcome.result.twin)
+    assert stride == 50
     for run, trace in {**outcome.result.traces, "unsaturated": outcome.result.twin}.items():
         rows = entities[f"/{run}/scene/contact_force"]["rows"]
-        np.testing.assert_array_equal([r["time"] for r in rows], sim_time_ns(trace.t[::10]))
+        np.testing.assert_array_equal([r["time"] for r in rows], sim_time_ns(trace.t[::stride]))
         vectors = np.array([r["Arrows3D:vectors"][0] for r in rows])
         np.testing.assert_array_equal(vectors[:, 1:], 0.0)
-        loaded = trace.f_wall[::10] > 1.0
-        assert loaded.sum() > 100
-        scales += list(vectors[loaded, 0] / (trace.f_wall[::10][loaded] * wall.normal[0]))
+        loaded = trace.f_wall[::stride] > 1.0
+        assert loaded.sum() > 20
+        scales += list(vectors[loaded, 0] / (trace.f_wall[::stride][loaded] * wall.normal[0]))
         origins = np.array([r["Arrows3D:origins"][0] for r in rows])
         # the contact sphere (centre 0.04 m ahead of the carriage, radius 0.01 m) meets the wall there
-        np.testing.assert_allclose(origins[:, 0], trace.q[::10, 0] + 0.05, atol=1e-6)
+        np.testing.assert_allclose(origins[:, 0], trace.q[::stride, 0] + 0.05, atol=1e-6)
     assert min(scales) > 0
     np.testing.assert_allclose(scales, scales[0], rtol=1e-5)  # one scale for every run
 
@@ -289,11 +298,14 @@ def test_arm_joints_rotate_by_q(arm):
     """Each revolute joint's transform is the rotation by q about its axis, after its origin."""
     outcome, entities = arm
     trace = outcome.result.traces["daw"]
+    stride = view_stride(trace)
+    q = trace.q[::stride]
     for j, (joint, origin) in enumerate([("shoulder", 0.0), ("elbow", 0.3)]):
         rows = entities[f"/daw/scene/joints/{joint}"]["rows"]
+        np.testing.assert_array_equal([r["time"] for r in rows], sim_time_ns(trace.t[::stride]))
         quat = np.array([r["Transform3D:quaternion"][0] for r in rows])  # x y z w
-        np.testing.assert_allclose(quat[:, 1], np.sin(trace.q[:, j] / 2), atol=1e-6)
-        np.testing.assert_allclose(quat[:, 3], np.cos(trace.q[:, j] / 2), atol=1e-6)
+        np.testing.assert_allclose(quat[:, 1], np.sin(q[:, j] / 2), atol=1e-6)
+        np.testing.assert_allclose(quat[:, 3], np.cos(q[:, j] / 2), atol=1e-6)
         np.testing.assert_allclose(quat[:, [0, 2]], 0.0, atol=1e-7)
         translation = np.array([r["Transform3D:translation"][0] for r in rows])
         np.testing.assert_allclose(translation, [[0, 0, origin]] * len(rows), atol=1e-7)
@@ -309,7 +321,7 @@ def test_arm_signals_per_joint_and_end_effector(arm):
         _, sat_u = series(entities, f"unsaturated/{joint}/sat_u")
         np.testing.assert_array_equal(sat_u, trace.sat_u[:, j])
     # the end effector is the deepest body frame, the tool 0.2 m past the elbow
-    q1, q2 = trace.q[:, 0], trace.q[:, 1]
+    q1, q2 = trace.q[:: view_stride(trace), 0], trace.q[:: view_stride(trace), 1]
     expected_x = 0.3 * np.sin(q1) + 0.2 * np.sin(q1 + q2)
     expected_z = 0.3 * np.cos(q1) + 0.2 * np.cos(q1 + q2)
     rows = entities["/unsaturated/scene/end_effector"]["rows"]
