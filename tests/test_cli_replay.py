@@ -1,11 +1,13 @@
 """`dawr-mj run` writes recording.rrd (or not, with --no-rerun); `dawr-mj replay` opens it."""
 
 import json
+import subprocess
 
 import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
+from dawr_mj.replay import viewer_command
 from tests.conftest import SCENARIOS, run_cli
 
 SHORT = ["--set", "duration=2", "--set", "disturbances.0.end=1.5"]  # 2 s of sec. 5.1
@@ -40,6 +42,17 @@ def test_run_writes_the_recording(run_folders):
     assert values.shape == (2000,)
     peak = json.loads((base / "with" / "metrics.json").read_text())["compensators"]["daw"]["peak_abs_xc"]
     assert np.abs(values).max() == pytest.approx(peak, rel=1e-12)
+
+
+def test_rerun_verifies_the_recording(run_folders):
+    """The rerun CLI's own check: every chunk decodes and is interpreted (blueprint included)."""
+    base, _, _ = run_folders
+    proc = subprocess.run(
+        [*viewer_command(), "rrd", "verify", str(base / "with" / "recording.rrd")],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "1 file verified without error" in proc.stdout + proc.stderr
 
 
 def test_no_rerun_writes_no_recording(run_folders):

@@ -254,7 +254,7 @@ ARM_URDF = """<?xml version="1.0"?>
   <link name="fore">
     <inertial><origin xyz="0 0 0.1"/><mass value="1.0"/>
       <inertia ixx="0.005" ixy="0" ixz="0" iyy="0.005" iyz="0" izz="0.001"/></inertial>
-    <visual><origin xyz="0 0 0.1"/><geometry><box size="0.04 0.04 0.2"/></geometry></visual>
+    <visual><geometry><mesh filename="package://two_link_description/meshes/fore.stl"/></geometry></visual>
   </link>
   <link name="tool">
     <inertial><mass value="0.1"/>
@@ -275,14 +275,34 @@ ARM_URDF = """<?xml version="1.0"?>
 """
 
 
+def _stl(triangles: np.ndarray) -> bytes:
+    """Binary STL of (n, 3, 3) vertices: header, count, then normal, vertices, attribute each."""
+    out = bytearray(b"\0" * 80) + np.uint32(len(triangles)).tobytes()
+    for tri in triangles:
+        normal = np.cross(tri[1] - tri[0], tri[2] - tri[0])
+        record = np.concatenate([normal / np.linalg.norm(normal), tri.ravel()]).astype("<f4")
+        out += record.tobytes() + b"\0\0"
+    return bytes(out)
+
+
+# A thin tetrahedron along the forearm, 0.2 m long
+_TIP = np.array([[-0.02, -0.02, 0.0], [0.02, -0.02, 0.0], [0.0, 0.02, 0.0], [0.0, 0.0, 0.2]])
+FOREARM_STL = _stl(_TIP[[[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]]])
+
+
 @pytest.fixture(scope="module")
 def arm(tmp_path_factory):
+    """A two-link arm laid out like a ROS package, its forearm a mesh named by a package:// URI."""
     folder = tmp_path_factory.mktemp("arm")
-    (folder / "two_link.urdf").write_text(ARM_URDF)
+    package = folder / "two_link_description"
+    (package / "urdf").mkdir(parents=True)
+    (package / "meshes").mkdir()
+    (package / "urdf" / "two_link.urdf").write_text(ARM_URDF)
+    (package / "meshes" / "fore.stl").write_bytes(FOREARM_STL)
     doc = {
         "name": "two_link_step",
         "duration": 0.3,
-        "robot": {"urdf": str(folder / "two_link.urdf"), "initial_q": [0.2, -0.4]},
+        "robot": {"urdf": str(package / "urdf" / "two_link.urdf"), "initial_q": [0.2, -0.4]},
         "plant": {"timestep": 0.002, "friction": {"law": "none"}},
         "controller": {"gains": {"level": "acceleration", "kp": 400.0, "kd": 40.0, "ki": 800.0}},
         "reference": {"step": [0.5, 0.3]},
@@ -330,6 +350,18 @@ def test_arm_signals_per_joint_and_end_effector(arm):
     np.testing.assert_allclose(points[:, 2], expected_z, atol=1e-6)
     geometry = [e for e in entities if e.startswith("/unsaturated/two_link/visual_geometries/")]
     assert len(geometry) == 2
+
+
+def test_arm_mesh_is_found_through_its_package(arm):
+    """rerun's URDF loader resolves package:// with ROS_PACKAGE_PATH, set only while loading."""
+    _, entities = arm
+    meshes = [e for e in entities if "Asset3D:blob" in entities[e]["static"]]
+    runs = ("none", "daw", "unsaturated")
+    assert meshes == [f"/{run}/two_link/visual_geometries/fore/visual_0" for run in runs]
+    for entity in meshes:
+        assert bytes(entities[entity]["static"]["Asset3D:blob"][0]) == FOREARM_STL
+        assert entities[entity]["static"]["CoordinateFrame:frame"] == [entity.split("/")[1] + "/fore"]
+    assert "ROS_PACKAGE_PATH" not in os.environ
 
 
 def test_arm_blueprint_has_a_tab_per_joint(arm):
