@@ -46,13 +46,14 @@ as long as the scene is large; `info` states the scale.
 from __future__ import annotations
 
 import os
-import sysconfig
+import re
 import tempfile
 import time
 import uuid
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from importlib.metadata import PackageNotFoundError, distribution
 from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 from xml.etree import ElementTree
@@ -85,6 +86,7 @@ REFERENCE_COLOR = (0, 0, 0)
 
 # The joint types whose value moves the child link; fixed joints stay as the URDF loader logs them.
 _MOVING_JOINTS = ("revolute", "continuous", "prismatic")
+_TOOL_NAME = re.compile(r"(^|_)(tcp|tool\d*|ee|ee_link|end_effector|flange)($|_)", re.IGNORECASE)
 
 
 @dataclass(frozen=True)
@@ -225,7 +227,7 @@ class _SceneGeometry:
     """What the 3D scenes of all runs share: the URDF, the end-effector point, sizes and scales.
 
     `ee_frame` and `ee_point` name the end effector: the wall's contact sphere centre when the
-    scenario has a wall, else the origin of the deepest body frame of the Pinocchio model.
+    scenario has a wall, else the origin of `end_effector_frame`'s choice.
     """
 
     urdf: Path
@@ -246,9 +248,7 @@ class _SceneGeometry:
         if wall is not None:
             ee_frame, ee_point = model.getFrameId(wall.body), np.asarray(wall.sphere_center, dtype=float)
         else:
-            bodies = [i for i, f in enumerate(model.frames) if f.type == pin.FrameType.BODY]
-            ee_frame = max(bodies, key=lambda i: (model.frames[i].parentJoint, i))
-            ee_point = np.zeros(3)
+            ee_frame, ee_point = end_effector_frame(model), np.zeros(3)
         stride = max(1, int(round(view_period / exp.timestep)))
         # Size the scene from where the frames go, over a few configurations spread over each run.
         data = model.createData()
@@ -323,11 +323,18 @@ def _log_scene(
         return
     names = list(trace.joint_names)
     for joint in tree.joints():
-        if joint.joint_type in _MOVING_JOINTS and joint.mimic is None and joint.name in names:
+        if joint.joint_type not in _MOVING_JOINTS:
+            continue
+        if joint.name in names:
             values = q[:, names.index(joint.name)]
-            columns = joint.compute_transform_columns(values.tolist(), clamp=False)
-            entity = f"{base}/joints/{rr.escape_entity_path_part(joint.name)}"
-            rec.send_columns(entity, indexes=times, columns=columns)
+        elif joint.mimic is not None and joint.mimic.joint in names:
+            # Pinocchio may drop a mimic joint from the model; its URDF rule still places the link
+            values = joint.mimic.multiplier * q[:, names.index(joint.mimic.joint)] + joint.mimic.offset
+        else:
+            continue  # not simulated: the URDF loader's static transform (value 0) stays
+        columns = joint.compute_transform_columns(values.tolist(), clamp=False)
+        entity = f"{base}/joints/{rr.escape_entity_path_part(joint.name)}"
+        rec.send_columns(entity, indexes=times, columns=columns)
 
     color = layout.color(run)
     ee = scene.end_effector(q)
@@ -362,6 +369,19 @@ def _log_scene(
     rec.log(f"{base}/contact_force", rr.Arrows3D.from_fields(colors=[color]), static=True)
 
 
+def end_effector_frame(model: pin.Model) -> int:
+    """The Pinocchio body frame that stands for the end effector when the scenario names none.
+
+    A body frame named like a tool point (`tcp`, `tool0`, `ee_link`, `end_effector`, `flange`, as
+    arm URDFs name it) if there is one, else the deepest body frame; among several, the one on
+    the deepest joint, then the last. Depth is the parent joint's index, which grows along each
+    chain (Pinocchio numbers joints parents first).
+    """
+    bodies = [i for i, f in enumerate(model.frames) if f.type == pin.FrameType.BODY]
+    named = [i for i in bodies if _TOOL_NAME.search(model.frames[i].name)]
+    return max(named or bodies, key=lambda i: (model.frames[i].parentJoint, i))
+
+
 @contextmanager
 def _ros_package_path(urdf: Path) -> Iterator[None]:
     """Let rerun's URDF loader resolve `package://NAME/...` meshes while inside the block.
@@ -375,8 +395,10 @@ def _ros_package_path(urdf: Path) -> Iterator[None]:
         yield
         return
     roots = [p.parent for p in Path(urdf).resolve().parents if p.name in packages]
-    shared = Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix" / "share"
-    roots += [shared] if shared.is_dir() else []
+    try:
+        roots.append(Path(distribution("example-robot-data").locate_file("cmeel.prefix/share")))
+    except PackageNotFoundError:
+        pass
     before = os.environ.get("ROS_PACKAGE_PATH")
     os.environ["ROS_PACKAGE_PATH"] = os.pathsep.join([*map(str, roots), *([before] if before else [])])
     try:

@@ -1,6 +1,8 @@
 """Recordings read back with rerun's own reader hold the runs' arrays, sample for sample."""
 
 import os
+from importlib.metadata import distribution
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -13,6 +15,7 @@ from dawr_mj.recording import (
     TIMELINE,
     VIEW_PERIOD,
     RecordingLayout,
+    end_effector_frame,
     measure_overhead,
     write_recording,
 )
@@ -382,3 +385,23 @@ def test_measure_overhead_reports_both_times():
     assert cost.run_seconds > 0 and cost.recording_seconds > 0
     assert cost.ratio == pytest.approx((cost.run_seconds + cost.recording_seconds) / cost.run_seconds)
     assert cost.file_bytes > 100_000
+
+
+@pytest.mark.parametrize(
+    ("urdf", "frame"),
+    [
+        ("panda_description/urdf/panda.urdf", "panda_hand_tcp"),
+        ("ur_description/urdf/ur5_robot.urdf", "tool0"),
+    ],
+)
+def test_end_effector_is_the_tool_frame_of_an_arm(urdf, frame):
+    """The finger links of the panda hang deeper than its tool point; the name decides."""
+    share = distribution("example-robot-data").locate_file("cmeel.prefix/share")
+    robots = Path(share) / "example-robot-data" / "robots"
+    model = pin.buildModelFromUrdf(str(robots / urdf))
+    assert model.frames[end_effector_frame(model)].name == frame
+
+
+def test_end_effector_falls_back_to_the_deepest_body():
+    model = pin.buildModelFromUrdf(str(SCENARIOS.parent / "models" / "slider" / "slider.urdf"))
+    assert model.frames[end_effector_frame(model)].name == "carriage"
