@@ -148,10 +148,10 @@ def write_recording(outcome: ScenarioOutcome, path: Path, *, view_period: float 
     layout = RecordingLayout.of(outcome)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(fd)
+    # An explicit stream with its own id: never the global recording, and two recordings written
+    # by one process stay two recordings.
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
     try:
-        # An explicit stream with its own id: never the global recording, and two recordings
-        # written by one process stay two recordings.
-        rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
         rec.save(tmp, default_blueprint=build_blueprint(layout, outcome))
         rec.send_recording_name(outcome.experiment.scenario.name)
         log_outcome(rec, outcome, layout, view_period=view_period)
@@ -159,6 +159,7 @@ def write_recording(outcome: ScenarioOutcome, path: Path, *, view_period: float 
         rec.disconnect()  # closes the file and writes its footer
         os.replace(tmp, path)
     except BaseException:
+        rec.disconnect()  # release the file before removing it
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise

@@ -1,5 +1,6 @@
 """Recordings read back with rerun's own reader hold the runs' arrays, sample for sample."""
 
+import dataclasses
 import os
 from importlib.metadata import distribution
 from pathlib import Path
@@ -244,6 +245,20 @@ def test_write_is_atomic_and_replaces(tmp_path):
     write_recording(outcome, target)
     assert os.listdir(tmp_path) == [RECORDING_FILE]
     assert target.read_bytes()[:3] == b"RRF"
+
+
+def test_failed_write_keeps_the_old_recording(tmp_path):
+    """A write that fails half-way (here: a trace with text in x_c) leaves no temporary file behind."""
+    outcome = paper_outcome("paper_position")
+    twin = outcome.result.twin
+    broken = dataclasses.replace(twin, x_c=np.full(twin.x_c.shape, "NaN?", dtype=object))
+    bad = dataclasses.replace(outcome, result=dataclasses.replace(outcome.result, twin=broken))
+    target = tmp_path / RECORDING_FILE
+    target.write_bytes(b"previous recording")
+    with pytest.raises(ValueError):
+        write_recording(bad, target)
+    assert os.listdir(tmp_path) == [RECORDING_FILE]
+    assert target.read_bytes() == b"previous recording"
 
 
 ARM_URDF = """<?xml version="1.0"?>
