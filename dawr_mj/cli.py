@@ -44,6 +44,9 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--repeats", type=int, default=5, help="timed repetitions, median reported (default 5)")
     bench.add_argument("--batch", type=int, default=16, help="rows of the batched run (default 16)")
     bench.add_argument("--quick", action="store_true", help="skip the scaling table and the end-to-end run")
+
+    replay = sub.add_parser("replay", help="open a recording (run folder or .rrd file) in the rerun viewer")
+    replay.add_argument("path", type=Path)
     return parser
 
 
@@ -58,6 +61,10 @@ def main(argv: list[str] | None = None) -> int:
             return _models()
         if args.command == "bench":
             return _bench(args)
+        if args.command == "replay":
+            from dawr_mj.replay import replay
+
+            return replay(args.path)
     except DawrError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -79,7 +86,7 @@ def _run(args) -> int:
     for label, trace in [*outcome.result.traces.items(), ("unsaturated", outcome.result.twin)]:
         if trace.status != "ok":
             print(f"{label}: diverged at t = {trace.diverged_at:.6g} s: {trace.reason}")
-    written = write_outputs(outcome, out)
+    written = write_outputs(outcome, out, recording=not args.no_rerun)
     for path in written:
         print(f"wrote {path}")
     return EXIT_OK

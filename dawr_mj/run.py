@@ -76,11 +76,17 @@ def run_experiment(experiment: Experiment, *, compensators: list[str] | None = N
     return ScenarioOutcome(experiment, result, metrics)
 
 
-def write_outputs(outcome: ScenarioOutcome, out_dir: Path) -> list[Path]:
-    """Write metrics.json and the figures (overlay.png, COMP.png) into out_dir; returns the files."""
+def write_outputs(outcome: ScenarioOutcome, out_dir: Path, *, recording: bool = True) -> list[Path]:
+    """Write metrics.json, the figures (overlay.png, COMP.png) and, unless `recording` is False,
+    recording.rrd into out_dir. Returns the files written.
+    """
     from dawr_mj.figures import write_figures  # matplotlib takes 0.3 s to import: only writers pay it
 
     path = Path(out_dir) / "metrics.json"
     write_json(path, outcome.metrics_document())
-    figures = write_figures(outcome.result, Path(out_dir), effort_limit=outcome.experiment.plant.effort_limit)
-    return [path, *figures]
+    written = [path, *write_figures(outcome.result, Path(out_dir), effort_limit=outcome.experiment.plant.effort_limit)]
+    if recording:
+        from dawr_mj.recording import RECORDING_FILE, write_recording  # rerun loads only when asked
+
+        written.append(write_recording(outcome, Path(out_dir) / RECORDING_FILE))
+    return written
