@@ -122,6 +122,19 @@ def scaling(scenario: Path = DEFAULT_SCENARIO, *, dofs=(1, 2, 6, 7), batches=(1,
     return table
 
 
+def recording_cost(scenario: Path = DEFAULT_SCENARIO, *, repeats: int = 3) -> dict:
+    """Median run time and recording time of one scenario (all its compensators and the twin)."""
+    from dawr_mj.recording import measure_overhead
+    from dawr_mj.run import run_scenario
+
+    outcome = run_scenario(load_scenario(scenario))
+    samples = [measure_overhead(outcome) for _ in range(repeats)]
+    run_s = statistics.median(s.run_seconds for s in samples)
+    record_s = statistics.median(s.recording_seconds for s in samples)
+    return {"scenario": str(scenario), "run_s": run_s, "record_s": record_s, "overhead": record_s / run_s,
+            "file_bytes": samples[0].file_bytes}
+
+
 def end_to_end(scenario: Path) -> dict:
     """Wall time of `dawr-mj run SCENARIO --no-rerun` in a fresh process, split into imports and the rest."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}

@@ -64,6 +64,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.urdf import UrdfTree
 
+from dawr_mj.artifacts import replacing
 from dawr_mj.plant import WallContact, _quat_z_to
 from dawr_mj.simulate import TWIN, simulate
 from dawr_mj.table import metrics_table
@@ -144,25 +145,18 @@ def write_recording(outcome: ScenarioOutcome, path: Path, *, view_period: float 
     and renames it when the stream is closed: a crash never leaves half a recording.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     layout = RecordingLayout.of(outcome)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
     # An explicit stream with its own id: never the global recording, and two recordings written
     # by one process stay two recordings.
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
-    try:
-        rec.save(tmp, default_blueprint=build_blueprint(layout, outcome))
-        rec.send_recording_name(outcome.experiment.scenario.name)
-        log_outcome(rec, outcome, layout, view_period=view_period)
-        rec.flush()
-        rec.disconnect()  # closes the file and writes its footer
-        os.replace(tmp, path)
-    except BaseException:
-        rec.disconnect()  # release the file before removing it
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with replacing(path) as tmp:
+        try:
+            rec.save(tmp, default_blueprint=build_blueprint(layout, outcome))
+            rec.send_recording_name(outcome.experiment.scenario.name)
+            log_outcome(rec, outcome, layout, view_period=view_period)
+            rec.flush()
+        finally:
+            rec.disconnect()  # closes the file and writes its footer (or releases it on failure)
     return path
 
 
