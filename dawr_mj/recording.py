@@ -471,7 +471,7 @@ def _info_markdown(outcome: ScenarioOutcome, layout: RecordingLayout, scene: _Sc
         metrics_table(outcome.metrics, outcome.output_names),
         "```",
         "",
-        "Runs (left to right in the 3D view): " + ", ".join(layout.runs) + ".",
+        "Runs in the 3D view, side by side along +y: " + ", ".join(layout.runs) + ".",
     ]
     if scene.force_scale > 0:
         lines.append(f"Contact-force arrows: {scene.force_scale * 1000:.3g} mm per N.")
