@@ -152,7 +152,10 @@ def write_recording(outcome: ScenarioOutcome, path: Path, *, view_period: float 
     # by one process stay two recordings.
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
     try:
-        rec.save(tmp, default_blueprint=build_blueprint(layout, outcome))
+        rec.save(tmp)
+        # Active, not only default: the viewer keeps one blueprint per application, and a layout
+        # left from another robot's recording would name entities this one does not have.
+        rec.send_blueprint(build_blueprint(layout, outcome), make_active=True, make_default=True)
         rec.send_recording_name(outcome.experiment.scenario.name)
         log_outcome(rec, outcome, layout, view_period=view_period)
         rec.flush()
@@ -196,6 +199,7 @@ def _sim_time(t: np.ndarray) -> rr.TimeColumn:
 
 
 def _log_signals(rec: rr.RecordingStream, layout: RecordingLayout, run: str, trace: Trace) -> None:
+    """One run's time series, each sent whole with its line style (colour per run) logged once."""
     times = [_sim_time(trace.t)]
     color = layout.color(run)
 
