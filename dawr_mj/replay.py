@@ -1,9 +1,9 @@
 """`dawr-mj replay PATH`: open a recording in the rerun viewer, or say how to open it elsewhere.
 
 PATH is a run folder holding `recording.rrd` (what `dawr-mj run` writes) or an `.rrd` file. The
-viewer is a desktop window: where there is no display (Linux without DISPLAY or WAYLAND_DISPLAY,
-e.g. over ssh or in CI) or no viewer binary, the command prints the one to run on a machine that
-has both, and succeeds: the recording is fine, only this machine cannot show it.
+viewer is a desktop window: where there is no display (Linux or BSD without DISPLAY or
+WAYLAND_DISPLAY, e.g. over ssh or in CI) or no viewer binary, the command prints the one to run
+on a machine that has both, and succeeds: the recording is fine, only this machine cannot show it.
 """
 
 from __future__ import annotations
@@ -48,7 +48,8 @@ def resolve_recording(path: Path) -> Path:
 def display_problem() -> str | None:
     """Why no viewer window can open here, or None if it can."""
     has_display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
-    if sys.platform.startswith("linux") and not has_display:
+    # macOS and Windows always have a window server; other systems show windows through X11/Wayland
+    if sys.platform not in ("darwin", "win32") and not has_display:
         return "no display (DISPLAY and WAYLAND_DISPLAY are not set)"
     if viewer_command() is None:
         return "no rerun viewer found (pip install rerun-sdk provides it)"
