@@ -185,7 +185,7 @@ def log_outcome(
     scene = _SceneGeometry.of(outcome, traces, view_period=view_period)
     for i, run in enumerate(layout.runs):
         _log_scene(rec, layout, run, traces[run], scene, offset=scene.offset(i, len(layout.runs)))
-    info = _info_markdown(outcome, layout, scene)
+    info = _info_markdown(outcome, layout, scene, traces)
     rec.log("info", rr.TextDocument(info, media_type="text/markdown"), static=True)
 
 
@@ -461,7 +461,10 @@ def build_blueprint(layout: RecordingLayout, outcome: ScenarioOutcome) -> rrb.Bl
     )
 
 
-def _info_markdown(outcome: ScenarioOutcome, layout: RecordingLayout, scene: _SceneGeometry) -> str:
+def _info_markdown(
+    outcome: ScenarioOutcome, layout: RecordingLayout, scene: _SceneGeometry, traces: dict[str, Trace]
+) -> str:
+    """The `info` panel: what ran, its metrics, which run diverged, how to read the 3D view."""
     scenario = outcome.experiment.scenario
     h = outcome.result.timestep
     lines = [
@@ -479,6 +482,11 @@ def _info_markdown(outcome: ScenarioOutcome, layout: RecordingLayout, scene: _Sc
     ]
     if scene.force_scale > 0:
         lines.append(f"Contact-force arrows: {scene.force_scale * 1000:.3g} mm per N.")
+    for run in layout.runs:
+        trace = traces[run]
+        if trace.status != "ok":
+            when = f"{trace.diverged_at:.6g} s"
+            lines.append(f"\n**{run} diverged at t = {when}**: {trace.reason}; its data ends there.")
     return "\n".join(lines) + "\n"
 
 

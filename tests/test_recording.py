@@ -261,6 +261,25 @@ def test_failed_write_keeps_the_old_recording(tmp_path):
     assert target.read_bytes() == b"previous recording"
 
 
+def _diverged(trace, steps: int):
+    """`trace` as the simulation leaves a run that diverged after `steps` steps: arrays cut there."""
+    arrays = ("t", "q", "qd", "y", "dy", "y_d", "x_c", "x_aw", "u", "sat_u", "f_wall", "d")
+    cut = {name: getattr(trace, name)[:steps] for name in arrays}
+    return dataclasses.replace(trace, **cut, status="diverged", diverged_at=steps * 1e-3, reason="non-finite")
+
+
+@pytest.mark.parametrize("steps", [0, 10])
+def test_a_diverged_run_is_recorded_up_to_its_end(tmp_path, steps):
+    outcome = paper_outcome("paper_position")
+    traces = {**outcome.result.traces, "daw": _diverged(outcome.result.traces["daw"], steps)}
+    diverged = dataclasses.replace(outcome, result=dataclasses.replace(outcome.result, traces=traces))
+    entities = read_entities(write_recording(diverged, tmp_path / RECORDING_FILE))
+    assert len(entities.get("/daw/slider/x_c", {"rows": []})["rows"]) == steps
+    assert len(entities["/none/slider/x_c"]["rows"]) == len(outcome.result.traces["none"].t)
+    info = entities["/info"]["static"]["TextDocument:text"][0]
+    assert f"**daw diverged at t = {steps * 1e-3:.6g} s**: non-finite" in info
+
+
 ARM_URDF = """<?xml version="1.0"?>
 <robot name="two_link">
   <link name="base"/>
