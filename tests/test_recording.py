@@ -175,28 +175,44 @@ def test_blueprint_and_name_are_embedded(position):
     assert "paper_position" in info and "daw" in info and "J (eq. 12)" in info
 
 
-def test_blueprint_views_name_existing_entities(position):
-    """Every entity a time-series panel lists was logged (a typo would show an empty plot)."""
+def _views(outcome) -> list:
+    """Every view of the outcome's blueprint, depth first."""
     import rerun.blueprint as rrb
 
     from dawr_mj.recording import build_blueprint
 
-    outcome, _, entities = position
-    layout = RecordingLayout.of(outcome)
-    blueprint = build_blueprint(layout, outcome)
-    views = []
-    pending = list(blueprint.root_container.contents)
+    blueprint = build_blueprint(RecordingLayout.of(outcome), outcome)
+    views, pending = [], list(blueprint.root_container.contents)
     while pending:
-        item = pending.pop()
+        item = pending.pop(0)
         if isinstance(item, rrb.View):
             views.append(item)
         else:
-            pending.extend(item.contents)
+            pending[:0] = item.contents
+    return views
+
+
+@pytest.mark.parametrize(
+    ("case", "panels"),
+    [
+        ("position", ["slider: q vs q_d", "slider: x_c", "slider: u vs sat(u)"]),
+        ("force", ["wall: f_e vs f_d", "wall: x_c", "slider: u vs sat(u)"]),
+    ],
+)
+def test_blueprint_panels_name_logged_entities(case, panels, request):
+    """The panels overlay every run, and each entity they list was logged (a typo plots nothing)."""
+    outcome, _, entities = request.getfixturevalue(case)
+    views = _views(outcome)
+    assert [v.class_identifier for v in views[:2]] == ["3D", "TextDocument"]
     plots = [v for v in views if v.class_identifier == "TimeSeries"]
-    assert sorted(v.name for v in plots) == ["slider: q vs q_d", "slider: u vs sat(u)", "slider: x_c"]
+    assert [v.name for v in plots] == panels
     for view in plots:
         for expression in view.contents:
             assert expression in entities, f"{view.name}: {expression}"
+        for run in ("none", "daw", "unsaturated"):
+            assert any(e.startswith(f"/{run}/") for e in view.contents), f"{view.name}: {run}"
+    three_d = views[0].contents
+    assert all(any(e.startswith(c.removesuffix("**")) for c in three_d) for e in entities if "/scene/" in e)
 
 
 def test_force_output_and_wall(force):
