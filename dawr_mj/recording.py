@@ -155,7 +155,7 @@ def write_recording(outcome: ScenarioOutcome, path: Path, *, view_period: float 
         rec.save(tmp)
         # Active, not only default: the viewer keeps one blueprint per application, and a layout
         # left from another robot's recording would name entities this one does not have.
-        rec.send_blueprint(build_blueprint(layout, outcome), make_active=True, make_default=True)
+        rec.send_blueprint(build_blueprint(layout), make_active=True, make_default=True)
         rec.send_recording_name(outcome.experiment.scenario.name)
         log_outcome(rec, outcome, layout, view_period=view_period)
         rec.flush()
@@ -274,7 +274,7 @@ class _SceneGeometry:
             ee_point=ee_point,
             stride=stride,
             size=size,
-            spacing=float(extent[1]) + size,
+            spacing=float(extent[1]) + size,  # the arm's sideways sweep, then a gap of its size
             force_scale=0.5 * size / f_max if f_max > 0 else 0.0,
             wall=wall,
         )
@@ -415,7 +415,7 @@ def _ros_package_path(urdf: Path) -> Iterator[None]:
             os.environ["ROS_PACKAGE_PATH"] = before
 
 
-def build_blueprint(layout: RecordingLayout, outcome: ScenarioOutcome) -> rrb.Blueprint:
+def build_blueprint(layout: RecordingLayout) -> rrb.Blueprint:
     """The opening layout: the 3D scene (and `info`) beside time series that overlay the runs.
 
     One tab per joint-position output (q vs q_d, x_c, u vs sat(u)); for the wall-force output one

@@ -181,7 +181,7 @@ def _views(outcome) -> list:
 
     from dawr_mj.recording import build_blueprint
 
-    blueprint = build_blueprint(RecordingLayout.of(outcome), outcome)
+    blueprint = build_blueprint(RecordingLayout.of(outcome))
     views, pending = [], list(blueprint.root_container.contents)
     while pending:
         item = pending.pop(0)
@@ -423,7 +423,7 @@ def test_arm_blueprint_has_a_tab_per_joint(arm):
     from dawr_mj.recording import build_blueprint
 
     outcome, _ = arm
-    blueprint = build_blueprint(RecordingLayout.of(outcome), outcome)
+    blueprint = build_blueprint(RecordingLayout.of(outcome))
     right = blueprint.root_container.contents[1]
     assert isinstance(right, rrb.Tabs)
     assert [tab.name for tab in right.contents] == ["shoulder", "elbow"]
