@@ -151,7 +151,10 @@ def write_recording(outcome: ScenarioOutcome, path: Path, *, view_period: float 
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
     with replacing(path) as tmp:
         try:
-            rec.save(tmp, default_blueprint=build_blueprint(layout, outcome))
+            rec.save(tmp)
+            # Active, not only default: the viewer keeps one blueprint per application, and a layout
+            # left from another robot's recording would name entities this one does not have.
+            rec.send_blueprint(build_blueprint(layout), make_active=True, make_default=True)
             rec.send_recording_name(outcome.experiment.scenario.name)
             log_outcome(rec, outcome, layout, view_period=view_period)
             rec.flush()
@@ -176,7 +179,7 @@ def log_outcome(
     scene = _SceneGeometry.of(outcome, traces, view_period=view_period)
     for i, run in enumerate(layout.runs):
         _log_scene(rec, layout, run, traces[run], scene, offset=scene.offset(i, len(layout.runs)))
-    info = _info_markdown(outcome, layout, scene)
+    info = _info_markdown(outcome, layout, scene, traces)
     rec.log("info", rr.TextDocument(info, media_type="text/markdown"), static=True)
 
 
@@ -190,6 +193,7 @@ def _sim_time(t: np.ndarray) -> rr.TimeColumn:
 
 
 def _log_signals(rec: rr.RecordingStream, layout: RecordingLayout, run: str, trace: Trace) -> None:
+    """One run's time series, each sent whole with its line style (colour per run) logged once."""
     times = [_sim_time(trace.t)]
     color = layout.color(run)
 
@@ -264,7 +268,7 @@ class _SceneGeometry:
             ee_point=ee_point,
             stride=stride,
             size=size,
-            spacing=float(extent[1]) + size,
+            spacing=float(extent[1]) + size,  # the arm's sideways sweep, then a gap of its size
             force_scale=0.5 * size / f_max if f_max > 0 else 0.0,
             wall=wall,
         )
@@ -405,7 +409,7 @@ def _ros_package_path(urdf: Path) -> Iterator[None]:
             os.environ["ROS_PACKAGE_PATH"] = before
 
 
-def build_blueprint(layout: RecordingLayout, outcome: ScenarioOutcome) -> rrb.Blueprint:
+def build_blueprint(layout: RecordingLayout) -> rrb.Blueprint:
     """The opening layout: the 3D scene (and `info`) beside time series that overlay the runs.
 
     One tab per joint-position output (q vs q_d, x_c, u vs sat(u)); for the wall-force output one
@@ -451,7 +455,10 @@ def build_blueprint(layout: RecordingLayout, outcome: ScenarioOutcome) -> rrb.Bl
     )
 
 
-def _info_markdown(outcome: ScenarioOutcome, layout: RecordingLayout, scene: _SceneGeometry) -> str:
+def _info_markdown(
+    outcome: ScenarioOutcome, layout: RecordingLayout, scene: _SceneGeometry, traces: dict[str, Trace]
+) -> str:
+    """The `info` panel: what ran, its metrics, which run diverged, how to read the 3D view."""
     scenario = outcome.experiment.scenario
     h = outcome.result.timestep
     lines = [
@@ -465,10 +472,15 @@ def _info_markdown(outcome: ScenarioOutcome, layout: RecordingLayout, scene: _Sc
         metrics_table(outcome.metrics, outcome.output_names),
         "```",
         "",
-        "Runs (left to right in the 3D view): " + ", ".join(layout.runs) + ".",
+        "Runs in the 3D view, side by side along +y: " + ", ".join(layout.runs) + ".",
     ]
     if scene.force_scale > 0:
         lines.append(f"Contact-force arrows: {scene.force_scale * 1000:.3g} mm per N.")
+    for run in layout.runs:
+        trace = traces[run]
+        if trace.status != "ok":
+            when = f"{trace.diverged_at:.6g} s"
+            lines.append(f"\n**{run} diverged at t = {when}**: {trace.reason}; its data ends there.")
     return "\n".join(lines) + "\n"
 
 

@@ -175,28 +175,44 @@ def test_blueprint_and_name_are_embedded(position):
     assert "paper_position" in info and "daw" in info and "J (eq. 12)" in info
 
 
-def test_blueprint_views_name_existing_entities(position):
-    """Every entity a time-series panel lists was logged (a typo would show an empty plot)."""
+def _views(outcome) -> list:
+    """Every view of the outcome's blueprint, depth first."""
     import rerun.blueprint as rrb
 
     from dawr_mj.recording import build_blueprint
 
-    outcome, _, entities = position
-    layout = RecordingLayout.of(outcome)
-    blueprint = build_blueprint(layout, outcome)
-    views = []
-    pending = list(blueprint.root_container.contents)
+    blueprint = build_blueprint(RecordingLayout.of(outcome))
+    views, pending = [], list(blueprint.root_container.contents)
     while pending:
-        item = pending.pop()
+        item = pending.pop(0)
         if isinstance(item, rrb.View):
             views.append(item)
         else:
-            pending.extend(item.contents)
+            pending[:0] = item.contents
+    return views
+
+
+@pytest.mark.parametrize(
+    ("case", "panels"),
+    [
+        ("position", ["slider: q vs q_d", "slider: x_c", "slider: u vs sat(u)"]),
+        ("force", ["wall: f_e vs f_d", "wall: x_c", "slider: u vs sat(u)"]),
+    ],
+)
+def test_blueprint_panels_name_logged_entities(case, panels, request):
+    """The panels overlay every run, and each entity they list was logged (a typo plots nothing)."""
+    outcome, _, entities = request.getfixturevalue(case)
+    views = _views(outcome)
+    assert [v.class_identifier for v in views[:2]] == ["3D", "TextDocument"]
     plots = [v for v in views if v.class_identifier == "TimeSeries"]
-    assert sorted(v.name for v in plots) == ["slider: q vs q_d", "slider: u vs sat(u)", "slider: x_c"]
+    assert [v.name for v in plots] == panels
     for view in plots:
         for expression in view.contents:
             assert expression in entities, f"{view.name}: {expression}"
+        for run in ("none", "daw", "unsaturated"):
+            assert any(e.startswith(f"/{run}/") for e in view.contents), f"{view.name}: {run}"
+    three_d = views[0].contents
+    assert all(any(e.startswith(c.removesuffix("**")) for c in three_d) for e in entities if "/scene/" in e)
 
 
 def test_force_output_and_wall(force):
@@ -259,6 +275,25 @@ def test_failed_write_keeps_the_old_recording(tmp_path):
         write_recording(bad, target)
     assert os.listdir(tmp_path) == [RECORDING_FILE]
     assert target.read_bytes() == b"previous recording"
+
+
+def _diverged(trace, steps: int):
+    """`trace` as the simulation leaves a run that diverged after `steps` steps: arrays cut there."""
+    arrays = ("t", "q", "qd", "y", "dy", "y_d", "x_c", "x_aw", "u", "sat_u", "f_wall", "d")
+    cut = {name: getattr(trace, name)[:steps] for name in arrays}
+    return dataclasses.replace(trace, **cut, status="diverged", diverged_at=steps * 1e-3, reason="non-finite")
+
+
+@pytest.mark.parametrize("steps", [0, 10])
+def test_a_diverged_run_is_recorded_up_to_its_end(tmp_path, steps):
+    outcome = paper_outcome("paper_position")
+    traces = {**outcome.result.traces, "daw": _diverged(outcome.result.traces["daw"], steps)}
+    diverged = dataclasses.replace(outcome, result=dataclasses.replace(outcome.result, traces=traces))
+    entities = read_entities(write_recording(diverged, tmp_path / RECORDING_FILE))
+    assert len(entities.get("/daw/slider/x_c", {"rows": []})["rows"]) == steps
+    assert len(entities["/none/slider/x_c"]["rows"]) == len(outcome.result.traces["none"].t)
+    info = entities["/info"]["static"]["TextDocument:text"][0]
+    assert f"**daw diverged at t = {steps * 1e-3:.6g} s**: non-finite" in info
 
 
 ARM_URDF = """<?xml version="1.0"?>
@@ -388,7 +423,7 @@ def test_arm_blueprint_has_a_tab_per_joint(arm):
     from dawr_mj.recording import build_blueprint
 
     outcome, _ = arm
-    blueprint = build_blueprint(RecordingLayout.of(outcome), outcome)
+    blueprint = build_blueprint(RecordingLayout.of(outcome))
     right = blueprint.root_container.contents[1]
     assert isinstance(right, rrb.Tabs)
     assert [tab.name for tab in right.contents] == ["shoulder", "elbow"]
