@@ -81,6 +81,13 @@ def load_description(path: Path, *, locked: Mapping[str, float] | None = None) -
         for tag in ("visual", "collision"):
             for element in link.findall(tag):
                 link.remove(element)
+    names = [j.get("name", "") for j in root.findall("joint") if j.get("type", "") != "fixed"]
+    unknown = sorted(set(locked) - set(names))
+    if unknown:
+        raise UrdfError(
+            f"cannot lock {', '.join(unknown)}: not a movable joint; movable joints: {', '.join(names)}",
+            field="locked",
+        )
     movable, continuous, effort = [], [], {}
     for joint in root.findall("joint"):
         name, kind = joint.get("name", ""), joint.get("type", "")
@@ -108,12 +115,6 @@ def load_description(path: Path, *, locked: Mapping[str, float] | None = None) -
             continuous.append(name)
         movable.append(name)
         effort[name] = float(limit.get("effort", 0.0)) if limit is not None else 0.0
-    unknown = sorted(set(locked) - set(movable))
-    if unknown:
-        raise UrdfError(
-            f"cannot lock {', '.join(unknown)}: not a movable joint; movable joints: {', '.join(movable)}",
-            field="locked",
-        )
     joints = tuple(n for n in movable if n not in locked)
     if not joints:
         raise UrdfError(f"{path}: no movable joint left to control", field="locked" if locked else "file")

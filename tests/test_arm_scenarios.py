@@ -1,0 +1,137 @@
+"""The shipped scenarios: every one runs clean, and in the arm scenarios DAW does what Remark 1 and
+section 5 say: J bounded and far below no compensation, the post-release overshoot of every joint
+at least halved, the integrator kept small."""
+
+import json
+
+import numpy as np
+import pytest
+
+from dawr_mj.build import build
+from dawr_mj.errors import ScenarioError
+from dawr_mj.scenario import validate_scenario
+from dawr_mj.table import metrics_table
+from tests.conftest import SCENARIOS, run_cli, shipped_document, shipped_outcome
+
+ALL = sorted(p.stem for p in SCENARIOS.glob("*.yaml"))
+ARM = [name for name in ALL if not name.startswith("paper_")]
+RELEASED = ["panda_push", "panda_wall", "ur5_payload"]
+PUSHED = ["panda_push", "ur5_payload"]  # d from a push or a (known) payload, no contact
+
+
+def test_the_arm_scenarios_are_shipped():
+    assert {"panda_step", *RELEASED} <= set(ARM)
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_every_shipped_scenario_runs_without_a_mujoco_warning(name):
+    outcome = shipped_outcome(name)
+    for label, trace in [*outcome.result.traces.items(), ("twin", outcome.result.twin)]:
+        assert trace.status == "ok", (label, trace.reason)
+        assert trace.mujoco_warnings == {}, (label, trace.mujoco_warnings)
+        assert trace.t.size == outcome.experiment.steps
+
+
+@pytest.mark.parametrize("name", RELEASED)
+def test_daw_at_least_halves_the_post_release_overshoot_of_every_joint(name):
+    outcome = shipped_outcome(name)
+    none, daw = outcome.metrics["none"], outcome.metrics["daw"]
+    assert outcome.result.release_time is not None
+    assert none["saturated_fraction"].max() > 0.1  # the scenario does saturate
+    assert np.all(daw["overshoot"] <= 0.5 * none["overshoot"]), (none["overshoot"], daw["overshoot"])
+    assert daw["peak_abs_xc"].max() < 0.5 * none["peak_abs_xc"].max()
+
+
+@pytest.mark.parametrize("name", PUSHED)
+def test_daw_keeps_j_bounded_and_much_smaller(name):
+    outcome = shipped_outcome(name)
+    none, daw = outcome.metrics["none"]["J"], outcome.metrics["daw"]["J"]
+    assert np.all(np.isfinite(daw))
+    assert daw.sum() < 0.01 * none.sum(), (daw, none)
+
+
+def test_the_push_scenario_saturates_the_wrist_for_the_whole_push():
+    outcome = shipped_outcome("panda_push")
+    trace = outcome.result.traces["none"]
+    window = (trace.t >= 1.0) & (trace.t < 4.0)
+    clamped = np.abs(trace.u[:, 5] - trace.sat_u[:, 5]) > 1e-9
+    assert clamped[window].mean() > 0.95 and not clamped[trace.t < 1.0].any()
+    # the push is in d: -J^T f, nonzero only in the window
+    assert np.abs(trace.d[~window]).max() == 0 and np.abs(trace.d[window, 5]).min() > 5.0
+
+
+def test_the_wall_scenario_presses_and_only_daw_lets_go_when_the_reference_retracts():
+    outcome = shipped_outcome("panda_wall")
+    last_contact = {}
+    for label, trace in [*outcome.result.traces.items(), ("twin", outcome.result.twin)]:
+        assert trace.f_wall[(trace.t > 2.0) & (trace.t < 3.0)].min() > 20.0
+        assert trace.f_wall[trace.t < 0.9].max() == 0.0
+        last_contact[label] = trace.t[np.nonzero(trace.f_wall > 0)[0][-1]]
+    # the retraction ends at 4 s; the wound-up integrator keeps the hand on the wall well after it
+    assert last_contact["daw"] < 4.0 < 5.0 < last_contact["none"], last_contact
+    # the wall (a disturbance that depends on q) makes J nonzero, but DAW still more than halves it
+    assert outcome.metrics["daw"]["J"].sum() < 0.5 * outcome.metrics["none"]["J"].sum()
+
+
+def test_metrics_json_is_keyed_by_joint_and_the_table_reads_with_seven_joints(tmp_path):
+    result = run_cli("run", str(SCENARIOS / "panda_push.yaml"), "--out", str(tmp_path), "--no-rerun")
+    assert result.returncode == 0, result.stderr
+    doc = json.loads((tmp_path / "metrics.json").read_text())
+    joints = [f"panda_joint{i}" for i in range(1, 8)]
+    assert doc["outputs"] == joints
+    for comp in ("none", "daw"):
+        for metric in ("overshoot", "peak_abs_xc", "iae", "settling_time", "saturated_fraction", "J"):
+            assert list(doc["compensators"][comp][metric]) == joints
+    outcome = shipped_outcome("panda_push")
+    table = metrics_table(outcome.metrics, outcome.output_names).splitlines()
+    assert len({len(line) for line in table}) == 1  # aligned
+    assert len(table) == 2 + 3 * 7 + 2  # header, rule, 7 rows per block, a rule between blocks
+    assert table[2].split()[:2] == ["none", "panda_joint1"] and table[3].startswith(" ")
+    assert [line.split()[-8] for line in table[2:9]] == joints  # the output column, then 7 metrics
+    assert set(table[9]) == {"-", " "} and table[10].split()[:2] == ["daw", "panda_joint1"]
+
+
+@pytest.mark.parametrize(
+    ("change", "field", "message"),
+    [
+        ({"robot": {"name": "pandaa"}}, "robot.name", "one of the known robots: "),
+        ({"robot": {"name": "panda", "locked": {"wrist": 0.0}}}, "robot.locked", "movable joints: panda_joint1"),
+        ({"robot": {"name": "panda", "locked": {}}}, "robot.locked", "'panda_finger_joint2' mimics"),
+        ({"robot": {"name": "panda", "initial_q": [0.0, 1.0]}}, "robot.initial_q", "a list of 7 (one per joint)"),
+        ({"disturbances": [{"kind": "ee_wrench", "body": "hand", "force": [0, 0, 1], "start": 1, "end": 2}]},
+         "disturbances.0.body", "one of the robot's links: "),
+        ({"disturbances": [{"kind": "joint_force", "joint": "j9", "value": 1, "start": 1, "end": 2}]},
+         "disturbances.0.joint", "one of the robot's joints: panda_joint1, panda_joint2"),
+        ({"robot": {"urdf": "nowhere.urdf"}}, "robot.urdf", "an existing URDF file"),
+        ({"plant": {"timestep": 0.001, "friction": {"law": "lugre", "coulomb": 0.0}}}, "plant.friction.coulomb", "LuGre needs"),
+        ({"controller": {"gains": {"level": "frequency", "wn": [1.0, 2.0]}}}, "controller.gains.wn", "a list of 7"),
+        ({"robot": {"urdf": str(SCENARIOS.parent / "models/slider/slider.urdf"), "payload": {"mass": 1.0}}},
+         "robot.payload.body", "this robot has no default end effector"),
+    ],
+)
+def test_bad_arm_input_names_file_field_value_and_choices(change, field, message):
+    doc = {**shipped_document("panda_push"), **change}
+    with pytest.raises(ScenarioError) as info:
+        build(validate_scenario(doc, file="arm.yaml"))
+    text = str(info.value)
+    assert text.startswith(f"arm.yaml: field '{field}': got "), text
+    assert message in text, text
+
+
+def test_unknown_robot_lists_the_known_ones():
+    doc = {**shipped_document("panda_push"), "robot": {"name": "pandaa"}}
+    with pytest.raises(ScenarioError, match=r"got 'pandaa'; one of the known robots: kinova, panda, slider, ur10, ur5, xarm7, z1"):
+        build(validate_scenario(doc, file="arm.yaml"))
+
+
+def test_bad_gains_and_reference_kinds_are_schema_errors():
+    doc = shipped_document("panda_push")
+    with pytest.raises(ScenarioError, match=r"field 'controller.gains': .*level 'frequency' takes wn, zeta, integral_pole, not kp"):
+        validate_scenario({**doc, "controller": {"gains": {"level": "frequency", "wn": 5.0, "kp": 1.0}}}, file="a.yaml")
+    with pytest.raises(ScenarioError, match=r"field 'reference.kind': got 'ramp'; unknown kind; allowed: prefiltered_step, minimum_jerk, sinusoid"):
+        validate_scenario({**doc, "reference": {"kind": "ramp"}}, file="a.yaml")
+    moves = [{"to": 1.0, "start": 0.0, "duration": 1.0}, {"to": 0.0, "start": 0.5, "duration": 1.0}]
+    with pytest.raises(ScenarioError, match=r"field 'reference': .*move 1 starts at 0.5 s, before move 0 ends at 1.0 s"):
+        validate_scenario({**doc, "reference": {"kind": "minimum_jerk", "moves": moves}}, file="a.yaml")
+    with pytest.raises(ScenarioError, match=r"field 'disturbances.0.forse': got 1; unknown field \(did you mean 'force'\?\); allowed: body, end, force, kind, point, start, torque"):
+        validate_scenario({**doc, "disturbances": [{"kind": "ee_wrench", "forse": 1}]}, file="a.yaml")

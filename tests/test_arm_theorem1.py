@@ -1,0 +1,70 @@
+"""Theorem 1 on arms (NOTES.md sec. 3): with d = 0 and the model equal to the plant, the saturated
+loop with DAW keeps the unsaturated twin's controller state exactly, although M(q) varies; with a
+disturbance, friction the controller does not cancel exactly, or an unknown payload, J is bounded
+and small but no longer zero (Remark 1)."""
+
+import numpy as np
+import pytest
+
+from dawr_mj.run import run_scenario
+from dawr_mj.scenario import validate_scenario
+from tests.conftest import shipped_document, shipped_outcome
+
+
+def _ratio(outcome):
+    return outcome.metrics["daw"]["J"] / outcome.metrics["none"]["J"]
+
+
+def test_theorem_1_holds_to_round_off_on_a_saturating_7_dof_panda():
+    outcome = shipped_outcome("panda_step")
+    assert outcome.experiment.model.nv == 7
+    none, daw = outcome.metrics["none"], outcome.metrics["daw"]
+    assert np.sum(none["saturated_fraction"] > 0.004) >= 4 and none["saturated_fraction"].max() > 0.1
+    assert np.all(none["J"] > 1e-7)
+    assert np.all(_ratio(outcome) < 1e-12), _ratio(outcome)
+    twin, trace = outcome.result.twin, outcome.result.traces["daw"]
+    assert np.abs(trace.x_c - twin.x_c).max() < 1e-12
+    # x_aw is psi_bar - psi (eqs. 28, 29): the position part is the twin's q minus the saturated q
+    np.testing.assert_allclose(trace.x_aw[:, 0], twin.q - trace.q, atol=1e-12)
+
+
+def test_theorem_1_holds_with_a_known_payload_on_a_ur5():
+    outcome = shipped_outcome("ur5_payload")
+    assert outcome.metrics["none"]["saturated_fraction"][1] > 0.05  # the shoulder
+    assert np.all(_ratio(outcome) < 1e-12), _ratio(outcome)
+
+
+def _variant(name, duration, **changes):
+    doc = shipped_document(name)
+    doc["duration"] = duration
+    for path, value in changes.items():
+        node = doc
+        *parents, last = path.split(".")
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[last] = value
+    return run_scenario(validate_scenario(doc))
+
+
+@pytest.mark.parametrize(
+    "friction",
+    [
+        {"law": "mujoco", "coulomb": 0.5, "viscous": 0.2},
+        {"law": "lugre", "coulomb": 0.5, "viscous": 0.2, "stiction": 0.8, "bristle_stiffness": 300.0, "bristle_damping": 1.0},
+    ],
+    ids=["mujoco", "lugre"],
+)
+def test_friction_the_controller_cancels_only_approximately_breaks_the_identity_but_not_the_benefit(friction):
+    outcome = _variant("panda_push", 5.0, **{"plant.friction": friction})
+    for trace in [*outcome.result.traces.values(), outcome.result.twin]:
+        assert trace.status == "ok" and not trace.mujoco_warnings
+    assert _ratio(outcome).max() > 1e-12  # no longer exact ...
+    total = outcome.metrics["daw"]["J"].sum() / outcome.metrics["none"]["J"].sum()
+    assert total < 1e-2, total  # ... but J stays far below the uncompensated one
+
+
+def test_an_unknown_payload_is_a_disturbance_that_leaves_j_bounded():
+    outcome = _variant("ur5_payload", 3.0, **{"robot.payload.known": False})
+    daw, none = outcome.metrics["daw"]["J"], outcome.metrics["none"]["J"]
+    assert np.all(daw > 1e-12)  # the identity is gone (Remark 1) ...
+    assert daw.sum() / none.sum() < 1e-2  # ... J is bounded and small
