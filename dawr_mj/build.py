@@ -66,12 +66,16 @@ def build(scenario: Scenario) -> Experiment:
     urdf = resolve_urdf(name=scenario.robot.name, urdf=scenario.robot.urdf, base_dir=scenario.base_dir, file=file)
     entry = known_robots().get(scenario.robot.name) if scenario.robot.name else None
     end_effector = entry.end_effector if entry else None
-    locked = scenario.robot.locked if scenario.robot.locked is not None else dict(entry.locked if entry else {})
+    locked = scenario.robot.locked
+    if locked is None:
+        locked = dict(entry.locked) if entry else {}
     try:
         robot = load_description(urdf, locked=locked)
     except UrdfError as exc:
-        where = "robot.locked" if exc.field == "locked" else ("robot.urdf" if scenario.robot.urdf else "robot.name")
-        raise ScenarioError([Problem(file, where, locked if exc.field == "locked" else str(urdf), str(exc))]) from None
+        if exc.field == "locked":
+            raise ScenarioError([Problem(file, "robot.locked", locked, str(exc))]) from None
+        where = "robot.urdf" if scenario.robot.urdf else "robot.name"
+        raise ScenarioError([Problem(file, where, str(urdf), str(exc))]) from None
     nv = len(robot.joints)
     names = list(robot.joints)
 
@@ -81,9 +85,11 @@ def build(scenario: Scenario) -> Experiment:
     def link(body, field):
         body = body or end_effector
         if body is None:
-            raise ScenarioError([Problem(file, field, None, "name a link: this robot has no default end effector")])
+            allowed = "name a link: this robot has no default end effector"
+            raise ScenarioError([Problem(file, field, None, allowed)])
         if body not in robot.links:
-            raise ScenarioError([Problem(file, field, body, f"one of the robot's links: {', '.join(robot.links)}")])
+            allowed = f"one of the robot's links: {', '.join(robot.links)}"
+            raise ScenarioError([Problem(file, field, body, allowed)])
         return body
 
     if scenario.robot.effort_limit is not None:
@@ -129,7 +135,8 @@ def build(scenario: Scenario) -> Experiment:
     elif friction.law == "lugre":
         stiction = coulomb if friction.stiction is None else pj(friction.stiction, "plant.friction.stiction")
         if np.any(coulomb + stiction <= 0):
-            raise ScenarioError([Problem(file, "plant.friction.coulomb", friction.coulomb, "LuGre needs coulomb > 0 or stiction > 0 on every joint (eq. 3)")])
+            allowed = "LuGre needs coulomb > 0 or stiction > 0 on every joint (eq. 3)"
+            raise ScenarioError([Problem(file, "plant.friction.coulomb", friction.coulomb, allowed)])
         plant_friction = LuGre(
             coulomb, stiction, pj(friction.stribeck_velocity, "plant.friction.stribeck_velocity"),
             pj(friction.bristle_stiffness, "plant.friction.bristle_stiffness"),
@@ -163,11 +170,9 @@ def build(scenario: Scenario) -> Experiment:
     report = parity(nominal, mj_model)
     require_parity(report, scenario.model.parity_tolerance, what=str(urdf))
     perturbed = scenario.model.mass_scale != 1.0 or (payload is not None and not payload.known)
-    model = (
-        RobotModel(robot, mass_scale=scenario.model.mass_scale, payload=payload if payload and payload.known else None)
-        if perturbed
-        else nominal
-    )
+    known_payload = payload if payload is not None and payload.known else None
+    scale = scenario.model.mass_scale
+    model = RobotModel(robot, mass_scale=scale, payload=known_payload) if perturbed else nominal
 
     estimate = scenario.controller.friction_estimate
     if estimate is not None:
@@ -271,4 +276,5 @@ def _reference(scenario: Scenario, y0: np.ndarray, po) -> PrefilteredStep | Mini
             frequency=po(ref.frequency, "reference.frequency"), phase=po(ref.phase, "reference.phase"),
             offset=po(ref.offset, "reference.offset"),
         )
-    return PrefilteredStep(initial=y0, step=po(ref.step, "reference.step"), a1=ref.prefilter.a1, a0=ref.prefilter.a0)
+    step = po(ref.step, "reference.step")
+    return PrefilteredStep(initial=y0, step=step, a1=ref.prefilter.a1, a0=ref.prefilter.a0)

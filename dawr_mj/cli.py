@@ -76,7 +76,7 @@ def _models() -> int:
         rows.append((name, str(check.dof) if check.ok else "-", limits, parity, summary))
     widths = [max(len(r[i]) for r in rows) for i in range(4)]
     for row in rows:
-        print("  ".join(cell.ljust(w) for cell, w in zip(row[:4], widths)) + "  " + row[4])
+        print("  ".join(cell.ljust(w) for cell, w in zip(row[:4], widths, strict=True)) + "  " + row[4])
     return EXIT_OK
 
 

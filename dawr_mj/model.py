@@ -27,7 +27,9 @@ class RobotModel:
     rotational inertia (a deliberately wrong model). `payload`: a payload the model knows of.
     """
 
-    def __init__(self, urdf: Path | RobotDescription, *, mass_scale: float = 1.0, payload: Payload | None = None):
+    def __init__(
+        self, urdf: Path | RobotDescription, *, mass_scale: float = 1.0, payload: Payload | None = None
+    ):
         description = urdf if isinstance(urdf, RobotDescription) else load_description(Path(urdf))
         self.description = description
         full = pin.buildModelFromXML(description.xml)
@@ -38,7 +40,9 @@ class RobotModel:
             full = pin.buildReducedModel(full, [full.getJointId(n) for n in description.locked], q_lock)
         self.model = full
         if self.model.nq != self.model.nv:
-            raise ValueError(f"{description.path}: only revolute and prismatic joints are supported (nq == nv)")
+            raise ValueError(
+                f"{description.path}: only revolute and prismatic joints are supported (nq == nv)"
+            )
         if mass_scale != 1.0:
             for i in range(1, self.model.njoints):
                 inertia = self.model.inertias[i]

@@ -141,7 +141,9 @@ def compile_plant(description: PlantDescription, *, saturated: bool) -> mujoco.M
         geom.conaffinity = 0
     names = [joint.name for joint in spec.joints]
     if tuple(names) != robot.joints:
-        raise ValueError(f"{robot.path}: MuJoCo's joint order {names} differs from the URDF's {list(robot.joints)}")
+        raise ValueError(
+            f"{robot.path}: MuJoCo's joint order {names} differs from the URDF's {list(robot.joints)}"
+        )
     for j, joint in enumerate(spec.joints):
         joint.armature = 0.0
         joint.stiffness = np.zeros_like(np.asarray(joint.stiffness, dtype=float))

@@ -78,7 +78,8 @@ class MinimumJerk:
     def __post_init__(self) -> None:
         for name in ("initial", "offsets", "starts", "durations"):
             _frozen(self, name)
-        if self.offsets.ndim != 2 or self.offsets.shape[0] != self.starts.size or self.starts.size != self.durations.size:
+        moves = self.starts.size
+        if self.offsets.ndim != 2 or self.offsets.shape[0] != moves or self.durations.size != moves:
             raise ValueError("offsets must be (n_moves, m) with one start and one duration per move")
         if np.any(self.durations <= 0):
             raise ValueError(f"move durations must be > 0, got {self.durations}")
@@ -98,7 +99,7 @@ class MinimumJerk:
         y = np.tile(self.initial, (t.shape[0], 1))
         dy, ddy = np.zeros_like(y), np.zeros_like(y)
         previous = np.zeros(m)
-        for offset, start, duration in zip(self.offsets, self.starts, self.durations):
+        for offset, start, duration in zip(self.offsets, self.starts, self.durations, strict=True):
             delta = offset - previous
             tau = np.clip((t - start) / duration, 0.0, 1.0)
             inside = (tau > 0.0) & (tau < 1.0)

@@ -54,7 +54,8 @@ _EXAMPLE_ROBOT_DATA_ARMS = {
         "j2s6s200_end_effector",
     ),
     "z1": _Arm(
-        "z1_description/urdf/z1.urdf", "Unitree Z1, 6 DOF, gripper locked", "link06", (("jointGripper", 0.0),),
+        "z1_description/urdf/z1.urdf", "Unitree Z1, 6 DOF, gripper locked", "link06",
+        (("jointGripper", 0.0),),
     ),
     "xarm7": _Arm("xarm_description/urdf/xarm7.urdf", "UFactory xArm7, 7 DOF", "link7"),
 }

@@ -113,7 +113,9 @@ def simulate(exp: Experiment, compensators: list[str] | None = None) -> RunResul
             reason="" if failure[r] is None else failure[r][1],
             output_names=list(exp.output.names), joint_names=list(exp.model.joint_names),
             mujoco_warnings={
-                mujoco.mjtWarning(i).name: int(w.number) for i, w in enumerate(plant.datas[r].warning) if w.number
+                mujoco.mjtWarning(i).name: int(w.number)
+                for i, w in enumerate(plant.datas[r].warning)
+                if w.number
             },
         )
     twin = traces.pop(TWIN)

@@ -48,7 +48,8 @@ def metrics_table(metrics: dict[str, dict[str, np.ndarray]], output_names: list[
     left = 2 if several else 1  # compensator and output name columns read left to right
 
     def line(r):
-        return "  ".join(cell.ljust(w) if i < left else cell.rjust(w) for i, (cell, w) in enumerate(zip(r, widths)))
+        cells = enumerate(zip(r, widths, strict=True))
+        return "  ".join(cell.ljust(w) if i < left else cell.rjust(w) for i, (cell, w) in cells)
 
     rule = "  ".join("-" * w for w in widths)
     lines = [line(header), rule]

@@ -94,7 +94,8 @@ def load_description(path: Path, *, locked: Mapping[str, float] | None = None) -
         if kind == "fixed":
             continue
         if kind not in MOVABLE:
-            raise UrdfError(f"{path}: joint '{name}' has type '{kind}'; supported: {', '.join(MOVABLE)}, fixed")
+            supported = f"{', '.join(MOVABLE)}, fixed"
+            raise UrdfError(f"{path}: joint '{name}' has type '{kind}'; supported: {supported}")
         mimic = joint.find("mimic")
         if mimic is not None:
             if name not in locked:

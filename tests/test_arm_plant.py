@@ -23,8 +23,14 @@ Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8])
 def _panda(payload=None):
     robot = load_description(PANDA.urdf, locked=PANDA.locked)
     description = PlantDescription(
-        urdf=PANDA.urdf, timestep=1e-3, integrator="euler", effort_limit=np.full(7, 87.0),
-        joint_limits=False, wall=None, robot=robot, payload=payload,
+        urdf=PANDA.urdf,
+        timestep=1e-3,
+        integrator="euler",
+        effort_limit=np.full(7, 87.0),
+        joint_limits=False,
+        wall=None,
+        robot=robot,
+        payload=payload,
     )
     return robot, compile_plant(description, saturated=True)
 
@@ -33,8 +39,14 @@ def test_a_push_is_j_transpose_f_at_the_point_as_pinocchio_computes_it():
     robot, m = _panda()
     d = mujoco.MjData(m)
     d.qpos[:] = Q
-    push = EndEffectorWrench("panda_hand", np.array([0.01, 0.0, 0.1]), np.array([10.0, -20.0, 30.0]),
-                             np.array([1.0, 2.0, -3.0]), 0.0, 1.0)
+    push = EndEffectorWrench(
+        "panda_hand",
+        np.array([0.01, 0.0, 0.1]),
+        np.array([10.0, -20.0, 30.0]),
+        np.array([1.0, 2.0, -3.0]),
+        0.0,
+        1.0,
+    )
     qfrc = push.generalized_force(m, d)
 
     model = RobotModel(robot)
@@ -76,7 +88,9 @@ def test_a_perturbed_model_builds_but_a_tight_parity_tolerance_refuses():
     assert exp.parity.worst < 1e-12  # measured on the unperturbed model
     np.testing.assert_allclose(exp.model.inertia(Q), 1.2 * RobotModel(exp.robot).inertia(Q), rtol=1e-12)
     np.testing.assert_allclose(exp.controller.friction.coulomb, 0.25)
-    with pytest.raises(ModelParityError, match=r"Pinocchio and MuJoCo disagree: max \|dM\| = .* \(tolerance 1e-20\)"):
+    with pytest.raises(
+        ModelParityError, match=r"Pinocchio and MuJoCo disagree: max \|dM\| = .* \(tolerance 1e-20\)"
+    ):
         build(validate_scenario({**doc, "model": {"parity_tolerance": 1e-20}}))
 
 

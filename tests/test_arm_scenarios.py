@@ -95,18 +95,52 @@ def test_metrics_json_is_keyed_by_joint_and_the_table_reads_with_seven_joints(tm
     ("change", "field", "message"),
     [
         ({"robot": {"name": "pandaa"}}, "robot.name", "one of the known robots: "),
-        ({"robot": {"name": "panda", "locked": {"wrist": 0.0}}}, "robot.locked", "movable joints: panda_joint1"),
+        (
+            {"robot": {"name": "panda", "locked": {"wrist": 0.0}}},
+            "robot.locked",
+            "movable joints: panda_joint1",
+        ),
         ({"robot": {"name": "panda", "locked": {}}}, "robot.locked", "'panda_finger_joint2' mimics"),
-        ({"robot": {"name": "panda", "initial_q": [0.0, 1.0]}}, "robot.initial_q", "a list of 7 (one per joint)"),
-        ({"disturbances": [{"kind": "ee_wrench", "body": "hand", "force": [0, 0, 1], "start": 1, "end": 2}]},
-         "disturbances.0.body", "one of the robot's links: "),
-        ({"disturbances": [{"kind": "joint_force", "joint": "j9", "value": 1, "start": 1, "end": 2}]},
-         "disturbances.0.joint", "one of the robot's joints: panda_joint1, panda_joint2"),
+        (
+            {"robot": {"name": "panda", "initial_q": [0.0, 1.0]}},
+            "robot.initial_q",
+            "a list of 7 (one per joint)",
+        ),
+        (
+            {
+                "disturbances": [
+                    {"kind": "ee_wrench", "body": "hand", "force": [0, 0, 1], "start": 1, "end": 2}
+                ]
+            },
+            "disturbances.0.body",
+            "one of the robot's links: ",
+        ),
+        (
+            {"disturbances": [{"kind": "joint_force", "joint": "j9", "value": 1, "start": 1, "end": 2}]},
+            "disturbances.0.joint",
+            "one of the robot's joints: panda_joint1, panda_joint2",
+        ),
         ({"robot": {"urdf": "nowhere.urdf"}}, "robot.urdf", "an existing URDF file"),
-        ({"plant": {"timestep": 0.001, "friction": {"law": "lugre", "coulomb": 0.0}}}, "plant.friction.coulomb", "LuGre needs"),
-        ({"controller": {"gains": {"level": "frequency", "wn": [1.0, 2.0]}}}, "controller.gains.wn", "a list of 7"),
-        ({"robot": {"urdf": str(SCENARIOS.parent / "models/slider/slider.urdf"), "payload": {"mass": 1.0}}},
-         "robot.payload.body", "this robot has no default end effector"),
+        (
+            {"plant": {"timestep": 0.001, "friction": {"law": "lugre", "coulomb": 0.0}}},
+            "plant.friction.coulomb",
+            "LuGre needs",
+        ),
+        (
+            {"controller": {"gains": {"level": "frequency", "wn": [1.0, 2.0]}}},
+            "controller.gains.wn",
+            "a list of 7",
+        ),
+        (
+            {
+                "robot": {
+                    "urdf": str(SCENARIOS.parent / "models/slider/slider.urdf"),
+                    "payload": {"mass": 1.0},
+                }
+            },
+            "robot.payload.body",
+            "this robot has no default end effector",
+        ),
     ],
 )
 def test_bad_arm_input_names_file_field_value_and_choices(change, field, message):
@@ -120,18 +154,36 @@ def test_bad_arm_input_names_file_field_value_and_choices(change, field, message
 
 def test_unknown_robot_lists_the_known_ones():
     doc = {**shipped_document("panda_push"), "robot": {"name": "pandaa"}}
-    with pytest.raises(ScenarioError, match=r"got 'pandaa'; one of the known robots: kinova, panda, slider, ur10, ur5, xarm7, z1"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"got 'pandaa'; one of the known robots: kinova, panda, slider, ur10, ur5, xarm7, z1",
+    ):
         build(validate_scenario(doc, file="arm.yaml"))
 
 
 def test_bad_gains_and_reference_kinds_are_schema_errors():
     doc = shipped_document("panda_push")
-    with pytest.raises(ScenarioError, match=r"field 'controller.gains': .*level 'frequency' takes wn, zeta, integral_pole, not kp"):
-        validate_scenario({**doc, "controller": {"gains": {"level": "frequency", "wn": 5.0, "kp": 1.0}}}, file="a.yaml")
-    with pytest.raises(ScenarioError, match=r"field 'reference.kind': got 'ramp'; unknown kind; allowed: prefiltered_step, minimum_jerk, sinusoid"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"field 'controller.gains': .*level 'frequency' takes wn, zeta, integral_pole, not kp",
+    ):
+        validate_scenario(
+            {**doc, "controller": {"gains": {"level": "frequency", "wn": 5.0, "kp": 1.0}}}, file="a.yaml"
+        )
+    with pytest.raises(
+        ScenarioError,
+        match=r"field 'reference.kind': got 'ramp'; unknown kind; "
+        r"allowed: prefiltered_step, minimum_jerk, sinusoid",
+    ):
         validate_scenario({**doc, "reference": {"kind": "ramp"}}, file="a.yaml")
     moves = [{"to": 1.0, "start": 0.0, "duration": 1.0}, {"to": 0.0, "start": 0.5, "duration": 1.0}]
-    with pytest.raises(ScenarioError, match=r"field 'reference': .*move 1 starts at 0.5 s, before move 0 ends at 1.0 s"):
+    with pytest.raises(
+        ScenarioError, match=r"field 'reference': .*move 1 starts at 0.5 s, before move 0 ends at 1.0 s"
+    ):
         validate_scenario({**doc, "reference": {"kind": "minimum_jerk", "moves": moves}}, file="a.yaml")
-    with pytest.raises(ScenarioError, match=r"field 'disturbances.0.forse': got 1; unknown field \(did you mean 'force'\?\); allowed: body, end, force, kind, point, start, torque"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"field 'disturbances.0.forse': got 1; unknown field \(did you mean 'force'\?\); "
+        r"allowed: body, end, force, kind, point, start, torque",
+    ):
         validate_scenario({**doc, "disturbances": [{"kind": "ee_wrench", "forse": 1}]}, file="a.yaml")

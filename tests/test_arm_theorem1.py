@@ -18,7 +18,7 @@ def _ratio(outcome):
 def test_theorem_1_holds_to_round_off_on_a_saturating_7_dof_panda():
     outcome = shipped_outcome("panda_step")
     assert outcome.experiment.model.nv == 7
-    none, daw = outcome.metrics["none"], outcome.metrics["daw"]
+    none = outcome.metrics["none"]
     assert np.sum(none["saturated_fraction"] > 0.004) >= 4 and none["saturated_fraction"].max() > 0.1
     assert np.all(none["J"] > 1e-7)
     assert np.all(_ratio(outcome) < 1e-12), _ratio(outcome)
@@ -50,7 +50,14 @@ def _variant(name, duration, **changes):
     "friction",
     [
         {"law": "mujoco", "coulomb": 0.5, "viscous": 0.2},
-        {"law": "lugre", "coulomb": 0.5, "viscous": 0.2, "stiction": 0.8, "bristle_stiffness": 300.0, "bristle_damping": 1.0},
+        {
+            "law": "lugre",
+            "coulomb": 0.5,
+            "viscous": 0.2,
+            "stiction": 0.8,
+            "bristle_stiffness": 300.0,
+            "bristle_damping": 1.0,
+        },
     ],
     ids=["mujoco", "lugre"],
 )

@@ -10,7 +10,12 @@ from dawr_mj.robots import known_robots
 def _lugre(n=1, **kw):
     p = dict(coulomb=1.0, stiction=1.5, stribeck_velocity=0.01, stiffness=1e4, damping=10.0, viscous=0.5)
     p.update(kw)
-    return LuGre(*(np.full(n, float(p[k])) for k in ("coulomb", "stiction", "stribeck_velocity", "stiffness", "damping", "viscous")))
+    return LuGre(
+        *(
+            np.full(n, float(p[k]))
+            for k in ("coulomb", "stiction", "stribeck_velocity", "stiffness", "damping", "viscous")
+        )
+    )
 
 
 def test_eq4_has_sgn_zero_equal_zero_and_scales():
@@ -84,8 +89,14 @@ def test_mujoco_friction_is_set_on_the_joints_and_holds_a_joint_below_f_c():
     entry = known_robots()["slider"]
     law = MujocoJointFriction(np.array([25.0]), np.array([48.54]))
     description = PlantDescription(
-        urdf=entry.urdf, timestep=1e-3, integrator="euler", effort_limit=np.array([100.0]),
-        joint_limits=False, wall=None, joint_damping=law.viscous, joint_frictionloss=law.coulomb,
+        urdf=entry.urdf,
+        timestep=1e-3,
+        integrator="euler",
+        effort_limit=np.array([100.0]),
+        joint_limits=False,
+        wall=None,
+        joint_damping=law.viscous,
+        joint_frictionloss=law.coulomb,
     )
     m = compile_plant(description, saturated=True)
     assert m.dof_frictionloss[0] == 25.0 and m.dof_damping[0] == 48.54
@@ -99,7 +110,8 @@ def test_mujoco_friction_is_set_on_the_joints_and_holds_a_joint_below_f_c():
             mujoco.mj_step(m, d)
         travel[push] = d.qpos[0]
     # below f_c only the soft constraint's creep; above it the carriage slides as
-    # M x'' = 40 - 25 - sigma_2 x': x(t) = v (t - tau (1 - exp(-t / tau))), v = 15 / sigma_2, tau = M / sigma_2
+    # M x'' = 40 - 25 - sigma_2 x': x(t) = v (t - tau (1 - exp(-t / tau))),
+    # v = 15 / sigma_2, tau = M / sigma_2
     assert 0 < travel[20.0] < 0.02 * travel[40.0]
     v, tau = 15.0 / 48.54, 6.67 / 48.54
     assert travel[40.0] == pytest.approx(v * (0.5 - tau * (1 - np.exp(-0.5 / tau))), rel=0.02)

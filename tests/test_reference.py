@@ -16,8 +16,10 @@ def _derivatives_match(ref, t):
 
 def test_minimum_jerk_moves_rest_to_rest_through_its_targets():
     ref = MinimumJerk(
-        initial=np.array([0.1, -0.2]), offsets=np.array([[0.5, 0.0], [0.0, -0.3]]),
-        starts=np.array([0.5, 2.0]), durations=np.array([1.0, 0.5]),
+        initial=np.array([0.1, -0.2]),
+        offsets=np.array([[0.5, 0.0], [0.0, -0.3]]),
+        starts=np.array([0.5, 2.0]),
+        durations=np.array([1.0, 0.5]),
     )
     t = np.array([0.0, 0.5, 1.0, 1.5, 1.8, 2.0, 2.25, 2.5, 3.0])
     y, dy, ddy = ref.sample(t)
@@ -37,12 +39,19 @@ def test_minimum_jerk_refuses_overlapping_moves():
 
 
 def test_sinusoid_and_its_derivatives():
-    ref = Sinusoid(initial=np.array([0.2]), amplitude=np.array([0.1]), frequency=np.array([0.5]),
-                   phase=np.array([0.3]), offset=np.array([-0.05]))
+    ref = Sinusoid(
+        initial=np.array([0.2]),
+        amplitude=np.array([0.1]),
+        frequency=np.array([0.5]),
+        phase=np.array([0.3]),
+        offset=np.array([-0.05]),
+    )
     y, _, _ = ref.sample(np.array([0.0, 1.0]))
     np.testing.assert_allclose(y[:, 0], [0.15 + 0.1 * np.sin(0.3), 0.15 + 0.1 * np.sin(np.pi + 0.3)])
     _derivatives_match(ref, np.linspace(0.0, 3.0, 31))
 
 
 def test_prefiltered_step_derivatives():
-    _derivatives_match(PrefilteredStep(np.zeros(2), np.array([0.1, -1.0]), 11.4, 130.0), np.linspace(0.01, 2, 20))
+    _derivatives_match(
+        PrefilteredStep(np.zeros(2), np.array([0.1, -1.0]), 11.4, 130.0), np.linspace(0.01, 2, 20)
+    )

@@ -16,8 +16,14 @@ ARMS = ["panda", "ur5", "ur10", "kinova", "z1", "xarm7"]
 
 def _plant(entry, robot, **extra):
     description = PlantDescription(
-        urdf=entry.urdf, timestep=1e-3, integrator="euler", effort_limit=np.full(len(robot.joints), 10.0),
-        joint_limits=extra.pop("joint_limits", False), wall=None, robot=robot, **extra,
+        urdf=entry.urdf,
+        timestep=1e-3,
+        integrator="euler",
+        effort_limit=np.full(len(robot.joints), 10.0),
+        joint_limits=extra.pop("joint_limits", False),
+        wall=None,
+        robot=robot,
+        **extra,
     )
     return compile_plant(description, saturated=True)
 

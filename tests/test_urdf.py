@@ -23,8 +23,17 @@ def test_geometry_is_dropped_and_continuous_joints_become_revolute():
 
 def test_locked_joints_leave_the_controlled_list_in_tree_order():
     panda = known_robots()["panda"]
-    robot = load_description(panda.urdf, locked={"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0, "panda_joint3": 0.4})
-    assert robot.joints == ("panda_joint1", "panda_joint2", "panda_joint4", "panda_joint5", "panda_joint6", "panda_joint7")
+    robot = load_description(
+        panda.urdf, locked={"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0, "panda_joint3": 0.4}
+    )
+    assert robot.joints == (
+        "panda_joint1",
+        "panda_joint2",
+        "panda_joint4",
+        "panda_joint5",
+        "panda_joint6",
+        "panda_joint7",
+    )
     assert dict(robot.locked)["panda_joint3"] == 0.4
     with pytest.raises(TypeError):
         robot.locked["panda_joint1"] = 0.0  # read-only
@@ -32,21 +41,29 @@ def test_locked_joints_leave_the_controlled_list_in_tree_order():
 
 def test_an_unlocked_mimic_joint_is_refused():
     panda = known_robots()["panda"]
-    with pytest.raises(UrdfError, match="'panda_finger_joint2' mimics 'panda_finger_joint1'; lock it") as info:
+    with pytest.raises(
+        UrdfError, match="'panda_finger_joint2' mimics 'panda_finger_joint1'; lock it"
+    ) as info:
         load_description(panda.urdf, locked={})
     assert info.value.field == "locked"
 
 
 def test_locking_an_unknown_joint_lists_the_movable_ones():
     panda = known_robots()["panda"]
-    with pytest.raises(UrdfError, match=r"cannot lock wrist: not a movable joint; movable joints: panda_joint1, "):
-        load_description(panda.urdf, locked={"wrist": 0.0, "panda_finger_joint1": 0, "panda_finger_joint2": 0})
+    with pytest.raises(
+        UrdfError, match=r"cannot lock wrist: not a movable joint; movable joints: panda_joint1, "
+    ):
+        load_description(
+            panda.urdf, locked={"wrist": 0.0, "panda_finger_joint1": 0, "panda_finger_joint2": 0}
+        )
 
 
 def test_bad_files_are_refused(tmp_path):
     bad = tmp_path / "bad.urdf"
     bad.write_text("<robot><joint name='j' type='floating'/></robot>")
-    with pytest.raises(UrdfError, match="joint 'j' has type 'floating'; supported: revolute, prismatic, continuous, fixed"):
+    with pytest.raises(
+        UrdfError, match="joint 'j' has type 'floating'; supported: revolute, prismatic, continuous, fixed"
+    ):
         load_description(bad)
     bad.write_text("<robt/>")
     with pytest.raises(UrdfError, match="the root element is <robt>"):
