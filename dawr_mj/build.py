@@ -69,13 +69,13 @@ def build(scenario: Scenario) -> Experiment:
     locked = scenario.robot.locked
     if locked is None:
         locked = dict(entry.locked) if entry else {}
+    source = "robot.urdf" if scenario.robot.urdf else "robot.name"
     try:
         robot = load_description(urdf, locked=locked)
     except UrdfError as exc:
         if exc.field == "locked":
             raise ScenarioError([Problem(file, "robot.locked", locked, str(exc))]) from None
-        where = "robot.urdf" if scenario.robot.urdf else "robot.name"
-        raise ScenarioError([Problem(file, where, str(urdf), str(exc))]) from None
+        raise ScenarioError([Problem(file, source, str(urdf), str(exc))]) from None
     nv = len(robot.joints)
     names = list(robot.joints)
 
@@ -97,7 +97,8 @@ def build(scenario: Scenario) -> Experiment:
     else:
         limit = np.asarray(robot.effort, dtype=float).copy()
         if np.any(limit <= 0) or not np.all(np.isfinite(limit)):
-            raise ScenarioError([Problem(file, "robot.effort_limit", None, "the URDF has no usable effort limits; give them here")])
+            allowed = "the URDF has no usable effort limits (> 0 for every joint); give them here"
+            raise ScenarioError([Problem(file, "robot.effort_limit", list(robot.effort), allowed)])
     limit = limit * scenario.robot.effort_scale
     q0 = pj(scenario.robot.initial_q, "robot.initial_q") if scenario.robot.initial_q is not None else np.zeros(nv)
 
@@ -160,8 +161,12 @@ def build(scenario: Scenario) -> Experiment:
     )
     # Parity of the *unperturbed* model (payload included) with the plant; the scenario's
     # deliberate perturbations are applied afterwards to the controller's copy.
-    nominal = RobotModel(robot, payload=payload)
-    mj_model = compile_plant(description, saturated=True)
+    try:
+        nominal = RobotModel(robot, payload=payload)
+        mj_model = compile_plant(description, saturated=True)
+    except ValueError as exc:  # Pinocchio's or MuJoCo's own refusal of the description
+        allowed = f"a URDF Pinocchio and MuJoCo both load ({exc})"
+        raise ScenarioError([Problem(file, source, str(urdf), allowed)]) from None
     mj_names = [mj_model.joint(i).name for i in range(mj_model.njnt)]
     if nominal.joint_names != names or mj_names != names:
         raise ModelParityError(

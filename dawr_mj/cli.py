@@ -70,10 +70,12 @@ def _models() -> int:
     rows = [("name", "DOF", "effort limits [N or N m]", "parity", "description")]
     for name, entry in known_robots().items():
         check = load_check(entry)
-        limits = " ".join(f"{v:g}" for v in check.effort) if check.ok else "-"
-        parity = f"{check.parity:.1e}" if check.ok else f"does not load: {check.error}"
         summary = entry.description.split(". ")[0].split(" (")[0]  # first clause: one line per robot
-        rows.append((name, str(check.dof) if check.ok else "-", limits, parity, summary))
+        if check.ok:
+            limits = " ".join(f"{v:g}" for v in check.effort)
+            rows.append((name, str(check.dof), limits, f"{check.parity:.1e}", summary))
+        else:
+            rows.append((name, "-", "-", "-", f"{summary}: does not load: {check.error}"))
     widths = [max(len(r[i]) for r in rows) for i in range(4)]
     for row in rows:
         print("  ".join(cell.ljust(w) for cell, w in zip(row[:4], widths, strict=True)) + "  " + row[4])

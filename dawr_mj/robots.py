@@ -58,6 +58,13 @@ _EXAMPLE_ROBOT_DATA_ARMS = {
         (("jointGripper", 0.0),),
     ),
     "xarm7": _Arm("xarm_description/urdf/xarm7.urdf", "UFactory xArm7, 7 DOF", "link7"),
+    "so100": _Arm(
+        "so_arm_description/urdf/so100.urdf", "SO-ARM100, 5 DOF, jaw locked", "gripper", (("gripper", 0.0),),
+    ),
+    "so101": _Arm(  # its file lists the joints tip first: the tree order is what counts
+        "so_arm_description/urdf/so101.urdf", "SO-ARM101, 5 DOF, jaw locked", "gripper_link",
+        (("gripper", 0.0),),
+    ),
 }
 
 

@@ -11,7 +11,9 @@ before either sees the file:
 - `mimic` tags: MuJoCo turns them into equality constraints, Pinocchio (by default) ignores them.
   A mimic joint must be locked, otherwise it is refused;
 - locked joints stay in the text and are removed by each side (MjSpec, `buildReducedModel`) at
-  the locked value, so that the pose of the bodies past them is the same in both.
+  the locked value, so that the pose of the bodies past them is the same in both. A locked joint
+  named like a link is renamed `NAME.locked` in the text: `buildReducedModel` looks frames up by
+  name alone and cannot tell the two apart.
 """
 
 from __future__ import annotations
@@ -44,7 +46,7 @@ class RobotDescription:
 
     path: the file it came from. xml: the sanitised URDF text (no geometry, no continuous joints).
     joints: the controlled joints, in tree order (the order of q in both MuJoCo and Pinocchio).
-    locked: joint name -> locked position [m or rad]. continuous: controlled joints that were
+    locked: joint name (as in `xml`) -> locked position [m or rad]. continuous: controlled joints that were
     `continuous` (never position-limited). effort: (len(joints),) the URDF's effort limits
     [N or N m] (0 where the URDF gives none). links: every link name.
     """
@@ -56,8 +58,6 @@ class RobotDescription:
     continuous: tuple[str, ...] = ()
     effort: tuple[float, ...] = ()
     links: tuple[str, ...] = ()
-    all_joints: tuple[str, ...] = ()
-    """Every movable joint of the file, locked or not."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "locked", MappingProxyType(dict(self.locked)))
@@ -81,7 +81,12 @@ def load_description(path: Path, *, locked: Mapping[str, float] | None = None) -
         for tag in ("visual", "collision"):
             for element in link.findall(tag):
                 link.remove(element)
-    names = [j.get("name", "") for j in root.findall("joint") if j.get("type", "") != "fixed"]
+    for extension in root.findall("mujoco"):
+        # MuJoCo's URDF extension (<compiler balanceinertia=... fusestatic=...>) could change the
+        # plant's inertias behind the model's back; the plant sets what it needs itself
+        root.remove(extension)
+    ordered = _tree_order(root.findall("joint"), path)
+    names = [j.get("name", "") for j in ordered if j.get("type", "") != "fixed"]
     unknown = sorted(set(locked) - set(names))
     if unknown:
         raise UrdfError(
@@ -89,7 +94,7 @@ def load_description(path: Path, *, locked: Mapping[str, float] | None = None) -
             field="locked",
         )
     movable, continuous, effort = [], [], {}
-    for joint in root.findall("joint"):
+    for joint in ordered:
         name, kind = joint.get("name", ""), joint.get("type", "")
         if kind == "fixed":
             continue
@@ -116,7 +121,13 @@ def load_description(path: Path, *, locked: Mapping[str, float] | None = None) -
             continuous.append(name)
         movable.append(name)
         effort[name] = float(limit.get("effort", 0.0)) if limit is not None else 0.0
-    joints = tuple(n for n in movable if n not in locked)
+    link_names = {link.get("name", "") for link in root.iter("link")}
+    for joint in ordered:
+        name = joint.get("name", "")
+        if name in locked and name in link_names:
+            joint.set("name", f"{name}.locked")
+            locked[f"{name}.locked"] = locked.pop(name)
+    joints = tuple(n for n in movable if n not in locked and f"{n}.locked" not in locked)
     if not joints:
         raise UrdfError(f"{path}: no movable joint left to control", field="locked" if locked else "file")
     return RobotDescription(
@@ -124,8 +135,30 @@ def load_description(path: Path, *, locked: Mapping[str, float] | None = None) -
         xml=ET.tostring(root, encoding="unicode"),
         joints=joints,
         locked=locked,
-        continuous=tuple(n for n in continuous if n not in locked),
+        continuous=tuple(n for n in continuous if n in joints),
         effort=tuple(effort[n] for n in joints),
         links=tuple(link.get("name", "") for link in root.iter("link")),
-        all_joints=tuple(movable),
     )
+
+
+def _tree_order(joints: list[ET.Element], path: Path) -> list[ET.Element]:
+    """Joints depth first from the root link, siblings in file order: the order of q that both
+    MuJoCo and Pinocchio use (a file may list its joints in any order)."""
+    children: dict[str, list[ET.Element]] = {}
+    child_links = set()
+    for joint in joints:
+        parent, child = joint.find("parent"), joint.find("child")
+        if parent is None or child is None:
+            raise UrdfError(
+                f"{path}: joint '{joint.get('name', '')}' needs a <parent link> and a <child link>"
+            )
+        children.setdefault(parent.get("link", ""), []).append(joint)
+        child_links.add(child.get("link", ""))
+    roots = [link for link in children if link not in child_links]
+    ordered: list[ET.Element] = []
+    stack = [joint for root in reversed(roots) for joint in reversed(children[root])]
+    while stack:
+        joint = stack.pop()
+        ordered.append(joint)
+        stack.extend(reversed(children.get(joint.find("child").get("link", ""), [])))
+    return ordered

@@ -156,7 +156,8 @@ def test_unknown_robot_lists_the_known_ones():
     doc = {**shipped_document("panda_push"), "robot": {"name": "pandaa"}}
     with pytest.raises(
         ScenarioError,
-        match=r"got 'pandaa'; one of the known robots: kinova, panda, slider, ur10, ur5, xarm7, z1",
+        match=r"got 'pandaa'; one of the known robots: "
+        r"kinova, panda, slider, so100, so101, ur10, ur5, xarm7, z1",
     ):
         build(validate_scenario(doc, file="arm.yaml"))
 
@@ -187,3 +188,46 @@ def test_bad_gains_and_reference_kinds_are_schema_errors():
         r"allowed: body, end, force, kind, point, start, torque",
     ):
         validate_scenario({**doc, "disturbances": [{"kind": "ee_wrench", "forse": 1}]}, file="a.yaml")
+
+
+def test_any_urdf_by_path_with_its_locked_joints(tmp_path):
+    panda = shipped_document("panda_push")
+    urdf = str(build(validate_scenario(panda)).robot.path)
+    robot = {key: value for key, value in panda["robot"].items() if key != "name"}
+    doc = {**panda, "robot": {**robot, "urdf": urdf}}
+    with pytest.raises(ScenarioError, match=r"field 'robot.locked': .*'panda_finger_joint2' mimics"):
+        build(validate_scenario(doc, file="p.yaml"))  # no registered defaults for a path
+    doc["robot"]["locked"] = {"panda_finger_joint1": 0.02, "panda_finger_joint2": 0.02}
+    doc["disturbances"][0]["body"] = "panda_hand"
+    exp = build(validate_scenario(doc, file="p.yaml"))
+    assert exp.model.nv == 7 and exp.parity.worst < 1e-12
+
+
+def test_a_urdf_mujoco_refuses_is_a_scenario_error(tmp_path):
+    urdf = tmp_path / "massless.urdf"
+    urdf.write_text(
+        "<robot name='r'><link name='a'/><link name='b'/>"
+        "<joint name='j' type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 0 1'/>"
+        "<limit effort='1' lower='-1' upper='1' velocity='1'/></joint></robot>"
+    )
+    doc = {**shipped_document("panda_step"), "robot": {"urdf": str(urdf)}}
+    with pytest.raises(
+        ScenarioError,
+        match=r"field 'robot.urdf': .*a URDF Pinocchio and MuJoCo both load "
+        r"\(Error: mass and inertia of moving bodies must be larger than mjMINVAL",
+    ):
+        build(validate_scenario(doc, file="m.yaml"))
+    urdf.write_text(
+        urdf.read_text()
+        .replace(
+            "<link name='b'/>",
+            "<link name='b'><inertial><mass value='1'/>"
+            "<inertia ixx='1' iyy='1' izz='1' ixy='0' ixz='0' iyz='0'/>"
+            "</inertial></link>",
+        )
+        .replace("effort='1'", "effort='0'")
+    )
+    with pytest.raises(
+        ScenarioError, match=r"field 'robot.effort_limit': got \[0.0\]; the URDF has no usable"
+    ):
+        build(validate_scenario(doc, file="m.yaml"))

@@ -60,10 +60,15 @@ def test_locking_an_unknown_joint_lists_the_movable_ones():
 
 def test_bad_files_are_refused(tmp_path):
     bad = tmp_path / "bad.urdf"
-    bad.write_text("<robot><joint name='j' type='floating'/></robot>")
+    bad.write_text(
+        "<robot><joint name='j' type='floating'><parent link='a'/><child link='b'/></joint></robot>"
+    )
     with pytest.raises(
         UrdfError, match="joint 'j' has type 'floating'; supported: revolute, prismatic, continuous, fixed"
     ):
+        load_description(bad)
+    bad.write_text("<robot><joint name='j' type='revolute'><parent link='a'/></joint></robot>")
+    with pytest.raises(UrdfError, match="joint 'j' needs a <parent link> and a <child link>"):
         load_description(bad)
     bad.write_text("<robt/>")
     with pytest.raises(UrdfError, match="the root element is <robt>"):
@@ -74,3 +79,32 @@ def test_bad_files_are_refused(tmp_path):
     bad.write_text("<robot><link name='a'/></robot>")
     with pytest.raises(UrdfError, match="no movable joint left to control"):
         load_description(bad)
+
+
+def test_joints_are_in_tree_order_whatever_order_the_file_lists_them_in():
+    so101 = known_robots()["so101"]
+    robot = load_description(so101.urdf)
+    assert robot.joints == (
+        "shoulder_pan",
+        "shoulder_lift",
+        "elbow_flex",
+        "wrist_flex",
+        "wrist_roll",
+        "gripper",
+    )
+
+
+def test_mujoco_extension_tags_are_removed(tmp_path):
+    text = known_robots()["slider"].urdf.read_text()
+    extension = '<mujoco><compiler balanceinertia="true" fusestatic="true"/></mujoco>'
+    urdf = tmp_path / "slider.urdf"
+    urdf.write_text(text.replace("</robot>", extension + "</robot>"))
+    robot = load_description(urdf)
+    assert "<mujoco" not in robot.xml and "balanceinertia" not in robot.xml
+
+
+def test_a_locked_joint_named_like_a_link_is_renamed_for_pinocchio():
+    so100 = known_robots()["so100"]
+    robot = load_description(so100.urdf, locked={"gripper": 0.2})
+    assert dict(robot.locked) == {"gripper.locked": 0.2} and "gripper" in robot.links
+    assert "gripper" not in robot.joints
