@@ -5,12 +5,17 @@ from __future__ import annotations
 from dawr_mj.build import Experiment, build
 from dawr_mj.compensators import COMPENSATORS, Compensator, DynamicAntiWindup, NoCompensator
 from dawr_mj.errors import DawrError, ModelParityError, Problem, ScenarioError, SimulationDiverged
+from dawr_mj.friction import CoulombViscous, LuGre, MujocoJointFriction, NoFriction
 from dawr_mj.gains import PidGains, check_assumptions
 from dawr_mj.metrics import METRICS, compute_metrics
+from dawr_mj.model import RobotModel
+from dawr_mj.payload import Payload
+from dawr_mj.robots import known_robots
 from dawr_mj.run import ScenarioOutcome, run_scenario
 from dawr_mj.scenario import Scenario, load_scenario, validate_scenario
 from dawr_mj.simulate import simulate
 from dawr_mj.trace import RunResult, Trace
+from dawr_mj.urdf import RobotDescription, load_description
 
 __version__ = "0.1.0"
 
@@ -18,13 +23,20 @@ __all__ = [
     "COMPENSATORS",
     "METRICS",
     "Compensator",
+    "CoulombViscous",
     "DawrError",
     "DynamicAntiWindup",
     "Experiment",
+    "LuGre",
     "ModelParityError",
+    "MujocoJointFriction",
     "NoCompensator",
+    "NoFriction",
+    "Payload",
     "PidGains",
     "Problem",
+    "RobotDescription",
+    "RobotModel",
     "RunResult",
     "Scenario",
     "ScenarioError",
@@ -34,6 +46,8 @@ __all__ = [
     "build",
     "check_assumptions",
     "compute_metrics",
+    "known_robots",
+    "load_description",
     "load_scenario",
     "run_scenario",
     "simulate",

@@ -172,6 +172,8 @@ def build(scenario: Scenario) -> Experiment:
         raise ModelParityError(
             f"{urdf}: joint order differs: URDF {names}, Pinocchio {nominal.joint_names}, MuJoCo {mj_names}"
         )
+    if isinstance(plant_friction, LuGre):
+        _check_lugre_step(plant_friction, np.diag(nominal.inertia(q0)), plant_spec.timestep, file)
     report = parity(nominal, mj_model)
     require_parity(report, scenario.model.parity_tolerance, what=str(urdf))
     perturbed = scenario.model.mass_scale != 1.0 or (payload is not None and not payload.known)
@@ -264,6 +266,25 @@ def build(scenario: Scenario) -> Experiment:
         parity=report,
         robot=robot,
     )
+
+
+def _check_lugre_step(law: LuGre, inertia: np.ndarray, h: float, file: str) -> None:
+    """Refuse bristles too stiff or too damped for the step: the bristle spring against the joint's
+    inertia M_jj(q0) rings at sqrt(sigma_0 / M_jj), and its damping is applied explicitly, so
+    h sqrt(sigma_0 / M_jj) < 1 and h sigma_1 / M_jj < 1 (conservative bounds for stability)."""
+    problems = []
+    for field, value, bound in (
+        ("bristle_stiffness", law.stiffness, inertia / h**2),
+        ("bristle_damping", law.damping, inertia / h),
+    ):
+        if np.any(value >= bound):
+            problems.append(Problem(
+                file, f"plant.friction.{field}", [float(v) for v in value],
+                f"below {[float(f'{b:.3g}') for b in bound]} per joint for the step h = {h} s "
+                "(or a smaller plant.timestep)",
+            ))
+    if problems:
+        raise ScenarioError(problems)
 
 
 def _reference(scenario: Scenario, y0: np.ndarray, po) -> PrefilteredStep | MinimumJerk | Sinusoid:

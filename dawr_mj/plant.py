@@ -47,7 +47,10 @@ class WallContact:
     MuJoCo's contact with `solref = (-k_s, -b_s)` and impedance d gives the normal force
     f = (k_s pen + b_s pen') / A + O(d), where A is the contact's `efc_diagA` (the inverse of its
     effective mass, from the body's `invweight0`). So `k_s = stiffness * A` turns a stiffness in
-    N/m into MuJoCo's parameters; likewise the damping.
+    N/m into MuJoCo's parameters; likewise the damping. MuJoCo computes A from `body_invweight0`
+    (an average over configurations at qpos0), and so does the calibration: the two cancel
+    whatever the arm's actual effective mass at the contact, so on an arm too the static force is
+    stiffness x penetration (measured on the Panda: within 0.2 %, tests/test_arm_plant.py).
     """
 
     point: np.ndarray

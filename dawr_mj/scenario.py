@@ -98,10 +98,10 @@ class FrictionSpec(_Strict):
     """LuGre f_s [N or N m], the breakaway level; default: f_c (no Stribeck dip)."""
     stribeck_velocity: PerJointPositive = 0.01
     """LuGre qd_s [m/s or rad/s] of eq. (3)."""
-    bristle_stiffness: PerJointPositive = 1.0e4
-    """LuGre sigma_0 [N/m or N m/rad]."""
-    bristle_damping: PerJointNonNegative = 10.0
-    """LuGre sigma_1 [N s/m or N m s/rad]."""
+    bristle_stiffness: PerJointPositive = 1.0e3
+    """LuGre sigma_0 [N/m or N m/rad]; the step must resolve sqrt(sigma_0 / M_jj) (checked)."""
+    bristle_damping: PerJointNonNegative = 1.0
+    """LuGre sigma_1 [N s/m or N m s/rad]; h sigma_1 / M_jj must stay below 1 (checked)."""
 
 
 class FrictionEstimate(_Strict):

@@ -46,6 +46,13 @@ def _variant(name, duration, **changes):
     return run_scenario(validate_scenario(doc))
 
 
+def test_theorem_1_does_not_depend_on_the_reference_a_saturating_sinusoid():
+    sinusoid = {"kind": "sinusoid", "amplitude": [0.5, 0.4, 0.0, 0.5, 0.0, 0.4, 0.0], "frequency": 1.5}
+    outcome = _variant("panda_step", 1.5, reference=sinusoid)
+    assert outcome.metrics["none"]["saturated_fraction"].max() > 0.05
+    assert np.all(_ratio(outcome) < 1e-12), _ratio(outcome)
+
+
 @pytest.mark.parametrize(
     "friction",
     [
