@@ -66,12 +66,16 @@ def build(scenario: Scenario) -> Experiment:
     urdf = resolve_urdf(name=scenario.robot.name, urdf=scenario.robot.urdf, base_dir=scenario.base_dir, file=file)
     entry = known_robots().get(scenario.robot.name) if scenario.robot.name else None
     end_effector = entry.end_effector if entry else None
-    locked = scenario.robot.locked if scenario.robot.locked is not None else dict(entry.locked if entry else {})
+    locked = scenario.robot.locked
+    if locked is None:
+        locked = dict(entry.locked) if entry else {}
+    source = "robot.urdf" if scenario.robot.urdf else "robot.name"
     try:
         robot = load_description(urdf, locked=locked)
     except UrdfError as exc:
-        where = "robot.locked" if exc.field == "locked" else ("robot.urdf" if scenario.robot.urdf else "robot.name")
-        raise ScenarioError([Problem(file, where, locked if exc.field == "locked" else str(urdf), str(exc))]) from None
+        if exc.field == "locked":
+            raise ScenarioError([Problem(file, "robot.locked", locked, str(exc))]) from None
+        raise ScenarioError([Problem(file, source, str(urdf), str(exc))]) from None
     nv = len(robot.joints)
     names = list(robot.joints)
 
@@ -81,9 +85,11 @@ def build(scenario: Scenario) -> Experiment:
     def link(body, field):
         body = body or end_effector
         if body is None:
-            raise ScenarioError([Problem(file, field, None, "name a link: this robot has no default end effector")])
+            allowed = "name a link: this robot has no default end effector"
+            raise ScenarioError([Problem(file, field, None, allowed)])
         if body not in robot.links:
-            raise ScenarioError([Problem(file, field, body, f"one of the robot's links: {', '.join(robot.links)}")])
+            allowed = f"one of the robot's links: {', '.join(robot.links)}"
+            raise ScenarioError([Problem(file, field, body, allowed)])
         return body
 
     if scenario.robot.effort_limit is not None:
@@ -91,7 +97,8 @@ def build(scenario: Scenario) -> Experiment:
     else:
         limit = np.asarray(robot.effort, dtype=float).copy()
         if np.any(limit <= 0) or not np.all(np.isfinite(limit)):
-            raise ScenarioError([Problem(file, "robot.effort_limit", None, "the URDF has no usable effort limits; give them here")])
+            allowed = "the URDF has no usable effort limits (> 0 for every joint); give them here"
+            raise ScenarioError([Problem(file, "robot.effort_limit", list(robot.effort), allowed)])
     limit = limit * scenario.robot.effort_scale
     q0 = pj(scenario.robot.initial_q, "robot.initial_q") if scenario.robot.initial_q is not None else np.zeros(nv)
 
@@ -129,7 +136,8 @@ def build(scenario: Scenario) -> Experiment:
     elif friction.law == "lugre":
         stiction = coulomb if friction.stiction is None else pj(friction.stiction, "plant.friction.stiction")
         if np.any(coulomb + stiction <= 0):
-            raise ScenarioError([Problem(file, "plant.friction.coulomb", friction.coulomb, "LuGre needs coulomb > 0 or stiction > 0 on every joint (eq. 3)")])
+            allowed = "LuGre needs coulomb > 0 or stiction > 0 on every joint (eq. 3)"
+            raise ScenarioError([Problem(file, "plant.friction.coulomb", friction.coulomb, allowed)])
         plant_friction = LuGre(
             coulomb, stiction, pj(friction.stribeck_velocity, "plant.friction.stribeck_velocity"),
             pj(friction.bristle_stiffness, "plant.friction.bristle_stiffness"),
@@ -153,21 +161,25 @@ def build(scenario: Scenario) -> Experiment:
     )
     # Parity of the *unperturbed* model (payload included) with the plant; the scenario's
     # deliberate perturbations are applied afterwards to the controller's copy.
-    nominal = RobotModel(robot, payload=payload)
-    mj_model = compile_plant(description, saturated=True)
+    try:
+        nominal = RobotModel(robot, payload=payload)
+        mj_model = compile_plant(description, saturated=True)
+    except ValueError as exc:  # Pinocchio's or MuJoCo's own refusal of the description
+        allowed = f"a URDF Pinocchio and MuJoCo both load ({exc})"
+        raise ScenarioError([Problem(file, source, str(urdf), allowed)]) from None
     mj_names = [mj_model.joint(i).name for i in range(mj_model.njnt)]
     if nominal.joint_names != names or mj_names != names:
         raise ModelParityError(
             f"{urdf}: joint order differs: URDF {names}, Pinocchio {nominal.joint_names}, MuJoCo {mj_names}"
         )
+    if isinstance(plant_friction, LuGre):
+        _check_lugre_step(plant_friction, np.diag(nominal.inertia(q0)), plant_spec.timestep, file)
     report = parity(nominal, mj_model)
     require_parity(report, scenario.model.parity_tolerance, what=str(urdf))
     perturbed = scenario.model.mass_scale != 1.0 or (payload is not None and not payload.known)
-    model = (
-        RobotModel(robot, mass_scale=scenario.model.mass_scale, payload=payload if payload and payload.known else None)
-        if perturbed
-        else nominal
-    )
+    known_payload = payload if payload is not None and payload.known else None
+    scale = scenario.model.mass_scale
+    model = RobotModel(robot, mass_scale=scale, payload=known_payload) if perturbed else nominal
 
     estimate = scenario.controller.friction_estimate
     if estimate is not None:
@@ -256,6 +268,25 @@ def build(scenario: Scenario) -> Experiment:
     )
 
 
+def _check_lugre_step(law: LuGre, inertia: np.ndarray, h: float, file: str) -> None:
+    """Refuse bristles too stiff or too damped for the step: the bristle spring against the joint's
+    inertia M_jj(q0) rings at sqrt(sigma_0 / M_jj), and its damping is applied explicitly, so
+    h sqrt(sigma_0 / M_jj) < 1 and h sigma_1 / M_jj < 1 (conservative bounds for stability)."""
+    problems = []
+    for field, value, bound in (
+        ("bristle_stiffness", law.stiffness, inertia / h**2),
+        ("bristle_damping", law.damping, inertia / h),
+    ):
+        if np.any(value >= bound):
+            problems.append(Problem(
+                file, f"plant.friction.{field}", [float(v) for v in value],
+                f"below {[float(f'{b:.3g}') for b in bound]} per joint for the step h = {h} s "
+                "(or a smaller plant.timestep)",
+            ))
+    if problems:
+        raise ScenarioError(problems)
+
+
 def _reference(scenario: Scenario, y0: np.ndarray, po) -> PrefilteredStep | MinimumJerk | Sinusoid:
     """The scenario's reference for outputs starting at y0; `po` checks per-output sizes."""
     ref = scenario.reference
@@ -271,4 +302,5 @@ def _reference(scenario: Scenario, y0: np.ndarray, po) -> PrefilteredStep | Mini
             frequency=po(ref.frequency, "reference.frequency"), phase=po(ref.phase, "reference.phase"),
             offset=po(ref.offset, "reference.offset"),
         )
-    return PrefilteredStep(initial=y0, step=po(ref.step, "reference.step"), a1=ref.prefilter.a1, a0=ref.prefilter.a0)
+    step = po(ref.step, "reference.step")
+    return PrefilteredStep(initial=y0, step=step, a1=ref.prefilter.a1, a0=ref.prefilter.a0)

@@ -135,7 +135,9 @@ def simulate_reference(exp: Experiment, names: list[str]) -> RunResult:
             reason="" if failure[r] is None else failure[r][1],
             output_names=list(exp.output.names), joint_names=list(exp.model.joint_names),
             mujoco_warnings={
-                mujoco.mjtWarning(i).name: int(w.number) for i, w in enumerate(plant.datas[r].warning) if w.number
+                mujoco.mjtWarning(i).name: int(w.number)
+                for i, w in enumerate(plant.datas[r].warning)
+                if w.number
             },
         )
     twin = traces.pop(TWIN)
