@@ -27,7 +27,7 @@ from dawr_mj.compensators.factory import make_compensator
 from dawr_mj.disturbance import sample_all
 from dawr_mj.friction import CoulombViscous, NoFriction
 from dawr_mj.outputs import JointPositions
-from dawr_mj.plant import Plant
+from dawr_mj.plant import Plant, warning_counts
 from dawr_mj.trace import Trace
 
 HUGE = 1e10  # MuJoCo's mjMAXVAL: it rejects larger controls, positions and velocities
@@ -36,7 +36,7 @@ DIVERGED_CONTROL = "non-finite or huge (>= 1e10) control: the closed loop is uns
 
 
 def _warnings(data: mujoco.MjData) -> str:
-    return ", ".join(w.name for w in mujoco.mjtWarning if w < mujoco.mjtWarning.mjNWARNING and data.warning[w].number)
+    return ", ".join(warning_counts(data))
 
 
 @numba.njit(cache=True)
@@ -182,7 +182,9 @@ def run_rows(exp: Experiment, compensators: list[str], saturated: list[bool]) ->
             satk[r] = force
             q_next[r] = qpos
             qd_next[r] = qvel
-            if data.time < expected_time - 0.5 * h:  # MuJoCo resets a row whose state went bad
+            # MuJoCo resets a row whose state went bad, which sets its clock back; only a reset in
+            # the very first step leaves the clock where it should be, so look at the counts there.
+            if data.time < expected_time - 0.5 * h or (k == 0 and warning_counts(data)):
                 del alive[r]
                 length[r], failure[r] = k + 1, ((k + 1) * h, "MuJoCo warning: " + _warnings(data))
         np.subtract(uk, satk, out=excess)
@@ -209,5 +211,6 @@ def run_rows(exp: Experiment, compensators: list[str], saturated: list[bool]) ->
             diverged_at=None if failure[r] is None else failure[r][0],
             reason="" if failure[r] is None else failure[r][1],
             output_names=list(exp.output.names), joint_names=list(exp.model.joint_names),
+            mujoco_warnings=warning_counts(datas[r]),
         ))
     return traces

@@ -268,3 +268,8 @@ def _quat_z_to(normal: np.ndarray) -> np.ndarray:
     angle = np.arctan2(s, c)
     axis /= s
     return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
+
+
+def warning_counts(data: mujoco.MjData) -> dict[str, int]:
+    """MuJoCo's warnings raised so far in `data`, by name, with how often each was raised."""
+    return {mujoco.mjtWarning(i).name: int(w.number) for i, w in enumerate(data.warning) if w.number}

@@ -22,7 +22,7 @@ from dawr_mj.build import Experiment
 from dawr_mj.compensators import COMPENSATORS, Compensator, StepSignals
 from dawr_mj.compensators.factory import make_compensator
 from dawr_mj.disturbance import sample_all
-from dawr_mj.plant import Plant
+from dawr_mj.plant import Plant, warning_counts
 from dawr_mj.trace import RunResult, Trace
 
 TWIN = "unsaturated"
@@ -134,11 +134,7 @@ def simulate_reference(exp: Experiment, names: list[str]) -> RunResult:
             diverged_at=None if failure[r] is None else failure[r][0],
             reason="" if failure[r] is None else failure[r][1],
             output_names=list(exp.output.names), joint_names=list(exp.model.joint_names),
-            mujoco_warnings={
-                mujoco.mjtWarning(i).name: int(w.number)
-                for i, w in enumerate(plant.datas[r].warning)
-                if w.number
-            },
+            mujoco_warnings=warning_counts(plant.datas[r]),
         )
     twin = traces.pop(TWIN)
     return RunResult(scenario=exp.scenario, traces=traces, twin=twin, release_time=exp.release_time, timestep=h)

@@ -53,3 +53,21 @@ def test_fast_loop_equals_reference_on_an_arm_pushed_at_the_hand():
     scenario = load_scenario(SCENARIOS / "panda_push.yaml", ["duration=2.0", "disturbances.0.start=0.5",
                                                             "disturbances.0.end=1.5"])
     _compare(build(scenario), 1e-9)
+
+
+def test_fast_loop_reports_mujoco_warnings_like_the_reference():
+    # A start beyond MuJoCo's bound on positions (1e10): MuJoCo warns and resets at the first
+    # step, while gentle gains keep the control itself below the bound.
+    doc = paper_document()
+    doc["duration"] = 0.5
+    doc["disturbances"] = []
+    doc["robot"]["initial_q"] = 1.0e11
+    doc["controller"]["gains"] = {"level": "acceleration", "kp": 1.0e-6, "kd": 1.0e-2, "ki": 1.0e-9}
+    exp = build(validate_scenario(doc, file="t.yaml"))
+    fast, reference = simulate(exp, fast=True), simulate(exp, fast=False)
+    pairs = [(fast.traces[c], reference.traces[c]) for c in ("none", "daw")] + [(fast.twin, reference.twin)]
+    for a, b in pairs:
+        assert a.status == b.status == "diverged"
+        assert a.diverged_at == b.diverged_at and a.t.size == b.t.size == 1
+        assert a.mujoco_warnings == b.mujoco_warnings == {"mjWARN_BADQPOS": 1}
+        assert "BADQPOS" in a.reason and "BADQPOS" in b.reason
