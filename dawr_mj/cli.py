@@ -29,7 +29,27 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-rerun", action="store_true", help="do not write recording.rrd")
 
     sub.add_parser("models", help="list the robots that load")
+
+    sweep = sub.add_parser("sweep", help="run a sweep spec: DIR/results.parquet and DIR/summary.png")
+    sweep.add_argument("spec", type=Path)
+    sweep.add_argument("--executor", choices=("local", "ray"), default="local",
+                       help="local: a process pool here (default); ray: Ray tasks")
+    sweep.add_argument("--workers", type=_positive_int, default=None,
+                       help="worker processes (default: the CPU count)")
+    sweep.add_argument("--address", default=None, help="with --executor ray: the cluster to join")
+    sweep.add_argument("--out", type=Path, default=None, help="output folder (default: runs/NAME)")
+    sweep.add_argument("--resume", action="store_true", help="run only the points not yet in --out")
     return parser
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"got {text!r}; a positive whole number")
+    return value
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -39,6 +59,8 @@ def main(argv: list[str] | None = None) -> int:
             return _run(args)
         if args.command == "models":
             return _models()
+        if args.command == "sweep":
+            return _sweep(args)
     except DawrError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -61,6 +83,17 @@ def _run(args) -> int:
     written = write_outputs(outcome, out)
     for path in written:
         print(f"wrote {path}")
+    return EXIT_OK
+
+
+def _sweep(args) -> int:
+    from dawr_mj.sweep import run_sweep
+    from dawr_mj.sweep_spec import load_sweep
+
+    spec = load_sweep(args.spec)
+    report = run_sweep(spec, out=args.out or Path("runs") / spec.label, executor=args.executor,
+                       workers=args.workers, address=args.address, resume=args.resume)
+    print(report.summary())
     return EXIT_OK
 
 

@@ -1,0 +1,355 @@
+"""Sweep specs: the YAML schema, its validation and the deterministic list of points.
+
+A sweep is a base scenario and axes over dotted scenario keys (the keys `--set` takes):
+
+    scenario: ../paper_position.yaml        # relative to the spec file
+    set: {duration: 6.0}                    # fixed overrides for every point
+    compensators: [none, daw]               # replaces the scenario's list
+    grid:                                   # cartesian product, first key slowest
+      plant.friction.coulomb: {start: 12.5, stop: 37.5, num: 11}
+      disturbances.0.value: [80.0, 98.0]
+    random:                                 # n uniform samples, crossed with the grid
+      seed: 7
+      n: 16
+      uniform: {plant.friction.viscous: [24.27, 72.81]}
+    plot: {x: plant.friction.coulomb, metrics: [overshoot, J], relative_to: 25.0}
+
+A point is the base scenario plus one value per axis. Its id is a stable hash of those values
+(not of its position in the list), so a spec that gains values keeps the ids, and the results, of
+the points it had.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import hashlib
+import itertools
+import json
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+import yaml
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Discriminator,
+    Field,
+    StrictInt,
+    Tag,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from dawr_mj.errors import Problem, ScenarioError
+from dawr_mj.metrics import METRICS
+from dawr_mj.scenario import (
+    CompensatorName,
+    Scenario,
+    _model_of,
+    apply_overrides,
+    problems_from_validation,
+    read_yaml,
+    validate_scenario,
+)
+
+MAX_POINTS = 100_000
+DottedKey = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)*$")]
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Linspace(_Strict):
+    """`num` evenly spaced values from `start` to `stop`, both included (numpy's linspace)."""
+
+    start: Finite
+    stop: Finite
+    num: Annotated[StrictInt, Field(ge=1, le=MAX_POINTS)]
+
+    @model_validator(mode="after")
+    def _distinct(self) -> Linspace:
+        if self.num > 1 and self.start == self.stop:
+            raise ValueError(f"start and stop are both {self.start}: {self.num} equal values")
+        return self
+
+    def values(self) -> list[float]:
+        return [float(v) for v in np.linspace(self.start, self.stop, self.num)]
+
+
+class RandomSpec(_Strict):
+    """`n` samples, each key drawn uniformly from its [low, high), from one seeded generator."""
+
+    seed: StrictInt
+    n: Annotated[StrictInt, Field(ge=1, le=MAX_POINTS)]
+    uniform: Annotated[dict[DottedKey, Annotated[list[Finite], Field(min_length=2, max_length=2)]],
+                       Field(min_length=1)]
+
+    @field_validator("uniform")
+    @classmethod
+    def _ordered(cls, v: dict[str, list[float]]) -> dict[str, list[float]]:
+        for key, (low, high) in v.items():
+            if not low < high:
+                raise ValueError(f"'{key}': the range [{low}, {high}] needs low < high")
+        return v
+
+    def samples(self) -> list[dict[str, float]]:
+        """(n,) dicts in draw order; numpy's PCG64 `random` stream is stable across versions."""
+        keys = list(self.uniform)
+        unit = np.random.Generator(np.random.PCG64(self.seed)).random((self.n, len(keys)))
+        low = np.array([self.uniform[k][0] for k in keys])
+        high = np.array([self.uniform[k][1] for k in keys])
+        draws = low + (high - low) * unit
+        return [{k: float(row[i]) for i, k in enumerate(keys)} for row in draws]
+
+
+class PlotSpec(_Strict):
+    """The summary figure: `metrics` against the axis `x`, one line per compensator."""
+
+    x: DottedKey
+    metrics: Annotated[list[str], Field(min_length=1)] = ["overshoot", "J"]
+    relative_to: Annotated[float, Field(allow_inf_nan=False)] | None = None
+    """If set, x is drawn as the mismatch 100 (x / relative_to - 1) [%]."""
+    x_label: str | None = None
+
+    @field_validator("metrics")
+    @classmethod
+    def _known(cls, v: list[str]) -> list[str]:
+        for name in v:
+            if name.split(".", 1)[0] not in METRICS:
+                raise ValueError(f"unknown metric '{name}'; allowed: {', '.join(METRICS)} "
+                                 "(or METRIC.OUTPUT for one output)")
+        return v
+
+
+# The tags make pydantic try only the member that fits (a mapping is a linspace), so an error
+# says what is wrong with that member instead of listing why each member failed.
+GridValues = Annotated[
+    Annotated[list[Any], Tag("values"), Field(min_length=1)] | Annotated[Linspace, Tag("linspace")],
+    Discriminator(lambda v: "linspace" if isinstance(v, dict) else "values"),
+]
+_TAG_PARTS = re.compile(r"\.(values|linspace)(?=\.|$)")
+
+
+class SweepSpec(_Strict):
+    """A validated sweep file; `source` is set by the loader."""
+
+    name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")] | None = None
+    description: str = ""
+    scenario: Annotated[str, Field(min_length=1)]
+    """The base scenario, relative to the spec file."""
+    set: dict[DottedKey, Any] = {}
+    compensators: Annotated[list[CompensatorName], Field(min_length=1)] | None = None
+    grid: dict[DottedKey, GridValues] = {}
+    random: RandomSpec | None = None
+    plot: PlotSpec | None = None
+
+    source: str = ""
+
+    @field_validator("compensators")
+    @classmethod
+    def _unique(cls, v: list[str] | None) -> list[str] | None:
+        if v is not None and len(set(v)) != len(v):
+            raise ValueError("each compensator may be listed once")
+        return v
+
+    @field_validator("grid")
+    @classmethod
+    def _distinct_values(cls, v: dict[str, Any]) -> dict[str, Any]:
+        for key, values in v.items():
+            if isinstance(values, list):
+                encoded = [canonical_json(x) for x in values]
+                if len(set(encoded)) != len(encoded):
+                    raise ValueError(f"'{key}': each value may be listed once")
+        return v
+
+    @property
+    def axis_keys(self) -> list[str]:
+        """Grid keys then random keys, in the file's order: the table's axis columns."""
+        return [*self.grid, *(self.random.uniform if self.random else {})]
+
+    @property
+    def label(self) -> str:
+        return self.name or Path(self.source).stem or "sweep"
+
+    @property
+    def scenario_path(self) -> Path:
+        return (Path(self.source).parent / self.scenario) if self.source else Path(self.scenario)
+
+    def points(self) -> list[Point]:
+        """Every point in a fixed order: the grid's product (first key slowest) x the samples."""
+        grid_axes = [
+            [(key, value) for value in (values.values() if isinstance(values, Linspace) else values)]
+            for key, values in self.grid.items()
+        ]
+        samples = self.random.samples() if self.random else [{}]
+        points = [
+            Point.of([*combo, *sample.items()])
+            for combo in itertools.product(*grid_axes)
+            for sample in samples
+        ]
+        if len({p.id for p in points}) != len(points):
+            raise ScenarioError([Problem(self.source, "grid", len(points), "points with distinct values")])
+        return points
+
+    def count(self) -> int:
+        sizes = [v.num if isinstance(v, Linspace) else len(v) for v in self.grid.values()]
+        return math.prod(sizes) * (self.random.n if self.random else 1)
+
+
+@dataclass(frozen=True)
+class Point:
+    """One point of a sweep: `overrides` are (dotted key, value) in axis order; `id` their hash."""
+
+    id: str
+    overrides: tuple[tuple[str, Any], ...]
+
+    @classmethod
+    def of(cls, overrides: list[tuple[str, Any]]) -> Point:
+        return cls(point_id(overrides), tuple(overrides))
+
+    def set_lines(self) -> list[str]:
+        """The overrides in `--set` form, values written as YAML so they read back exactly."""
+        return [f"{key}={yaml_value(value)}" for key, value in self.overrides]
+
+
+def canonical_json(value: Any) -> str:
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=True)
+
+
+def point_id(overrides: list[tuple[str, Any]]) -> str:
+    """16 hex digits of SHA-256 over the sorted overrides: independent of order and position."""
+    text = canonical_json(sorted([key, value] for key, value in overrides))
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+def yaml_value(value: Any) -> str:
+    """One-line YAML for a value; floats keep every digit (repr), NaN is `.nan`."""
+    text = yaml.safe_dump(value, default_flow_style=True, width=math.inf).strip()
+    return text.removesuffix("...").strip()
+
+
+# --------------------------------------------------------------------------------------------
+# Loading
+
+
+@dataclass(frozen=True)
+class SweepJob:
+    """What a worker needs to run points: the base document with `set` applied, and its file."""
+
+    base_doc: dict
+    base_file: str
+    compensators: tuple[str, ...]
+    output_names: tuple[str, ...]
+
+    def scenario(self, point: Point) -> Scenario:
+        """Validate base + the point's overrides; a bad point raises `ScenarioError`."""
+        doc = copy.deepcopy(self.base_doc)
+        return validate_scenario(doc, file=self.base_file, overrides=point.set_lines())
+
+    def fingerprint(self, axis_keys: list[str]) -> str:
+        """Hash of everything except the axis values: a resumed sweep must match it."""
+        text = canonical_json([self.base_doc, list(self.compensators), axis_keys])
+        return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+def load_sweep(path: str | Path) -> SweepSpec:
+    """Read and validate a sweep spec; problems name the file, the field, the value, the fix."""
+    file = str(path)
+    doc = read_yaml(path)
+    if not isinstance(doc, dict):
+        raise ScenarioError([Problem(file, "", type(doc).__name__, "a mapping of sweep fields")])
+    if "source" in doc:
+        raise ScenarioError([Problem(file, "source", doc["source"], "no such field; the loader sets it")])
+    try:
+        spec = SweepSpec.model_validate({**doc, "source": file})
+    except ValidationError as exc:
+        raise ScenarioError([_untagged(p) for p in problems_from_validation(exc, file, SweepSpec)]) from None
+    problems = _consistency(spec, file)
+    if problems:
+        raise ScenarioError(problems)
+    return spec
+
+
+def _untagged(problem: Problem) -> Problem:
+    """Drop the union tags from the field path; name a linspace's fields for a typo inside it."""
+    field = _TAG_PARTS.sub("", problem.field)
+    allowed = problem.allowed
+    if ".linspace." in problem.field and allowed.startswith("unknown field"):
+        allowed = "unknown field; a linspace has start, stop, num (or give a list of values)"
+    elif problem.field.endswith(".values") and allowed == "input should be a valid list":
+        allowed = "a list of values, or a linspace {start, stop, num}"
+    return Problem(problem.file, field, problem.value, allowed)
+
+
+def _consistency(spec: SweepSpec, file: str) -> list[Problem]:
+    """What no single field shows: axes exist, keys are scenario fields and appear once."""
+    sections = {"set": list(spec.set), "grid": list(spec.grid),
+                "random.uniform": list(spec.random.uniform) if spec.random else []}
+    axes = spec.axis_keys
+    if not axes:
+        return [Problem(file, "grid", spec.grid, "at least one axis, under 'grid' or 'random.uniform'")]
+    problems = []
+    seen: dict[str, str] = {}
+    for section, keys in sections.items():
+        for key in keys:
+            field = f"{section}.{key}"
+            if key == "compensators" or key.startswith("compensators."):
+                problems.append(Problem(file, field, key,
+                                        "the spec's own 'compensators' field, not a key here"))
+            elif key in seen:
+                problems.append(Problem(file, field, key, f"each key once; it is also under '{seen[key]}'"))
+            elif (problem := _unknown_key(file, field, key)) is not None:
+                problems.append(problem)
+            seen.setdefault(key, section)
+    if spec.plot is not None and spec.plot.x not in axes:
+        problems.append(Problem(file, "plot.x", spec.plot.x, f"one of the axes: {', '.join(axes)}"))
+    if spec.count() > MAX_POINTS:
+        problems.append(Problem(file, "grid", spec.count(), f"at most {MAX_POINTS} points"))
+    return problems
+
+
+def prepare_job(spec: SweepSpec) -> SweepJob:
+    """Validate the base scenario with `set` applied and find its outputs (one build, no run)."""
+    from dawr_mj.build import build
+
+    base_file = str(spec.scenario_path)
+    doc = read_yaml(base_file)
+    if not isinstance(doc, dict):
+        raise ScenarioError([Problem(base_file, "", type(doc).__name__, "a mapping of scenario fields")])
+    doc = apply_overrides(doc, [f"{k}={yaml_value(v)}" for k, v in spec.set.items()], file=base_file)
+    if spec.compensators is not None:
+        doc["compensators"] = list(spec.compensators)
+    experiment = build(validate_scenario(copy.deepcopy(doc), file=base_file))
+    return SweepJob(
+        base_doc=doc,
+        base_file=base_file,
+        compensators=tuple(experiment.scenario.compensators),
+        output_names=tuple(experiment.output.names),
+    )
+
+
+def _unknown_key(file: str, field: str, key: str) -> Problem | None:
+    """A Problem if the dotted key names no scenario field (typos are caught before any run)."""
+    model: Any = Scenario
+    for depth, part in enumerate(key.split(".")):
+        if part.isdigit():
+            continue
+        fields = {k: v for k, v in model.model_fields.items() if k != "source"}
+        if part not in fields:
+            close = difflib.get_close_matches(part, list(fields), n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            where = ".".join(key.split(".")[:depth]) or "the scenario"
+            return Problem(file, field, part, f"no field '{part}' in {where}{hint}; allowed: "
+                                              f"{', '.join(sorted(fields))}")
+        model = _model_of(fields[part].annotation)
+        if model is None:  # a leaf (number, string, list of numbers): nothing more to check
+            return None
+    return None

@@ -1,0 +1,166 @@
+"""The results table of a sweep: one row per (point, compensator), streamed to disk as it grows.
+
+Columns: `point_id`, one column per axis key (named by the key), `compensator` (the scenario's
+compensators and `unsaturated`, the twin), `status` (`ok`, `diverged` or `error`), `error` (the
+message, null when ok), then every metric of `dawr_mj.metrics.METRICS`: named by the metric for a
+single output and `METRIC.OUTPUT` per output otherwise (e.g. `overshoot.joint3`). A diverged row
+keeps the metrics of its finite part; an error row has null metrics. No timing is stored, so the
+same spec gives a byte-identical table whatever the executor, the worker count or the order in
+which runs finished.
+
+On disk (DIR): every finished chunk of runs is one file `parts/*.parquet`, written atomically, so
+an interrupted sweep keeps what finished. `compact` merges `results.parquet` and the parts,
+sorted by (point_id, compensator), into a new `results.parquet`, then removes the parts.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
+from dawr_mj.artifacts import write_atomic
+from dawr_mj.metrics import METRICS
+
+RESULTS = "results.parquet"
+PARTS = "parts"
+STATUSES = ("ok", "diverged", "error")
+
+
+def metric_columns(output_names: list[str] | tuple[str, ...]) -> list[str]:
+    if len(output_names) == 1:
+        return list(METRICS)
+    return [f"{metric}.{name}" for metric in METRICS for name in output_names]
+
+
+def axis_type(values: list[Any]) -> pa.DataType:
+    """float64 for numbers, bool, string for strings; anything else is stored as JSON text."""
+    if values and all(isinstance(v, bool) for v in values):
+        return pa.bool_()
+    if values and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+        return pa.float64()
+    return pa.string()
+
+
+def axis_cell(value: Any, kind: pa.DataType) -> Any:
+    if kind == pa.string() and not isinstance(value, str):
+        return json.dumps(value, sort_keys=True, allow_nan=True)
+    if kind == pa.float64():
+        return float(value)
+    return value
+
+
+class TableLayout:
+    """The column set of one sweep: fixed before any run so every part file agrees."""
+
+    def __init__(self, axes: dict[str, pa.DataType], output_names: tuple[str, ...]):
+        self.axes = dict(axes)
+        self.metrics = metric_columns(output_names)
+
+    @property
+    def schema(self) -> pa.Schema:
+        fields = [pa.field("point_id", pa.string(), nullable=False)]
+        fields += [pa.field(key, kind) for key, kind in self.axes.items()]
+        fields += [pa.field("compensator", pa.string(), nullable=False),
+                   pa.field("status", pa.string(), nullable=False),
+                   pa.field("error", pa.string())]
+        fields += [pa.field(name, pa.float64()) for name in self.metrics]
+        return pa.schema(fields)
+
+    def table(self, rows: list[dict]) -> pa.Table:
+        """Rows as a table; metric columns a point has beyond the layout (other outputs) are kept."""
+        schema = self.schema
+        extra = sorted({k for row in rows for k in row} - set(schema.names))
+        for name in extra:
+            schema = schema.append(pa.field(name, pa.float64()))
+        return pa.Table.from_pylist(rows, schema=schema)
+
+
+class ResultStore:
+    """The sweep's folder: finished parts, the final table and what is already done."""
+
+    def __init__(self, out: Path, layout: TableLayout):
+        self.out = Path(out)
+        self.layout = layout
+
+    @property
+    def parts_dir(self) -> Path:
+        return self.out / PARTS
+
+    @property
+    def results_path(self) -> Path:
+        return self.out / RESULTS
+
+    def has_results(self) -> bool:
+        return self.results_path.exists() or any(self._part_files())
+
+    def write_part(self, rows: list[dict]) -> Path:
+        """One finished chunk, named by a hash of its rows' point ids (a rerun overwrites it)."""
+        ids = sorted({row["point_id"] for row in rows})
+        name = hashlib.sha256(",".join(ids).encode()).hexdigest()[:16]
+        path = self.parts_dir / f"{name}.parquet"
+        write_atomic(path, parquet_bytes(self.layout.table(rows)))
+        return path
+
+    def done_points(self) -> set[str]:
+        """Point ids that have rows on disk (in the final table or a part)."""
+        done: set[str] = set()
+        for table in self._tables(columns=["point_id"]):
+            done.update(table.column("point_id").to_pylist())
+        return done
+
+    def compact(self, point_ids: list[str]) -> pa.Table:
+        """Merge everything on disk for `point_ids` into results.parquet; drop the parts."""
+        parts = self._part_files()
+        tables = list(self._tables())
+        if tables:
+            merged = pa.concat_tables(tables, promote_options="default")
+        else:
+            merged = self.layout.table([])
+        merged = merged.filter(pc.is_in(merged.column("point_id"), pa.array(sorted(point_ids), pa.string())))
+        merged = _unique_rows(merged.sort_by([("point_id", "ascending"), ("compensator", "ascending")]))
+        names = self.layout.schema.names
+        extra = sorted(set(merged.schema.names) - set(names))
+        merged = merged.select([*names, *extra])
+        write_atomic(self.results_path, parquet_bytes(merged))
+        for path in parts:
+            path.unlink()
+        if self.parts_dir.exists() and not any(self.parts_dir.iterdir()):
+            self.parts_dir.rmdir()
+        return merged
+
+    def _part_files(self) -> list[Path]:
+        if not self.parts_dir.is_dir():
+            return []
+        # dot-files are write_atomic's temporaries from an interrupted write: never a result
+        return sorted(p for p in self.parts_dir.glob("*.parquet") if not p.name.startswith("."))
+
+    def _tables(self, columns: list[str] | None = None):
+        if self.results_path.exists():
+            yield pq.read_table(self.results_path, columns=columns)
+        for path in self._part_files():
+            yield pq.read_table(path, columns=columns)
+
+
+def _unique_rows(table: pa.Table) -> pa.Table:
+    """Keep the first row per (point_id, compensator); a resumed chunk may repeat finished ones."""
+    ids = table.column("point_id").to_pylist()
+    comps = table.column("compensator").to_pylist()
+    keep, seen = [], set()
+    for i, key in enumerate(zip(ids, comps, strict=True)):
+        if key not in seen:
+            seen.add(key)
+            keep.append(i)
+    return table.take(pa.array(keep, pa.int64())) if len(keep) != table.num_rows else table
+
+
+def parquet_bytes(table: pa.Table) -> bytes:
+    """The table as one Parquet file in memory (one row group, no timestamps: reproducible)."""
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink, row_group_size=max(1, table.num_rows), compression="zstd")
+    return sink.getvalue().to_pybytes()

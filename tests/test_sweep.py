@@ -1,0 +1,266 @@
+"""Sweeps on this machine: spec validation, points, failing points, determinism, kill and resume."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+import pytest
+import yaml
+
+from dawr_mj.errors import ScenarioError
+from dawr_mj.metrics import METRICS
+from dawr_mj.sweep import run_sweep
+from dawr_mj.sweep_spec import load_sweep, point_id, prepare_job
+from dawr_mj.sweep_table import metric_columns, parquet_bytes
+from tests.conftest import ROOT, SCENARIOS, run_cli
+
+BASE = str(SCENARIOS / "paper_position.yaml")
+SHORT = {"duration": 5.0}  # the release is at 4 s: 1 s of overshoot is enough, and runs stay short
+
+
+def write_spec(folder, body: dict, name: str = "spec.yaml"):
+    path = folder / name
+    doc = {"scenario": BASE, "set": dict(SHORT), **body}
+    path.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+    return path
+
+
+def problems_of(path):
+    with pytest.raises(ScenarioError) as info:
+        load_sweep(path)
+    return info.value.problems
+
+
+# ---------------------------------------------------------------------------------------------
+# Points
+
+
+def test_grid_is_a_product_in_file_order_and_random_samples_are_seeded(tmp_path):
+    spec = load_sweep(write_spec(tmp_path, {
+        "grid": {"plant.friction.coulomb": [10.0, 20.0],
+                 "disturbances.0.value": {"start": 80, "stop": 98, "num": 3}},
+        "random": {"seed": 3, "n": 2, "uniform": {"plant.friction.viscous": [40.0, 50.0]}},
+    }))
+    points = spec.points()
+    assert len(points) == spec.count() == 2 * 3 * 2
+    keys = [[k for k, _ in p.overrides] for p in points]
+    assert keys == [["plant.friction.coulomb", "disturbances.0.value", "plant.friction.viscous"]] * 12
+    coulomb = [p.overrides[0][1] for p in points]
+    assert coulomb == [10.0] * 6 + [20.0] * 6  # the first key varies slowest
+    assert [p.overrides[1][1] for p in points[:6]] == [80.0, 80.0, 89.0, 89.0, 98.0, 98.0]
+    draws = [p.overrides[2][1] for p in points[:2]]
+    expected = 40.0 + 10.0 * np.random.Generator(np.random.PCG64(3)).random((2, 1))[:, 0]
+    assert draws == expected.tolist()
+    assert [p.overrides[2][1] for p in points[2:4]] == draws  # the same samples at every grid point
+    assert len({p.id for p in points}) == 12
+    assert spec.points() == points  # deterministic
+
+
+def test_ids_hash_the_values_not_the_position(tmp_path):
+    small = load_sweep(write_spec(tmp_path, {"grid": {"plant.friction.coulomb": [20.0, 30.0]}}, "a.yaml"))
+    grown = load_sweep(write_spec(tmp_path, {"grid": {"plant.friction.coulomb": [10.0, 20.0, 30.0]}},
+                                  "b.yaml"))
+    assert [p.id for p in small.points()] == [p.id for p in grown.points()][1:]
+    assert point_id([("a", 1.0), ("b", 2.0)]) == point_id([("b", 2.0), ("a", 1.0)])
+    assert point_id([("a", 1.0)]) != point_id([("a", 1.0000000000000002)])
+
+
+def test_override_values_reach_the_scenario_exactly(tmp_path):
+    random = {"seed": 1, "n": 1, "uniform": {"plant.friction.coulomb": [0, 1]}}
+    spec = load_sweep(write_spec(tmp_path, {"random": random}))
+    job = prepare_job(spec)
+    (point,) = spec.points()
+    assert job.scenario(point).plant.friction.coulomb == point.overrides[0][1]  # every digit survives
+
+
+# ---------------------------------------------------------------------------------------------
+# Spec errors: file, field, value, what is allowed
+
+
+def test_unknown_axis_key_is_caught_before_any_run_with_a_suggestion(tmp_path):
+    (p,) = problems_of(write_spec(tmp_path, {"grid": {"plant.friction.colomb": [1.0]}}))
+    assert p.file.endswith("spec.yaml") and p.field == "grid.plant.friction.colomb" and p.value == "colomb"
+    assert "did you mean 'coulomb'" in p.allowed and "viscous" in p.allowed
+
+
+def test_bad_linspace_names_its_field(tmp_path):
+    (p,) = problems_of(write_spec(tmp_path, {"grid": {"duration": {"start": 1, "stop": 2, "num": 0}}}))
+    assert p.field == "grid.duration.num" and p.value == 0 and "greater than or equal to 1" in p.allowed
+    (p,) = problems_of(write_spec(tmp_path, {"grid": {"duration": 3.0}}))
+    assert p.field == "grid.duration" and "linspace" in p.allowed
+
+
+@pytest.mark.parametrize(("body", "field", "words"), [
+    ({"grid": {"reference.step": [5.0]}, "compensators": ["daw", "pid"]},
+     "compensators.1", "'none' or 'daw'"),
+    ({"random": {"seed": 1, "n": 2, "uniform": {"reference.step": [6.0, 5.0]}}},
+     "random.uniform", "low < high"),
+    ({"grid": {"reference.step": [5.0, 5.0]}}, "grid", "once"),
+    ({"grid": {"duration": [6.0]}}, "grid.duration", "also under 'set'"),
+    ({"grid": {"reference.step": [5.0]}, "plot": {"x": "plant.timestep"}},
+     "plot.x", "one of the axes: reference.step"),
+    ({"grid": {"reference.step": [5.0]}, "plot": {"x": "reference.step", "metrics": ["overshot"]}},
+     "plot.metrics", "overshoot"),
+    ({"grid": {}}, "grid", "at least one axis"),
+    ({"grid": {"compensators": [["none"]]}}, "grid.compensators", "'compensators' field"),
+    ({"grid": {"reference.step": [5.0]},
+      "random": {"seed": 1, "n": 1, "uniform": {"reference.step": [5, 6]}}},
+     "random.uniform.reference.step", "also under 'grid'"),
+    ({"grdi": {"reference.step": [5.0]}}, "grdi", "did you mean 'grid'"),
+])
+def test_spec_problems(tmp_path, body, field, words):
+    problems = problems_of(write_spec(tmp_path, body))
+    assert [p.field for p in problems] == [field], problems
+    assert words in problems[0].allowed
+
+
+def test_cli_refuses_a_bad_spec_with_exit_2_and_no_traceback(tmp_path):
+    proc = run_cli("sweep", str(write_spec(tmp_path, {"grid": {"disturbances.0.valeu": [1.0]}})),
+                   "--out", str(tmp_path / "out"))
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "spec.yaml: field 'grid.disturbances.0.valeu'" in proc.stderr
+    assert "did you mean 'value'" in proc.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_invalid_base_scenario_is_named(tmp_path):
+    spec = load_sweep(write_spec(tmp_path, {"grid": {"duration": [5.0]}, "set": {"plant.timestep": -1}}))
+    with pytest.raises(ScenarioError) as info:
+        prepare_job(spec)
+    (p,) = info.value.problems
+    assert p.file == BASE and p.field == "plant.timestep"
+
+
+def test_metric_columns_per_output():
+    assert metric_columns(["slider"]) == list(METRICS)
+    cols = metric_columns(["joint1", "joint3"])
+    assert cols[:2] == ["overshoot.joint1", "overshoot.joint3"] and len(cols) == 2 * len(METRICS)
+
+
+def test_shipped_sweeps_validate():
+    specs = sorted((SCENARIOS / "sweeps").glob("*.yaml"))
+    assert specs
+    for path in specs:
+        spec = load_sweep(path)
+        job = prepare_job(spec)
+        assert spec.points() and job.compensators == ("none", "daw"), path
+
+
+# ---------------------------------------------------------------------------------------------
+# Running: failing points are rows; the table does not depend on the worker count
+
+
+@pytest.fixture(scope="module")
+def mixed(tmp_path_factory):
+    """A 4-point sweep with a good point, two bad ones and one that diverges (2 workers)."""
+    folder = tmp_path_factory.mktemp("mixed")
+    # kd 10: kd kp < ki breaks Assumption 2; kd 20000 (force level): h kd > 2, so the explicit
+    # DAW state explodes; NaN is not a number a scenario takes
+    path = write_spec(folder, {"grid": {"controller.gains.kd": [500.0, 10.0, 20000.0, float("nan")]}})
+    spec = load_sweep(path)
+    report = run_sweep(spec, out=folder / "out", workers=2, progress=False)
+    return spec, report
+
+
+def test_failing_and_diverging_points_are_rows_not_the_end(mixed):
+    spec, report = mixed
+    rows = {(r["controller.gains.kd"] if r["controller.gains.kd"] == r["controller.gains.kd"] else "nan",
+             r["compensator"]): r for r in report.table.to_pylist()}
+    assert len(rows) == 4 * 3 and report.ran == 4
+    for comp in ("none", "daw", "unsaturated"):
+        good, gains, nan = rows[(500.0, comp)], rows[(10.0, comp)], rows[("nan", comp)]
+        assert good["status"] == "ok" and good["error"] is None and good["overshoot"] > 0
+        assert gains["status"] == "error" and "Assumption 2" in gains["error"]
+        assert "controller.gains" in gains["error"]
+        assert nan["status"] == "error" and "finite" in nan["error"] and "controller.gains.kd" in nan["error"]
+        assert all(gains[m] is None and nan[m] is None for m in METRICS)
+    diverged = rows[(20000.0, "daw")]
+    assert diverged["status"] == "diverged" and diverged["error"].startswith("diverged at t = ")
+    assert rows[(500.0, "daw")]["overshoot"] < rows[(500.0, "none")]["overshoot"]  # the paper's 5.1 claim
+    assert report.statuses == {"ok": 5, "error": 6, "diverged": 1}
+
+
+def test_table_columns_and_order(mixed):
+    _, report = mixed
+    table = pq.read_table(report.out / "results.parquet")
+    assert table.schema.names == [
+        "point_id", "controller.gains.kd", "compensator", "status", "error", *METRICS]
+    keys = list(zip(table.column("point_id").to_pylist(), table.column("compensator").to_pylist(),
+                    strict=True))
+    assert keys == sorted(keys)
+    assert not (report.out / "parts").exists()
+    assert (report.out / "summary.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_same_table_with_one_worker(mixed, tmp_path):
+    spec, report = mixed
+    again = run_sweep(spec, out=tmp_path / "one", workers=1, progress=False)
+    assert (again.out / "results.parquet").read_bytes() == (report.out / "results.parquet").read_bytes()
+
+
+def test_a_folder_with_results_needs_resume_and_the_same_sweep(mixed, tmp_path):
+    spec, report = mixed
+    with pytest.raises(ScenarioError, match="--resume"):
+        run_sweep(spec, out=report.out, workers=1, progress=False)
+    changed = load_sweep(write_spec(tmp_path, {"grid": {"controller.gains.kd": [500.0]},
+                                               "set": {"duration": 6.0}}))
+    with pytest.raises(ScenarioError, match="changed"):
+        run_sweep(changed, out=report.out, workers=1, resume=True, progress=False)
+
+
+def test_resume_runs_only_new_points(mixed, tmp_path):
+    spec, report = mixed
+    folder = tmp_path / "grown"
+    folder.mkdir()
+    (folder / "out").mkdir()
+    for name in ("results.parquet", "sweep.json"):
+        (folder / "out" / name).write_bytes((report.out / name).read_bytes())
+    values = [500.0, 10.0, 20000.0, float("nan"), 400.0]
+    grown = load_sweep(write_spec(folder, {"grid": {"controller.gains.kd": values}}))
+    result = run_sweep(grown, out=folder / "out", workers=1, resume=True, progress=False)
+    assert (result.ran, result.resumed) == (1, 4)
+    without_new = result.table.filter(pc.not_equal(result.table.column("controller.gains.kd"), 400.0))
+    assert parquet_bytes(without_new) == (report.out / "results.parquet").read_bytes()
+
+
+# ---------------------------------------------------------------------------------------------
+# Kill and resume: a real `python -m dawr_mj sweep` killed with SIGKILL
+
+
+def test_a_killed_sweep_resumes_to_the_uninterrupted_table(tmp_path):
+    body = {"grid": {"plant.friction.coulomb": [15.0, 20.0, 25.0, 30.0],
+                     "disturbances.0.value": [80.0, 98.0]}}
+    path = write_spec(tmp_path, body)
+    reference = run_sweep(load_sweep(path), out=tmp_path / "reference", workers=2, progress=False)
+
+    out = tmp_path / "killed"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    # its own session, so that the kill reaches the sweep's worker processes too
+    command = [sys.executable, "-m", "dawr_mj", "sweep", str(path), "--out", str(out), "--workers", "1"]
+    proc = subprocess.Popen(command,
+                            cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.monotonic() + 120
+    try:
+        while not list((out / "parts").glob("[!.]*.parquet")):
+            assert proc.poll() is None, "the sweep ended before it could be killed"
+            assert time.monotonic() < deadline, "no finished chunk within 120 s"
+            time.sleep(0.02)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    assert not (out / "results.parquet").exists()
+    kept = {pid for part in (out / "parts").glob("[!.]*.parquet")
+            for pid in pq.read_table(part).column("point_id").to_pylist()}
+    assert 0 < len(kept) < 8
+
+    proc = run_cli("sweep", str(path), "--out", str(out), "--workers", "2", "--resume")
+    assert proc.returncode == 0, proc.stderr
+    assert f"({len(kept)} already done, {8 - len(kept)} run" in proc.stdout
+    assert (out / "results.parquet").read_bytes() == (reference.out / "results.parquet").read_bytes()
+    assert not (out / "summary.png").exists()  # two axes and no plot block: no figure
