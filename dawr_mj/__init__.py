@@ -10,6 +10,8 @@ from dawr_mj.metrics import METRICS, compute_metrics
 from dawr_mj.run import ScenarioOutcome, run_scenario
 from dawr_mj.scenario import Scenario, load_scenario, validate_scenario
 from dawr_mj.simulate import simulate
+from dawr_mj.sweep import run_sweep
+from dawr_mj.sweep_spec import SweepSpec, load_sweep
 from dawr_mj.trace import RunResult, Trace
 
 __version__ = "0.1.0"
@@ -30,12 +32,15 @@ __all__ = [
     "ScenarioError",
     "ScenarioOutcome",
     "SimulationDiverged",
+    "SweepSpec",
     "Trace",
     "build",
     "check_assumptions",
     "compute_metrics",
     "load_scenario",
+    "load_sweep",
     "run_scenario",
+    "run_sweep",
     "simulate",
     "validate_scenario",
 ]

@@ -84,11 +84,12 @@ class RayExecutor:
     def __init__(self, workers: int | None = None, address: str | None = None):
         self.workers = workers
         self.address = address
+        self._module = import_ray()  # here, not on entry: a missing Ray fails before any work
         self._ray: Any = None
         self._owns = False
 
     def __enter__(self) -> RayExecutor:
-        ray = import_ray()
+        ray = self._module
         if self.address is not None:
             ray.init(address=self.address, logging_level="WARNING", runtime_env=_runtime_env())
             self._owns = True

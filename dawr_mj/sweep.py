@@ -16,6 +16,7 @@ and the message; it never ends the sweep.
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 import time
@@ -126,6 +127,7 @@ def run_sweep(
     if workers is not None and workers < 1:
         raise ScenarioError([Problem("", "--workers", workers, "a positive number of worker processes")])
     out = Path(out)
+    pool = make_executor(executor, workers=workers, address=address)
     job = prepare_job(spec)
     points = spec.points()
     layout = TableLayout({key: axis_type([dict(p.overrides)[key] for p in points]) for key in spec.axis_keys},
@@ -138,7 +140,7 @@ def run_sweep(
     start = time.perf_counter()
     startup, slots = 0.0, workers
     if todo:
-        with make_executor(executor, workers=workers, address=address) as pool, tqdm(
+        with pool, tqdm(
             total=len(todo), unit="run", desc=spec.label, file=sys.stderr, disable=not progress,
             dynamic_ncols=True, smoothing=0.1,
         ) as bar:
@@ -180,8 +182,6 @@ def _table_rows(layout: TableLayout, point: Point, runs: list[RunRow]) -> list[d
 def _claim(out: Path, spec: SweepSpec, job: SweepJob, points: list[Point], store: ResultStore,
            *, resume: bool) -> None:
     """Refuse to mix sweeps in one folder; record what this folder holds."""
-    from dawr_mj.scenario import read_yaml
-
     fingerprint = job.fingerprint(spec.axis_keys)
     manifest = out / MANIFEST
     if store.has_results() and not resume:
@@ -189,7 +189,7 @@ def _claim(out: Path, spec: SweepSpec, job: SweepJob, points: list[Point], store
                                      "a folder without sweep results (it has some: add --resume to "
                                      "continue that sweep, or choose another --out)")])
     if resume and manifest.exists():
-        previous = read_yaml(manifest).get("fingerprint")
+        previous = json.loads(manifest.read_text(encoding="utf-8")).get("fingerprint")
         if previous != fingerprint:
             raise ScenarioError([Problem(str(manifest), "fingerprint", previous,
                                          f"{fingerprint}: the base scenario, its 'set' overrides, the "

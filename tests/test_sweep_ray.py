@@ -1,0 +1,62 @@
+"""Sweeps on Ray: a real local Ray (2 CPUs, no dashboard), started and stopped here."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+import ray
+
+from dawr_mj.sweep import run_sweep
+from dawr_mj.sweep_spec import load_sweep
+from tests.conftest import ROOT, run_cli
+from tests.test_sweep import write_spec
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    # Ray 2.60 replaces a loopback node address with the machine's own (services.py,
+    # resolve_ip_for_localhost), so this Ray listens on this machine's address, token-protected
+    context = ray.init(num_cpus=2, include_dashboard=False, logging_level="WARNING")
+    yield context
+    ray.shutdown()
+
+
+@pytest.fixture(scope="module")
+def spec_and_local_table(tmp_path_factory):
+    """4 points, one of them invalid (kd 10 breaks Assumption 2), on the local executor."""
+    folder = tmp_path_factory.mktemp("ray")
+    spec = load_sweep(write_spec(folder, {"grid": {"controller.gains.kd": [500.0, 10.0, 400.0, 300.0]},
+                                          "compensators": ["none", "daw"]}))
+    local = run_sweep(spec, out=folder / "local", workers=2, progress=False)
+    return spec, (local.out / "results.parquet").read_bytes(), folder
+
+
+def test_ray_and_local_executors_give_the_same_table(local_ray, spec_and_local_table):
+    spec, local_bytes, folder = spec_and_local_table
+    report = run_sweep(spec, out=folder / "ray", executor="ray", workers=2, progress=False)
+    assert report.ran == 4 and report.statuses == {"ok": 9, "error": 3}
+    assert (report.out / "results.parquet").read_bytes() == local_bytes
+    assert ray.is_initialized()  # a Ray the sweep did not start is left running
+
+
+def test_cli_joins_a_running_cluster_by_address(local_ray, spec_and_local_table):
+    spec, local_bytes, folder = spec_and_local_table
+    address = local_ray.address_info["gcs_address"]
+    proc = run_cli("sweep", spec.source, "--executor", "ray", "--address", address,
+                   "--out", str(folder / "cli"), "--workers", "2")
+    assert proc.returncode == 0, proc.stderr
+    assert (folder / "cli" / "results.parquet").read_bytes() == local_bytes
+    assert ray.is_initialized() and ray.cluster_resources().get("CPU") == 2  # the CLI only disconnected
+
+
+def test_without_ray_the_ray_executor_is_bad_input_naming_the_extra(tmp_path):
+    spec = write_spec(tmp_path, {"grid": {"controller.gains.kd": [500.0]}})
+    # None in sys.modules makes `import ray` raise ImportError, exactly as when it is not installed
+    argv = ["sweep", str(spec), "--executor", "ray", "--out", str(tmp_path / "out")]
+    code = f"import sys; sys.modules['ray'] = None; from dawr_mj.cli import main; sys.exit(main({argv!r}))"
+    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                          timeout=300, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 2, proc.stderr
+    assert "pip install 'dawr_mj[ray]'" in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "out").exists()
