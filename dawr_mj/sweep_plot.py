@@ -13,6 +13,23 @@ _STYLE = {"none": dict(color="tab:red", marker="o"), "daw": dict(color="tab:blue
           TWIN: dict(color="0.45", marker="", linestyle="--")}
 
 
+def _log_axis(panel, values: list[float], *, span: float = 1e9) -> None:
+    """J spans decades; where Theorem 1 holds it is round-off (~1e-32), which would flatten the
+    rest, so the axis ends `span` below the largest value and says so."""
+    positive = [v for v in values if v > 0]
+    if not positive:
+        return
+    if len(positive) == len(values):
+        panel.set_yscale("log")
+    else:  # exact zeros: linear around 0, logarithmic beyond
+        panel.set_yscale("symlog", linthresh=min(positive))
+    floor = max(positive) / span
+    if min(positive) < floor:
+        panel.set_ylim(bottom=floor)
+        panel.annotate(f"below the axis: < {1 / span:.0e} of the largest (round-off)",
+                       xy=(0.01, 0.02), xycoords="axes fraction", fontsize=7, color="0.35")
+
+
 def summary_plot_spec(spec: SweepSpec, table) -> PlotSpec | None:
     """The spec's `plot:` block, or a default one for a single numeric axis; None: no figure."""
     if spec.plot is not None:
@@ -52,6 +69,7 @@ def plot_summary(table, plot: PlotSpec, path: Path, *, axes: list[str], title: s
     fig, panels = plt.subplots(len(columns), 1, figsize=(7.0, 2.6 * len(columns) + 0.6), sharex=True,
                                squeeze=False)
     for panel, column in zip(panels[:, 0], columns, strict=True):
+        values = []
         for comp in comps:
             if column.startswith("J") and comp == TWIN:
                 continue  # J is measured against the twin: identically zero there
@@ -63,13 +81,9 @@ def plot_summary(table, plot: PlotSpec, path: Path, *, axes: list[str], title: s
             if not single_axis:
                 style["linestyle"] = "none"  # other axes vary too: points, not a curve
             panel.plot([p[0] for p in ok], [p[1] for p in ok], label=comp, markersize=4, **style)
-        values = [r[column] for r in rows if r["status"] == "ok" and r[column] is not None]
-        if column.startswith("J") and values:
-            positive = [v for v in values if v > 0]
-            if positive and len(positive) == len(values):
-                panel.set_yscale("log")
-            elif positive:
-                panel.set_yscale("symlog", linthresh=min(positive))
+            values += [p[1] for p in ok]
+        if column.startswith("J"):
+            _log_axis(panel, values)
         panel.set_ylabel(column)
         panel.grid(True, alpha=0.3)
         panel.legend(fontsize=8)
