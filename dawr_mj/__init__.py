@@ -23,6 +23,8 @@ from dawr_mj.robots import known_robots
 from dawr_mj.run import ScenarioOutcome, run_scenario
 from dawr_mj.scenario import Scenario, load_scenario, validate_scenario
 from dawr_mj.simulate import simulate
+from dawr_mj.sweep import run_sweep
+from dawr_mj.sweep_spec import SweepSpec, load_sweep
 from dawr_mj.trace import RunResult, Trace
 from dawr_mj.urdf import RobotDescription, load_description
 
@@ -55,6 +57,7 @@ __all__ = [
     "ScenarioError",
     "ScenarioOutcome",
     "SimulationDiverged",
+    "SweepSpec",
     "Trace",
     "build",
     "check_assumptions",
@@ -63,7 +66,9 @@ __all__ = [
     "known_robots",
     "load_description",
     "load_scenario",
+    "load_sweep",
     "run_scenario",
+    "run_sweep",
     "simulate",
     "validate_scenario",
 ]

@@ -749,12 +749,12 @@ def _walk(root: type[BaseModel], loc: list[str]) -> tuple[list[str], Any]:
             continue
         else:
             field = next((m.model_fields[part] for m in models if part in m.model_fields), None)
-            models, keys = ([], 0) if field is None else _shape(field.annotation)
+            models, keys = ([], 0) if field is None else field_models(field.annotation)
         clean.append(part)
     return clean, models[0] if len(models) == 1 else None
 
 
-def _shape(annotation: Any) -> tuple[list[Any], int]:
+def field_models(annotation: Any) -> tuple[list[Any], int]:
     """The models a field's value may be, and how many mapping levels lie in between."""
     depth = 0
     while get_origin(annotation) is dict:
