@@ -135,22 +135,31 @@ def recording_cost(scenario: Path = DEFAULT_SCENARIO, *, repeats: int = 3) -> di
             "file_bytes": samples[0].file_bytes}
 
 
-def end_to_end(scenario: Path) -> dict:
-    """Wall time of `dawr-mj run SCENARIO --no-rerun` in a fresh process, split into imports and the rest."""
+def _wall_time(command: list[str], repeats: int) -> float:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
+
+    def once() -> None:
+        subprocess.run(command, env=env, check=True, capture_output=True)
+
+    return _median_time(once, repeats)
+
+
+def end_to_end(scenario: Path, *, repeats: int = 3) -> dict:
+    """Wall time of `dawr-mj run SCENARIO` in fresh processes: with and without the recording,
+    and the `--no-rerun` run split into imports, simulation and the rest (build, metrics, figures).
+    """
     imports = "import dawr_mj.cli, dawr_mj.run, dawr_mj.scenario, dawr_mj.table"
     with tempfile.TemporaryDirectory() as out:
-        start = time.perf_counter()
-        subprocess.run([sys.executable, "-c", imports], env=env, check=True)
-        import_s = time.perf_counter() - start
-        start = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "dawr_mj", "run", str(scenario), "--no-rerun", "--out", out],
-                       env=env, check=True, capture_output=True)
-        total_s = time.perf_counter() - start
+        run = [sys.executable, "-m", "dawr_mj", "run", str(scenario), "--out", out]
+        import_s = _wall_time([sys.executable, "-c", imports], repeats)
+        total_s = _wall_time([*run, "--no-rerun"], repeats)
+        with_recording_s = _wall_time(run, repeats)
     exp = build(load_scenario(scenario))
-    sim_s = _median_time(lambda: fastloop.run_rows(exp, [*exp.scenario.compensators, TWIN], [True] * len(exp.scenario.compensators) + [False]), 1)
+    names = exp.scenario.compensator_names
+    sim_s = _median_time(lambda: fastloop.run_rows(exp, [*names, TWIN], [True] * len(names) + [False]), 1)
     return {"scenario": str(scenario), "total_s": total_s, "imports_s": import_s, "simulation_s": sim_s,
-            "other_s": max(0.0, total_s - import_s - sim_s)}
+            "other_s": max(0.0, total_s - import_s - sim_s), "with_recording_s": with_recording_s,
+            "recording_overhead": with_recording_s / total_s - 1.0}
 
 
 def machine() -> dict:
@@ -190,8 +199,8 @@ def format_report(report: dict) -> str:
     ]
     if "recording" in report:
         r = report["recording"]
-        lines.append(f"recording: {r['run_s']:.3f} s run, {r['record_s']:.3f} s recording = "
-                     f"+{100 * r['overhead']:.1f} %")
+        lines.append(f"recording ({Path(r['scenario']).name}, in process): simulation {r['run_s']:.3f} s, "
+                     f"recording {r['record_s']:.3f} s = +{100 * r['overhead']:.1f} % of the simulation")
     if "scaling" in report:
         lines.append("scaling (us per run-step, ratio to that arm's floor):")
         lines.append("  dof  batch  floor_us  us/run-step  ratio")
@@ -202,5 +211,7 @@ def format_report(report: dict) -> str:
         e = report["end_to_end"]
         lines.append(f"end to end `dawr-mj run {Path(e['scenario']).name} --no-rerun`: {e['total_s']:.2f} s = "
                      f"imports {e['imports_s']:.2f} s + simulation {e['simulation_s']:.2f} s + "
-                     f"other {e['other_s']:.2f} s")
+                     f"other {e['other_s']:.2f} s (build, metrics, figures)")
+        lines.append(f"end to end with the recording: {e['with_recording_s']:.2f} s = "
+                     f"+{100 * e['recording_overhead']:.1f} %")
     return "\n".join(lines)

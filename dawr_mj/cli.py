@@ -170,9 +170,11 @@ def _bench(args) -> int:
         return EXIT_BAD_INPUT
     report = {"machine": bench.machine(), **bench.measure(steps=args.steps, repeats=args.repeats, batch=args.batch)}
     if not args.quick:
-        report["recording"] = bench.recording_cost(repeats=max(1, args.repeats // 2))
+        report["recording"] = bench.recording_cost(bench.ROOT / "scenarios" / "panda_push.yaml",
+                                                   repeats=max(1, args.repeats // 2))
         report["scaling"] = bench.scaling(repeats=max(1, args.repeats // 2))
-        report["end_to_end"] = bench.end_to_end(bench.ROOT / "scenarios" / "paper_position.yaml")
+        report["end_to_end"] = bench.end_to_end(bench.ROOT / "scenarios" / "paper_position.yaml",
+                                                repeats=max(1, args.repeats // 2))
     if args.json:
         print(json.dumps(report, indent=2))
     else:

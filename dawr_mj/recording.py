@@ -77,7 +77,7 @@ TIMELINE = "sim_time"
 RECORDING_FILE = "recording.rrd"
 APPLICATION_ID = "dawr_mj"
 VIEW_PERIOD = 5e-3  # [s] between 3D samples: 200 per simulated second, smooth even in slow motion
-SIZING_SAMPLES = 100  # configurations per run that size the 3D scene
+SIZING_SAMPLES = 25  # configurations per run that size the 3D scene
 WALL_GROUP = "wall"
 
 # Known runs keep their colour across recordings; other baselines take the palette in order.
