@@ -128,23 +128,7 @@ def build(scenario: Scenario) -> Experiment:
     friction = plant_spec.friction
     coulomb = pj(friction.coulomb, "plant.friction.coulomb")
     viscous = pj(friction.viscous, "plant.friction.viscous")
-    plant_friction: FrictionLaw
-    if friction.law == "eq4":
-        plant_friction = CoulombViscous(coulomb, viscous)
-    elif friction.law == "mujoco":
-        plant_friction = MujocoJointFriction(coulomb, viscous)
-    elif friction.law == "lugre":
-        stiction = coulomb if friction.stiction is None else pj(friction.stiction, "plant.friction.stiction")
-        if np.any(coulomb + stiction <= 0):
-            allowed = "LuGre needs coulomb > 0 or stiction > 0 on every joint (eq. 3)"
-            raise ScenarioError([Problem(file, "plant.friction.coulomb", friction.coulomb, allowed)])
-        plant_friction = LuGre(
-            coulomb, stiction, pj(friction.stribeck_velocity, "plant.friction.stribeck_velocity"),
-            pj(friction.bristle_stiffness, "plant.friction.bristle_stiffness"),
-            pj(friction.bristle_damping, "plant.friction.bristle_damping"), viscous,
-        )
-    else:
-        plant_friction = NoFriction()
+    plant_friction = _plant_friction(friction, coulomb, viscous, pj, file)
     mujoco_friction = isinstance(plant_friction, MujocoJointFriction)
 
     description = PlantDescription(
@@ -181,20 +165,7 @@ def build(scenario: Scenario) -> Experiment:
     scale = scenario.model.mass_scale
     model = RobotModel(robot, mass_scale=scale, payload=known_payload) if perturbed else nominal
 
-    estimate = scenario.controller.friction_estimate
-    if estimate is not None:
-        controller_friction = CoulombViscous(
-            pj(estimate.coulomb, "controller.friction_estimate.coulomb"),
-            pj(estimate.viscous, "controller.friction_estimate.viscous"),
-        )
-    elif friction.law == "none":
-        controller_friction = NoFriction()
-    else:
-        # eq. (4) with the plant's f_c and sigma_2: exact for `eq4`, the steady-state part of
-        # LuGre without its Stribeck bump, the same numbers MuJoCo's frictionloss/damping use
-        controller_friction = CoulombViscous(coulomb, viscous)
-    if scenario.model.friction_scale != 1.0 and isinstance(controller_friction, CoulombViscous):
-        controller_friction = controller_friction.scaled(scenario.model.friction_scale)
+    controller_friction = _controller_friction(scenario, coulomb, viscous, pj)
 
     if scenario.controller.output == "force":
         w = plant_spec.wall
@@ -266,6 +237,42 @@ def build(scenario: Scenario) -> Experiment:
         parity=report,
         robot=robot,
     )
+
+
+def _plant_friction(friction, coulomb: np.ndarray, viscous: np.ndarray, pj, file: str) -> FrictionLaw:
+    """The plant's friction law from `plant.friction` (f_c, sigma_2 already per joint)."""
+    if friction.law == "eq4":
+        return CoulombViscous(coulomb, viscous)
+    if friction.law == "mujoco":
+        return MujocoJointFriction(coulomb, viscous)
+    if friction.law == "lugre":
+        stiction = coulomb if friction.stiction is None else pj(friction.stiction, "plant.friction.stiction")
+        if np.any(coulomb + stiction <= 0):
+            allowed = "LuGre needs coulomb > 0 or stiction > 0 on every joint (eq. 3)"
+            raise ScenarioError([Problem(file, "plant.friction.coulomb", friction.coulomb, allowed)])
+        return LuGre(
+            coulomb, stiction, pj(friction.stribeck_velocity, "plant.friction.stribeck_velocity"),
+            pj(friction.bristle_stiffness, "plant.friction.bristle_stiffness"),
+            pj(friction.bristle_damping, "plant.friction.bristle_damping"), viscous,
+        )
+    return NoFriction()
+
+
+def _controller_friction(scenario: Scenario, coulomb: np.ndarray, viscous: np.ndarray, pj):
+    """F_hat of eq. (9): `controller.friction_estimate`, else eq. (4) with the plant's f_c and
+    sigma_2 (exact for `eq4`; for LuGre its steady state without the Stribeck bump; the same
+    numbers MuJoCo's frictionloss / damping use); times `model.friction_scale`."""
+    estimate = scenario.controller.friction_estimate
+    if estimate is not None:
+        law = CoulombViscous(
+            pj(estimate.coulomb, "controller.friction_estimate.coulomb"),
+            pj(estimate.viscous, "controller.friction_estimate.viscous"),
+        )
+    elif scenario.plant.friction.law == "none":
+        return NoFriction()
+    else:
+        law = CoulombViscous(coulomb, viscous)
+    return law.scaled(scenario.model.friction_scale) if scenario.model.friction_scale != 1.0 else law
 
 
 def _check_lugre_step(law: LuGre, inertia: np.ndarray, h: float, file: str) -> None:

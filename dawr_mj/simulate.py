@@ -69,13 +69,13 @@ def simulate(exp: Experiment, compensators: list[str] | None = None) -> RunResul
             if not (np.all(np.isfinite(u)) and np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
                 alive[r], length[r], failure[r] = False, k, (k * h, "non-finite state or control")
                 continue
-            d_k = dist[k].copy()
+            disturbance = dist[k].copy()  # d of eq. (1) at step k, for this row
             for push in exp.wrenches:
                 if push.active(t[k]):
-                    d_k -= push.generalized_force(plant.models[r], d)
+                    disturbance -= push.generalized_force(plant.models[r], d)
             friction_force, z[r] = friction.plant_force(qd, z[r], h)
             d.ctrl[:] = u
-            d.qfrc_applied[:] = -friction_force - d_k
+            d.qfrc_applied[:] = -friction_force - disturbance
             mujoco.mj_step(plant.models[r], d)
             bad = [w for w in _WARNINGS if d.warning[w].number > 0]
             sat_u = d.actuator_force.copy()
@@ -92,7 +92,7 @@ def simulate(exp: Experiment, compensators: list[str] | None = None) -> RunResul
             )
             rec["q"][r, k], rec["qd"][r, k], rec["y"][r, k], rec["dy"][r, k] = q, qd, y, dy
             rec["x_c"][r, k], rec["x_aw"][r, k] = x_c[r], law.x_aw[0]
-            rec["u"][r, k], rec["sat_u"][r, k], rec["d"][r, k] = u, sat_u, d_k
+            rec["u"][r, k], rec["sat_u"][r, k], rec["d"][r, k] = u, sat_u, disturbance
             rec["f_wall"][r, k] = plant.wall_force(r) if exp.plant.wall is not None else 0.0
             x_c[r] = law.advance(signals)[0]
             if bad:

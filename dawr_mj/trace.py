@@ -12,7 +12,8 @@ class Trace:
     """Samples k = 0 .. n-1 of one row (state at t_k and the control computed from it).
 
     Shapes: t (n,); q, qd, u, sat_u (n, nv); y, dy, y_d, x_c (n, m); x_aw (n, 2, m) with the
-    position part [:, 0] and velocity part [:, 1]; f_wall (n,) [N]; d (n, nv).
+    position part [:, 0] and velocity part [:, 1]; f_wall (n,) [N]; d (n, nv): eq. (1)'s d, with
+    end-effector pushes included as -J^T f.
     `status` is "ok" or "diverged"; then `diverged_at` [s] and `reason` say when and why, and the
     arrays end at the last finite step.
     """
