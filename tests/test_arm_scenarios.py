@@ -236,6 +236,9 @@ def test_a_urdf_mujoco_refuses_is_a_scenario_error(tmp_path):
 def test_lugre_bristles_too_stiff_for_the_step_are_refused():
     doc = shipped_document("panda_step")
     doc["plant"] = {**doc["plant"], "friction": {"law": "lugre", "coulomb": 0.5, "bristle_stiffness": 1e5}}
-    with pytest.raises(ScenarioError, match=r"field 'plant.friction.bristle_stiffness': got \[100000.0, .*\]; "
-                       r"below \[.*\] per joint for the step h = 0.001 s \(or a smaller plant.timestep\)"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"field 'plant.friction.bristle_stiffness': got \[100000.0, .*\]; "
+        r"below \[.*\] per joint for the step h = 0.001 s \(or a smaller plant.timestep\)",
+    ):
         build(validate_scenario(doc, file="l.yaml"))

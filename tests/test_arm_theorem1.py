@@ -34,6 +34,37 @@ def test_theorem_1_holds_with_a_known_payload_on_a_ur5():
     assert np.all(_ratio(outcome) < 1e-12), _ratio(outcome)
 
 
+@pytest.mark.parametrize(
+    ("robot", "effort_scale"),
+    [
+        ("panda", 0.3),
+        ("ur5", 0.3),
+        ("ur10", 0.3),
+        ("kinova", 0.3),
+        ("z1", 0.3),
+        ("xarm7", 0.3),
+        ("so100", 0.01),
+        ("so101", 0.01),
+    ],
+)
+def test_theorem_1_holds_on_every_registered_arm(robot, effort_scale):
+    """Weak actuators, a fast step from a bent pose: continuous joints (kinova), locked joints
+    (panda, z1, so100/101), files listing joints out of tree order (so101) change nothing."""
+    doc = {
+        "name": robot,
+        "duration": 0.6,
+        "robot": {"name": robot, "initial_q": 0.3, "effort_scale": effort_scale},
+        "plant": {"timestep": 0.001, "friction": {"law": "eq4", "coulomb": 0.1, "viscous": 0.05}},
+        "controller": {"gains": {"level": "frequency", "wn": 15.0}},
+        "reference": {"kind": "prefiltered_step", "step": 0.4, "prefilter": {"a1": 40.0, "a0": 400.0}},
+    }
+    outcome = run_scenario(validate_scenario(doc))
+    saturated = outcome.metrics["none"]["saturated_fraction"]
+    assert saturated.max() > 0.05
+    assert np.all(outcome.metrics["none"]["J"] > 0)
+    assert np.all(_ratio(outcome) < 1e-12), _ratio(outcome)
+
+
 def _variant(name, duration, **changes):
     doc = shipped_document(name)
     doc["duration"] = duration
