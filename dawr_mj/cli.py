@@ -54,6 +54,12 @@ def _run(args) -> int:
     outcome = run_scenario(scenario)
     out = args.out or Path("runs") / scenario.name
     print(f"{scenario.name}: {scenario.description}")
+    report = outcome.experiment.parity
+    if report is not None:
+        print(
+            f"model parity (Pinocchio vs MuJoCo, {report.samples} random states): max |dM| = "
+            f"{report.inertia:.1e}, max |d(C qd)| = {report.coriolis:.1e}, max |dG| = {report.gravity:.1e}"
+        )
     print(metrics_table(outcome.metrics, outcome.output_names))
     for label, trace in [*outcome.result.traces.items(), ("unsaturated", outcome.result.twin)]:
         if trace.status != "ok":

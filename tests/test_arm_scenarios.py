@@ -3,6 +3,7 @@ section 5 say: J bounded and far below no compensation, the post-release oversho
 at least halved, the integrator kept small."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -42,6 +43,13 @@ def test_daw_at_least_halves_the_post_release_overshoot_of_every_joint(name):
     assert daw["peak_abs_xc"].max() < 0.5 * none["peak_abs_xc"].max()
 
 
+def test_without_a_release_daw_still_lowers_the_step_overshoot_of_every_joint():
+    """panda_step has no disturbance to release; its classical step overshoot is lower with DAW."""
+    outcome = shipped_outcome("panda_step")
+    assert outcome.result.release_time is None
+    assert np.all(outcome.metrics["daw"]["overshoot"] < outcome.metrics["none"]["overshoot"])
+
+
 @pytest.mark.parametrize("name", PUSHED)
 def test_daw_keeps_j_bounded_and_much_smaller(name):
     outcome = shipped_outcome(name)
@@ -76,6 +84,9 @@ def test_the_wall_scenario_presses_and_only_daw_lets_go_when_the_reference_retra
 def test_metrics_json_is_keyed_by_joint_and_the_table_reads_with_seven_joints(tmp_path):
     result = run_cli("run", str(SCENARIOS / "panda_push.yaml"), "--out", str(tmp_path), "--no-rerun")
     assert result.returncode == 0, result.stderr
+    assert re.search(
+        r"model parity \(Pinocchio vs MuJoCo, 8 random states\): max \|dM\| = \d\.\de-1[4-7]", result.stdout
+    )
     doc = json.loads((tmp_path / "metrics.json").read_text())
     joints = [f"panda_joint{i}" for i in range(1, 8)]
     assert doc["outputs"] == joints
