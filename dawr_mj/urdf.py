@@ -5,7 +5,7 @@ before either sees the file:
 
 - geometry is dropped (`<visual>`, `<collision>`): the plant needs only the inertias, and its one
   contact is an added end-effector sphere against the wall. This also removes `package://` mesh
-  paths and the `.dae` meshes MuJoCo cannot read;
+  paths and the `.dae` meshes MuJoCo cannot read (`dawr_mj.meshes` resolves them for viewers);
 - a `continuous` joint becomes an unbounded `revolute` one, so Pinocchio gives it one coordinate
   (nq == nv) as MuJoCo does; the plant never limits it;
 - `mimic` tags: MuJoCo turns them into equality constraints, Pinocchio (by default) ignores them.
