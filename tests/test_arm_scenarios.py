@@ -253,3 +253,12 @@ def test_lugre_bristles_too_stiff_for_the_step_are_refused():
         r"below \[.*\] per joint for the step h = 0.001 s \(or a smaller plant.timestep\)",
     ):
         build(validate_scenario(doc, file="l.yaml"))
+
+
+def test_kind_defaults_keep_older_documents_valid():
+    doc = shipped_document("panda_push")
+    doc["reference"] = {"step": 0.1}
+    doc["disturbances"] = [{"joint": "panda_joint1", "value": 5.0, "start": 1.0, "end": 2.0}]
+    scenario = validate_scenario(doc)
+    assert scenario.reference.kind == "prefiltered_step"
+    assert scenario.disturbances[0].kind == "joint_force"
