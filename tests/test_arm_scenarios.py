@@ -262,3 +262,11 @@ def test_kind_defaults_keep_older_documents_valid():
     scenario = validate_scenario(doc)
     assert scenario.reference.kind == "prefiltered_step"
     assert scenario.disturbances[0].kind == "joint_force"
+
+
+def test_the_cli_reports_a_bad_arm_scenario_in_one_line_with_exit_code_2(write_scenario):
+    path = write_scenario({**shipped_document("panda_push"), "robot": {"name": "panda", "locked": {"x": 0}}})
+    result = run_cli("run", str(path), "--no-rerun")
+    assert result.returncode == 2
+    assert result.stderr.startswith(f"error: {path}: field 'robot.locked': got {{'x': 0}}; cannot lock x")
+    assert "Traceback" not in result.stderr
