@@ -268,5 +268,6 @@ def test_the_cli_reports_a_bad_arm_scenario_in_one_line_with_exit_code_2(write_s
     path = write_scenario({**shipped_document("panda_push"), "robot": {"name": "panda", "locked": {"x": 0}}})
     result = run_cli("run", str(path), "--no-rerun")
     assert result.returncode == 2
-    assert result.stderr.startswith(f"error: {path}: field 'robot.locked': got {{'x': 0.0}}; cannot lock x: not a movable joint")
+    expected = f"error: {path}: field 'robot.locked': got {{'x': 0.0}}; cannot lock x: not a movable joint"
+    assert result.stderr.startswith(expected)
     assert "Traceback" not in result.stderr
