@@ -10,14 +10,16 @@ import pytest
 
 from dawr_mj.build import build
 from dawr_mj.errors import ScenarioError
+from dawr_mj.friction import CoulombViscous, LuGre
+from dawr_mj.model import RobotModel
 from dawr_mj.scenario import validate_scenario
 from dawr_mj.table import metrics_table
 from tests.conftest import SCENARIOS, run_cli, shipped_document, shipped_outcome
 
 ALL = sorted(p.stem for p in SCENARIOS.glob("*.yaml"))
 ARM = [name for name in ALL if not name.startswith("paper_")]
-RELEASED = ["panda_push", "panda_wall", "ur5_payload"]
-PUSHED = ["panda_push", "ur5_payload"]  # d from a push or a (known) payload, no contact
+RELEASED = ["panda_push", "panda_push_uncertain", "panda_wall", "ur5_payload"]
+PUSHED = ["panda_push", "panda_push_uncertain", "ur5_payload"]  # d from a push or a payload, no contact
 
 
 def test_the_arm_scenarios_are_shipped():
@@ -253,6 +255,17 @@ def test_lugre_bristles_too_stiff_for_the_step_are_refused():
         r"below \[.*\] per joint for the step h = 0.001 s \(or a smaller plant.timestep\)",
     ):
         build(validate_scenario(doc, file="l.yaml"))
+
+
+def test_the_uncertain_push_is_not_exact_but_keeps_the_benefit():
+    outcome = shipped_outcome("panda_push_uncertain")
+    assert outcome.experiment.parity.worst < 1e-12  # the plant and the unperturbed model agree
+    exp = outcome.experiment
+    np.testing.assert_allclose(
+        exp.model.inertia(exp.q0), 1.2 * RobotModel(exp.robot).inertia(exp.q0), rtol=1e-12
+    )
+    assert isinstance(exp.plant_friction, LuGre) and isinstance(exp.controller.friction, CoulombViscous)
+    assert outcome.metrics["daw"]["J"].min() > 1e-12  # the identity is gone
 
 
 def test_kind_defaults_keep_older_documents_valid():
