@@ -16,7 +16,7 @@ from dawr_mj.outputs import JointPositions, WallForce
 from dawr_mj.payload import Payload
 from dawr_mj.plant import PlantDescription, WallContact, compile_plant
 from dawr_mj.reference import MinimumJerk, PrefilteredStep, Sinusoid
-from dawr_mj.robots import known_robots, resolve_urdf
+from dawr_mj.robots import RobotEntry, known_robots, resolve_urdf
 from dawr_mj.scenario import EndEffectorWrenchSpec, MinimumJerkSpec, Scenario, SinusoidSpec
 from dawr_mj.urdf import RobotDescription, UrdfError, load_description
 
@@ -48,6 +48,33 @@ class Experiment:
     @property
     def timestep(self) -> float:
         return self.plant.timestep
+
+
+@dataclass(frozen=True)
+class LoadCheck:
+    """Whether a robot loads: its DOF, the URDF's effort limits, the parity of Pinocchio with MuJoCo."""
+
+    ok: bool
+    dof: int = 0
+    effort: tuple[float, ...] = ()
+    parity: float = float("nan")
+    """Largest |difference| of M, C qd, G at random states [N m] (`model.parity`)."""
+    error: str = ""
+
+
+def load_check(entry: RobotEntry) -> LoadCheck:
+    """Load `entry` as a scenario would (locked joints, MuJoCo plant, Pinocchio model) and compare."""
+    try:
+        robot = load_description(entry.urdf, locked=entry.locked)
+        model = RobotModel(robot)
+        plant = PlantDescription(
+            urdf=entry.urdf, timestep=1e-3, integrator="euler", effort_limit=np.ones(model.nv),
+            joint_limits=False, wall=None, robot=robot,
+        )
+        report = parity(model, compile_plant(plant, saturated=True))
+    except Exception as exc:  # noqa: BLE001 - the listing reports any failure to load
+        return LoadCheck(False, error=f"{type(exc).__name__}: {exc}")
+    return LoadCheck(True, model.nv, robot.effort, report.worst)
 
 
 def per_joint(value, n: int, *, file: str, field: str) -> np.ndarray:
@@ -280,13 +307,13 @@ def _check_lugre_step(law: LuGre, inertia: np.ndarray, h: float, file: str) -> N
     inertia M_jj(q0) rings at sqrt(sigma_0 / M_jj), and its damping is applied explicitly, so
     h sqrt(sigma_0 / M_jj) < 1 and h sigma_1 / M_jj < 1 (conservative bounds for stability)."""
     problems = []
-    for field, value, bound in (
+    for name, value, bound in (
         ("bristle_stiffness", law.stiffness, inertia / h**2),
         ("bristle_damping", law.damping, inertia / h),
     ):
         if np.any(value >= bound):
             problems.append(Problem(
-                file, f"plant.friction.{field}", [float(v) for v in value],
+                file, f"plant.friction.{name}", [float(v) for v in value],
                 f"below {[float(f'{b:.3g}') for b in bound]} per joint for the step h = {h} s "
                 "(or a smaller plant.timestep)",
             ))

@@ -71,7 +71,8 @@ def _run(args) -> int:
 
 
 def _models() -> int:
-    from dawr_mj.robots import known_robots, load_check
+    from dawr_mj.build import load_check
+    from dawr_mj.robots import known_robots
 
     rows = [("name", "DOF", "effort limits [N or N m]", "parity", "description")]
     for name, entry in known_robots().items():

@@ -106,39 +106,6 @@ def shipped_robots() -> dict[str, RobotEntry]:
     return robots
 
 
-@dataclass(frozen=True)
-class LoadCheck:
-    """Whether a robot loads: its DOF, the URDF's effort limits, the parity of Pinocchio with MuJoCo."""
-
-    ok: bool
-    dof: int = 0
-    effort: tuple[float, ...] = ()
-    parity: float = float("nan")
-    """Largest |difference| of M, C qd, G at random states [N m] (`model.parity`)."""
-    error: str = ""
-
-
-def load_check(entry: RobotEntry) -> LoadCheck:
-    """Load `entry` as a scenario would (locked joints, MuJoCo plant, Pinocchio model) and compare."""
-    import numpy as np
-
-    from dawr_mj.model import RobotModel, parity
-    from dawr_mj.plant import PlantDescription, compile_plant
-    from dawr_mj.urdf import load_description
-
-    try:
-        robot = load_description(entry.urdf, locked=entry.locked)
-        model = RobotModel(robot)
-        plant = PlantDescription(
-            urdf=entry.urdf, timestep=1e-3, integrator="euler", effort_limit=np.ones(model.nv),
-            joint_limits=False, wall=None, robot=robot,
-        )
-        report = parity(model, compile_plant(plant, saturated=True))
-    except Exception as exc:  # noqa: BLE001 - the listing reports any failure to load
-        return LoadCheck(False, error=f"{type(exc).__name__}: {exc}")
-    return LoadCheck(True, model.nv, robot.effort, report.worst)
-
-
 def resolve_urdf(*, name: str | None, urdf: str | None, base_dir: Path, file: str) -> Path:
     """The URDF file for a scenario's `robot` block, or a ScenarioError naming the field."""
     if urdf is not None:

@@ -4,9 +4,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from dawr_mj.build import load_check
 from dawr_mj.model import RobotModel, parity
 from dawr_mj.plant import PlantDescription, compile_plant
-from dawr_mj.robots import example_robot_data_dir, known_robots, load_check
+from dawr_mj.robots import example_robot_data_dir, known_robots
 from dawr_mj.urdf import load_description
 from tests.conftest import run_cli
 
