@@ -16,7 +16,7 @@ from dawr_mj.outputs import JointPositions, WallForce
 from dawr_mj.payload import Payload
 from dawr_mj.plant import PlantDescription, WallContact, compile_plant
 from dawr_mj.reference import MinimumJerk, PrefilteredStep, Sinusoid
-from dawr_mj.robots import known_robots, resolve_urdf
+from dawr_mj.robots import RobotEntry, known_robots, resolve_urdf
 from dawr_mj.scenario import EndEffectorWrenchSpec, MinimumJerkSpec, Scenario, SinusoidSpec
 from dawr_mj.urdf import RobotDescription, UrdfError, load_description
 
@@ -48,6 +48,33 @@ class Experiment:
     @property
     def timestep(self) -> float:
         return self.plant.timestep
+
+
+@dataclass(frozen=True)
+class LoadCheck:
+    """Whether a robot loads: its DOF, the URDF's effort limits, the parity of Pinocchio with MuJoCo."""
+
+    ok: bool
+    dof: int = 0
+    effort: tuple[float, ...] = ()
+    parity: float = float("nan")
+    """Largest |difference| of M, C qd, G at random states [N m] (`model.parity`)."""
+    error: str = ""
+
+
+def load_check(entry: RobotEntry) -> LoadCheck:
+    """Load `entry` as a scenario would (locked joints, MuJoCo plant, Pinocchio model) and compare."""
+    try:
+        robot = load_description(entry.urdf, locked=entry.locked)
+        model = RobotModel(robot)
+        plant = PlantDescription(
+            urdf=entry.urdf, timestep=1e-3, integrator="euler", effort_limit=np.ones(model.nv),
+            joint_limits=False, wall=None, robot=robot,
+        )
+        report = parity(model, compile_plant(plant, saturated=True))
+    except Exception as exc:  # noqa: BLE001 - the listing reports any failure to load
+        return LoadCheck(False, error=f"{type(exc).__name__}: {exc}")
+    return LoadCheck(True, model.nv, robot.effort, report.worst)
 
 
 def per_joint(value, n: int, *, file: str, field: str) -> np.ndarray:
@@ -128,23 +155,7 @@ def build(scenario: Scenario) -> Experiment:
     friction = plant_spec.friction
     coulomb = pj(friction.coulomb, "plant.friction.coulomb")
     viscous = pj(friction.viscous, "plant.friction.viscous")
-    plant_friction: FrictionLaw
-    if friction.law == "eq4":
-        plant_friction = CoulombViscous(coulomb, viscous)
-    elif friction.law == "mujoco":
-        plant_friction = MujocoJointFriction(coulomb, viscous)
-    elif friction.law == "lugre":
-        stiction = coulomb if friction.stiction is None else pj(friction.stiction, "plant.friction.stiction")
-        if np.any(coulomb + stiction <= 0):
-            allowed = "LuGre needs coulomb > 0 or stiction > 0 on every joint (eq. 3)"
-            raise ScenarioError([Problem(file, "plant.friction.coulomb", friction.coulomb, allowed)])
-        plant_friction = LuGre(
-            coulomb, stiction, pj(friction.stribeck_velocity, "plant.friction.stribeck_velocity"),
-            pj(friction.bristle_stiffness, "plant.friction.bristle_stiffness"),
-            pj(friction.bristle_damping, "plant.friction.bristle_damping"), viscous,
-        )
-    else:
-        plant_friction = NoFriction()
+    plant_friction = _plant_friction(friction, coulomb, viscous, pj, file)
     mujoco_friction = isinstance(plant_friction, MujocoJointFriction)
 
     description = PlantDescription(
@@ -181,20 +192,7 @@ def build(scenario: Scenario) -> Experiment:
     scale = scenario.model.mass_scale
     model = RobotModel(robot, mass_scale=scale, payload=known_payload) if perturbed else nominal
 
-    estimate = scenario.controller.friction_estimate
-    if estimate is not None:
-        controller_friction = CoulombViscous(
-            pj(estimate.coulomb, "controller.friction_estimate.coulomb"),
-            pj(estimate.viscous, "controller.friction_estimate.viscous"),
-        )
-    elif friction.law == "none":
-        controller_friction = NoFriction()
-    else:
-        # eq. (4) with the plant's f_c and sigma_2: exact for `eq4`, the steady-state part of
-        # LuGre without its Stribeck bump, the same numbers MuJoCo's frictionloss/damping use
-        controller_friction = CoulombViscous(coulomb, viscous)
-    if scenario.model.friction_scale != 1.0 and isinstance(controller_friction, CoulombViscous):
-        controller_friction = controller_friction.scaled(scenario.model.friction_scale)
+    controller_friction = _controller_friction(scenario, coulomb, viscous, pj)
 
     if scenario.controller.output == "force":
         w = plant_spec.wall
@@ -268,18 +266,54 @@ def build(scenario: Scenario) -> Experiment:
     )
 
 
+def _plant_friction(friction, coulomb: np.ndarray, viscous: np.ndarray, pj, file: str) -> FrictionLaw:
+    """The plant's friction law from `plant.friction` (f_c, sigma_2 already per joint)."""
+    if friction.law == "eq4":
+        return CoulombViscous(coulomb, viscous)
+    if friction.law == "mujoco":
+        return MujocoJointFriction(coulomb, viscous)
+    if friction.law == "lugre":
+        stiction = coulomb if friction.stiction is None else pj(friction.stiction, "plant.friction.stiction")
+        if np.any(coulomb + stiction <= 0):
+            allowed = "LuGre needs coulomb > 0 or stiction > 0 on every joint (eq. 3)"
+            raise ScenarioError([Problem(file, "plant.friction.coulomb", friction.coulomb, allowed)])
+        return LuGre(
+            coulomb, stiction, pj(friction.stribeck_velocity, "plant.friction.stribeck_velocity"),
+            pj(friction.bristle_stiffness, "plant.friction.bristle_stiffness"),
+            pj(friction.bristle_damping, "plant.friction.bristle_damping"), viscous,
+        )
+    return NoFriction()
+
+
+def _controller_friction(scenario: Scenario, coulomb: np.ndarray, viscous: np.ndarray, pj):
+    """F_hat of eq. (9): `controller.friction_estimate`, else eq. (4) with the plant's f_c and
+    sigma_2 (exact for `eq4`; for LuGre its steady state without the Stribeck bump; the same
+    numbers MuJoCo's frictionloss / damping use); times `model.friction_scale`."""
+    estimate = scenario.controller.friction_estimate
+    if estimate is not None:
+        law = CoulombViscous(
+            pj(estimate.coulomb, "controller.friction_estimate.coulomb"),
+            pj(estimate.viscous, "controller.friction_estimate.viscous"),
+        )
+    elif scenario.plant.friction.law == "none":
+        return NoFriction()
+    else:
+        law = CoulombViscous(coulomb, viscous)
+    return law.scaled(scenario.model.friction_scale) if scenario.model.friction_scale != 1.0 else law
+
+
 def _check_lugre_step(law: LuGre, inertia: np.ndarray, h: float, file: str) -> None:
     """Refuse bristles too stiff or too damped for the step: the bristle spring against the joint's
     inertia M_jj(q0) rings at sqrt(sigma_0 / M_jj), and its damping is applied explicitly, so
     h sqrt(sigma_0 / M_jj) < 1 and h sigma_1 / M_jj < 1 (conservative bounds for stability)."""
     problems = []
-    for field, value, bound in (
+    for name, value, bound in (
         ("bristle_stiffness", law.stiffness, inertia / h**2),
         ("bristle_damping", law.damping, inertia / h),
     ):
         if np.any(value >= bound):
             problems.append(Problem(
-                file, f"plant.friction.{field}", [float(v) for v in value],
+                file, f"plant.friction.{name}", [float(v) for v in value],
                 f"below {[float(f'{b:.3g}') for b in bound]} per joint for the step h = {h} s "
                 "(or a smaller plant.timestep)",
             ))

@@ -104,6 +104,12 @@ def _run(args) -> int:
     outcome = run_scenario(scenario, compensators=list(COMPENSATORS) if args.command == "compare" else None)
     out = args.out or Path("runs") / scenario.name
     print(f"{scenario.name}: {scenario.description}")
+    report = outcome.experiment.parity
+    if report is not None:
+        print(
+            f"model parity (Pinocchio vs MuJoCo, {report.samples} random states): max |dM| = "
+            f"{report.inertia:.1e}, max |d(C qd)| = {report.coriolis:.1e}, max |dG| = {report.gravity:.1e}"
+        )
     print(metrics_table(outcome.metrics, outcome.output_names))
     for label, trace in [*outcome.result.traces.items(), ("unsaturated", outcome.result.twin)]:
         if trace.status != "ok":
@@ -142,7 +148,8 @@ def _check(args) -> int:
 
 
 def _models() -> int:
-    from dawr_mj.robots import known_robots, load_check
+    from dawr_mj.build import load_check
+    from dawr_mj.robots import known_robots
 
     rows = [("name", "DOF", "effort limits [N or N m]", "parity", "description")]
     for name, entry in known_robots().items():

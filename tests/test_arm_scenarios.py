@@ -3,20 +3,23 @@ section 5 say: J bounded and far below no compensation, the post-release oversho
 at least halved, the integrator kept small."""
 
 import json
+import re
 
 import numpy as np
 import pytest
 
 from dawr_mj.build import build
 from dawr_mj.errors import ScenarioError
+from dawr_mj.friction import CoulombViscous, LuGre
+from dawr_mj.model import RobotModel
 from dawr_mj.scenario import validate_scenario
 from dawr_mj.table import metrics_table
 from tests.conftest import SCENARIOS, run_cli, shipped_document, shipped_outcome
 
 ALL = sorted(p.stem for p in SCENARIOS.glob("*.yaml"))
 ARM = [name for name in ALL if not name.startswith("paper_")]
-RELEASED = ["panda_push", "panda_wall", "ur5_payload"]
-PUSHED = ["panda_push", "ur5_payload"]  # d from a push or a (known) payload, no contact
+RELEASED = ["panda_push", "panda_push_uncertain", "panda_wall", "ur5_payload"]
+PUSHED = ["panda_push", "panda_push_uncertain", "ur5_payload"]  # d from a push or a payload, no contact
 
 
 def test_the_arm_scenarios_are_shipped():
@@ -40,6 +43,13 @@ def test_daw_at_least_halves_the_post_release_overshoot_of_every_joint(name):
     assert none["saturated_fraction"].max() > 0.1  # the scenario does saturate
     assert np.all(daw["overshoot"] <= 0.5 * none["overshoot"]), (none["overshoot"], daw["overshoot"])
     assert daw["peak_abs_xc"].max() < 0.5 * none["peak_abs_xc"].max()
+
+
+def test_without_a_release_daw_still_lowers_the_step_overshoot_of_every_joint():
+    """panda_step has no disturbance to release; its classical step overshoot is lower with DAW."""
+    outcome = shipped_outcome("panda_step")
+    assert outcome.result.release_time is None
+    assert np.all(outcome.metrics["daw"]["overshoot"] < outcome.metrics["none"]["overshoot"])
 
 
 @pytest.mark.parametrize("name", PUSHED)
@@ -76,6 +86,9 @@ def test_the_wall_scenario_presses_and_only_daw_lets_go_when_the_reference_retra
 def test_metrics_json_is_keyed_by_joint_and_the_table_reads_with_seven_joints(tmp_path):
     result = run_cli("run", str(SCENARIOS / "panda_push.yaml"), "--out", str(tmp_path), "--no-rerun")
     assert result.returncode == 0, result.stderr
+    assert re.search(
+        r"model parity \(Pinocchio vs MuJoCo, 8 random states\): max \|dM\| = \d\.\de-1[4-7]", result.stdout
+    )
     doc = json.loads((tmp_path / "metrics.json").read_text())
     joints = [f"panda_joint{i}" for i in range(1, 8)]
     assert doc["outputs"] == joints
@@ -236,6 +249,38 @@ def test_a_urdf_mujoco_refuses_is_a_scenario_error(tmp_path):
 def test_lugre_bristles_too_stiff_for_the_step_are_refused():
     doc = shipped_document("panda_step")
     doc["plant"] = {**doc["plant"], "friction": {"law": "lugre", "coulomb": 0.5, "bristle_stiffness": 1e5}}
-    with pytest.raises(ScenarioError, match=r"field 'plant.friction.bristle_stiffness': got \[100000.0, .*\]; "
-                       r"below \[.*\] per joint for the step h = 0.001 s \(or a smaller plant.timestep\)"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"field 'plant.friction.bristle_stiffness': got \[100000.0, .*\]; "
+        r"below \[.*\] per joint for the step h = 0.001 s \(or a smaller plant.timestep\)",
+    ):
         build(validate_scenario(doc, file="l.yaml"))
+
+
+def test_the_uncertain_push_is_not_exact_but_keeps_the_benefit():
+    outcome = shipped_outcome("panda_push_uncertain")
+    assert outcome.experiment.parity.worst < 1e-12  # the plant and the unperturbed model agree
+    exp = outcome.experiment
+    np.testing.assert_allclose(
+        exp.model.inertia(exp.q0), 1.2 * RobotModel(exp.robot).inertia(exp.q0), rtol=1e-12
+    )
+    assert isinstance(exp.plant_friction, LuGre) and isinstance(exp.controller.friction, CoulombViscous)
+    assert outcome.metrics["daw"]["J"].min() > 1e-12  # the identity is gone
+
+
+def test_kind_defaults_keep_older_documents_valid():
+    doc = shipped_document("panda_push")
+    doc["reference"] = {"step": 0.1}
+    doc["disturbances"] = [{"joint": "panda_joint1", "value": 5.0, "start": 1.0, "end": 2.0}]
+    scenario = validate_scenario(doc)
+    assert scenario.reference.kind == "prefiltered_step"
+    assert scenario.disturbances[0].kind == "joint_force"
+
+
+def test_the_cli_reports_a_bad_arm_scenario_in_one_line_with_exit_code_2(write_scenario):
+    path = write_scenario({**shipped_document("panda_push"), "robot": {"name": "panda", "locked": {"x": 0}}})
+    result = run_cli("run", str(path), "--no-rerun")
+    assert result.returncode == 2
+    expected = f"error: {path}: field 'robot.locked': got {{'x': 0.0}}; cannot lock x: not a movable joint"
+    assert result.stderr.startswith(expected)
+    assert "Traceback" not in result.stderr

@@ -84,7 +84,8 @@ def test_compare_runs_every_compensator_with_the_scenarios_parameters(tmp_path):
     )
     assert result.returncode == 0, result.stderr
     table = result.stdout.splitlines()
-    assert [line.split()[0] for line in table[3:9]] == [
+    header = next(i for i, line in enumerate(table) if line.startswith("compensator"))
+    assert [line.split()[0] for line in table[header + 2:header + 8]] == [
         "none", "daw", "conditional", "backcalc", "clamp", "unsaturated",
     ]
     doc = json.loads((tmp_path / "metrics.json").read_text())
