@@ -91,8 +91,13 @@ def _sweep(args) -> int:
     from dawr_mj.sweep_spec import load_sweep
 
     spec = load_sweep(args.spec)
-    report = run_sweep(spec, out=args.out or Path("runs") / spec.label, executor=args.executor,
-                       workers=args.workers, address=args.address, resume=args.resume)
+    out = args.out or Path("runs") / spec.label
+    try:
+        report = run_sweep(spec, out=out, executor=args.executor, workers=args.workers,
+                           address=args.address, resume=args.resume)
+    except KeyboardInterrupt:
+        print(f"interrupted: the finished runs are kept in {out}; continue with --resume", file=sys.stderr)
+        return 130
     print(report.summary())
     return EXIT_OK
 

@@ -68,7 +68,8 @@ class LocalExecutor:
                 try:
                     yield future.result()
                 except Exception as exc:  # BrokenProcessPool: a worker died (e.g. killed, segfault)
-                    raise ExecutorError(f"a worker process failed: {type(exc).__name__}: {exc}") from exc
+                    raise ExecutorError(f"a worker process failed ({type(exc).__name__}: {exc}); the "
+                                        f"finished runs are kept: rerun with --resume") from exc
 
 
 class RayExecutor:
@@ -130,7 +131,8 @@ class RayExecutor:
             try:
                 yield ray.get(done[0])
             except Exception as exc:  # RayTaskError, WorkerCrashedError: the task itself broke
-                raise ExecutorError(f"a Ray task failed: {type(exc).__name__}: {exc}") from exc
+                raise ExecutorError(f"a Ray task failed ({type(exc).__name__}: {exc}); the finished "
+                                    f"runs are kept: rerun with --resume") from exc
 
 
 def import_ray():

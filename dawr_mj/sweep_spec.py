@@ -51,7 +51,6 @@ from dawr_mj.metrics import METRICS
 from dawr_mj.scenario import (
     CompensatorName,
     Scenario,
-    _model_of,
     apply_overrides,
     problems_from_validation,
     read_yaml,
@@ -337,19 +336,35 @@ def prepare_job(spec: SweepSpec) -> SweepJob:
 
 
 def _unknown_key(file: str, field: str, key: str) -> Problem | None:
-    """A Problem if the dotted key names no scenario field (typos are caught before any run)."""
-    model: Any = Scenario
-    for depth, part in enumerate(key.split(".")):
+    """A Problem if the dotted key names no scenario field (typos are caught before any run).
+
+    A part may sit in any member of a union (e.g. one kind of disturbance has it, another not);
+    the key is refused only if no member has it.
+    """
+    models: list[type[BaseModel]] = [Scenario]
+    parts = key.split(".")
+    for depth, part in enumerate(parts):
         if part.isdigit():
             continue
-        fields = {k: v for k, v in model.model_fields.items() if k != "source"}
+        fields = {name: f for m in models for name, f in m.model_fields.items() if name != "source"}
         if part not in fields:
             close = difflib.get_close_matches(part, list(fields), n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else ""
-            where = ".".join(key.split(".")[:depth]) or "the scenario"
+            where = ".".join(parts[:depth]) or "the scenario"
             return Problem(file, field, part, f"no field '{part}' in {where}{hint}; allowed: "
                                               f"{', '.join(sorted(fields))}")
-        model = _model_of(fields[part].annotation)
-        if model is None:  # a leaf (number, string, list of numbers): nothing more to check
+        models = [m for model in models if part in model.model_fields
+                  for m in _models_in(model.model_fields[part].annotation)]
+        if not models:  # a leaf (number, string, list of numbers): nothing more to check
             return None
     return None
+
+
+def _models_in(annotation: Any) -> list[type[BaseModel]]:
+    """Every pydantic model inside a (possibly nested, annotated or union) type annotation."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    found: list[type[BaseModel]] = []
+    for arg in (getattr(annotation, "__args__", ()) or ()) + tuple(getattr(annotation, "__metadata__", ())):
+        found += [m for m in _models_in(arg) if m not in found]
+    return found
