@@ -5,6 +5,8 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
+import pyarrow as pa
+
 from dawr_mj.artifacts import write_atomic
 from dawr_mj.simulate import TWIN
 from dawr_mj.sweep_spec import PlotSpec, SweepSpec
@@ -35,7 +37,7 @@ def summary_plot_spec(spec: SweepSpec, table) -> PlotSpec | None:
     if spec.plot is not None:
         return spec.plot
     axes = spec.axis_keys
-    if len(axes) == 1 and table.schema.field(axes[0]).type.equals("double"):
+    if len(axes) == 1 and pa.types.is_floating(table.schema.field(axes[0]).type):
         return PlotSpec(x=axes[0])
     return None
 

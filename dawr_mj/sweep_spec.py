@@ -277,6 +277,12 @@ def load_sweep(path: str | Path) -> SweepSpec:
     return spec
 
 
+def _numeric(values: list[Any] | Linspace) -> bool:
+    if isinstance(values, Linspace):
+        return True
+    return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+
+
 def _untagged(problem: Problem) -> Problem:
     """Drop the union tags from the field path; name a linspace's fields for a typo inside it."""
     field = _TAG_PARTS.sub("", problem.field)
@@ -310,6 +316,8 @@ def _consistency(spec: SweepSpec, file: str) -> list[Problem]:
             seen.setdefault(key, section)
     if spec.plot is not None and spec.plot.x not in axes:
         problems.append(Problem(file, "plot.x", spec.plot.x, f"one of the axes: {', '.join(axes)}"))
+    elif spec.plot is not None and not _numeric(spec.grid.get(spec.plot.x, [0.0])):
+        problems.append(Problem(file, "plot.x", spec.plot.x, "an axis whose values are all numbers"))
     if spec.count() > MAX_POINTS:
         problems.append(Problem(file, "grid", spec.count(), f"at most {MAX_POINTS} points"))
     return problems

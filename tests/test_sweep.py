@@ -106,6 +106,8 @@ def test_bad_linspace_names_its_field(tmp_path):
      "plot.x", "one of the axes: reference.step"),
     ({"grid": {"reference.step": [5.0]}, "plot": {"x": "reference.step", "metrics": ["overshot"]}},
      "plot.metrics", "overshoot"),
+    ({"grid": {"plant.friction.law": ["eq4", "none"]}, "plot": {"x": "plant.friction.law"}},
+     "plot.x", "all numbers"),
     ({"grid": {}}, "grid", "at least one axis"),
     ({"grid": {"compensators": [["none"]]}}, "grid.compensators", "'compensators' field"),
     ({"grid": {"reference.step": [5.0]},
