@@ -7,7 +7,7 @@ streams every finished chunk into the results folder (`dawr_mj.sweep_table`):
     DIR/results.parquet   the table, sorted by (point_id, compensator); byte-identical for a spec
     DIR/summary.png       the spec's figure (one axis, or a `plot:` block)
     DIR/sweep.json        what was swept (spec, base scenario, fingerprint, points)
-    DIR/timing.json       wall time and throughput of the last invocation (kept out of the table)
+    DIR/timing.json       wall time, CPU time and throughput of the last invocation (not in the table)
 
 A run is one point: one `run_scenario`, all compensators and the unsaturated twin together. A
 point that fails validation (a `ScenarioError`), raises, or diverges becomes rows with that status
@@ -78,9 +78,20 @@ def run_point(job: SweepJob, point: Point) -> list[RunRow]:
     return rows
 
 
-def run_chunk(job: SweepJob, points: list[Point]) -> list[tuple[Point, list[RunRow]]]:
+class ChunkResult(NamedTuple):
+    """What a worker sends back for a chunk: the rows per point and the CPU time they took."""
+
+    runs: list[tuple[Point, list[RunRow]]]
+    cpu_seconds: float
+    """The worker's CPU time for the chunk [s]: a throughput measure that other load on the
+    machine barely changes (it goes to timing.json, never into the table)."""
+
+
+def run_chunk(job: SweepJob, points: list[Point]) -> ChunkResult:
     """The unit of work an executor ships: several points, so scheduling costs little per run."""
-    return [(point, run_point(job, point)) for point in points]
+    start = time.process_time()
+    runs = [(point, run_point(job, point)) for point in points]
+    return ChunkResult(runs, time.process_time() - start)
 
 
 @dataclass(frozen=True)
@@ -138,7 +149,7 @@ def run_sweep(
     done = store.done_points() if resume else set()
     todo = [p for p in points if p.id not in done]
     start = time.perf_counter()
-    startup, slots = 0.0, workers
+    startup, slots, cpu = 0.0, workers, 0.0
     if todo:
         with pool, tqdm(
             total=len(todo), unit="run", desc=spec.label, file=sys.stderr, disable=not progress,
@@ -146,9 +157,10 @@ def run_sweep(
         ) as bar:
             startup = time.perf_counter() - start
             for finished in pool.map_unordered(run_chunk, job, chunked(todo, pool.slots)):
-                store.write_part([row for point, runs in finished
+                store.write_part([row for point, runs in finished.runs
                                   for row in _table_rows(layout, point, runs)])
-                bar.update(len(finished))
+                cpu += finished.cpu_seconds
+                bar.update(len(finished.runs))
             slots = pool.slots
     seconds = time.perf_counter() - start
     table = store.compact([p.id for p in points])
@@ -157,6 +169,7 @@ def run_sweep(
         "executor": executor, "workers": slots, "points_run": len(todo),
         "seconds": seconds, "startup_seconds": startup,
         "runs_per_second": len(todo) / seconds if todo and seconds > 0 else None,
+        "cpu_seconds_per_run": cpu / len(todo) if todo else None,
     })
     return SweepReport(
         out=out, points=len(points), ran=len(todo), resumed=len(points) - len(todo), seconds=seconds,

@@ -1,5 +1,6 @@
 """Sweeps on this machine: spec validation, points, failing points, determinism, kill and resume."""
 
+import json
 import os
 import signal
 import subprocess
@@ -197,6 +198,9 @@ def test_table_columns_and_order(mixed):
     assert keys == sorted(keys)
     assert not (report.out / "parts").exists()
     assert (report.out / "summary.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    timing = json.loads((report.out / "timing.json").read_text())  # timing lives here, not in the table
+    assert timing["points_run"] == 4 and timing["workers"] == 2
+    assert timing["seconds"] > 0 and 0 < timing["cpu_seconds_per_run"] < timing["seconds"]
 
 
 def test_same_table_with_one_worker(mixed, tmp_path):
