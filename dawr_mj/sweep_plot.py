@@ -82,6 +82,7 @@ def plot_summary(table, plot: PlotSpec, path: Path, *, axes: list[str], title: s
             style = dict(_STYLE.get(comp, {"marker": "^"}))
             if not single_axis:
                 style["linestyle"] = "none"  # other axes vary too: points, not a curve
+                style["marker"] = style["marker"] or "x"
             panel.plot([p[0] for p in ok], [p[1] for p in ok], label=comp, markersize=4, **style)
             values += [p[1] for p in ok]
         if column.startswith("J"):

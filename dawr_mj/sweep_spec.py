@@ -27,6 +27,7 @@ import hashlib
 import itertools
 import json
 import math
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -180,7 +181,9 @@ class SweepSpec(_Strict):
 
     @property
     def scenario_path(self) -> Path:
-        return (Path(self.source).parent / self.scenario) if self.source else Path(self.scenario)
+        """The base scenario's path, `..` folded away: it names the file in every point's error."""
+        path = (Path(self.source).parent / self.scenario) if self.source else Path(self.scenario)
+        return Path(os.path.normpath(path))
 
     def points(self) -> list[Point]:
         """Every point in a fixed order: the grid's product (first key slowest) x the samples."""
