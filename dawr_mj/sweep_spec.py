@@ -87,7 +87,7 @@ class Linspace(_Strict):
 class RandomSpec(_Strict):
     """`n` samples, each key drawn uniformly from its [low, high), from one seeded generator."""
 
-    seed: StrictInt
+    seed: Annotated[StrictInt, Field(ge=0)]
     n: Annotated[StrictInt, Field(ge=1, le=MAX_POINTS)]
     uniform: Annotated[dict[DottedKey, Annotated[list[Finite], Field(min_length=2, max_length=2)]],
                        Field(min_length=1)]
@@ -118,6 +118,13 @@ class PlotSpec(_Strict):
     relative_to: Annotated[float, Field(allow_inf_nan=False)] | None = None
     """If set, x is drawn as the mismatch 100 (x / relative_to - 1) [%]."""
     x_label: str | None = None
+
+    @field_validator("relative_to")
+    @classmethod
+    def _nonzero(cls, v: float | None) -> float | None:
+        if v == 0:
+            raise ValueError("a mismatch is relative to a nonzero value")
+        return v
 
     @field_validator("metrics")
     @classmethod
@@ -223,7 +230,8 @@ class Point:
 
 
 def canonical_json(value: Any) -> str:
-    return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=True)
+    """One text per value: sorted keys, no spaces; YAML's dates and the like as their str()."""
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=True, default=str)
 
 
 def point_id(overrides: list[tuple[str, Any]]) -> str:
