@@ -10,7 +10,8 @@ which runs finished.
 
 On disk (DIR): every finished chunk of runs is one file `parts/*.parquet`, written atomically, so
 an interrupted sweep keeps what finished. `compact` merges `results.parquet` and the parts,
-sorted by (point_id, compensator), into a new `results.parquet`, then removes the parts.
+sorted by (point_id, compensator), into a new `results.parquet`, then removes the parts; rows of
+points the spec no longer has are left out, so the table always is the spec's.
 """
 
 from __future__ import annotations
@@ -29,10 +30,10 @@ from dawr_mj.metrics import METRICS
 
 RESULTS = "results.parquet"
 PARTS = "parts"
-STATUSES = ("ok", "diverged", "error")
 
 
 def metric_columns(output_names: list[str] | tuple[str, ...]) -> list[str]:
+    """Metric-major column names: `overshoot, ...` for one output, `overshoot.OUT, ...` for more."""
     if len(output_names) == 1:
         return list(METRICS)
     return [f"{metric}.{name}" for metric in METRICS for name in output_names]
@@ -48,6 +49,7 @@ def axis_type(values: list[Any]) -> pa.DataType:
 
 
 def axis_cell(value: Any, kind: pa.DataType) -> Any:
+    """A point's value as stored in its axis column of type `kind` (see `axis_type`)."""
     if kind == pa.string() and not isinstance(value, str):
         return json.dumps(value, sort_keys=True, allow_nan=True)
     if kind == pa.float64():
