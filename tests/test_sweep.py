@@ -275,3 +275,53 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_table(tmp_path):
     assert f"({len(kept)} already done, {8 - len(kept)} run" in proc.stdout
     assert (out / "results.parquet").read_bytes() == (reference.out / "results.parquet").read_bytes()
     assert not (out / "summary.png").exists()  # two axes and no plot block: no figure
+
+
+# ---------------------------------------------------------------------------------------------
+# Several outputs: one column per metric and output, equal to what `run_scenario` computes
+
+XY_URDF = """<?xml version="1.0"?>
+<robot name="xy_table">
+  <link name="base"/>
+  <link name="cart_x"><inertial><mass value="6.67"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <link name="cart_y"><inertial><mass value="3.0"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <joint name="x" type="prismatic"><parent link="base"/><child link="cart_x"/><axis xyz="1 0 0"/>
+    <limit effort="100" lower="-1" upper="1" velocity="10"/></joint>
+  <joint name="y" type="prismatic"><parent link="cart_x"/><child link="cart_y"/><axis xyz="0 1 0"/>
+    <limit effort="100" lower="-1" upper="1" velocity="10"/></joint>
+</robot>
+"""
+
+
+def test_two_outputs_give_a_column_per_metric_and_output(tmp_path):
+    from dawr_mj.run import run_scenario
+    from dawr_mj.scenario import load_scenario
+
+    (tmp_path / "xy.urdf").write_text(XY_URDF, encoding="utf-8")
+    scenario = {
+        "name": "xy", "duration": 1.5, "robot": {"urdf": "xy.urdf"},
+        "plant": {"timestep": 0.001, "friction": {"law": "eq4", "coulomb": 25.0, "viscous": 48.54}},
+        "controller": {"gains": {"level": "acceleration", "kp": 150.0, "kd": 75.0, "ki": 600.0}},
+        "reference": {"step": [0.1, 0.05]},
+        "disturbances": [{"joint": "x", "value": 98.0, "start": 0.5, "end": 1.0}],
+    }
+    (tmp_path / "xy.yaml").write_text(yaml.safe_dump(scenario), encoding="utf-8")
+    spec_path = tmp_path / "spec.yaml"
+    spec = {"scenario": "xy.yaml", "grid": {"disturbances.0.value": [60.0, 98.0]}}
+    spec_path.write_text(yaml.safe_dump(spec), encoding="utf-8")
+    report = run_sweep(load_sweep(spec_path), out=tmp_path / "out", workers=2, progress=False)
+    table = pq.read_table(tmp_path / "out" / "results.parquet")
+    assert [c for c in table.schema.names if c.startswith("overshoot")] == ["overshoot.x", "overshoot.y"]
+    assert len(table.schema.names) == 5 + 2 * len(METRICS)  # id, the axis, compensator, status, error
+    assert report.statuses == {"ok": 6}
+
+    direct = run_scenario(load_scenario(tmp_path / "xy.yaml", ["disturbances.0.value=98.0"]))
+    for row in table.to_pylist():
+        if row["disturbances.0.value"] == 98.0:
+            values = direct.metrics[row["compensator"]]
+            for metric in METRICS:
+                for j, name in enumerate(("x", "y")):
+                    expected, got = float(values[metric][j]), row[f"{metric}.{name}"]
+                    assert got == expected or (got != got and expected != expected), (metric, name)
