@@ -5,6 +5,8 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
+import pyarrow as pa
+
 from dawr_mj.artifacts import write_atomic
 from dawr_mj.simulate import TWIN
 from dawr_mj.sweep_spec import PlotSpec, SweepSpec
@@ -35,7 +37,7 @@ def summary_plot_spec(spec: SweepSpec, table) -> PlotSpec | None:
     if spec.plot is not None:
         return spec.plot
     axes = spec.axis_keys
-    if len(axes) == 1 and table.schema.field(axes[0]).type.equals("double"):
+    if len(axes) == 1 and pa.types.is_floating(table.schema.field(axes[0]).type):
         return PlotSpec(x=axes[0])
     return None
 
@@ -80,6 +82,7 @@ def plot_summary(table, plot: PlotSpec, path: Path, *, axes: list[str], title: s
             style = dict(_STYLE.get(comp, {"marker": "^"}))
             if not single_axis:
                 style["linestyle"] = "none"  # other axes vary too: points, not a curve
+                style["marker"] = style["marker"] or "x"
             panel.plot([p[0] for p in ok], [p[1] for p in ok], label=comp, markersize=4, **style)
             values += [p[1] for p in ok]
         if column.startswith("J"):

@@ -27,6 +27,7 @@ import hashlib
 import itertools
 import json
 import math
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -87,7 +88,7 @@ class Linspace(_Strict):
 class RandomSpec(_Strict):
     """`n` samples, each key drawn uniformly from its [low, high), from one seeded generator."""
 
-    seed: StrictInt
+    seed: Annotated[StrictInt, Field(ge=0)]
     n: Annotated[StrictInt, Field(ge=1, le=MAX_POINTS)]
     uniform: Annotated[dict[DottedKey, Annotated[list[Finite], Field(min_length=2, max_length=2)]],
                        Field(min_length=1)]
@@ -118,6 +119,13 @@ class PlotSpec(_Strict):
     relative_to: Annotated[float, Field(allow_inf_nan=False)] | None = None
     """If set, x is drawn as the mismatch 100 (x / relative_to - 1) [%]."""
     x_label: str | None = None
+
+    @field_validator("relative_to")
+    @classmethod
+    def _nonzero(cls, v: float | None) -> float | None:
+        if v == 0:
+            raise ValueError("a mismatch is relative to a nonzero value")
+        return v
 
     @field_validator("metrics")
     @classmethod
@@ -181,7 +189,9 @@ class SweepSpec(_Strict):
 
     @property
     def scenario_path(self) -> Path:
-        return (Path(self.source).parent / self.scenario) if self.source else Path(self.scenario)
+        """The base scenario's path, `..` folded away: it names the file in every point's error."""
+        path = (Path(self.source).parent / self.scenario) if self.source else Path(self.scenario)
+        return Path(os.path.normpath(path))
 
     def points(self) -> list[Point]:
         """Every point in a fixed order: the grid's product (first key slowest) x the samples."""
@@ -221,7 +231,8 @@ class Point:
 
 
 def canonical_json(value: Any) -> str:
-    return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=True)
+    """One text per value: sorted keys, no spaces; YAML's dates and the like as their str()."""
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=True, default=str)
 
 
 def point_id(overrides: list[tuple[str, Any]]) -> str:
@@ -278,6 +289,12 @@ def load_sweep(path: str | Path) -> SweepSpec:
     return spec
 
 
+def _numeric(values: list[Any] | Linspace) -> bool:
+    if isinstance(values, Linspace):
+        return True
+    return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+
+
 def _untagged(problem: Problem) -> Problem:
     """Drop the union tags from the field path; name a linspace's fields for a typo inside it."""
     field = _TAG_PARTS.sub("", problem.field)
@@ -311,6 +328,8 @@ def _consistency(spec: SweepSpec, file: str) -> list[Problem]:
             seen.setdefault(key, section)
     if spec.plot is not None and spec.plot.x not in axes:
         problems.append(Problem(file, "plot.x", spec.plot.x, f"one of the axes: {', '.join(axes)}"))
+    elif spec.plot is not None and not _numeric(spec.grid.get(spec.plot.x, [0.0])):
+        problems.append(Problem(file, "plot.x", spec.plot.x, "an axis whose values are all numbers"))
     if spec.count() > MAX_POINTS:
         problems.append(Problem(file, "grid", spec.count(), f"at most {MAX_POINTS} points"))
     return problems
@@ -360,3 +379,4 @@ def _unknown_key(file: str, field: str, key: str) -> Problem | None:
         if not models:  # a leaf (number, string, list of numbers): nothing more to check
             return None
     return None
+
