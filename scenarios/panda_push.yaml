@@ -23,3 +23,9 @@ disturbances:
 compensators: [none, daw]
 metrics:
   settling_band: 0.01          # 0.01 rad
+expect:
+  none:
+    overshoot: {joints: {panda_joint6: {min: 1.0}}}       # joint 6 winds up and swings far past
+  daw:
+    overshoot: {relative_to: none, max_ratio: 0.5}        # every joint's overshoot at least halved
+    J: {relative_to: none, max_ratio: 0.01}               # Remark 1: bounded, much smaller

@@ -33,3 +33,7 @@ model:
   mass_scale: 1.2              # the controller's model; parity is checked on the unperturbed one
 metrics:
   settling_band: 0.01
+expect:
+  daw:
+    overshoot: {relative_to: none, max_ratio: 0.5}        # still halved with a 20 % heavier model
+    J: {relative_to: none, max_ratio: 0.01}

@@ -29,3 +29,8 @@ compensators: [none, daw]
 metrics:
   release_time: 3.0            # the retraction starts
   settling_band: 0.01
+expect:
+  daw:
+    overshoot: {relative_to: none, max_ratio: 0.5}        # every joint's overshoot at least halved
+    J: {joints: {panda_joint6: {relative_to: none, max_ratio: 0.6}}}   # the saturating joint; the wall
+                                                          # is a disturbance (Remark 1), so J stays > 0

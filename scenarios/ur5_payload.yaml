@@ -24,3 +24,7 @@ compensators: [none, daw]
 metrics:
   release_time: 1.3            # the end of the move
   settling_band: 0.01
+expect:
+  daw:
+    overshoot: {relative_to: none, max_ratio: 0.5}        # every joint's overshoot at least halved
+    J: {relative_to: none, max_ratio: 1.0e-12}            # known payload, d = 0: Theorem 1 exact
