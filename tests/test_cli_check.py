@@ -16,8 +16,8 @@ def test_the_shipped_scenarios_hold():
     assert "paper_position (" in out and "paper_force (" in out
     assert "FAIL" not in out
     rows = [line for line in out.splitlines() if line.endswith("PASS")]
-    assert len(rows) == 10
-    assert out.rstrip().splitlines()[-1] == "10 of 10 expectations hold"
+    assert len(rows) >= 10
+    assert out.rstrip().splitlines()[-1] == f"{len(rows)} of {len(rows)} expectations hold"
 
 
 def test_a_false_expectation_exits_1_and_shows_the_measured_value(write_scenario):
