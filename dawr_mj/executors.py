@@ -85,7 +85,7 @@ class RayExecutor:
     def __init__(self, workers: int | None = None, address: str | None = None):
         self.workers = workers
         self.address = address
-        self._module = import_ray()  # here, not on entry: a missing Ray fails before any work
+        self._module = import_ray(local=address is None)  # here: a missing Ray fails before any work
         self._ray: Any = None
         self._owns = False
 
@@ -135,8 +135,19 @@ class RayExecutor:
                                     f"runs are kept: rerun with --resume") from exc
 
 
-def import_ray():
-    """Ray, or a clear error saying how to install it (it is an optional extra)."""
+LOOPBACK_ONLY = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+"""Ray reads this when imported: "0" keeps a local Ray on 127.0.0.1 instead of this machine's
+network address (Ray otherwise swaps a loopback node address for a reachable one)."""
+
+
+def import_ray(*, local: bool = True):
+    """Ray, or a clear error saying how to install it (it is an optional extra).
+
+    With `local`, a Ray that this process will start keeps to loopback (see LOOPBACK_ONLY); it
+    takes effect only if Ray has not been imported yet.
+    """
+    if local:
+        os.environ.setdefault(LOOPBACK_ONLY, "0")
     try:
         import ray
     except ImportError:

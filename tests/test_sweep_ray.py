@@ -5,7 +5,9 @@ import subprocess
 import sys
 
 import pytest
-import ray
+
+os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # before Ray's import: loopback only
+import ray  # noqa: E402
 
 from dawr_mj.sweep import run_sweep
 from dawr_mj.sweep_spec import load_sweep
@@ -15,9 +17,10 @@ from tests.test_sweep import write_spec
 
 @pytest.fixture(scope="module")
 def local_ray():
-    # Ray 2.60 replaces a loopback node address with the machine's own (services.py,
-    # resolve_ip_for_localhost), so this Ray listens on this machine's address, token-protected
+    # Ray 2.60 swaps a loopback node address for the machine's own unless told (at import) that
+    # this is no cluster: then every Ray process listens on 127.0.0.1 only
     context = ray.init(num_cpus=2, include_dashboard=False, logging_level="WARNING")
+    assert context.address_info["node_ip_address"] == "127.0.0.1"
     yield context
     ray.shutdown()
 
