@@ -14,7 +14,7 @@ class ScenarioError(DawrError):
     is allowed. `str(error)` renders one line per problem.
     """
 
-    def __init__(self, problems: list["Problem"]):
+    def __init__(self, problems: list[Problem]):
         if not problems:
             raise ValueError("ScenarioError needs at least one problem")
         self.problems = list(problems)

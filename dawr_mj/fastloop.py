@@ -30,6 +30,7 @@ from dawr_mj.outputs import JointPositions
 from dawr_mj.plant import Plant, warning_counts
 from dawr_mj.trace import Trace
 
+BATCH_SOLVE_ROWS = 4
 HUGE = 1e10  # MuJoCo's mjMAXVAL: it rejects larger controls, positions and velocities
 DIVERGED_CONTROL = "non-finite or huge (>= 1e10) control: the closed loop is unstable"
 
@@ -128,6 +129,12 @@ def run_rows(exp: Experiment, compensators: list[str], saturated: list[bool]) ->
     excess_accel = np.zeros((rows, m))
 
     pool = pin.ModelPool(exp.model.model, 1)
+    n_sat = len(sat_rows)
+    # From a few rows on, one batched M^-1 solve costs less than a Python loop of them (it needs
+    # the saturated rows first, as the plant orders them).
+    batch_solve = n_sat >= BATCH_SOLVE_ROWS and sat_rows == list(range(n_sat))
+    free_pool = pin.ModelPool(exp.model.free_model, 1) if batch_solve else None
+    zero_vs = np.zeros((n_sat, nv))
     free_model, free_data = exp.model.free_model, exp.model.free_data
     zero_v = np.zeros(nv)
     gains = np.stack([exp.gains.kp, exp.gains.kd, exp.gains.ki])
@@ -188,7 +195,10 @@ def run_rows(exp: Experiment, compensators: list[str], saturated: list[bool]) ->
                 del alive[r]
                 length[r], failure[r] = k + 1, ((k + 1) * h, "MuJoCo warning: " + _warnings(data))
         np.subtract(uk, satk, out=excess)
-        if needs_excess:
+        if needs_excess and batch_solve:
+            # one call for all saturated rows; rows that did not clamp get M^-1 0 = 0
+            pin.abaInParallel(1, free_pool, qk[:n_sat].T, zero_vs.T, excess[:n_sat].T, excess_accel[:n_sat].T)
+        elif needs_excess:
             excess_accel[:] = 0.0
             for r in sat_rows:
                 if excess[r].any():  # M^-1 0 = 0: skip the solve when nothing clamped

@@ -17,11 +17,11 @@ import mujoco
 import numpy as np
 
 from dawr_mj import fastloop
-from dawr_mj.fastloop import DIVERGED_CONTROL, HUGE
 from dawr_mj.build import Experiment
 from dawr_mj.compensators import COMPENSATORS, Compensator, StepSignals
 from dawr_mj.compensators.factory import make_compensator
 from dawr_mj.disturbance import sample_all
+from dawr_mj.fastloop import DIVERGED_CONTROL, HUGE
 from dawr_mj.plant import Plant, warning_counts
 from dawr_mj.trace import RunResult, Trace
 

@@ -52,8 +52,8 @@ from dawr_mj.metrics import METRICS
 from dawr_mj.scenario import (
     CompensatorName,
     Scenario,
-    field_models,
     apply_overrides,
+    field_models,
     problems_from_validation,
     read_yaml,
     validate_scenario,

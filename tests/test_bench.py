@@ -2,7 +2,7 @@
 
 import json
 
-from dawr_mj.bench import _panda_with, DEFAULT_SCENARIO
+from dawr_mj.bench import DEFAULT_SCENARIO, _panda_with
 from tests.conftest import run_cli
 
 

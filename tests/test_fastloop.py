@@ -71,3 +71,19 @@ def test_fast_loop_reports_mujoco_warnings_like_the_reference():
         assert a.diverged_at == b.diverged_at and a.t.size == b.t.size == 1
         assert a.mujoco_warnings == b.mujoco_warnings == {"mjWARN_BADQPOS": 1}
         assert "BADQPOS" in a.reason and "BADQPOS" in b.reason
+
+
+def test_batched_rows_equal_single_rows():
+    # 5 DAW rows solve M^-1 (u - sat(u)) in one batched call; one DAW row alone does not
+    from dawr_mj.scenario import load_scenario
+    from tests.conftest import SCENARIOS
+
+    exp = build(load_scenario(SCENARIOS / "bench_panda.yaml", ["duration=0.8"]))
+    batch = fastloop.run_rows(exp, ["daw"] * 5 + ["unsaturated"], [True] * 5 + [False])
+    single = fastloop.run_rows(exp, ["daw", "unsaturated"], [True, False])
+    assert np.any(single[0].u != single[0].sat_u)  # it saturates
+    for row in batch[:5]:
+        for field in FIELDS:
+            x, y = getattr(row, field), getattr(single[0], field)
+            assert np.max(np.abs(x - y)) <= 1e-9 * max(1.0, float(np.max(np.abs(y)))), field
+    assert np.array_equal(batch[5].x_c, single[1].x_c)
