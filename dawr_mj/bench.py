@@ -63,13 +63,17 @@ def _with_steps(exp: Experiment, steps: int) -> Experiment:
     return exp
 
 
-def measure(scenario: Path = DEFAULT_SCENARIO, *, steps: int = 2000, repeats: int = 5, batch: int = 16) -> dict:
+def measure(
+    scenario: Path = DEFAULT_SCENARIO, *, steps: int = 2000, repeats: int = 5, batch: int = 16
+) -> dict:
     """All the loop timings on one scenario's robot; see the module docstring for the keys."""
     exp = _with_steps(build(load_scenario(scenario)), steps)
     floor = _median_time(lambda: floor_loop(exp, steps), repeats) / steps
     single = _median_time(lambda: fastloop.run_rows(exp, ["daw", TWIN], [True, False]), repeats) / steps
     rows = ["daw"] * (batch - 1) + [TWIN]
-    batched = _median_time(lambda: fastloop.run_rows(exp, rows, [True] * (batch - 1) + [False]), repeats) / steps
+    batched = (
+        _median_time(lambda: fastloop.run_rows(exp, rows, [True] * (batch - 1) + [False]), repeats) / steps
+    )
     reference = _median_time(lambda: simulate_reference(exp, ["daw"]), max(1, repeats // 2)) / steps
     us = 1e6
     return {
@@ -102,8 +106,14 @@ def _panda_with(dof: int, scenario: Path) -> Experiment:
     return build(validate_scenario(doc, file=str(scenario)))
 
 
-def scaling(scenario: Path = DEFAULT_SCENARIO, *, dofs=(1, 2, 6, 7), batches=(1, 4, 16, 64),
-            steps: int = 1000, repeats: int = 3) -> list[dict]:
+def scaling(
+    scenario: Path = DEFAULT_SCENARIO,
+    *,
+    dofs=(1, 2, 6, 7),
+    batches=(1, 4, 16, 64),
+    steps: int = 1000,
+    repeats: int = 3,
+) -> list[dict]:
     """Per run-step cost and its ratio to that arm's floor, by joint count and batch size.
 
     The arms are the bench Panda with joints locked from the tip down, so only the joint count
@@ -112,13 +122,21 @@ def scaling(scenario: Path = DEFAULT_SCENARIO, *, dofs=(1, 2, 6, 7), batches=(1,
     table = []
     for dof in dofs:
         exp = _with_steps(_panda_with(dof, scenario), steps)
-        floor = _median_time(lambda: floor_loop(exp, steps), repeats) / steps
+        floor = _median_time(lambda exp=exp: floor_loop(exp, steps), repeats) / steps
         for b in batches:
             rows = ["daw"] * (b - 1) + [TWIN] if b > 1 else ["daw"]
             sat = [True] * (b - 1) + [False] if b > 1 else [True]
-            t = _median_time(lambda: fastloop.run_rows(exp, rows, sat), repeats) / steps
-            table.append({"dof": dof, "batch": len(rows), "floor_us": floor * 1e6,
-                          "us_per_run_step": t / len(rows) * 1e6, "ratio": t / len(rows) / floor})
+            t = _median_time(lambda exp=exp, rows=rows, sat=sat: fastloop.run_rows(exp, rows, sat), repeats)
+            t /= steps
+            table.append(
+                {
+                    "dof": dof,
+                    "batch": len(rows),
+                    "floor_us": floor * 1e6,
+                    "us_per_run_step": t / len(rows) * 1e6,
+                    "ratio": t / len(rows) / floor,
+                }
+            )
     return table
 
 
@@ -131,8 +149,13 @@ def recording_cost(scenario: Path = DEFAULT_SCENARIO, *, repeats: int = 3) -> di
     samples = [measure_overhead(outcome) for _ in range(repeats)]
     run_s = statistics.median(s.run_seconds for s in samples)
     record_s = statistics.median(s.recording_seconds for s in samples)
-    return {"scenario": str(scenario), "run_s": run_s, "record_s": record_s, "overhead": record_s / run_s,
-            "file_bytes": samples[0].file_bytes}
+    return {
+        "scenario": str(scenario),
+        "run_s": run_s,
+        "record_s": record_s,
+        "overhead": record_s / run_s,
+        "file_bytes": samples[0].file_bytes,
+    }
 
 
 def _wall_time(command: list[str], repeats: int) -> float:
@@ -157,9 +180,15 @@ def end_to_end(scenario: Path, *, repeats: int = 3) -> dict:
     exp = build(load_scenario(scenario))
     names = exp.scenario.compensator_names
     sim_s = _median_time(lambda: fastloop.run_rows(exp, [*names, TWIN], [True] * len(names) + [False]), 1)
-    return {"scenario": str(scenario), "total_s": total_s, "imports_s": import_s, "simulation_s": sim_s,
-            "other_s": max(0.0, total_s - import_s - sim_s), "with_recording_s": with_recording_s,
-            "recording_overhead": with_recording_s / total_s - 1.0}
+    return {
+        "scenario": str(scenario),
+        "total_s": total_s,
+        "imports_s": import_s,
+        "simulation_s": sim_s,
+        "other_s": max(0.0, total_s - import_s - sim_s),
+        "with_recording_s": with_recording_s,
+        "recording_overhead": with_recording_s / total_s - 1.0,
+    }
 
 
 def machine() -> dict:
@@ -174,8 +203,12 @@ def machine() -> dict:
     import numba
 
     return {
-        "cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
-        "mujoco": mujoco.__version__, "pinocchio": pin.__version__, "numpy": np.__version__,
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "mujoco": mujoco.__version__,
+        "pinocchio": pin.__version__,
+        "numpy": np.__version__,
         "numba": numba.__version__,
     }
 
@@ -199,19 +232,27 @@ def format_report(report: dict) -> str:
     ]
     if "recording" in report:
         r = report["recording"]
-        lines.append(f"recording ({Path(r['scenario']).name}, in process): simulation {r['run_s']:.3f} s, "
-                     f"recording {r['record_s']:.3f} s = +{100 * r['overhead']:.1f} % of the simulation")
+        lines.append(
+            f"recording ({Path(r['scenario']).name}, in process): simulation {r['run_s']:.3f} s, "
+            f"recording {r['record_s']:.3f} s = +{100 * r['overhead']:.1f} % of the simulation"
+        )
     if "scaling" in report:
         lines.append("scaling (us per run-step, ratio to that arm's floor):")
         lines.append("  dof  batch  floor_us  us/run-step  ratio")
         for row in report["scaling"]:
-            lines.append(f"  {row['dof']:>3}  {row['batch']:>5}  {row['floor_us']:8.2f}  "
-                         f"{row['us_per_run_step']:11.2f}  {row['ratio']:5.2f}")
+            lines.append(
+                f"  {row['dof']:>3}  {row['batch']:>5}  {row['floor_us']:8.2f}  "
+                f"{row['us_per_run_step']:11.2f}  {row['ratio']:5.2f}"
+            )
     if "end_to_end" in report:
         e = report["end_to_end"]
-        lines.append(f"end to end `dawr-mj run {Path(e['scenario']).name} --no-rerun`: {e['total_s']:.2f} s = "
-                     f"imports {e['imports_s']:.2f} s + simulation {e['simulation_s']:.2f} s + "
-                     f"other {e['other_s']:.2f} s (build, metrics, figures)")
-        lines.append(f"end to end with the recording: {e['with_recording_s']:.2f} s = "
-                     f"+{100 * e['recording_overhead']:.1f} %")
+        lines.append(
+            f"end to end `dawr-mj run {Path(e['scenario']).name} --no-rerun`: {e['total_s']:.2f} s = "
+            f"imports {e['imports_s']:.2f} s + simulation {e['simulation_s']:.2f} s + "
+            f"other {e['other_s']:.2f} s (build, metrics, figures)"
+        )
+        lines.append(
+            f"end to end with the recording: {e['with_recording_s']:.2f} s = "
+            f"+{100 * e['recording_overhead']:.1f} %"
+        )
     return "\n".join(lines)

@@ -28,7 +28,9 @@ class PidGains:
             raise ValueError("kp, kd and ki must have one entry per output")
 
     @classmethod
-    def from_force_level(cls, kp: np.ndarray, kd: np.ndarray, ki: np.ndarray, inertia: np.ndarray) -> PidGains:
+    def from_force_level(
+        cls, kp: np.ndarray, kd: np.ndarray, ki: np.ndarray, inertia: np.ndarray
+    ) -> PidGains:
         """Eqs. (35), (42): K / inertia, where inertia is M (position) or M / k_e (force)."""
         inertia = np.asarray(inertia, dtype=float)
         return cls(np.asarray(kp) / inertia, np.asarray(kd) / inertia, np.asarray(ki) / inertia)
@@ -54,9 +56,7 @@ class PidGains:
 
     def closed_loop_matrix(self, j: int) -> np.ndarray:
         """Matrix (17) for output j, state (x_c, e, de): [[A_c, B_c], [B_p C_c, A_p + B_p D_c]]."""
-        return np.array(
-            [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-self.ki[j], -self.kp[j], -self.kd[j]]]
-        )
+        return np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-self.ki[j], -self.kp[j], -self.kd[j]]])
 
 
 @dataclass(frozen=True)

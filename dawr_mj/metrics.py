@@ -27,7 +27,9 @@ from dawr_mj.trace import Trace
 METRICS = ("overshoot", "peak_abs_xc", "xc_at_release", "iae", "settling_time", "saturated_fraction", "J")
 
 
-def compute_metrics(trace: Trace, twin: Trace, *, release_time: float | None, band: np.ndarray, h: float) -> dict[str, np.ndarray]:
+def compute_metrics(
+    trace: Trace, twin: Trace, *, release_time: float | None, band: np.ndarray, h: float
+) -> dict[str, np.ndarray]:
     """All METRICS for one trace: each an array (m,), settling_time may hold NaN for 'never'."""
     e = trace.e
     n, m = e.shape

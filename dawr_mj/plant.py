@@ -100,7 +100,7 @@ class Plant:
         return len(self.datas)
 
     def reset(self, q0: np.ndarray) -> None:
-        for m, d in zip(self.models, self.datas):
+        for m, d in zip(self.models, self.datas, strict=True):
             mujoco.mj_resetData(m, d)
             d.qpos[:] = q0
             mujoco.mj_forward(m, d)

@@ -113,7 +113,9 @@ def resolve_urdf(*, name: str | None, urdf: str | None, base_dir: Path, file: st
         if not path.is_absolute():
             path = (base_dir / path).resolve()
         if not path.is_file():
-            raise ScenarioError([Problem(file, "robot.urdf", urdf, f"an existing URDF file (looked for {path})")])
+            raise ScenarioError(
+                [Problem(file, "robot.urdf", urdf, f"an existing URDF file (looked for {path})")]
+            )
         return path
     robots = known_robots()
     if name not in robots:

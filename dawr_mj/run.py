@@ -34,7 +34,7 @@ class ScenarioOutcome:
         def shape(values: np.ndarray):
             if len(names) == 1:
                 return float(values[0])
-            return {name: float(v) for name, v in zip(names, values)}
+            return {name: float(v) for name, v in zip(names, values, strict=True)}
 
         compensators = {}
         for comp, metrics in self.metrics.items():
@@ -84,7 +84,10 @@ def write_outputs(outcome: ScenarioOutcome, out_dir: Path, *, recording: bool = 
 
     path = Path(out_dir) / "metrics.json"
     write_json(path, outcome.metrics_document())
-    written = [path, *write_figures(outcome.result, Path(out_dir), effort_limit=outcome.experiment.plant.effort_limit)]
+    written = [
+        path,
+        *write_figures(outcome.result, Path(out_dir), effort_limit=outcome.experiment.plant.effort_limit),
+    ]
     if recording:
         from dawr_mj.recording import RECORDING_FILE, write_recording  # rerun loads only when asked
 

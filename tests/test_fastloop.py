@@ -50,8 +50,9 @@ def test_fast_loop_equals_reference_on_an_arm_pushed_at_the_hand():
     from dawr_mj.scenario import load_scenario
     from tests.conftest import SCENARIOS
 
-    scenario = load_scenario(SCENARIOS / "panda_push.yaml", ["duration=2.0", "disturbances.0.start=0.5",
-                                                            "disturbances.0.end=1.5"])
+    scenario = load_scenario(
+        SCENARIOS / "panda_push.yaml", ["duration=2.0", "disturbances.0.start=0.5", "disturbances.0.end=1.5"]
+    )
     _compare(build(scenario), 1e-9)
 
 

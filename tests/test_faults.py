@@ -49,8 +49,15 @@ def test_divergence_is_reported_in_metrics_json(tmp_path, write_scenario):
 def test_same_scenario_gives_byte_identical_metrics(tmp_path):
     outs = []
     for name in ("a", "b"):
-        proc = run_cli("run", "scenarios/paper_position.yaml", "--out", str(tmp_path / name), "--no-rerun",
-                       "--set", "duration=5.0")
+        proc = run_cli(
+            "run",
+            "scenarios/paper_position.yaml",
+            "--out",
+            str(tmp_path / name),
+            "--no-rerun",
+            "--set",
+            "duration=5.0",
+        )
         assert proc.returncode == 0, proc.stderr
         outs.append((tmp_path / name / "metrics.json").read_bytes())
     assert outs[0] == outs[1]

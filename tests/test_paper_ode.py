@@ -50,10 +50,11 @@ def _simulate(*, force: bool, daw: bool, h: float, t_end: float):
         y = s[0] * (k_e if force else 1.0)
         out[0].append(t), out[1].append(y), out[2].append(s[5])
         k1 = deriv(t, s)
-        k2 = deriv(t + h / 2, tuple(a + h / 2 * b for a, b in zip(s, k1)))
-        k3 = deriv(t + h / 2, tuple(a + h / 2 * b for a, b in zip(s, k2)))
-        k4 = deriv(t + h, tuple(a + h * b for a, b in zip(s, k3)))
-        s = tuple(a + h / 6 * (b + 2 * c + 2 * d + e) for a, b, c, d, e in zip(s, k1, k2, k3, k4))
+        k2 = deriv(t + h / 2, tuple(a + h / 2 * b for a, b in zip(s, k1, strict=True)))
+        k3 = deriv(t + h / 2, tuple(a + h / 2 * b for a, b in zip(s, k2, strict=True)))
+        k4 = deriv(t + h, tuple(a + h * b for a, b in zip(s, k3, strict=True)))
+        steps = zip(s, k1, k2, k3, k4, strict=True)
+        s = tuple(a + h / 6 * (b + 2 * c + 2 * d + e) for a, b, c, d, e in steps)
         t += h
     return out
 
@@ -62,7 +63,7 @@ def _overshoot(t, y, yd, release):
     """NOTES.md sec. 4: max(0, max over t >= t_r of -s e), s = sign(e(t_r))."""
     i = next(k for k, tk in enumerate(t) if tk >= release - 1e-12)
     s = math.copysign(1.0, y[i] - yd[i])
-    return max(0.0, max(-s * (yk - ydk) for yk, ydk in zip(y[i:], yd[i:])))
+    return max(0.0, max(-s * (yk - ydk) for yk, ydk in zip(y[i:], yd[i:], strict=True)))
 
 
 @pytest.mark.parametrize(
