@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import socket
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any
@@ -75,11 +76,12 @@ class LocalExecutor:
 class RayExecutor:
     """Ray tasks, one per chunk, on the cluster at `address` or on a local Ray started here.
 
-    With an address, `ray.init(address=...)` joins that cluster (every node needs this package
-    and the scenario files at the same paths). Without one, a Ray already initialised in this
-    process is used as it is; otherwise a local one with `workers` CPUs is started for the sweep
-    and shut down after it. `workers` also caps the chunks in flight on a cluster, so a sweep can
-    be kept from taking all of it.
+    A Ray already initialised in this process is used as it is (and left running). Otherwise,
+    with an address, `ray.init(address=...)` joins that cluster (every node needs the scenario
+    files at the same paths; this package's source is shipped with the job), and without one a
+    local Ray with `workers` CPUs is started for the sweep; either is shut down after it.
+    `workers` also caps the chunks in flight on a cluster, so a sweep can be kept from taking
+    all of it.
     """
 
     def __init__(self, workers: int | None = None, address: str | None = None):
@@ -91,12 +93,18 @@ class RayExecutor:
 
     def __enter__(self) -> RayExecutor:
         ray = self._module
-        if self.address is not None:
-            ray.init(address=self.address, logging_level="WARNING", runtime_env=_runtime_env())
-            self._owns = True
-        elif not ray.is_initialized():
-            ray.init(num_cpus=self.workers or default_workers(), include_dashboard=False,
-                     logging_level="WARNING", runtime_env=_runtime_env())
+        if not ray.is_initialized():
+            if self.address is not None:
+                _require_listening(self.address)
+            try:
+                if self.address is not None:
+                    ray.init(address=self.address, logging_level="WARNING", runtime_env=_runtime_env())
+                else:
+                    ray.init(num_cpus=self.workers or default_workers(), include_dashboard=False,
+                             logging_level="WARNING", runtime_env=_runtime_env())
+            except Exception as exc:  # ConnectionError, a version mismatch, no free port, ...
+                where = f"join the Ray cluster at {self.address}" if self.address else "start a local Ray"
+                raise ExecutorError(f"could not {where}: {type(exc).__name__}: {exc}") from None
             self._owns = True
         self._ray = ray
         return self
@@ -145,6 +153,18 @@ def import_ray():
             "pip install 'dawr_mj[ray]' (or use --executor local)"
         ) from None
     return ray
+
+
+def _require_listening(address: str, timeout: float = 5.0) -> None:
+    """Fail fast on a `host:port` nothing listens on: Ray itself retries for minutes."""
+    host, sep, port = address.rpartition(":")
+    if not sep or "://" in address or not port.isdigit():
+        return  # "auto", "ray://...": Ray resolves those itself
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout).close()
+    except OSError as exc:
+        raise ExecutorError(f"no Ray cluster answers at {address} ({exc.strerror or exc}); "
+                            "give the head node's host:port (as `ray start --head` prints it)") from None
 
 
 def _runtime_env() -> dict:

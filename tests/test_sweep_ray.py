@@ -60,3 +60,13 @@ def test_without_ray_the_ray_executor_is_bad_input_naming_the_extra(tmp_path):
     assert proc.returncode == 2, proc.stderr
     assert "pip install 'dawr_mj[ray]'" in proc.stderr and "Traceback" not in proc.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_an_address_nothing_listens_on_is_bad_input_at_once(tmp_path):
+    spec = write_spec(tmp_path, {"grid": {"controller.gains.kd": [500.0]}})
+    proc = run_cli("sweep", str(spec), "--executor", "ray", "--address", "127.0.0.1:1",
+                   "--out", str(tmp_path / "o"), timeout=60)
+    assert proc.returncode == 2 and "no Ray cluster answers at 127.0.0.1:1" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    proc = run_cli("sweep", str(spec), "--address", "127.0.0.1:1", "--out", str(tmp_path / "o"), timeout=60)
+    assert proc.returncode == 2 and "--address is for --executor ray" in proc.stderr
