@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -273,8 +274,13 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_table(tmp_path):
     proc = run_cli("sweep", str(path), "--out", str(out), "--workers", "2", "--resume")
     assert proc.returncode == 0, proc.stderr
     assert f"({len(kept)} already done, {8 - len(kept)} run" in proc.stdout
+    assert re.search(r"\d+/\d+ \[\d\d:\d\d<\d\d:\d\d", proc.stderr)  # the bar: elapsed<left, rate
     assert (out / "results.parquet").read_bytes() == (reference.out / "results.parquet").read_bytes()
     assert not (out / "summary.png").exists()  # two axes and no plot block: no figure
+
+    proc = run_cli("sweep", str(path), "--out", str(out), "--resume")  # nothing left to run
+    assert proc.returncode == 0 and "(8 already done, 0 run" in proc.stdout, proc.stderr
+    assert (out / "results.parquet").read_bytes() == (reference.out / "results.parquet").read_bytes()
 
 
 # ---------------------------------------------------------------------------------------------
