@@ -28,7 +28,7 @@ from typing import Any, NamedTuple
 from tqdm import tqdm
 
 from dawr_mj.artifacts import write_json
-from dawr_mj.errors import DawrError, Problem, ScenarioError
+from dawr_mj.errors import DawrError, Problem, ScenarioError, SimulationDiverged
 from dawr_mj.executors import make_executor
 from dawr_mj.metrics import METRICS
 from dawr_mj.run import run_scenario
@@ -63,7 +63,8 @@ def run_point(job: SweepJob, point: Point) -> list[RunRow]:
         outcome = run_scenario(job.scenario(point))
     except Exception as exc:  # a bad point, or a crash inside the simulation: a row, not the end
         message = str(exc) if isinstance(exc, DawrError) else f"{type(exc).__name__}: {exc}"
-        return [RunRow(label, "error", message, None) for label in labels]
+        status = "diverged" if isinstance(exc, SimulationDiverged) else "error"
+        return [RunRow(label, status, message, None) for label in labels]
     names = outcome.output_names
     columns = metric_columns(names)
     rows = []
