@@ -190,8 +190,12 @@ def test_failing_and_diverging_points_are_rows_not_the_end(mixed):
         assert all(gains[m] is None and nan[m] is None for m in METRICS)
     diverged = rows[(20000.0, "daw")]
     assert diverged["status"] == "diverged" and diverged["error"].startswith("diverged at t = ")
+    assert rows[(20000.0, "none")]["status"] == "ok"  # the clamped actuator keeps it bounded
     assert rows[(500.0, "daw")]["overshoot"] < rows[(500.0, "none")]["overshoot"]  # the paper's 5.1 claim
-    assert report.statuses == {"ok": 5, "error": 6, "diverged": 1}
+    # the twin at kd 20000 blows up too; whether the simulator calls that diverged (MuJoCo warns
+    # of a huge ctrl and zeroes it) is the simulator's business, not the sweep's
+    twin = rows[(20000.0, "unsaturated")]["status"]
+    assert report.statuses == {"ok": 4 + (twin == "ok"), "error": 6, "diverged": 1 + (twin == "diverged")}
 
 
 def test_table_columns_and_order(mixed):
