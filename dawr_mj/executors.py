@@ -87,15 +87,16 @@ class RayExecutor:
     def __init__(self, workers: int | None = None, address: str | None = None):
         self.workers = workers
         self.address = address
-        self._module = import_ray()  # here, not on entry: a missing Ray fails before any work
+        # here, not on entry: a missing Ray or a wrong address fails before any work or file
+        self._module = import_ray()
+        if address is not None and not self._module.is_initialized():
+            _require_listening(address)
         self._ray: Any = None
         self._owns = False
 
     def __enter__(self) -> RayExecutor:
         ray = self._module
         if not ray.is_initialized():
-            if self.address is not None:
-                _require_listening(self.address)
             try:
                 if self.address is not None:
                     ray.init(address=self.address, logging_level="WARNING", runtime_env=_runtime_env())

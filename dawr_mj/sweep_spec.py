@@ -50,7 +50,6 @@ from pydantic import (
 from dawr_mj.errors import Problem, ScenarioError
 from dawr_mj.metrics import METRICS
 from dawr_mj.scenario import (
-    CompensatorName,
     Scenario,
     apply_overrides,
     problems_from_validation,
@@ -153,19 +152,13 @@ class SweepSpec(_Strict):
     scenario: Annotated[str, Field(min_length=1)]
     """The base scenario, relative to the spec file."""
     set: dict[DottedKey, Any] = {}
-    compensators: Annotated[list[CompensatorName], Field(min_length=1)] | None = None
+    compensators: Annotated[list[Any], Field(min_length=1)] | None = None
+    """Replaces the scenario's list; its entries are checked by the scenario's own schema."""
     grid: dict[DottedKey, GridValues] = {}
     random: RandomSpec | None = None
     plot: PlotSpec | None = None
 
     source: str = ""
-
-    @field_validator("compensators")
-    @classmethod
-    def _unique(cls, v: list[str] | None) -> list[str] | None:
-        if v is not None and len(set(v)) != len(v):
-            raise ValueError("each compensator may be listed once")
-        return v
 
     @field_validator("grid")
     @classmethod
@@ -345,13 +338,30 @@ def prepare_job(spec: SweepSpec) -> SweepJob:
     doc = apply_overrides(doc, [f"{k}={yaml_value(v)}" for k, v in spec.set.items()], file=base_file)
     if spec.compensators is not None:
         doc["compensators"] = list(spec.compensators)
-    experiment = build(validate_scenario(copy.deepcopy(doc), file=base_file))
+    try:
+        experiment = build(validate_scenario(copy.deepcopy(doc), file=base_file))
+    except ScenarioError as exc:
+        raise ScenarioError([_blame_spec(p, spec) for p in exc.problems]) from None
     return SweepJob(
         base_doc=doc,
         base_file=base_file,
-        compensators=tuple(experiment.scenario.compensators),
+        compensators=compensator_labels(experiment.scenario),
         output_names=tuple(experiment.output.names),
     )
+
+
+def compensator_labels(scenario: Scenario) -> tuple[str, ...]:
+    """The scenario's compensators by name, as its traces are labelled."""
+    # the list holds names, or specs that carry their name (laws with parameters)
+    names = getattr(scenario, "compensator_names", None)
+    return tuple(names if names is not None else scenario.compensators)
+
+
+def _blame_spec(problem: Problem, spec: SweepSpec) -> Problem:
+    """A problem in the compensators the spec put into the scenario belongs to the spec."""
+    if spec.compensators is not None and problem.field.split(".")[0] == "compensators":
+        return Problem(spec.source, problem.field, problem.value, problem.allowed)
+    return problem
 
 
 def _unknown_key(file: str, field: str, key: str) -> Problem | None:

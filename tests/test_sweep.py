@@ -98,8 +98,6 @@ def test_bad_linspace_names_its_field(tmp_path):
 
 
 @pytest.mark.parametrize(("body", "field", "words"), [
-    ({"grid": {"reference.step": [5.0]}, "compensators": ["daw", "pid"]},
-     "compensators.1", "'none' or 'daw'"),
     ({"random": {"seed": 1, "n": 2, "uniform": {"reference.step": [6.0, 5.0]}}},
      "random.uniform", "low < high"),
     ({"grid": {"reference.step": [5.0, 5.0]}}, "grid", "once"),
@@ -114,7 +112,6 @@ def test_bad_linspace_names_its_field(tmp_path):
      "plot.relative_to", "nonzero"),
     ({"random": {"seed": -1, "n": 2, "uniform": {"reference.step": [0.1, 0.2]}}},
      "random.seed", "greater than or equal to 0"),
-    ({"grid": {"reference.step": [5.0]}, "compensators": ["daw", "daw"]}, "compensators", "once"),
     ({"grid": {}}, "grid", "at least one axis"),
     ({"grid": {"compensators": [["none"]]}}, "grid.compensators", "'compensators' field"),
     ({"grid": {"reference.step": [5.0]},
@@ -135,6 +132,19 @@ def test_cli_refuses_a_bad_spec_with_exit_2_and_no_traceback(tmp_path):
     assert "spec.yaml: field 'grid.disturbances.0.valeu'" in proc.stderr
     assert "did you mean 'value'" in proc.stderr
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(("compensators", "field", "words"), [
+    (["daw", "pid"], "compensators.1", "'daw'"),
+    (["daw", "daw"], "compensators", "once"),
+    ([], "compensators", "at least 1"),
+])
+def test_bad_compensators_are_the_specs_fault(tmp_path, compensators, field, words):
+    spec = write_spec(tmp_path, {"grid": {"reference.step": [0.1]}, "compensators": compensators})
+    with pytest.raises(ScenarioError) as info:
+        prepare_job(load_sweep(spec))
+    (p,) = info.value.problems
+    assert (p.file, p.field) == (str(spec), field) and words in p.allowed, p
 
 
 def test_invalid_base_scenario_is_named(tmp_path):

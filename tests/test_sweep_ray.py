@@ -67,6 +67,6 @@ def test_an_address_nothing_listens_on_is_bad_input_at_once(tmp_path):
     proc = run_cli("sweep", str(spec), "--executor", "ray", "--address", "127.0.0.1:1",
                    "--out", str(tmp_path / "o"), timeout=60)
     assert proc.returncode == 2 and "no Ray cluster answers at 127.0.0.1:1" in proc.stderr
-    assert "Traceback" not in proc.stderr
+    assert "Traceback" not in proc.stderr and not (tmp_path / "o").exists()
     proc = run_cli("sweep", str(spec), "--address", "127.0.0.1:1", "--out", str(tmp_path / "o"), timeout=60)
     assert proc.returncode == 2 and "--address is for --executor ray" in proc.stderr
