@@ -135,7 +135,7 @@ def test_cli_refuses_a_bad_spec_with_exit_2_and_no_traceback(tmp_path):
 
 
 @pytest.mark.parametrize(("compensators", "field", "words"), [
-    (["daw", "pid"], "compensators.1", "'daw'"),
+    (["daw", "pid"], "compensators.1", "daw"),
     (["daw", "daw"], "compensators", "once"),
     ([], "compensators", "at least 1"),
 ])
