@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -97,8 +98,6 @@ def test_bad_linspace_names_its_field(tmp_path):
 
 
 @pytest.mark.parametrize(("body", "field", "words"), [
-    ({"grid": {"reference.step": [5.0]}, "compensators": ["daw", "pid"]},
-     "compensators.1", "'none', 'daw', 'conditional', 'backcalc' or 'clamp'"),
     ({"random": {"seed": 1, "n": 2, "uniform": {"reference.step": [6.0, 5.0]}}},
      "random.uniform", "low < high"),
     ({"grid": {"reference.step": [5.0, 5.0]}}, "grid", "once"),
@@ -113,7 +112,6 @@ def test_bad_linspace_names_its_field(tmp_path):
      "plot.relative_to", "nonzero"),
     ({"random": {"seed": -1, "n": 2, "uniform": {"reference.step": [0.1, 0.2]}}},
      "random.seed", "greater than or equal to 0"),
-    ({"grid": {"reference.step": [5.0]}, "compensators": ["daw", "daw"]}, "compensators", "once"),
     ({"grid": {}}, "grid", "at least one axis"),
     ({"grid": {"compensators": [["none"]]}}, "grid.compensators", "'compensators' field"),
     ({"grid": {"reference.step": [5.0]},
@@ -134,6 +132,19 @@ def test_cli_refuses_a_bad_spec_with_exit_2_and_no_traceback(tmp_path):
     assert "spec.yaml: field 'grid.disturbances.0.valeu'" in proc.stderr
     assert "did you mean 'value'" in proc.stderr
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(("compensators", "field", "words"), [
+    (["daw", "pid"], "compensators.1", "daw"),
+    (["daw", "daw"], "compensators", "once"),
+    ([], "compensators", "at least 1"),
+])
+def test_bad_compensators_are_the_specs_fault(tmp_path, compensators, field, words):
+    spec = write_spec(tmp_path, {"grid": {"reference.step": [0.1]}, "compensators": compensators})
+    with pytest.raises(ScenarioError) as info:
+        prepare_job(load_sweep(spec))
+    (p,) = info.value.problems
+    assert (p.file, p.field) == (str(spec), field) and words in p.allowed, p
 
 
 def test_invalid_base_scenario_is_named(tmp_path):
@@ -190,6 +201,7 @@ def test_failing_and_diverging_points_are_rows_not_the_end(mixed):
     for comp in ("daw", "unsaturated"):  # h kd > 2 also undoes the unclamped twin
         diverged = rows[(20000.0, comp)]
         assert diverged["status"] == "diverged" and diverged["error"].startswith("diverged at t = ")
+    assert rows[(20000.0, "none")]["status"] == "ok"  # the clamped actuator keeps it bounded
     assert rows[(500.0, "daw")]["overshoot"] < rows[(500.0, "none")]["overshoot"]  # the paper's 5.1 claim
     assert report.statuses == {"ok": 4, "error": 6, "diverged": 2}
 
@@ -274,8 +286,13 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_table(tmp_path):
     proc = run_cli("sweep", str(path), "--out", str(out), "--workers", "2", "--resume")
     assert proc.returncode == 0, proc.stderr
     assert f"({len(kept)} already done, {8 - len(kept)} run" in proc.stdout
+    assert re.search(r"\d+/\d+ \[\d\d:\d\d<\d\d:\d\d", proc.stderr)  # the bar: elapsed<left, rate
     assert (out / "results.parquet").read_bytes() == (reference.out / "results.parquet").read_bytes()
     assert not (out / "summary.png").exists()  # two axes and no plot block: no figure
+
+    proc = run_cli("sweep", str(path), "--out", str(out), "--resume")  # nothing left to run
+    assert proc.returncode == 0 and "(8 already done, 0 run" in proc.stdout, proc.stderr
+    assert (out / "results.parquet").read_bytes() == (reference.out / "results.parquet").read_bytes()
 
 
 # ---------------------------------------------------------------------------------------------
