@@ -12,7 +12,8 @@ from dawr_mj.simulate import TWIN
 from dawr_mj.sweep_spec import PlotSpec, SweepSpec
 
 _STYLE = {"none": dict(color="tab:red", marker="o"), "daw": dict(color="tab:blue", marker="s"),
-          TWIN: dict(color="0.45", marker="", linestyle="--")}
+          "conditional": dict(color="tab:green", marker="^"), "backcalc": dict(color="tab:purple", marker="v"),
+          "clamp": dict(color="tab:orange", marker="D"), TWIN: dict(color="0.45", marker="", linestyle="--")}
 
 
 def _log_axis(panel, values: list[float], *, span: float = 1e9) -> None:
