@@ -17,7 +17,8 @@ from dawr_mj.payload import Payload
 from dawr_mj.plant import PlantDescription, WallContact, compile_plant
 from dawr_mj.reference import MinimumJerk, PrefilteredStep, Sinusoid
 from dawr_mj.robots import known_robots, resolve_urdf
-from dawr_mj.scenario import EndEffectorWrenchSpec, MinimumJerkSpec, Scenario, SinusoidSpec
+from dawr_mj.scenario import EndEffectorWrenchSpec, MinimumJerkSpec, Scenario, SinusoidSpec, TaskSpec
+from dawr_mj.task_space import TaskSpacePose, TaskSpaceWallForce, task_axes
 from dawr_mj.urdf import RobotDescription, UrdfError, load_description
 
 PARITY_TOLERANCE = 1e-8
@@ -30,7 +31,7 @@ class Experiment:
     scenario: Scenario
     model: RobotModel
     plant: PlantDescription
-    output: JointPositions | WallForce
+    output: JointPositions | WallForce | TaskSpacePose
     controller: NormalFormController
     gains: PidGains
     plant_friction: FrictionLaw
@@ -184,6 +185,12 @@ def build(scenario: Scenario) -> Experiment:
     if scenario.model.friction_scale != 1.0 and isinstance(controller_friction, CoulombViscous):
         controller_friction = controller_friction.scaled(scenario.model.friction_scale)
 
+    if scenario.controller.task is not None and not scenario.controller.output.startswith("task_"):
+        raise ScenarioError([Problem(
+            file, "controller.task", scenario.controller.task.model_dump(),
+            f"nothing here: controller.task belongs to the task-space outputs (task_pose, task_force), "
+            f"and controller.output is '{scenario.controller.output}'",
+        )])
     if scenario.controller.output == "force":
         w = plant_spec.wall
         try:
@@ -191,6 +198,9 @@ def build(scenario: Scenario) -> Experiment:
         except ValueError as exc:
             raise ScenarioError([Problem(file, "controller.output", "force", str(exc))]) from None
         y0 = np.zeros(1)
+    elif scenario.controller.output.startswith("task_"):
+        output = _task_output(scenario, model, q0, link, pj)
+        y0 = output.initial(q0)
     else:
         output = JointPositions(names)
         y0 = q0.copy()
@@ -254,6 +264,56 @@ def build(scenario: Scenario) -> Experiment:
         parity=report,
         robot=robot,
     )
+
+
+def _task_output(scenario: Scenario, model: RobotModel, q0: np.ndarray, link, pj) -> TaskSpacePose:
+    """The `task_pose` / `task_force` output of `controller.task` (dawr_mj.task_space).
+
+    `link(body, field)` resolves a link name (default: the robot's end effector), `pj(value,
+    field)` a per-joint value. The force output's point is the wall's contact sphere.
+    """
+    file = scenario.source
+    kind = scenario.controller.output
+    task = scenario.controller.task or TaskSpec()
+    wall = scenario.plant.wall
+    if kind == "task_force" and wall is None:
+        raise ScenarioError([Problem(file, "plant.wall", None, "a wall to press on: controller.output 'task_force' needs one")])
+    if wall is not None:
+        body = link(task.body or wall.end_effector.body, "controller.task.body")
+        default_point = wall.end_effector.point if body == wall.end_effector.body else [0.0, 0.0, 0.0]
+    else:
+        body = link(task.body, "controller.task.body")
+        default_point = [0.0, 0.0, 0.0]
+    point = np.asarray(task.point if task.point is not None else default_point, dtype=float)
+    if kind == "task_force":
+        sphere = np.asarray(wall.end_effector.point, dtype=float)
+        if body != wall.end_effector.body or not np.allclose(point, sphere):
+            raise ScenarioError([Problem(
+                file, "controller.task", task.model_dump(exclude={"posture"}),
+                f"for 'task_force' the controlled point is the wall's contact sphere "
+                f"({wall.end_effector.body} at {wall.end_effector.point}): leave body and point out",
+            )])
+    posture = task.posture
+    common = dict(
+        body=body, point=point, q0=q0,
+        posture_kp=pj(posture.kp, "controller.task.posture.kp"),
+        posture_kd=pj(posture.kd, "controller.task.posture.kd"),
+        posture_q=pj(posture.q, "controller.task.posture.q") if posture.q is not None else q0.copy(),
+    )
+    try:
+        if kind == "task_force":
+            return TaskSpaceWallForce(
+                model, stiffness=wall.stiffness, radius=wall.end_effector.radius,
+                wall_point=np.asarray(wall.point, dtype=float), normal=np.asarray(wall.normal, dtype=float),
+                names=["f_e", "t1", "t2", "rx", "ry", "rz"], **common,
+            )
+        if wall is not None:
+            axes, origin, names = task_axes(np.asarray(wall.normal, dtype=float)), np.asarray(wall.point, dtype=float), ["n", "t1", "t2"]
+        else:
+            axes, origin, names = np.eye(3), np.zeros(3), ["x", "y", "z"]
+        return TaskSpacePose(model, axes=axes, origin=origin, names=[*names, "rx", "ry", "rz"], **common)
+    except ValueError as exc:
+        raise ScenarioError([Problem(file, "controller.output", kind, str(exc))]) from None
 
 
 def _reference(scenario: Scenario, y0: np.ndarray, po) -> PrefilteredStep | MinimumJerk | Sinusoid:

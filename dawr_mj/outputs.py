@@ -1,7 +1,8 @@
 """The controlled output y of the normal form (eqs. 5, 6) and the maps the controller needs.
 
 An output says how to measure y and y' from the plant, how to turn a commanded output
-acceleration into joint accelerations (the inverse of J_y), how to turn joint accelerations back
+acceleration into joint accelerations (the inverse of J_y, plus the part that does not scale with
+it, `joint_accel_bias`: -J_y^# Jdot_y qd and a null-space term), how to turn joint accelerations back
 into output accelerations (J_y, used for the compensator's input J_y M^-1 (u - sat(u)), eq. 18),
 which generalised force the controller feeds forward, and the output's inertia (for gains given
 at force level).
@@ -30,6 +31,10 @@ class JointPositions:
 
     def output_accel(self, q: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         return qdd
+
+    def joint_accel_bias(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """y = q has Jdot_y = 0 and no null space: 0."""
+        return 0.0
 
     def feedforward(self, q: np.ndarray, y: np.ndarray) -> np.ndarray:
         return 0.0
@@ -80,6 +85,10 @@ class WallForce:
 
     def output_accel(self, q: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         return self.k_e * self.j * qdd
+
+    def joint_accel_bias(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """One prismatic joint: j is constant, Jdot_y = 0: 0."""
+        return 0.0
 
     def feedforward(self, q: np.ndarray, y: np.ndarray) -> np.ndarray:
         return self.j * y

@@ -190,11 +190,38 @@ class GainsSpec(_Strict):
         return self
 
 
+class PostureSpec(_Strict):
+    """The null-space posture task of a task-space output: qdd_0 = -kp (q - q) - kd qd."""
+
+    kp: PerJointPositive = 25.0
+    """[1/s^2] per joint."""
+    kd: PerJointPositive = 10.0
+    """[1/s] per joint."""
+    q: PerJoint | None = None
+    """The posture [rad or m] per joint; default: robot.initial_q."""
+
+
+class TaskSpec(_Strict):
+    """Where a task-space output (`task_pose`, `task_force`) sits on the robot (dawr_mj.task_space)."""
+
+    body: str | None = None
+    """The link; default: plant.wall.end_effector.body, else the registered robot's end effector."""
+    point: Vector3 | None = None
+    """The controlled point in the link's frame [m]; default: the wall's contact-sphere centre
+    (plant.wall.end_effector.point) if the link carries it, else the link's origin."""
+    posture: PostureSpec = PostureSpec()
+
+
 class ControllerSpec(_Strict):
-    output: Literal["position", "force"] = "position"
-    """`position`: y = q (eq. 6). `force`: y = f_e, the wall's contact force (section 5.2)."""
+    output: Literal["position", "force", "task_pose", "task_force"] = "position"
+    """`position`: y = q (eq. 6). `force`: y = f_e, the wall's contact force (section 5.2).
+    `task_pose`: the end effector's position (3, in the wall's frame n, t1, t2 if there is a
+    wall, else world x, y, z) and rotation error (rx, ry, rz). `task_force`: f_e, t1, t2, rx, ry,
+    rz: section 5.2 in task space, the rest of the joint space held by `task.posture`."""
     gains: GainsSpec
     friction_estimate: FrictionEstimate | None = None
+    task: TaskSpec | None = None
+    """The task-space output's link, point and posture; default `TaskSpec()`. Task outputs only."""
 
 
 class PrefilterSpec(_Strict):

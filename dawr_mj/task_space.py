@@ -1,0 +1,306 @@
+"""Task-space outputs of the normal form (eqs. 5-9): the end effector's pose, or its wall force.
+
+The joint-space normal form of the paper (eq. 6, y = q) becomes a task-space one when the
+output is a function of q with a full-row-rank Jacobian: y = phi(q), m = 6 outputs, nv >= 6
+joints. With J_y = d phi / dq (m, nv) and b_y = Jdot_y qd (m,):
+
+    y'  = J_y qd,      y'' = J_y qdd + b_y                                              (i)
+
+The controller (`NormalFormController`, eq. 9) asks the output for the joint acceleration that
+makes y'' equal the commanded a_y = y_d'' - kp e - kd e' - ki x_c. Every right inverse of J_y
+does; this module takes the dynamically consistent one, J^# = M^-1 J_y^T (J_y M^-1 J_y^T)^-1,
+and fills the remaining nv - m joint directions with a posture task:
+
+    qdd_cmd = J^# (a_y - b_y) + N qdd_0,        N = I - J^# J_y,                          (ii)
+    qdd_0   = -K_n (q - q_n) - D_n qd                  (posture; K_n, D_n (nv,) [1/s^2, 1/s])
+
+so that J_y qdd_cmd + b_y = a_y exactly (J_y N = 0). The joint torque is eq. (9) with this qdd:
+
+    u = M qdd_cmd + C qd + G          (rnea: M J^# (a_y - b_y) = J_y^T Lambda (a_y - b_y), the
+                                       operational-space force mapped to the joints, Lambda =
+                                       (J_y M^-1 J_y^T)^-1; M N qdd_0 = N^T M qdd_0, the posture
+                                       torque filtered by the dynamically consistent projector,
+                                       which moves no output)
+      + F_hat(qd)                     (friction estimate, eq. 4)
+      + ff                            (the wall force, fed forward: -J_c^T n f_e, `TaskSpaceWallForce`)
+
+**The compensator's input.** With saturation the plant's acceleration is qdd = qdd_cmd -
+M^-1 (u - sat(u)) (eq. 1 with the model exact), so by (i)
+
+    y'' = a_y - J_y M^-1 (u - sat(u)):
+
+in the error dynamics (eq. 16) the map from the torque excess to the output's acceleration is
+J_y M^-1 where the joint-space case has M^-1, and eq. (18) becomes
+
+    x_aw' = (A_p + B_p D_c) x_aw + B_p J_y M^-1 (u - sat(u)).
+
+Adding it to the error dynamics gives eq. (31) for psi + x_aw, the twin's equation, so Theorem 1
+carries over in continuous time whenever J_y, b_y, M, C, G are the plant's and d = 0. The part
+of M^-1 (u - sat(u)) that J_y annihilates moves only the posture (the null space): it does not
+enter the identity, and the posture of the saturated run may drift from the twin's while its
+outputs and x_c follow the twin. `output_accel(q, qdd) = J_y(q) qdd` is that map; the loop
+applies it to M^-1 (u - sat(u)).
+
+**In discrete time the identity holds to O(h), not to round-off.** The plant advances q by
+semi-implicit Euler (NOTES.md sec. 3), which is linear in q; the output is a nonlinear function
+of q. Over one step, y'_(k+1) - y'_k = h a_y + r_k with r_k = (J_y(q_k+1) - J_y(q_k)) qd_k+1 -
+h b_y(q_k, qd_k) = O(h^2), and y_k+1 - y_k - h y'_k+1 = O(h^2) likewise. These residuals depend
+on the state, which differs between the saturated run and its twin, so they do not cancel in
+psi + x_aw; per step the identity is off by O(h^2) times the difference of the states, over a
+run of fixed length by O(h). For y = q (eq. 6) they vanish and the identity is exact.
+Making it exact here would take a discrete normal form (y' measured as a backward difference
+and qdd found by a Newton solve of phi(q_k + h qd_k + h^2 qdd) = 2 y_k - y_(k-1) + h^2 a_y);
+this module implements the continuous one that the paper writes.
+
+Outputs, in order: three coordinates of the contact point c (the centre of the wall's contact
+sphere, or a point on a link) in the task frame, and the rotation error
+
+    y_r = 1/2 vee(E - E^T),   E = R R_0^T        (world frame; |y_r| = sin(angle) [rad-ish])
+
+of the link's rotation R against its rotation R_0 at the initial configuration. Its rate is
+y_r' = L(E) w with L(E) = 1/2 (tr(E) I - E) and w the link's angular velocity in the world frame,
+and y_r'' = L(E) w' + 1/2 (tr(W E) I - W E) w with W = [w]x: exact, with no series, and L is
+invertible for rotation errors below 90 degrees.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from dawr_mj.model import RobotModel
+from dawr_mj.plant import Plant
+
+_POINT_FRAME = "dawr_task_point"
+TASK_DIM = 6
+
+
+def task_axes(normal: np.ndarray) -> np.ndarray:
+    """Rows (n, t1, t2): the unit wall normal n (towards the robot) and two tangents, (3, 3).
+
+    t2 is the world's up (+z) projected into the wall plane (world +x if the wall is level),
+    t1 = t2 x n, so (t1, t2, n) is right-handed: for a wall facing -x, t1 = -y and t2 = +z.
+    """
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    up = np.array([0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    t2 = up - (up @ n) * n
+    t2 /= np.linalg.norm(t2)
+    t1 = np.cross(t2, n)
+    return np.array([n, t1, t2])
+
+
+def rotation_error(E: np.ndarray) -> np.ndarray:
+    """1/2 vee(E - E^T) of a rotation E (3, 3): sin(angle) times the unit axis, (3,)."""
+    return 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+
+
+class TaskSpacePose:
+    """y = [A (c - o), 1/2 vee(R R_0^T - R_0 R^T)]: a point's coordinates and a link's rotation.
+
+    `model`: the controller's model. `body`: the link [name]; `point`: (3,) the point in the
+    link's frame [m]. `axes`: (3, 3) rows of the task frame in world coordinates (orthonormal),
+    `origin`: (3,) its origin [m]; the outputs' names are `names` (6). `q0`: (nv,) the initial
+    configuration, which fixes R_0. `posture_kp`, `posture_kd`: (nv,) [1/s^2, 1/s] and
+    `posture_q`: (nv,) [rad or m] of the posture task in the null space, eq. (ii) of the module.
+    """
+
+    def __init__(self, model: RobotModel, *, body: str, point: np.ndarray, axes: np.ndarray,
+                 origin: np.ndarray, q0: np.ndarray, posture_kp: np.ndarray, posture_kd: np.ndarray,
+                 posture_q: np.ndarray, names: list[str]):
+        if model.nv < TASK_DIM:
+            raise ValueError(f"a task-space output has {TASK_DIM} coordinates and needs at least "
+                             f"{TASK_DIM} joints; the robot has {model.nv}")
+        self.names = list(names)
+        self.robot = model
+        # A copy with a frame at the point: Pinocchio's classical acceleration of that frame is
+        # then d/dt (J qd) at qdd = 0 (b_y) directly, and the shared model stays untouched.
+        self.pin_model = model.model.copy()
+        parent = self.pin_model.getFrameId(body)
+        if parent >= self.pin_model.nframes:
+            raise ValueError(f"no frame '{body}' in the model")
+        link = self.pin_model.frames[parent]
+        placement = link.placement * pin.SE3(np.eye(3), np.asarray(point, dtype=float))
+        self.frame = self.pin_model.addFrame(
+            pin.Frame(_POINT_FRAME, link.parentJoint, parent, placement, pin.FrameType.OP_FRAME)
+        )
+        self.pin_data = self.pin_model.createData()
+        self.axes = np.array(axes, dtype=float)
+        self.origin = np.array(origin, dtype=float)
+        self.posture_kp = np.array(posture_kp, dtype=float)
+        self.posture_kd = np.array(posture_kd, dtype=float)
+        self.posture_q = np.array(posture_q, dtype=float)
+        self.R0 = self._pose(np.asarray(q0, dtype=float))[1]
+        self._cache: dict[str, tuple[bytes, object]] = {}
+        jac = self.jacobian(np.asarray(q0, dtype=float))
+        if np.linalg.matrix_rank(jac, tol=1e-6 * max(1.0, np.abs(jac).max())) < TASK_DIM:
+            raise ValueError(f"the task Jacobian at the initial configuration has rank below "
+                             f"{TASK_DIM} (a singular pose): choose another robot.initial_q")
+
+    # ---- kinematics of the point frame -----------------------------------------------------
+
+    def _pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(c, R): the point [m] (3,) and the link's rotation (3, 3), world frame."""
+        pin.framesForwardKinematics(self.pin_model, self.pin_data, q)
+        placement = self.pin_data.oMf[self.frame]
+        return placement.translation.copy(), placement.rotation.copy()
+
+    def _frame_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """[v_c; w] = J6 qd, LOCAL_WORLD_ALIGNED: (6, nv)."""
+        key = q.tobytes()
+        hit = self._cache.get("J6")
+        if hit is not None and hit[0] == key:
+            return hit[1]
+        jac = pin.computeFrameJacobian(self.pin_model, self.pin_data, q, self.frame, pin.LOCAL_WORLD_ALIGNED)
+        jac = np.reshape(jac, (6, self.robot.nv)).copy()
+        self._cache["J6"] = (key, jac)
+        return jac
+
+    def _geometry(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(y, J_y, E) of the pose output at q: (6,), (6, nv), (3, 3)."""
+        key = q.tobytes()
+        hit = self._cache.get("geometry")
+        if hit is not None and hit[0] == key:
+            return hit[1]
+        c, R = self._pose(q)
+        E = R @ self.R0.T
+        jac6 = self._frame_jacobian(q)
+        L = 0.5 * (np.trace(E) * np.eye(3) - E)
+        y = np.concatenate([self.axes @ (c - self.origin), rotation_error(E)])
+        jac = np.vstack([self.axes @ jac6[:3], L @ jac6[3:]])
+        value = (y, jac, E)
+        self._cache["geometry"] = (key, value)
+        return value
+
+    def _bias_pose(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """b_y = Jdot_y qd of the pose output: (6,)."""
+        _, _, E = self._geometry(q)
+        pin.forwardKinematics(self.pin_model, self.pin_data, q, qd, np.zeros_like(q))
+        acc = pin.getFrameClassicalAcceleration(self.pin_model, self.pin_data, self.frame, pin.LOCAL_WORLD_ALIGNED)
+        w = self._frame_jacobian(q)[3:] @ qd
+        W = pin.skew(w)
+        L = 0.5 * (np.trace(E) * np.eye(3) - E)
+        Ldot = 0.5 * (np.trace(W @ E) * np.eye(3) - W @ E)
+        return np.concatenate([self.axes @ acc.linear, L @ acc.angular + Ldot @ w])
+
+    # ---- what the loop and the controller ask of an output -----------------------------------
+    # Subclasses change single coordinates through `_output_rows`.
+
+    def _output_rows(self, y: np.ndarray, jac: np.ndarray, bias: np.ndarray | None):
+        """Hook: turn the pose's (y, J_y, b_y) into this output's, in place on the copies it is
+        given (the cached arrays are never passed). The pose output: unchanged."""
+        return y, jac, bias
+
+    def value(self, q: np.ndarray) -> np.ndarray:
+        """y(q) from the kinematics alone: (6,)."""
+        y, jac, _ = self._geometry(q)
+        return self._output_rows(y.copy(), jac.copy(), None)[0]
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """J_y(q): (6, nv)."""
+        y, jac, _ = self._geometry(q)
+        return self._output_rows(y.copy(), jac.copy(), None)[1]
+
+    def bias(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """b_y = Jdot_y(q, qd) qd: (6,) [output units / s^2]."""
+        y, jac, _ = self._geometry(q)
+        return self._output_rows(y.copy(), jac.copy(), self._bias_pose(q, qd))[2]
+
+    def initial(self, q0: np.ndarray) -> np.ndarray:
+        """y at q0, where the references start: (6,)."""
+        return self.value(q0)
+
+    def measure(self, plant: Plant, row: int, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(y, y') with y' = J_y qd: (6,), (6,)."""
+        return self.value(q), self.jacobian(q) @ qd
+
+    def _consistent_inverse(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(J^#, J_y): J^# = M^-1 J_y^T (J_y M^-1 J_y^T)^-1, (nv, 6), and J_y (6, nv)."""
+        key = q.tobytes()
+        hit = self._cache.get("inverse")
+        if hit is not None and hit[0] == key:
+            return hit[1]
+        jac = self.jacobian(q)
+        minv_jt = np.linalg.solve(self.robot.inertia(q), jac.T)
+        value = (minv_jt @ np.linalg.inv(jac @ minv_jt), jac)
+        self._cache["inverse"] = (key, value)
+        return value
+
+    def joint_accel(self, q: np.ndarray, a_y: np.ndarray) -> np.ndarray:
+        """J^# a_y: (nv,), the joint acceleration of a commanded output acceleration (linear part)."""
+        return self._consistent_inverse(q)[0] @ a_y
+
+    def joint_accel_bias(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """-J^# b_y + N qdd_0 of eq. (ii): the part of qdd_cmd that does not depend on a_y, (nv,)."""
+        inverse, jac = self._consistent_inverse(q)
+        posture = -self.posture_kp * (q - self.posture_q) - self.posture_kd * qd
+        return -inverse @ self.bias(q, qd) + posture - inverse @ (jac @ posture)
+
+    def output_accel(self, q: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """J_y(q) qdd: (6,), the compensator's input map (module docstring)."""
+        return self.jacobian(q) @ qdd
+
+    def feedforward(self, q: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """No force acts on the pose output's model: 0."""
+        return 0.0
+
+    def inertia(self, model: RobotModel, q0: np.ndarray) -> np.ndarray:
+        """1 / (J_y M^-1 J_y^T)_jj at q0: the inertia along output j alone (kg, kg m^2), (6,)."""
+        jac = self.jacobian(q0)
+        return 1.0 / np.einsum("ij,ji->i", jac, np.linalg.solve(model.inertia(q0), jac.T))
+
+
+class TaskSpaceWallForce(TaskSpacePose):
+    """Section 5.2 in task space: y = [f_e, t1, t2, rx, ry, rz] for a contact sphere on a wall.
+
+    The first coordinate is the wall's normal force f_e = k_e pen with pen = r - n^T (c - p_w)
+    the sphere's depth behind the wall (n the wall normal towards the robot, p_w a point of the
+    wall, c the sphere's centre, r its radius): J_y's first row is -k_e n^T J_c and b_y's
+    -k_e n^T Jdot_c qd. The other five are the pose output's (t1, t2 the tangential coordinates
+    of c from `task_axes`, then the rotation error). y[0] is measured from MuJoCo's contact as a
+    sampled force sensor would deliver it (the force of the previous step); y'[0] = -k_e n^T J_c qd.
+
+    The wall pushes the robot with f_e n at the contact point, the generalised force J_c^T n f_e
+    (the contact point lies on the line through c along n, so c's Jacobian gives the same torque;
+    the contact is frictionless, condim 1). The controller cancels it: ff = -J_c^T n f_e with the
+    measured f_e, which for the slider (n = -x) is eq. (41)'s +f_e.
+
+    Force-level gains (eq. 42) divide by k_e / (J_y M^-1 J_y^T)_00 = Lambda_n / k_e, the hand's
+    effective mass along n over k_e: M / k_e for the slider.
+    """
+
+    def __init__(self, model: RobotModel, *, stiffness: float, radius: float, wall_point: np.ndarray,
+                 normal: np.ndarray, **kwargs):
+        self.k_e = float(stiffness)
+        self.radius = float(radius)
+        axes = task_axes(normal)
+        super().__init__(model, axes=axes, origin=np.asarray(wall_point, dtype=float), **kwargs)
+
+    def _output_rows(self, y, jac, bias):
+        # the pose's first coordinate is n^T (c - p_w): pen = r - that
+        y[0] = self.k_e * (self.radius - y[0])
+        jac[0] *= -self.k_e
+        if bias is not None:
+            bias[0] *= -self.k_e
+        return y, jac, bias
+
+    def measure(self, plant: Plant, row: int, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        y, dy = super().measure(plant, row, q, qd)
+        y[0] = plant.wall_force(row)
+        return y, dy
+
+    def feedforward(self, q: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """-J_c^T n f_e = J_y[0]^T f_e / k_e with the measured f_e = y[0]: (nv,)."""
+        return self.jacobian(q)[0] * (y[0] / self.k_e)
+
+    def inertia(self, model: RobotModel, q0: np.ndarray) -> np.ndarray:
+        """As the pose output's, with Lambda_n / k_e for the force (eq. 42), (6,)."""
+        inertia = super().inertia(model, q0)
+        inertia[0] *= self.k_e
+        return inertia
+
+    def initial(self, q0: np.ndarray) -> np.ndarray:
+        """y at q0 with the static wall force k_e max(pen, 0): (6,)."""
+        y = self.value(q0)
+        y[0] = max(y[0], 0.0)
+        return y
