@@ -15,6 +15,8 @@ or `unsaturated` (the twin), JOINT a joint of the URDF and OUTPUT a controlled o
     RUN/JOINT/d            disturbance force d [N or N m]
     RUN/OUTPUT/q_d         reference of a joint-position output (OUTPUT = JOINT); or
     RUN/wall/f_e, f_d      the wall-force output and its reference [N] (force control, sec. 5.2)
+    RUN/OUTPUT/y, y_d      a task-space output and its reference (OUTPUT = f_e [N], t1, t2, n,
+                           x, y, z [m], rx, ry, rz; dawr_mj.task_space)
     RUN/OUTPUT/e           tracking error y - y_d
     RUN/OUTPUT/x_c         controller state x_c (the PID's integral of e + x_aw,pos, eq. 8)
     RUN/OUTPUT/x_aw/pos    compensator state, position part (eq. 18)
@@ -111,13 +113,20 @@ class RecordingLayout:
     def of(cls, outcome: ScenarioOutcome) -> RecordingLayout:
         exp = outcome.experiment
         joints = tuple(exp.model.joint_names)
-        force = exp.scenario.controller.output == "force"
+        kind = exp.scenario.controller.output
+        force = kind == "force"
+        if kind.startswith("task_"):
+            # task-space outputs (f_e, t1, t2, rx, ry, rz or n/x, ...): one group per output
+            outputs, y_name, yd_name = tuple(exp.output.names), "y", "y_d"
+        else:
+            outputs = (WALL_GROUP,) if force else joints
+            y_name, yd_name = ("f_e", "f_d") if force else ("q", "q_d")
         return cls(
             runs=(*outcome.result.traces, TWIN),
             joints=joints,
-            outputs=(WALL_GROUP,) if force else joints,
-            y_name="f_e" if force else "q",
-            yd_name="f_d" if force else "q_d",
+            outputs=outputs,
+            y_name=y_name,
+            yd_name=yd_name,
             has_wall=exp.plant.wall is not None,
             robot=ElementTree.parse(exp.plant.urdf).getroot().get("name", "robot"),
         )
@@ -125,6 +134,11 @@ class RecordingLayout:
     @property
     def outputs_are_joints(self) -> bool:
         return self.outputs == self.joints
+
+    @property
+    def task_space(self) -> bool:
+        """Several outputs that are not joints (dawr_mj.task_space): the joints get a tab of their own."""
+        return not self.outputs_are_joints and len(self.outputs) > 1
 
     def path(self, *parts: str) -> str:
         """`RUN/GROUP/LEAF` with each part escaped (joint names may hold any character)."""
@@ -416,6 +430,8 @@ def build_blueprint(layout: RecordingLayout, outcome: ScenarioOutcome) -> rrb.Bl
 
     One tab per joint-position output (q vs q_d, x_c, u vs sat(u)); for the wall-force output one
     tab with f_e vs f_d, x_c and each joint's u vs sat(u). A wall adds the contact force.
+    Task-space outputs: one tab per output (y vs y_d, x_c) and a `joints` tab with the contact
+    force and each joint's u vs sat(u).
     """
     runs, p = layout.runs, layout.path
 
@@ -437,10 +453,19 @@ def build_blueprint(layout: RecordingLayout, outcome: ScenarioOutcome) -> rrb.Bl
             ),
             series(f"{output}: x_c", [p(r, output, "x_c") for r in runs]),
         ]
-        panels += [effort(output)] if layout.outputs_are_joints else [effort(j) for j in layout.joints]
+        if layout.outputs_are_joints:
+            panels.append(effort(output))
+        elif not layout.task_space:
+            panels += [effort(j) for j in layout.joints]
         if layout.has_wall and layout.outputs_are_joints:
             panels.append(series("contact force f_wall", [p(r, WALL_GROUP, "f_wall") for r in runs]))
         tabs.append(rrb.Vertical(*panels, name=output))
+    if layout.task_space:
+        # the joints' saturation once, not under each of the six outputs
+        panels = [effort(j) for j in layout.joints]
+        if layout.has_wall:
+            panels.insert(0, series("contact force f_wall", [p(r, WALL_GROUP, "f_wall") for r in runs]))
+        tabs.append(rrb.Vertical(*panels, name="joints"))
     right = tabs[0] if len(tabs) == 1 else rrb.Tabs(*tabs)
     scene_contents = []
     for r in runs:

@@ -1,12 +1,11 @@
 # Section 5.2 on an arm, in task space: a Panda presses its fingertip sphere on a compliant wall
 # (5000 N/m) with a force ramped to 20 N by the prefilter of eq. (44), holding the tangential
 # position and the orientation of its hand; the seventh joint direction is a posture task.
-# A person pulls the hand away from the wall with 40 N on [1.5, 4.5) s: joint 6 needs about
-# 60 N x 0.197 m + G_6 = 14.3 N m against its 9.6 N m limit (effort_scale 0.8; condition 11)
-# and saturates for the whole window. After the release the wound-up integrator without
-# compensation presses far past 20 N.
+# A person pulls the hand away from the wall with 20 N on [1.5, 4.5) s: joint 6 needs about
+# 40 N x 0.197 m + G_6 = 10.3 N m against its 9.6 N m limit (effort_scale 0.8; condition 11)
+# and saturates for the whole window.
 name: panda_force_wall
-description: "Panda pressing 20 N on a 5000 N/m wall in task space, pulled off with 40 N on [1.5, 4.5) s"
+description: "Panda pressing 20 N on a 5000 N/m wall in task space, pulled with 20 N on [1.5, 4.5) s"
 duration: 7.0
 robot:
   name: panda                  # fingers locked closed (registered default)
@@ -24,7 +23,10 @@ plant:
     end_effector: {body: panda_hand, point: [0.0, 0.0, 0.1], radius: 0.02}
 controller:
   output: task_force           # y = [f_e, t1, t2, rx, ry, rz]
-  gains: {level: frequency, wn: 15.0}   # triple pole at -15 rad/s per output
+  # triple poles per output: -100 rad/s for the force (a 20 N pull is 20 k_e / Lambda_n =
+  # 9.4e4 N/s^2 of output acceleration; at -15 rad/s the twin itself would lose the wall),
+  # -15 rad/s for position and orientation
+  gains: {level: frequency, wn: [100.0, 15.0, 15.0, 15.0, 15.0, 15.0]}
   task:
     posture: {kp: 25.0, kd: 10.0}       # null-space posture towards initial_q
 reference:
@@ -32,7 +34,24 @@ reference:
   step: [20.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # f_d: 20 N through eq. (44); hold the pose
   prefilter: {a1: 11.4, a0: 130.0}
 disturbances:
-  - {kind: ee_wrench, body: panda_hand, point: [0.0, 0.0, 0.1], force: [-40.0, 0.0, 0.0], start: 1.5, end: 4.5}
+  - {kind: ee_wrench, body: panda_hand, point: [0.0, 0.0, 0.1], force: [-20.0, 0.0, 0.0], start: 1.5, end: 4.5}
 compensators: [none, daw, conditional, backcalc]
 metrics:
   settling_band: 0.5           # 0.5 N on f_e (and the same number for the pose outputs)
+# The claim, checked by `dawr-mj check`. Measured at 1 ms: force overshoot after the release
+# none 455 N (the wound-up integrators drive six or seven joints into saturation and the hand
+# chatters on the wall until the end of the run), daw 2.9 N, conditional 1.3 N, backcalc 2.4 N;
+# peak |x_c| of f_e none 19.4, daw 0.10 N s. J(daw) / J(none) of f_e is about 1e-6, not
+# round-off: the pull is a disturbance with M(q) varying (Remark 1), the force is measured one
+# step late, and a task-space output keeps Theorem 1 only to O(h) (dawr_mj.task_space).
+expect:
+  none:
+    overshoot: {joints: {f_e: {min: 100.0}}}        # without AW: no recovery after the release
+  daw:
+    overshoot: {joints: {f_e: {max: 6.0, relative_to: none, max_ratio: 0.5}}}
+    peak_abs_xc: {joints: {f_e: {relative_to: none, max_ratio: 0.05}}}
+    J: {joints: {f_e: {relative_to: none, max_ratio: 1.0e-4}}}
+  conditional:
+    overshoot: {joints: {f_e: {max: 6.0, relative_to: none, max_ratio: 0.5}}}
+  backcalc:
+    overshoot: {joints: {f_e: {max: 6.0, relative_to: none, max_ratio: 0.5}}}

@@ -1,0 +1,257 @@
+"""Task-space outputs (dawr_mj.task_space): the kinematics against finite differences, the
+controller's linearisation, Theorem 1 to O(h) on the pose output, and section 5.2 on a Panda."""
+
+import json
+
+import numpy as np
+import pytest
+
+from dawr_mj.build import build
+from dawr_mj.errors import ScenarioError
+from dawr_mj.model import RobotModel
+from dawr_mj.robots import known_robots
+from dawr_mj.run import run_scenario
+from dawr_mj.scenario import validate_scenario
+from dawr_mj.task_space import TaskSpacePose, TaskSpaceWallForce, rotation_error, task_axes
+from dawr_mj.urdf import load_description
+from tests.conftest import paper_document, run_cli, shipped_document, shipped_outcome
+
+PANDA = known_robots()["panda"]
+Q0 = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8])
+RNG = np.random.default_rng(7)
+Q = Q0 + RNG.uniform(-0.3, 0.3, 7)
+QD = RNG.uniform(-1.0, 1.0, 7)
+
+
+@pytest.fixture(scope="module")
+def model():
+    return RobotModel(load_description(PANDA.urdf, locked=PANDA.locked))
+
+
+def _common():
+    return dict(body="panda_hand", point=np.array([0.0, 0.0, 0.1]), q0=Q0, posture_kp=np.full(7, 25.0),
+                posture_kd=np.full(7, 10.0), posture_q=Q0, names=list("abcdef"))
+
+
+def _outputs(model):
+    pose = TaskSpacePose(model, axes=task_axes(np.array([-1.0, 0.0, 0.0])), origin=np.zeros(3), **_common())
+    force = TaskSpaceWallForce(model, stiffness=5000.0, radius=0.02, wall_point=np.array([0.50371, 0.0, 0.4]),
+                               normal=np.array([-1.0, 0.0, 0.0]), **_common())
+    return pose, force
+
+
+def test_task_axes_are_right_handed_with_the_normal_first():
+    axes = task_axes(np.array([-2.0, 0.0, 0.0]))
+    np.testing.assert_allclose(axes, [[-1, 0, 0], [0, -1, 0], [0, 0, 1]], atol=1e-15)
+    level = task_axes(np.array([0.0, 0.0, 1.0]))
+    np.testing.assert_allclose(level @ level.T, np.eye(3), atol=1e-15)
+    assert np.linalg.det(level[[1, 2, 0]]) == pytest.approx(1.0)  # (t1, t2, n)
+
+
+def test_rotation_error_is_sin_angle_times_axis_and_its_rate_is_L_w():
+    axis = np.array([1.0, 2.0, -2.0]) / 3.0
+    angle = 0.7
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    E = np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+    np.testing.assert_allclose(rotation_error(E), np.sin(angle) * axis, atol=1e-15)
+    w = np.array([0.3, -0.5, 0.2])
+    W = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+    h = 1e-6
+    rate = (rotation_error(E + h * W @ E) - rotation_error(E - h * W @ E)) / (2 * h)  # E' = W E
+    np.testing.assert_allclose(rate, 0.5 * (np.trace(E) * np.eye(3) - E) @ w, atol=1e-9)
+
+
+@pytest.mark.parametrize("which", [0, 1], ids=["pose", "force"])
+def test_jacobian_and_bias_match_finite_differences(model, which):
+    out = _outputs(model)[which]
+    h = 1e-6
+    fd = np.array([(out.value(Q + h * e) - out.value(Q - h * e)) / (2 * h) for e in np.eye(7)]).T
+    jac = out.jacobian(Q)
+    scale = np.abs(jac).max()
+    np.testing.assert_allclose(jac, fd, atol=1e-8 * scale)
+    # b_y = d/dt (J_y qd) along qd at qdd = 0
+    fd_bias = (out.jacobian(Q + h * QD) @ QD - out.jacobian(Q - h * QD) @ QD) / (2 * h)
+    np.testing.assert_allclose(out.bias(Q, QD), fd_bias, atol=1e-8 * scale)
+
+
+def test_the_commanded_joint_acceleration_gives_the_commanded_output_acceleration(model):
+    """J_y qdd_cmd + b_y = a_y (module eq. ii): the posture moves no output."""
+    for out in _outputs(model):
+        a_y = RNG.normal(size=6)
+        qdd = out.joint_accel(Q, a_y) + out.joint_accel_bias(Q, QD)
+        residual = out.jacobian(Q) @ qdd + out.bias(Q, QD) - a_y
+        assert np.abs(residual).max() < 1e-10 * max(1.0, np.abs(out.jacobian(Q)).max())
+        # and the posture does act, in the null space
+        assert np.abs(out.joint_accel_bias(Q, QD) + out.joint_accel(Q, out.bias(Q, QD))).max() > 1e-3
+
+
+def test_force_feedforward_cancels_the_wall_on_the_joints(model):
+    """-J_c^T n f_e: the wall pushes with J_c^T n f_e (n towards the robot)."""
+    _, force = _outputs(model)
+    pose = TaskSpacePose(model, axes=np.eye(3), origin=np.zeros(3), **_common())
+    j_c = pose.jacobian(Q)[:3]  # rows x, y, z of the point's velocity
+    n = np.array([-1.0, 0.0, 0.0])
+    np.testing.assert_allclose(force.feedforward(Q, np.array([12.0, 0, 0, 0, 0, 0])), -j_c.T @ n * 12.0, atol=1e-12)
+
+
+def _pose_doc(h, duration=1.5):
+    """A task_pose move of the hand (10 cm along x and down) on a half-strength Panda: d = 0, no
+    contact, eq. (4) friction compensated exactly, so only the discretisation separates the runs."""
+    return {
+        "name": "task_pose_theorem1", "duration": duration,
+        "robot": {"name": "panda", "initial_q": Q0.tolist(), "effort_scale": 0.5},
+        "plant": {"timestep": h, "integrator": "euler", "friction": {"law": "eq4", "coulomb": 0.5, "viscous": 0.2}},
+        "controller": {"output": "task_pose", "gains": {"level": "frequency", "wn": 15.0}},
+        "reference": {"kind": "prefiltered_step", "step": [0.1, 0.0, -0.1, 0.0, 0.0, 0.0]},
+        "compensators": ["none", "daw"],
+    }
+
+
+def _theorem1(h):
+    outcome = run_scenario(validate_scenario(_pose_doc(h)))
+    daw, none, twin = outcome.result.traces["daw"], outcome.result.traces["none"], outcome.result.twin
+    assert daw.status == none.status == twin.status == "ok"
+    return {
+        "ratio": outcome.metrics["daw"]["J"].sum() / outcome.metrics["none"]["J"].sum(),
+        "saturated": outcome.metrics["daw"]["saturated_fraction"][0],
+        "xc_daw": np.abs(daw.x_c - twin.x_c).max(),
+        "xc_none": np.abs(none.x_c - twin.x_c).max(),
+        "psi": np.abs(daw.e + daw.x_aw[:, 0, :] - twin.e).max(),
+    }
+
+
+def test_theorem1_holds_to_first_order_in_h_on_the_task_space_pose():
+    """Not round-off (module docstring: the output is nonlinear in q, the plant's step is linear
+    in q): measured at 1 ms, J(daw) / J(none) = 4.6e-5 and max |x_c - x_c twin| = 4.1e-4, 0.6 %
+    of the uncompensated run's; both residuals halve with h, J with h^2."""
+    coarse, fine = _theorem1(1e-3), _theorem1(5e-4)
+    assert coarse["saturated"] > 0.2  # the actuators did clamp, for a third of the run
+    assert coarse["ratio"] < 1e-4
+    assert coarse["xc_daw"] < 0.01 * coarse["xc_none"]
+    for key in ("xc_daw", "psi"):
+        assert 1.7 < coarse[key] / fine[key] < 2.3  # first order: the discretisation, not the model
+    assert 3.0 < coarse["ratio"] / fine["ratio"] < 5.0
+    assert fine["xc_none"] == pytest.approx(coarse["xc_none"], rel=0.1)  # the windup itself does not shrink
+
+
+def test_force_overshoot_after_release_daw_at_most_half_of_none():
+    outcome = shipped_outcome("panda_force_wall")
+    f = outcome.output_names.index("f_e")
+    over = {name: outcome.metrics[name]["overshoot"][f] for name in ("none", "daw", "conditional", "backcalc")}
+    assert over["none"] > 100.0  # N: the uncompensated arm does wind up
+    assert over["daw"] <= 0.5 * over["none"]
+    assert over["daw"] < 6.0
+    twin = outcome.result.twin
+    assert twin.y[1500:4500, 0].min() > 15.0  # the unsaturated arm holds the wall through the pull
+    daw = outcome.result.traces["daw"]
+    window = slice(1600, 4500)
+    assert np.all(np.abs(daw.u - daw.sat_u)[window].max(axis=0)[5] > 0.1)  # joint 6 clamps throughout
+    assert daw.y[window, 0].min() > 10.0  # and with DAW the hand stays on the wall
+
+
+def test_baselines_work_through_the_task_space_excess():
+    """Conditional integration and back-calculation read J_y M^-1 (u - sat u) as DAW does."""
+    outcome = shipped_outcome("panda_force_wall")
+    f = outcome.output_names.index("f_e")
+    none_peak = outcome.metrics["none"]["peak_abs_xc"][f]
+    for name in ("conditional", "backcalc"):
+        assert outcome.result.traces[name].status == "ok"
+        assert outcome.metrics[name]["overshoot"][f] <= 0.5 * outcome.metrics["none"]["overshoot"][f]
+        assert outcome.metrics[name]["peak_abs_xc"][f] < 0.05 * none_peak
+
+
+def test_the_contact_force_output_keeps_theorem1_only_approximately():
+    """Measured: J(daw) / J(none) of f_e about 1e-6 (Remark 1: d with varying M; delayed force)."""
+    outcome = shipped_outcome("panda_force_wall")
+    ratio = outcome.metrics["daw"]["J"][0] / outcome.metrics["none"]["J"][0]
+    assert 1e-12 < ratio < 1e-4
+
+
+def test_run_writes_metrics_figures_and_a_recording_for_the_task_output(tmp_path):
+    result = run_cli("run", "scenarios/panda_force_wall.yaml", "--out", str(tmp_path),
+                     "--set", "duration=2.5", "--set", "disturbances.0.end=2.0")
+    assert result.returncode == 0, result.stderr
+    doc = json.loads((tmp_path / "metrics.json").read_text())
+    assert doc["outputs"] == ["f_e", "t1", "t2", "rx", "ry", "rz"]
+    assert set(doc["compensators"]) == {"none", "daw", "conditional", "backcalc"}
+    for name in ("metrics.json", "overlay.png", "daw.png", "recording.rrd"):
+        assert (tmp_path / name).stat().st_size > 0
+
+
+def test_recording_holds_the_force_its_reference_and_the_saturation(tmp_path):
+    import rerun.blueprint as rrb
+
+    from dawr_mj.recording import RecordingLayout, build_blueprint, write_recording
+    from tests.test_recording import read_entities, series, sim_time_ns
+
+    doc = shipped_document("panda_force_wall")  # 2.5 s of it: the recording of 7 s takes 15 s
+    doc.update(duration=2.5, compensators=["none", "daw"], expect={})
+    doc["disturbances"][0]["end"] = 2.0
+    outcome = run_scenario(validate_scenario(doc))
+    path = write_recording(outcome, tmp_path / "recording.rrd")
+    entities = read_entities(path)
+    daw, twin = outcome.result.traces["daw"], outcome.result.twin
+    for entity, values in (("daw/f_e/y", daw.y[:, 0]), ("unsaturated/f_e/y_d", twin.y_d[:, 0]),
+                           ("none/ry/y", outcome.result.traces["none"].y[:, 4]),
+                           ("daw/panda_joint6/u", daw.u[:, 5]), ("daw/panda_joint6/sat_u", daw.sat_u[:, 5]),
+                           ("daw/wall/f_wall", daw.f_wall)):
+        times, stored = series(entities, entity)
+        np.testing.assert_array_equal(times, sim_time_ns(daw.t), err_msg=entity)
+        np.testing.assert_array_equal(stored, values, err_msg=entity)
+    assert np.abs(daw.u[:, 5] - daw.sat_u[:, 5]).max() > 0.1  # the recording shows a clamp
+    # every panel of the blueprint names entities that were logged; the joints get one tab
+    blueprint = build_blueprint(RecordingLayout.of(outcome), outcome)
+    views, pending = [], list(blueprint.root_container.contents)
+    while pending:
+        item = pending.pop()
+        views.append(item) if isinstance(item, rrb.View) else pending.extend(item.contents)
+    plots = [v for v in views if v.class_identifier == "TimeSeries"]
+    assert "f_e: y vs y_d" in {v.name for v in plots} and "panda_joint6: u vs sat(u)" in {v.name for v in plots}
+    assert sum(v.name.endswith("u vs sat(u)") for v in plots) == 7
+    for view in plots:
+        for expression in view.contents:
+            assert expression in entities, f"{view.name}: {expression}"
+
+
+def test_bad_task_inputs_are_scenario_errors_naming_the_field(write_scenario):
+    doc = shipped_document("panda_force_wall")
+    doc["controller"]["task"]["body"] = "panda_link3"
+    with pytest.raises(ScenarioError) as err:
+        build(validate_scenario(doc, file="f.yaml"))
+    assert "field 'controller.task'" in str(err.value) and "contact sphere" in str(err.value)
+
+    doc = shipped_document("panda_force_wall")
+    doc["controller"]["task"]["posture"]["kp"] = [1.0, 2.0]
+    with pytest.raises(ScenarioError) as err:
+        build(validate_scenario(doc, file="f.yaml"))
+    assert "field 'controller.task.posture.kp'" in str(err.value) and "list of 7" in str(err.value)
+
+    doc = shipped_document("panda_force_wall")
+    del doc["plant"]["wall"]
+    doc.pop("expect")
+    with pytest.raises(ScenarioError) as err:
+        build(validate_scenario(doc, file="f.yaml"))
+    assert "field 'plant.wall'" in str(err.value) and "task_force" in str(err.value)
+
+    doc = shipped_document("panda_push")
+    doc["controller"]["task"] = {"posture": {"kp": 4.0}}
+    with pytest.raises(ScenarioError) as err:
+        build(validate_scenario(doc, file="f.yaml"))
+    assert "field 'controller.task'" in str(err.value) and "controller.output is 'position'" in str(err.value)
+
+    doc = shipped_document("panda_force_wall")
+    doc["controller"]["output"] = "task_twist"
+    with pytest.raises(ScenarioError) as err:
+        validate_scenario(doc, file="f.yaml")
+    assert "field 'controller.output'" in str(err.value) and "task_force" in str(err.value)
+
+
+def test_a_task_output_needs_six_joints():
+    doc = paper_document("paper_force")
+    doc["controller"]["output"] = "task_force"
+    doc["controller"]["gains"] = {"level": "frequency", "wn": 15.0}
+    doc["reference"]["step"] = 50.0
+    doc.pop("expect")
+    with pytest.raises(ScenarioError) as err:
+        build(validate_scenario(doc, file="f.yaml"))
+    assert "field 'controller.output'" in str(err.value) and "at least 6 joints" in str(err.value)
