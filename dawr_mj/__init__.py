@@ -19,6 +19,7 @@ from dawr_mj.metrics import METRICS, compute_metrics
 from dawr_mj.run import ScenarioOutcome, run_scenario
 from dawr_mj.scenario import Scenario, load_scenario, validate_scenario
 from dawr_mj.simulate import simulate
+from dawr_mj.task_space import TaskSpacePose, TaskSpaceWallForce
 from dawr_mj.trace import RunResult, Trace
 
 __version__ = "0.1.0"
@@ -43,6 +44,8 @@ __all__ = [
     "ScenarioError",
     "ScenarioOutcome",
     "SimulationDiverged",
+    "TaskSpacePose",
+    "TaskSpaceWallForce",
     "Trace",
     "build",
     "check_assumptions",

@@ -277,7 +277,9 @@ def _task_output(scenario: Scenario, model: RobotModel, q0: np.ndarray, link, pj
     task = scenario.controller.task or TaskSpec()
     wall = scenario.plant.wall
     if kind == "task_force" and wall is None:
-        raise ScenarioError([Problem(file, "plant.wall", None, "a wall to press on: controller.output 'task_force' needs one")])
+        raise ScenarioError([Problem(
+            file, "plant.wall", None, "a wall to press on: controller.output 'task_force' needs one"
+        )])
     if wall is not None:
         body = link(task.body or wall.end_effector.body, "controller.task.body")
         default_point = wall.end_effector.point if body == wall.end_effector.body else [0.0, 0.0, 0.0]
@@ -308,7 +310,8 @@ def _task_output(scenario: Scenario, model: RobotModel, q0: np.ndarray, link, pj
                 names=["f_e", "t1", "t2", "rx", "ry", "rz"], **common,
             )
         if wall is not None:
-            axes, origin, names = task_axes(np.asarray(wall.normal, dtype=float)), np.asarray(wall.point, dtype=float), ["n", "t1", "t2"]
+            axes, origin = task_axes(np.asarray(wall.normal, dtype=float)), np.asarray(wall.point, dtype=float)
+            names = ["n", "t1", "t2"]
         else:
             axes, origin, names = np.eye(3), np.zeros(3), ["x", "y", "z"]
         return TaskSpacePose(model, axes=axes, origin=origin, names=[*names, "rx", "ry", "rz"], **common)

@@ -176,7 +176,9 @@ class TaskSpacePose:
         """b_y = Jdot_y qd of the pose output: (6,)."""
         _, _, E = self._geometry(q)
         pin.forwardKinematics(self.pin_model, self.pin_data, q, qd, np.zeros_like(q))
-        acc = pin.getFrameClassicalAcceleration(self.pin_model, self.pin_data, self.frame, pin.LOCAL_WORLD_ALIGNED)
+        acc = pin.getFrameClassicalAcceleration(
+            self.pin_model, self.pin_data, self.frame, pin.LOCAL_WORLD_ALIGNED
+        )
         w = self._frame_jacobian(q)[3:] @ qd
         W = pin.skew(w)
         L = 0.5 * (np.trace(E) * np.eye(3) - E)

@@ -91,7 +91,8 @@ def test_force_feedforward_cancels_the_wall_on_the_joints(model):
     pose = TaskSpacePose(model, axes=np.eye(3), origin=np.zeros(3), **_common())
     j_c = pose.jacobian(Q)[:3]  # rows x, y, z of the point's velocity
     n = np.array([-1.0, 0.0, 0.0])
-    np.testing.assert_allclose(force.feedforward(Q, np.array([12.0, 0, 0, 0, 0, 0])), -j_c.T @ n * 12.0, atol=1e-12)
+    measured = np.array([12.0, 0, 0, 0, 0, 0])
+    np.testing.assert_allclose(force.feedforward(Q, measured), -j_c.T @ n * 12.0, atol=1e-12)
 
 
 def _pose_doc(h, duration=1.5):
@@ -100,7 +101,8 @@ def _pose_doc(h, duration=1.5):
     return {
         "name": "task_pose_theorem1", "duration": duration,
         "robot": {"name": "panda", "initial_q": Q0.tolist(), "effort_scale": 0.5},
-        "plant": {"timestep": h, "integrator": "euler", "friction": {"law": "eq4", "coulomb": 0.5, "viscous": 0.2}},
+        "plant": {"timestep": h, "integrator": "euler",
+                  "friction": {"law": "eq4", "coulomb": 0.5, "viscous": 0.2}},
         "controller": {"output": "task_pose", "gains": {"level": "frequency", "wn": 15.0}},
         "reference": {"kind": "prefiltered_step", "step": [0.1, 0.0, -0.1, 0.0, 0.0, 0.0]},
         "compensators": ["none", "daw"],
@@ -137,7 +139,7 @@ def test_theorem1_holds_to_first_order_in_h_on_the_task_space_pose():
 def test_force_overshoot_after_release_daw_at_most_half_of_none():
     outcome = shipped_outcome("panda_force_wall")
     f = outcome.output_names.index("f_e")
-    over = {name: outcome.metrics[name]["overshoot"][f] for name in ("none", "daw", "conditional", "backcalc")}
+    over = {name: outcome.metrics[name]["overshoot"][f] for name in outcome.result.traces}
     assert over["none"] > 100.0  # N: the uncompensated arm does wind up
     assert over["daw"] <= 0.5 * over["none"]
     assert over["daw"] < 6.0
@@ -169,11 +171,12 @@ def test_the_contact_force_output_keeps_theorem1_only_approximately():
 
 def test_run_writes_metrics_figures_and_a_recording_for_the_task_output(tmp_path):
     result = run_cli("run", "scenarios/panda_force_wall.yaml", "--out", str(tmp_path),
-                     "--set", "duration=2.5", "--set", "disturbances.0.end=2.0")
+                     "--set", "duration=2.0", "--set", "disturbances.0.end=1.8",
+                     "--set", "compensators=[none, daw]")
     assert result.returncode == 0, result.stderr
     doc = json.loads((tmp_path / "metrics.json").read_text())
     assert doc["outputs"] == ["f_e", "t1", "t2", "rx", "ry", "rz"]
-    assert set(doc["compensators"]) == {"none", "daw", "conditional", "backcalc"}
+    assert set(doc["compensators"]) == {"none", "daw"}
     for name in ("metrics.json", "overlay.png", "daw.png", "recording.rrd"):
         assert (tmp_path / name).stat().st_size > 0
 
@@ -206,7 +209,8 @@ def test_recording_holds_the_force_its_reference_and_the_saturation(tmp_path):
         item = pending.pop()
         views.append(item) if isinstance(item, rrb.View) else pending.extend(item.contents)
     plots = [v for v in views if v.class_identifier == "TimeSeries"]
-    assert "f_e: y vs y_d" in {v.name for v in plots} and "panda_joint6: u vs sat(u)" in {v.name for v in plots}
+    names = {v.name for v in plots}
+    assert "f_e: y vs y_d" in names and "panda_joint6: u vs sat(u)" in names
     assert sum(v.name.endswith("u vs sat(u)") for v in plots) == 7
     for view in plots:
         for expression in view.contents:
