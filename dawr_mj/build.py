@@ -295,8 +295,15 @@ def _task_output(scenario: Scenario, model: RobotModel, q0: np.ndarray, link, pj
                 f"for 'task_force' the controlled point is the wall's contact sphere "
                 f"({wall.end_effector.body} at {wall.end_effector.point}): leave body and point out",
             )])
+    if task.discrete and kind == "task_force":
+        raise ScenarioError([Problem(
+            file, "controller.task.discrete", True,
+            "false for 'task_force' (the exact discrete form needs an output computed from q, and "
+            "the force is measured); it is for 'task_pose'",
+        )])
     posture = task.posture
     common = dict(
+        timestep=scenario.plant.timestep if task.discrete else None,
         body=body, point=point, q0=q0,
         posture_kp=pj(posture.kp, "controller.task.posture.kp"),
         posture_kd=pj(posture.kd, "controller.task.posture.kd"),

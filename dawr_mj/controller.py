@@ -14,7 +14,8 @@ class NormalFormController:
 
         u = M(q) qdd_cmd + C(q, qd) qd + G(q) + F_hat(qd) + ff,
         a_y = y_d'' - kp e - kd e' - ki x_c          (beta + D_c psi + C_c x_c)
-        qdd_cmd = J_y^-1 a_y + (the output's joint_accel_bias: -J^# Jdot_y qd + null-space posture)
+        qdd_cmd = J_y^-1 a_y     (the output's `command_accel`; a task-space output adds
+                                  -J^# Jdot_y qd and a null-space posture, dawr_mj.task_space)
 
     The first three terms are one inverse-dynamics call, rnea(q, qd, qdd_cmd). F_hat is the
     controller's friction estimate (eq. 4; the `+sigma_2 qd` sign, NOTES.md sec. 1) and `ff` the
@@ -34,8 +35,7 @@ class NormalFormController:
 
     def force(self, q: np.ndarray, qd: np.ndarray, y: np.ndarray, a_y: np.ndarray) -> np.ndarray:
         """u of eq. (9) for one row: (nv,)."""
-        # a task-space output adds the terms that do not scale with a_y (dawr_mj.task_space, eq. ii)
-        qdd = self.output.joint_accel(q, a_y) + self.output.joint_accel_bias(q, qd)
+        qdd = self.output.command_accel(q, qd, a_y)
         return (
             self.model.inverse_dynamics(q, qd, qdd)
             + self.friction.force(qd)

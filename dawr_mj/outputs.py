@@ -1,8 +1,8 @@
 """The controlled output y of the normal form (eqs. 5, 6) and the maps the controller needs.
 
 An output says how to measure y and y' from the plant, how to turn a commanded output
-acceleration into joint accelerations (the inverse of J_y, plus the part that does not scale with
-it, `joint_accel_bias`: -J_y^# Jdot_y qd and a null-space term), how to turn joint accelerations back
+acceleration into joint accelerations (the inverse of J_y; `command_accel` adds what a task-space
+output needs besides, -J_y^# Jdot_y qd and a null-space term), how to turn joint accelerations back
 into output accelerations (J_y, used for the compensator's input J_y M^-1 (u - sat(u)), eq. 18),
 which generalised force the controller feeds forward, and the output's inertia (for gains given
 at force level).
@@ -32,9 +32,9 @@ class JointPositions:
     def output_accel(self, q: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         return qdd
 
-    def joint_accel_bias(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """y = q has Jdot_y = 0 and no null space: 0."""
-        return 0.0
+    def command_accel(self, q: np.ndarray, qd: np.ndarray, a_y: np.ndarray) -> np.ndarray:
+        """qdd_cmd of eq. (9): y = q has Jdot_y = 0 and no null space, so a_y itself."""
+        return self.joint_accel(q, a_y)
 
     def feedforward(self, q: np.ndarray, y: np.ndarray) -> np.ndarray:
         return 0.0
@@ -86,9 +86,9 @@ class WallForce:
     def output_accel(self, q: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         return self.k_e * self.j * qdd
 
-    def joint_accel_bias(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """One prismatic joint: j is constant, Jdot_y = 0: 0."""
-        return 0.0
+    def command_accel(self, q: np.ndarray, qd: np.ndarray, a_y: np.ndarray) -> np.ndarray:
+        """qdd_cmd of eq. (9): one prismatic joint, j constant (Jdot_y = 0), so J_y^-1 a_y."""
+        return self.joint_accel(q, a_y)
 
     def feedforward(self, q: np.ndarray, y: np.ndarray) -> np.ndarray:
         return self.j * y

@@ -210,6 +210,10 @@ class TaskSpec(_Strict):
     """The controlled point in the link's frame [m]; default: the wall's contact-sphere centre
     (plant.wall.end_effector.point) if the link carries it, else the link's origin."""
     posture: PostureSpec = PostureSpec()
+    discrete: bool = False
+    """`task_pose` only: the exact discrete normal form (y' as a backward difference, qdd_cmd by
+    a Newton solve, the compensator's input as a secant), for which Theorem 1 holds to round-off
+    under semi-implicit Euler; default: the continuous form of eq. (9), exact only to O(h)."""
 
 
 class ControllerSpec(_Strict):

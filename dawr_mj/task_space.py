@@ -41,16 +41,27 @@ enter the identity, and the posture of the saturated run may drift from the twin
 outputs and x_c follow the twin. `output_accel(q, qdd) = J_y(q) qdd` is that map; the loop
 applies it to M^-1 (u - sat(u)).
 
-**In discrete time the identity holds to O(h), not to round-off.** The plant advances q by
-semi-implicit Euler (NOTES.md sec. 3), which is linear in q; the output is a nonlinear function
-of q. Over one step, y'_(k+1) - y'_k = h a_y + r_k with r_k = (J_y(q_k+1) - J_y(q_k)) qd_k+1 -
-h b_y(q_k, qd_k) = O(h^2), and y_k+1 - y_k - h y'_k+1 = O(h^2) likewise. These residuals depend
-on the state, which differs between the saturated run and its twin, so they do not cancel in
-psi + x_aw; per step the identity is off by O(h^2) times the difference of the states, over a
-run of fixed length by O(h). For y = q (eq. 6) they vanish and the identity is exact.
-Making it exact here would take a discrete normal form (y' measured as a backward difference
-and qdd found by a Newton solve of phi(q_k + h qd_k + h^2 qdd) = 2 y_k - y_(k-1) + h^2 a_y);
-this module implements the continuous one that the paper writes.
+**In discrete time the continuous form keeps the identity to O(h), not to round-off.** The
+plant advances q by semi-implicit Euler (NOTES.md sec. 3), which is linear in q; the output is a
+nonlinear function of q. Over one step, y'_(k+1) - y'_k = h a_y + r_k with r_k = (J_y(q_k+1) -
+J_y(q_k)) qd_k+1 - h b_y(q_k, qd_k) = O(h^2), and y_k+1 - y_k - h y'_k+1 = O(h^2) likewise.
+These residuals depend on the state, which differs between the saturated run and its twin, so
+they do not cancel in psi + x_aw: per step the identity is off by O(h^2) times the difference
+of the states, over a run of fixed length by O(h). For y = q (eq. 6) they vanish.
+
+**The exact discrete form** (`timestep` given; the pose output only) makes the output obey
+under semi-implicit Euler what y = q obeys, y_k+1 = y_k + h y'_k+1 and y'_k+1 = y'_k + h
+(a_y - excess), so that NOTES.md sec. 3 applies word for word:
+
+    y'_k = (y_k - y_k-1) / h,          y_k-1 = y(q_k - h qd_k)                          (iii)
+    y(q_k + h qd_k + h^2 qdd_cmd) = 2 y_k - y_k-1 + h^2 a_y        (6 equations, Newton   (iv)
+                                      from eq. ii's qdd_cmd, steps J^#(z) residual / h^2)
+    excess_k = (y(z_k) - y(z_k - h^2 M^-1 (u - sat u))) / h^2,   z_k = q_k + h qd_k + h^2 qdd_cmd  (v)
+
+For y = q, (iii) is qd_k itself (q_k - q_k-1 = h qd_k) and (iv), (v) are eq. (9) and M^-1 (u -
+sat u): the joint-space loop is this form's special case. (v) is the secant of J_y M^-1 (u -
+sat u) along the step, which it tends to as h -> 0. With the model exact and d = 0, both runs'
+outputs then follow the same linear recursion and x_c equals the twin's to round-off.
 
 Outputs, in order: three coordinates of the contact point c (the centre of the wall's contact
 sphere, or a point on a link) in the task frame, and the rotation error
@@ -73,6 +84,9 @@ from dawr_mj.plant import Plant
 
 _POINT_FRAME = "dawr_task_point"
 TASK_DIM = 6
+NEWTON_ITERATIONS = 12
+NEWTON_TOLERANCE = 4.0 * np.finfo(float).eps
+"""Relative residual of eq. (iv) at which the discrete form's Newton solve stops: round-off."""
 
 
 def task_axes(normal: np.ndarray) -> np.ndarray:
@@ -103,16 +117,19 @@ class TaskSpacePose:
     `origin`: (3,) its origin [m]; the outputs' names are `names` (6). `q0`: (nv,) the initial
     configuration, which fixes R_0. `posture_kp`, `posture_kd`: (nv,) [1/s^2, 1/s] and
     `posture_q`: (nv,) [rad or m] of the posture task in the null space, eq. (ii) of the module.
+    `timestep`: None for the continuous normal form (eqs. i, ii), or the plant's h [s] for the
+    exact discrete one (eqs. iii-v of the module docstring).
     """
 
     def __init__(self, model: RobotModel, *, body: str, point: np.ndarray, axes: np.ndarray,
                  origin: np.ndarray, q0: np.ndarray, posture_kp: np.ndarray, posture_kd: np.ndarray,
-                 posture_q: np.ndarray, names: list[str]):
+                 posture_q: np.ndarray, names: list[str], timestep: float | None = None):
         if model.nv < TASK_DIM:
             raise ValueError(f"a task-space output has {TASK_DIM} coordinates and needs at least "
                              f"{TASK_DIM} joints; the robot has {model.nv}")
         self.names = list(names)
         self.robot = model
+        self.timestep = None if timestep is None else float(timestep)
         # A copy with a frame at the point: Pinocchio's classical acceleration of that frame is
         # then d/dt (J qd) at qdd = 0 (b_y) directly, and the shared model stays untouched.
         self.pin_model = model.model.copy()
@@ -131,13 +148,25 @@ class TaskSpacePose:
         self.posture_kd = np.array(posture_kd, dtype=float)
         self.posture_q = np.array(posture_q, dtype=float)
         self.R0 = self._pose(np.asarray(q0, dtype=float))[1]
-        self._cache: dict[str, tuple[bytes, object]] = {}
+        self._cache: dict[tuple, object] = {}
+        self._step: tuple[bytes, np.ndarray] | None = None
+        """(q_k, z_k): the discrete form's predicted next configuration for the last command."""
         jac = self.jacobian(np.asarray(q0, dtype=float))
         if np.linalg.matrix_rank(jac, tol=1e-6 * max(1.0, np.abs(jac).max())) < TASK_DIM:
             raise ValueError(f"the task Jacobian at the initial configuration has rank below "
                              f"{TASK_DIM} (a singular pose): choose another robot.initial_q")
 
     # ---- kinematics of the point frame -----------------------------------------------------
+
+    def _memo(self, kind: str, arrays: tuple[np.ndarray, ...], compute):
+        """compute() once per (kind, exact values of arrays): one step asks for the same
+        kinematics several times (measure, controller, compensator input)."""
+        key = (kind, *(a.tobytes() for a in arrays))
+        if key not in self._cache:
+            if len(self._cache) > 64:
+                self._cache.clear()
+            self._cache[key] = compute()
+        return self._cache[key]
 
     def _pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(c, R): the point [m] (3,) and the link's rotation (3, 3), world frame."""
@@ -147,30 +176,23 @@ class TaskSpacePose:
 
     def _frame_jacobian(self, q: np.ndarray) -> np.ndarray:
         """[v_c; w] = J6 qd, LOCAL_WORLD_ALIGNED: (6, nv)."""
-        key = q.tobytes()
-        hit = self._cache.get("J6")
-        if hit is not None and hit[0] == key:
-            return hit[1]
-        jac = pin.computeFrameJacobian(self.pin_model, self.pin_data, q, self.frame, pin.LOCAL_WORLD_ALIGNED)
-        jac = np.reshape(jac, (6, self.robot.nv)).copy()
-        self._cache["J6"] = (key, jac)
-        return jac
+        def compute():
+            jac = pin.computeFrameJacobian(
+                self.pin_model, self.pin_data, q, self.frame, pin.LOCAL_WORLD_ALIGNED
+            )
+            return np.reshape(jac, (6, self.robot.nv)).copy()
+        return self._memo("J6", (q,), compute)
 
     def _geometry(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(y, J_y, E) of the pose output at q: (6,), (6, nv), (3, 3)."""
-        key = q.tobytes()
-        hit = self._cache.get("geometry")
-        if hit is not None and hit[0] == key:
-            return hit[1]
-        c, R = self._pose(q)
-        E = R @ self.R0.T
-        jac6 = self._frame_jacobian(q)
-        L = 0.5 * (np.trace(E) * np.eye(3) - E)
-        y = np.concatenate([self.axes @ (c - self.origin), rotation_error(E)])
-        jac = np.vstack([self.axes @ jac6[:3], L @ jac6[3:]])
-        value = (y, jac, E)
-        self._cache["geometry"] = (key, value)
-        return value
+        def compute():
+            c, R = self._pose(q)
+            E = R @ self.R0.T
+            jac6 = self._frame_jacobian(q)
+            L = 0.5 * (np.trace(E) * np.eye(3) - E)
+            y = np.concatenate([self.axes @ (c - self.origin), rotation_error(E)])
+            return y, np.vstack([self.axes @ jac6[:3], L @ jac6[3:]]), E
+        return self._memo("geometry", (q,), compute)
 
     def _bias_pose(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """b_y = Jdot_y qd of the pose output: (6,)."""
@@ -213,34 +235,58 @@ class TaskSpacePose:
         return self.value(q0)
 
     def measure(self, plant: Plant, row: int, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(y, y') with y' = J_y qd: (6,), (6,)."""
-        return self.value(q), self.jacobian(q) @ qd
+        """(y, y'): y' = J_y qd (continuous form), or (y_k - y_k-1) / h (discrete form, eq. iii),
+        with q_k-1 = q_k - h qd_k as semi-implicit Euler left it. (6,), (6,)."""
+        y = self.value(q)
+        if self.timestep is None:
+            return y, self.jacobian(q) @ qd
+        return y, (y - self.value(q - self.timestep * qd)) / self.timestep
 
-    def _consistent_inverse(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(J^#, J_y): J^# = M^-1 J_y^T (J_y M^-1 J_y^T)^-1, (nv, 6), and J_y (6, nv)."""
-        key = q.tobytes()
-        hit = self._cache.get("inverse")
-        if hit is not None and hit[0] == key:
-            return hit[1]
-        jac = self.jacobian(q)
-        minv_jt = np.linalg.solve(self.robot.inertia(q), jac.T)
-        value = (minv_jt @ np.linalg.inv(jac @ minv_jt), jac)
-        self._cache["inverse"] = (key, value)
-        return value
+    def _consistent_inverse(self, q: np.ndarray, at: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
+        """(J^#, J_y): J^# = M(q)^-1 J_y^T (J_y M(q)^-1 J_y^T)^-1 (nv, 6) with J_y (6, nv) taken at
+        `at` (default q)."""
+        at = q if at is None else at
+
+        def compute():
+            jac = self.jacobian(at)
+            minv_jt = np.linalg.solve(self.robot.inertia(q), jac.T)
+            return minv_jt @ np.linalg.inv(jac @ minv_jt), jac
+        return self._memo("inverse", (q, at), compute)
 
     def joint_accel(self, q: np.ndarray, a_y: np.ndarray) -> np.ndarray:
         """J^# a_y: (nv,), the joint acceleration of a commanded output acceleration (linear part)."""
         return self._consistent_inverse(q)[0] @ a_y
 
-    def joint_accel_bias(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """-J^# b_y + N qdd_0 of eq. (ii): the part of qdd_cmd that does not depend on a_y, (nv,)."""
+    def command_accel(self, q: np.ndarray, qd: np.ndarray, a_y: np.ndarray) -> np.ndarray:
+        """qdd_cmd: (nv,). Continuous form: eq. (ii), J^# (a_y - b_y) + N qdd_0. Discrete form:
+        that as the first guess of the Newton solve of eq. (iv)."""
         inverse, jac = self._consistent_inverse(q)
         posture = -self.posture_kp * (q - self.posture_q) - self.posture_kd * qd
-        return -inverse @ self.bias(q, qd) + posture - inverse @ (jac @ posture)
+        qdd = inverse @ (a_y - self.bias(q, qd)) + posture - inverse @ (jac @ posture)
+        if self.timestep is None:
+            return qdd
+        h = self.timestep
+        base = q + h * qd
+        target = 2.0 * self.value(q) - self.value(q - h * qd) + h * h * a_y
+        tolerance = NEWTON_TOLERANCE * max(1.0, float(np.abs(target).max()))
+        for _ in range(NEWTON_ITERATIONS):
+            z = base + h * h * qdd
+            residual = self.value(z) - target
+            if np.abs(residual).max() <= tolerance:
+                break
+            qdd = qdd - self._consistent_inverse(q, z)[0] @ residual / (h * h)
+        self._step = (q.tobytes(), base + h * h * qdd)
+        return qdd
 
     def output_accel(self, q: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-        """J_y(q) qdd: (6,), the compensator's input map (module docstring)."""
-        return self.jacobian(q) @ qdd
+        """The compensator's input map (module docstring), (6,). Continuous form: J_y(q) qdd.
+        Discrete form, after `command_accel` at this q: the secant of eq. (v),
+        (y(z_k) - y(z_k - h^2 qdd)) / h^2; for any other q only J_y(q) qdd can be formed."""
+        step = self._step
+        if self.timestep is None or step is None or step[0] != q.tobytes():
+            return self.jacobian(q) @ qdd
+        h2 = self.timestep**2
+        return (self.value(step[1]) - self.value(step[1] - h2 * qdd)) / h2
 
     def feedforward(self, q: np.ndarray, y: np.ndarray) -> np.ndarray:
         """No force acts on the pose output's model: 0."""
@@ -273,6 +319,10 @@ class TaskSpaceWallForce(TaskSpacePose):
 
     def __init__(self, model: RobotModel, *, stiffness: float, radius: float, wall_point: np.ndarray,
                  normal: np.ndarray, **kwargs):
+        if kwargs.get("timestep") is not None:
+            # eq. (iv) would predict the measured, one-step-late contact force with the model's
+            # k_e pen: the two differ, and the Newton target would mix them
+            raise ValueError("the exact discrete form is for task_pose: the force is measured, not computed")
         self.k_e = float(stiffness)
         self.radius = float(radius)
         axes = task_axes(normal)

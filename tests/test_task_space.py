@@ -78,11 +78,29 @@ def test_the_commanded_joint_acceleration_gives_the_commanded_output_acceleratio
     """J_y qdd_cmd + b_y = a_y (module eq. ii): the posture moves no output."""
     for out in _outputs(model):
         a_y = RNG.normal(size=6)
-        qdd = out.joint_accel(Q, a_y) + out.joint_accel_bias(Q, QD)
+        qdd = out.command_accel(Q, QD, a_y)
         residual = out.jacobian(Q) @ qdd + out.bias(Q, QD) - a_y
         assert np.abs(residual).max() < 1e-10 * max(1.0, np.abs(out.jacobian(Q)).max())
         # and the posture does act, in the null space
-        assert np.abs(out.joint_accel_bias(Q, QD) + out.joint_accel(Q, out.bias(Q, QD))).max() > 1e-3
+        assert np.abs(qdd - out.joint_accel(Q, a_y - out.bias(Q, QD))).max() > 1e-3
+
+
+def test_the_discrete_form_solves_its_step_equation_to_round_off(model):
+    """Eq. (iv): y(q + h qd + h^2 qdd_cmd) = 2 y(q) - y(q - h qd) + h^2 a_y; (iii) and (v)."""
+    h = 1e-3
+    out = TaskSpacePose(model, axes=np.eye(3), origin=np.zeros(3), timestep=h, **_common())
+    a_y = RNG.normal(size=6)
+    qdd = out.command_accel(Q, QD, a_y)
+    z = Q + h * QD + h * h * qdd
+    target = 2 * out.value(Q) - out.value(Q - h * QD) + h * h * a_y
+    assert np.abs(out.value(z) - target).max() < 1e-15
+    _, dy = out.measure(None, 0, Q, QD)
+    np.testing.assert_allclose(dy, (out.value(Q) - out.value(Q - h * QD)) / h, rtol=0, atol=0)
+    # the secant of (v) against the tangent J_y qdd: O(h) apart
+    excess = RNG.normal(size=7)
+    secant = out.output_accel(Q, excess)
+    tangent = out.jacobian(Q) @ excess
+    assert 0 < np.abs(secant - tangent).max() < 10 * h * np.abs(tangent).max()
 
 
 def test_force_feedforward_cancels_the_wall_on_the_joints(model):
@@ -95,7 +113,7 @@ def test_force_feedforward_cancels_the_wall_on_the_joints(model):
     np.testing.assert_allclose(force.feedforward(Q, measured), -j_c.T @ n * 12.0, atol=1e-12)
 
 
-def _pose_doc(h, duration=1.5):
+def _pose_doc(h, *, discrete, duration=1.5):
     """A task_pose move of the hand (10 cm along x and down) on a half-strength Panda: d = 0, no
     contact, eq. (4) friction compensated exactly, so only the discretisation separates the runs."""
     return {
@@ -103,14 +121,15 @@ def _pose_doc(h, duration=1.5):
         "robot": {"name": "panda", "initial_q": Q0.tolist(), "effort_scale": 0.5},
         "plant": {"timestep": h, "integrator": "euler",
                   "friction": {"law": "eq4", "coulomb": 0.5, "viscous": 0.2}},
-        "controller": {"output": "task_pose", "gains": {"level": "frequency", "wn": 15.0}},
+        "controller": {"output": "task_pose", "gains": {"level": "frequency", "wn": 15.0},
+                       "task": {"discrete": discrete}},
         "reference": {"kind": "prefiltered_step", "step": [0.1, 0.0, -0.1, 0.0, 0.0, 0.0]},
         "compensators": ["none", "daw"],
     }
 
 
-def _theorem1(h):
-    outcome = run_scenario(validate_scenario(_pose_doc(h)))
+def _theorem1(h, *, discrete):
+    outcome = run_scenario(validate_scenario(_pose_doc(h, discrete=discrete)))
     daw, none, twin = outcome.result.traces["daw"], outcome.result.traces["none"], outcome.result.twin
     assert daw.status == none.status == twin.status == "ok"
     return {
@@ -119,15 +138,29 @@ def _theorem1(h):
         "xc_daw": np.abs(daw.x_c - twin.x_c).max(),
         "xc_none": np.abs(none.x_c - twin.x_c).max(),
         "psi": np.abs(daw.e + daw.x_aw[:, 0, :] - twin.e).max(),
+        "dpsi": np.abs(daw.dy + daw.x_aw[:, 1, :] - twin.dy).max(),  # the same reference: e' = y' - y_d'
+        "posture": np.abs(daw.q - twin.q).max(),
     }
 
 
-def test_theorem1_holds_to_first_order_in_h_on_the_task_space_pose():
+def test_theorem1_holds_to_round_off_on_the_task_space_pose_in_the_exact_discrete_form():
+    """Measured at 1 ms: J(daw) / J(none) = 8e-25, max |x_c - x_c twin| = 3e-14 (the
+    uncompensated run's is 0.07), while the saturated arm's joints wander from the twin's in the
+    null space, which the identity does not see."""
+    run = _theorem1(1e-3, discrete=True)
+    assert run["saturated"] > 0.2  # the actuators did clamp, for a third of the run
+    assert run["ratio"] < 1e-12
+    assert run["xc_daw"] < 1e-12 and run["xc_none"] > 0.01
+    assert run["psi"] < 1e-11 and run["dpsi"] < 1e-9  # psi + x_aw replays the twin's error
+    assert run["posture"] > 1e-3
+
+
+def test_theorem1_holds_to_first_order_in_h_in_the_continuous_form():
     """Not round-off (module docstring: the output is nonlinear in q, the plant's step is linear
     in q): measured at 1 ms, J(daw) / J(none) = 4.6e-5 and max |x_c - x_c twin| = 4.1e-4, 0.6 %
     of the uncompensated run's; both residuals halve with h, J with h^2."""
-    coarse, fine = _theorem1(1e-3), _theorem1(5e-4)
-    assert coarse["saturated"] > 0.2  # the actuators did clamp, for a third of the run
+    coarse, fine = _theorem1(1e-3, discrete=False), _theorem1(5e-4, discrete=False)
+    assert coarse["saturated"] > 0.2
     assert coarse["ratio"] < 1e-4
     assert coarse["xc_daw"] < 0.01 * coarse["xc_none"]
     for key in ("xc_daw", "psi"):
@@ -242,6 +275,12 @@ def test_bad_task_inputs_are_scenario_errors_naming_the_field(write_scenario):
     with pytest.raises(ScenarioError) as err:
         build(validate_scenario(doc, file="f.yaml"))
     assert "field 'controller.task'" in str(err.value) and "controller.output is 'position'" in str(err.value)
+
+    doc = shipped_document("panda_force_wall")
+    doc["controller"]["task"]["discrete"] = True
+    with pytest.raises(ScenarioError) as err:
+        build(validate_scenario(doc, file="f.yaml"))
+    assert "field 'controller.task.discrete'" in str(err.value) and "task_pose" in str(err.value)
 
     doc = shipped_document("panda_force_wall")
     doc["controller"]["output"] = "task_twist"
