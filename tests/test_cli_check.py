@@ -13,11 +13,11 @@ def test_the_shipped_scenarios_hold():
     result = run_cli("check")  # default: scenarios/
     assert result.returncode == 0, result.stdout + result.stderr
     out = result.stdout
-    assert "paper_position (" in out and "paper_force (" in out
+    assert "paper_position (" in out and "paper_force (" in out and "panda_force_wall (" in out
     assert "FAIL" not in out
     rows = [line for line in out.splitlines() if line.endswith("PASS")]
-    assert len(rows) == 10
-    assert out.rstrip().splitlines()[-1] == "10 of 10 expectations hold"
+    assert len(rows) == 19  # 10 of the paper's scenarios, 9 of panda_force_wall
+    assert out.rstrip().splitlines()[-1] == "19 of 19 expectations hold"
 
 
 def test_a_false_expectation_exits_1_and_shows_the_measured_value(write_scenario):

@@ -298,3 +298,28 @@ def test_a_task_output_needs_six_joints():
     with pytest.raises(ScenarioError) as err:
         build(validate_scenario(doc, file="f.yaml"))
     assert "field 'controller.output'" in str(err.value) and "at least 6 joints" in str(err.value)
+
+
+def test_force_level_gains_divide_by_the_inertia_along_each_output():
+    """Eq. (42) on the arm: kp_f = K_P k_e / Lambda_n, Lambda_n = 1 / (n^T J_c M^-1 J_c^T n)."""
+    doc = shipped_document("panda_force_wall")
+    doc["controller"]["gains"] = {"level": "force", "kp": 10.0, "kd": 5.0, "ki": 10.0}
+    doc.pop("expect")
+    exp = build(validate_scenario(doc, file="f.yaml"))
+    pose = TaskSpacePose(exp.model, axes=np.eye(3), origin=np.zeros(3), **_common())
+    j_n = -pose.jacobian(Q0)[0]  # n = -x
+    lambda_n = 1.0 / (j_n @ np.linalg.solve(exp.model.inertia(Q0), j_n))
+    assert exp.gains.kp[0] == pytest.approx(10.0 * 5000.0 / lambda_n, rel=1e-12)
+    assert exp.gains.kd[0] / exp.gains.kp[0] == pytest.approx(0.5, rel=1e-12)
+
+
+def test_assumptions_are_checked_per_task_output():
+    doc = shipped_document("panda_force_wall")
+    doc["controller"]["gains"] = {"level": "acceleration", "kp": [3e4, 675, 675, 675, 1.0, 675],
+                                  "kd": [300, 45, 45, 45, 1.0, 45], "ki": [1e6, 3375, 3375, 3375, 9.0, 3375]}
+    doc.pop("expect")
+    with pytest.raises(ScenarioError) as err:
+        build(validate_scenario(doc, file="f.yaml"))
+    message = str(err.value)
+    assert "field 'controller.gains'" in message and "output 'ry' breaks Assumption 2" in message
+    assert "'rx'" not in message
