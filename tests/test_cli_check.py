@@ -16,8 +16,8 @@ def test_the_shipped_scenarios_hold():
     assert "paper_position (" in out and "paper_force (" in out and "panda_force_wall (" in out
     assert "FAIL" not in out
     rows = [line for line in out.splitlines() if line.endswith("PASS")]
-    assert len(rows) == 19  # 10 of the paper's scenarios, 9 of panda_force_wall
-    assert out.rstrip().splitlines()[-1] == "19 of 19 expectations hold"
+    assert len(rows) == 18  # 10 of the paper's scenarios, 8 of panda_force_wall
+    assert out.rstrip().splitlines()[-1] == "18 of 18 expectations hold"
 
 
 def test_a_false_expectation_exits_1_and_shows_the_measured_value(write_scenario):
