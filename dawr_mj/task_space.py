@@ -250,7 +250,12 @@ class TaskSpacePose:
         def compute():
             jac = self.jacobian(at)
             minv_jt = np.linalg.solve(self.robot.inertia(q), jac.T)
-            return minv_jt @ np.linalg.inv(jac @ minv_jt), jac
+            try:
+                return minv_jt @ np.linalg.inv(jac @ minv_jt), jac
+            except np.linalg.LinAlgError:
+                # a singular pose (or a rotation error of 90 degrees, where L(E) is singular): the
+                # command is undefined, and NaN lets the loop report the row as diverged
+                return np.full_like(minv_jt, np.nan), jac
         return self._memo("inverse", (q, at), compute)
 
     def joint_accel(self, q: np.ndarray, a_y: np.ndarray) -> np.ndarray:

@@ -327,3 +327,15 @@ def test_assumptions_are_checked_per_task_output():
     message = str(err.value)
     assert "field 'controller.gains'" in message and "output 'ry' breaks Assumption 2" in message
     assert "'rx'" not in message
+
+
+def test_a_rotation_error_of_90_degrees_makes_the_loop_report_divergence(model):
+    """L(E) is singular there: the command is NaN or huge (the loop marks the row diverged, as
+    `simulate` tests |u| < 1e10), not an exception out of the middle of a run."""
+    from dawr_mj.fastloop import HUGE
+
+    pose, _ = _outputs(model)
+    turned = Q0 + np.array([0, 0, 0, 0, 0, 0, np.pi / 2])  # the hand about its own axis
+    assert np.linalg.norm(pose.value(turned)[3:]) == pytest.approx(1.0)
+    qdd = pose.command_accel(turned, np.zeros(7), np.zeros(6))
+    assert not np.all(np.abs(model.inverse_dynamics(turned, np.zeros(7), qdd)) < HUGE)
