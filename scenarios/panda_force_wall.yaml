@@ -24,9 +24,9 @@ plant:
     end_effector: {body: panda_hand, point: [0.0, 0.0, 0.1], radius: 0.02}
 controller:
   output: task_force           # y = [f_e, t1, t2, rx, ry, rz]
-  # triple poles per output: -100 rad/s for the force (a 20 N pull is 20 k_e / Lambda_n =
-  # 9.4e4 N/s^2 of output acceleration; at -15 rad/s the twin itself would lose the wall),
-  # -15 rad/s for position and orientation
+  # triple poles per output: -100 rad/s for the force (the 32 N pull is 32 k_e / Lambda_n =
+  # 1.5e5 N/s^2 of output acceleration, Lambda_n = 1.07 kg; at -15 rad/s the unsaturated twin
+  # itself loses the wall), -15 rad/s for position and orientation
   gains: {level: frequency, wn: [100.0, 15.0, 15.0, 15.0, 15.0, 15.0]}
   task:
     posture: {kp: 25.0, kd: 10.0}       # null-space posture towards initial_q
