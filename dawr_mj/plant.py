@@ -236,7 +236,7 @@ def _add_wall(spec: mujoco.MjSpec, wall: WallContact) -> None:
         type=mujoco.mjtGeom.mjGEOM_PLANE,
         size=[0.5, 0.5, 0.01],
         pos=list(wall.point),
-        quat=list(_quat_z_to(wall.normal)),
+        quat=list(quat_z_to(wall.normal)),
         contype=0,
         conaffinity=0,
         rgba=[0.6, 0.6, 0.7, 0.5],
@@ -257,7 +257,7 @@ def _calibrate_wall(model: mujoco.MjModel, wall: WallContact) -> None:
     model.pair_solref[0] = [-wall.stiffness * inv_mass, -wall.damping * inv_mass]
 
 
-def _quat_z_to(normal: np.ndarray) -> np.ndarray:
+def quat_z_to(normal: np.ndarray) -> np.ndarray:
     """Unit quaternion (w, x, y, z) turning +z onto `normal`."""
     n = np.asarray(normal, dtype=float) / np.linalg.norm(normal)
     z = np.array([0.0, 0.0, 1.0])

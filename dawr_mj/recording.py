@@ -67,7 +67,7 @@ import rerun.blueprint as rrb
 from rerun.urdf import UrdfTree
 
 from dawr_mj.artifacts import replacing
-from dawr_mj.plant import WallContact, _quat_z_to
+from dawr_mj.plant import WallContact, quat_z_to
 from dawr_mj.simulate import TWIN, simulate
 from dawr_mj.table import metrics_table
 from dawr_mj.trace import Trace
@@ -359,7 +359,7 @@ def _log_scene(
     wall = scene.wall
     if wall is None:
         return
-    w, x, y, z = _quat_z_to(wall.normal)
+    w, x, y, z = quat_z_to(wall.normal)
     thickness = 0.005 * scene.size
     rec.log(
         f"{base}/wall",
