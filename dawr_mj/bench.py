@@ -173,10 +173,10 @@ def end_to_end(scenario: Path, *, repeats: int = 3) -> dict:
     """
     imports = "import dawr_mj.cli, dawr_mj.run, dawr_mj.scenario, dawr_mj.table"
     with tempfile.TemporaryDirectory() as out:
-        run = [sys.executable, "-m", "dawr_mj", "run", str(scenario), "--out", out]
+        run = [sys.executable, "-m", "dawr_mj", "run", str(scenario)]
         import_s = _wall_time([sys.executable, "-c", imports], repeats)
-        total_s = _wall_time([*run, "--no-rerun"], repeats)
-        with_recording_s = _wall_time(run, repeats)
+        total_s = _wall_time([*run, "--no-rerun", "--out", f"{out}/plain"], repeats)
+        with_recording_s = _wall_time([*run, "--out", f"{out}/recorded"], repeats)
     exp = build(load_scenario(scenario))
     names = exp.scenario.compensator_names
     sim_s = _median_time(lambda: fastloop.run_rows(exp, [*names, TWIN], [True] * len(names) + [False]), 1)

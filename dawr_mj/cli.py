@@ -186,7 +186,7 @@ def _bench(args) -> int:
                                                    repeats=max(1, args.repeats // 2))
         report["scaling"] = bench.scaling(repeats=max(1, args.repeats // 2))
         report["end_to_end"] = bench.end_to_end(bench.ROOT / "scenarios" / "paper_position.yaml",
-                                                repeats=max(1, args.repeats // 2))
+                                                repeats=max(3, args.repeats // 2))
     if args.json:
         print(json.dumps(report, indent=2))
     else:
