@@ -9,6 +9,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from dawr_mj.errors import OutputError
+
 
 def write_atomic(path: Path, data: bytes) -> None:
     """Write `data` to a temporary file beside `path`, then rename it over `path`."""
@@ -43,3 +45,23 @@ def json_ready(value: Any) -> Any:
 def write_json(path: Path, document: dict) -> None:
     text = json.dumps(json_ready(document), indent=2, sort_keys=False, allow_nan=False) + "\n"
     write_atomic(path, text.encode("utf-8"))
+
+
+def require_output_folder(folder: Path) -> None:
+    """Refuse, before a run, an output folder that cannot be made: an `OutputError` if `folder`
+    (or the nearest folder above it that exists) is a file or is not writable."""
+    folder = Path(folder)
+    existing = next((p for p in (folder, *folder.absolute().parents) if p.exists()), None)
+    if existing is None:
+        return
+    if not existing.is_dir():
+        what = "is a file" if existing == folder else f"lies under {existing}, which is a file"
+        raise OutputError(f"output folder {folder} {what}; choose another --out")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise OutputError(f"output folder {folder}: {existing} is not writable; choose another --out")
+
+
+def write_error(folder: Path, exc: OSError) -> OutputError:
+    """The `OutputError` for a write into `folder` that failed with `exc` (nothing was left half-written)."""
+    where = exc.filename or folder
+    return OutputError(f"cannot write the results to {folder}: {where}: {exc.strerror or exc}; choose another --out")

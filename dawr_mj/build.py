@@ -17,8 +17,16 @@ from dawr_mj.payload import Payload
 from dawr_mj.plant import PlantDescription, WallContact, compile_plant
 from dawr_mj.reference import MinimumJerk, PrefilteredStep, Sinusoid
 from dawr_mj.robots import known_robots, resolve_urdf
-from dawr_mj.scenario import EndEffectorWrenchSpec, MinimumJerkSpec, Scenario, SinusoidSpec
-from dawr_mj.urdf import RobotDescription, UrdfError, load_description
+from dawr_mj.scenario import (
+    EndEffectorWrenchSpec,
+    MinimumJerkSpec,
+    Scenario,
+    SinusoidSpec,
+    consistency_problems,
+    control_steps,
+)
+from dawr_mj.trace import GIB, memory_budget, trace_bytes
+from dawr_mj.urdf import RobotDescription, UrdfError, load_description, missing_meshes
 
 PARITY_TOLERANCE = 1e-8
 
@@ -44,10 +52,17 @@ class Experiment:
     parity: ParityReport | None = None
     """Pinocchio (unperturbed) vs MuJoCo at load time."""
     robot: RobotDescription | None = None
+    control_every: int = 1
+    """Plant steps per control step: the controller runs every `control_every` steps and holds u."""
 
     @property
     def timestep(self) -> float:
         return self.plant.timestep
+
+    @property
+    def control_period(self) -> float:
+        """[s] between control steps: `control_every` x the plant's step."""
+        return self.control_every * self.plant.timestep
 
 
 def per_joint(value, n: int, *, file: str, field: str) -> np.ndarray:
@@ -72,6 +87,14 @@ def build(scenario: Scenario) -> Experiment:
     except UrdfError as exc:
         where = "robot.locked" if exc.field == "locked" else ("robot.urdf" if scenario.robot.urdf else "robot.name")
         raise ScenarioError([Problem(file, where, locked if exc.field == "locked" else str(urdf), str(exc))]) from None
+    where = "robot.urdf" if scenario.robot.urdf else "robot.name"
+    missing = missing_meshes(robot)
+    if missing:
+        raise ScenarioError([
+            Problem(file, where, filename, f"an existing mesh file for link '{link}' (looked for "
+                    f"{', '.join(map(str, places)) or 'a package folder above the URDF'})")
+            for link, filename, places in missing
+        ])
     nv = len(robot.joints)
     names = list(robot.joints)
 
@@ -235,7 +258,18 @@ def build(scenario: Scenario) -> Experiment:
     if release is None and scenario.disturbances:
         release = max(d.end for d in scenario.disturbances)
 
-    steps = int(round(scenario.duration / plant_spec.timestep))
+    steps_exact = scenario.duration / plant_spec.timestep
+    # before int(): a duration of 1e300 steps is refused here, not by an OverflowError or by numpy
+    require_memory(scenario, steps_exact, rows=len(scenario.compensators) + 1, nv=nv, m=m)
+    steps = int(round(steps_exact))
+    if steps < 2:
+        raise ScenarioError([Problem(
+            file, "duration", scenario.duration,
+            f"at least two plant steps: >= {2 * plant_spec.timestep:g} s at plant.timestep {plant_spec.timestep:g} s",
+        )])
+    every = control_steps(scenario.control_period, plant_spec.timestep)
+    if every is None:  # validate_scenario refuses it already; a Scenario made otherwise may not
+        raise ScenarioError(consistency_problems(scenario))
     controller = NormalFormController(model, output, gains, controller_friction)
     return Experiment(
         scenario=scenario,
@@ -253,7 +287,25 @@ def build(scenario: Scenario) -> Experiment:
         wrenches=wrenches,
         parity=report,
         robot=robot,
+        control_every=every,
     )
+
+
+def require_memory(scenario: Scenario, steps: float, *, rows: int, nv: int, m: int) -> None:
+    """Refuse a run whose traces (`trace.trace_bytes`) would exceed `trace.memory_budget()`,
+    before anything is allocated: a ScenarioError naming `duration`, the estimate and the remedies."""
+    need, budget = trace_bytes(steps, rows, nv, m), memory_budget()
+    if need <= budget:
+        return
+    timestep = scenario.plant.timestep
+    longest = budget / trace_bytes(1, rows, nv, m) * timestep
+    raise ScenarioError([Problem(
+        scenario.source, "duration", scenario.duration,
+        f"the traces would need about {need / GIB:.3g} GiB ({steps:.3g} steps x {rows} rows x {nv} joints), "
+        f"above the memory budget of {budget / GIB:.3g} GiB (min(8 GiB, 60 % of physical memory)); "
+        f"shorten the duration (at most {longest:.4g} s at plant.timestep {timestep:g} s), "
+        "lengthen plant.timestep or run fewer compensators",
+    )])
 
 
 def _reference(scenario: Scenario, y0: np.ndarray, po) -> PrefilteredStep | MinimumJerk | Sinusoid:

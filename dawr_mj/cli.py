@@ -9,6 +9,7 @@ from pathlib import Path
 from dawr_mj.errors import DawrError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_INTERRUPTED = 130  # the shell's code for SIGINT
 
 
 class _Parser(argparse.ArgumentParser):
@@ -52,6 +53,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    args.command_line = ["dawr-mj", *(sys.argv[1:] if argv is None else argv)]
     try:
         if args.command in ("run", "compare"):
             return _run(args)
@@ -68,25 +70,35 @@ def main(argv: list[str] | None = None) -> int:
     except DawrError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except KeyboardInterrupt:  # every file is written atomically: nothing is left half-written
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     return EXIT_BAD_INPUT
 
 
 def _run(args) -> int:
+    from dawr_mj.artifacts import require_output_folder, write_error
     from dawr_mj.compensators import COMPENSATORS
-    from dawr_mj.run import run_scenario, write_outputs
+    from dawr_mj.run import run_info, run_scenario, utc_now, write_outputs
     from dawr_mj.scenario import load_scenario
     from dawr_mj.table import metrics_table
 
+    started = utc_now()
     scenario = load_scenario(args.scenario, args.overrides)
+    out = args.out or Path("runs") / scenario.name
+    require_output_folder(out)  # before the run: a long simulation must not end in an unusable folder
     # compare: every registered law side by side, with the scenario's parameters where it lists them
     outcome = run_scenario(scenario, compensators=list(COMPENSATORS) if args.command == "compare" else None)
-    out = args.out or Path("runs") / scenario.name
     print(f"{scenario.name}: {scenario.description}")
     print(metrics_table(outcome.metrics, outcome.output_names))
     for label, trace in [*outcome.result.traces.items(), ("unsaturated", outcome.result.twin)]:
         if trace.status != "ok":
             print(f"{label}: diverged at t = {trace.diverged_at:.6g} s: {trace.reason}")
-    written = write_outputs(outcome, out, recording=not args.no_rerun)
+    info = run_info(scenario, command=args.command_line, started=started)
+    try:
+        written = write_outputs(outcome, out, recording=not args.no_rerun, info=info)
+    except OSError as exc:
+        raise write_error(out, exc) from None
     for path in written:
         print(f"wrote {path}")
     return EXIT_OK

@@ -45,6 +45,10 @@ class ModelParityError(DawrError):
     """Pinocchio's M, C qd or G disagree with MuJoCo's beyond the tolerance."""
 
 
+class OutputError(DawrError):
+    """A result cannot be written: the output folder is a file, not writable, or the disk is full."""
+
+
 class SimulationDiverged(DawrError):
     """A run produced non-finite numbers or MuJoCo reported instability."""
 

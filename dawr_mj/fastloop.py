@@ -10,7 +10,8 @@ What makes it fast, with the numbers unchanged (a test compares it with the refe
 - the PID and compensator arithmetic runs on (rows, m) arrays.
 
 It covers joint-position outputs, eq. (4) friction (or none) in plant and controller, joint-force
-disturbances and end-effector pushes. `supports(exp)` says whether an experiment qualifies;
+disturbances and end-effector pushes, with the controller acting on every plant step.
+`supports(exp)` says whether an experiment qualifies;
 `simulate` uses it.
 """
 
@@ -73,6 +74,7 @@ def supports(exp: Experiment) -> bool:
         and type(exp.plant_friction) in eq4
         and type(exp.controller.friction) in eq4
         and exp.plant.wall is None
+        and exp.control_every == 1  # a control period longer than the plant's step: the plain loop
     )
 
 

@@ -53,7 +53,6 @@ import uuid
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from importlib.metadata import PackageNotFoundError, distribution
 from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 from xml.etree import ElementTree
@@ -68,6 +67,7 @@ from dawr_mj.plant import WallContact, _quat_z_to
 from dawr_mj.simulate import TWIN, simulate
 from dawr_mj.table import metrics_table
 from dawr_mj.trace import Trace
+from dawr_mj.urdf import package_roots
 
 if TYPE_CHECKING:  # run.py writes recordings: importing it here would point upwards
     from dawr_mj.run import ScenarioOutcome
@@ -387,19 +387,14 @@ def end_effector_frame(model: pin.Model) -> int:
 def _ros_package_path(urdf: Path) -> Iterator[None]:
     """Let rerun's URDF loader resolve `package://NAME/...` meshes while inside the block.
 
-    The loader searches ROS_PACKAGE_PATH. Candidates: every folder above the URDF whose child is
-    named like a package the URDF uses, and example-robot-data's installed data folder.
+    The loader searches ROS_PACKAGE_PATH; the candidates are `urdf.package_roots`.
     """
     text = Path(urdf).read_text(encoding="utf-8", errors="replace")
     packages = {chunk.split("/", 1)[0] for chunk in text.split("package://")[1:]}
     if not packages:
         yield
         return
-    roots = [p.parent for p in Path(urdf).resolve().parents if p.name in packages]
-    try:
-        roots.append(Path(distribution("example-robot-data").locate_file("cmeel.prefix/share")))
-    except PackageNotFoundError:
-        pass
+    roots = package_roots(urdf, packages)
     before = os.environ.get("ROS_PACKAGE_PATH")
     os.environ["ROS_PACKAGE_PATH"] = os.pathsep.join([*map(str, roots), *([before] if before else [])])
     try:

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import hashlib
+import importlib.metadata
+import platform
 from dataclasses import dataclass
+from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
@@ -76,15 +80,60 @@ def run_experiment(experiment: Experiment, *, compensators: list[str] | None = N
     return ScenarioOutcome(experiment, result, metrics)
 
 
-def write_outputs(outcome: ScenarioOutcome, out_dir: Path, *, recording: bool = True) -> list[Path]:
-    """Write metrics.json, the figures (overlay.png, COMP.png) and, unless `recording` is False,
-    recording.rrd into out_dir. Returns the files written.
+RUN_INFO_FILE = "run_info.json"
+VERSIONED = ("dawr_mj", "mujoco", "pin", "example-robot-data", "numpy", "numba", "pydantic", "pyyaml",
+             "matplotlib", "rerun-sdk")
+"""The distributions whose versions `run_info.json` records: everything that shapes the numbers."""
+
+
+def utc_now() -> str:
+    """The current time, ISO 8601 in UTC, to the second."""
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+def run_info(scenario: Scenario, *, command: list[str], started: str) -> dict:
+    """What `run_info.json` holds: how a run came about, to reproduce it.
+
+    The command line, the scenario file and its SHA-256, the start and end times, the Python,
+    platform and package versions. Kept apart from metrics.json, which must depend on the
+    scenario alone (two runs of one scenario give the same bytes).
+    """
+    source = Path(scenario.source) if scenario.source else None
+    digest = hashlib.sha256(source.read_bytes()).hexdigest() if source and source.is_file() else None
+    versions = {}
+    for name in VERSIONED:
+        try:
+            versions[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            versions[name] = None
+    return {
+        "scenario": scenario.name,
+        "source": scenario.source,
+        "source_sha256": digest,
+        "command": list(command),
+        "started": started,
+        "finished": utc_now(),
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "versions": versions,
+    }
+
+
+def write_outputs(
+    outcome: ScenarioOutcome, out_dir: Path, *, recording: bool = True, info: dict | None = None
+) -> list[Path]:
+    """Write metrics.json, the figures (overlay.png, COMP.png), unless `recording` is False
+    recording.rrd, and if given `info` (see `run_info`) as run_info.json into out_dir. Every file
+    is written atomically. Returns the files written.
     """
     from dawr_mj.figures import write_figures  # matplotlib takes 0.3 s to import: only writers pay it
 
     path = Path(out_dir) / "metrics.json"
     write_json(path, outcome.metrics_document())
     written = [path, *write_figures(outcome.result, Path(out_dir), effort_limit=outcome.experiment.plant.effort_limit)]
+    if info is not None:
+        written.append(Path(out_dir) / RUN_INFO_FILE)
+        write_json(written[-1], info)
     if recording:
         from dawr_mj.recording import RECORDING_FILE, write_recording  # rerun loads only when asked
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import difflib
 import math
+from collections.abc import Hashable
 from pathlib import Path
 from typing import Annotated, Any, Literal, get_args, get_origin
 
@@ -22,6 +23,7 @@ from pydantic import (
     TypeAdapter,
     Tag,
     ValidationError,
+    ValidationInfo,
     field_validator,
     model_validator,
 )
@@ -30,6 +32,8 @@ from dawr_mj.errors import Problem, ScenarioError
 
 MAX_FILE_BYTES = 1_000_000
 MAX_ALIASES = 64
+MAX_DEPTH = 64
+"""Nesting levels a YAML document may have (a scenario needs about 6)."""
 
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
@@ -195,6 +199,10 @@ class ControllerSpec(_Strict):
     """`position`: y = q (eq. 6). `force`: y = f_e, the wall's contact force (section 5.2)."""
     gains: GainsSpec
     friction_estimate: FrictionEstimate | None = None
+    period: Positive | None = None
+    """Control period [s], a whole multiple of plant.timestep: the controller and its compensator
+    run every period / timestep plant steps and hold u in between (zero-order hold); default:
+    plant.timestep (every step)."""
 
 
 class PrefilterSpec(_Strict):
@@ -228,16 +236,17 @@ class MinimumJerkSpec(_Strict):
     kind: Literal["minimum_jerk"]
     moves: Annotated[list[MoveSpec], Field(min_length=1)]
 
-    @model_validator(mode="after")
-    def _sequential(self) -> MinimumJerkSpec:
-        for i in range(1, len(self.moves)):
-            before, move = self.moves[i - 1], self.moves[i]
+    @field_validator("moves")
+    @classmethod
+    def _sequential(cls, moves: list[MoveSpec]) -> list[MoveSpec]:
+        for i in range(1, len(moves)):
+            before, move = moves[i - 1], moves[i]
             if move.start < before.start + before.duration - 1e-12:
                 raise ValueError(
                     f"move {i} starts at {move.start} s, before move {i - 1} ends at "
                     f"{before.start + before.duration} s"
                 )
-        return self
+        return moves
 
 
 class SinusoidSpec(_Strict):
@@ -277,11 +286,14 @@ class _Window(_Strict):
     start: NonNegative
     end: Positive
 
-    @model_validator(mode="after")
-    def _ordered(self) -> _Window:
-        if self.end <= self.start:
-            raise ValueError(f"end ({self.end}) must be after start ({self.start})")
-        return self
+    @field_validator("end")
+    @classmethod
+    def _ordered(cls, end: float, info: ValidationInfo) -> float:
+        # a field validator (not a model one) so that the error names `end`
+        start = info.data.get("start")
+        if start is not None and end <= start:
+            raise ValueError(f"end ({end}) must be after start ({start})")
+        return end
 
 
 class DisturbanceSpec(_Window):
@@ -509,17 +521,11 @@ class Scenario(_Strict):
                 return spec
         return _SPEC_ADAPTER.validate_python(name)
 
-    @model_validator(mode="after")
-    def _windows_inside_run(self) -> Scenario:
-        for d in self.disturbances:
-            if d.end > self.duration + 1e-12:
-                raise ValueError(
-                    f"disturbance window [{d.start}, {d.end}) ends after the run's duration "
-                    f"{self.duration}"
-                )
-        if self.controller.output == "force" and self.plant.wall is None:
-            raise ValueError("controller.output 'force' needs a plant.wall to press on")
-        return self
+    @property
+    def control_period(self) -> float:
+        """The controller's period [s]: `controller.period`, or the plant's step."""
+        period = self.controller.period
+        return self.plant.timestep if period is None else period
 
     @property
     def base_dir(self) -> Path:
@@ -531,41 +537,81 @@ class Scenario(_Strict):
 
 
 class _LimitedLoader(yaml.SafeLoader):
-    """SafeLoader that refuses documents using many aliases (expansion bombs)."""
+    """SafeLoader that refuses what no scenario needs and what could exhaust the machine: many
+    aliases (expansion bombs), deep nesting (PyYAML composes recursively) and duplicate keys
+    (PyYAML keeps the last silently, so a file would not mean what it reads as)."""
 
     def __init__(self, stream: Any):
         super().__init__(stream)
         self._aliases = 0
+        self._depth = 0
 
     def compose_node(self, parent: Any, index: Any) -> Any:
         if self.check_event(yaml.AliasEvent):
             self._aliases += 1
             if self._aliases > MAX_ALIASES:
                 raise yaml.YAMLError(f"more than {MAX_ALIASES} aliases: refused")
-        return super().compose_node(parent, index)
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise yaml.MarkedYAMLError(
+                    problem=f"nesting deeper than {MAX_DEPTH} levels: refused",
+                    problem_mark=self.peek_event().start_mark,
+                )
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> dict:
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            if isinstance(key, Hashable) and key in seen:
+                raise yaml.MarkedYAMLError(problem=f"duplicate key {key!r}", problem_mark=key_node.start_mark)
+            if isinstance(key, Hashable):
+                seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def _parse_yaml(text: str) -> Any:
+    return yaml.load(text, Loader=_LimitedLoader)  # noqa: S506 - a SafeLoader subclass
 
 
 def read_yaml(path: str | Path) -> Any:
     """Read one YAML document safely; every failure is a `ScenarioError` naming the file."""
     path = Path(path)
     name = str(path)
+
+    def refused(value: str, allowed: str) -> ScenarioError:
+        return ScenarioError([Problem(name, "", value, allowed)])
+
+    if path.is_dir():
+        raise refused(name, "a scenario file, not a folder")
     if not path.is_file():
-        raise ScenarioError([Problem(name, "", str(path), "no such file")])
-    size = path.stat().st_size
-    if size > MAX_FILE_BYTES:
-        raise ScenarioError(
-            [Problem(name, "", f"{size} bytes", f"a scenario file must be under {MAX_FILE_BYTES} bytes")]
-        )
+        raise refused(name, "no such file")
     try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise refused(f"{size} bytes", f"a scenario file must be under {MAX_FILE_BYTES} bytes")
         text = path.read_text(encoding="utf-8")
-        return yaml.load(text, Loader=_LimitedLoader)  # noqa: S506 - SafeLoader subclass
+        if "\0" in text:
+            raise refused("binary data", "a UTF-8 YAML text file (this one holds NUL bytes)")
+        return _parse_yaml(text)
     except UnicodeDecodeError as exc:
-        raise ScenarioError([Problem(name, "", "binary data", f"a UTF-8 YAML file ({exc.reason})")]) from None
+        raise refused("binary data", f"a UTF-8 YAML file ({exc.reason})") from None
+    except OSError as exc:
+        raise refused(name, f"a readable file ({exc.strerror or exc})") from None
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "document"
-        reason = getattr(exc, "problem", None) or str(exc)
-        raise ScenarioError([Problem(name, "", where, f"valid YAML ({reason})")]) from None
+        raise ScenarioError([_yaml_problem(name, "", exc)]) from None
+
+
+def _yaml_problem(file: str, field: str, exc: yaml.YAMLError) -> Problem:
+    mark = getattr(exc, "problem_mark", None)
+    where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "document"
+    reason = getattr(exc, "problem", None) or str(exc)
+    if "tag:yaml.org,2002:python/" in reason:
+        reason = "Python tags (!!python/...) are refused: a scenario is data, never code"
+    return Problem(file, field, where, f"valid YAML ({reason})")
 
 
 def apply_overrides(doc: Any, overrides: list[str], *, file: str = "") -> Any:
@@ -575,9 +621,9 @@ def apply_overrides(doc: Any, overrides: list[str], *, file: str = "") -> Any:
         if not sep or not key:
             raise ScenarioError([Problem(file, "--set", item, "use the form key.path=value")])
         try:
-            value = yaml.safe_load(raw)
-        except yaml.YAMLError:
-            raise ScenarioError([Problem(file, key, raw, "a YAML value")]) from None
+            value = _parse_yaml(raw)
+        except yaml.YAMLError as exc:
+            raise ScenarioError([_yaml_problem(file, key, exc)]) from None
         if not isinstance(doc, dict):
             raise ScenarioError([Problem(file, "", type(doc).__name__, "a mapping at the top level")])
         node: Any = doc
@@ -634,10 +680,45 @@ def validate_scenario(doc: Any, *, file: str = "", overrides: list[str] | None =
         scenario = Scenario.model_validate({**doc, "source": file})
     except ValidationError as exc:
         raise ScenarioError(problems_from_validation(exc, file, Scenario)) from None
-    problems = expectation_problems(scenario)
+    problems = consistency_problems(scenario) + expectation_problems(scenario)
     if problems:
         raise ScenarioError(problems)
     return scenario
+
+
+def control_steps(period: float, timestep: float) -> int | None:
+    """period / timestep when it is a whole number >= 1 (to a relative 1e-9), else None."""
+    ratio = period / timestep
+    whole = round(ratio) if math.isfinite(ratio) else 0
+    return int(whole) if whole >= 1 and abs(ratio - whole) <= 1e-9 * whole else None
+
+
+def consistency_problems(scenario: Scenario) -> list[Problem]:
+    """Checks that relate fields to each other; each Problem names the field to change.
+
+    They run after the schema (which cannot locate an error of a whole-document validator more
+    precisely than the document) and report together with `expectation_problems`.
+    """
+    file, problems = scenario.source, []
+    for i, d in enumerate(scenario.disturbances):
+        if d.end > scenario.duration + 1e-12:
+            problems.append(Problem(
+                file, f"disturbances.{i}.end", d.end,
+                f"the window [{d.start}, {d.end}) must end within the run's duration {scenario.duration} s",
+            ))
+    if scenario.controller.output == "force" and scenario.plant.wall is None:
+        problems.append(Problem(
+            file, "controller.output", "force", "'force' needs a plant.wall to press on; or 'position'"
+        ))
+    period, timestep = scenario.controller.period, scenario.plant.timestep
+    if period is not None and control_steps(period, timestep) is None:
+        # dm_control's rule and wording: the controller acts on whole physics steps
+        problems.append(Problem(
+            file, "controller.period", period,
+            "Control period should be an integer multiple of the physics step: "
+            f"got {period:g} and {timestep:g} (plant.timestep)",
+        ))
+    return problems
 
 
 TWIN_NAME = "unsaturated"

@@ -18,7 +18,7 @@ import numpy as np
 
 from dawr_mj import fastloop
 from dawr_mj.fastloop import DIVERGED_CONTROL, HUGE
-from dawr_mj.build import Experiment
+from dawr_mj.build import Experiment, require_memory
 from dawr_mj.compensators import COMPENSATORS, Compensator, StepSignals
 from dawr_mj.compensators.factory import make_compensator
 from dawr_mj.disturbance import sample_all
@@ -41,6 +41,8 @@ def simulate(exp: Experiment, compensators: list[str] | None = None, *, fast: bo
     (`fastloop.py`); it gives the same numbers as the reference loop below, which runs otherwise.
     """
     names = list(compensators or exp.scenario.compensator_names)
+    # `build` checked the scenario's own list; `compare` may ask for more rows
+    require_memory(exp.scenario, exp.steps, rows=len(names) + 1, nv=exp.model.nv, m=len(exp.output.names))
     if fast and fastloop.supports(exp):
         rows = fastloop.run_rows(exp, [*names, TWIN], [True] * len(names) + [False])
         twin = rows.pop()
@@ -50,7 +52,9 @@ def simulate(exp: Experiment, compensators: list[str] | None = None, *, fast: bo
 
 
 def simulate_reference(exp: Experiment, names: list[str]) -> RunResult:
-    """The plain loop: one row at a time, every step as the module docstring lists it."""
+    """The plain loop: one row at a time, every step as the module docstring lists it; with a
+    control period longer than the plant's step (`Experiment.control_every` > 1) steps 1, 2 and 4
+    run every `control_every` plant steps and u is held in between."""
     rows = len(names) + 1
     plant = Plant(exp.plant, saturated_rows=len(names), twin_rows=1)
     plant.reset(exp.q0)
@@ -77,17 +81,27 @@ def simulate_reference(exp: Experiment, names: list[str]) -> RunResult:
     length = [n] * rows
     failure: list[tuple[float, str] | None] = [None] * rows
     controller, output, model = exp.controller, exp.output, exp.model
+    # Multi-rate: the controller acts on step k when k is a multiple of `every`, and u is held
+    # (zero-order hold) for `every` plant steps; the compensator is advanced once per control
+    # step, by the control period, with the values latched then, at the end of the hold, so that
+    # x_c[k] is always the state behind u[k]. With every == 1 this is the order listed above.
+    every, period = exp.control_every, exp.control_period
+    held_u = [np.zeros(nv) for _ in range(rows)]
+    latched: list[StepSignals | None] = [None] * rows
 
     for k in range(n):
+        tick, hold_ends = k % every == 0, k % every == every - 1
         for r in range(rows):
             if not alive[r]:
                 continue
             d = plant.datas[r]
             q, qd = d.qpos.copy(), d.qvel.copy()
             y, dy = output.measure(plant, r, q, qd)
-            e, de = y - y_d[k], dy - dy_d[k]
-            a_y = controller.output_accel_command(e, de, ddy_d[k], x_c[r])
-            u = controller.force(q, qd, y, a_y)
+            if tick:
+                e, de = y - y_d[k], dy - dy_d[k]
+                a_y = controller.output_accel_command(e, de, ddy_d[k], x_c[r])
+                held_u[r] = controller.force(q, qd, y, a_y)
+            u = held_u[r]
             if not (np.all(np.abs(u) < HUGE) and np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
                 alive[r], length[r], failure[r] = False, k, (k * h, DIVERGED_CONTROL)
                 continue
@@ -102,21 +116,23 @@ def simulate_reference(exp: Experiment, names: list[str]) -> RunResult:
             bad = [w for w in _WARNINGS if d.warning[w].number > 0]
             sat_u = d.actuator_force.copy()
             law = laws[r]
-            excess = u - sat_u
-            excess_accel = (
-                output.output_accel(q, model.inverse_inertia_times(q, excess))
-                if law.needs_excess_accel
-                else np.zeros(m)
-            )
-            signals = StepSignals(
-                e=e[None], de=de[None], x_c=x_c[r][None], excess_accel=np.atleast_1d(excess_accel)[None],
-                u=u[None], sat_u=sat_u[None], h=h,
-            )
+            if tick:
+                excess = u - sat_u
+                excess_accel = (
+                    output.output_accel(q, model.inverse_inertia_times(q, excess))
+                    if law.needs_excess_accel
+                    else np.zeros(m)
+                )
+                latched[r] = StepSignals(
+                    e=e[None], de=de[None], x_c=x_c[r][None], excess_accel=np.atleast_1d(excess_accel)[None],
+                    u=u[None], sat_u=sat_u[None], h=period,
+                )
             rec["q"][r, k], rec["qd"][r, k], rec["y"][r, k], rec["dy"][r, k] = q, qd, y, dy
             rec["x_c"][r, k], rec["x_aw"][r, k] = x_c[r], law.x_aw[0]
             rec["u"][r, k], rec["sat_u"][r, k], rec["d"][r, k] = u, sat_u, d_k
             rec["f_wall"][r, k] = plant.wall_force(r) if exp.plant.wall is not None else 0.0
-            x_c[r] = law.advance(signals)[0]
+            if hold_ends:
+                x_c[r] = law.advance(latched[r])[0]
             if bad:
                 reason = "MuJoCo warning: " + ", ".join(mujoco.mjtWarning(w).name for w in bad)
                 alive[r], length[r], failure[r] = False, k + 1, ((k + 1) * h, reason)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -54,3 +55,32 @@ class RunResult:
     twin: Trace
     release_time: float | None
     timestep: float
+
+
+GIB = 1024**3
+MEMORY_BUDGET_CAP = 8 * GIB
+MEMORY_BUDGET_FRACTION = 0.6
+
+
+def trace_bytes(steps: float, rows: int, nv: int, m: int) -> float:
+    """Estimated peak memory [bytes] of the recorded arrays of one batch, before any is allocated.
+
+    Per row and step, float64: the `Trace` fields q, qd, u, sat_u, d (nv each), y, dy, y_d, x_c
+    (m each), x_aw (2 m), t and f_wall; counted twice, because the batched loop (`fastloop`) fills
+    working buffers of the same sizes and then copies each row out into its Trace.
+    """
+    per_row_step = 2 * (5 * nv + 6 * m + 2) * 8
+    return float(steps) * rows * per_row_step
+
+
+def memory_budget() -> int:
+    """The most [bytes] a run's traces may take: min(8 GiB, 60 % of physical memory).
+
+    The rest is left to metrics, figures and the recording (which copy parts of the traces) and to
+    whatever else the machine runs.
+    """
+    try:
+        physical = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # not POSIX: keep the fixed cap
+        return MEMORY_BUDGET_CAP
+    return int(min(MEMORY_BUDGET_CAP, MEMORY_BUDGET_FRACTION * physical))

@@ -16,6 +16,7 @@ before either sees the file:
 
 from __future__ import annotations
 
+import importlib.metadata
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -58,6 +59,8 @@ class RobotDescription:
     links: tuple[str, ...] = ()
     all_joints: tuple[str, ...] = ()
     """Every movable joint of the file, locked or not."""
+    meshes: tuple[tuple[str, str], ...] = ()
+    """(link, filename) of every mesh the file's visual and collision geometry names."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "locked", MappingProxyType(dict(self.locked)))
@@ -77,9 +80,11 @@ def load_description(path: Path, *, locked: Mapping[str, float] | None = None) -
         raise UrdfError(f"{path}: not a readable URDF ({exc})") from None
     if root.tag != "robot":
         raise UrdfError(f"{path}: the root element is <{root.tag}>, a URDF's is <robot>")
+    meshes = []
     for link in root.iter("link"):
         for tag in ("visual", "collision"):
             for element in link.findall(tag):
+                meshes += [(link.get("name", ""), m.get("filename", "")) for m in element.iter("mesh")]
                 link.remove(element)
     movable, continuous, effort = [], [], {}
     for joint in root.findall("joint"):
@@ -126,4 +131,38 @@ def load_description(path: Path, *, locked: Mapping[str, float] | None = None) -
         effort=tuple(effort[n] for n in joints),
         links=tuple(link.get("name", "") for link in root.iter("link")),
         all_joints=tuple(movable),
+        meshes=tuple(meshes),
     )
+
+
+def package_roots(urdf: Path, packages: set[str]) -> list[Path]:
+    """Folders that may hold the ROS packages `packages` a URDF names in `package://NAME/...`:
+    every folder above the URDF whose child is named like one of them, and example-robot-data's
+    installed data folder."""
+    roots = [p.parent for p in Path(urdf).resolve().parents if p.name in packages]
+    try:
+        roots.append(Path(importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share")))
+    except importlib.metadata.PackageNotFoundError:
+        pass
+    return roots
+
+
+def resolve_mesh(urdf: Path, filename: str) -> list[Path]:
+    """Where a mesh `filename` of `urdf` may be, in the order a loader looks: `package://NAME/REST`
+    under `package_roots`, `file://PATH`, or a path (relative to the URDF's folder)."""
+    if filename.startswith("package://"):
+        package, _, rest = filename[len("package://"):].partition("/")
+        return [root / package / rest for root in package_roots(urdf, {package})]
+    if filename.startswith("file://"):
+        filename = filename[len("file://"):]
+    return [Path(urdf).resolve().parent / filename]
+
+
+def missing_meshes(description: RobotDescription) -> list[tuple[str, str, list[Path]]]:
+    """(link, filename, places looked in) of every mesh of the URDF that no candidate holds."""
+    missing = []
+    for link, filename in dict.fromkeys(description.meshes):
+        places = resolve_mesh(description.path, filename)
+        if not any(p.is_file() for p in places):
+            missing.append((link, filename, places))
+    return missing

@@ -11,11 +11,12 @@ from dawr_mj.errors import Problem, ScenarioError
 
 
 def loop_facts(exp: Experiment) -> LoopFacts:
-    """Limits, M(q0) J_y^-1 per output (one `joint_accel` per unit output acceleration) and h."""
+    """Limits, M(q0) J_y^-1 per output (one `joint_accel` per unit output acceleration) and the
+    control period (the step the laws advance with)."""
     m = len(exp.output.names)
     inertia = exp.model.inertia(exp.q0)
     rows = [inertia @ np.atleast_1d(exp.output.joint_accel(exp.q0, unit)) for unit in np.eye(m)]
-    return LoopFacts(exp.gains, exp.plant.effort_limit, np.array(rows), exp.timestep)
+    return LoopFacts(exp.gains, exp.plant.effort_limit, np.array(rows), exp.control_period)
 
 
 def make_compensator(exp: Experiment, name: str, rows: int) -> Compensator:
