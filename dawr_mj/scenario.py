@@ -753,7 +753,7 @@ def expectation_problems(scenario: Scenario, runs: list[str] | None = None) -> l
 
 def problems_from_validation(exc: ValidationError, file: str, root: type[BaseModel]) -> list[Problem]:
     """Turn pydantic's errors into our Problems, one per error, with a suggestion for typos."""
-    problems = []
+    problems, mismatched = [], set()
     for err in exc.errors(include_url=False):
         raw = [str(p) for p in err["loc"] if str(p) != "[key]"]  # a bad mapping key: the key is the path
         # pydantic reports unions as one error per member: `_walk` drops the member tags
@@ -780,7 +780,9 @@ def problems_from_validation(exc: ValidationError, file: str, root: type[BaseMod
         else:
             message = _message(err)
         problems.append(Problem(file, field, value, message))
-    return _dedupe(problems)
+        if kind.endswith(("_type", "_parsing")):
+            mismatched.add(field)
+    return _dedupe(problems, mismatched)
 
 
 def _is_type_tag(part: str) -> bool:
@@ -799,12 +801,15 @@ def _message(err: dict) -> str:
     return replacements.get(err["type"], msg[:1].lower() + msg[1:])
 
 
-def _dedupe(problems: list[Problem]) -> list[Problem]:
+def _dedupe(problems: list[Problem], mismatched: set[str]) -> list[Problem]:
+    """One Problem per field. Several union members fail for one field: keep the first
+    explanation; and where one member refused the value's type (`mismatched`: a list is not a
+    number) while another looked inside it, keep only the inner, more precise, problems."""
     seen: dict[str, Problem] = {}
     for p in problems:
-        # several union members fail for one field: keep the first explanation per field
         seen.setdefault(p.field, p)
-    return list(seen.values())
+    inner = {f for f in seen for g in seen if g.startswith(f + ".")} if len(seen) > 1 else set()
+    return [p for f, p in seen.items() if not (f in inner and f in mismatched)]
 
 
 def _allowed_keys(root: type[BaseModel], loc: list[str]) -> list[str]:
