@@ -634,8 +634,11 @@ def apply_overrides(doc: Any, overrides: list[str], *, file: str = "") -> Any:
         if isinstance(node, list):
             index = _index(node, last, file, key)
             node[index] = value
-        else:
+        elif isinstance(node, dict):
             node[last] = value
+        else:
+            parent = ".".join(parts[:-1])
+            raise ScenarioError([Problem(file, parent, node, f"a mapping or list to set '{last}' in")])
     return doc
 
 
