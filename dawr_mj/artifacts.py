@@ -64,4 +64,6 @@ def require_output_folder(folder: Path) -> None:
 def write_error(folder: Path, exc: OSError) -> OutputError:
     """The `OutputError` for a write into `folder` that failed with `exc` (nothing was left half-written)."""
     where = exc.filename or folder
-    return OutputError(f"cannot write the results to {folder}: {where}: {exc.strerror or exc}; choose another --out")
+    return OutputError(
+        f"cannot write the results to {folder}: {where}: {exc.strerror or exc}; choose another --out"
+    )

@@ -121,16 +121,19 @@ def build(scenario: Scenario) -> Experiment:
     payload = None
     if scenario.robot.payload is not None:
         spec = scenario.robot.payload
-        payload = Payload(
-            body=link(spec.body, "robot.payload.body"), mass=spec.mass, point=np.asarray(spec.point),
-            radius=spec.radius, known=spec.known,
-        )
+        body = link(spec.body, "robot.payload.body")
+        try:
+            payload = Payload(body=body, mass=spec.mass, point=np.asarray(spec.point), radius=spec.radius,
+                              known=spec.known)
+        except ValueError as exc:
+            raise ScenarioError([Problem(file, "robot.payload", spec.model_dump(), str(exc))]) from None
 
     plant_spec = scenario.plant
     wall = None
     if plant_spec.wall is not None:
         w = plant_spec.wall
         normal = np.asarray(w.normal, dtype=float)
+        normal = normal / np.abs(normal).max()  # first: the norm of (1e300, 1e300, 0) overflows
         wall = WallContact(
             point=np.asarray(w.point, dtype=float),
             normal=normal / np.linalg.norm(normal),
@@ -233,6 +236,12 @@ def build(scenario: Scenario) -> Experiment:
             gains = PidGains.from_force_level(kp, kd, ki, output.inertia(model, q0))
         else:
             gains = PidGains(kp, kd, ki)
+    acceleration_gains = np.concatenate([gains.kp, gains.kd, gains.ki])
+    if not np.all(np.isfinite(acceleration_gains)):  # e.g. wn = 1e300: wn^3 overflows
+        raise ScenarioError([Problem(
+            file, "controller.gains", g.model_dump(exclude_none=True),
+            "gains whose acceleration-level kp, kd, ki are finite numbers; these overflow",
+        )])
     violations = check_assumptions(gains)
     if violations:
         raise ScenarioError([
@@ -265,7 +274,8 @@ def build(scenario: Scenario) -> Experiment:
     if steps < 2:
         raise ScenarioError([Problem(
             file, "duration", scenario.duration,
-            f"at least two plant steps: >= {2 * plant_spec.timestep:g} s at plant.timestep {plant_spec.timestep:g} s",
+            f"at least two plant steps: >= {2 * plant_spec.timestep:g} s at plant.timestep "
+            f"{plant_spec.timestep:g} s",
         )])
     every = control_steps(scenario.control_period, plant_spec.timestep)
     if every is None:  # validate_scenario refuses it already; a Scenario made otherwise may not

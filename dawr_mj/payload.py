@@ -24,6 +24,10 @@ class Payload:
     def __post_init__(self) -> None:
         if not (self.mass > 0 and self.radius > 0):
             raise ValueError(f"a payload needs mass > 0 and radius > 0, got {self.mass}, {self.radius}")
+        if not np.isfinite(self.rotational_inertia):
+            raise ValueError(
+                f"a payload's rotational inertia 2/5 m r^2 must be finite, got {self.mass} kg, {self.radius} m"
+            )
         point = np.array(self.point, dtype=float)
         if point.shape != (3,):
             raise ValueError(f"payload point must have 3 entries, got {point.shape}")
@@ -33,4 +37,4 @@ class Payload:
     @property
     def rotational_inertia(self) -> float:
         """2/5 m r^2 [kg m^2] about each axis through the centre."""
-        return 0.4 * self.mass * self.radius**2
+        return 0.4 * self.mass * self.radius * self.radius  # (not r**2: that raises on overflow)

@@ -6,7 +6,7 @@ import hashlib
 import importlib.metadata
 import platform
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -88,7 +88,7 @@ VERSIONED = ("dawr_mj", "mujoco", "pin", "example-robot-data", "numpy", "numba",
 
 def utc_now() -> str:
     """The current time, ISO 8601 in UTC, to the second."""
-    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+    return datetime.now(UTC).isoformat(timespec="seconds")
 
 
 def run_info(scenario: Scenario, *, command: list[str], started: str) -> dict:

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from dawr_mj.build import build
 from dawr_mj.errors import DawrError, ScenarioError
-from dawr_mj.scenario import Scenario, _KIND_MODELS, _SPEC_MODELS, load_scenario, validate_scenario
+from dawr_mj.scenario import _KIND_MODELS, _SPEC_MODELS, Scenario, load_scenario, validate_scenario
 from dawr_mj.simulate import simulate
 from tests.conftest import SCENARIOS
 
@@ -34,8 +34,9 @@ FUZZ = settings(
 )
 
 EVIL_NUMBERS = [math.nan, math.inf, -math.inf, -1.0, 0.0, -1e300, 1e300, 1e-300, 10**400, -(10**400), 1e-9]
+EVIL_OTHERS = ["", "x", None, True, [], {}, [1.0, 2.0, 3.0], {"a": 1}, "slider", "panda"]
 evil = (
-    st.sampled_from(EVIL_NUMBERS + ["", "x", None, True, [], {}, [1.0, 2.0, 3.0], {"a": 1}, "slider", "panda"])
+    st.sampled_from(EVIL_NUMBERS + EVIL_OTHERS)
     | st.floats(allow_nan=True, allow_infinity=True)
     | st.integers()
     | st.text(max_size=8)
@@ -73,8 +74,8 @@ def mutated(draw):
             parent = at(doc, path[:-1])
             del parent[path[-1]]
         else:
-            value = {"replace": lambda: draw(evil), "wrap": lambda: [node], "stringify": lambda: str(node)}
-            at(doc, path[:-1])[path[-1]] = value.get(op, value["replace"])()
+            new = [node] if op == "wrap" else str(node) if op == "stringify" else draw(evil)
+            at(doc, path[:-1])[path[-1]] = new
     return str(file), doc
 
 
@@ -128,7 +129,7 @@ def test_random_documents_raise_scenario_errors(doc):
 
 @settings(FUZZ, max_examples=150)
 @given(st.lists(st.tuples(
-    st.lists(st.sampled_from(FIELD_NAMES) | st.sampled_from(["0", "1", "-1", "9", ""]), min_size=1, max_size=4),
+    st.lists(keys.map(str) | st.sampled_from(["0", "-1", "9", ""]), min_size=1, max_size=4),
     st.text(max_size=12) | st.sampled_from(["[", "{a: [1", ".nan", "-1", "!!python/name:os.system", "&a [*a]"]),
 ), min_size=1, max_size=3))
 def test_random_set_overrides_raise_scenario_errors(overrides):

@@ -147,6 +147,15 @@ def test_a_per_joint_list_of_the_wrong_length_names_the_field_and_the_joint_coun
     assert p.field == "robot.initial_q" and "a list of 7" in p.allowed
 
 
+@pytest.mark.parametrize("make, path, field", [
+    (lambda: shipped_document("panda_push"), "controller.gains.wn", "controller.gains"),  # wn^3 = inf
+    (lambda: shipped_document("ur5_payload"), "robot.payload.radius", "robot.payload"),  # m r^2 = inf
+])
+def test_numbers_whose_consequences_overflow_are_refused(make, path, field):
+    p = only(set_path(make(), path, 1e300))
+    assert p.field == field and "finite" in p.allowed
+
+
 # --- control period --------------------------------------------------------------------------
 
 def test_a_control_period_that_is_not_a_whole_number_of_steps_is_refused():
@@ -359,7 +368,10 @@ def test_a_huge_file_is_refused_before_it_is_read(write_scenario):
     assert "bytes" in p.value and f"under {MAX_FILE_BYTES} bytes" in p.allowed
 
 
-@pytest.mark.parametrize("data", [b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR", b"name: a\x00b\n", b"\xff\xfe\x00n"])
+BINARY = [b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR", b"name: a\x00b\n", b"\xff\xfe\x00n"]
+
+
+@pytest.mark.parametrize("data", BINARY)
 def test_a_binary_file_is_refused(tmp_path, data):
     path = tmp_path / "s.yaml"
     path.write_bytes(data)
