@@ -63,6 +63,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.urdf import UrdfTree
 
+from dawr_mj.artifacts import file_mode
 from dawr_mj.plant import WallContact, _quat_z_to
 from dawr_mj.simulate import TWIN, simulate
 from dawr_mj.table import metrics_table
@@ -147,6 +148,7 @@ def write_recording(outcome: ScenarioOutcome, path: Path, *, view_period: float 
     path.parent.mkdir(parents=True, exist_ok=True)
     layout = RecordingLayout.of(outcome)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.fchmod(fd, file_mode())  # mkstemp's 0600 would hide the recording from other users
     os.close(fd)
     # An explicit stream with its own id: never the global recording, and two recordings written
     # by one process stay two recordings.

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dawr_mj.artifacts import write_json
+from dawr_mj.artifacts import staged, write_json
 from dawr_mj.build import Experiment, build
 from dawr_mj.metrics import METRICS, compute_metrics, default_band
 from dawr_mj.scenario import Scenario
@@ -123,19 +123,23 @@ def write_outputs(
     outcome: ScenarioOutcome, out_dir: Path, *, recording: bool = True, info: dict | None = None
 ) -> list[Path]:
     """Write metrics.json, the figures (overlay.png, COMP.png), unless `recording` is False
-    recording.rrd, and if given `info` (see `run_info`) as run_info.json into out_dir. Every file
-    is written atomically. Returns the files written.
+    recording.rrd, and if given `info` (see `run_info`) as run_info.json into out_dir. Returns
+    the files written.
+
+    All of them are made in a staging folder and moved into out_dir only once every one is
+    complete (`artifacts.staged`): a failure or a crash part-way leaves out_dir as it was.
     """
     from dawr_mj.figures import write_figures  # matplotlib takes 0.3 s to import: only writers pay it
 
-    path = Path(out_dir) / "metrics.json"
-    write_json(path, outcome.metrics_document())
-    written = [path, *write_figures(outcome.result, Path(out_dir), effort_limit=outcome.experiment.plant.effort_limit)]
-    if info is not None:
-        written.append(Path(out_dir) / RUN_INFO_FILE)
-        write_json(written[-1], info)
-    if recording:
-        from dawr_mj.recording import RECORDING_FILE, write_recording  # rerun loads only when asked
+    with staged(out_dir) as stage:
+        write_json(stage / "metrics.json", outcome.metrics_document())
+        written = [stage / "metrics.json"]
+        written += write_figures(outcome.result, stage, effort_limit=outcome.experiment.plant.effort_limit)
+        if info is not None:
+            write_json(stage / RUN_INFO_FILE, info)
+            written.append(stage / RUN_INFO_FILE)
+        if recording:
+            from dawr_mj.recording import RECORDING_FILE, write_recording  # rerun loads only when asked
 
-        written.append(write_recording(outcome, Path(out_dir) / RECORDING_FILE))
-    return written
+            written.append(write_recording(outcome, stage / RECORDING_FILE))
+    return [Path(out_dir) / path.name for path in written]

@@ -7,10 +7,10 @@ import pytest
 
 from dawr_mj.artifacts import json_ready
 from dawr_mj.build import build
-from dawr_mj.run import run_scenario
+from dawr_mj.run import run_scenario, write_outputs
 from dawr_mj.scenario import validate_scenario
 from dawr_mj.simulate import simulate
-from tests.conftest import paper_document, run_cli
+from tests.conftest import paper_document, run_cli, shipped_document
 
 
 def _unstable():
@@ -63,3 +63,63 @@ def test_in_process_runs_are_identical():
     b = run_scenario(validate_scenario(doc, file="t.yaml"))
     assert json.dumps(json_ready(a.metrics_document())) == json.dumps(json_ready(b.metrics_document()))
     assert np.array_equal(a.result.traces["daw"].x_c, b.result.traces["daw"].x_c)
+
+
+def _unstable_arm():
+    # the slider's recipe on the Panda (kd h = 3): DAW's state and the twin's torque blow up,
+    # `none` (clamped, no compensator state) stays finite
+    doc = shipped_document("panda_push")
+    doc["duration"] = 0.3
+    doc["disturbances"] = []
+    move = {"to": [0.5, 0.5, 0.0, 0.3, 0.0, 0.0, 0.0], "start": 0.05, "duration": 0.2}
+    doc["reference"] = {"kind": "minimum_jerk", "moves": [move]}
+    doc["controller"]["gains"] = {"level": "acceleration", "kp": 2.0e5, "kd": 3.0e3, "ki": 1.0e3}
+    return validate_scenario(doc, file="unstable_arm.yaml")
+
+
+@pytest.mark.parametrize("fast", [True, False])
+def test_a_diverging_arm_row_is_marked_and_the_others_finish(fast):
+    result = simulate(build(_unstable_arm()), fast=fast)
+    for trace in (result.traces["daw"], result.twin):
+        assert trace.status == "diverged" and "unstable" in trace.reason
+        assert 0 < trace.diverged_at < 0.3 and trace.t.size == round(trace.diverged_at / 1e-3)
+        assert np.all(np.isfinite(trace.u)) and np.all(np.abs(trace.u) < 1e10)  # kept up to the failure
+    none = result.traces["none"]
+    assert none.status == "ok" and none.t.size == 300
+
+
+def test_a_diverged_arm_run_writes_metrics_figures_and_a_recording_up_to_the_divergence(tmp_path):
+    from tests.test_recording import read_entities, series, sim_time_ns
+
+    outcome = run_scenario(_unstable_arm())
+    written = write_outputs(outcome, tmp_path, recording=True)
+    names = {"metrics.json", "overlay.png", "none.png", "daw.png", "recording.rrd"}
+    assert {p.name for p in written} == names
+    for png in ("overlay.png", "daw.png"):
+        assert (tmp_path / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["compensators"]["daw"]["status"] == "diverged"
+    assert metrics["unsaturated"]["status"] == "diverged"
+    assert metrics["compensators"]["none"]["status"] == "ok"
+    entities = read_entities(tmp_path / "recording.rrd")
+    for run, trace in [("daw", outcome.result.traces["daw"]), ("unsaturated", outcome.result.twin),
+                       ("none", outcome.result.traces["none"])]:
+        times, q = series(entities, f"{run}/panda_joint4/q")
+        assert np.array_equal(times, sim_time_ns(trace.t)) and np.array_equal(q, trace.q[:, 3])
+
+
+def test_an_arm_scenario_gives_byte_identical_metrics_and_a_separate_run_info(tmp_path):
+    outs = []
+    for name in ("a", "b"):
+        args = ["run", "scenarios/bench_panda.yaml", "--out", str(tmp_path / name), "--no-rerun",
+                "--set", "duration=0.4"]
+        proc = run_cli(*args)
+        assert proc.returncode == 0, proc.stderr
+        outs.append((tmp_path / name / "metrics.json").read_bytes())
+        info = json.loads((tmp_path / name / "run_info.json").read_text())
+        assert info["command"] == ["dawr-mj", *args]
+        assert info["versions"]["mujoco"] and info["versions"]["pin"] and info["started"] <= info["finished"]
+        assert len(info["source_sha256"]) == 64
+    assert outs[0] == outs[1]
+    assert max(json.loads(outs[0])["compensators"]["daw"]["saturated_fraction"].values()) > 0  # it saturated
+    assert b"started" not in outs[0]

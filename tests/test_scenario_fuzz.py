@@ -127,10 +127,13 @@ def test_random_documents_raise_scenario_errors(doc):
     only_our_errors(lambda: validate_scenario(doc, file="random.yaml"))
 
 
+NASTY_VALUES = ["[", "{a: [", ".nan", "-1", "!!python/name:os.system", "&a [*a]"]
+
+
 @settings(FUZZ, max_examples=150)
 @given(st.lists(st.tuples(
     st.lists(keys.map(str) | st.sampled_from(["0", "-1", "9", ""]), min_size=1, max_size=4),
-    st.text(max_size=12) | st.sampled_from(["[", "{a: [1", ".nan", "-1", "!!python/name:os.system", "&a [*a]"]),
+    st.text(max_size=12) | st.sampled_from(NASTY_VALUES),
 ), min_size=1, max_size=3))
 def test_random_set_overrides_raise_scenario_errors(overrides):
     file, doc = next(iter(SHIPPED.items()))
