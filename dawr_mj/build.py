@@ -250,6 +250,19 @@ def build(scenario: Scenario) -> Experiment:
         ])
 
     reference = _reference(scenario, y0, po)
+    # finite parameters can still overflow (a move of 1e-300 s: 1 / duration^2); a spot check
+    # here, so that such a run is refused rather than reported as an unstable loop
+    probe = np.linspace(0.0, scenario.duration, 257)
+    if isinstance(scenario.reference, MinimumJerkSpec):
+        probe = np.concatenate([probe, [mv.start + f * mv.duration for mv in scenario.reference.moves
+                                        for f in (0.25, 0.5, 0.75)]])
+    with np.errstate(all="ignore"):
+        samples = reference.sample(probe)
+    if not all(np.all(np.isfinite(s)) for s in samples):
+        raise ScenarioError([Problem(
+            file, "reference", scenario.reference.model_dump(),
+            "a reference whose y_d, y_d' and y_d'' are finite: these parameters overflow",
+        )])
 
     disturbances, wrenches = [], []
     for i, dist in enumerate(scenario.disturbances):

@@ -46,7 +46,8 @@ class PidGains:
         """
         wn, zeta, ratio = (np.asarray(v, dtype=float) for v in (wn, zeta, integral_pole))
         p = ratio * wn
-        return cls(wn**2 + 2.0 * zeta * wn * p, 2.0 * zeta * wn + p, wn**2 * p)
+        with np.errstate(over="ignore"):  # huge poles give infinite gains, which `build` refuses
+            return cls(wn**2 + 2.0 * zeta * wn * p, 2.0 * zeta * wn + p, wn**2 * p)
 
     def aw_matrix(self, j: int) -> np.ndarray:
         """A_p + B_p D_c for output j: [[0, 1], [-kp, -kd]] (Assumption 1; A_aw of eq. 36)."""

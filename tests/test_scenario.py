@@ -73,9 +73,10 @@ def test_unknown_joint_lists_the_joints():
 
 def test_disturbance_window_outside_the_run():
     doc = paper_document()
-    doc["disturbances"][0]["end"] = 99.0
+    doc["disturbances"].append({"joint": "slider", "value": 1.0, "start": 2.0, "end": 99.0})
     (p,) = _problems(doc)
-    assert "duration" in p.allowed
+    # the field to change, not the document (a whole-model validator could not say which)
+    assert p.field == "disturbances.1.end" and p.value == 99.0 and "duration 10.0" in p.allowed
 
 
 def test_overrides_set_nested_fields_and_list_items():
@@ -101,6 +102,8 @@ def test_yaml_alias_bombs_are_refused(tmp_path):
 
 def test_python_tags_are_not_executed(tmp_path):
     path = tmp_path / "evil.yaml"
-    path.write_text("name: !!python/object/apply:os.system ['echo hacked']\n")
-    with pytest.raises(ScenarioError, match="valid YAML"):
+    marker = tmp_path / "ran"
+    path.write_text(f"name: !!python/object/apply:os.system ['touch {marker}']\n")
+    with pytest.raises(ScenarioError, match=r"valid YAML \(Python tags \(!!python/...\) are refused"):
         load_scenario(path)
+    assert not marker.exists()

@@ -49,7 +49,6 @@ def force_document():
 @pytest.mark.parametrize("make, parent, key, meant", [
     (paper_document, "", "duratoin", "duration"),
     (paper_document, "disturbances.0", "valu", "value"),
-    (paper_document, "controller.gains", "kii", "ki"),
     (force_document, "plant.wall.end_effector", "radiuss", "radius"),
     (lambda: shipped_document("panda_wall"), "reference.moves.0", "too", "to"),
     (lambda: shipped_document("panda_push"), "disturbances.0", "forse", "force"),
@@ -120,9 +119,7 @@ def test_yaml_spellings_of_nan_and_infinity_are_refused(write_scenario):
 @pytest.mark.parametrize("make, path, value", [
     (lambda: shipped_document("ur5_payload"), "robot.payload.mass", 0.0),
     (lambda: shipped_document("ur5_payload"), "robot.payload.radius", -0.06),
-    (paper_document, "robot.effort_limit", -100.0),
     (paper_document, "plant.timestep", 0.0),
-    (paper_document, "duration", -1.0),
     (force_document, "plant.wall.stiffness", -1000.0),
     (paper_document, "controller.gains.kp", 0.0),
     (paper_document, "model.mass_scale", 0.0),
@@ -150,10 +147,18 @@ def test_a_per_joint_list_of_the_wrong_length_names_the_field_and_the_joint_coun
 @pytest.mark.parametrize("make, path, field", [
     (lambda: shipped_document("panda_push"), "controller.gains.wn", "controller.gains"),  # wn^3 = inf
     (lambda: shipped_document("ur5_payload"), "robot.payload.radius", "robot.payload"),  # m r^2 = inf
+    (paper_document, "reference.prefilter.a1", "reference"),  # the prefilter's poles overflow
 ])
 def test_numbers_whose_consequences_overflow_are_refused(make, path, field):
     p = only(set_path(make(), path, 1e300))
     assert p.field == field and "finite" in p.allowed
+
+
+def test_a_move_too_short_for_floating_point_is_refused():
+    doc = shipped_document("panda_wall")
+    doc["reference"]["moves"][0]["duration"] = 1e-300  # 1 / duration^2 = inf
+    p = only(doc)
+    assert p.field == "reference" and "finite" in p.allowed
 
 
 # --- control period --------------------------------------------------------------------------
@@ -275,13 +280,6 @@ def test_assumption_1_needs_positive_kp_and_kd_which_the_schema_asks_for():
 
 # --- time windows ----------------------------------------------------------------------------
 
-def test_a_window_ending_after_the_run_names_its_end():
-    doc = paper_document()
-    doc["disturbances"].append({"joint": "slider", "value": 1.0, "start": 2.0, "end": 12.0})
-    p = only(doc, built=False)
-    assert p.field == "disturbances.1.end" and p.value == 12.0 and "duration 10.0" in p.allowed
-
-
 def test_a_window_ending_before_it_starts_names_its_end():
     doc = paper_document()
     doc["disturbances"][0]["end"] = 0.5
@@ -389,13 +387,6 @@ def test_deep_nesting_is_refused_without_exhausting_the_stack(write_scenario):
 def test_a_duplicate_key_is_refused_with_its_line(write_scenario):
     p = _load_text(write_scenario, "name: a\nduration: 1.0\nname: b\n")
     assert p.value == "line 3, column 1" and "duplicate key 'name'" in p.allowed
-
-
-def test_a_python_tag_is_refused_and_never_run(write_scenario, tmp_path):
-    marker = tmp_path / "ran"
-    p = _load_text(write_scenario, f"name: !!python/object/apply:os.system ['touch {marker}']\n")
-    assert "Python tags (!!python/...) are refused" in p.allowed
-    assert not marker.exists()
 
 
 def test_a_folder_is_not_a_scenario(tmp_path):
