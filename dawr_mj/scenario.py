@@ -587,6 +587,8 @@ def read_yaml(path: str | Path) -> Any:
 
     if path.is_dir():
         raise refused(name, "a scenario file, not a folder")
+    if path.exists() and not path.is_file():  # a FIFO or a device could block or never end
+        raise refused(name, "a regular file (not a pipe, socket or device)")
     if not path.is_file():
         raise refused(name, "no such file")
     try:

@@ -56,3 +56,18 @@ def test_missing_scenario_file_exits_2(tmp_path):
 def test_bad_set_override_exits_2():
     proc = run_cli("run", "scenarios/paper_position.yaml", "--set", "plant.timestep=-1", "--no-rerun")
     assert proc.returncode == 2 and "plant.timestep" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_an_interrupted_run_exits_130_without_a_traceback(tmp_path, monkeypatch, capsys):
+    """Ctrl-C during the simulation: a short message, no traceback, nothing written."""
+    from dawr_mj import run
+    from dawr_mj.cli import main
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(run, "run_scenario", interrupted)
+    out = tmp_path / "out"
+    assert main(["run", "scenarios/paper_position.yaml", "--out", str(out)]) == 130
+    assert capsys.readouterr().err == "interrupted\n"
+    assert not out.exists()

@@ -394,6 +394,12 @@ def test_a_folder_is_not_a_scenario(tmp_path):
         load_scenario(tmp_path)
 
 
+def test_a_device_is_not_read():
+    """A pipe or a device may block or never end: only regular files are opened."""
+    with pytest.raises(ScenarioError, match="a regular file"):
+        load_scenario("/dev/zero")
+
+
 def test_set_values_are_parsed_as_safely_as_files():
     with pytest.raises(ScenarioError) as info:
         validate_scenario(paper_document(), file="s.yaml", overrides=["plant.timestep=" + "[" * 100])
