@@ -70,6 +70,10 @@ def main(argv: list[str] | None = None) -> int:
     except DawrError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except OSError as exc:  # a file the harness may not read or write: the system's reason, no traceback
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt:  # every file is written atomically: nothing is left half-written
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
