@@ -14,12 +14,19 @@ from dawr_mj.compensators import (
 )
 from dawr_mj.errors import DawrError, ModelParityError, Problem, ScenarioError, SimulationDiverged
 from dawr_mj.expectations import Check, evaluate
+from dawr_mj.friction import CoulombViscous, LuGre, MujocoJointFriction, NoFriction
 from dawr_mj.gains import PidGains, check_assumptions
 from dawr_mj.metrics import METRICS, compute_metrics
+from dawr_mj.model import RobotModel
+from dawr_mj.payload import Payload
+from dawr_mj.robots import known_robots
 from dawr_mj.run import ScenarioOutcome, run_scenario
 from dawr_mj.scenario import Scenario, load_scenario, validate_scenario
 from dawr_mj.simulate import simulate
+from dawr_mj.sweep import run_sweep
+from dawr_mj.sweep_spec import SweepSpec, load_sweep
 from dawr_mj.trace import RunResult, Trace
+from dawr_mj.urdf import RobotDescription, load_description
 
 __version__ = "0.1.0"
 
@@ -30,26 +37,38 @@ __all__ = [
     "Check",
     "Compensator",
     "ConditionalIntegration",
+    "CoulombViscous",
     "DawrError",
     "DynamicAntiWindup",
     "Experiment",
     "IntegratorClamp",
+    "LuGre",
     "ModelParityError",
+    "MujocoJointFriction",
     "NoCompensator",
+    "NoFriction",
+    "Payload",
     "PidGains",
     "Problem",
+    "RobotDescription",
+    "RobotModel",
     "RunResult",
     "Scenario",
     "ScenarioError",
     "ScenarioOutcome",
     "SimulationDiverged",
+    "SweepSpec",
     "Trace",
     "build",
     "check_assumptions",
     "compute_metrics",
     "evaluate",
+    "known_robots",
+    "load_description",
     "load_scenario",
+    "load_sweep",
     "run_scenario",
+    "run_sweep",
     "simulate",
     "validate_scenario",
 ]

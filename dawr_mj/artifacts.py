@@ -2,30 +2,33 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import shutil
 import tempfile
 from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 from dawr_mj.errors import OutputError
 
 
-def write_atomic(path: Path, data: bytes) -> None:
-    """Write `data` to a temporary file beside `path`, then rename it over `path`."""
+@contextlib.contextmanager
+def replacing(path: Path) -> Iterator[str]:
+    """Yield a temporary path beside `path`; on success it replaces `path`, on failure it is removed.
+
+    The rename is atomic, so readers see the old file or the whole new one, never half of it.
+    The file gets the permissions a plain `open` would give (mkstemp's are owner-only).
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
     try:
-        os.fchmod(fd, file_mode())  # mkstemp's 0600 would hide the results from other users
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
+        yield tmp
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -33,11 +36,18 @@ def write_atomic(path: Path, data: bytes) -> None:
         raise
 
 
-def file_mode() -> int:
-    """The mode a plain `open()` would give a new file: 0666 less the process's umask."""
+def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
-    return 0o666 & ~mask
+    return mask
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write `data` to a temporary file beside `path`, then rename it over `path`."""
+    with replacing(path) as tmp, open(tmp, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
 
 
 def json_ready(value: Any) -> Any:
@@ -80,7 +90,7 @@ def write_error(folder: Path, exc: OSError) -> OutputError:
     )
 
 
-@contextmanager
+@contextlib.contextmanager
 def staged(out_dir: Path) -> Iterator[Path]:
     """A hidden folder inside `out_dir` to write a set of files into. When the block ends without
     an error every file in it is renamed into `out_dir` (each rename is atomic: one file system);

@@ -11,12 +11,13 @@ from dawr_mj.disturbance import EndEffectorWrench, JointForce
 from dawr_mj.errors import ModelParityError, Problem, ScenarioError
 from dawr_mj.friction import CoulombViscous, FrictionLaw, LuGre, MujocoJointFriction, NoFriction
 from dawr_mj.gains import PidGains, check_assumptions
+from dawr_mj.meshes import missing_meshes
 from dawr_mj.model import ParityReport, RobotModel, parity, require_parity
 from dawr_mj.outputs import JointPositions, WallForce
 from dawr_mj.payload import Payload
 from dawr_mj.plant import PlantDescription, WallContact, compile_plant
 from dawr_mj.reference import MinimumJerk, PrefilteredStep, Sinusoid
-from dawr_mj.robots import known_robots, resolve_urdf
+from dawr_mj.robots import RobotEntry, known_robots, resolve_urdf
 from dawr_mj.scenario import (
     EndEffectorWrenchSpec,
     MinimumJerkSpec,
@@ -26,7 +27,7 @@ from dawr_mj.scenario import (
     control_steps,
 )
 from dawr_mj.trace import GIB, memory_budget, trace_bytes
-from dawr_mj.urdf import RobotDescription, UrdfError, load_description, missing_meshes
+from dawr_mj.urdf import RobotDescription, UrdfError, load_description
 
 PARITY_TOLERANCE = 1e-8
 
@@ -65,6 +66,33 @@ class Experiment:
         return self.control_every * self.plant.timestep
 
 
+@dataclass(frozen=True)
+class LoadCheck:
+    """Whether a robot loads: its DOF, the URDF's effort limits, the parity of Pinocchio with MuJoCo."""
+
+    ok: bool
+    dof: int = 0
+    effort: tuple[float, ...] = ()
+    parity: float = float("nan")
+    """Largest |difference| of M, C qd, G at random states [N m] (`model.parity`)."""
+    error: str = ""
+
+
+def load_check(entry: RobotEntry) -> LoadCheck:
+    """Load `entry` as a scenario would (locked joints, MuJoCo plant, Pinocchio model) and compare."""
+    try:
+        robot = load_description(entry.urdf, locked=entry.locked)
+        model = RobotModel(robot)
+        plant = PlantDescription(
+            urdf=entry.urdf, timestep=1e-3, integrator="euler", effort_limit=np.ones(model.nv),
+            joint_limits=False, wall=None, robot=robot,
+        )
+        report = parity(model, compile_plant(plant, saturated=True))
+    except Exception as exc:  # noqa: BLE001 - the listing reports any failure to load
+        return LoadCheck(False, error=f"{type(exc).__name__}: {exc}")
+    return LoadCheck(True, model.nv, robot.effort, report.worst)
+
+
 def per_joint(value, n: int, *, file: str, field: str) -> np.ndarray:
     """A scalar (same for every joint) or a list of exactly n values -> (n,)."""
     array = np.array(value, dtype=float, ndmin=1)
@@ -81,19 +109,21 @@ def build(scenario: Scenario) -> Experiment:
     urdf = resolve_urdf(name=scenario.robot.name, urdf=scenario.robot.urdf, base_dir=scenario.base_dir, file=file)
     entry = known_robots().get(scenario.robot.name) if scenario.robot.name else None
     end_effector = entry.end_effector if entry else None
-    locked = scenario.robot.locked if scenario.robot.locked is not None else dict(entry.locked if entry else {})
+    locked = scenario.robot.locked
+    if locked is None:
+        locked = dict(entry.locked) if entry else {}
+    source = "robot.urdf" if scenario.robot.urdf else "robot.name"
     try:
         robot = load_description(urdf, locked=locked)
     except UrdfError as exc:
-        where = "robot.locked" if exc.field == "locked" else ("robot.urdf" if scenario.robot.urdf else "robot.name")
-        raise ScenarioError([Problem(file, where, locked if exc.field == "locked" else str(urdf), str(exc))]) from None
-    where = "robot.urdf" if scenario.robot.urdf else "robot.name"
-    missing = missing_meshes(robot)
+        if exc.field == "locked":
+            raise ScenarioError([Problem(file, "robot.locked", locked, str(exc))]) from None
+        raise ScenarioError([Problem(file, source, str(urdf), str(exc))]) from None
+    missing = missing_meshes(urdf)
     if missing:
         raise ScenarioError([
-            Problem(file, where, filename, f"an existing mesh file for link '{link}' (looked for "
-                    f"{', '.join(map(str, places)) or 'a package folder above the URDF'})")
-            for link, filename, places in missing
+            Problem(file, source, uri, f"an existing mesh file for link '{link}' (looked for {place})")
+            for link, uri, place in missing
         ])
     nv = len(robot.joints)
     names = list(robot.joints)
@@ -104,9 +134,11 @@ def build(scenario: Scenario) -> Experiment:
     def link(body, field):
         body = body or end_effector
         if body is None:
-            raise ScenarioError([Problem(file, field, None, "name a link: this robot has no default end effector")])
+            allowed = "name a link: this robot has no default end effector"
+            raise ScenarioError([Problem(file, field, None, allowed)])
         if body not in robot.links:
-            raise ScenarioError([Problem(file, field, body, f"one of the robot's links: {', '.join(robot.links)}")])
+            allowed = f"one of the robot's links: {', '.join(robot.links)}"
+            raise ScenarioError([Problem(file, field, body, allowed)])
         return body
 
     if scenario.robot.effort_limit is not None:
@@ -114,7 +146,8 @@ def build(scenario: Scenario) -> Experiment:
     else:
         limit = np.asarray(robot.effort, dtype=float).copy()
         if np.any(limit <= 0) or not np.all(np.isfinite(limit)):
-            raise ScenarioError([Problem(file, "robot.effort_limit", None, "the URDF has no usable effort limits; give them here")])
+            allowed = "the URDF has no usable effort limits (> 0 for every joint); give them here"
+            raise ScenarioError([Problem(file, "robot.effort_limit", list(robot.effort), allowed)])
     limit = limit * scenario.robot.effort_scale
     q0 = pj(scenario.robot.initial_q, "robot.initial_q") if scenario.robot.initial_q is not None else np.zeros(nv)
 
@@ -147,22 +180,7 @@ def build(scenario: Scenario) -> Experiment:
     friction = plant_spec.friction
     coulomb = pj(friction.coulomb, "plant.friction.coulomb")
     viscous = pj(friction.viscous, "plant.friction.viscous")
-    plant_friction: FrictionLaw
-    if friction.law == "eq4":
-        plant_friction = CoulombViscous(coulomb, viscous)
-    elif friction.law == "mujoco":
-        plant_friction = MujocoJointFriction(coulomb, viscous)
-    elif friction.law == "lugre":
-        stiction = coulomb if friction.stiction is None else pj(friction.stiction, "plant.friction.stiction")
-        if np.any(coulomb + stiction <= 0):
-            raise ScenarioError([Problem(file, "plant.friction.coulomb", friction.coulomb, "LuGre needs coulomb > 0 or stiction > 0 on every joint (eq. 3)")])
-        plant_friction = LuGre(
-            coulomb, stiction, pj(friction.stribeck_velocity, "plant.friction.stribeck_velocity"),
-            pj(friction.bristle_stiffness, "plant.friction.bristle_stiffness"),
-            pj(friction.bristle_damping, "plant.friction.bristle_damping"), viscous,
-        )
-    else:
-        plant_friction = NoFriction()
+    plant_friction = _plant_friction(friction, coulomb, viscous, pj, file)
     mujoco_friction = isinstance(plant_friction, MujocoJointFriction)
 
     description = PlantDescription(
@@ -179,36 +197,27 @@ def build(scenario: Scenario) -> Experiment:
     )
     # Parity of the *unperturbed* model (payload included) with the plant; the scenario's
     # deliberate perturbations are applied afterwards to the controller's copy.
-    nominal = RobotModel(robot, payload=payload)
-    mj_model = compile_plant(description, saturated=True)
+    try:
+        nominal = RobotModel(robot, payload=payload)
+        mj_model = compile_plant(description, saturated=True)
+    except ValueError as exc:  # Pinocchio's or MuJoCo's own refusal of the description
+        allowed = f"a URDF Pinocchio and MuJoCo both load ({exc})"
+        raise ScenarioError([Problem(file, source, str(urdf), allowed)]) from None
     mj_names = [mj_model.joint(i).name for i in range(mj_model.njnt)]
     if nominal.joint_names != names or mj_names != names:
         raise ModelParityError(
             f"{urdf}: joint order differs: URDF {names}, Pinocchio {nominal.joint_names}, MuJoCo {mj_names}"
         )
+    if isinstance(plant_friction, LuGre):
+        _check_lugre_step(plant_friction, np.diag(nominal.inertia(q0)), plant_spec.timestep, file)
     report = parity(nominal, mj_model)
     require_parity(report, scenario.model.parity_tolerance, what=str(urdf))
     perturbed = scenario.model.mass_scale != 1.0 or (payload is not None and not payload.known)
-    model = (
-        RobotModel(robot, mass_scale=scenario.model.mass_scale, payload=payload if payload and payload.known else None)
-        if perturbed
-        else nominal
-    )
+    known_payload = payload if payload is not None and payload.known else None
+    scale = scenario.model.mass_scale
+    model = RobotModel(robot, mass_scale=scale, payload=known_payload) if perturbed else nominal
 
-    estimate = scenario.controller.friction_estimate
-    if estimate is not None:
-        controller_friction = CoulombViscous(
-            pj(estimate.coulomb, "controller.friction_estimate.coulomb"),
-            pj(estimate.viscous, "controller.friction_estimate.viscous"),
-        )
-    elif friction.law == "none":
-        controller_friction = NoFriction()
-    else:
-        # eq. (4) with the plant's f_c and sigma_2: exact for `eq4`, the steady-state part of
-        # LuGre without its Stribeck bump, the same numbers MuJoCo's frictionloss/damping use
-        controller_friction = CoulombViscous(coulomb, viscous)
-    if scenario.model.friction_scale != 1.0 and isinstance(controller_friction, CoulombViscous):
-        controller_friction = controller_friction.scaled(scenario.model.friction_scale)
+    controller_friction = _controller_friction(scenario, coulomb, viscous, pj)
 
     if scenario.controller.output == "force":
         w = plant_spec.wall
@@ -331,6 +340,61 @@ def require_memory(scenario: Scenario, steps: float, *, rows: int, nv: int, m: i
     )])
 
 
+def _plant_friction(friction, coulomb: np.ndarray, viscous: np.ndarray, pj, file: str) -> FrictionLaw:
+    """The plant's friction law from `plant.friction` (f_c, sigma_2 already per joint)."""
+    if friction.law == "eq4":
+        return CoulombViscous(coulomb, viscous)
+    if friction.law == "mujoco":
+        return MujocoJointFriction(coulomb, viscous)
+    if friction.law == "lugre":
+        stiction = coulomb if friction.stiction is None else pj(friction.stiction, "plant.friction.stiction")
+        if np.any(coulomb + stiction <= 0):
+            allowed = "LuGre needs coulomb > 0 or stiction > 0 on every joint (eq. 3)"
+            raise ScenarioError([Problem(file, "plant.friction.coulomb", friction.coulomb, allowed)])
+        return LuGre(
+            coulomb, stiction, pj(friction.stribeck_velocity, "plant.friction.stribeck_velocity"),
+            pj(friction.bristle_stiffness, "plant.friction.bristle_stiffness"),
+            pj(friction.bristle_damping, "plant.friction.bristle_damping"), viscous,
+        )
+    return NoFriction()
+
+
+def _controller_friction(scenario: Scenario, coulomb: np.ndarray, viscous: np.ndarray, pj):
+    """F_hat of eq. (9): `controller.friction_estimate`, else eq. (4) with the plant's f_c and
+    sigma_2 (exact for `eq4`; for LuGre its steady state without the Stribeck bump; the same
+    numbers MuJoCo's frictionloss / damping use); times `model.friction_scale`."""
+    estimate = scenario.controller.friction_estimate
+    if estimate is not None:
+        law = CoulombViscous(
+            pj(estimate.coulomb, "controller.friction_estimate.coulomb"),
+            pj(estimate.viscous, "controller.friction_estimate.viscous"),
+        )
+    elif scenario.plant.friction.law == "none":
+        return NoFriction()
+    else:
+        law = CoulombViscous(coulomb, viscous)
+    return law.scaled(scenario.model.friction_scale) if scenario.model.friction_scale != 1.0 else law
+
+
+def _check_lugre_step(law: LuGre, inertia: np.ndarray, h: float, file: str) -> None:
+    """Refuse bristles too stiff or too damped for the step: the bristle spring against the joint's
+    inertia M_jj(q0) rings at sqrt(sigma_0 / M_jj), and its damping is applied explicitly, so
+    h sqrt(sigma_0 / M_jj) < 1 and h sigma_1 / M_jj < 1 (conservative bounds for stability)."""
+    problems = []
+    for name, value, bound in (
+        ("bristle_stiffness", law.stiffness, inertia / h**2),
+        ("bristle_damping", law.damping, inertia / h),
+    ):
+        if np.any(value >= bound):
+            problems.append(Problem(
+                file, f"plant.friction.{name}", [float(v) for v in value],
+                f"below {[float(f'{b:.3g}') for b in bound]} per joint for the step h = {h} s "
+                "(or a smaller plant.timestep)",
+            ))
+    if problems:
+        raise ScenarioError(problems)
+
+
 def _reference(scenario: Scenario, y0: np.ndarray, po) -> PrefilteredStep | MinimumJerk | Sinusoid:
     """The scenario's reference for outputs starting at y0; `po` checks per-output sizes."""
     ref = scenario.reference
@@ -346,4 +410,5 @@ def _reference(scenario: Scenario, y0: np.ndarray, po) -> PrefilteredStep | Mini
             frequency=po(ref.frequency, "reference.frequency"), phase=po(ref.phase, "reference.phase"),
             offset=po(ref.offset, "reference.offset"),
         )
-    return PrefilteredStep(initial=y0, step=po(ref.step, "reference.step"), a1=ref.prefilter.a1, a0=ref.prefilter.a0)
+    step = po(ref.step, "reference.step")
+    return PrefilteredStep(initial=y0, step=step, a1=ref.prefilter.a1, a0=ref.prefilter.a0)

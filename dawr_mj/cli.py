@@ -48,7 +48,27 @@ def _parser() -> argparse.ArgumentParser:
 
     replay = sub.add_parser("replay", help="open a recording (run folder or .rrd file) in the rerun viewer")
     replay.add_argument("path", type=Path)
+
+    sweep = sub.add_parser("sweep", help="run a sweep spec: DIR/results.parquet and DIR/summary.png")
+    sweep.add_argument("spec", type=Path)
+    sweep.add_argument("--executor", choices=("local", "ray"), default="local",
+                       help="local: a process pool here (default); ray: Ray tasks")
+    sweep.add_argument("--workers", type=_positive_int, default=None,
+                       help="worker processes (default: the CPU count)")
+    sweep.add_argument("--address", default=None, help="with --executor ray: the cluster to join")
+    sweep.add_argument("--out", type=Path, default=None, help="output folder (default: runs/NAME)")
+    sweep.add_argument("--resume", action="store_true", help="run only the points not yet in --out")
     return parser
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"got {text!r}; a positive whole number")
+    return value
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -67,6 +87,8 @@ def main(argv: list[str] | None = None) -> int:
             from dawr_mj.replay import replay
 
             return replay(args.path)
+        if args.command == "sweep":
+            return _sweep(args)
     except DawrError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -94,6 +116,12 @@ def _run(args) -> int:
     # compare: every registered law side by side, with the scenario's parameters where it lists them
     outcome = run_scenario(scenario, compensators=list(COMPENSATORS) if args.command == "compare" else None)
     print(f"{scenario.name}: {scenario.description}")
+    report = outcome.experiment.parity
+    if report is not None:
+        print(
+            f"model parity (Pinocchio vs MuJoCo, {report.samples} random states): max |dM| = "
+            f"{report.inertia:.1e}, max |d(C qd)| = {report.coriolis:.1e}, max |dG| = {report.gravity:.1e}"
+        )
     print(metrics_table(outcome.metrics, outcome.output_names))
     for label, trace in [*outcome.result.traces.items(), ("unsaturated", outcome.result.twin)]:
         if trace.status != "ok":
@@ -105,6 +133,22 @@ def _run(args) -> int:
         raise write_error(out, exc) from None
     for path in written:
         print(f"wrote {path}")
+    return EXIT_OK
+
+
+def _sweep(args) -> int:
+    from dawr_mj.sweep import run_sweep
+    from dawr_mj.sweep_spec import load_sweep
+
+    spec = load_sweep(args.spec)
+    out = args.out or Path("runs") / spec.label
+    try:
+        report = run_sweep(spec, out=out, executor=args.executor, workers=args.workers,
+                           address=args.address, resume=args.resume)
+    except KeyboardInterrupt:
+        print(f"interrupted: the finished runs are kept in {out}; continue with --resume", file=sys.stderr)
+        return 130
+    print(report.summary())
     return EXIT_OK
 
 
@@ -125,18 +169,21 @@ def _check(args) -> int:
 
 
 def _models() -> int:
-    from dawr_mj.robots import known_robots, load_check
+    from dawr_mj.build import load_check
+    from dawr_mj.robots import known_robots
 
     rows = [("name", "DOF", "effort limits [N or N m]", "parity", "description")]
     for name, entry in known_robots().items():
         check = load_check(entry)
-        limits = " ".join(f"{v:g}" for v in check.effort) if check.ok else "-"
-        parity = f"{check.parity:.1e}" if check.ok else f"does not load: {check.error}"
         summary = entry.description.split(". ")[0].split(" (")[0]  # first clause: one line per robot
-        rows.append((name, str(check.dof) if check.ok else "-", limits, parity, summary))
+        if check.ok:
+            limits = " ".join(f"{v:g}" for v in check.effort)
+            rows.append((name, str(check.dof), limits, f"{check.parity:.1e}", summary))
+        else:
+            rows.append((name, "-", "-", "-", f"{summary}: does not load: {check.error}"))
     widths = [max(len(r[i]) for r in rows) for i in range(4)]
     for row in rows:
-        print("  ".join(cell.ljust(w) for cell, w in zip(row[:4], widths)) + "  " + row[4])
+        print("  ".join(cell.ljust(w) for cell, w in zip(row[:4], widths, strict=True)) + "  " + row[4])
     return EXIT_OK
 
 
@@ -151,8 +198,11 @@ def _bench(args) -> int:
         return EXIT_BAD_INPUT
     report = {"machine": bench.machine(), **bench.measure(steps=args.steps, repeats=args.repeats, batch=args.batch)}
     if not args.quick:
+        report["recording"] = bench.recording_cost(bench.ROOT / "scenarios" / "panda_push.yaml",
+                                                   repeats=max(1, args.repeats // 2))
         report["scaling"] = bench.scaling(repeats=max(1, args.repeats // 2))
-        report["end_to_end"] = bench.end_to_end(bench.ROOT / "scenarios" / "paper_position.yaml")
+        report["end_to_end"] = bench.end_to_end(bench.ROOT / "scenarios" / "paper_position.yaml",
+                                                repeats=max(1, args.repeats // 2))
     if args.json:
         print(json.dumps(report, indent=2))
     else:

@@ -53,6 +53,7 @@ import uuid
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from importlib.metadata import PackageNotFoundError, distribution
 from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 from xml.etree import ElementTree
@@ -63,12 +64,11 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.urdf import UrdfTree
 
-from dawr_mj.artifacts import file_mode
+from dawr_mj.artifacts import replacing
 from dawr_mj.plant import WallContact, _quat_z_to
 from dawr_mj.simulate import TWIN, simulate
 from dawr_mj.table import metrics_table
 from dawr_mj.trace import Trace
-from dawr_mj.urdf import package_roots
 
 if TYPE_CHECKING:  # run.py writes recordings: importing it here would point upwards
     from dawr_mj.run import ScenarioOutcome
@@ -77,7 +77,7 @@ TIMELINE = "sim_time"
 RECORDING_FILE = "recording.rrd"
 APPLICATION_ID = "dawr_mj"
 VIEW_PERIOD = 5e-3  # [s] between 3D samples: 200 per simulated second, smooth even in slow motion
-SIZING_SAMPLES = 100  # configurations per run that size the 3D scene
+SIZING_SAMPLES = 25  # configurations per run that size the 3D scene
 WALL_GROUP = "wall"
 
 # Known runs keep their colour across recordings; other baselines take the palette in order.
@@ -145,26 +145,21 @@ def write_recording(outcome: ScenarioOutcome, path: Path, *, view_period: float 
     and renames it when the stream is closed: a crash never leaves half a recording.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     layout = RecordingLayout.of(outcome)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.fchmod(fd, file_mode())  # mkstemp's 0600 would hide the recording from other users
-    os.close(fd)
     # An explicit stream with its own id: never the global recording, and two recordings written
     # by one process stay two recordings.
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
-    try:
-        rec.save(tmp, default_blueprint=build_blueprint(layout, outcome))
-        rec.send_recording_name(outcome.experiment.scenario.name)
-        log_outcome(rec, outcome, layout, view_period=view_period)
-        rec.flush()
-        rec.disconnect()  # closes the file and writes its footer
-        os.replace(tmp, path)
-    except BaseException:
-        rec.disconnect()  # release the file before removing it
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with replacing(path) as tmp:
+        try:
+            rec.save(tmp)
+            # Active, not only default: the viewer keeps one blueprint per application, and a layout
+            # left from another robot's recording would name entities this one does not have.
+            rec.send_blueprint(build_blueprint(layout), make_active=True, make_default=True)
+            rec.send_recording_name(outcome.experiment.scenario.name)
+            log_outcome(rec, outcome, layout, view_period=view_period)
+            rec.flush()
+        finally:
+            rec.disconnect()  # closes the file and writes its footer (or releases it on failure)
     return path
 
 
@@ -184,7 +179,7 @@ def log_outcome(
     scene = _SceneGeometry.of(outcome, traces, view_period=view_period)
     for i, run in enumerate(layout.runs):
         _log_scene(rec, layout, run, traces[run], scene, offset=scene.offset(i, len(layout.runs)))
-    info = _info_markdown(outcome, layout, scene)
+    info = _info_markdown(outcome, layout, scene, traces)
     rec.log("info", rr.TextDocument(info, media_type="text/markdown"), static=True)
 
 
@@ -198,6 +193,7 @@ def _sim_time(t: np.ndarray) -> rr.TimeColumn:
 
 
 def _log_signals(rec: rr.RecordingStream, layout: RecordingLayout, run: str, trace: Trace) -> None:
+    """One run's time series, each sent whole with its line style (colour per run) logged once."""
     times = [_sim_time(trace.t)]
     color = layout.color(run)
 
@@ -272,7 +268,7 @@ class _SceneGeometry:
             ee_point=ee_point,
             stride=stride,
             size=size,
-            spacing=float(extent[1]) + size,
+            spacing=float(extent[1]) + size,  # the arm's sideways sweep, then a gap of its size
             force_scale=0.5 * size / f_max if f_max > 0 else 0.0,
             wall=wall,
         )
@@ -389,14 +385,19 @@ def end_effector_frame(model: pin.Model) -> int:
 def _ros_package_path(urdf: Path) -> Iterator[None]:
     """Let rerun's URDF loader resolve `package://NAME/...` meshes while inside the block.
 
-    The loader searches ROS_PACKAGE_PATH; the candidates are `urdf.package_roots`.
+    The loader searches ROS_PACKAGE_PATH. Candidates: every folder above the URDF whose child is
+    named like a package the URDF uses, and example-robot-data's installed data folder.
     """
     text = Path(urdf).read_text(encoding="utf-8", errors="replace")
     packages = {chunk.split("/", 1)[0] for chunk in text.split("package://")[1:]}
     if not packages:
         yield
         return
-    roots = package_roots(urdf, packages)
+    roots = [p.parent for p in Path(urdf).resolve().parents if p.name in packages]
+    try:
+        roots.append(Path(distribution("example-robot-data").locate_file("cmeel.prefix/share")))
+    except PackageNotFoundError:
+        pass
     before = os.environ.get("ROS_PACKAGE_PATH")
     os.environ["ROS_PACKAGE_PATH"] = os.pathsep.join([*map(str, roots), *([before] if before else [])])
     try:
@@ -408,7 +409,7 @@ def _ros_package_path(urdf: Path) -> Iterator[None]:
             os.environ["ROS_PACKAGE_PATH"] = before
 
 
-def build_blueprint(layout: RecordingLayout, outcome: ScenarioOutcome) -> rrb.Blueprint:
+def build_blueprint(layout: RecordingLayout) -> rrb.Blueprint:
     """The opening layout: the 3D scene (and `info`) beside time series that overlay the runs.
 
     One tab per joint-position output (q vs q_d, x_c, u vs sat(u)); for the wall-force output one
@@ -454,7 +455,10 @@ def build_blueprint(layout: RecordingLayout, outcome: ScenarioOutcome) -> rrb.Bl
     )
 
 
-def _info_markdown(outcome: ScenarioOutcome, layout: RecordingLayout, scene: _SceneGeometry) -> str:
+def _info_markdown(
+    outcome: ScenarioOutcome, layout: RecordingLayout, scene: _SceneGeometry, traces: dict[str, Trace]
+) -> str:
+    """The `info` panel: what ran, its metrics, which run diverged, how to read the 3D view."""
     scenario = outcome.experiment.scenario
     h = outcome.result.timestep
     lines = [
@@ -468,10 +472,15 @@ def _info_markdown(outcome: ScenarioOutcome, layout: RecordingLayout, scene: _Sc
         metrics_table(outcome.metrics, outcome.output_names),
         "```",
         "",
-        "Runs (left to right in the 3D view): " + ", ".join(layout.runs) + ".",
+        "Runs in the 3D view, side by side along +y: " + ", ".join(layout.runs) + ".",
     ]
     if scene.force_scale > 0:
         lines.append(f"Contact-force arrows: {scene.force_scale * 1000:.3g} mm per N.")
+    for run in layout.runs:
+        trace = traces[run]
+        if trace.status != "ok":
+            when = f"{trace.diverged_at:.6g} s"
+            lines.append(f"\n**{run} diverged at t = {when}**: {trace.reason}; its data ends there.")
     return "\n".join(lines) + "\n"
 
 

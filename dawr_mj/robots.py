@@ -54,9 +54,17 @@ _EXAMPLE_ROBOT_DATA_ARMS = {
         "j2s6s200_end_effector",
     ),
     "z1": _Arm(
-        "z1_description/urdf/z1.urdf", "Unitree Z1, 6 DOF, gripper locked", "link06", (("jointGripper", 0.0),),
+        "z1_description/urdf/z1.urdf", "Unitree Z1, 6 DOF, gripper locked", "link06",
+        (("jointGripper", 0.0),),
     ),
     "xarm7": _Arm("xarm_description/urdf/xarm7.urdf", "UFactory xArm7, 7 DOF", "link7"),
+    "so100": _Arm(
+        "so_arm_description/urdf/so100.urdf", "SO-ARM100, 5 DOF, jaw locked", "gripper", (("gripper", 0.0),),
+    ),
+    "so101": _Arm(  # its file lists the joints tip first: the tree order is what counts
+        "so_arm_description/urdf/so101.urdf", "SO-ARM101, 5 DOF, jaw locked", "gripper_link",
+        (("gripper", 0.0),),
+    ),
 }
 
 
@@ -96,39 +104,6 @@ def shipped_robots() -> dict[str, RobotEntry]:
         if urdf.is_file():
             robots[folder.name] = RobotEntry(folder.name, urdf, _first_comment(urdf))
     return robots
-
-
-@dataclass(frozen=True)
-class LoadCheck:
-    """Whether a robot loads: its DOF, the URDF's effort limits, the parity of Pinocchio with MuJoCo."""
-
-    ok: bool
-    dof: int = 0
-    effort: tuple[float, ...] = ()
-    parity: float = float("nan")
-    """Largest |difference| of M, C qd, G at random states [N m] (`model.parity`)."""
-    error: str = ""
-
-
-def load_check(entry: RobotEntry) -> LoadCheck:
-    """Load `entry` as a scenario would (locked joints, MuJoCo plant, Pinocchio model) and compare."""
-    import numpy as np
-
-    from dawr_mj.model import RobotModel, parity
-    from dawr_mj.plant import PlantDescription, compile_plant
-    from dawr_mj.urdf import load_description
-
-    try:
-        robot = load_description(entry.urdf, locked=entry.locked)
-        model = RobotModel(robot)
-        plant = PlantDescription(
-            urdf=entry.urdf, timestep=1e-3, integrator="euler", effort_limit=np.ones(model.nv),
-            joint_limits=False, wall=None, robot=robot,
-        )
-        report = parity(model, compile_plant(plant, saturated=True))
-    except Exception as exc:  # noqa: BLE001 - the listing reports any failure to load
-        return LoadCheck(False, error=f"{type(exc).__name__}: {exc}")
-    return LoadCheck(True, model.nv, robot.effort, report.worst)
 
 
 def resolve_urdf(*, name: str | None, urdf: str | None, base_dir: Path, file: str) -> Path:

@@ -104,10 +104,10 @@ class FrictionSpec(_Strict):
     """LuGre f_s [N or N m], the breakaway level; default: f_c (no Stribeck dip)."""
     stribeck_velocity: PerJointPositive = 0.01
     """LuGre qd_s [m/s or rad/s] of eq. (3)."""
-    bristle_stiffness: PerJointPositive = 1.0e4
-    """LuGre sigma_0 [N/m or N m/rad]."""
-    bristle_damping: PerJointNonNegative = 10.0
-    """LuGre sigma_1 [N s/m or N m s/rad]."""
+    bristle_stiffness: PerJointPositive = 1.0e3
+    """LuGre sigma_0 [N/m or N m/rad]; the step must resolve sqrt(sigma_0 / M_jj) (checked)."""
+    bristle_damping: PerJointNonNegative = 1.0
+    """LuGre sigma_1 [N s/m or N m s/rad]; h sigma_1 / M_jj must stay below 1 (checked)."""
 
 
 class FrictionEstimate(_Strict):
@@ -840,12 +840,12 @@ def _walk(root: type[BaseModel], loc: list[str]) -> tuple[list[str], Any]:
             continue
         else:
             field = next((m.model_fields[part] for m in models if part in m.model_fields), None)
-            models, keys = ([], 0) if field is None else _shape(field.annotation)
+            models, keys = ([], 0) if field is None else field_models(field.annotation)
         clean.append(part)
     return clean, models[0] if len(models) == 1 else None
 
 
-def _shape(annotation: Any) -> tuple[list[Any], int]:
+def field_models(annotation: Any) -> tuple[list[Any], int]:
     """The models a field's value may be, and how many mapping levels lie in between."""
     depth = 0
     while get_origin(annotation) is dict:

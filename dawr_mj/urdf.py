@@ -5,18 +5,19 @@ before either sees the file:
 
 - geometry is dropped (`<visual>`, `<collision>`): the plant needs only the inertias, and its one
   contact is an added end-effector sphere against the wall. This also removes `package://` mesh
-  paths and the `.dae` meshes MuJoCo cannot read;
+  paths and the `.dae` meshes MuJoCo cannot read (`dawr_mj.meshes` resolves them for viewers);
 - a `continuous` joint becomes an unbounded `revolute` one, so Pinocchio gives it one coordinate
   (nq == nv) as MuJoCo does; the plant never limits it;
 - `mimic` tags: MuJoCo turns them into equality constraints, Pinocchio (by default) ignores them.
   A mimic joint must be locked, otherwise it is refused;
 - locked joints stay in the text and are removed by each side (MjSpec, `buildReducedModel`) at
-  the locked value, so that the pose of the bodies past them is the same in both.
+  the locked value, so that the pose of the bodies past them is the same in both. A locked joint
+  named like a link is renamed `NAME.locked` in the text: `buildReducedModel` looks frames up by
+  name alone and cannot tell the two apart.
 """
 
 from __future__ import annotations
 
-import importlib.metadata
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -45,7 +46,7 @@ class RobotDescription:
 
     path: the file it came from. xml: the sanitised URDF text (no geometry, no continuous joints).
     joints: the controlled joints, in tree order (the order of q in both MuJoCo and Pinocchio).
-    locked: joint name -> locked position [m or rad]. continuous: controlled joints that were
+    locked: joint name (as in `xml`) -> locked position [m or rad]. continuous: controlled joints that were
     `continuous` (never position-limited). effort: (len(joints),) the URDF's effort limits
     [N or N m] (0 where the URDF gives none). links: every link name.
     """
@@ -57,10 +58,6 @@ class RobotDescription:
     continuous: tuple[str, ...] = ()
     effort: tuple[float, ...] = ()
     links: tuple[str, ...] = ()
-    all_joints: tuple[str, ...] = ()
-    """Every movable joint of the file, locked or not."""
-    meshes: tuple[tuple[str, str], ...] = ()
-    """(link, filename) of every mesh the file's visual and collision geometry names."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "locked", MappingProxyType(dict(self.locked)))
@@ -80,19 +77,30 @@ def load_description(path: Path, *, locked: Mapping[str, float] | None = None) -
         raise UrdfError(f"{path}: not a readable URDF ({exc})") from None
     if root.tag != "robot":
         raise UrdfError(f"{path}: the root element is <{root.tag}>, a URDF's is <robot>")
-    meshes = []
     for link in root.iter("link"):
         for tag in ("visual", "collision"):
             for element in link.findall(tag):
-                meshes += [(link.get("name", ""), m.get("filename", "")) for m in element.iter("mesh")]
                 link.remove(element)
+    for extension in root.findall("mujoco"):
+        # MuJoCo's URDF extension (<compiler balanceinertia=... fusestatic=...>) could change the
+        # plant's inertias behind the model's back; the plant sets what it needs itself
+        root.remove(extension)
+    ordered = _tree_order(root.findall("joint"), path)
+    names = [j.get("name", "") for j in ordered if j.get("type", "") != "fixed"]
+    unknown = sorted(set(locked) - set(names))
+    if unknown:
+        raise UrdfError(
+            f"cannot lock {', '.join(unknown)}: not a movable joint; movable joints: {', '.join(names)}",
+            field="locked",
+        )
     movable, continuous, effort = [], [], {}
-    for joint in root.findall("joint"):
+    for joint in ordered:
         name, kind = joint.get("name", ""), joint.get("type", "")
         if kind == "fixed":
             continue
         if kind not in MOVABLE:
-            raise UrdfError(f"{path}: joint '{name}' has type '{kind}'; supported: {', '.join(MOVABLE)}, fixed")
+            supported = f"{', '.join(MOVABLE)}, fixed"
+            raise UrdfError(f"{path}: joint '{name}' has type '{kind}'; supported: {supported}")
         mimic = joint.find("mimic")
         if mimic is not None:
             if name not in locked:
@@ -113,13 +121,13 @@ def load_description(path: Path, *, locked: Mapping[str, float] | None = None) -
             continuous.append(name)
         movable.append(name)
         effort[name] = float(limit.get("effort", 0.0)) if limit is not None else 0.0
-    unknown = sorted(set(locked) - set(movable))
-    if unknown:
-        raise UrdfError(
-            f"cannot lock {', '.join(unknown)}: not a movable joint; movable joints: {', '.join(movable)}",
-            field="locked",
-        )
-    joints = tuple(n for n in movable if n not in locked)
+    link_names = {link.get("name", "") for link in root.iter("link")}
+    for joint in ordered:
+        name = joint.get("name", "")
+        if name in locked and name in link_names:
+            joint.set("name", f"{name}.locked")
+            locked[f"{name}.locked"] = locked.pop(name)
+    joints = tuple(n for n in movable if n not in locked and f"{n}.locked" not in locked)
     if not joints:
         raise UrdfError(f"{path}: no movable joint left to control", field="locked" if locked else "file")
     return RobotDescription(
@@ -127,42 +135,30 @@ def load_description(path: Path, *, locked: Mapping[str, float] | None = None) -
         xml=ET.tostring(root, encoding="unicode"),
         joints=joints,
         locked=locked,
-        continuous=tuple(n for n in continuous if n not in locked),
+        continuous=tuple(n for n in continuous if n in joints),
         effort=tuple(effort[n] for n in joints),
         links=tuple(link.get("name", "") for link in root.iter("link")),
-        all_joints=tuple(movable),
-        meshes=tuple(meshes),
     )
 
 
-def package_roots(urdf: Path, packages: set[str]) -> list[Path]:
-    """Folders that may hold the ROS packages `packages` a URDF names in `package://NAME/...`:
-    every folder above the URDF whose child is named like one of them, and example-robot-data's
-    installed data folder."""
-    roots = [p.parent for p in Path(urdf).resolve().parents if p.name in packages]
-    try:
-        roots.append(Path(importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share")))
-    except importlib.metadata.PackageNotFoundError:
-        pass
-    return roots
-
-
-def resolve_mesh(urdf: Path, filename: str) -> list[Path]:
-    """Where a mesh `filename` of `urdf` may be, in the order a loader looks: `package://NAME/REST`
-    under `package_roots`, `file://PATH`, or a path (relative to the URDF's folder)."""
-    if filename.startswith("package://"):
-        package, _, rest = filename[len("package://"):].partition("/")
-        return [root / package / rest for root in package_roots(urdf, {package})]
-    if filename.startswith("file://"):
-        filename = filename[len("file://"):]
-    return [Path(urdf).resolve().parent / filename]
-
-
-def missing_meshes(description: RobotDescription) -> list[tuple[str, str, list[Path]]]:
-    """(link, filename, places looked in) of every mesh of the URDF that no candidate holds."""
-    missing = []
-    for link, filename in dict.fromkeys(description.meshes):
-        places = resolve_mesh(description.path, filename)
-        if not any(p.is_file() for p in places):
-            missing.append((link, filename, places))
-    return missing
+def _tree_order(joints: list[ET.Element], path: Path) -> list[ET.Element]:
+    """Joints depth first from the root link, siblings in file order: the order of q that both
+    MuJoCo and Pinocchio use (a file may list its joints in any order)."""
+    children: dict[str, list[ET.Element]] = {}
+    child_links = set()
+    for joint in joints:
+        parent, child = joint.find("parent"), joint.find("child")
+        if parent is None or child is None:
+            raise UrdfError(
+                f"{path}: joint '{joint.get('name', '')}' needs a <parent link> and a <child link>"
+            )
+        children.setdefault(parent.get("link", ""), []).append(joint)
+        child_links.add(child.get("link", ""))
+    roots = [link for link in children if link not in child_links]
+    ordered: list[ET.Element] = []
+    stack = [joint for root in reversed(roots) for joint in reversed(children[root])]
+    while stack:
+        joint = stack.pop()
+        ordered.append(joint)
+        stack.extend(reversed(children.get(joint.find("child").get("link", ""), [])))
+    return ordered

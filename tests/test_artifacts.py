@@ -31,7 +31,8 @@ class _FailingHalfway(io.FileIO):
 def test_a_write_failing_halfway_keeps_the_old_file_and_leaves_no_temporary(tmp_path, monkeypatch):
     target = tmp_path / "metrics.json"
     target.write_bytes(b'{"old": true}\n')
-    monkeypatch.setattr(artifacts.os, "fdopen", lambda fd, mode: _FailingHalfway(fd, "wb"))
+    # the module's `open` (the builtin otherwise) is the injection point
+    monkeypatch.setattr(artifacts, "open", lambda path, mode: _FailingHalfway(path, "wb"), raising=False)
     with pytest.raises(OSError, match="No space left"):
         write_atomic(target, b"x" * 10_000)
     assert snapshot(tmp_path) == {"metrics.json": b'{"old": true}\n'}

@@ -4,9 +4,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from dawr_mj.build import load_check
 from dawr_mj.model import RobotModel, parity
 from dawr_mj.plant import PlantDescription, compile_plant
-from dawr_mj.robots import example_robot_data_dir, known_robots, load_check
+from dawr_mj.robots import example_robot_data_dir, known_robots
 from dawr_mj.urdf import load_description
 from tests.conftest import run_cli
 
@@ -16,8 +17,14 @@ ARMS = ["panda", "ur5", "ur10", "kinova", "z1", "xarm7"]
 
 def _plant(entry, robot, **extra):
     description = PlantDescription(
-        urdf=entry.urdf, timestep=1e-3, integrator="euler", effort_limit=np.full(len(robot.joints), 10.0),
-        joint_limits=extra.pop("joint_limits", False), wall=None, robot=robot, **extra,
+        urdf=entry.urdf,
+        timestep=1e-3,
+        integrator="euler",
+        effort_limit=np.full(len(robot.joints), 10.0),
+        joint_limits=extra.pop("joint_limits", False),
+        wall=None,
+        robot=robot,
+        **extra,
     )
     return compile_plant(description, saturated=True)
 
