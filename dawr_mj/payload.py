@@ -26,7 +26,8 @@ class Payload:
             raise ValueError(f"a payload needs mass > 0 and radius > 0, got {self.mass}, {self.radius}")
         if not np.isfinite(self.rotational_inertia):
             raise ValueError(
-                f"a payload's rotational inertia 2/5 m r^2 must be finite, got {self.mass} kg, {self.radius} m"
+                f"a payload's rotational inertia 2/5 m r^2 must be finite: got {self.mass} kg and "
+                f"{self.radius} m"
             )
         point = np.array(self.point, dtype=float)
         if point.shape != (3,):

@@ -38,7 +38,7 @@ class ScenarioOutcome:
         def shape(values: np.ndarray):
             if len(names) == 1:
                 return float(values[0])
-            return {name: float(v) for name, v in zip(names, values)}
+            return {name: float(v) for name, v in zip(names, values, strict=True)}
 
         compensators = {}
         for comp, metrics in self.metrics.items():

@@ -50,8 +50,9 @@ def test_fast_loop_equals_reference_on_an_arm_pushed_at_the_hand():
     from dawr_mj.scenario import load_scenario
     from tests.conftest import SCENARIOS
 
-    scenario = load_scenario(SCENARIOS / "panda_push.yaml", ["duration=2.0", "disturbances.0.start=0.5",
-                                                            "disturbances.0.end=1.5"])
+    scenario = load_scenario(
+        SCENARIOS / "panda_push.yaml", ["duration=2.0", "disturbances.0.start=0.5", "disturbances.0.end=1.5"]
+    )
     _compare(build(scenario), 1e-9)
 
 
@@ -71,3 +72,19 @@ def test_fast_loop_reports_mujoco_warnings_like_the_reference():
         assert a.diverged_at == b.diverged_at and a.t.size == b.t.size == 1
         assert a.mujoco_warnings == b.mujoco_warnings == {"mjWARN_BADQPOS": 1}
         assert "BADQPOS" in a.reason and "BADQPOS" in b.reason
+
+
+def test_batched_rows_equal_single_rows():
+    # 5 DAW rows solve M^-1 (u - sat(u)) in one batched call; one DAW row alone does not
+    from dawr_mj.scenario import load_scenario
+    from tests.conftest import SCENARIOS
+
+    exp = build(load_scenario(SCENARIOS / "bench_panda.yaml", ["duration=0.8"]))
+    batch = fastloop.run_rows(exp, ["daw"] * 5 + ["unsaturated"], [True] * 5 + [False])
+    single = fastloop.run_rows(exp, ["daw", "unsaturated"], [True, False])
+    assert np.any(single[0].u != single[0].sat_u)  # it saturates
+    for row in batch[:5]:
+        for field in FIELDS:
+            x, y = getattr(row, field), getattr(single[0], field)
+            assert np.max(np.abs(x - y)) <= 1e-9 * max(1.0, float(np.max(np.abs(y)))), field
+    assert np.array_equal(batch[5].x_c, single[1].x_c)
