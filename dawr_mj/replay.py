@@ -39,6 +39,8 @@ def resolve_recording(path: Path) -> Path:
         path = candidate
     elif not path.exists():
         raise RecordingNotFound(f"{path}: no such file or folder; give a run folder or an .rrd file")
+    elif not path.is_file():  # reading a pipe or a device for the magic bytes could block forever
+        raise RecordingNotFound(f"{path}: not a regular file; give a run folder or an .rrd file")
     with path.open("rb") as fh:
         if fh.read(len(RRD_MAGIC)) != RRD_MAGIC:
             raise RecordingNotFound(f"{path}: not a rerun recording (an .rrd file starts with {RRD_MAGIC!r})")

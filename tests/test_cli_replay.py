@@ -1,6 +1,7 @@
 """`dawr-mj run` writes recording.rrd (or not, with --no-rerun); `dawr-mj replay` opens it."""
 
 import json
+import os
 import subprocess
 
 import numpy as np
@@ -104,3 +105,11 @@ def test_replay_of_a_file_that_is_no_recording_is_bad_input(run_folders):
     proc = run_cli("replay", str(metrics))
     assert proc.returncode == 2
     assert f"error: {metrics}: not a rerun recording" in proc.stderr
+
+
+def test_a_pipe_is_refused_without_blocking(tmp_path):
+    """Reading a FIFO for the magic bytes would wait for a writer forever."""
+    fifo = tmp_path / "recording.rrd"
+    os.mkfifo(fifo)
+    proc = run_cli("replay", str(fifo), timeout=60)
+    assert proc.returncode == 2 and "not a regular file" in proc.stderr and "Traceback" not in proc.stderr
