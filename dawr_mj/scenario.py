@@ -761,13 +761,16 @@ def problems_from_validation(exc: ValidationError, file: str, root: type[BaseMod
     problems, mismatched = [], set()
     for err in exc.errors(include_url=False):
         raw = [str(p) for p in err["loc"] if str(p) != "[key]"]  # a bad mapping key: the key is the path
-        # pydantic reports unions as one error per member: `_walk` drops the member tags
-        loc = _walk(root, [p for p in raw if not _is_type_tag(p)])[0]
-        field = ".".join(loc)
         kind = err["type"]
+        # pydantic reports unions as one error per member: `_walk` drops the member tags; an
+        # unknown key is the last part whatever it is named (a key may be called `str` too)
+        last = raw[-1:] if kind == "extra_forbidden" else []
+        parents = [p for p in raw[: len(raw) - len(last)] if not _is_type_tag(p)]
+        loc = _walk(root, parents)[0] + last
+        field = ".".join(loc)
         value = err.get("input")
         if kind == "extra_forbidden":
-            allowed = _allowed_keys(root, [p for p in raw[:-1] if not _is_type_tag(p)])
+            allowed = _allowed_keys(root, parents)
             close = difflib.get_close_matches(loc[-1], allowed, n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else ""
             message = f"unknown field{hint}; allowed: {', '.join(sorted(allowed))}"

@@ -26,7 +26,9 @@ SHIPPED = {path: yaml.safe_load(path.read_text()) for path in sorted(SCENARIOS.g
 FIELD_NAMES = sorted({
     name for model in (Scenario, *_KIND_MODELS.values(), *_SPEC_MODELS.values())
     for name in model.model_fields
-} | {"timestep", "gains", "kp", "kd", "ki", "wn", "level", "law", "wall", "urdf", "joint", "moves"})
+} | {"timestep", "gains", "kp", "kd", "ki", "wn", "level", "law", "wall", "urdf", "joint", "moves"}
+  # names pydantic gives union members in error locations: a key may be called so too
+  | {"str", "float", "int", "bool", "list[float]", "function-after", "tagged-union"})
 
 FUZZ = settings(
     max_examples=200, derandomize=True, deadline=None, database=None,

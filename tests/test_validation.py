@@ -65,6 +65,18 @@ def test_a_misspelled_key_is_named_with_the_closest_valid_one(make, parent, key,
     assert f"did you mean '{meant}'" in p.allowed and "allowed:" in p.allowed
 
 
+@pytest.mark.parametrize("key", ["str", "float", "list[float]", "joint_force"])
+@pytest.mark.parametrize("parent", ["", "disturbances.0"])
+def test_an_unknown_key_named_like_a_schema_type_is_still_named(parent, key):
+    """pydantic names union members `str`, `float`, ... in its error locations; a user's key with
+    such a name is the field all the same."""
+    doc = paper_document()
+    node = doc["disturbances"][0] if parent else doc
+    node[key] = 1.0
+    p = only(doc, built=False)
+    assert p.field == f"{parent}.{key}".lstrip(".") and "unknown field" in p.allowed
+
+
 def test_a_misspelled_compensator_parameter_is_named_in_its_list_entry():
     doc = paper_document()
     doc["compensators"] = ["none", {"name": "backcalc", "trackng_time": 0.1}]
