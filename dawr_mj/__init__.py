@@ -25,6 +25,7 @@ from dawr_mj.scenario import Scenario, load_scenario, validate_scenario
 from dawr_mj.simulate import simulate
 from dawr_mj.sweep import run_sweep
 from dawr_mj.sweep_spec import SweepSpec, load_sweep
+from dawr_mj.task_space import TaskSpacePose, TaskSpaceWallForce
 from dawr_mj.trace import RunResult, Trace
 from dawr_mj.urdf import RobotDescription, load_description
 
@@ -58,6 +59,8 @@ __all__ = [
     "ScenarioOutcome",
     "SimulationDiverged",
     "SweepSpec",
+    "TaskSpacePose",
+    "TaskSpaceWallForce",
     "Trace",
     "build",
     "check_assumptions",

@@ -194,15 +194,46 @@ class GainsSpec(_Strict):
         return self
 
 
+class PostureSpec(_Strict):
+    """The null-space posture task of a task-space output: qdd_0 = -kp (q - q) - kd qd."""
+
+    kp: PerJointPositive = 25.0
+    """[1/s^2] per joint."""
+    kd: PerJointPositive = 10.0
+    """[1/s] per joint."""
+    q: PerJoint | None = None
+    """The posture [rad or m] per joint; default: robot.initial_q."""
+
+
+class TaskSpec(_Strict):
+    """Where a task-space output (`task_pose`, `task_force`) sits on the robot (dawr_mj.task_space)."""
+
+    body: str | None = None
+    """The link; default: plant.wall.end_effector.body, else the registered robot's end effector."""
+    point: Vector3 | None = None
+    """The controlled point in the link's frame [m]; default: the wall's contact-sphere centre
+    (plant.wall.end_effector.point) if the link carries it, else the link's origin."""
+    posture: PostureSpec = PostureSpec()
+    discrete: bool = False
+    """`task_pose` only: the exact discrete normal form (y' as a backward difference, qdd_cmd by
+    a Newton solve, the compensator's input as a secant), for which Theorem 1 holds to round-off
+    under semi-implicit Euler; default: the continuous form of eq. (9), exact only to O(h)."""
+
+
 class ControllerSpec(_Strict):
-    output: Literal["position", "force"] = "position"
-    """`position`: y = q (eq. 6). `force`: y = f_e, the wall's contact force (section 5.2)."""
+    output: Literal["position", "force", "task_pose", "task_force"] = "position"
+    """`position`: y = q (eq. 6). `force`: y = f_e, the wall's contact force (section 5.2).
+    `task_pose`: the end effector's position (3, in the wall's frame n, t1, t2 if there is a
+    wall, else world x, y, z) and rotation error (rx, ry, rz). `task_force`: f_e, t1, t2, rx, ry,
+    rz: section 5.2 in task space, the rest of the joint space held by `task.posture`."""
     gains: GainsSpec
     friction_estimate: FrictionEstimate | None = None
     period: Positive | None = None
     """Control period [s], a whole multiple of plant.timestep: the controller and its compensator
     run every period / timestep plant steps and hold u in between (zero-order hold); default:
     plant.timestep (every step)."""
+    task: TaskSpec | None = None
+    """The task-space output's link, point and posture; default `TaskSpec()`. Task outputs only."""
 
 
 class PrefilterSpec(_Strict):
@@ -722,6 +753,13 @@ def consistency_problems(scenario: Scenario) -> list[Problem]:
             file, "controller.period", period,
             "Control period should be an integer multiple of the physics step: "
             f"got {period:g} and {timestep:g} (plant.timestep)",
+        ))
+    elif period is not None and period != timestep and getattr(scenario.controller.task, "discrete", False):
+        # its Newton step and secant excess are exact for a command applied over one plant step
+        problems.append(Problem(
+            file, "controller.period", period,
+            f"plant.timestep ({timestep:g}) with controller.task.discrete, whose exact discrete form "
+            "acts on every plant step; or discrete: false",
         ))
     return problems
 

@@ -167,7 +167,8 @@ def test_shipped_sweeps_validate():
     for path in specs:
         spec = load_sweep(path)
         job = prepare_job(spec)
-        assert spec.points() and job.compensators == ("none", "daw"), path
+        assert spec.points() and job.compensators == tuple(spec.compensators), path
+        assert {"none", "daw"} <= set(job.compensators), path
 
 
 # ---------------------------------------------------------------------------------------------

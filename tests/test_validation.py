@@ -184,6 +184,15 @@ def test_a_control_period_that_is_not_a_whole_number_of_steps_is_refused():
         "Control period should be an integer multiple of the physics step: got 0.0025 and 0.001")
 
 
+def test_the_exact_discrete_task_form_needs_the_controller_on_every_step():
+    doc = shipped_document("panda_force_wall")
+    doc["controller"].setdefault("task", {})["discrete"] = True
+    doc["controller"]["output"] = "task_pose"
+    doc["controller"]["period"] = 2 * doc["plant"]["timestep"]
+    p = only(doc, built=False)
+    assert p.field == "controller.period" and "controller.task.discrete" in p.allowed
+
+
 @pytest.mark.parametrize("period", [0.0005, 0.00099])
 def test_a_control_period_shorter_than_the_plant_step_is_refused(period):
     doc = paper_document()
