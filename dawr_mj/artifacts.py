@@ -6,10 +6,13 @@ import contextlib
 import json
 import math
 import os
+import shutil
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
+
+from dawr_mj.errors import OutputError
 
 
 @contextlib.contextmanager
@@ -63,3 +66,41 @@ def json_ready(value: Any) -> Any:
 def write_json(path: Path, document: dict) -> None:
     text = json.dumps(json_ready(document), indent=2, sort_keys=False, allow_nan=False) + "\n"
     write_atomic(path, text.encode("utf-8"))
+
+
+def require_output_folder(folder: Path) -> None:
+    """Refuse, before a run, an output folder that cannot be made: an `OutputError` if `folder`
+    (or the nearest folder above it that exists) is a file or is not writable."""
+    folder = Path(folder)
+    existing = next((p for p in (folder, *folder.absolute().parents) if p.exists()), None)
+    if existing is None:
+        return
+    if not existing.is_dir():
+        what = "is a file" if existing == folder else f"lies under {existing}, which is a file"
+        raise OutputError(f"output folder {folder} {what}; choose another --out")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise OutputError(f"output folder {folder}: {existing} is not writable; choose another --out")
+
+
+def write_error(folder: Path, exc: OSError) -> OutputError:
+    """The `OutputError` for a write into `folder` that failed with `exc` (nothing was left half-written)."""
+    where = exc.filename or folder
+    return OutputError(
+        f"cannot write the results to {folder}: {where}: {exc.strerror or exc}; choose another --out"
+    )
+
+
+@contextlib.contextmanager
+def staged(out_dir: Path) -> Iterator[Path]:
+    """A hidden folder inside `out_dir` to write a set of files into. When the block ends without
+    an error every file in it is renamed into `out_dir` (each rename is atomic: one file system);
+    on an error nothing in `out_dir` changes. The folder is removed either way."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(dir=out_dir, prefix=".staging-"))
+    try:
+        yield stage
+        for path in stage.iterdir():
+            os.replace(path, out_dir / path.name)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)

@@ -11,14 +11,24 @@ from dawr_mj.disturbance import EndEffectorWrench, JointForce
 from dawr_mj.errors import ModelParityError, Problem, ScenarioError
 from dawr_mj.friction import CoulombViscous, FrictionLaw, LuGre, MujocoJointFriction, NoFriction
 from dawr_mj.gains import PidGains, check_assumptions
+from dawr_mj.meshes import missing_meshes
 from dawr_mj.model import ParityReport, RobotModel, parity, require_parity
 from dawr_mj.outputs import JointPositions, WallForce
 from dawr_mj.payload import Payload
 from dawr_mj.plant import PlantDescription, WallContact, compile_plant
 from dawr_mj.reference import MinimumJerk, PrefilteredStep, Sinusoid
 from dawr_mj.robots import RobotEntry, known_robots, resolve_urdf
-from dawr_mj.scenario import EndEffectorWrenchSpec, MinimumJerkSpec, Scenario, SinusoidSpec, TaskSpec
+from dawr_mj.scenario import (
+    EndEffectorWrenchSpec,
+    MinimumJerkSpec,
+    Scenario,
+    SinusoidSpec,
+    TaskSpec,
+    consistency_problems,
+    control_steps,
+)
 from dawr_mj.task_space import TaskSpacePose, TaskSpaceWallForce, task_axes
+from dawr_mj.trace import GIB, memory_budget, trace_bytes
 from dawr_mj.urdf import RobotDescription, UrdfError, load_description
 
 PARITY_TOLERANCE = 1e-8
@@ -45,10 +55,17 @@ class Experiment:
     parity: ParityReport | None = None
     """Pinocchio (unperturbed) vs MuJoCo at load time."""
     robot: RobotDescription | None = None
+    control_every: int = 1
+    """Plant steps per control step: the controller runs every `control_every` steps and holds u."""
 
     @property
     def timestep(self) -> float:
         return self.plant.timestep
+
+    @property
+    def control_period(self) -> float:
+        """[s] between control steps: `control_every` x the plant's step."""
+        return self.control_every * self.plant.timestep
 
 
 @dataclass(frozen=True)
@@ -104,6 +121,12 @@ def build(scenario: Scenario) -> Experiment:
         if exc.field == "locked":
             raise ScenarioError([Problem(file, "robot.locked", locked, str(exc))]) from None
         raise ScenarioError([Problem(file, source, str(urdf), str(exc))]) from None
+    missing = missing_meshes(urdf)
+    if missing:
+        raise ScenarioError([
+            Problem(file, source, uri, f"an existing mesh file for link '{link}' (looked for {place})")
+            for link, uri, place in missing
+        ])
     nv = len(robot.joints)
     names = list(robot.joints)
 
@@ -133,16 +156,19 @@ def build(scenario: Scenario) -> Experiment:
     payload = None
     if scenario.robot.payload is not None:
         spec = scenario.robot.payload
-        payload = Payload(
-            body=link(spec.body, "robot.payload.body"), mass=spec.mass, point=np.asarray(spec.point),
-            radius=spec.radius, known=spec.known,
-        )
+        body = link(spec.body, "robot.payload.body")
+        try:
+            payload = Payload(body=body, mass=spec.mass, point=np.asarray(spec.point), radius=spec.radius,
+                              known=spec.known)
+        except ValueError as exc:
+            raise ScenarioError([Problem(file, "robot.payload", spec.model_dump(), str(exc))]) from None
 
     plant_spec = scenario.plant
     wall = None
     if plant_spec.wall is not None:
         w = plant_spec.wall
         normal = np.asarray(w.normal, dtype=float)
+        normal = normal / np.abs(normal).max()  # first: the norm of (1e300, 1e300, 0) overflows
         wall = WallContact(
             point=np.asarray(w.point, dtype=float),
             normal=normal / np.linalg.norm(normal),
@@ -230,6 +256,12 @@ def build(scenario: Scenario) -> Experiment:
             gains = PidGains.from_force_level(kp, kd, ki, output.inertia(model, q0))
         else:
             gains = PidGains(kp, kd, ki)
+    acceleration_gains = np.concatenate([gains.kp, gains.kd, gains.ki])
+    if not np.all(np.isfinite(acceleration_gains)):  # e.g. wn = 1e300: wn^3 overflows
+        raise ScenarioError([Problem(
+            file, "controller.gains", g.model_dump(exclude_none=True),
+            "gains whose acceleration-level kp, kd, ki are finite numbers; these overflow",
+        )])
     violations = check_assumptions(gains)
     if violations:
         raise ScenarioError([
@@ -238,6 +270,19 @@ def build(scenario: Scenario) -> Experiment:
         ])
 
     reference = _reference(scenario, y0, po)
+    # finite parameters can still overflow (a move of 1e-300 s: 1 / duration^2); a spot check
+    # here, so that such a run is refused rather than reported as an unstable loop
+    probe = np.linspace(0.0, scenario.duration, 257)
+    if isinstance(scenario.reference, MinimumJerkSpec):
+        probe = np.concatenate([probe, [mv.start + f * mv.duration for mv in scenario.reference.moves
+                                        for f in (0.25, 0.5, 0.75)]])
+    with np.errstate(all="ignore"):
+        samples = reference.sample(probe)
+    if not all(np.all(np.isfinite(s)) for s in samples):
+        raise ScenarioError([Problem(
+            file, "reference", scenario.reference.model_dump(),
+            "a reference whose y_d, y_d' and y_d'' are finite: these parameters overflow",
+        )])
 
     disturbances, wrenches = [], []
     for i, dist in enumerate(scenario.disturbances):
@@ -255,7 +300,19 @@ def build(scenario: Scenario) -> Experiment:
     if release is None and scenario.disturbances:
         release = max(d.end for d in scenario.disturbances)
 
-    steps = int(round(scenario.duration / plant_spec.timestep))
+    steps_exact = scenario.duration / plant_spec.timestep
+    # before int(): a duration of 1e300 steps is refused here, not by an OverflowError or by numpy
+    require_memory(scenario, steps_exact, rows=len(scenario.compensators) + 1, nv=nv, m=m)
+    steps = int(round(steps_exact))
+    if steps < 2:
+        raise ScenarioError([Problem(
+            file, "duration", scenario.duration,
+            f"at least two plant steps: >= {2 * plant_spec.timestep:g} s at plant.timestep "
+            f"{plant_spec.timestep:g} s",
+        )])
+    every = control_steps(scenario.control_period, plant_spec.timestep)
+    if every is None:  # validate_scenario refuses it already; a Scenario made otherwise may not
+        raise ScenarioError(consistency_problems(scenario))
     controller = NormalFormController(model, output, gains, controller_friction)
     return Experiment(
         scenario=scenario,
@@ -273,7 +330,25 @@ def build(scenario: Scenario) -> Experiment:
         wrenches=wrenches,
         parity=report,
         robot=robot,
+        control_every=every,
     )
+
+
+def require_memory(scenario: Scenario, steps: float, *, rows: int, nv: int, m: int) -> None:
+    """Refuse a run whose traces (`trace.trace_bytes`) would exceed `trace.memory_budget()`,
+    before anything is allocated: a ScenarioError naming `duration`, the estimate and the remedies."""
+    need, budget = trace_bytes(steps, rows, nv, m), memory_budget()
+    if need <= budget:
+        return
+    timestep = scenario.plant.timestep
+    longest = budget / trace_bytes(1, rows, nv, m) * timestep
+    raise ScenarioError([Problem(
+        scenario.source, "duration", scenario.duration,
+        f"the traces would need about {need / GIB:.3g} GiB ({steps:.3g} steps x {rows} rows x {nv} joints), "
+        f"above the memory budget of {budget / GIB:.3g} GiB (min(8 GiB, 60 % of physical memory)); "
+        f"shorten the duration (at most {longest:.4g} s at plant.timestep {timestep:g} s), "
+        "lengthen plant.timestep or run fewer compensators",
+    )])
 
 
 def _plant_friction(friction, coulomb: np.ndarray, viscous: np.ndarray, pj, file: str) -> FrictionLaw:

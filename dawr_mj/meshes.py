@@ -101,3 +101,23 @@ def _triple(text: str | None, default: float) -> tuple[float, float, float]:
         return (default, default, default)
     values = [float(v) for v in text.split()]
     return (values[0], values[0], values[0]) if len(values) == 1 else (values[0], values[1], values[2])
+
+
+def missing_meshes(urdf: Path) -> list[tuple[str, str, str]]:
+    """(link, URI, where it was looked for) of every visual or collision mesh of `urdf` that
+    `resolve_uri` cannot find: a URDF naming a file that is not there is broken, even though the
+    plant itself never reads meshes."""
+    missing = []
+    for link in ET.parse(urdf).getroot().findall("link"):
+        for mesh in link.findall("visual/geometry/mesh") + link.findall("collision/geometry/mesh"):
+            uri = mesh.get("filename", "")
+            if resolve_uri(uri, urdf) is None and (link.get("name", ""), uri) not in [m[:2] for m in missing]:
+                missing.append((link.get("name", ""), uri, _looked_for(uri, Path(urdf).resolve())))
+    return missing
+
+
+def _looked_for(uri: str, urdf: Path) -> str:
+    if uri.startswith("package://"):
+        package, _, rest = uri[len("package://") :].partition("/")
+        return f"{rest} in a folder named {package} above {urdf.parent}"
+    return str(Path(uri[len("file://") :]) if uri.startswith("file://") else urdf.parent / uri)

@@ -192,7 +192,7 @@ def test_bad_gains_and_reference_kinds_are_schema_errors():
         validate_scenario({**doc, "reference": {"kind": "ramp"}}, file="a.yaml")
     moves = [{"to": 1.0, "start": 0.0, "duration": 1.0}, {"to": 0.0, "start": 0.5, "duration": 1.0}]
     with pytest.raises(
-        ScenarioError, match=r"field 'reference': .*move 1 starts at 0.5 s, before move 0 ends at 1.0 s"
+        ScenarioError, match=r"field 'reference.moves': .*move 1 starts at 0.5 s, before move 0 ends at 1.0 s"
     ):
         validate_scenario({**doc, "reference": {"kind": "minimum_jerk", "moves": moves}}, file="a.yaml")
     with pytest.raises(
