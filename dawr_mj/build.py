@@ -86,8 +86,13 @@ def load_check(entry: RobotEntry) -> LoadCheck:
         robot = load_description(entry.urdf, locked=entry.locked)
         model = RobotModel(robot)
         plant = PlantDescription(
-            urdf=entry.urdf, timestep=1e-3, integrator="euler", effort_limit=np.ones(model.nv),
-            joint_limits=False, wall=None, robot=robot,
+            urdf=entry.urdf,
+            timestep=1e-3,
+            integrator="euler",
+            effort_limit=np.ones(model.nv),
+            joint_limits=False,
+            wall=None,
+            robot=robot,
         )
         report = parity(model, compile_plant(plant, saturated=True))
     except Exception as exc:  # noqa: BLE001 - the listing reports any failure to load
@@ -108,7 +113,9 @@ def per_joint(value, n: int, *, file: str, field: str) -> np.ndarray:
 def build(scenario: Scenario) -> Experiment:
     """Validate what the schema cannot (joint and link names, per-joint sizes, parity) and build."""
     file = scenario.source
-    urdf = resolve_urdf(name=scenario.robot.name, urdf=scenario.robot.urdf, base_dir=scenario.base_dir, file=file)
+    urdf = resolve_urdf(
+        name=scenario.robot.name, urdf=scenario.robot.urdf, base_dir=scenario.base_dir, file=file
+    )
     entry = known_robots().get(scenario.robot.name) if scenario.robot.name else None
     end_effector = entry.end_effector if entry else None
     locked = scenario.robot.locked
@@ -123,10 +130,12 @@ def build(scenario: Scenario) -> Experiment:
         raise ScenarioError([Problem(file, source, str(urdf), str(exc))]) from None
     missing = missing_meshes(urdf)
     if missing:
-        raise ScenarioError([
-            Problem(file, source, uri, f"an existing mesh file for link '{link}' (looked for {place})")
-            for link, uri, place in missing
-        ])
+        raise ScenarioError(
+            [
+                Problem(file, source, uri, f"an existing mesh file for link '{link}' (looked for {place})")
+                for link, uri, place in missing
+            ]
+        )
     nv = len(robot.joints)
     names = list(robot.joints)
 
@@ -151,15 +160,20 @@ def build(scenario: Scenario) -> Experiment:
             allowed = "the URDF has no usable effort limits (> 0 for every joint); give them here"
             raise ScenarioError([Problem(file, "robot.effort_limit", list(robot.effort), allowed)])
     limit = limit * scenario.robot.effort_scale
-    q0 = pj(scenario.robot.initial_q, "robot.initial_q") if scenario.robot.initial_q is not None else np.zeros(nv)
+    q0 = (
+        pj(scenario.robot.initial_q, "robot.initial_q")
+        if scenario.robot.initial_q is not None
+        else np.zeros(nv)
+    )
 
     payload = None
     if scenario.robot.payload is not None:
         spec = scenario.robot.payload
         body = link(spec.body, "robot.payload.body")
         try:
-            payload = Payload(body=body, mass=spec.mass, point=np.asarray(spec.point), radius=spec.radius,
-                              known=spec.known)
+            payload = Payload(
+                body=body, mass=spec.mass, point=np.asarray(spec.point), radius=spec.radius, known=spec.known
+            )
         except ValueError as exc:
             raise ScenarioError([Problem(file, "robot.payload", spec.model_dump(), str(exc))]) from None
 
@@ -222,15 +236,27 @@ def build(scenario: Scenario) -> Experiment:
     controller_friction = _controller_friction(scenario, coulomb, viscous, pj)
 
     if scenario.controller.task is not None and not scenario.controller.output.startswith("task_"):
-        raise ScenarioError([Problem(
-            file, "controller.task", scenario.controller.task.model_dump(),
-            f"nothing here: controller.task belongs to the task-space outputs (task_pose, task_force), "
-            f"and controller.output is '{scenario.controller.output}'",
-        )])
+        raise ScenarioError(
+            [
+                Problem(
+                    file,
+                    "controller.task",
+                    scenario.controller.task.model_dump(),
+                    "nothing here: controller.task belongs to the task-space outputs (task_pose, "
+                    f"task_force), and controller.output is '{scenario.controller.output}'",
+                )
+            ]
+        )
     if scenario.controller.output == "force":
         w = plant_spec.wall
         try:
-            output = WallForce(model, body=w.end_effector.body, point=np.asarray(w.end_effector.point), normal=np.asarray(w.normal), stiffness=w.stiffness)
+            output = WallForce(
+                model,
+                body=w.end_effector.body,
+                point=np.asarray(w.end_effector.point),
+                normal=np.asarray(w.normal),
+                stiffness=w.stiffness,
+            )
         except ValueError as exc:
             raise ScenarioError([Problem(file, "controller.output", "force", str(exc))]) from None
         y0 = np.zeros(1)
@@ -243,57 +269,94 @@ def build(scenario: Scenario) -> Experiment:
     m = len(output.names)
 
     g = scenario.controller.gains
+
     def po(value, field):
         return per_joint(value, m, file=file, field=field)
+
     if g.level == "frequency":
         gains = PidGains.from_poles(
-            po(g.wn, "controller.gains.wn"), po(g.zeta, "controller.gains.zeta"),
+            po(g.wn, "controller.gains.wn"),
+            po(g.zeta, "controller.gains.zeta"),
             po(g.integral_pole, "controller.gains.integral_pole"),
         )
     else:
-        kp, kd, ki = po(g.kp, "controller.gains.kp"), po(g.kd, "controller.gains.kd"), po(g.ki, "controller.gains.ki")
+        kp, kd, ki = (
+            po(g.kp, "controller.gains.kp"),
+            po(g.kd, "controller.gains.kd"),
+            po(g.ki, "controller.gains.ki"),
+        )
         if g.level == "force":
             gains = PidGains.from_force_level(kp, kd, ki, output.inertia(model, q0))
         else:
             gains = PidGains(kp, kd, ki)
     acceleration_gains = np.concatenate([gains.kp, gains.kd, gains.ki])
     if not np.all(np.isfinite(acceleration_gains)):  # e.g. wn = 1e300: wn^3 overflows
-        raise ScenarioError([Problem(
-            file, "controller.gains", g.model_dump(exclude_none=True),
-            "gains whose acceleration-level kp, kd, ki are finite numbers; these overflow",
-        )])
+        raise ScenarioError(
+            [
+                Problem(
+                    file,
+                    "controller.gains",
+                    g.model_dump(exclude_none=True),
+                    "gains whose acceleration-level kp, kd, ki are finite numbers; these overflow",
+                )
+            ]
+        )
     violations = check_assumptions(gains)
     if violations:
-        raise ScenarioError([
-            Problem(file, "controller.gains", g.model_dump(), v.describe(output.names))
-            for v in violations
-        ])
+        raise ScenarioError(
+            [Problem(file, "controller.gains", g.model_dump(), v.describe(output.names)) for v in violations]
+        )
 
     reference = _reference(scenario, y0, po)
     # finite parameters can still overflow (a move of 1e-300 s: 1 / duration^2); a spot check
     # here, so that such a run is refused rather than reported as an unstable loop
     probe = np.linspace(0.0, scenario.duration, 257)
     if isinstance(scenario.reference, MinimumJerkSpec):
-        probe = np.concatenate([probe, [mv.start + f * mv.duration for mv in scenario.reference.moves
-                                        for f in (0.25, 0.5, 0.75)]])
+        probe = np.concatenate(
+            [
+                probe,
+                [mv.start + f * mv.duration for mv in scenario.reference.moves for f in (0.25, 0.5, 0.75)],
+            ]
+        )
     with np.errstate(all="ignore"):
         samples = reference.sample(probe)
     if not all(np.all(np.isfinite(s)) for s in samples):
-        raise ScenarioError([Problem(
-            file, "reference", scenario.reference.model_dump(),
-            "a reference whose y_d, y_d' and y_d'' are finite: these parameters overflow",
-        )])
+        raise ScenarioError(
+            [
+                Problem(
+                    file,
+                    "reference",
+                    scenario.reference.model_dump(),
+                    "a reference whose y_d, y_d' and y_d'' are finite: these parameters overflow",
+                )
+            ]
+        )
 
     disturbances, wrenches = [], []
     for i, dist in enumerate(scenario.disturbances):
         if isinstance(dist, EndEffectorWrenchSpec):
-            wrenches.append(EndEffectorWrench(
-                link(dist.body, f"disturbances.{i}.body"), np.asarray(dist.point), np.asarray(dist.force),
-                np.asarray(dist.torque), dist.start, dist.end,
-            ))
+            wrenches.append(
+                EndEffectorWrench(
+                    link(dist.body, f"disturbances.{i}.body"),
+                    np.asarray(dist.point),
+                    np.asarray(dist.force),
+                    np.asarray(dist.torque),
+                    dist.start,
+                    dist.end,
+                )
+            )
             continue
         if dist.joint not in names:
-            raise ScenarioError([Problem(file, f"disturbances.{i}.joint", dist.joint, f"one of the robot's joints: {', '.join(names)}")])
+            raise ScenarioError(
+                [
+                    Problem(
+                        file,
+                        f"disturbances.{i}.joint",
+                        dist.joint,
+                        f"one of the robot's joints: {', '.join(names)}",
+                    )
+                ]
+            )
         disturbances.append(JointForce(names.index(dist.joint), dist.value, dist.start, dist.end))
 
     release = scenario.metrics.release_time
@@ -305,11 +368,17 @@ def build(scenario: Scenario) -> Experiment:
     require_memory(scenario, steps_exact, rows=len(scenario.compensators) + 1, nv=nv, m=m)
     steps = int(round(steps_exact))
     if steps < 2:
-        raise ScenarioError([Problem(
-            file, "duration", scenario.duration,
-            f"at least two plant steps: >= {2 * plant_spec.timestep:g} s at plant.timestep "
-            f"{plant_spec.timestep:g} s",
-        )])
+        raise ScenarioError(
+            [
+                Problem(
+                    file,
+                    "duration",
+                    scenario.duration,
+                    f"at least two plant steps: >= {2 * plant_spec.timestep:g} s at plant.timestep "
+                    f"{plant_spec.timestep:g} s",
+                )
+            ]
+        )
     every = control_steps(scenario.control_period, plant_spec.timestep)
     if every is None:  # validate_scenario refuses it already; a Scenario made otherwise may not
         raise ScenarioError(consistency_problems(scenario))
@@ -342,13 +411,20 @@ def require_memory(scenario: Scenario, steps: float, *, rows: int, nv: int, m: i
         return
     timestep = scenario.plant.timestep
     longest = budget / trace_bytes(1, rows, nv, m) * timestep
-    raise ScenarioError([Problem(
-        scenario.source, "duration", scenario.duration,
-        f"the traces would need about {need / GIB:.3g} GiB ({steps:.3g} steps x {rows} rows x {nv} joints), "
-        f"above the memory budget of {budget / GIB:.3g} GiB (min(8 GiB, 60 % of physical memory)); "
-        f"shorten the duration (at most {longest:.4g} s at plant.timestep {timestep:g} s), "
-        "lengthen plant.timestep or run fewer compensators",
-    )])
+    raise ScenarioError(
+        [
+            Problem(
+                scenario.source,
+                "duration",
+                scenario.duration,
+                f"the traces would need about {need / GIB:.3g} GiB "
+                f"({steps:.3g} steps x {rows} rows x {nv} joints), "
+                f"above the memory budget of {budget / GIB:.3g} GiB (min(8 GiB, 60 % of physical memory)); "
+                f"shorten the duration (at most {longest:.4g} s at plant.timestep {timestep:g} s), "
+                "lengthen plant.timestep or run fewer compensators",
+            )
+        ]
+    )
 
 
 def _plant_friction(friction, coulomb: np.ndarray, viscous: np.ndarray, pj, file: str) -> FrictionLaw:
@@ -363,9 +439,12 @@ def _plant_friction(friction, coulomb: np.ndarray, viscous: np.ndarray, pj, file
             allowed = "LuGre needs coulomb > 0 or stiction > 0 on every joint (eq. 3)"
             raise ScenarioError([Problem(file, "plant.friction.coulomb", friction.coulomb, allowed)])
         return LuGre(
-            coulomb, stiction, pj(friction.stribeck_velocity, "plant.friction.stribeck_velocity"),
+            coulomb,
+            stiction,
+            pj(friction.stribeck_velocity, "plant.friction.stribeck_velocity"),
             pj(friction.bristle_stiffness, "plant.friction.bristle_stiffness"),
-            pj(friction.bristle_damping, "plant.friction.bristle_damping"), viscous,
+            pj(friction.bristle_damping, "plant.friction.bristle_damping"),
+            viscous,
         )
     return NoFriction()
 
@@ -397,11 +476,15 @@ def _check_lugre_step(law: LuGre, inertia: np.ndarray, h: float, file: str) -> N
         ("bristle_damping", law.damping, inertia / h),
     ):
         if np.any(value >= bound):
-            problems.append(Problem(
-                file, f"plant.friction.{name}", [float(v) for v in value],
-                f"below {[float(f'{b:.3g}') for b in bound]} per joint for the step h = {h} s "
-                "(or a smaller plant.timestep)",
-            ))
+            problems.append(
+                Problem(
+                    file,
+                    f"plant.friction.{name}",
+                    [float(v) for v in value],
+                    f"below {[float(f'{b:.3g}') for b in bound]} per joint for the step h = {h} s "
+                    "(or a smaller plant.timestep)",
+                )
+            )
     if problems:
         raise ScenarioError(problems)
 
@@ -417,9 +500,13 @@ def _task_output(scenario: Scenario, model: RobotModel, q0: np.ndarray, link, pj
     task = scenario.controller.task or TaskSpec()
     wall = scenario.plant.wall
     if kind == "task_force" and wall is None:
-        raise ScenarioError([Problem(
-            file, "plant.wall", None, "a wall to press on: controller.output 'task_force' needs one"
-        )])
+        raise ScenarioError(
+            [
+                Problem(
+                    file, "plant.wall", None, "a wall to press on: controller.output 'task_force' needs one"
+                )
+            ]
+        )
     if wall is not None:
         body = link(task.body or wall.end_effector.body, "controller.task.body")
         default_point = wall.end_effector.point if body == wall.end_effector.body else [0.0, 0.0, 0.0]
@@ -430,21 +517,35 @@ def _task_output(scenario: Scenario, model: RobotModel, q0: np.ndarray, link, pj
     if kind == "task_force":
         sphere = np.asarray(wall.end_effector.point, dtype=float)
         if body != wall.end_effector.body or not np.allclose(point, sphere):
-            raise ScenarioError([Problem(
-                file, "controller.task", task.model_dump(exclude={"posture"}),
-                f"for 'task_force' the controlled point is the wall's contact sphere "
-                f"({wall.end_effector.body} at {wall.end_effector.point}): leave body and point out",
-            )])
+            raise ScenarioError(
+                [
+                    Problem(
+                        file,
+                        "controller.task",
+                        task.model_dump(exclude={"posture"}),
+                        f"for 'task_force' the controlled point is the wall's contact sphere "
+                        f"({wall.end_effector.body} at {wall.end_effector.point}): leave body and point out",
+                    )
+                ]
+            )
     if task.discrete and kind == "task_force":
-        raise ScenarioError([Problem(
-            file, "controller.task.discrete", True,
-            "false for 'task_force' (the exact discrete form needs an output computed from q, and "
-            "the force is measured); it is for 'task_pose'",
-        )])
+        raise ScenarioError(
+            [
+                Problem(
+                    file,
+                    "controller.task.discrete",
+                    True,
+                    "false for 'task_force' (the exact discrete form needs an output computed from q, and "
+                    "the force is measured); it is for 'task_pose'",
+                )
+            ]
+        )
     posture = task.posture
     common = dict(
         timestep=scenario.plant.timestep if task.discrete else None,
-        body=body, point=point, q0=q0,
+        body=body,
+        point=point,
+        q0=q0,
         posture_kp=pj(posture.kp, "controller.task.posture.kp"),
         posture_kd=pj(posture.kd, "controller.task.posture.kd"),
         posture_q=pj(posture.q, "controller.task.posture.q") if posture.q is not None else q0.copy(),
@@ -452,12 +553,19 @@ def _task_output(scenario: Scenario, model: RobotModel, q0: np.ndarray, link, pj
     try:
         if kind == "task_force":
             return TaskSpaceWallForce(
-                model, stiffness=wall.stiffness, radius=wall.end_effector.radius,
-                wall_point=np.asarray(wall.point, dtype=float), normal=np.asarray(wall.normal, dtype=float),
-                names=["f_e", "t1", "t2", "rx", "ry", "rz"], **common,
+                model,
+                stiffness=wall.stiffness,
+                radius=wall.end_effector.radius,
+                wall_point=np.asarray(wall.point, dtype=float),
+                normal=np.asarray(wall.normal, dtype=float),
+                names=["f_e", "t1", "t2", "rx", "ry", "rz"],
+                **common,
             )
         if wall is not None:
-            axes, origin = task_axes(np.asarray(wall.normal, dtype=float)), np.asarray(wall.point, dtype=float)
+            axes, origin = (
+                task_axes(np.asarray(wall.normal, dtype=float)),
+                np.asarray(wall.point, dtype=float),
+            )
             names = ["n", "t1", "t2"]
         else:
             axes, origin, names = np.eye(3), np.zeros(3), ["x", "y", "z"]
@@ -472,13 +580,17 @@ def _reference(scenario: Scenario, y0: np.ndarray, po) -> PrefilteredStep | Mini
     if isinstance(ref, MinimumJerkSpec):
         offsets = np.array([po(move.to, f"reference.moves.{i}.to") for i, move in enumerate(ref.moves)])
         return MinimumJerk(
-            initial=y0, offsets=offsets, starts=np.array([mv.start for mv in ref.moves]),
+            initial=y0,
+            offsets=offsets,
+            starts=np.array([mv.start for mv in ref.moves]),
             durations=np.array([mv.duration for mv in ref.moves]),
         )
     if isinstance(ref, SinusoidSpec):
         return Sinusoid(
-            initial=y0, amplitude=po(ref.amplitude, "reference.amplitude"),
-            frequency=po(ref.frequency, "reference.frequency"), phase=po(ref.phase, "reference.phase"),
+            initial=y0,
+            amplitude=po(ref.amplitude, "reference.amplitude"),
+            frequency=po(ref.frequency, "reference.frequency"),
+            phase=po(ref.phase, "reference.phase"),
             offset=po(ref.offset, "reference.offset"),
         )
     step = po(ref.step, "reference.step")

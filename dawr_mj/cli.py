@@ -19,7 +19,9 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="dawr-mj", description="Anti-windup experiments on robot arms (MuJoCo + Pinocchio).")
+    parser = _Parser(
+        prog="dawr-mj", description="Anti-windup experiments on robot arms (MuJoCo + Pinocchio)."
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     for command, text in (
@@ -29,20 +31,34 @@ def _parser() -> argparse.ArgumentParser:
         run = sub.add_parser(command, help=text)
         run.add_argument("scenario", type=Path)
         run.add_argument("--out", type=Path, default=None, help="output folder (default: runs/NAME)")
-        run.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
-                         help="override a scenario field (value parsed as YAML); repeatable")
+        run.add_argument(
+            "--set",
+            dest="overrides",
+            action="append",
+            default=[],
+            metavar="KEY.PATH=VALUE",
+            help="override a scenario field (value parsed as YAML); repeatable",
+        )
         run.add_argument("--no-rerun", action="store_true", help="do not write recording.rrd")
 
     check = sub.add_parser("check", help="run scenarios, evaluate their expect: blocks; exit 1 if any fails")
-    check.add_argument("paths", type=Path, nargs="*", default=[Path("scenarios")], metavar="PATH",
-                       help="scenario files or folders (default: scenarios/)")
+    check.add_argument(
+        "paths",
+        type=Path,
+        nargs="*",
+        default=[Path("scenarios")],
+        metavar="PATH",
+        help="scenario files or folders (default: scenarios/)",
+    )
 
     sub.add_parser("models", help="list the robots that load")
 
     bench = sub.add_parser("bench", help="time the closed loop against the compiled floor")
     bench.add_argument("--json", action="store_true", help="print one JSON document instead of a report")
     bench.add_argument("--steps", type=int, default=2000, help="plant steps per timed run (default 2000)")
-    bench.add_argument("--repeats", type=int, default=5, help="timed repetitions, median reported (default 5)")
+    bench.add_argument(
+        "--repeats", type=int, default=5, help="timed repetitions, median reported (default 5)"
+    )
     bench.add_argument("--batch", type=int, default=16, help="rows of the batched run (default 16)")
     bench.add_argument("--quick", action="store_true", help="skip the scaling table and the end-to-end run")
 
@@ -51,10 +67,15 @@ def _parser() -> argparse.ArgumentParser:
 
     sweep = sub.add_parser("sweep", help="run a sweep spec: DIR/results.parquet and DIR/summary.png")
     sweep.add_argument("spec", type=Path)
-    sweep.add_argument("--executor", choices=("local", "ray"), default="local",
-                       help="local: a process pool here (default); ray: Ray tasks")
-    sweep.add_argument("--workers", type=_positive_int, default=None,
-                       help="worker processes (default: the CPU count)")
+    sweep.add_argument(
+        "--executor",
+        choices=("local", "ray"),
+        default="local",
+        help="local: a process pool here (default); ray: Ray tasks",
+    )
+    sweep.add_argument(
+        "--workers", type=_positive_int, default=None, help="worker processes (default: the CPU count)"
+    )
     sweep.add_argument("--address", default=None, help="with --executor ray: the cluster to join")
     sweep.add_argument("--out", type=Path, default=None, help="output folder (default: runs/NAME)")
     sweep.add_argument("--resume", action="store_true", help="run only the points not yet in --out")
@@ -143,8 +164,14 @@ def _sweep(args) -> int:
     spec = load_sweep(args.spec)
     out = args.out or Path("runs") / spec.label
     try:
-        report = run_sweep(spec, out=out, executor=args.executor, workers=args.workers,
-                           address=args.address, resume=args.resume)
+        report = run_sweep(
+            spec,
+            out=out,
+            executor=args.executor,
+            workers=args.workers,
+            address=args.address,
+            resume=args.resume,
+        )
     except KeyboardInterrupt:
         print(f"interrupted: the finished runs are kept in {out}; continue with --resume", file=sys.stderr)
         return 130
@@ -187,7 +214,6 @@ def _models() -> int:
     return EXIT_OK
 
 
-
 def _bench(args) -> int:
     import json
 
@@ -196,13 +222,18 @@ def _bench(args) -> int:
     if args.steps < 10 or args.repeats < 1 or args.batch < 2:
         print("error: bench needs --steps >= 10, --repeats >= 1 and --batch >= 2", file=sys.stderr)
         return EXIT_BAD_INPUT
-    report = {"machine": bench.machine(), **bench.measure(steps=args.steps, repeats=args.repeats, batch=args.batch)}
+    report = {
+        "machine": bench.machine(),
+        **bench.measure(steps=args.steps, repeats=args.repeats, batch=args.batch),
+    }
     if not args.quick:
-        report["recording"] = bench.recording_cost(bench.ROOT / "scenarios" / "panda_push.yaml",
-                                                   repeats=max(1, args.repeats // 2))
+        report["recording"] = bench.recording_cost(
+            bench.ROOT / "scenarios" / "panda_push.yaml", repeats=max(1, args.repeats // 2)
+        )
         report["scaling"] = bench.scaling(repeats=max(1, args.repeats // 2))
-        report["end_to_end"] = bench.end_to_end(bench.ROOT / "scenarios" / "paper_position.yaml",
-                                                repeats=max(3, args.repeats // 2))
+        report["end_to_end"] = bench.end_to_end(
+            bench.ROOT / "scenarios" / "paper_position.yaml", repeats=max(3, args.repeats // 2)
+        )
     if args.json:
         print(json.dumps(report, indent=2))
     else:

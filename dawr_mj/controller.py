@@ -28,7 +28,9 @@ class NormalFormController:
         self.gains = gains
         self.friction = friction
 
-    def output_accel_command(self, e: np.ndarray, de: np.ndarray, ydd_d: np.ndarray, x_c: np.ndarray) -> np.ndarray:
+    def output_accel_command(
+        self, e: np.ndarray, de: np.ndarray, ydd_d: np.ndarray, x_c: np.ndarray
+    ) -> np.ndarray:
         """a_y = y_d'' - kp e - kd e' - ki x_c: (..., m)."""
         g = self.gains
         return ydd_d - g.kp * e - g.kd * de - g.ki * x_c
@@ -37,7 +39,5 @@ class NormalFormController:
         """u of eq. (9) for one row: (nv,)."""
         qdd = self.output.command_accel(q, qd, a_y)
         return (
-            self.model.inverse_dynamics(q, qd, qdd)
-            + self.friction.force(qd)
-            + self.output.feedforward(q, y)
+            self.model.inverse_dynamics(q, qd, qdd) + self.friction.force(qd) + self.output.feedforward(q, y)
         )

@@ -36,7 +36,6 @@ HUGE = 1e10  # MuJoCo's mjMAXVAL: it rejects larger controls, positions and velo
 DIVERGED_CONTROL = "non-finite or huge (>= 1e10) control: the closed loop is unstable"
 
 
-
 def _warnings(data: mujoco.MjData) -> str:
     return ", ".join(warning_counts(data))
 
@@ -106,7 +105,11 @@ def run_rows(exp: Experiment, compensators: list[str], saturated: list[bool]) ->
     for (name, is_saturated), idx in groups.items():
         if idx != list(range(idx[0], idx[-1] + 1)):
             raise ValueError("rows of one compensator must be adjacent")
-        law = make_compensator(exp, name, len(idx)) if is_saturated else COMPENSATORS["none"](exp.gains, len(idx))
+        law = (
+            make_compensator(exp, name, len(idx))
+            if is_saturated
+            else COMPENSATORS["none"](exp.gains, len(idx))
+        )
         laws.append((law, slice(idx[0], idx[-1] + 1)))
     needs_excess = any(law.needs_excess_accel for law, _ in laws)
 
@@ -148,8 +151,15 @@ def run_rows(exp: Experiment, compensators: list[str], saturated: list[bool]) ->
     # Per row, the MjData arrays the loop touches: fetching a view from MjData costs more than
     # copying 7 numbers, so fetch them once.
     handles = {
-        r: (models[r], datas[r], datas[r].ctrl, datas[r].qfrc_applied, datas[r].actuator_force,
-            datas[r].qpos, datas[r].qvel)
+        r: (
+            models[r],
+            datas[r],
+            datas[r].ctrl,
+            datas[r].qfrc_applied,
+            datas[r].actuator_force,
+            datas[r].qpos,
+            datas[r].qvel,
+        )
         for r in range(rows)
     }
     alive = dict(handles)
@@ -157,17 +167,39 @@ def run_rows(exp: Experiment, compensators: list[str], saturated: list[bool]) ->
     # Working buffers of step k; each law reads and writes views of them, made once.
     u_now, sat_now, x_c_now = np.zeros((rows, nv)), np.zeros((rows, nv)), np.zeros((rows, m))
     law_views = [
-        (law, rows_of, x_c_now[rows_of], StepSignals(
-            e=e[rows_of], de=de[rows_of], x_c=x_c_now[rows_of], excess_accel=excess_accel[rows_of],
-            u=u_now[rows_of], sat_u=sat_now[rows_of], h=h,
-        ))
+        (
+            law,
+            rows_of,
+            x_c_now[rows_of],
+            StepSignals(
+                e=e[rows_of],
+                de=de[rows_of],
+                x_c=x_c_now[rows_of],
+                excess_accel=excess_accel[rows_of],
+                u=u_now[rows_of],
+                sat_u=sat_now[rows_of],
+                h=h,
+            ),
+        )
         for law, rows_of in laws
     ]
 
     for k in range(n):
         qk, qdk, uk, satk = q[k], qd[k], u_now, sat_now
-        _controller_terms(qk, qdk, reference[k], x_c_now, gains, friction_parameters, dist[k],
-                          e, de, accel, friction_hat, applied)
+        _controller_terms(
+            qk,
+            qdk,
+            reference[k],
+            x_c_now,
+            gains,
+            friction_parameters,
+            dist[k],
+            e,
+            de,
+            accel,
+            friction_hat,
+            applied,
+        )
         pin.rneaInParallel(1, pool, qk.T, qdk.T, accel.T, uk.T)
         uk += friction_hat
         if not np.abs(uk).max() < HUGE:  # also catches NaN
@@ -213,16 +245,28 @@ def run_rows(exp: Experiment, compensators: list[str], saturated: list[bool]) ->
     traces = []
     for r, label in enumerate(labels):
         cut = length[r]
-        traces.append(Trace(
-            label=label, saturated=saturated[r], t=t[:cut],
-            q=q[:cut, r].copy(), qd=qd[:cut, r].copy(), y=q[:cut, r].copy(), dy=qd[:cut, r].copy(),
-            y_d=reference[:cut, 0], x_c=x_c[:cut, r].copy(), x_aw=x_aw[:cut, r].copy(),
-            u=u[:cut, r].copy(), sat_u=sat_u[:cut, r].copy(), f_wall=np.zeros(cut),
-            d=dist[:cut] if d_rows is None else d_rows[:cut, r].copy(),
-            status="ok" if failure[r] is None else "diverged",
-            diverged_at=None if failure[r] is None else failure[r][0],
-            reason="" if failure[r] is None else failure[r][1],
-            output_names=list(exp.output.names), joint_names=list(exp.model.joint_names),
-            mujoco_warnings=warning_counts(datas[r]),
-        ))
+        traces.append(
+            Trace(
+                label=label,
+                saturated=saturated[r],
+                t=t[:cut],
+                q=q[:cut, r].copy(),
+                qd=qd[:cut, r].copy(),
+                y=q[:cut, r].copy(),
+                dy=qd[:cut, r].copy(),
+                y_d=reference[:cut, 0],
+                x_c=x_c[:cut, r].copy(),
+                x_aw=x_aw[:cut, r].copy(),
+                u=u[:cut, r].copy(),
+                sat_u=sat_u[:cut, r].copy(),
+                f_wall=np.zeros(cut),
+                d=dist[:cut] if d_rows is None else d_rows[:cut, r].copy(),
+                status="ok" if failure[r] is None else "diverged",
+                diverged_at=None if failure[r] is None else failure[r][0],
+                reason="" if failure[r] is None else failure[r][1],
+                output_names=list(exp.output.names),
+                joint_names=list(exp.model.joint_names),
+                mujoco_warnings=warning_counts(datas[r]),
+            )
+        )
     return traces

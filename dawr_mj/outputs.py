@@ -58,7 +58,9 @@ class WallForce:
 
     names = ["f_e"]
 
-    def __init__(self, model: RobotModel, *, body: str, point: np.ndarray, normal: np.ndarray, stiffness: float):
+    def __init__(
+        self, model: RobotModel, *, body: str, point: np.ndarray, normal: np.ndarray, stiffness: float
+    ):
         if model.nv != 1:
             raise ValueError("a force output on the joints needs exactly one joint")
         self.k_e = float(stiffness)

@@ -47,7 +47,13 @@ def simulate(exp: Experiment, compensators: list[str] | None = None, *, fast: bo
         rows = fastloop.run_rows(exp, [*names, TWIN], [True] * len(names) + [False])
         twin = rows.pop()
         traces = {trace.label: trace for trace in rows}
-        return RunResult(scenario=exp.scenario, traces=traces, twin=twin, release_time=exp.release_time, timestep=exp.timestep)
+        return RunResult(
+            scenario=exp.scenario,
+            traces=traces,
+            twin=twin,
+            release_time=exp.release_time,
+            timestep=exp.timestep,
+        )
     return simulate_reference(exp, names)
 
 
@@ -70,10 +76,15 @@ def simulate_reference(exp: Experiment, names: list[str]) -> RunResult:
     z = [friction.initial_state(nv) for _ in range(rows)]
 
     rec = {
-        "q": np.zeros((rows, n, nv)), "qd": np.zeros((rows, n, nv)),
-        "y": np.zeros((rows, n, m)), "dy": np.zeros((rows, n, m)),
-        "x_c": np.zeros((rows, n, m)), "x_aw": np.zeros((rows, n, 2, m)),
-        "u": np.zeros((rows, n, nv)), "sat_u": np.zeros((rows, n, nv)), "f_wall": np.zeros((rows, n)),
+        "q": np.zeros((rows, n, nv)),
+        "qd": np.zeros((rows, n, nv)),
+        "y": np.zeros((rows, n, m)),
+        "dy": np.zeros((rows, n, m)),
+        "x_c": np.zeros((rows, n, m)),
+        "x_aw": np.zeros((rows, n, 2, m)),
+        "u": np.zeros((rows, n, nv)),
+        "sat_u": np.zeros((rows, n, nv)),
+        "f_wall": np.zeros((rows, n)),
         "d": np.zeros((rows, n, nv)),
     }
     x_c = np.zeros((rows, m))
@@ -124,8 +135,13 @@ def simulate_reference(exp: Experiment, names: list[str]) -> RunResult:
                     else np.zeros(m)
                 )
                 latched[r] = StepSignals(
-                    e=e[None], de=de[None], x_c=x_c[r][None], excess_accel=np.atleast_1d(excess_accel)[None],
-                    u=u[None], sat_u=sat_u[None], h=period,
+                    e=e[None],
+                    de=de[None],
+                    x_c=x_c[r][None],
+                    excess_accel=np.atleast_1d(excess_accel)[None],
+                    u=u[None],
+                    sat_u=sat_u[None],
+                    h=period,
                 )
             rec["q"][r, k], rec["qd"][r, k], rec["y"][r, k], rec["dy"][r, k] = q, qd, y, dy
             rec["x_c"][r, k], rec["x_aw"][r, k] = x_c[r], law.x_aw[0]
@@ -142,15 +158,28 @@ def simulate_reference(exp: Experiment, names: list[str]) -> RunResult:
     for r, label in enumerate(labels):
         cut = length[r]
         traces[label] = Trace(
-            label=label, saturated=r < len(names), t=t[:cut],
-            q=rec["q"][r, :cut], qd=rec["qd"][r, :cut], y=rec["y"][r, :cut], dy=rec["dy"][r, :cut],
-            y_d=y_d[:cut], x_c=rec["x_c"][r, :cut], x_aw=rec["x_aw"][r, :cut],
-            u=rec["u"][r, :cut], sat_u=rec["sat_u"][r, :cut], f_wall=rec["f_wall"][r, :cut], d=rec["d"][r, :cut],
+            label=label,
+            saturated=r < len(names),
+            t=t[:cut],
+            q=rec["q"][r, :cut],
+            qd=rec["qd"][r, :cut],
+            y=rec["y"][r, :cut],
+            dy=rec["dy"][r, :cut],
+            y_d=y_d[:cut],
+            x_c=rec["x_c"][r, :cut],
+            x_aw=rec["x_aw"][r, :cut],
+            u=rec["u"][r, :cut],
+            sat_u=rec["sat_u"][r, :cut],
+            f_wall=rec["f_wall"][r, :cut],
+            d=rec["d"][r, :cut],
             status="ok" if failure[r] is None else "diverged",
             diverged_at=None if failure[r] is None else failure[r][0],
             reason="" if failure[r] is None else failure[r][1],
-            output_names=list(exp.output.names), joint_names=list(exp.model.joint_names),
+            output_names=list(exp.output.names),
+            joint_names=list(exp.model.joint_names),
             mujoco_warnings=warning_counts(plant.datas[r]),
         )
     twin = traces.pop(TWIN)
-    return RunResult(scenario=exp.scenario, traces=traces, twin=twin, release_time=exp.release_time, timestep=h)
+    return RunResult(
+        scenario=exp.scenario, traces=traces, twin=twin, release_time=exp.release_time, timestep=h
+    )

@@ -11,9 +11,14 @@ from dawr_mj.artifacts import write_atomic
 from dawr_mj.simulate import TWIN
 from dawr_mj.sweep_spec import PlotSpec, SweepSpec
 
-_STYLE = {"none": dict(color="tab:red", marker="o"), "daw": dict(color="tab:blue", marker="s"),
-          "conditional": dict(color="tab:green", marker="^"), "backcalc": dict(color="tab:purple", marker="v"),
-          "clamp": dict(color="tab:orange", marker="D"), TWIN: dict(color="0.45", marker="", linestyle="--")}
+_STYLE = {
+    "none": dict(color="tab:red", marker="o"),
+    "daw": dict(color="tab:blue", marker="s"),
+    "conditional": dict(color="tab:green", marker="^"),
+    "backcalc": dict(color="tab:purple", marker="v"),
+    "clamp": dict(color="tab:orange", marker="D"),
+    TWIN: dict(color="0.45", marker="", linestyle="--"),
+}
 
 
 def _log_axis(panel, values: list[float], *, span: float = 1e9) -> None:
@@ -29,8 +34,13 @@ def _log_axis(panel, values: list[float], *, span: float = 1e9) -> None:
     floor = max(positive) / span
     if min(positive) < floor:
         panel.set_ylim(bottom=floor)
-        panel.annotate(f"below the axis: < {1 / span:.0e} of the largest (round-off)",
-                       xy=(0.01, 0.02), xycoords="axes fraction", fontsize=7, color="0.35")
+        panel.annotate(
+            f"below the axis: < {1 / span:.0e} of the largest (round-off)",
+            xy=(0.01, 0.02),
+            xycoords="axes fraction",
+            fontsize=7,
+            color="0.35",
+        )
 
 
 def summary_plot_spec(spec: SweepSpec, table) -> PlotSpec | None:
@@ -69,15 +79,19 @@ def plot_summary(table, plot: PlotSpec, path: Path, *, axes: list[str], title: s
         x = row[plot.x]
         return 100.0 * (x / plot.relative_to - 1.0) if plot.relative_to else x
 
-    fig, panels = plt.subplots(len(columns), 1, figsize=(7.0, 2.6 * len(columns) + 0.6), sharex=True,
-                               squeeze=False)
+    fig, panels = plt.subplots(
+        len(columns), 1, figsize=(7.0, 2.6 * len(columns) + 0.6), sharex=True, squeeze=False
+    )
     for panel, column in zip(panels[:, 0], columns, strict=True):
         values = []
         for comp in comps:
             if column.startswith("J") and comp == TWIN:
                 continue  # J is measured against the twin: identically zero there
-            ok = sorted((x_of(r), r[column]) for r in rows
-                        if r["compensator"] == comp and r["status"] == "ok" and r[column] is not None)
+            ok = sorted(
+                (x_of(r), r[column])
+                for r in rows
+                if r["compensator"] == comp and r["status"] == "ok" and r[column] is not None
+            )
             if not ok:
                 continue
             style = dict(_STYLE.get(comp, {"marker": "^"}))
@@ -101,4 +115,3 @@ def plot_summary(table, plot: PlotSpec, path: Path, *, axes: list[str], title: s
     fig.savefig(buffer, format="png", dpi=120, metadata={"Software": None})
     plt.close(fig)
     write_atomic(Path(path), buffer.getvalue())
-
