@@ -455,9 +455,11 @@ def _controller_friction(scenario: Scenario, coulomb: np.ndarray, viscous: np.nd
     numbers MuJoCo's frictionloss / damping use); times `model.friction_scale`."""
     estimate = scenario.controller.friction_estimate
     if estimate is not None:
+        # a parameter the estimate leaves out is the plant's, not zero
+        field = "controller.friction_estimate."
         law = CoulombViscous(
-            pj(estimate.coulomb, "controller.friction_estimate.coulomb"),
-            pj(estimate.viscous, "controller.friction_estimate.viscous"),
+            coulomb if estimate.coulomb is None else pj(estimate.coulomb, field + "coulomb"),
+            viscous if estimate.viscous is None else pj(estimate.viscous, field + "viscous"),
         )
     elif scenario.plant.friction.law == "none":
         return NoFriction()

@@ -111,10 +111,12 @@ class FrictionSpec(_Strict):
 
 
 class FrictionEstimate(_Strict):
-    """The controller's own eq. (4) parameters; default: the plant's."""
+    """The controller's own eq. (4) parameters; a parameter left out is the plant's."""
 
-    coulomb: PerJointNonNegative = 0.0
-    viscous: PerJointNonNegative = 0.0
+    coulomb: PerJointNonNegative | None = None
+    """f_c [N or N m]; default: plant.friction.coulomb."""
+    viscous: PerJointNonNegative | None = None
+    """sigma_2 [N s/m or N m s/rad]; default: plant.friction.viscous."""
 
 
 class EndEffectorSpec(_Strict):

@@ -107,3 +107,10 @@ def test_python_tags_are_not_executed(tmp_path):
     with pytest.raises(ScenarioError, match=r"valid YAML \(Python tags \(!!python/...\) are refused"):
         load_scenario(path)
     assert not marker.exists()
+
+
+def test_a_friction_estimate_keeps_the_plants_value_for_what_it_leaves_out():
+    doc = paper_document()
+    doc["controller"]["friction_estimate"] = {"coulomb": 20.0}
+    friction = build(validate_scenario(doc, file="s.yaml")).controller.friction
+    assert list(friction.coulomb) == [20.0] and list(friction.viscous) == [48.54]
