@@ -13,6 +13,7 @@ between medians of one run of this command (absolute times on a shared machine m
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import platform
 import statistics
@@ -59,8 +60,8 @@ def floor_loop(exp: Experiment, steps: int) -> None:
 
 
 def _with_steps(exp: Experiment, steps: int) -> Experiment:
-    exp = Experiment(**{**exp.__dict__, "steps": steps})
-    return exp
+    """The same experiment cut to `steps` plant steps."""
+    return dataclasses.replace(exp, steps=steps)
 
 
 def measure(

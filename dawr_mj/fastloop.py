@@ -60,7 +60,8 @@ def _controller_terms(q, qd, ref, x_c, gains, friction, dist, e, de, accel, fric
             applied[r, j] = -(friction[2, j] * sgn + friction[3, j] * v) - dist[j]
 
 
-def _eq4_parameters(law) -> tuple[np.ndarray, np.ndarray]:
+def _eq4_parameters(law: CoulombViscous | NoFriction) -> tuple[np.ndarray | float, np.ndarray | float]:
+    """(f_c, sigma_2) of eq. (4) for the kernel's friction table; zero for no friction."""
     if isinstance(law, NoFriction):
         return 0.0, 0.0
     return law.coulomb, law.viscous

@@ -11,7 +11,7 @@ import difflib
 import math
 from collections.abc import Hashable
 from pathlib import Path
-from typing import Annotated, Any, Literal, get_args, get_origin
+from typing import Annotated, Any, Literal, TypeVar, get_args, get_origin
 
 import yaml
 from pydantic import (
@@ -29,6 +29,8 @@ from pydantic import (
 )
 
 from dawr_mj.errors import Problem, ScenarioError
+
+M = TypeVar("M", bound=BaseModel)
 
 MAX_FILE_BYTES = 1_000_000
 MAX_ALIASES = 64
@@ -700,6 +702,22 @@ def _index(node: list, part: str, file: str, path: str) -> int:
     return index
 
 
+def validate_document(model: type[M], doc: Any, *, file: str, what: str, tidy=None) -> M:
+    """Validate a plain document into `model` (which has a `source` field the loader fills in).
+
+    `tidy` may rewrite each Problem (e.g. to name a field the way its document spells it).
+    """
+    if not isinstance(doc, dict):
+        raise ScenarioError([Problem(file, "", type(doc).__name__, f"a mapping of {what} fields")])
+    if "source" in doc:
+        raise ScenarioError([Problem(file, "source", doc["source"], "no such field; the loader sets it")])
+    try:
+        return model.model_validate({**doc, "source": file})
+    except ValidationError as exc:
+        problems = problems_from_validation(exc, file, model)
+        raise ScenarioError([tidy(p) for p in problems] if tidy else problems) from None
+
+
 def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
     """Read, override and validate a scenario file."""
     doc = read_yaml(path)
@@ -710,14 +728,7 @@ def validate_scenario(doc: Any, *, file: str = "", overrides: list[str] | None =
     """Validate a plain document (after applying `overrides`) into a `Scenario`."""
     if overrides:
         doc = apply_overrides(doc, list(overrides), file=file)
-    if not isinstance(doc, dict):
-        raise ScenarioError([Problem(file, "", type(doc).__name__, "a mapping of scenario fields")])
-    if "source" in doc:
-        raise ScenarioError([Problem(file, "source", doc["source"], "no such field; the loader sets it")])
-    try:
-        scenario = Scenario.model_validate({**doc, "source": file})
-    except ValidationError as exc:
-        raise ScenarioError(problems_from_validation(exc, file, Scenario)) from None
+    scenario = validate_document(Scenario, doc, file=file, what="scenario")
     problems = consistency_problems(scenario) + expectation_problems(scenario)
     if problems:
         raise ScenarioError(problems)

@@ -42,7 +42,6 @@ from pydantic import (
     Field,
     StrictInt,
     Tag,
-    ValidationError,
     field_validator,
     model_validator,
 )
@@ -53,8 +52,8 @@ from dawr_mj.scenario import (
     Scenario,
     apply_overrides,
     field_models,
-    problems_from_validation,
     read_yaml,
+    validate_document,
     validate_scenario,
 )
 
@@ -267,15 +266,7 @@ class SweepJob:
 def load_sweep(path: str | Path) -> SweepSpec:
     """Read and validate a sweep spec; problems name the file, the field, the value, the fix."""
     file = str(path)
-    doc = read_yaml(path)
-    if not isinstance(doc, dict):
-        raise ScenarioError([Problem(file, "", type(doc).__name__, "a mapping of sweep fields")])
-    if "source" in doc:
-        raise ScenarioError([Problem(file, "source", doc["source"], "no such field; the loader sets it")])
-    try:
-        spec = SweepSpec.model_validate({**doc, "source": file})
-    except ValidationError as exc:
-        raise ScenarioError([_untagged(p) for p in problems_from_validation(exc, file, SweepSpec)]) from None
+    spec = validate_document(SweepSpec, read_yaml(path), file=file, what="sweep", tidy=_untagged)
     problems = _consistency(spec, file)
     if problems:
         raise ScenarioError(problems)
