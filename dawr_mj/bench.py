@@ -8,7 +8,6 @@ between medians of one run of this command (absolute times on a shared machine m
 - `single_ratio`: one saturated run with DAW and its unsaturated twin (two plant-steps per
   time step), time per plant-step / floor. `single_step_ratio` is the same per time step.
 - `batch_ratio`: a batch of `batch` rows (DAW rows and one twin), time per run-step / floor.
-- `reference_ratio`: the plain reference loop, per plant-step / floor.
 """
 
 from __future__ import annotations
@@ -27,11 +26,11 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from dawr_mj import fastloop
+from dawr_mj import loop
 from dawr_mj.build import Experiment, build
+from dawr_mj.conventions import TWIN
 from dawr_mj.plant import compile_plant
 from dawr_mj.scenario import load_scenario, read_yaml, validate_scenario
-from dawr_mj.simulate import TWIN, simulate_reference
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SCENARIO = ROOT / "scenarios" / "bench_panda.yaml"
@@ -70,12 +69,11 @@ def measure(
     """All the loop timings on one scenario's robot; see the module docstring for the keys."""
     exp = _with_steps(build(load_scenario(scenario)), steps)
     floor = _median_time(lambda: floor_loop(exp, steps), repeats) / steps
-    single = _median_time(lambda: fastloop.run_rows(exp, ["daw", TWIN], [True, False]), repeats) / steps
+    single = _median_time(lambda: loop.run_rows(exp, ["daw", TWIN], [True, False]), repeats) / steps
     rows = ["daw"] * (batch - 1) + [TWIN]
     batched = (
-        _median_time(lambda: fastloop.run_rows(exp, rows, [True] * (batch - 1) + [False]), repeats) / steps
+        _median_time(lambda: loop.run_rows(exp, rows, [True] * (batch - 1) + [False]), repeats) / steps
     )
-    reference = _median_time(lambda: simulate_reference(exp, ["daw"]), max(1, repeats // 2)) / steps
     us = 1e6
     return {
         "scenario": str(scenario),
@@ -90,8 +88,6 @@ def measure(
         "single_step_ratio": single / floor,
         "batch_us_per_run_step": batched / batch * us,
         "batch_ratio": batched / batch / floor,
-        "reference_us_per_plant_step": reference / 2 * us,
-        "reference_ratio": reference / 2 / floor,
     }
 
 
@@ -127,7 +123,7 @@ def scaling(
         for b in batches:
             rows = ["daw"] * (b - 1) + [TWIN] if b > 1 else ["daw"]
             sat = [True] * (b - 1) + [False] if b > 1 else [True]
-            t = _median_time(lambda exp=exp, rows=rows, sat=sat: fastloop.run_rows(exp, rows, sat), repeats)
+            t = _median_time(lambda exp=exp, rows=rows, sat=sat: loop.run_rows(exp, rows, sat), repeats)
             t /= steps
             table.append(
                 {
@@ -180,7 +176,7 @@ def end_to_end(scenario: Path, *, repeats: int = 3) -> dict:
         with_recording_s = _wall_time([*run, "--out", f"{out}/recorded"], repeats)
     exp = build(load_scenario(scenario))
     names = exp.scenario.compensator_names
-    sim_s = _median_time(lambda: fastloop.run_rows(exp, [*names, TWIN], [True] * len(names) + [False]), 1)
+    sim_s = _median_time(lambda: loop.run_rows(exp, [*names, TWIN], [True] * len(names) + [False]), 1)
     return {
         "scenario": str(scenario),
         "total_s": total_s,
@@ -228,8 +224,6 @@ def format_report(report: dict) -> str:
         f"= {report['single_step_ratio']:.2f} x)",
         f"batch of {report['batch']}:       {report['batch_us_per_run_step']:.2f} us per run-step    "
         f"= {report['batch_ratio']:.2f} x floor",
-        f"reference loop:     {report['reference_us_per_plant_step']:.2f} us per plant-step  "
-        f"= {report['reference_ratio']:.2f} x floor",
     ]
     if "recording" in report:
         r = report["recording"]

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from dawr_mj.actuation import Actuation, DirectActuation
 from dawr_mj.controller import NormalFormController
 from dawr_mj.disturbance import EndEffectorWrench, JointForce
 from dawr_mj.errors import ModelParityError, Problem, ScenarioError
@@ -27,8 +28,9 @@ from dawr_mj.scenario import (
     consistency_problems,
     control_steps,
 )
+from dawr_mj.sensing import PerfectSensing, Sensing
 from dawr_mj.task_space import TaskSpacePose, TaskSpaceWallForce, task_axes
-from dawr_mj.trace import GIB, memory_budget, trace_bytes
+from dawr_mj.trace import require_memory
 from dawr_mj.urdf import RobotDescription, UrdfError, load_description
 
 PARITY_TOLERANCE = 1e-8
@@ -57,6 +59,10 @@ class Experiment:
     robot: RobotDescription | None = None
     control_every: int = 1
     """Plant steps per control step: the controller runs every `control_every` steps and holds u."""
+    sensing: Sensing = field(default_factory=PerfectSensing)
+    """What the controller measures of the plant (the loop's sensing step)."""
+    actuation: Actuation = field(default_factory=DirectActuation)
+    """What the actuators make of u before MuJoCo saturates it (the loop's actuation step)."""
 
     @property
     def timestep(self) -> float:
@@ -400,30 +406,6 @@ def build(scenario: Scenario) -> Experiment:
         parity=report,
         robot=robot,
         control_every=every,
-    )
-
-
-def require_memory(scenario: Scenario, steps: float, *, rows: int, nv: int, m: int) -> None:
-    """Refuse a run whose traces (`trace.trace_bytes`) would exceed `trace.memory_budget()`,
-    before anything is allocated: a ScenarioError naming `duration`, the estimate and the remedies."""
-    need, budget = trace_bytes(steps, rows, nv, m), memory_budget()
-    if need <= budget:
-        return
-    timestep = scenario.plant.timestep
-    longest = budget / trace_bytes(1, rows, nv, m) * timestep
-    raise ScenarioError(
-        [
-            Problem(
-                scenario.source,
-                "duration",
-                scenario.duration,
-                f"the traces would need about {need / GIB:.3g} GiB "
-                f"({steps:.3g} steps x {rows} rows x {nv} joints), "
-                f"above the memory budget of {budget / GIB:.3g} GiB (min(8 GiB, 60 % of physical memory)); "
-                f"shorten the duration (at most {longest:.4g} s at plant.timestep {timestep:g} s), "
-                "lengthen plant.timestep or run fewer compensators",
-            )
-        ]
     )
 
 

@@ -41,3 +41,13 @@ class NormalFormController:
         return (
             self.model.inverse_dynamics(q, qd, qdd) + self.friction.force(qd) + self.output.feedforward(q, y)
         )
+
+    def force_rows(
+        self, q: np.ndarray, qd: np.ndarray, y: np.ndarray, a_y: np.ndarray, out: np.ndarray
+    ) -> None:
+        """u of eq. (9) for every row, into out (rows, nv): one batched inverse-dynamics call,
+        then the friction estimate and the feedforward; the same numbers as `force` per row."""
+        qdd = self.output.command_accel_rows(q, qd, a_y)
+        self.model.inverse_dynamics_rows(q, qd, np.ascontiguousarray(qdd), out)
+        out += self.friction.force(qd)
+        out += self.output.feedforward_rows(q, y)

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from dawr_mj.conventions import in_window
+
 
 @dataclass(frozen=True)
 class JointForce:
@@ -20,7 +22,7 @@ class JointForce:
     def sample(self, t: np.ndarray, nv: int) -> np.ndarray:
         """t: (n,) [s] -> d: (n, nv)."""
         d = np.zeros((t.size, nv))
-        on = (t >= self.start - 1e-12) & (t < self.end - 1e-12)
+        on = in_window(t, self.start, self.end)
         d[on, self.index] = self.value
         return d
 
@@ -59,7 +61,7 @@ class EndEffectorWrench:
 
     def active(self, t: float) -> bool:
         """Whether the push acts at time t [s] (same window rule as `JointForce`)."""
-        return self.start - 1e-12 <= t < self.end - 1e-12
+        return bool(in_window(t, self.start, self.end))
 
     def generalized_force(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
         """J(q)^T [force; torque]: (nv,), at the state in `data` (its kinematics are refreshed)."""

@@ -14,7 +14,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
+
+
+@numba.vectorize(["float64(float64, float64, float64)"], cache=True)
+def _eq4(qd, coulomb, viscous):
+    """Eq. (4) for one joint, f_c sgn(qd) + sigma_2 qd with sgn(0) = 0; a ufunc, so it broadcasts
+    over rows in one call (a batch step costs one call, not four array operations)."""
+    sgn = 1.0 if qd > 0.0 else (-1.0 if qd < 0.0 else 0.0)
+    return coulomb * sgn + viscous * qd
 
 
 class FrictionLaw:
@@ -73,7 +82,7 @@ class CoulombViscous(FrictionLaw):
 
     def force(self, qd: np.ndarray) -> np.ndarray:
         """qd: (..., nv) [m/s or rad/s] -> F: (..., nv)."""
-        return self.coulomb * np.sign(qd) + self.viscous * qd
+        return _eq4(qd, self.coulomb, self.viscous)
 
     def scaled(self, factor: float) -> CoulombViscous:
         """The same law with f_c and sigma_2 times `factor` (a deliberately wrong estimate)."""

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from dawr_mj.conventions import WINDOW_EPSILON
 from dawr_mj.trace import Trace
 
 METRICS = ("overshoot", "peak_abs_xc", "xc_at_release", "iae", "settling_time", "saturated_fraction", "J")
@@ -38,7 +39,7 @@ def compute_metrics(
         return {name: nan.copy() for name in METRICS}
     release_index = None
     if release_time is not None:
-        release_index = min(int(np.searchsorted(trace.t, release_time - 1e-12)), n - 1)
+        release_index = min(int(np.searchsorted(trace.t, release_time - WINDOW_EPSILON)), n - 1)
     if release_index is not None:
         side = np.sign(e[release_index])
         overshoot = np.maximum(0.0, np.max(-side * e[release_index:], axis=0))

@@ -11,12 +11,31 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
+import numba
 import numpy as np
 import pinocchio as pin
 
 from dawr_mj.errors import ModelParityError
 from dawr_mj.payload import Payload
 from dawr_mj.urdf import RobotDescription, load_description
+
+
+@numba.njit(cache=True)
+def _nonzero_rows(a):
+    """Indices of the rows of a (rows, n) with a nonzero entry (numpy needs three calls for it)."""
+    found = np.empty(a.shape[0], dtype=np.int64)
+    count = 0
+    for r in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            if a[r, j] != 0.0:
+                found[count] = r
+                count += 1
+                break
+    return found[:count]
+
+
+BATCH_SOLVE_ROWS = 4
+"""From this many rows on, `inverse_inertia_times_rows` solves them in one batched call."""
 
 
 class RobotModel:
@@ -61,6 +80,39 @@ class RobotModel:
         self.nv = self.model.nv
         self.joint_names = [self.model.names[i] for i in range(1, self.model.njoints)]
         self._zero = np.zeros(self.nv)
+        self._pools: dict[str, pin.ModelPool] = {}
+
+    def _pool(self, which: str) -> pin.ModelPool:
+        """A one-thread `ModelPool` of `model` or `free_model`, made on first use: the batch calls
+        below run every column on it (Pinocchio's parallel algorithms, with one thread)."""
+        if which not in self._pools:
+            self._pools[which] = pin.ModelPool(self.model if which == "model" else self.free_model, 1)
+        return self._pools[which]
+
+    def inverse_dynamics_rows(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, out: np.ndarray) -> None:
+        """M(q) qdd + C(q, qd) qd + G(q) for every row, into out: all (rows, nv), C-ordered.
+
+        One `rneaInParallel` call (the rows are the columns of the transposed arrays); the same
+        arithmetic as `inverse_dynamics` row by row.
+        """
+        pin.rneaInParallel(1, self._pool("model"), q.T, qd.T, qdd.T, out.T)
+
+    def inverse_inertia_times_rows(self, q: np.ndarray, tau: np.ndarray, out: np.ndarray) -> None:
+        """M(q)^-1 tau for every row, into out: all (rows, nv), C-ordered.
+
+        Rows whose tau is zero get exactly zero (M^-1 0 = 0) without a solve. From
+        `BATCH_SOLVE_ROWS` rows with a nonzero tau on, one `abaInParallel` call solves them all,
+        which costs less than a Python loop of `aba`; it orders its floating-point operations
+        differently, so its results agree with `inverse_inertia_times` to about 1e-14 relative,
+        not bit for bit. Fewer rows are solved one by one, with exactly that method's numbers.
+        """
+        nonzero = _nonzero_rows(tau)
+        if nonzero.size >= BATCH_SOLVE_ROWS:
+            pin.abaInParallel(1, self._pool("free"), q.T, np.zeros_like(q).T, tau.T, out.T)
+            return
+        out[:] = 0.0
+        for r in nonzero:
+            out[r] = pin.aba(self.free_model, self.free_data, q[r], self._zero, tau[r])
 
     def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """M(q) qdd + C(q, qd) qd + G(q): (nv,) [N or N m]."""

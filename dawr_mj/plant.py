@@ -94,6 +94,13 @@ class Plant:
         self.models = models
         self.datas = [mujoco.MjData(m) for m in models]
         self._contact_pair = 0 if description.wall is not None else None
+        # Per row, the MjData arrays a step touches: fetching a view from MjData costs more than
+        # copying a few numbers, so they are fetched once.
+        self._handles = [
+            (m, d, d.ctrl, d.qfrc_applied, d.actuator_force, d.qpos, d.qvel)
+            for m, d in zip(models, self.datas, strict=True)
+        ]
+        self._force = np.zeros(6)
 
     @property
     def rows(self) -> int:
@@ -110,11 +117,52 @@ class Plant:
         d = self.datas[row]
         total = 0.0
         if d.ncon:
-            force = np.zeros(6)
+            force = self._force
             for i in range(d.ncon):
                 mujoco.mj_contactForce(self.models[row], d, i, force)
                 total += force[0]
         return total
+
+    def wall_forces(self, rows, out: np.ndarray) -> None:
+        """`wall_force` of each row in `rows` into out[row] (out: (rows,))."""
+        for r in rows:
+            out[r] = self.wall_force(r)
+
+    def step_rows(
+        self,
+        rows,
+        ctrl: np.ndarray,
+        applied: np.ndarray,
+        q_out: np.ndarray,
+        qd_out: np.ndarray,
+        force_out: np.ndarray,
+        k: int,
+        h: float,
+    ) -> list[tuple[int, str]]:
+        """One `mj_step` of each row in `rows`: ctrl (rows, nu) to the actuators, `applied`
+        (rows, nv) as `qfrc_applied`; the new qpos, qvel and the applied actuator forces sat(u)
+        are copied into q_out, qd_out, force_out [row]. k: the step's index, h: the step [s].
+
+        Returns the rows whose state went bad in this step, with the reason. MuJoCo resets such a
+        row's `MjData`, which sets its clock back: a clock short of (k + 1) h after the step is the
+        sign, except in the very first step, where the reset leaves the clock where it should be
+        and the warning counts tell instead.
+        """
+        failed = []
+        handles = self._handles
+        late = (k + 0.5) * h
+        for r in rows:
+            model, data, c, qfrc, force, qpos, qvel = handles[r]
+            c[:] = ctrl[r]
+            qfrc[:] = applied[r]
+            mujoco.mj_step(model, data)
+            force_out[r] = force
+            q_out[r] = qpos
+            qd_out[r] = qvel
+            if data.time < late or (k == 0 and warning_counts(data)):
+                names = ", ".join(warning_counts(data))
+                failed.append((r, f"MuJoCo warning: {names}"))
+        return failed
 
     def wall_penetration(self, row: int) -> float:
         """Depth [m] of the contact sphere behind the wall plane (negative: clear of it)."""

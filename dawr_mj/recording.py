@@ -67,8 +67,10 @@ import rerun.blueprint as rrb
 from rerun.urdf import UrdfTree
 
 from dawr_mj.artifacts import replacing
+from dawr_mj.conventions import TWIN
+from dawr_mj.loop import simulate
+from dawr_mj.outputs import WALL_GROUP
 from dawr_mj.plant import WallContact, quat_z_to
-from dawr_mj.simulate import TWIN, simulate
 from dawr_mj.table import metrics_table
 from dawr_mj.trace import Trace
 
@@ -80,7 +82,6 @@ RECORDING_FILE = "recording.rrd"
 APPLICATION_ID = "dawr_mj"
 VIEW_PERIOD = 5e-3  # [s] between 3D samples: 200 per simulated second, smooth even in slow motion
 SIZING_SAMPLES = 25  # configurations per run that size the 3D scene
-WALL_GROUP = "wall"
 
 # Known runs keep their colour across recordings; other baselines take the palette in order.
 RUN_COLORS = {"none": (214, 39, 40), "daw": (31, 119, 180), TWIN: (90, 90, 90)}
@@ -114,14 +115,7 @@ class RecordingLayout:
     def of(cls, outcome: ScenarioOutcome) -> RecordingLayout:
         exp = outcome.experiment
         joints = tuple(exp.model.joint_names)
-        kind = exp.scenario.controller.output
-        force = kind == "force"
-        if kind.startswith("task_"):
-            # task-space outputs (f_e, t1, t2, rx, ry, rz or n/x, ...): one group per output
-            outputs, y_name, yd_name = tuple(exp.output.names), "y", "y_d"
-        else:
-            outputs = (WALL_GROUP,) if force else joints
-            y_name, yd_name = ("f_e", "f_d") if force else ("q", "q_d")
+        outputs, y_name, yd_name = exp.output.recording_groups(list(joints))
         return cls(
             runs=(*outcome.result.traces, TWIN),
             joints=joints,

@@ -13,9 +13,10 @@ import numpy as np
 
 from dawr_mj.artifacts import staged, write_json
 from dawr_mj.build import Experiment, build
+from dawr_mj.conventions import TWIN
+from dawr_mj.loop import simulate
 from dawr_mj.metrics import METRICS, compute_metrics, default_band
 from dawr_mj.scenario import Scenario
-from dawr_mj.simulate import TWIN, simulate
 from dawr_mj.trace import RunResult
 
 

@@ -28,11 +28,11 @@ from typing import Any, NamedTuple
 from tqdm import tqdm
 
 from dawr_mj.artifacts import write_json
+from dawr_mj.conventions import TWIN
 from dawr_mj.errors import DawrError, Problem, ScenarioError, SimulationDiverged
 from dawr_mj.executors import make_executor
 from dawr_mj.metrics import METRICS
 from dawr_mj.run import run_scenario
-from dawr_mj.simulate import TWIN
 from dawr_mj.sweep_spec import Point, SweepJob, SweepSpec, prepare_job
 from dawr_mj.sweep_table import ResultStore, TableLayout, axis_cell, axis_type, metric_columns
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import pyarrow as pa
 
 from dawr_mj.artifacts import write_atomic
-from dawr_mj.simulate import TWIN
+from dawr_mj.conventions import TWIN
 from dawr_mj.sweep_spec import PlotSpec, SweepSpec
 
 _STYLE = {

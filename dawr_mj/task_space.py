@@ -80,7 +80,7 @@ import numpy as np
 import pinocchio as pin
 
 from dawr_mj.model import RobotModel
-from dawr_mj.plant import Plant
+from dawr_mj.outputs import Output
 
 _POINT_FRAME = "dawr_task_point"
 TASK_DIM = 6
@@ -109,7 +109,7 @@ def rotation_error(E: np.ndarray) -> np.ndarray:
     return 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
 
 
-class TaskSpacePose:
+class TaskSpacePose(Output):
     """y = [A (c - o), 1/2 vee(R R_0^T - R_0 R^T)]: a point's coordinates and a link's rotation.
 
     `model`: the controller's model. `body`: the link [name]; `point`: (3,) the point in the
@@ -149,8 +149,9 @@ class TaskSpacePose:
         self.posture_q = np.array(posture_q, dtype=float)
         self.R0 = self._pose(np.asarray(q0, dtype=float))[1]
         self._cache: dict[tuple, object] = {}
-        self._step: tuple[bytes, np.ndarray] | None = None
-        """(q_k, z_k): the discrete form's predicted next configuration for the last command."""
+        self._steps: dict[bytes, np.ndarray] = {}
+        """q_k -> z_k: the discrete form's predicted next configuration for the last command at
+        q_k (one entry per row of the current step)."""
         jac = self.jacobian(np.asarray(q0, dtype=float))
         if np.linalg.matrix_rank(jac, tol=1e-6 * max(1.0, np.abs(jac).max())) < TASK_DIM:
             raise ValueError(f"the task Jacobian at the initial configuration has rank below "
@@ -234,7 +235,7 @@ class TaskSpacePose:
         """y at q0, where the references start: (6,)."""
         return self.value(q0)
 
-    def measure(self, plant: Plant, row: int, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def measure(self, q: np.ndarray, qd: np.ndarray, wall_force: float) -> tuple[np.ndarray, np.ndarray]:
         """(y, y'): y' = J_y qd (continuous form), or (y_k - y_k-1) / h (discrete form, eq. iii),
         with q_k-1 = q_k - h qd_k as semi-implicit Euler left it. (6,), (6,)."""
         y = self.value(q)
@@ -280,18 +281,25 @@ class TaskSpacePose:
             if np.abs(residual).max() <= tolerance:
                 break
             qdd = qdd - self._consistent_inverse(q, z)[0] @ residual / (h * h)
-        self._step = (q.tobytes(), base + h * h * qdd)
+        if len(self._steps) > 64:
+            self._steps.clear()
+        self._steps[q.tobytes()] = base + h * h * qdd
         return qdd
+
+    def command_accel_rows(self, q: np.ndarray, qd: np.ndarray, a_y: np.ndarray) -> np.ndarray:
+        """`command_accel` row by row, remembering each row's predicted z_k for `output_accel`."""
+        self._steps.clear()
+        return super().command_accel_rows(q, qd, a_y)
 
     def output_accel(self, q: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """The compensator's input map (module docstring), (6,). Continuous form: J_y(q) qdd.
         Discrete form, after `command_accel` at this q: the secant of eq. (v),
         (y(z_k) - y(z_k - h^2 qdd)) / h^2; for any other q only J_y(q) qdd can be formed."""
-        step = self._step
-        if self.timestep is None or step is None or step[0] != q.tobytes():
+        z = self._steps.get(q.tobytes()) if self.timestep is not None else None
+        if z is None:
             return self.jacobian(q) @ qdd
         h2 = self.timestep**2
-        return (self.value(step[1]) - self.value(step[1] - h2 * qdd)) / h2
+        return (self.value(z) - self.value(z - h2 * qdd)) / h2
 
     def feedforward(self, q: np.ndarray, y: np.ndarray) -> np.ndarray:
         """No force acts on the pose output's model: 0."""
@@ -341,9 +349,12 @@ class TaskSpaceWallForce(TaskSpacePose):
             bias[0] *= -self.k_e
         return y, jac, bias
 
-    def measure(self, plant: Plant, row: int, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        y, dy = super().measure(plant, row, q, qd)
-        y[0] = plant.wall_force(row)
+    uses_wall_force = True
+
+    def measure(self, q: np.ndarray, qd: np.ndarray, wall_force: float) -> tuple[np.ndarray, np.ndarray]:
+        """As the pose output's, with y[0] the sensed wall force [N]."""
+        y, dy = super().measure(q, qd, wall_force)
+        y[0] = wall_force
         return y, dy
 
     def feedforward(self, q: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from dawr_mj.errors import Problem, ScenarioError
+
 
 @dataclass
 class Trace:
@@ -85,3 +87,27 @@ def memory_budget() -> int:
     except (ValueError, OSError, AttributeError):  # not POSIX: keep the fixed cap
         return MEMORY_BUDGET_CAP
     return int(min(MEMORY_BUDGET_CAP, MEMORY_BUDGET_FRACTION * physical))
+
+
+def require_memory(scenario, steps: float, *, rows: int, nv: int, m: int) -> None:
+    """Refuse a run whose traces (`trace.trace_bytes`) would exceed `trace.memory_budget()`,
+    before anything is allocated: a ScenarioError naming `duration`, the estimate and the remedies."""
+    need, budget = trace_bytes(steps, rows, nv, m), memory_budget()
+    if need <= budget:
+        return
+    timestep = scenario.plant.timestep
+    longest = budget / trace_bytes(1, rows, nv, m) * timestep
+    raise ScenarioError(
+        [
+            Problem(
+                scenario.source,
+                "duration",
+                scenario.duration,
+                f"the traces would need about {need / GIB:.3g} GiB "
+                f"({steps:.3g} steps x {rows} rows x {nv} joints), "
+                f"above the memory budget of {budget / GIB:.3g} GiB (min(8 GiB, 60 % of physical memory)); "
+                f"shorten the duration (at most {longest:.4g} s at plant.timestep {timestep:g} s), "
+                "lengthen plant.timestep or run fewer compensators",
+            )
+        ]
+    )

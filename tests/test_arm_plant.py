@@ -7,12 +7,12 @@ import pytest
 
 from dawr_mj.build import build
 from dawr_mj.disturbance import EndEffectorWrench
+from dawr_mj.loop import simulate
 from dawr_mj.model import RobotModel, parity
 from dawr_mj.payload import Payload
 from dawr_mj.plant import Plant, PlantDescription, compile_plant
 from dawr_mj.robots import known_robots
 from dawr_mj.scenario import validate_scenario
-from dawr_mj.simulate import simulate
 from dawr_mj.urdf import load_description
 from tests.conftest import shipped_document
 

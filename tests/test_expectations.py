@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
+from dawr_mj.conventions import TWIN
 from dawr_mj.errors import ScenarioError
 from dawr_mj.expectations import (
     Measured,
@@ -20,7 +21,6 @@ from dawr_mj.expectations import (
 from dawr_mj.metrics import METRICS
 from dawr_mj.run import ScenarioOutcome
 from dawr_mj.scenario import TWIN_NAME, MetricName, validate_scenario
-from dawr_mj.simulate import TWIN
 from tests.conftest import paper_document, paper_outcome
 
 

@@ -7,10 +7,11 @@ import pytest
 
 from dawr_mj.artifacts import json_ready
 from dawr_mj.build import build
+from dawr_mj.loop import simulate
 from dawr_mj.run import run_scenario, write_outputs
 from dawr_mj.scenario import validate_scenario
-from dawr_mj.simulate import simulate
 from tests.conftest import paper_document, run_cli, shipped_document
+from tests.oracle_loop import simulate_oracle
 
 
 def _unstable():
@@ -22,9 +23,9 @@ def _unstable():
     return validate_scenario(doc, file="unstable.yaml")
 
 
-@pytest.mark.parametrize("fast", [True, False])
-def test_diverging_row_is_marked_and_the_others_finish(fast):
-    result = simulate(build(_unstable()), fast=fast)
+@pytest.mark.parametrize("loop", [simulate, simulate_oracle], ids=["batched", "oracle"])
+def test_diverging_row_is_marked_and_the_others_finish(loop):
+    result = loop(build(_unstable()))
     daw = result.traces["daw"]
     assert daw.status == "diverged"
     assert 0 < daw.diverged_at < 4.5 and "unstable" in daw.reason
@@ -84,9 +85,9 @@ def _unstable_arm():
     return validate_scenario(doc, file="unstable_arm.yaml")
 
 
-@pytest.mark.parametrize("fast", [True, False])
-def test_a_diverging_arm_row_is_marked_and_the_others_finish(fast):
-    result = simulate(build(_unstable_arm()), fast=fast)
+@pytest.mark.parametrize("loop", [simulate, simulate_oracle], ids=["batched", "oracle"])
+def test_a_diverging_arm_row_is_marked_and_the_others_finish(loop):
+    result = loop(build(_unstable_arm()))
     for trace in (result.traces["daw"], result.twin):
         assert trace.status == "diverged" and "unstable" in trace.reason
         assert 0 < trace.diverged_at < 0.3 and trace.t.size == round(trace.diverged_at / 1e-3)

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from dawr_mj import fastloop
 from dawr_mj.build import build
 from dawr_mj.errors import ScenarioError
+from dawr_mj.loop import simulate
 from dawr_mj.scenario import validate_scenario
-from dawr_mj.simulate import simulate, simulate_reference
 from tests.conftest import paper_document
+from tests.oracle_loop import simulate_oracle
 
 EVERY = 4
 
@@ -29,9 +29,8 @@ def _rows(result):
 
 def test_a_period_equal_to_the_step_is_the_loop_without_one():
     default, explicit = _slider(), _slider(period=0.001)
-    assert explicit.control_every == 1 and fastloop.supports(explicit)
-    for a, b in zip(_rows(simulate_reference(default, ["none", "daw"])),
-                    _rows(simulate_reference(explicit, ["none", "daw"])), strict=True):
+    assert explicit.control_every == 1
+    for a, b in zip(_rows(simulate(default)), _rows(simulate(explicit)), strict=True):
         for field in ("q", "u", "sat_u", "x_c", "x_aw"):
             assert np.array_equal(getattr(a, field), getattr(b, field)), (a.label, field)
 
@@ -42,11 +41,10 @@ def held():
     return exp, simulate(exp)
 
 
-def test_a_longer_period_runs_the_plain_loop(held):
+def test_a_longer_period_gives_the_oracles_numbers(held):
     exp, result = held
     assert exp.control_every == EVERY and exp.control_period == pytest.approx(0.004)
-    assert not fastloop.supports(exp)
-    reference = simulate_reference(exp, ["none", "daw"])
+    reference = simulate_oracle(exp)
     for a, b in zip(_rows(result), _rows(reference), strict=True):
         assert np.array_equal(a.u, b.u) and np.array_equal(a.x_c, b.x_c)
 

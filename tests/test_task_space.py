@@ -94,7 +94,7 @@ def test_the_discrete_form_solves_its_step_equation_to_round_off(model):
     z = Q + h * QD + h * h * qdd
     target = 2 * out.value(Q) - out.value(Q - h * QD) + h * h * a_y
     assert np.abs(out.value(z) - target).max() < 1e-15
-    _, dy = out.measure(None, 0, Q, QD)
+    _, dy = out.measure(Q, QD, 0.0)
     np.testing.assert_allclose(dy, (out.value(Q) - out.value(Q - h * QD)) / h, rtol=0, atol=0)
     # the secant of (v) against the tangent J_y qdd: O(h) apart
     excess = RNG.normal(size=7)
@@ -332,7 +332,7 @@ def test_assumptions_are_checked_per_task_output():
 def test_a_rotation_error_of_90_degrees_makes_the_loop_report_divergence(model):
     """L(E) is singular there: the command is NaN or huge (the loop marks the row diverged, as
     `simulate` tests |u| < 1e10), not an exception out of the middle of a run."""
-    from dawr_mj.fastloop import HUGE
+    from dawr_mj.conventions import HUGE
 
     pose, _ = _outputs(model)
     turned = Q0 + np.array([0, 0, 0, 0, 0, 0, np.pi / 2])  # the hand about its own axis

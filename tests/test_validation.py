@@ -346,7 +346,7 @@ def test_a_step_count_beyond_floating_point_is_refused_as_memory():
 def test_more_compensators_than_the_scenario_lists_are_checked_too():
     """`compare` runs every law: the budget holds for the rows simulated, not only those listed."""
     from dawr_mj.compensators import COMPENSATORS
-    from dawr_mj.simulate import simulate
+    from dawr_mj.loop import simulate
 
     doc = paper_document()
     per_step = trace_bytes(1, 1, 1, 1)

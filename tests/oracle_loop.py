@@ -1,14 +1,19 @@
-"""The closed loop: every compensator's saturated run and the unsaturated twin, stepped together.
+"""The test oracle: a deliberately plain closed loop, one row at a time, every step spelled out.
 
-Rows of one batch: row i < n runs compensator i with the saturating actuators; the last row is
-the twin, the same controller on actuators that do not clamp (its x_aw stays zero since
-u = sat(u)). Per step k, for every row (NOTES.md sec. 3 fixes the order):
+It is not a production path. The batched loop (`dawr_mj.loop`) is compared against it on every
+kind of scenario, the way MuJoCo tests `rollout` against a Python loop. Rows: row i < n runs
+compensator i with the saturating actuators; the last row is the twin. Per step k, for every row
+(NOTES.md sec. 3 fixes the order):
 
 1. measure y_k, y'_k; error e_k, e'_k against the shared reference samples;
 2. u_k from eq. (9); plant forces -F(qd_k) (friction law, advancing its own state if it has one)
    and -d(t_k) (eq. 1): joint forces, and end-effector pushes J(q_k)^T f from the row's own q_k;
 3. MuJoCo steps the row (semi-implicit Euler) and applies sat(u_k);
 4. the compensator advances x_c and its own state with the step-k values.
+
+It shares with the batched loop only the per-row objects (plant, output, controller, laws, friction
+law) and differs from it in everything a batch changes: no batched Pinocchio calls, no working
+buffers, MuJoCo's warnings read directly instead of the batched loop's clock rule.
 """
 
 from __future__ import annotations
@@ -16,16 +21,14 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from dawr_mj import fastloop
-from dawr_mj.build import Experiment, require_memory
+from dawr_mj.build import Experiment
 from dawr_mj.compensators import COMPENSATORS, Compensator, StepSignals
 from dawr_mj.compensators.factory import make_compensator
+from dawr_mj.conventions import DIVERGED_CONTROL, HUGE, TWIN
 from dawr_mj.disturbance import sample_all
-from dawr_mj.fastloop import DIVERGED_CONTROL, HUGE
 from dawr_mj.plant import Plant, warning_counts
 from dawr_mj.trace import RunResult, Trace
 
-TWIN = "unsaturated"
 _WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQACC,
     mujoco.mjtWarning.mjWARN_BADQPOS,
@@ -34,33 +37,12 @@ _WARNINGS = (
 )
 
 
-def simulate(exp: Experiment, compensators: list[str] | None = None, *, fast: bool = True) -> RunResult:
-    """Run the scenario's compensators (or `compensators`) and the twin; return all traces.
-
-    With `fast` (the default) an experiment the batched loop supports runs there
-    (`fastloop.py`); it gives the same numbers as the reference loop below, which runs otherwise.
-    """
+def simulate_oracle(exp: Experiment, compensators: list[str] | None = None) -> RunResult:
+    """The plain loop, called as `dawr_mj.loop.simulate`: one row at a time, every step as the
+    module docstring lists it; with a control period longer than the plant's step
+    (`Experiment.control_every` > 1) steps 1, 2 and 4 run every `control_every` plant steps and u
+    is held in between."""
     names = list(compensators or exp.scenario.compensator_names)
-    # `build` checked the scenario's own list; `compare` may ask for more rows
-    require_memory(exp.scenario, exp.steps, rows=len(names) + 1, nv=exp.model.nv, m=len(exp.output.names))
-    if fast and fastloop.supports(exp):
-        rows = fastloop.run_rows(exp, [*names, TWIN], [True] * len(names) + [False])
-        twin = rows.pop()
-        traces = {trace.label: trace for trace in rows}
-        return RunResult(
-            scenario=exp.scenario,
-            traces=traces,
-            twin=twin,
-            release_time=exp.release_time,
-            timestep=exp.timestep,
-        )
-    return simulate_reference(exp, names)
-
-
-def simulate_reference(exp: Experiment, names: list[str]) -> RunResult:
-    """The plain loop: one row at a time, every step as the module docstring lists it; with a
-    control period longer than the plant's step (`Experiment.control_every` > 1) steps 1, 2 and 4
-    run every `control_every` plant steps and u is held in between."""
     rows = len(names) + 1
     plant = Plant(exp.plant, saturated_rows=len(names), twin_rows=1)
     plant.reset(exp.q0)
@@ -107,7 +89,8 @@ def simulate_reference(exp: Experiment, names: list[str]) -> RunResult:
                 continue
             d = plant.datas[r]
             q, qd = d.qpos.copy(), d.qvel.copy()
-            y, dy = output.measure(plant, r, q, qd)
+            wall_force = plant.wall_force(r) if exp.plant.wall is not None else 0.0
+            y, dy = output.measure(q, qd, wall_force)
             if tick:
                 e, de = y - y_d[k], dy - dy_d[k]
                 a_y = controller.output_accel_command(e, de, ddy_d[k], x_c[r])

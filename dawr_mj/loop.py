@@ -1,0 +1,236 @@
+"""The closed loop, written once: every compensator's saturated run and the unsaturated twin are
+rows of one batch, stepped together.
+
+Row i runs compensator i on the saturating actuators; twin rows run the same controller on
+actuators that do not clamp (their x_aw stays zero since u = sat(u)). Every per-step array has
+a leading row axis. Per step k (NOTES.md sec. 3 fixes the order), for all rows at once:
+
+1. sense: the controller's measurements of q_k, qd_k and the wall force (`dawr_mj.sensing`);
+2. control (every `control_every` plant steps; u is held in between, a zero-order hold):
+   y_k, y'_k from the output (`dawr_mj.outputs.Output`), e_k, e'_k against the shared reference
+   samples, a_y and u_k of eq. (9), one inverse-dynamics call for every row;
+3. actuate: the command to MuJoCo's ctrl (`dawr_mj.actuation`);
+4. plant forces: -F(qd_k) of the friction law and -d(t_k) of eq. (1) (`dawr_mj.plant_forces`);
+5. MuJoCo steps each row (semi-implicit Euler) and applies sat(u_k);
+6. compensate: at the end of a hold, each law advances x_c and its own state with the values of
+   the control step (u_k - sat(u_k) through J_y M^-1, eq. 18's input).
+
+A row whose command is huge or not finite, or whose MuJoCo state went bad, stops there; it keeps
+what it recorded up to then and the trace says when and why.
+
+The recorded arrays are the working buffers (time-major, so that each step's rows are
+contiguous): step k reads row views of `q[k]`, and MuJoCo's results are copied straight into
+`q[k + 1]`. A plain one-row-at-a-time loop in the tests (`tests/oracle_loop.py`) is the
+reference this one is compared against.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from dawr_mj.compensators import COMPENSATORS, Compensator, StepSignals
+from dawr_mj.compensators.factory import make_compensator
+from dawr_mj.conventions import DIVERGED_CONTROL, TWIN, control_is_huge
+from dawr_mj.plant import Plant, warning_counts
+from dawr_mj.plant_forces import PlantForces
+from dawr_mj.trace import RunResult, Trace, require_memory
+
+
+@numba.njit(cache=True)
+def _pid(y, dy, ref, x_c, gains, e, de, a_y):
+    """e = y - y_d, e' = y' - y_d' and a_y = y_d'' - kp e - kd e' - ki x_c (eq. 9), per row r and
+    output j. ref: (3, m) y_d, y_d', y_d''; gains: (3, m) kp, kd, ki; the rest (rows, m)."""
+    rows, m = y.shape
+    for r in range(rows):
+        for j in range(m):
+            e[r, j] = y[r, j] - ref[0, j]
+            de[r, j] = dy[r, j] - ref[1, j]
+            a_y[r, j] = ref[2, j] - gains[0, j] * e[r, j] - gains[1, j] * de[r, j] - gains[2, j] * x_c[r, j]
+
+
+def simulate(exp, compensators: list[str] | None = None) -> RunResult:
+    """Run the scenario's compensators (or `compensators`) and the twin; return all traces."""
+    names = list(compensators or exp.scenario.compensator_names)
+    # `build` checked the scenario's own list; `compare` may ask for more rows
+    require_memory(exp.scenario, exp.steps, rows=len(names) + 1, nv=exp.model.nv, m=len(exp.output.names))
+    rows = run_rows(exp, [*names, TWIN], [True] * len(names) + [False])
+    twin = rows.pop()
+    return RunResult(
+        scenario=exp.scenario,
+        traces={trace.label: trace for trace in rows},
+        twin=twin,
+        release_time=exp.release_time,
+        timestep=exp.timestep,
+    )
+
+
+def _laws(exp, labels: list[str], saturated: list[bool]) -> list[tuple[Compensator, slice]]:
+    """One law object per run of adjacent rows with the same compensator (twin rows run `none`),
+    each working on a slice of the rows (views, no copies)."""
+    groups: dict[tuple[str, bool], list[int]] = {}
+    for r, label in enumerate(labels):
+        groups.setdefault((label if saturated[r] else "none", saturated[r]), []).append(r)
+    laws = []
+    for (name, is_saturated), idx in groups.items():
+        if idx != list(range(idx[0], idx[-1] + 1)):
+            raise ValueError("rows of one compensator must be adjacent")
+        law = (
+            make_compensator(exp, name, len(idx))
+            if is_saturated
+            else COMPENSATORS["none"](exp.gains, len(idx))
+        )
+        laws.append((law, slice(idx[0], idx[-1] + 1)))
+    return laws
+
+
+def run_rows(exp, labels: list[str], saturated: list[bool]) -> list[Trace]:
+    """Simulate one row per entry in one batch; see the module docstring.
+
+    labels: (rows,) compensator names (rows of one compensator adjacent); saturated: (rows,)
+    False for an unsaturated twin row, which runs `none`. Saturated rows come first. Returns the
+    traces in row order.
+    """
+    labels = list(labels)
+    rows, h, n, nv = len(labels), exp.timestep, exp.steps, exp.model.nv
+    output, controller, model = exp.output, exp.controller, exp.model
+    m = len(output.names)
+    n_sat = sum(saturated)
+    if list(saturated) != [True] * n_sat + [False] * (rows - n_sat):
+        raise ValueError("saturated rows come before the twin rows (the plant orders them so)")
+    plant = Plant(exp.plant, saturated_rows=n_sat, twin_rows=rows - n_sat)
+    plant.reset(exp.q0)
+    laws = _laws(exp, labels, saturated)
+    needs_excess = any(law.needs_excess_accel for law, _ in laws)
+    sensing, actuation = exp.sensing, exp.actuation
+    sensing.reset(rows, nv)
+    actuation.reset(rows, nv)
+    t = np.arange(n) * h
+    forces = PlantForces(exp.plant_friction, exp.disturbances, exp.wrenches, t, nv)
+    forces.reset(rows, nv)
+    reference = np.stack(exp.reference.sample(t), axis=1)  # (n, 3, m)
+    gains = np.stack([exp.gains.kp, exp.gains.kd, exp.gains.ki])
+    every, period = exp.control_every, exp.control_period
+
+    # Recorded arrays, time-major. q and qd have n + 1 samples: MuJoCo writes step k's result
+    # into sample k + 1, which step k + 1 then reads.
+    q = np.zeros((n + 1, rows, nv))
+    qd = np.zeros((n + 1, rows, nv))
+    q[0] = exp.q0
+    joint_output = output.is_joint_position
+    y_rec = None if joint_output else np.zeros((n, rows, m))
+    dy_rec = None if joint_output else np.zeros((n, rows, m))
+    x_c_rec = np.zeros((n, rows, m))
+    x_aw_rec = np.zeros((n, rows, 2, m))
+    u_rec = np.zeros((n, rows, nv))
+    sat_rec = np.zeros((n, rows, nv))
+    d_rec = np.zeros((n, rows, nv))
+    wall = exp.plant.wall is not None
+    f_rec = np.zeros((n, rows)) if wall else None
+
+    # Working buffers of a control step; each law reads and writes views of them, made once.
+    e, de, a_y = np.zeros((rows, m)), np.zeros((rows, m)), np.zeros((rows, m))
+    x_c = np.zeros((rows, m))
+    u = np.zeros((rows, nv))
+    sat_tick = np.zeros((rows, nv))  # sat(u) of the control step, latched for the laws
+    excess = np.zeros((rows, nv))
+    minv_excess = np.zeros((rows, nv))
+    excess_accel = np.zeros((rows, m))
+    applied = np.zeros((rows, nv))
+    f_now = np.zeros(rows)  # the wall force MuJoCo applied in the last step (its sensor's reading)
+    if wall:
+        plant.wall_forces(range(rows), f_now)
+    law_views = [
+        (
+            law,
+            rows_of,
+            x_c[rows_of],
+            StepSignals(
+                e=e[rows_of],
+                de=de[rows_of],
+                x_c=x_c[rows_of],
+                excess_accel=excess_accel[rows_of],
+                u=u[rows_of],
+                sat_u=sat_tick[rows_of],
+                h=period,
+            ),
+        )
+        for law, rows_of in laws
+    ]
+    alive = list(range(rows))
+    length = [n] * rows
+    failure: list[tuple[float, str] | None] = [None] * rows
+
+    # Rows that ended keep being computed (on zero states, unused) until the batch ends; numpy's
+    # overflow warnings from them would be noise: the divergence rule judges the live rows.
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        for k in range(n):
+            tick, hold_ends = k % every == 0, k % every == every - 1
+            qk, qdk = q[k], qd[k]
+            # 1. sense
+            q_s, qd_s, f_s = sensing.measure(k, qk, qdk, f_now)
+            # 2. control
+            if tick:
+                y, dy = output.measure_rows(q_s, qd_s, f_s)
+                _pid(y, dy, reference[k], x_c, gains, e, de, a_y)
+                controller.force_rows(q_s, qd_s, y, a_y, u)
+                if control_is_huge(u):  # rows that ended still compute: their q stays at zero
+                    for r in [r for r in alive if control_is_huge(u[r])]:
+                        alive.remove(r)
+                        length[r], failure[r] = k, (k * h, DIVERGED_CONTROL)
+            elif not joint_output:
+                y, dy = output.measure_rows(q_s, qd_s, f_s)  # recorded between control steps too
+            if not joint_output:
+                y_rec[k], dy_rec[k] = y, dy
+            # 3. actuate, 4. plant forces, 5. MuJoCo
+            ctrl = actuation.command(k, u)
+            forces.apply(k, qdk, plant, alive, h, d_rec[k], applied)
+            for r, reason in plant.step_rows(alive, ctrl, applied, q[k + 1], qd[k + 1], sat_rec[k], k, h):
+                alive.remove(r)
+                length[r], failure[r] = k + 1, ((k + 1) * h, reason)
+            if wall:
+                plant.wall_forces(alive, f_now)
+                f_rec[k] = f_now
+            # 6. compensate
+            if tick:
+                sat_tick[:] = sat_rec[k]
+                if needs_excess:
+                    actuation.withheld(u[:n_sat], sat_tick[:n_sat], excess[:n_sat])
+                    model.inverse_inertia_times_rows(q_s[:n_sat], excess[:n_sat], minv_excess[:n_sat])
+                    excess_accel[:n_sat] = output.output_accel_rows(q_s[:n_sat], minv_excess[:n_sat])
+            u_rec[k], x_c_rec[k] = u, x_c
+            for law, rows_of, x_c_view, signals in law_views:
+                x_aw_rec[k, rows_of] = law.x_aw
+                if hold_ends:
+                    x_c_view[:] = law.advance(signals)
+            if not alive:
+                break
+
+    traces = []
+    for r, label in enumerate(labels):
+        cut = length[r]
+        traces.append(
+            Trace(
+                label=label,
+                saturated=saturated[r],
+                t=t[:cut],
+                q=q[:cut, r].copy(),
+                qd=qd[:cut, r].copy(),
+                y=(q if joint_output else y_rec)[:cut, r].copy(),
+                dy=(qd if joint_output else dy_rec)[:cut, r].copy(),
+                y_d=reference[:cut, 0],
+                x_c=x_c_rec[:cut, r].copy(),
+                x_aw=x_aw_rec[:cut, r].copy(),
+                u=u_rec[:cut, r].copy(),
+                sat_u=sat_rec[:cut, r].copy(),
+                f_wall=f_rec[:cut, r].copy() if wall else np.zeros(cut),
+                d=d_rec[:cut, r].copy(),
+                status="ok" if failure[r] is None else "diverged",
+                diverged_at=None if failure[r] is None else failure[r][0],
+                reason="" if failure[r] is None else failure[r][1],
+                output_names=list(output.names),
+                joint_names=list(model.joint_names),
+                mujoco_warnings=warning_counts(plant.datas[r]),
+            )
+        )
+    return traces

@@ -1,0 +1,58 @@
+"""The plant's forces besides the actuators, eq. (1): friction -F(qd) and disturbances -d.
+
+One object applies them for every row of a batch: the friction law (advancing its own state,
+if it has one, e.g. LuGre's bristles), the joint-force windows (the same for every row) and the
+end-effector pushes, whose generalised force J(q)^T f depends on each row's own pose.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dawr_mj.disturbance import EndEffectorWrench, JointForce, sample_all
+from dawr_mj.friction import FrictionLaw
+from dawr_mj.plant import Plant
+
+
+class PlantForces:
+    """-F(qd) - d for all rows, step by step.
+
+    `friction`: the plant's law; `joint_forces`: windows of d; `pushes`: end-effector wrenches;
+    `t`: (n,) the step instants [s]; `nv`: joints.
+    """
+
+    def __init__(
+        self,
+        friction: FrictionLaw,
+        joint_forces: list[JointForce],
+        pushes: list[EndEffectorWrench],
+        t: np.ndarray,
+        nv: int,
+    ):
+        self.friction = friction
+        self.pushes = list(pushes)
+        self.t = t
+        self.joint_d = sample_all(joint_forces, t, nv)
+        """(n, nv): d of the joint-force windows at every step, shared by the rows."""
+        self.z = np.zeros((0, 0))
+
+    def reset(self, rows: int, nv: int) -> None:
+        """The friction law's state at rest, for every row: (rows, state_size * nv)."""
+        self.z = np.tile(self.friction.initial_state(nv), (rows, 1))
+
+    def apply(
+        self, k: int, qd: np.ndarray, plant: Plant, alive, h: float, d_out: np.ndarray, out: np.ndarray
+    ) -> None:
+        """Step k: d (rows, nv) of eq. (1) into d_out, -F(qd) - d into out (rows, nv).
+
+        qd: (rows, nv) the plant's velocities at the start of the step; `alive`: the rows still
+        running (a push is evaluated at each one's own pose in `plant.datas`).
+        """
+        force, self.z = self.friction.plant_force(qd, self.z, h)
+        d_out[:] = self.joint_d[k]
+        for push in self.pushes:
+            if push.active(self.t[k]):
+                for r in alive:
+                    d_out[r] -= push.generalized_force(plant.models[r], plant.datas[r])
+        np.negative(force, out=out)
+        out -= d_out

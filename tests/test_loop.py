@@ -1,0 +1,131 @@
+"""The batched loop against the plain oracle (`tests/oracle_loop.py`), on every kind of scenario.
+
+Equal bit for bit wherever the arithmetic is the same. The one place it is not: from
+`BATCH_SOLVE_ROWS` saturated rows on, M^-1 (u - sat(u)) is one batched Pinocchio solve, which
+orders its floating-point operations differently (about 1e-14 relative per solve); those cases
+are compared to a stated tolerance instead, and the chaotic closed loop lets the difference grow
+over the run.
+"""
+
+import numpy as np
+import pytest
+
+from dawr_mj.build import build
+from dawr_mj.loop import run_rows, simulate
+from dawr_mj.model import BATCH_SOLVE_ROWS
+from dawr_mj.scenario import load_scenario, validate_scenario
+from tests.conftest import SCENARIOS, paper_document
+from tests.oracle_loop import simulate_oracle
+
+FIELDS = ("q", "qd", "y", "dy", "y_d", "x_c", "x_aw", "u", "sat_u", "f_wall", "d")
+
+# (scenario, overrides): each covers a feature of the loop; the runs are cut short
+CASES = {
+    "joint output, eq. (4) friction, joint force": ("paper_position", ["duration=4.5"]),
+    "control period 4 h (zero-order hold)": ("paper_position", ["duration=4.5", "controller.period=0.004"]),
+    "wall contact, force output (sec. 5.2)": ("paper_force", ["duration=6.5"]),
+    "force output, period 5 h": ("paper_force", ["duration=6.5", "controller.period=0.0005"]),
+    "7-DOF arm, end-effector push": (
+        "panda_push", ["duration=1.5", "disturbances.0.start=0.3", "disturbances.0.end=1.2"]
+    ),
+    "LuGre plant friction, perturbed model": (
+        "panda_push_uncertain", ["duration=1.5", "disturbances.0.start=0.3", "disturbances.0.end=1.2"]
+    ),
+    "MuJoCo friction law": (
+        "panda_push",
+        ["duration=1.0", "disturbances.0.start=0.3", "disturbances.0.end=0.8", "plant.friction.law=mujoco"],
+    ),
+    "arm against a wall, joint output": ("panda_wall", ["duration=3.5"]),
+    "task-space force output": (
+        "panda_force_wall",
+        ["duration=1.8", "disturbances.0.end=1.7", "compensators=[none, daw, conditional]"],
+    ),
+    "task-space pose output, exact discrete form": ("panda_step", ["duration=1.0",
+        "controller.output=task_pose", "controller.task={discrete: true}",
+        "controller.gains={level: frequency, wn: 20.0, zeta: 1.0, integral_pole: 0.5}",
+        "reference={kind: prefiltered_step, step: [0.05, 0.0, -0.05, 0.0, 0.0, 0.0], "
+        "prefilter: {a1: 40.0, a0: 400.0}}"]),
+    "payload unknown to the model": ("ur5_payload", ["duration=2.0", "robot.payload.known=false"]),
+}
+
+
+def _rows(result):
+    return [*result.traces.values(), result.twin]
+
+
+def _assert_equal(batched, oracle, tolerance=0.0):
+    for a, b in zip(_rows(batched), _rows(oracle), strict=True):
+        assert a.label == b.label and a.status == b.status and a.reason == b.reason
+        assert a.t.shape == b.t.shape and a.mujoco_warnings == b.mujoco_warnings
+        for field in FIELDS:
+            x, y = getattr(a, field), getattr(b, field)
+            assert x.shape == y.shape, (a.label, field)
+            if tolerance == 0.0:
+                assert np.array_equal(x, y), (a.label, field, float(np.max(np.abs(x - y))))
+            else:
+                scale = max(1.0, float(np.max(np.abs(y))))
+                assert np.max(np.abs(x - y)) <= tolerance * scale, (a.label, field)
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_the_batched_loop_equals_the_oracle_bit_for_bit(case):
+    name, overrides = CASES[case]
+    exp = build(load_scenario(SCENARIOS / f"{name}.yaml", overrides))
+    assert len(exp.scenario.compensators) < BATCH_SOLVE_ROWS  # below it, no batched solve
+    _assert_equal(simulate(exp), simulate_oracle(exp))
+
+
+def test_all_five_laws_on_the_paper_position_experiment():
+    """Five saturated rows: the batched M^-1 solve runs; on the slider M is a scalar, so the
+    numbers stay equal bit for bit."""
+    doc = paper_document()
+    doc["duration"] = 5.0
+    doc["compensators"] = ["none", "daw", "conditional", "backcalc", "clamp"]
+    exp = build(validate_scenario(doc, file="t.yaml"))
+    _assert_equal(simulate(exp), simulate_oracle(exp))
+
+
+def test_all_laws_on_the_pushed_arm_within_the_batched_solves_tolerance():
+    exp = build(load_scenario(SCENARIOS / "panda_push.yaml", [
+        "duration=1.5", "disturbances.0.start=0.3", "disturbances.0.end=1.2",
+        "compensators=[none, daw, conditional, backcalc, clamp]",
+    ]))
+    batched, oracle = simulate(exp), simulate_oracle(exp)
+    assert not np.array_equal(batched.traces["daw"].u, oracle.traces["daw"].u)  # the solve differs
+    _assert_equal(batched, oracle, tolerance=1e-9)
+
+
+def test_mujoco_warnings_end_a_row_as_in_the_oracle():
+    # A start beyond MuJoCo's bound on positions (1e10): MuJoCo warns and resets at the first
+    # step, while gentle gains keep the control itself below the bound.
+    doc = paper_document()
+    doc["duration"] = 0.5
+    doc["disturbances"] = []
+    doc["robot"]["initial_q"] = 1.0e11
+    doc["controller"]["gains"] = {"level": "acceleration", "kp": 1.0e-6, "kd": 1.0e-2, "ki": 1.0e-9}
+    exp = build(validate_scenario(doc, file="t.yaml"))
+    batched, oracle = simulate(exp), simulate_oracle(exp)
+    for a, b in zip(_rows(batched), _rows(oracle), strict=True):
+        assert a.status == b.status == "diverged"
+        assert a.diverged_at == b.diverged_at and a.t.size == b.t.size == 1
+        assert a.mujoco_warnings == b.mujoco_warnings == {"mjWARN_BADQPOS": 1}
+        assert "BADQPOS" in a.reason and "BADQPOS" in b.reason
+
+
+def test_batched_rows_equal_single_rows():
+    # 5 DAW rows solve M^-1 (u - sat(u)) in one batched call; one DAW row alone does not
+    exp = build(load_scenario(SCENARIOS / "bench_panda.yaml", ["duration=0.8"]))
+    batch = run_rows(exp, ["daw"] * 5 + ["unsaturated"], [True] * 5 + [False])
+    single = run_rows(exp, ["daw", "unsaturated"], [True, False])
+    assert np.any(single[0].u != single[0].sat_u)  # it saturates
+    for row in batch[:5]:
+        for field in FIELDS:
+            x, y = getattr(row, field), getattr(single[0], field)
+            assert np.max(np.abs(x - y)) <= 1e-9 * max(1.0, float(np.max(np.abs(y)))), field
+    assert np.array_equal(batch[5].x_c, single[1].x_c)
+
+
+def test_rows_must_put_the_saturated_ones_first():
+    exp = build(load_scenario(SCENARIOS / "paper_position.yaml", ["duration=0.1", "disturbances=[]"]))
+    with pytest.raises(ValueError, match="saturated rows come before"):
+        run_rows(exp, ["unsaturated", "daw"], [False, True])
