@@ -1,14 +1,37 @@
 """`dawr-mj bench`: the closed loop's cost per step against the compiled floor, in one process.
 
-The floor is what the compiled libraries cost anyway, per plant-step: one `mujoco.mj_step` plus
-Pinocchio's `M` (crba) and nonlinear effects (C qd + G) on the same model. Everything is timed
-in this process, after a warm-up, `repeats` times; medians are reported, and ratios are taken
-between medians of one run of this command (absolute times on a shared machine mean little).
+The floor is the least the loop cannot avoid per row and plant step: one `mujoco.mj_step` and one
+Pinocchio `rnea` (the computed torque), on the same model. It is each workload's own plant,
+compiled with `compile_plant(exp.plant, saturated=True)` (with a wall, its contact included) and
+stepped from the experiment's `q0`; the computed torque `rnea(q, qd, 0)` is written to `ctrl`, and
+with a wall a constant push of `WALL_PUSH` newtons into it (`J(q0)^T f`) keeps the contact closed.
 
-- `single_ratio`: one saturated run with DAW and its unsaturated twin (two plant-steps per
-  time step), time per plant-step / floor. `single_step_ratio` is the same per time step.
-- `batch_ratio`: a batch of `batch` rows (DAW rows and one twin), time per run-step / floor.
-- `reference_ratio`: the plain reference loop, per plant-step / floor.
+Timing is interleaved: after one warm-up call of each, the floor and the loop under test take
+turns (floor, single, floor, batch, floor, single, ...), `repeats` rounds, and medians are taken;
+the ratios are between medians of one run of this command, so that they hold while the load of
+this shared machine changes (absolute times mean little).
+
+Each entry of `workloads` (`joint`: `scenarios/bench_panda.yaml`, the 7-DOF Panda; `wall_force`:
+`scenarios/paper_force.yaml`, the paper's 1-DOF slider pressing its wall at 0.1 ms; `task_force`:
+`scenarios/panda_force_wall.yaml`, the Panda pressing a wall in task space) holds, for the first
+`steps` plant steps of its scenario:
+
+- `floor_us`: the floor per plant-step;
+- `single_ratio`: one saturated DAW row and its unsaturated twin (two plant-steps per time
+  step), time per plant-step / floor; `single_step_ratio` is the same per time step;
+- `batch_ratio`: a batch of `batch` rows (`batch - 1` DAW rows and the twin), time per run-step
+  / floor;
+- the times in us, `targets` (`single_ratio` <= 2.5, `batch_ratio` <= 1.5, each with `met`),
+  which `loop` ran and the DAW row's `saturated_fraction` in the timed window.
+
+The top-level `floor_us`, `single_ratio`, `batch_ratio` and their times are the `joint` workload's.
+`scaling` is the cost by joint count and batch size (each arm against its own floor),
+`mujoco_batch` MuJoCo's `mujoco.batch.Batch` against a per-row `mj_step` loop (`mujoco_stepping`),
+`recording` the recording's cost in process, `end_to_end` wall times of whole commands in fresh
+processes. The plain reference loop is no longer timed here (`reference_ratio` is gone): it is
+a test oracle, not the loop the package runs.
+
+The loop under test is reached through `_run_rows` alone.
 """
 
 from __future__ import annotations
@@ -21,9 +44,11 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import mujoco
+import mujoco.batch
 import numpy as np
 import pinocchio as pin
 
@@ -32,31 +57,121 @@ from dawr_mj.build import Experiment, build
 from dawr_mj.plant import compile_plant
 from dawr_mj.scenario import load_scenario, read_yaml, validate_scenario
 from dawr_mj.simulate import TWIN, simulate_reference
+from dawr_mj.trace import Trace
 
 ROOT = Path(__file__).resolve().parent.parent
-DEFAULT_SCENARIO = ROOT / "scenarios" / "bench_panda.yaml"
+SCENARIOS = ROOT / "scenarios"
+DEFAULT_SCENARIO = SCENARIOS / "bench_panda.yaml"
+WORKLOADS = {
+    "joint": DEFAULT_SCENARIO,
+    "wall_force": SCENARIOS / "paper_force.yaml",
+    "task_force": SCENARIOS / "panda_force_wall.yaml",
+}
+TARGETS = {"single_ratio": 2.5, "batch_ratio": 1.5}
+COMPARE_TARGET = 3.0  # `compare paper_force` / `compare paper_position`, wall time
+WALL_PUSH = 10.0  # [N] into the wall, in the floor and in the MuJoCo stepping comparison
+FLOOR = "mj_step + rnea"
 
 
-def _median_time(fn, repeats: int) -> float:
-    fn()  # warm-up: JIT compilation, caches, first-touch of buffers
-    times = []
+@dataclasses.dataclass(frozen=True)
+class Sizes:
+    """How much the bench runs; `FULL` and `QUICK` are the command's, tests pass smaller ones."""
+
+    steps: int = 2000  # plant steps of each workload's timed runs
+    repeats: int = 5  # interleaved rounds; medians
+    batch: int = 16
+    scaling_dofs: tuple[int, ...] = (1, 2, 6, 7)
+    scaling_batches: tuple[int, ...] = (1, 4, 16, 64)
+    scaling_steps: int = 1000
+    mujoco_rows: tuple[int, ...] = (2, 16, 64)
+    mujoco_steps: int = 1000
+    end_to_end_repeats: int = 3
+    overrides: tuple[str, ...] = ()  # `--set` for the recording's and end-to-end runs' scenarios
+
+
+FULL = Sizes()
+QUICK = Sizes(steps=500, repeats=3)
+
+
+def _run_rows(exp: Experiment, labels: list[str], saturated: list[bool]) -> list[Trace]:
+    """The loop under test: one trace per row (rows of one saturated label share one trace)."""
+    if fastloop.supports(exp):
+        return fastloop.run_rows(exp, labels, saturated)
+    result = simulate_reference(exp, [label for label, s in zip(labels, saturated, strict=True) if s])
+    return [result.traces[label] if s else result.twin for label, s in zip(labels, saturated, strict=True)]
+
+
+def _loop_name(exp: Experiment) -> str:
+    """Which loop `_run_rows` runs for `exp` (reported with each workload)."""
+    return "fastloop.run_rows" if fastloop.supports(exp) else "simulate.simulate_reference"
+
+
+def interleaved_medians(
+    schedule: Sequence[tuple[str, Callable[[], object]]], repeats: int, *, warmup: bool = True
+) -> dict[str, float]:
+    """Median seconds per name of `schedule`'s callables, timed in turn.
+
+    With `warmup`, each name's callable runs once first (JIT compilation, caches, first touch of
+    buffers); then `repeats` rounds each run the whole schedule in its order. A name listed
+    several times (the floor between loops) pools its samples.
+    """
+    if warmup:
+        for fn in dict(schedule).values():
+            fn()
+    samples: dict[str, list[float]] = {name: [] for name, _ in schedule}
     for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+        for name, fn in schedule:
+            start = time.perf_counter()
+            fn()
+            samples[name].append(time.perf_counter() - start)
+    return {name: statistics.median(s) for name, s in samples.items()}
 
 
-def floor_loop(exp: Experiment, steps: int) -> None:
-    """The bare loop the ratios are taken against: mj_step + crba + nonLinearEffects."""
-    model = compile_plant(exp.plant, saturated=True)
+def _reset(model: mujoco.MjModel, data: mujoco.MjData, q0: np.ndarray) -> None:
+    mujoco.mj_resetData(model, data)
+    data.qpos[:] = q0
+    mujoco.mj_forward(model, data)
+
+
+def _wall_push(model: mujoco.MjModel, exp: Experiment) -> np.ndarray:
+    """(nv,) J(q0)^T f: `WALL_PUSH` newtons at the contact sphere's centre, into the wall."""
+    wall = exp.plant.wall
+    if wall is None:
+        return np.zeros(model.nv)
     data = mujoco.MjData(model)
-    data.qpos[:] = exp.q0
+    _reset(model, data, exp.q0)
+    body = model.body(wall.body).id
+    centre = data.xpos[body] + data.xmat[body].reshape(3, 3) @ wall.sphere_center
+    jacp = np.zeros((3, model.nv))
+    mujoco.mj_jac(model, data, jacp, None, centre, body)
+    return jacp.T @ (-WALL_PUSH * np.asarray(wall.normal, dtype=float))
+
+
+def _hold(model: mujoco.MjModel, exp: Experiment) -> np.ndarray:
+    """(nu,) the computed torque at rest in q0 and the wall push: the arm stays, the contact closes."""
     pm, pd = exp.model.model, exp.model.data
-    for _ in range(steps):
-        mujoco.mj_step(model, data)
-        pin.crba(pm, pd, data.qpos)
-        pin.nonLinearEffects(pm, pd, data.qpos, data.qvel)
+    zero = np.zeros(model.nv)
+    return pin.rnea(pm, pd, np.asarray(exp.q0, dtype=float), zero, zero) + _wall_push(model, exp)
+
+
+class Floor:
+    """The floor of `exp` for `steps` plant steps; each call runs them from `q0` (see the module)."""
+
+    def __init__(self, exp: Experiment, steps: int):
+        self.exp, self.steps = exp, steps
+        self.model = compile_plant(exp.plant, saturated=True)
+        self.data = mujoco.MjData(self.model)
+        self.push = _wall_push(self.model, exp)
+
+    def __call__(self) -> None:
+        model, data, push = self.model, self.data, self.push
+        pm, pd = self.exp.model.model, self.exp.model.data
+        _reset(model, data, self.exp.q0)
+        ctrl, qpos, qvel = data.ctrl, data.qpos, data.qvel
+        zero = np.zeros(model.nv)
+        for _ in range(self.steps):
+            np.add(pin.rnea(pm, pd, qpos, qvel, zero), push, out=ctrl)
+            mujoco.mj_step(model, data)
 
 
 def _with_steps(exp: Experiment, steps: int) -> Experiment:
@@ -64,35 +179,73 @@ def _with_steps(exp: Experiment, steps: int) -> Experiment:
     return dataclasses.replace(exp, steps=steps)
 
 
-def measure(
-    scenario: Path = DEFAULT_SCENARIO, *, steps: int = 2000, repeats: int = 5, batch: int = 16
-) -> dict:
-    """All the loop timings on one scenario's robot; see the module docstring for the keys."""
+def _batch_rows(batch: int) -> tuple[list[str], list[bool]]:
+    """`batch - 1` DAW rows and the twin; a batch of 1 is one DAW row alone."""
+    if batch == 1:
+        return ["daw"], [True]
+    return ["daw"] * (batch - 1) + [TWIN], [True] * (batch - 1) + [False]
+
+
+def _saturated_fraction(trace: Trace) -> float:
+    """Fraction of the steps in which some actuator of the row clamped (as the metrics count it)."""
+    if not len(trace.u):
+        return 0.0
+    clamped = np.abs(trace.u - trace.sat_u) > 1e-9 * np.maximum(1.0, np.abs(trace.u))
+    return float(clamped.any(axis=1).mean())
+
+
+def _targets(values: dict[str, float], targets: dict[str, float]) -> dict[str, dict]:
+    return {key: {"max": limit, "met": bool(values[key] <= limit)} for key, limit in targets.items()}
+
+
+def workload(scenario: Path, *, steps: int, repeats: int, batch: int) -> dict:
+    """One workload's entry: its floor and the loop under test, timed interleaved."""
     exp = _with_steps(build(load_scenario(scenario)), steps)
-    floor = _median_time(lambda: floor_loop(exp, steps), repeats) / steps
-    single = _median_time(lambda: fastloop.run_rows(exp, ["daw", TWIN], [True, False]), repeats) / steps
-    rows = ["daw"] * (batch - 1) + [TWIN]
-    batched = (
-        _median_time(lambda: fastloop.run_rows(exp, rows, [True] * (batch - 1) + [False]), repeats) / steps
+    floor = Floor(exp, steps)
+    single_rows, batch_rows = _batch_rows(2), _batch_rows(batch)
+    last: list[list[Trace]] = []
+
+    def single() -> None:
+        last[:] = [_run_rows(exp, *single_rows)]
+
+    def batched() -> None:
+        _run_rows(exp, *batch_rows)
+
+    medians = interleaved_medians(
+        [("floor", floor), ("single", single), ("floor", floor), ("batch", batched)], repeats
     )
-    reference = _median_time(lambda: simulate_reference(exp, ["daw"]), max(1, repeats // 2)) / steps
+    floor_s, single_s, batch_s = (medians[key] / steps for key in ("floor", "single", "batch"))
     us = 1e6
+    ratios = {"single_ratio": single_s / 2 / floor_s, "batch_ratio": batch_s / batch / floor_s}
     return {
         "scenario": str(scenario),
         "robot_dof": exp.model.nv,
+        "timestep": exp.timestep,
         "steps": steps,
+        "simulated_s": steps * exp.timestep,
         "repeats": repeats,
         "batch": batch,
-        "floor_us": floor * us,
-        "single_us_per_step": single * us,
-        "single_us_per_plant_step": single / 2 * us,
-        "single_ratio": single / 2 / floor,
-        "single_step_ratio": single / floor,
-        "batch_us_per_run_step": batched / batch * us,
-        "batch_ratio": batched / batch / floor,
-        "reference_us_per_plant_step": reference / 2 * us,
-        "reference_ratio": reference / 2 / floor,
+        "loop": _loop_name(exp),
+        "floor": FLOOR,
+        "saturated_fraction": _saturated_fraction(last[0][0]),
+        "floor_us": floor_s * us,
+        "single_us_per_step": single_s * us,
+        "single_us_per_plant_step": single_s / 2 * us,
+        "single_ratio": ratios["single_ratio"],
+        "single_step_ratio": single_s / floor_s,
+        "batch_us_per_run_step": batch_s / batch * us,
+        "batch_ratio": ratios["batch_ratio"],
+        "targets": _targets(ratios, TARGETS),
     }
+
+
+def measure(sizes: Sizes = FULL) -> dict:
+    """The `joint` workload's keys at the top level, and `workloads` with all three."""
+    workloads = {
+        name: workload(path, steps=sizes.steps, repeats=sizes.repeats, batch=sizes.batch)
+        for name, path in WORKLOADS.items()
+    }
+    return {**workloads["joint"], "workloads": workloads}
 
 
 def _panda_with(dof: int, scenario: Path) -> Experiment:
@@ -107,47 +260,148 @@ def _panda_with(dof: int, scenario: Path) -> Experiment:
     return build(validate_scenario(doc, file=str(scenario)))
 
 
-def scaling(
-    scenario: Path = DEFAULT_SCENARIO,
-    *,
-    dofs=(1, 2, 6, 7),
-    batches=(1, 4, 16, 64),
-    steps: int = 1000,
-    repeats: int = 3,
-) -> list[dict]:
+def scaling(scenario: Path = DEFAULT_SCENARIO, sizes: Sizes = FULL) -> list[dict]:
     """Per run-step cost and its ratio to that arm's floor, by joint count and batch size.
 
     The arms are the bench Panda with joints locked from the tip down, so only the joint count
-    changes. A batch of b > 1 is b - 1 DAW rows and the twin; b = 1 is one DAW row alone.
+    changes. A batch of b > 1 is b - 1 DAW rows and the twin; b = 1 is one DAW row alone. Each
+    batch is timed interleaved with the arm's floor.
     """
-    table = []
-    for dof in dofs:
+    steps, table = sizes.scaling_steps, []
+    for dof in sizes.scaling_dofs:
         exp = _with_steps(_panda_with(dof, scenario), steps)
-        floor = _median_time(lambda exp=exp: floor_loop(exp, steps), repeats) / steps
-        for b in batches:
-            rows = ["daw"] * (b - 1) + [TWIN] if b > 1 else ["daw"]
-            sat = [True] * (b - 1) + [False] if b > 1 else [True]
-            t = _median_time(lambda exp=exp, rows=rows, sat=sat: fastloop.run_rows(exp, rows, sat), repeats)
-            t /= steps
+        floor = Floor(exp, steps)
+        schedule: list[tuple[str, Callable[[], object]]] = []
+        for b in sizes.scaling_batches:
+            rows = _batch_rows(b)
+            schedule += [("floor", floor), (f"batch {b}", lambda rows=rows, exp=exp: _run_rows(exp, *rows))]
+        medians = interleaved_medians(schedule, sizes.repeats)
+        floor_s = medians["floor"] / steps
+        for b in sizes.scaling_batches:
+            per_run_step = medians[f"batch {b}"] / steps / b
             table.append(
                 {
                     "dof": dof,
-                    "batch": len(rows),
-                    "floor_us": floor * 1e6,
-                    "us_per_run_step": t / len(rows) * 1e6,
-                    "ratio": t / len(rows) / floor,
+                    "batch": b,
+                    "floor_us": floor_s * 1e6,
+                    "us_per_run_step": per_run_step * 1e6,
+                    "ratio": per_run_step / floor_s,
                 }
             )
     return table
 
 
-def recording_cost(scenario: Path = DEFAULT_SCENARIO, *, repeats: int = 3) -> dict:
+def mujoco_stepping(exp: Experiment, rows: int, *, steps: int, repeats: int) -> dict:
+    """MuJoCo's stepping of `rows` rows, per row-step: a Python loop of `mj_step` over the rows'
+    `MjData` against `mujoco.batch.Batch` stepping all rows once per call, on all cores and on one.
+
+    Both run as a closed loop must: per step, write every row's `ctrl` and `qfrc_applied`, step
+    once, read `qpos`, `qvel` and `actuator_force` back (the copies in and out are timed). The rows
+    are `rows - 1` saturated plants and the twin (`Batch.set_models`); the controls hold the arm in
+    `q0` and push on the wall, if any. `identical`: both give the same states to the bit.
+    """
+    saturated = compile_plant(exp.plant, saturated=True)
+    twin = compile_plant(exp.plant, saturated=False)
+    models = [saturated] * (rows - 1) + [twin]
+    u = np.tile(_hold(saturated, exp), (rows, 1))
+    applied = np.zeros((rows, saturated.nv))
+    q, qd = np.zeros((rows, saturated.nq)), np.zeros((rows, saturated.nv))
+    force = np.zeros((rows, saturated.nu))
+    datas = [mujoco.MjData(m) for m in models]
+
+    def per_row() -> None:
+        handles = []
+        for m, d in zip(models, datas, strict=True):
+            _reset(m, d, exp.q0)
+            handles.append((m, d, d.ctrl, d.qfrc_applied, d.actuator_force, d.qpos, d.qvel))
+        for _ in range(steps):
+            for r, (m, d, ctrl, qfrc, actuator, qpos, qvel) in enumerate(handles):
+                ctrl[:] = u[r]
+                qfrc[:] = applied[r]
+                mujoco.mj_step(m, d)
+                force[r] = actuator
+                q[r] = qpos
+                qd[r] = qvel
+
+    def make_batch(nthread: int) -> mujoco.batch.Batch:
+        batch = mujoco.batch.Batch(saturated, rows, nthread)
+        batch.set_models(models)
+        return batch
+
+    def stepped(batch: mujoco.batch.Batch) -> Callable[[], None]:
+        ctrl, qfrc = batch.bind("ctrl"), batch.bind("qfrc_applied")
+        qpos, qvel, actuator = batch.bind("qpos"), batch.bind("qvel"), batch.bind("actuator_force")
+
+        def run() -> None:
+            batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+            qpos[:] = exp.q0
+            batch.forward()
+            for _ in range(steps):
+                ctrl[:] = u
+                qfrc[:] = applied
+                batch.step()
+                force[:] = actuator
+                q[:] = qpos
+                qd[:] = qvel
+
+        return run
+
+    threads = os.cpu_count() or 1
+    on_all, on_one = stepped(make_batch(threads)), stepped(make_batch(1))
+    medians = interleaved_medians([("loop", per_row), ("batch", on_all), ("batch_1thread", on_one)], repeats)
+    per_row()
+    expected = np.concatenate([q, qd, force], axis=1)
+    on_all()
+    identical = np.array_equal(np.concatenate([q, qd, force], axis=1), expected)
+    setup_s = statistics.median(_timed(lambda: make_batch(threads)) for _ in range(max(3, repeats)))
+    us = 1e6 / steps / rows
+    return {
+        "rows": rows,
+        "loop_us_per_row_step": medians["loop"] * us,
+        "batch_us_per_row_step": medians["batch"] * us,
+        "batch_1thread_us_per_row_step": medians["batch_1thread"] * us,
+        "batch_speedup": medians["loop"] / medians["batch"],
+        "batch_1thread_speedup": medians["loop"] / medians["batch_1thread"],
+        "batch_setup_us": setup_s * 1e6,
+        "identical": bool(identical),
+    }
+
+
+def _timed(fn: Callable[[], object]) -> float:
+    start = time.perf_counter()
+    fn()
+    return time.perf_counter() - start
+
+
+def mujoco_batch(sizes: Sizes = FULL) -> dict:
+    """`mujoco_stepping` for the bench Panda and for the slider with its wall, by row count."""
+    found = {}
+    for name in ("joint", "wall_force"):
+        exp = build(load_scenario(WORKLOADS[name]))
+        found[name] = {
+            "scenario": str(WORKLOADS[name]),
+            "nv": exp.model.nv,
+            "timestep": exp.timestep,
+            "table": [
+                mujoco_stepping(exp, rows, steps=sizes.mujoco_steps, repeats=sizes.repeats)
+                for rows in sizes.mujoco_rows
+            ],
+        }
+    return {
+        "threads": os.cpu_count() or 1,
+        "steps": sizes.mujoco_steps,
+        "repeats": sizes.repeats,
+        "workloads": found,
+    }
+
+
+def recording_cost(scenario: Path = SCENARIOS / "panda_push.yaml", sizes: Sizes = FULL) -> dict:
     """Median run time and recording time of one scenario (all its compensators and the twin)."""
     from dawr_mj.recording import measure_overhead
     from dawr_mj.run import run_scenario
 
-    outcome = run_scenario(load_scenario(scenario))
-    samples = [measure_overhead(outcome) for _ in range(repeats)]
+    outcome = run_scenario(load_scenario(scenario, list(sizes.overrides)))
+    samples = [measure_overhead(outcome) for _ in range(max(1, sizes.repeats // 2))]
     run_s = statistics.median(s.run_seconds for s in samples)
     record_s = statistics.median(s.recording_seconds for s in samples)
     return {
@@ -159,36 +413,48 @@ def recording_cost(scenario: Path = DEFAULT_SCENARIO, *, repeats: int = 3) -> di
     }
 
 
-def _wall_time(command: list[str], repeats: int) -> float:
+def _process(command: list[str]) -> Callable[[], None]:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-
-    def once() -> None:
-        subprocess.run(command, env=env, check=True, capture_output=True)
-
-    return _median_time(once, repeats)
+    return lambda: subprocess.run(command, env=env, check=True, capture_output=True)
 
 
-def end_to_end(scenario: Path, *, repeats: int = 3) -> dict:
-    """Wall time of `dawr-mj run SCENARIO` in fresh processes: with and without the recording,
-    and the `--no-rerun` run split into imports, simulation and the rest (build, metrics, figures).
+def end_to_end(scenario: Path = SCENARIOS / "paper_position.yaml", sizes: Sizes = FULL) -> dict:
+    """Wall times of whole commands in fresh processes, interleaved, no warm-up (the in-process
+    sections have filled the caches): `dawr-mj run SCENARIO` with and without the recording, the
+    `--no-rerun` run split into imports, simulation and the rest (build, metrics, figures), and
+    `dawr-mj compare --no-rerun` of the paper's force and position scenarios, and their ratio.
     """
     imports = "import dawr_mj.cli, dawr_mj.run, dawr_mj.scenario, dawr_mj.table"
+    sets = [arg for o in sizes.overrides for arg in ("--set", o)]
+    cli = [sys.executable, "-m", "dawr_mj"]
     with tempfile.TemporaryDirectory() as out:
-        run = [sys.executable, "-m", "dawr_mj", "run", str(scenario)]
-        import_s = _wall_time([sys.executable, "-c", imports], repeats)
-        total_s = _wall_time([*run, "--no-rerun", "--out", f"{out}/plain"], repeats)
-        with_recording_s = _wall_time([*run, "--out", f"{out}/recorded"], repeats)
-    exp = build(load_scenario(scenario))
+        schedule = [
+            ("imports", _process([sys.executable, "-c", imports])),
+            ("run", _process([*cli, "run", str(scenario), *sets, "--no-rerun", "--out", f"{out}/plain"])),
+            ("recorded", _process([*cli, "run", str(scenario), *sets, "--out", f"{out}/recorded"])),
+        ]
+        for name in ("paper_force", "paper_position"):
+            command = [*cli, "compare", str(SCENARIOS / f"{name}.yaml"), *sets, "--no-rerun"]
+            schedule.append((name, _process([*command, "--out", f"{out}/compare_{name}"])))
+        medians = interleaved_medians(schedule, sizes.end_to_end_repeats, warmup=False)
+    exp = build(load_scenario(scenario, list(sizes.overrides)))
     names = exp.scenario.compensator_names
-    sim_s = _median_time(lambda: fastloop.run_rows(exp, [*names, TWIN], [True] * len(names) + [False]), 1)
+    rows = [*names, TWIN], [True] * len(names) + [False]
+    sim_s = interleaved_medians([("simulation", lambda: _run_rows(exp, *rows))], 1)["simulation"]
+    ratio = medians["paper_force"] / medians["paper_position"]
     return {
         "scenario": str(scenario),
-        "total_s": total_s,
-        "imports_s": import_s,
+        "repeats": sizes.end_to_end_repeats,
+        "total_s": medians["run"],
+        "imports_s": medians["imports"],
         "simulation_s": sim_s,
-        "other_s": max(0.0, total_s - import_s - sim_s),
-        "with_recording_s": with_recording_s,
-        "recording_overhead": with_recording_s / total_s - 1.0,
+        "other_s": max(0.0, medians["run"] - medians["imports"] - sim_s),
+        "with_recording_s": medians["recorded"],
+        "recording_overhead": medians["recorded"] / medians["run"] - 1.0,
+        "compare_force_s": medians["paper_force"],
+        "compare_position_s": medians["paper_position"],
+        "compare_ratio": ratio,
+        "targets": _targets({"compare_ratio": ratio}, {"compare_ratio": COMPARE_TARGET}),
     }
 
 
@@ -206,6 +472,7 @@ def machine() -> dict:
     return {
         "cpu": cpu,
         "cores": os.cpu_count(),
+        "load_average": list(os.getloadavg()),
         "python": platform.python_version(),
         "mujoco": mujoco.__version__,
         "pinocchio": pin.__version__,
@@ -214,29 +481,46 @@ def machine() -> dict:
     }
 
 
+def report(sizes: Sizes = FULL, *, quick: bool = False) -> dict:
+    """The whole bench; `quick` runs the workloads only."""
+    start = time.perf_counter()
+    out = {"machine": machine(), **measure(sizes)}
+    if not quick:
+        out["scaling"] = scaling(sizes=sizes)
+        out["mujoco_batch"] = mujoco_batch(sizes)
+        out["recording"] = recording_cost(sizes=sizes)
+        out["end_to_end"] = end_to_end(sizes=sizes)
+    out["load_average_end"] = list(os.getloadavg())
+    out["elapsed_s"] = time.perf_counter() - start
+    return out
+
+
+def _met(entry: dict, key: str) -> str:
+    target = entry["targets"][key]
+    return f"(target <= {target['max']:g}: {'met' if target['met'] else 'MISSED'})"
+
+
 def format_report(report: dict) -> str:
     """The bench's numbers as a short human-readable report."""
     m = report["machine"]
+    load = ", ".join(f"{x:.2f}" for x in m["load_average"])
     lines = [
-        f"machine: {m['cpu']} ({m['cores']} cores); python {m['python']}, mujoco {m['mujoco']}, "
-        f"pinocchio {m['pinocchio']}, numpy {m['numpy']}, numba {m['numba']}",
-        f"robot: {report['robot_dof']}-DOF ({report['scenario']}); {report['steps']} steps x "
-        f"{report['repeats']} repeats, medians",
-        f"floor (mj_step + crba + nonLinearEffects): {report['floor_us']:.2f} us per plant-step",
-        f"single run + twin:  {report['single_us_per_plant_step']:.2f} us per plant-step  "
-        f"= {report['single_ratio']:.2f} x floor  ({report['single_us_per_step']:.2f} us per time step "
-        f"= {report['single_step_ratio']:.2f} x)",
-        f"batch of {report['batch']}:       {report['batch_us_per_run_step']:.2f} us per run-step    "
-        f"= {report['batch_ratio']:.2f} x floor",
-        f"reference loop:     {report['reference_us_per_plant_step']:.2f} us per plant-step  "
-        f"= {report['reference_ratio']:.2f} x floor",
+        f"machine: {m['cpu']} ({m['cores']} cores, load {load}); python {m['python']}, "
+        f"mujoco {m['mujoco']}, pinocchio {m['pinocchio']}, numpy {m['numpy']}, numba {m['numba']}",
+        f"{report['steps']} steps x {report['repeats']} interleaved repeats, medians; "
+        f"floor = {FLOOR} on each workload's own plant",
     ]
-    if "recording" in report:
-        r = report["recording"]
-        lines.append(
-            f"recording ({Path(r['scenario']).name}, in process): simulation {r['run_s']:.3f} s, "
-            f"recording {r['record_s']:.3f} s = +{100 * r['overhead']:.1f} % of the simulation"
-        )
+    for name, w in report["workloads"].items():
+        batch = f"batch of {w['batch']}:"
+        lines += [
+            f"{name} ({Path(w['scenario']).name}, {w['robot_dof']}-DOF, h = {w['timestep'] * 1e3:g} ms, "
+            f"{w['loop']}, DAW row saturated {100 * w['saturated_fraction']:.0f} % of the steps):",
+            f"  {'floor:':<20}{w['floor_us']:8.2f} us per plant-step",
+            f"  {'single run + twin:':<20}{w['single_us_per_plant_step']:8.2f} us per plant-step  "
+            f"= {w['single_ratio']:5.2f} x floor {_met(w, 'single_ratio')}",
+            f"  {batch:<20}{w['batch_us_per_run_step']:8.2f} us per run-step    "
+            f"= {w['batch_ratio']:5.2f} x floor {_met(w, 'batch_ratio')}",
+        ]
     if "scaling" in report:
         lines.append("scaling (us per run-step, ratio to that arm's floor):")
         lines.append("  dof  batch  floor_us  us/run-step  ratio")
@@ -245,15 +529,36 @@ def format_report(report: dict) -> str:
                 f"  {row['dof']:>3}  {row['batch']:>5}  {row['floor_us']:8.2f}  "
                 f"{row['us_per_run_step']:11.2f}  {row['ratio']:5.2f}"
             )
+    if "mujoco_batch" in report:
+        mb = report["mujoco_batch"]
+        lines.append(
+            f"MuJoCo stepping, us per row-step (mj_step loop vs mujoco.batch.Batch on "
+            f"{mb['threads']} threads and on 1, copies in and out included):"
+        )
+        lines.append("  workload    rows     loop    batch  batch_1t  speedup  speedup_1t  identical")
+        for name, entry in mb["workloads"].items():
+            for row in entry["table"]:
+                lines.append(
+                    f"  {name:<10}  {row['rows']:>4}  {row['loop_us_per_row_step']:7.2f}  "
+                    f"{row['batch_us_per_row_step']:7.2f}  {row['batch_1thread_us_per_row_step']:8.2f}  "
+                    f"{row['batch_speedup']:7.2f}  {row['batch_1thread_speedup']:10.2f}  {row['identical']}"
+                )
+    if "recording" in report:
+        r = report["recording"]
+        lines.append(
+            f"recording ({Path(r['scenario']).name}, in process): simulation {r['run_s']:.3f} s, "
+            f"recording {r['record_s']:.3f} s = +{100 * r['overhead']:.1f} % of the simulation"
+        )
     if "end_to_end" in report:
         e = report["end_to_end"]
-        lines.append(
+        lines += [
             f"end to end `dawr-mj run {Path(e['scenario']).name} --no-rerun`: {e['total_s']:.2f} s = "
             f"imports {e['imports_s']:.2f} s + simulation {e['simulation_s']:.2f} s + "
-            f"other {e['other_s']:.2f} s (build, metrics, figures)"
-        )
-        lines.append(
+            f"other {e['other_s']:.2f} s (build, metrics, figures)",
             f"end to end with the recording: {e['with_recording_s']:.2f} s = "
-            f"+{100 * e['recording_overhead']:.1f} %"
-        )
+            f"{100 * e['recording_overhead']:+.1f} %",
+            f"`dawr-mj compare --no-rerun`: paper_force {e['compare_force_s']:.2f} s, paper_position "
+            f"{e['compare_position_s']:.2f} s, ratio {e['compare_ratio']:.2f} {_met(e, 'compare_ratio')}",
+        ]
+    lines.append(f"bench took {report['elapsed_s']:.0f} s")
     return "\n".join(lines)

@@ -55,12 +55,18 @@ def _parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="time the closed loop against the compiled floor")
     bench.add_argument("--json", action="store_true", help="print one JSON document instead of a report")
-    bench.add_argument("--steps", type=int, default=2000, help="plant steps per timed run (default 2000)")
     bench.add_argument(
-        "--repeats", type=int, default=5, help="timed repetitions, median reported (default 5)"
+        "--steps", type=int, default=None, help="plant steps per timed run (default 2000; 500 with --quick)"
+    )
+    bench.add_argument(
+        "--repeats", type=int, default=None, help="interleaved rounds, medians (default 5; 3 with --quick)"
     )
     bench.add_argument("--batch", type=int, default=16, help="rows of the batched run (default 16)")
-    bench.add_argument("--quick", action="store_true", help="skip the scaling table and the end-to-end run")
+    bench.add_argument(
+        "--quick",
+        action="store_true",
+        help="fewer steps and repeats; only the workloads (no scaling, MuJoCo batch, recording, end to end)",
+    )
 
     replay = sub.add_parser("replay", help="open a recording (run folder or .rrd file) in the rerun viewer")
     replay.add_argument("path", type=Path)
@@ -215,25 +221,19 @@ def _models() -> int:
 
 
 def _bench(args) -> int:
+    import dataclasses
     import json
 
     from dawr_mj import bench
 
-    if args.steps < 10 or args.repeats < 1 or args.batch < 2:
+    steps, repeats = args.steps, args.repeats
+    if (steps is not None and steps < 10) or (repeats is not None and repeats < 1) or args.batch < 2:
         print("error: bench needs --steps >= 10, --repeats >= 1 and --batch >= 2", file=sys.stderr)
         return EXIT_BAD_INPUT
-    report = {
-        "machine": bench.machine(),
-        **bench.measure(steps=args.steps, repeats=args.repeats, batch=args.batch),
-    }
-    if not args.quick:
-        report["recording"] = bench.recording_cost(
-            bench.ROOT / "scenarios" / "panda_push.yaml", repeats=max(1, args.repeats // 2)
-        )
-        report["scaling"] = bench.scaling(repeats=max(1, args.repeats // 2))
-        report["end_to_end"] = bench.end_to_end(
-            bench.ROOT / "scenarios" / "paper_position.yaml", repeats=max(3, args.repeats // 2)
-        )
+    sizes = bench.QUICK if args.quick else bench.FULL
+    given = {"steps": args.steps, "repeats": args.repeats, "batch": args.batch}
+    sizes = dataclasses.replace(sizes, **{key: value for key, value in given.items() if value is not None})
+    report = bench.report(sizes, quick=args.quick)
     if args.json:
         print(json.dumps(report, indent=2))
     else:

@@ -1,25 +1,174 @@
-"""`dawr-mj bench` reports the contract's keys (the numbers themselves are not judged here)."""
+"""`dawr-mj bench` reports the contract's keys; its timing alternates the floor and the loop.
 
+The numbers themselves are not judged here: the machine is shared and noisy.
+"""
+
+import dataclasses
 import json
+import math
 
+import pytest
+
+from dawr_mj import bench
 from dawr_mj.bench import DEFAULT_SCENARIO, _panda_with
+from dawr_mj.build import build
+from dawr_mj.scenario import load_scenario
+from dawr_mj.simulate import TWIN
 from tests.conftest import run_cli
 
+TINY = bench.Sizes(
+    steps=20,
+    repeats=1,
+    batch=3,
+    scaling_dofs=(1,),
+    scaling_batches=(1, 2),
+    scaling_steps=20,
+    mujoco_rows=(2, 3),
+    mujoco_steps=20,
+    end_to_end_repeats=1,
+    overrides=("duration=0.02", "disturbances=[]"),
+)
+WORKLOAD_KEYS = {
+    "scenario", "robot_dof", "timestep", "steps", "simulated_s", "repeats", "batch", "loop", "floor",
+    "saturated_fraction", "floor_us", "single_us_per_step", "single_us_per_plant_step", "single_ratio",
+    "single_step_ratio", "batch_us_per_run_step", "batch_ratio", "targets",
+}  # fmt: skip
+POSITIVE = ("floor_us", "single_us_per_step", "single_us_per_plant_step", "single_ratio",
+            "single_step_ratio", "batch_us_per_run_step", "batch_ratio")  # fmt: skip
 
-def test_bench_json_has_the_contract_keys():
-    proc = run_cli("bench", "--json", "--quick", "--steps", "50", "--repeats", "1", "--batch", "4")
+
+def _numbers(doc) -> list[float]:
+    """Every number in a JSON document, booleans aside."""
+    if isinstance(doc, dict):
+        return [x for v in doc.values() for x in _numbers(v)]
+    if isinstance(doc, list):
+        return [x for v in doc for x in _numbers(v)]
+    if isinstance(doc, bool) or not isinstance(doc, int | float):
+        return []
+    return [float(doc)]
+
+
+def _check_workload(entry: dict, *, steps: int, batch: int) -> None:
+    assert set(entry) == WORKLOAD_KEYS
+    assert entry["steps"] == steps and entry["batch"] == batch
+    for key in POSITIVE:
+        assert entry[key] > 0 and math.isfinite(entry[key]), key
+    assert 0.0 <= entry["saturated_fraction"] <= 1.0
+    assert entry["targets"] == {
+        "single_ratio": {"max": 2.5, "met": entry["single_ratio"] <= 2.5},
+        "batch_ratio": {"max": 1.5, "met": entry["batch_ratio"] <= 1.5},
+    }
+
+
+def test_interleaved_medians_alternate_the_floor_and_the_loops():
+    calls = []
+
+    def fake(name):
+        return lambda: calls.append(name)
+
+    floor, single, batch = fake("floor"), fake("single"), fake("batch")
+    schedule = [("floor", floor), ("single", single), ("floor", floor), ("batch", batch)]
+    medians = bench.interleaved_medians(schedule, 3)
+    warmup = ["floor", "single", "batch"]
+    assert calls == warmup + ["floor", "single", "floor", "batch"] * 3
+    assert set(medians) == {"floor", "single", "batch"}
+    assert all(m >= 0 and math.isfinite(m) for m in medians.values())
+
+    calls.clear()
+    bench.interleaved_medians([("a", fake("a")), ("b", fake("b"))], 2, warmup=False)
+    assert calls == ["a", "b", "a", "b"]
+
+
+def test_interleaved_medians_pool_a_repeated_name(monkeypatch):
+    # a clock read before and after each slot: the floor's slots take 1 s and 3 s, the loop's 10 s
+    ticks = iter([0, 1, 1, 11, 11, 14, 14, 24])
+    monkeypatch.setattr(bench.time, "perf_counter", lambda: next(ticks))
+    idle = lambda: None  # noqa: E731
+    schedule = [("floor", idle), ("loop", idle), ("floor", idle), ("loop", idle)]
+    assert bench.interleaved_medians(schedule, 1, warmup=False) == {"floor": 2, "loop": 10}
+
+
+def test_bench_report_has_every_key():
+    report = json.loads(json.dumps(bench.report(TINY)))  # as `--json` prints it
+    assert {"machine", "workloads", "scaling", "mujoco_batch", "recording", "end_to_end", "elapsed_s"} <= set(
+        report
+    )
+    assert set(report["workloads"]) == {"joint", "wall_force", "task_force"}
+    for entry in report["workloads"].values():
+        _check_workload(entry, steps=TINY.steps, batch=TINY.batch)
+    # the top level is the joint workload, as the contract has it
+    _check_workload({k: report[k] for k in WORKLOAD_KEYS}, steps=TINY.steps, batch=TINY.batch)
+    assert report["floor_us"] == report["workloads"]["joint"]["floor_us"]
+    assert report["robot_dof"] == report["workloads"]["task_force"]["robot_dof"] == 7
+    assert report["workloads"]["wall_force"]["robot_dof"] == 1
+    assert report["workloads"]["wall_force"]["timestep"] == pytest.approx(1e-4)
+    assert "reference_ratio" not in report
+
+    assert [(row["dof"], row["batch"]) for row in report["scaling"]] == [(1, 1), (1, 2)]
+    for row in report["scaling"]:
+        assert row["floor_us"] > 0 and row["us_per_run_step"] > 0 and row["ratio"] > 0
+
+    mb = report["mujoco_batch"]
+    assert mb["threads"] >= 1 and set(mb["workloads"]) == {"joint", "wall_force"}
+    for entry in mb["workloads"].values():
+        assert [row["rows"] for row in entry["table"]] == list(TINY.mujoco_rows)
+        for row in entry["table"]:
+            for key in ("loop_us_per_row_step", "batch_us_per_row_step", "batch_1thread_us_per_row_step",
+                        "batch_speedup", "batch_1thread_speedup", "batch_setup_us"):  # fmt: skip
+                assert row[key] > 0, key
+            assert row["identical"] is True  # Batch steps each row as mj_step does, to the bit
+
+    e = report["end_to_end"]
+    for key in ("total_s", "imports_s", "simulation_s", "with_recording_s", "compare_force_s",
+                "compare_position_s", "compare_ratio"):  # fmt: skip
+        assert e[key] > 0, key
+    assert e["compare_ratio"] == pytest.approx(e["compare_force_s"] / e["compare_position_s"])
+    assert e["targets"] == {"compare_ratio": {"max": 3.0, "met": e["compare_ratio"] <= 3.0}}
+    assert report["recording"]["run_s"] > 0 and report["recording"]["file_bytes"] > 0
+
+    assert all(math.isfinite(x) for x in _numbers(report))
+    assert {"mujoco", "pinocchio", "numpy", "cpu", "load_average"} <= set(report["machine"])
+    text = bench.format_report(report)
+    for name in ("joint", "wall_force", "task_force", "MuJoCo stepping", "compare"):
+        assert name in text
+
+
+def test_bench_json_quick_has_the_contract_keys():
+    proc = run_cli("bench", "--json", "--quick", "--steps", "20", "--repeats", "1", "--batch", "4")
     assert proc.returncode == 0, proc.stderr
     report = json.loads(proc.stdout)
-    for key in ("floor_us", "single_ratio", "batch_ratio", "machine", "repeats", "steps"):
+    for key in ("floor_us", "single_ratio", "batch_ratio", "machine", "repeats", "steps", "workloads"):
         assert key in report, key
-    assert report["floor_us"] > 0 and report["single_ratio"] > 0 and report["batch_ratio"] > 0
-    assert report["robot_dof"] == 7 and report["batch"] == 4
-    assert {"mujoco", "pinocchio", "numpy", "cpu"} <= set(report["machine"])
+    assert report["robot_dof"] == 7 and report["batch"] == 4 and report["steps"] == 20
+    for entry in report["workloads"].values():
+        _check_workload(entry, steps=20, batch=4)
+    assert not {"scaling", "mujoco_batch", "recording", "end_to_end"} & set(report)
 
 
 def test_bench_refuses_bad_sizes():
     proc = run_cli("bench", "--steps", "1")
     assert proc.returncode == 2 and "--steps" in proc.stderr
+    proc = run_cli("bench", "--repeats", "0")
+    assert proc.returncode == 2 and "--repeats" in proc.stderr
+
+
+def test_the_floor_of_a_wall_workload_presses_the_wall():
+    exp = dataclasses.replace(build(load_scenario(bench.WORKLOADS["wall_force"])), steps=50)
+    floor = bench.Floor(exp, 50)
+    assert floor.model.npair == 1  # the experiment's own plant, its wall contact included
+    floor()
+    assert floor.data.ncon == 1 and floor.data.time == pytest.approx(50 * exp.timestep)
+    joint = bench.Floor(build(load_scenario(DEFAULT_SCENARIO)), 10)
+    assert joint.model.npair == 0 and not joint.push.any()
+
+
+def test_the_loop_under_test_gives_a_trace_per_row():
+    for name in ("joint", "wall_force"):
+        exp = dataclasses.replace(build(load_scenario(bench.WORKLOADS[name])), steps=10)
+        traces = bench._run_rows(exp, ["daw", "daw", TWIN], [True, True, False])
+        assert [t.saturated for t in traces] == [True, True, False]
+        assert [t.label for t in traces] == ["daw", "daw", TWIN]
+        assert all(len(t.t) == 10 for t in traces)
 
 
 def test_scaling_arms_differ_only_in_joint_count():
