@@ -1,4 +1,4 @@
-"""Where robot descriptions come from: the URDFs shipped in `models/`, the arms of
+"""Where robot descriptions come from: the URDFs shipped in `dawr_mj/models/`, the arms of
 example-robot-data (by name) and any URDF a scenario names by path."""
 
 from __future__ import annotations
@@ -11,7 +11,8 @@ from types import MappingProxyType
 
 from dawr_mj.errors import Problem, ScenarioError
 
-MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+MODELS_DIR = Path(__file__).resolve().parent / "models"
+"""The robot descriptions shipped inside the package (package data), one folder per robot."""
 
 
 @dataclass(frozen=True)
@@ -97,7 +98,7 @@ def known_robots() -> dict[str, RobotEntry]:
 
 
 def shipped_robots() -> dict[str, RobotEntry]:
-    """Robots whose URDF lives in `models/NAME/NAME.urdf`."""
+    """Robots whose URDF lives in `dawr_mj/models/NAME/NAME.urdf`."""
     robots = {}
     for folder in sorted(p for p in MODELS_DIR.iterdir() if p.is_dir()) if MODELS_DIR.is_dir() else []:
         urdf = folder / f"{folder.name}.urdf"

@@ -4,7 +4,7 @@ name: paper_force
 description: "Sec. 5.2: force control, K_P 10, K_D 5, K_I 10, wall 1000 N/m, 98 N on [1, 6) s"
 duration: 10.0
 robot:
-  urdf: ../models/slider/slider.urdf
+  name: slider
   effort_limit: 100.0
 plant:
   timestep: 0.0001             # the loop has a pole near -750 1/s: 0.1 ms (NOTES.md sec. 4)

@@ -5,7 +5,7 @@ name: paper_position
 description: "Sec. 5.1: position control, K_P 1000, K_D 500, K_I 4000, 98 N on [1, 4) s"
 duration: 10.0
 robot:
-  urdf: ../models/slider/slider.urdf
+  name: slider
   effort_limit: 100.0          # u in [-100, 100] N
 plant:
   timestep: 0.001              # 1 ms is faithful for this loop (NOTES.md sec. 4)

@@ -44,11 +44,18 @@ def write_scenario(tmp_path):
 
 
 def paper_document(name: str = "paper_position") -> dict:
-    """The shipped scenario as a plain dict, with the URDF path made absolute."""
+    """The shipped scenario as a plain dict, with the robot given by path (`robot.urdf`, the
+    absolute path of the file inside the package) where the shipped file names it (`name: slider`),
+    so that every test built on it also loads a URDF by path."""
     import yaml
 
+    from dawr_mj.robots import known_robots
+
     doc = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
-    doc["robot"]["urdf"] = str((SCENARIOS / doc["robot"]["urdf"]).resolve())
+    doc["robot"] = {
+        ("urdf" if k == "name" else k): (str(known_robots()[v].urdf) if k == "name" else v)
+        for k, v in doc["robot"].items()
+    }
     return doc
 
 

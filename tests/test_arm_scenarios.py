@@ -12,6 +12,7 @@ from dawr_mj.build import build
 from dawr_mj.errors import ScenarioError
 from dawr_mj.friction import CoulombViscous, LuGre
 from dawr_mj.model import RobotModel
+from dawr_mj.robots import MODELS_DIR
 from dawr_mj.scenario import validate_scenario
 from dawr_mj.table import metrics_table
 from tests.conftest import SCENARIOS, run_cli, shipped_document, shipped_outcome
@@ -147,7 +148,7 @@ def test_metrics_json_is_keyed_by_joint_and_the_table_reads_with_seven_joints(tm
         (
             {
                 "robot": {
-                    "urdf": str(SCENARIOS.parent / "models/slider/slider.urdf"),
+                    "urdf": str(MODELS_DIR / "slider" / "slider.urdf"),
                     "payload": {"mass": 1.0},
                 }
             },

@@ -7,8 +7,9 @@ from dawr_mj.build import build
 from dawr_mj.errors import ModelParityError
 from dawr_mj.model import ParityReport, RobotModel, parity, require_parity
 from dawr_mj.plant import compile_plant
+from dawr_mj.robots import MODELS_DIR
 from dawr_mj.scenario import validate_scenario
-from tests.conftest import ROOT, paper_document
+from tests.conftest import paper_document
 
 
 def test_slider_model_matches_mujoco():
@@ -19,7 +20,7 @@ def test_slider_model_matches_mujoco():
 
 
 def test_inverse_inertia_is_the_inverse_of_inertia():
-    model = RobotModel(ROOT / "models/slider/slider.urdf")
+    model = RobotModel(MODELS_DIR / "slider" / "slider.urdf")
     q = np.array([0.3])
     tau = np.array([13.34])
     assert model.inverse_inertia_times(q, tau) == pytest.approx(np.linalg.solve(model.inertia(q), tau))

@@ -20,6 +20,7 @@ from dawr_mj.recording import (
     measure_overhead,
     write_recording,
 )
+from dawr_mj.robots import MODELS_DIR
 from dawr_mj.run import run_scenario
 from dawr_mj.scenario import load_scenario, validate_scenario
 from tests.conftest import SCENARIOS, paper_outcome
@@ -453,5 +454,5 @@ def test_end_effector_is_the_tool_frame_of_an_arm(urdf, frame):
 
 
 def test_end_effector_falls_back_to_the_deepest_body():
-    model = pin.buildModelFromUrdf(str(SCENARIOS.parent / "models" / "slider" / "slider.urdf"))
+    model = pin.buildModelFromUrdf(str(MODELS_DIR / "slider" / "slider.urdf"))
     assert model.frames[end_effector_frame(model)].name == "carriage"

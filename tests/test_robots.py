@@ -1,15 +1,18 @@
 import re
+import tomllib
+from pathlib import Path, PurePosixPath
 
 import mujoco
 import numpy as np
 import pytest
 
+import dawr_mj
 from dawr_mj.build import load_check
 from dawr_mj.model import RobotModel, parity
 from dawr_mj.plant import PlantDescription, compile_plant
-from dawr_mj.robots import example_robot_data_dir, known_robots
+from dawr_mj.robots import MODELS_DIR, example_robot_data_dir, known_robots
 from dawr_mj.urdf import load_description
-from tests.conftest import run_cli
+from tests.conftest import ROOT, SCENARIOS, run_cli
 
 ROBOTS = known_robots()
 ARMS = ["panda", "ur5", "ur10", "kinova", "z1", "xarm7"]
@@ -106,3 +109,23 @@ def test_models_command_lists_every_arm_with_dof_and_effort_limits():
     assert re.match(r"panda\s+7\s+87 87 87 87 12 12 12\s+\d\.\de-1[4-6]", lines["panda"])
     assert re.match(r"ur10\s+6\s+330 330 150 54 54 54\s", lines["ur10"])
     assert "does not load" not in result.stdout
+
+
+def test_the_shipped_models_are_package_data():
+    package = Path(dawr_mj.__file__).resolve().parent
+    assert MODELS_DIR == package / "models"
+    assert ROBOTS["slider"].urdf == MODELS_DIR / "slider" / "slider.urdf"
+    pyproject = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    patterns = pyproject["tool"]["setuptools"]["package-data"]["dawr_mj"]
+    shipped = [f.relative_to(package).as_posix() for f in MODELS_DIR.rglob("*") if f.is_file()]
+    assert {"models/slider/slider.urdf", "models/slider/README.md", "models/slider/LICENSE"} <= set(shipped)
+    for name in shipped:
+        assert any(PurePosixPath(name).match(p) for p in patterns), f"{name} is not in package-data"
+
+
+def test_shipped_scenarios_name_their_robot_so_they_run_from_any_folder():
+    import yaml
+
+    for path in sorted(SCENARIOS.glob("*.yaml")):
+        robot = yaml.safe_load(path.read_text())["robot"]
+        assert "urdf" not in robot and robot["name"] in ROBOTS, path.name
