@@ -222,6 +222,17 @@ def _bench(args) -> int:
     if args.steps < 10 or args.repeats < 1 or args.batch < 2:
         print("error: bench needs --steps >= 10, --repeats >= 1 and --batch >= 2", file=sys.stderr)
         return EXIT_BAD_INPUT
+    scenarios = [bench.DEFAULT_SCENARIO]
+    if not args.quick:
+        scenarios += [bench.ROOT / "scenarios" / f"{name}.yaml" for name in ("panda_push", "paper_position")]
+    missing = [str(path) for path in scenarios if not path.is_file()]
+    if missing:
+        print(
+            "error: bench times the scenarios of a source checkout (scenarios/ beside dawr_mj/); "
+            f"not found: {', '.join(missing)}. Run it from a checkout of the repository.",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
     report = {
         "machine": bench.machine(),
         **bench.measure(steps=args.steps, repeats=args.repeats, batch=args.batch),

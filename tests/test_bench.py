@@ -22,6 +22,15 @@ def test_bench_refuses_bad_sizes():
     assert proc.returncode == 2 and "--steps" in proc.stderr
 
 
+def test_bench_without_a_checkout_says_which_scenario_is_missing(tmp_path, monkeypatch, capsys):
+    from dawr_mj import bench, cli
+
+    monkeypatch.setattr(bench, "DEFAULT_SCENARIO", tmp_path / "scenarios" / "bench_panda.yaml")
+    assert cli.main(["bench", "--quick"]) == cli.EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert "source checkout" in err and str(tmp_path / "scenarios" / "bench_panda.yaml") in err
+
+
 def test_scaling_arms_differ_only_in_joint_count():
     for dof in (1, 2, 6):
         exp = _panda_with(dof, DEFAULT_SCENARIO)
