@@ -230,6 +230,17 @@ def _bench(args) -> int:
     if (steps is not None and steps < 10) or (repeats is not None and repeats < 1) or args.batch < 2:
         print("error: bench needs --steps >= 10, --repeats >= 1 and --batch >= 2", file=sys.stderr)
         return EXIT_BAD_INPUT
+    scenarios = [bench.DEFAULT_SCENARIO, *bench.WORKLOADS.values()]
+    if not args.quick:
+        scenarios += [bench.SCENARIOS / f"{name}.yaml" for name in ("panda_push", "paper_position")]
+    missing = [str(path) for path in dict.fromkeys(scenarios) if not path.is_file()]
+    if missing:
+        print(
+            "error: bench times the scenarios of a source checkout (scenarios/ beside dawr_mj/); "
+            f"not found: {', '.join(missing)}. Run it from a checkout of the repository.",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
     sizes = bench.QUICK if args.quick else bench.FULL
     given = {"steps": args.steps, "repeats": args.repeats, "batch": args.batch}
     sizes = dataclasses.replace(sizes, **{key: value for key, value in given.items() if value is not None})

@@ -161,6 +161,15 @@ def test_the_floor_of_a_wall_workload_presses_the_wall():
     assert joint.model.npair == 0 and not joint.push.any()
 
 
+def test_bench_without_a_checkout_says_which_scenario_is_missing(tmp_path, monkeypatch, capsys):
+    from dawr_mj import bench, cli
+
+    monkeypatch.setattr(bench, "DEFAULT_SCENARIO", tmp_path / "scenarios" / "bench_panda.yaml")
+    assert cli.main(["bench", "--quick"]) == cli.EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert "source checkout" in err and str(tmp_path / "scenarios" / "bench_panda.yaml") in err
+
+
 def test_scaling_arms_differ_only_in_joint_count():
     for dof in (1, 2, 6):
         exp = _panda_with(dof, DEFAULT_SCENARIO)
