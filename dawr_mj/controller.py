@@ -49,5 +49,7 @@ class NormalFormController:
         then the friction estimate and the feedforward; the same numbers as `force` per row."""
         qdd = self.output.command_accel_rows(q, qd, a_y)
         self.model.inverse_dynamics_rows(q, qd, np.ascontiguousarray(qdd), out)
-        out += self.friction.force(qd)
-        out += self.output.feedforward_rows(q, y)
+        self.friction.add_force(qd, out)
+        feedforward = self.output.feedforward_rows(q, y)
+        if isinstance(feedforward, np.ndarray):  # most outputs feed nothing forward
+            out += feedforward

@@ -26,6 +26,22 @@ def _eq4(qd, coulomb, viscous):
     return coulomb * sgn + viscous * qd
 
 
+@numba.njit(cache=True)
+def _eq4_rows(qd, coulomb, viscous, d, add, out):
+    """Per row r and joint j, with F = eq. (4): out += F (add) or out = -F - d (the plant's
+    applied force, eq. 1), in one pass over (rows, nv) arrays."""
+    rows, nv = qd.shape
+    for r in range(rows):
+        for j in range(nv):
+            v = qd[r, j]
+            sgn = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+            force = coulomb[j] * sgn + viscous[j] * v
+            if add:
+                out[r, j] += force
+            else:
+                out[r, j] = -force - d[r, j]
+
+
 class FrictionLaw:
     """What the simulation loop asks of a plant friction law (see the module docstring)."""
 
@@ -44,6 +60,20 @@ class FrictionLaw:
         """F to apply over one step of h [s] from velocity qd (nv,), and the state after it."""
         return self.force(qd), z
 
+    def add_force(self, qd: np.ndarray, out: np.ndarray) -> None:
+        """out += F(qd) for a law without state: qd, out (rows, nv) (the controller's estimate)."""
+        out += self.force(qd)
+
+    def applied_force(
+        self, qd: np.ndarray, z: np.ndarray, h: float, d: np.ndarray, out: np.ndarray
+    ) -> np.ndarray:
+        """out = -F - d over one step of h [s] (eq. 1's forces besides the actuators), for all rows:
+        qd, d, out (rows, nv), z (rows, state_size * nv); returns the state after the step."""
+        force, z = self.plant_force(qd, z, h)
+        np.negative(force, out=out)
+        out -= d
+        return z
+
 
 @dataclass(frozen=True)
 class NoFriction(FrictionLaw):
@@ -52,6 +82,14 @@ class NoFriction(FrictionLaw):
     def force(self, qd: np.ndarray) -> np.ndarray:
         """qd: (..., nv) [m/s or rad/s] -> F: (..., nv)."""
         return np.zeros_like(qd)
+
+    def add_force(self, qd: np.ndarray, out: np.ndarray) -> None:
+        """Adds nothing."""
+
+    def applied_force(self, qd, z, h, d, out):
+        """out = -d (which is -0 - d to the bit)."""
+        np.negative(d, out=out)
+        return z
 
 
 def _frozen_arrays(obj, names: tuple[str, ...], *, positive: tuple[str, ...] = ()) -> None:
@@ -83,6 +121,15 @@ class CoulombViscous(FrictionLaw):
     def force(self, qd: np.ndarray) -> np.ndarray:
         """qd: (..., nv) [m/s or rad/s] -> F: (..., nv)."""
         return _eq4(qd, self.coulomb, self.viscous)
+
+    def add_force(self, qd: np.ndarray, out: np.ndarray) -> None:
+        """out += F(qd), qd and out (rows, nv): one compiled pass, the same numbers as `force`."""
+        _eq4_rows(qd, self.coulomb, self.viscous, out, True, out)
+
+    def applied_force(self, qd, z, h, d, out):
+        """out = -F - d, one compiled pass with `force`'s numbers; no state."""
+        _eq4_rows(qd, self.coulomb, self.viscous, d, False, out)
+        return z
 
     def scaled(self, factor: float) -> CoulombViscous:
         """The same law with f_c and sigma_2 times `factor` (a deliberately wrong estimate)."""

@@ -124,7 +124,7 @@ def run_rows(exp, labels: list[str], saturated: list[bool]) -> list[Trace]:
     x_aw_rec = np.zeros((n, rows, 2, m))
     u_rec = np.zeros((n, rows, nv))
     sat_rec = np.zeros((n, rows, nv))
-    d_rec = np.zeros((n, rows, nv))
+    d_rec = forces.d  # eq. (1)'s d of every row, filled by `forces` step by step
     wall = exp.plant.wall is not None
     f_rec = np.zeros((n, rows)) if wall else None
 
@@ -140,6 +140,9 @@ def run_rows(exp, labels: list[str], saturated: list[bool]) -> list[Trace]:
     f_now = np.zeros(rows)  # the wall force MuJoCo applied in the last step (its sensor's reading)
     if wall:
         plant.wall_forces(range(rows), f_now)
+    # the saturated rows' views, made once (twin rows withhold nothing: u = sat(u))
+    u_sat, sat_tick_sat, excess_sat = u[:n_sat], sat_tick[:n_sat], excess[:n_sat]
+    minv_excess_sat, excess_accel_sat = minv_excess[:n_sat], excess_accel[:n_sat]
     law_views = [
         (
             law,
@@ -184,7 +187,7 @@ def run_rows(exp, labels: list[str], saturated: list[bool]) -> list[Trace]:
                 y_rec[k], dy_rec[k] = y, dy
             # 3. actuate, 4. plant forces, 5. MuJoCo
             ctrl = actuation.command(k, u)
-            forces.apply(k, qdk, plant, alive, h, d_rec[k], applied)
+            forces.apply(k, qdk, plant, alive, h, applied)
             for r, reason in plant.step_rows(alive, ctrl, applied, q[k + 1], qd[k + 1], sat_rec[k], k, h):
                 alive.remove(r)
                 length[r], failure[r] = k + 1, ((k + 1) * h, reason)
@@ -194,13 +197,14 @@ def run_rows(exp, labels: list[str], saturated: list[bool]) -> list[Trace]:
             # 6. compensate
             if tick:
                 sat_tick[:] = sat_rec[k]
-                if needs_excess:
-                    actuation.withheld(u[:n_sat], sat_tick[:n_sat], excess[:n_sat])
-                    model.inverse_inertia_times_rows(q_s[:n_sat], excess[:n_sat], minv_excess[:n_sat])
-                    excess_accel[:n_sat] = output.output_accel_rows(q_s[:n_sat], minv_excess[:n_sat])
+                if needs_excess:  # J_y M^-1 (u - sat(u)) of the saturated rows (eq. 18's input)
+                    actuation.withheld(u_sat, sat_tick_sat, excess_sat)
+                    model.inverse_inertia_times_rows(q_s[:n_sat], excess_sat, minv_excess_sat)
+                    excess_accel_sat[:] = output.output_accel_rows(q_s[:n_sat], minv_excess_sat)
             u_rec[k], x_c_rec[k] = u, x_c
             for law, rows_of, x_c_view, signals in law_views:
-                x_aw_rec[k, rows_of] = law.x_aw
+                if law.uses_x_aw:  # the record starts at zero, as x_aw does for the other laws
+                    x_aw_rec[k, rows_of] = law.x_aw
                 if hold_ends:
                     x_c_view[:] = law.advance(signals)
             if not alive:

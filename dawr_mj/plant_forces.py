@@ -35,24 +35,23 @@ class PlantForces:
         self.joint_d = sample_all(joint_forces, t, nv)
         """(n, nv): d of the joint-force windows at every step, shared by the rows."""
         self.z = np.zeros((0, 0))
+        self.d = np.zeros((0, 0, 0))
 
     def reset(self, rows: int, nv: int) -> None:
-        """The friction law's state at rest, for every row: (rows, state_size * nv)."""
+        """The friction law's state at rest, for every row: (rows, state_size * nv); `d` (n, rows,
+        nv), eq. (1)'s d of every row and step, starts as the joint-force windows."""
         self.z = np.tile(self.friction.initial_state(nv), (rows, 1))
+        self.d = np.repeat(self.joint_d[:, None, :], rows, axis=1)
 
-    def apply(
-        self, k: int, qd: np.ndarray, plant: Plant, alive, h: float, d_out: np.ndarray, out: np.ndarray
-    ) -> None:
-        """Step k: d (rows, nv) of eq. (1) into d_out, -F(qd) - d into out (rows, nv).
+    def apply(self, k: int, qd: np.ndarray, plant: Plant, alive, h: float, out: np.ndarray) -> None:
+        """Step k: completes d[k] (rows, nv) with the pushes, and writes -F(qd) - d[k] into out.
 
         qd: (rows, nv) the plant's velocities at the start of the step; `alive`: the rows still
         running (a push is evaluated at each one's own pose in `plant.datas`).
         """
-        force, self.z = self.friction.plant_force(qd, self.z, h)
-        d_out[:] = self.joint_d[k]
+        d = self.d[k]
         for push in self.pushes:
             if push.active(self.t[k]):
                 for r in alive:
-                    d_out[r] -= push.generalized_force(plant.models[r], plant.datas[r])
-        np.negative(force, out=out)
-        out -= d_out
+                    d[r] -= push.generalized_force(plant.models[r], plant.datas[r])
+        self.z = self.friction.applied_force(qd, self.z, h, d, out)

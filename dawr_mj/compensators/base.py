@@ -81,6 +81,8 @@ class Compensator(ABC):
     name: ClassVar[str]
     needs_excess_accel: ClassVar[bool] = False
     """Whether `excess_accel` must be computed for this law (it costs one M^-1 solve per row)."""
+    uses_x_aw: ClassVar[bool] = False
+    """Whether the law keeps a state in `x_aw` (otherwise it stays zero and is not recorded)."""
 
     def __init__(self, gains: PidGains, rows: int):
         self.gains = gains

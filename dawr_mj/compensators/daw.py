@@ -34,6 +34,7 @@ class DynamicAntiWindup(Compensator):
 
     name = "daw"
     needs_excess_accel = True
+    uses_x_aw = True
 
     def advance(self, s: StepSignals) -> np.ndarray:
         x_c_next = np.empty_like(s.x_c)
