@@ -27,6 +27,7 @@ from dawr_mj.scenario import (
     consistency_problems,
     control_steps,
 )
+from dawr_mj.sizes import per_joint
 from dawr_mj.task_space import TaskSpacePose, TaskSpaceWallForce, task_axes
 from dawr_mj.trace import GIB, memory_budget, trace_bytes
 from dawr_mj.urdf import RobotDescription, UrdfError, load_description
@@ -98,16 +99,6 @@ def load_check(entry: RobotEntry) -> LoadCheck:
     except Exception as exc:  # noqa: BLE001 - the listing reports any failure to load
         return LoadCheck(False, error=f"{type(exc).__name__}: {exc}")
     return LoadCheck(True, model.nv, robot.effort, report.worst)
-
-
-def per_joint(value, n: int, *, file: str, field: str) -> np.ndarray:
-    """A scalar (same for every joint) or a list of exactly n values -> (n,)."""
-    array = np.array(value, dtype=float, ndmin=1)
-    if array.size == 1:
-        return np.full(n, float(array[0]))
-    if array.size != n:
-        raise ScenarioError([Problem(file, field, value, f"one value, or a list of {n} (one per joint)")])
-    return array
 
 
 def build(scenario: Scenario) -> Experiment:

@@ -2,24 +2,73 @@
 
 from __future__ import annotations
 
+from typing import Any, Protocol
+
 import numpy as np
 
-from dawr_mj.build import Experiment, per_joint
 from dawr_mj.compensators import COMPENSATORS
 from dawr_mj.compensators.base import Compensator, LoopFacts
 from dawr_mj.errors import Problem, ScenarioError
+from dawr_mj.gains import PidGains
+from dawr_mj.model import RobotModel
+from dawr_mj.scenario import Scenario
+from dawr_mj.sizes import per_joint
 
 
-def loop_facts(exp: Experiment) -> LoopFacts:
-    """Limits, M(q0) J_y^-1 per output (one `joint_accel` per unit output acceleration) and the
-    control period (the step the laws advance with)."""
-    m = len(exp.output.names)
-    inertia = exp.model.inertia(exp.q0)
-    rows = [inertia @ np.atleast_1d(exp.output.joint_accel(exp.q0, unit)) for unit in np.eye(m)]
-    return LoopFacts(exp.gains, exp.plant.effort_limit, np.array(rows), exp.control_period)
+class _Limits(Protocol):
+    @property
+    def effort_limit(self) -> np.ndarray:
+        """(nu,) actuator limits [N or N m]."""
 
 
-def make_compensator(exp: Experiment, name: str, rows: int) -> Compensator:
+class LoopSource(Protocol):
+    """What the factory reads of a built run; `dawr_mj.build.Experiment` is one."""
+
+    @property
+    def scenario(self) -> Scenario:
+        """The scenario, for its `compensators:` entries."""
+
+    @property
+    def model(self) -> RobotModel:
+        """The controller's model, for M(q0)."""
+
+    @property
+    def output(self) -> Any:
+        """The controlled output: `names` (m of them) and `joint_accel(q, a_y)`."""
+
+    @property
+    def gains(self) -> PidGains:
+        """The PID gains, (m,) each."""
+
+    @property
+    def q0(self) -> np.ndarray:
+        """(nv,) initial joint positions [m or rad]."""
+
+    @property
+    def plant(self) -> _Limits:
+        """The plant's description, for its effort limits."""
+
+    @property
+    def control_period(self) -> float:
+        """[s] between control steps: the step the laws advance with."""
+
+
+def accel_to_force(model: RobotModel, output: Any, q0: np.ndarray) -> np.ndarray:
+    """(m, nv): row j = M(q0) J_y^-1 e_j, the actuator forces a unit acceleration of output j
+    demands at q0 (one `joint_accel` per unit output acceleration; eq. 9's M J_y^-1 factor)."""
+    m = len(output.names)
+    inertia = model.inertia(q0)
+    return np.array([inertia @ np.atleast_1d(output.joint_accel(q0, unit)) for unit in np.eye(m)])
+
+
+def loop_facts(exp: LoopSource) -> LoopFacts:
+    """Limits, M(q0) J_y^-1 per output (`accel_to_force`) and the control period (the step the
+    laws advance with)."""
+    rows = accel_to_force(exp.model, exp.output, exp.q0)
+    return LoopFacts(exp.gains, exp.plant.effort_limit, rows, exp.control_period)
+
+
+def make_compensator(exp: LoopSource, name: str, rows: int) -> Compensator:
     """The law `name` with the scenario's parameters for it (its defaults if it is not listed).
 
     Per-output parameters (a number, or one per output) become (m,) arrays; a value the law
