@@ -104,6 +104,9 @@ def load_check(entry: RobotEntry) -> LoadCheck:
 def build(scenario: Scenario) -> Experiment:
     """Validate what the schema cannot (joint and link names, per-joint sizes, parity) and build."""
     file = scenario.source
+    problems = consistency_problems(scenario)  # validate_scenario ran them; a Scenario made otherwise may not
+    if problems:
+        raise ScenarioError(problems)
     urdf = resolve_urdf(
         name=scenario.robot.name, urdf=scenario.robot.urdf, base_dir=scenario.base_dir, file=file
     )
@@ -226,18 +229,6 @@ def build(scenario: Scenario) -> Experiment:
 
     controller_friction = _controller_friction(scenario, coulomb, viscous, pj)
 
-    if scenario.controller.task is not None and not scenario.controller.output.startswith("task_"):
-        raise ScenarioError(
-            [
-                Problem(
-                    file,
-                    "controller.task",
-                    scenario.controller.task.model_dump(),
-                    "nothing here: controller.task belongs to the task-space outputs (task_pose, "
-                    f"task_force), and controller.output is '{scenario.controller.output}'",
-                )
-            ]
-        )
     if scenario.controller.output == "force":
         w = plant_spec.wall
         try:
@@ -350,29 +341,11 @@ def build(scenario: Scenario) -> Experiment:
             )
         disturbances.append(JointForce(names.index(dist.joint), dist.value, dist.start, dist.end))
 
-    release = scenario.metrics.release_time
-    if release is None and scenario.disturbances:
-        release = max(d.end for d in scenario.disturbances)
-
     steps_exact = scenario.duration / plant_spec.timestep
     # before int(): a duration of 1e300 steps is refused here, not by an OverflowError or by numpy
     require_memory(scenario, steps_exact, rows=len(scenario.compensators) + 1, nv=nv, m=m)
     steps = int(round(steps_exact))
-    if steps < 2:
-        raise ScenarioError(
-            [
-                Problem(
-                    file,
-                    "duration",
-                    scenario.duration,
-                    f"at least two plant steps: >= {2 * plant_spec.timestep:g} s at plant.timestep "
-                    f"{plant_spec.timestep:g} s",
-                )
-            ]
-        )
     every = control_steps(scenario.control_period, plant_spec.timestep)
-    if every is None:  # validate_scenario refuses it already; a Scenario made otherwise may not
-        raise ScenarioError(consistency_problems(scenario))
     controller = NormalFormController(model, output, gains, controller_friction)
     return Experiment(
         scenario=scenario,
@@ -386,7 +359,7 @@ def build(scenario: Scenario) -> Experiment:
         disturbances=disturbances,
         q0=q0,
         steps=steps,
-        release_time=release,
+        release_time=scenario.release_time,
         wrenches=wrenches,
         parity=report,
         robot=robot,
@@ -492,14 +465,6 @@ def _task_output(scenario: Scenario, model: RobotModel, q0: np.ndarray, link, pj
     kind = scenario.controller.output
     task = scenario.controller.task or TaskSpec()
     wall = scenario.plant.wall
-    if kind == "task_force" and wall is None:
-        raise ScenarioError(
-            [
-                Problem(
-                    file, "plant.wall", None, "a wall to press on: controller.output 'task_force' needs one"
-                )
-            ]
-        )
     if wall is not None:
         body = link(task.body or wall.end_effector.body, "controller.task.body")
         default_point = wall.end_effector.point if body == wall.end_effector.body else [0.0, 0.0, 0.0]
@@ -507,32 +472,6 @@ def _task_output(scenario: Scenario, model: RobotModel, q0: np.ndarray, link, pj
         body = link(task.body, "controller.task.body")
         default_point = [0.0, 0.0, 0.0]
     point = np.asarray(task.point if task.point is not None else default_point, dtype=float)
-    if kind == "task_force":
-        sphere = np.asarray(wall.end_effector.point, dtype=float)
-        if body != wall.end_effector.body or not np.allclose(point, sphere):
-            raise ScenarioError(
-                [
-                    Problem(
-                        file,
-                        "controller.task",
-                        task.model_dump(exclude={"posture"}),
-                        f"for 'task_force' the controlled point is the wall's contact sphere "
-                        f"({wall.end_effector.body} at {wall.end_effector.point}): leave body and point out",
-                    )
-                ]
-            )
-    if task.discrete and kind == "task_force":
-        raise ScenarioError(
-            [
-                Problem(
-                    file,
-                    "controller.task.discrete",
-                    True,
-                    "false for 'task_force' (the exact discrete form needs an output computed from q, and "
-                    "the force is measured); it is for 'task_pose'",
-                )
-            ]
-        )
     posture = task.posture
     common = dict(
         timestep=scenario.plant.timestep if task.discrete else None,

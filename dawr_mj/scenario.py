@@ -563,6 +563,15 @@ class Scenario(_Strict):
         return self.plant.timestep if period is None else period
 
     @property
+    def release_time(self) -> float | None:
+        """t_r [s] for the overshoot: `metrics.release_time`, else the end of the last disturbance,
+        else None (no release)."""
+        release = self.metrics.release_time
+        if release is None and self.disturbances:
+            release = max(d.end for d in self.disturbances)
+        return release
+
+    @property
     def base_dir(self) -> Path:
         return Path(self.source).parent if self.source else Path.cwd()
 
@@ -759,7 +768,14 @@ def consistency_problems(scenario: Scenario) -> list[Problem]:
         problems.append(Problem(
             file, "controller.output", "force", "'force' needs a plant.wall to press on; or 'position'"
         ))
+    problems += _task_problems(scenario)
     period, timestep = scenario.controller.period, scenario.plant.timestep
+    steps = scenario.duration / timestep
+    if steps < 2 and round(steps) < 2:  # compared before round(): the ratio may overflow to inf
+        problems.append(Problem(
+            file, "duration", scenario.duration,
+            f"at least two plant steps: >= {2 * timestep:g} s at plant.timestep {timestep:g} s",
+        ))
     if period is not None and control_steps(period, timestep) is None:
         # dm_control's rule and wording: the controller acts on whole physics steps
         problems.append(Problem(
@@ -773,6 +789,47 @@ def consistency_problems(scenario: Scenario) -> list[Problem]:
             file, "controller.period", period,
             f"plant.timestep ({timestep:g}) with controller.task.discrete, whose exact discrete form "
             "acts on every plant step; or discrete: false",
+        ))
+    return problems
+
+
+def _task_problems(scenario: Scenario) -> list[Problem]:
+    """`controller.task` against `controller.output` and the wall (dawr_mj.task_space)."""
+    file, kind, task = scenario.source, scenario.controller.output, scenario.controller.task
+    if not kind.startswith("task_"):
+        if task is None:
+            return []
+        return [Problem(
+            file, "controller.task", task.model_dump(),
+            "nothing here: controller.task belongs to the task-space outputs (task_pose, "
+            f"task_force), and controller.output is '{kind}'",
+        )]
+    if kind != "task_force":
+        return []
+    task = task or TaskSpec()
+    wall, problems = scenario.plant.wall, []
+    if wall is None:
+        problems.append(Problem(
+            file, "plant.wall", None, "a wall to press on: controller.output 'task_force' needs one"
+        ))
+    else:
+        sphere = wall.end_effector
+        # the point defaults to the sphere's centre on the sphere's body; closeness as np.allclose's
+        elsewhere = (task.body or sphere.body) != sphere.body
+        moved = task.point is not None and not all(
+            abs(a - b) <= 1e-8 + 1e-5 * abs(b) for a, b in zip(task.point, sphere.point, strict=True)
+        )
+        if elsewhere or moved:
+            problems.append(Problem(
+                file, "controller.task", task.model_dump(exclude={"posture"}),
+                f"for 'task_force' the controlled point is the wall's contact sphere "
+                f"({sphere.body} at {sphere.point}): leave body and point out",
+            ))
+    if task.discrete:
+        problems.append(Problem(
+            file, "controller.task.discrete", True,
+            "false for 'task_force' (the exact discrete form needs an output computed from q, and "
+            "the force is measured); it is for 'task_pose'",
         ))
     return problems
 

@@ -315,6 +315,69 @@ def test_force_control_without_a_wall_names_the_output():
     assert p.field == "controller.output" and "plant.wall" in p.allowed
 
 
+def test_task_settings_that_need_no_robot_are_refused_at_validation():
+    doc = shipped_document("panda_push")
+    doc["controller"]["task"] = {"posture": {"kp": 4.0}}
+    p = only(doc, built=False)
+    assert (p.field, p.value) == ("controller.task", {"body": None, "point": None, "posture": {
+        "kp": 4.0, "kd": 10.0, "q": None}, "discrete": False})
+    assert p.allowed == ("nothing here: controller.task belongs to the task-space outputs (task_pose, "
+                         "task_force), and controller.output is 'position'")
+
+    doc = shipped_document("panda_force_wall")
+    del doc["plant"]["wall"]
+    doc.pop("expect")
+    p = only(doc, built=False)
+    assert (p.field, p.value) == ("plant.wall", None)
+    assert p.allowed == "a wall to press on: controller.output 'task_force' needs one"
+
+    doc = shipped_document("panda_force_wall")
+    doc["controller"]["task"]["discrete"] = True
+    p = only(doc, built=False)
+    assert (p.field, p.value) == ("controller.task.discrete", True)
+    assert p.allowed == ("false for 'task_force' (the exact discrete form needs an output computed from "
+                         "q, and the force is measured); it is for 'task_pose'")
+
+
+@pytest.mark.parametrize("task, refused", [
+    ({"body": "panda_link3"}, True),
+    ({"point": [0.0, 0.0, 0.2]}, True),
+    ({"body": "panda_hand"}, False),  # the sphere's own body and centre, spelled out
+    ({"point": [0.0, 0.0, 0.1 + 1e-9]}, False),
+])
+def test_the_task_force_point_is_the_contact_sphere(task, refused):
+    doc = shipped_document("panda_force_wall")
+    assert doc["plant"]["wall"]["end_effector"] == {"body": "panda_hand", "point": [0.0, 0.0, 0.1],
+                                                    "radius": 0.02}
+    doc["controller"]["task"].update(task)
+    if not refused:
+        validate_scenario(doc, file="s.yaml")
+        return
+    p = only(doc, built=False)
+    assert p.field == "controller.task"
+    assert p.allowed == ("for 'task_force' the controlled point is the wall's contact sphere "
+                         "(panda_hand at [0.0, 0.0, 0.1]): leave body and point out")
+
+
+def test_build_checks_a_scenario_that_was_not_validated():
+    """A `Scenario` made without `validate_scenario` gets the same Problems from `build`."""
+    from dawr_mj.scenario import Scenario
+
+    doc = force_document()
+    del doc["plant"]["wall"]
+    with pytest.raises(ScenarioError) as info:
+        build(Scenario.model_validate({**doc, "source": "s.yaml"}))
+    (p,) = info.value.problems
+    assert (p.file, p.field) == ("s.yaml", "controller.output") and "plant.wall" in p.allowed
+
+
+def test_the_release_time_defaults_to_the_end_of_the_last_disturbance():
+    doc = paper_document()
+    assert validate_scenario(doc).release_time == doc["disturbances"][0]["end"]
+    assert validate_scenario(set_path(paper_document(), "metrics.release_time", 2.5)).release_time == 2.5
+    assert validate_scenario({**paper_document(), "disturbances": []}).release_time is None
+
+
 def test_overlapping_moves_name_the_moves():
     doc = shipped_document("panda_wall")
     doc["reference"]["moves"][1]["start"] = 1.0
@@ -367,8 +430,9 @@ def test_a_run_shorter_than_two_steps_is_refused():
     doc = paper_document()
     doc["duration"] = 0.0012  # 1.2 steps: one step
     doc["disturbances"] = []
-    p = only(doc)
-    assert p.field == "duration" and "at least two plant steps" in p.allowed
+    p = only(doc, built=False)
+    assert p.field == "duration"
+    assert p.allowed == "at least two plant steps: >= 0.002 s at plant.timestep 0.001 s"
 
 
 # --- files: huge, binary, nested, duplicate keys, tags ---------------------------------------
