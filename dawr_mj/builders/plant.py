@@ -1,0 +1,119 @@
+"""The plant and the controller's model of one scenario: wall, MuJoCo description, parity, model.
+
+The plant (MuJoCo) and the model (Pinocchio) come from one URDF; a load-time parity check compares
+the unperturbed model with the plant, and the scenario's deliberate perturbations (`model:`) are
+applied to the controller's copy afterwards.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from dawr_mj.builders.friction import (
+    check_lugre_step,
+    controller_friction,
+    joint_friction,
+    plant_friction,
+)
+from dawr_mj.builders.robot import Robot
+from dawr_mj.errors import ModelParityError, Problem, ScenarioError
+from dawr_mj.friction import FrictionLaw, LuGre, MujocoJointFriction
+from dawr_mj.model import ParityReport, RobotModel, parity, require_parity
+from dawr_mj.plant import PlantDescription, WallContact, compile_plant
+from dawr_mj.scenario import Scenario
+
+
+class PlantAndModel(NamedTuple):
+    """The plant's side and the controller's side of one run."""
+
+    description: PlantDescription
+    """What MuJoCo compiles: URDF, step, integrator, effort limits, wall, joint friction, payload."""
+    friction: FrictionLaw
+    """The plant's friction law (`plant.friction`)."""
+    parity: ParityReport
+    """The unperturbed model (payload included) against MuJoCo at load time."""
+    model: RobotModel
+    """The controller's model: `model.mass_scale` applied, an unknown payload left out."""
+    friction_estimate: FrictionLaw
+    """The controller's F_hat (eq. 9)."""
+
+
+def build_plant(scenario: Scenario, robot: Robot) -> PlantAndModel:
+    """The plant's description and friction, checked against Pinocchio, and the controller's model."""
+    plant_spec = scenario.plant
+    wall = _wall(scenario, robot)
+    params = joint_friction(scenario, robot)
+    friction = plant_friction(scenario, robot, params)
+    mujoco_friction = isinstance(friction, MujocoJointFriction)
+    description = PlantDescription(
+        urdf=robot.urdf,
+        timestep=plant_spec.timestep,
+        integrator=plant_spec.integrator,
+        effort_limit=robot.effort_limit,
+        joint_limits=plant_spec.joint_limits,
+        wall=wall,
+        robot=robot.description,
+        joint_damping=params.viscous if mujoco_friction else None,
+        joint_frictionloss=params.coulomb if mujoco_friction else None,
+        payload=robot.payload,
+    )
+    nominal, mj_model = _compile(description, robot)
+    if isinstance(friction, LuGre):
+        check_lugre_step(friction, np.diag(nominal.inertia(robot.q0)), plant_spec.timestep, robot.file)
+    report = parity(nominal, mj_model)
+    require_parity(report, scenario.model.parity_tolerance, what=str(robot.urdf))
+    return PlantAndModel(
+        description=description,
+        friction=friction,
+        parity=report,
+        model=_controller_model(scenario, robot, nominal),
+        friction_estimate=controller_friction(scenario, robot, params),
+    )
+
+
+def _wall(scenario: Scenario, robot: Robot) -> WallContact | None:
+    """`plant.wall` with a unit normal, on a link of the robot; None without a wall."""
+    w = scenario.plant.wall
+    if w is None:
+        return None
+    normal = np.asarray(w.normal, dtype=float)
+    normal = normal / np.abs(normal).max()  # first: the norm of (1e300, 1e300, 0) overflows
+    return WallContact(
+        point=np.asarray(w.point, dtype=float),
+        normal=normal / np.linalg.norm(normal),
+        stiffness=w.stiffness,
+        damping=w.damping,
+        body=robot.link(w.end_effector.body, "plant.wall.end_effector.body"),
+        sphere_center=np.asarray(w.end_effector.point, dtype=float),
+        sphere_radius=w.end_effector.radius,
+    )
+
+
+def _compile(description: PlantDescription, robot: Robot):
+    """The unperturbed Pinocchio model (payload included) and the MuJoCo model, same joint order."""
+    urdf, names = robot.urdf, robot.names
+    try:
+        nominal = RobotModel(robot.description, payload=robot.payload)
+        mj_model = compile_plant(description, saturated=True)
+    except ValueError as exc:  # Pinocchio's or MuJoCo's own refusal of the description
+        allowed = f"a URDF Pinocchio and MuJoCo both load ({exc})"
+        raise ScenarioError([Problem(robot.file, robot.source, str(urdf), allowed)]) from None
+    mj_names = [mj_model.joint(i).name for i in range(mj_model.njnt)]
+    if nominal.joint_names != names or mj_names != names:
+        raise ModelParityError(
+            f"{urdf}: joint order differs: URDF {names}, Pinocchio {nominal.joint_names}, MuJoCo {mj_names}"
+        )
+    return nominal, mj_model
+
+
+def _controller_model(scenario: Scenario, robot: Robot, nominal: RobotModel) -> RobotModel:
+    """The model the controller uses: the nominal one unless `model.mass_scale` != 1 or the
+    payload is unknown to the controller (then a copy, scaled and with the known payload only)."""
+    payload = robot.payload
+    perturbed = scenario.model.mass_scale != 1.0 or (payload is not None and not payload.known)
+    if not perturbed:
+        return nominal
+    known_payload = payload if payload is not None and payload.known else None
+    return RobotModel(robot.description, mass_scale=scenario.model.mass_scale, payload=known_payload)
