@@ -69,7 +69,7 @@ def trace_bytes(steps: float, rows: int, nv: int, m: int) -> float:
     """Estimated peak memory [bytes] of the recorded arrays of one batch, before any is allocated.
 
     Per row and step, float64: the `Trace` fields q, qd, u, sat_u, d (nv each), y, dy, y_d, x_c
-    (m each), x_aw (2 m), t and f_wall; counted twice, because the batched loop (`fastloop`) fills
+    (m each), x_aw (2 m), t and f_wall; counted twice, because the loop (`dawr_mj.loop`) fills
     working buffers of the same sizes and then copies each row out into its Trace.
     """
     per_row_step = 2 * (5 * nv + 6 * m + 2) * 8
