@@ -19,9 +19,10 @@ from dawr_mj.gains import PidGains, check_assumptions
 from dawr_mj.loop import simulate
 from dawr_mj.metrics import METRICS, compute_metrics
 from dawr_mj.model import RobotModel
+from dawr_mj.outcome import ScenarioOutcome
 from dawr_mj.payload import Payload
 from dawr_mj.robots import known_robots
-from dawr_mj.run import ScenarioOutcome, run_scenario
+from dawr_mj.run import run_scenario
 from dawr_mj.scenario import Scenario, load_scenario, validate_scenario
 from dawr_mj.sweep import run_sweep
 from dawr_mj.sweep_spec import SweepSpec, load_sweep

@@ -9,8 +9,10 @@ for `dawr-mj models`.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
+import mujoco
 import numpy as np
 
 from dawr_mj.actuation import Actuation, DirectActuation
@@ -65,6 +67,12 @@ class Experiment:
     """What the controller measures of the plant (the loop's sensing step)."""
     actuation: Actuation = field(default_factory=DirectActuation)
     """What the actuators make of u before MuJoCo saturates it (the loop's actuation step)."""
+
+    @functools.cached_property
+    def compiled_plant(self) -> tuple[mujoco.MjModel, mujoco.MjModel]:
+        """The plant's (saturated, twin) MuJoCo models, compiled once for every run of this
+        experiment."""
+        return compile_plant(self.plant, saturated=True), compile_plant(self.plant, saturated=False)
 
     @property
     def timestep(self) -> float:

@@ -181,9 +181,7 @@ def _require_listening(address: str, timeout: float = 5.0) -> None:
 
 def _runtime_env() -> dict:
     """Ship this package's source to the workers so they run the driver's code, not an install."""
-    import dawr_mj
-
-    return {"py_modules": [os.path.dirname(dawr_mj.__file__)]}
+    return {"py_modules": [os.path.dirname(os.path.abspath(__file__))]}  # this package's folder
 
 
 def make_executor(kind: str, *, workers: int | None = None, address: str | None = None):

@@ -27,7 +27,8 @@ import numpy as np
 
 from dawr_mj.build import Experiment, build
 from dawr_mj.errors import Problem, ScenarioError
-from dawr_mj.run import ScenarioOutcome, run_experiment
+from dawr_mj.outcome import ScenarioOutcome
+from dawr_mj.run import run_experiment
 from dawr_mj.scenario import (
     TWIN_NAME,
     Bound,

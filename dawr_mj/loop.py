@@ -84,6 +84,77 @@ def _laws(exp, labels: list[str], saturated: list[bool]) -> list[tuple[Compensat
     return laws
 
 
+class Record:
+    """The recorded arrays of one batch, time-major so that each step's rows are contiguous; they
+    are also the loop's working buffers (no copies per step). Shapes below: n steps, rows, nv
+    joints, m outputs.
+
+    q, qd: (n + 1, rows, nv): MuJoCo writes step k's result into sample k + 1, which step k + 1
+    reads. y, dy: (n, rows, m), or None for a joint-position output (y = q). x_c (n, rows, m),
+    x_aw (n, rows, 2, m), u and sat_u (n, rows, nv), d (n, rows, nv) (filled by the plant
+    forces), f_wall (n, rows) or None without a wall.
+    """
+
+    def __init__(self, *, n: int, rows: int, nv: int, m: int, q0: np.ndarray, joint_output: bool,
+                 wall: bool, d: np.ndarray):
+        self.q = np.zeros((n + 1, rows, nv))
+        self.qd = np.zeros((n + 1, rows, nv))
+        self.q[0] = q0
+        self.y = None if joint_output else np.zeros((n, rows, m))
+        self.dy = None if joint_output else np.zeros((n, rows, m))
+        self.x_c = np.zeros((n, rows, m))
+        self.x_aw = np.zeros((n, rows, 2, m))
+        self.u = np.zeros((n, rows, nv))
+        self.sat_u = np.zeros((n, rows, nv))
+        self.d = d
+        self.f_wall = np.zeros((n, rows)) if wall else None
+        self.length = [n] * rows
+        """Steps each row ran: n, or the step at which it ended."""
+        self.failure: list[tuple[float, str] | None] = [None] * rows
+        """(time [s], reason) for a row that ended early."""
+
+    def end(self, row: int, steps: int, h: float, reason: str) -> None:
+        """Row `row` ended after `steps` recorded steps of h [s], for `reason`."""
+        self.length[row], self.failure[row] = steps, (steps * h, reason)
+
+    def traces(self, *, labels, saturated, t, y_d, output_names, joint_names, plant: Plant) -> list[Trace]:
+        """One `Trace` per row (copies, cut at each row's length), in row order."""
+        traces = []
+        for r, label in enumerate(labels):
+            cut, failure = self.length[r], self.failure[r]
+            traces.append(
+                Trace(
+                    label=label,
+                    saturated=saturated[r],
+                    t=t[:cut],
+                    q=self.q[:cut, r].copy(),
+                    qd=self.qd[:cut, r].copy(),
+                    y=(self.q if self.y is None else self.y)[:cut, r].copy(),
+                    dy=(self.qd if self.dy is None else self.dy)[:cut, r].copy(),
+                    y_d=y_d[:cut],
+                    x_c=self.x_c[:cut, r].copy(),
+                    x_aw=self.x_aw[:cut, r].copy(),
+                    u=self.u[:cut, r].copy(),
+                    sat_u=self.sat_u[:cut, r].copy(),
+                    f_wall=np.zeros(cut) if self.f_wall is None else self.f_wall[:cut, r].copy(),
+                    d=self.d[:cut, r].copy(),
+                    status="ok" if failure is None else "diverged",
+                    diverged_at=None if failure is None else failure[0],
+                    reason="" if failure is None else failure[1],
+                    output_names=list(output_names),
+                    joint_names=list(joint_names),
+                    mujoco_warnings=warning_counts(plant.datas[r]),
+                )
+            )
+        return traces
+
+
+def _rows_of(signals: StepSignals, rows: slice) -> StepSignals:
+    """The signals of some rows only: views of the batch's buffers, so made once per run."""
+    views = {name: getattr(signals, name)[rows] for name in ("e", "de", "x_c", "excess_accel", "u", "sat_u")}
+    return StepSignals(**views, h=signals.h)
+
+
 def run_rows(exp, labels: list[str], saturated: list[bool]) -> list[Trace]:
     """Simulate one row per entry in one batch; see the module docstring.
 
@@ -98,7 +169,7 @@ def run_rows(exp, labels: list[str], saturated: list[bool]) -> list[Trace]:
     n_sat = sum(saturated)
     if list(saturated) != [True] * n_sat + [False] * (rows - n_sat):
         raise ValueError("saturated rows come before the twin rows (the plant orders them so)")
-    plant = Plant(exp.plant, saturated_rows=n_sat, twin_rows=rows - n_sat)
+    plant = Plant(exp.plant, saturated_rows=n_sat, twin_rows=rows - n_sat, compiled=exp.compiled_plant)
     plant.reset(exp.q0)
     laws = _laws(exp, labels, saturated)
     needs_excess = any(law.needs_excess_accel for law, _ in laws)
@@ -112,21 +183,10 @@ def run_rows(exp, labels: list[str], saturated: list[bool]) -> list[Trace]:
     gains = np.stack([exp.gains.kp, exp.gains.kd, exp.gains.ki])
     every, period = exp.control_every, exp.control_period
 
-    # Recorded arrays, time-major. q and qd have n + 1 samples: MuJoCo writes step k's result
-    # into sample k + 1, which step k + 1 then reads.
-    q = np.zeros((n + 1, rows, nv))
-    qd = np.zeros((n + 1, rows, nv))
-    q[0] = exp.q0
     joint_output = output.is_joint_position
-    y_rec = None if joint_output else np.zeros((n, rows, m))
-    dy_rec = None if joint_output else np.zeros((n, rows, m))
-    x_c_rec = np.zeros((n, rows, m))
-    x_aw_rec = np.zeros((n, rows, 2, m))
-    u_rec = np.zeros((n, rows, nv))
-    sat_rec = np.zeros((n, rows, nv))
-    d_rec = forces.d  # eq. (1)'s d of every row, filled by `forces` step by step
     wall = exp.plant.wall is not None
-    f_rec = np.zeros((n, rows)) if wall else None
+    rec = Record(n=n, rows=rows, nv=nv, m=m, q0=exp.q0, joint_output=joint_output, wall=wall, d=forces.d)
+    q, qd = rec.q, rec.qd
 
     # Working buffers of a control step; each law reads and writes views of them, made once.
     e, de, a_y = np.zeros((rows, m)), np.zeros((rows, m)), np.zeros((rows, m))
@@ -143,26 +203,9 @@ def run_rows(exp, labels: list[str], saturated: list[bool]) -> list[Trace]:
     # the saturated rows' views, made once (twin rows withhold nothing: u = sat(u))
     u_sat, sat_tick_sat, excess_sat = u[:n_sat], sat_tick[:n_sat], excess[:n_sat]
     minv_excess_sat, excess_accel_sat = minv_excess[:n_sat], excess_accel[:n_sat]
-    law_views = [
-        (
-            law,
-            rows_of,
-            x_c[rows_of],
-            StepSignals(
-                e=e[rows_of],
-                de=de[rows_of],
-                x_c=x_c[rows_of],
-                excess_accel=excess_accel[rows_of],
-                u=u[rows_of],
-                sat_u=sat_tick[rows_of],
-                h=period,
-            ),
-        )
-        for law, rows_of in laws
-    ]
+    signals = StepSignals(e=e, de=de, x_c=x_c, excess_accel=excess_accel, u=u, sat_u=sat_tick, h=period)
+    law_views = [(law, rows_of, x_c[rows_of], _rows_of(signals, rows_of)) for law, rows_of in laws]
     alive = list(range(rows))
-    length = [n] * rows
-    failure: list[tuple[float, str] | None] = [None] * rows
 
     # Rows that ended keep being computed (on zero states, unused) until the batch ends; numpy's
     # overflow warnings from them would be noise: the divergence rule judges the live rows.
@@ -180,61 +223,42 @@ def run_rows(exp, labels: list[str], saturated: list[bool]) -> list[Trace]:
                 if control_is_huge(u):  # rows that ended still compute: their q stays at zero
                     for r in [r for r in alive if control_is_huge(u[r])]:
                         alive.remove(r)
-                        length[r], failure[r] = k, (k * h, DIVERGED_CONTROL)
+                        rec.end(r, k, h, DIVERGED_CONTROL)
             elif not joint_output:
                 y, dy = output.measure_rows(q_s, qd_s, f_s)  # recorded between control steps too
             if not joint_output:
-                y_rec[k], dy_rec[k] = y, dy
+                rec.y[k], rec.dy[k] = y, dy
             # 3. actuate, 4. plant forces, 5. MuJoCo
             ctrl = actuation.command(k, u)
             forces.apply(k, qdk, plant, alive, h, applied)
-            for r, reason in plant.step_rows(alive, ctrl, applied, q[k + 1], qd[k + 1], sat_rec[k], k, h):
+            for r, reason in plant.step_rows(alive, ctrl, applied, q[k + 1], qd[k + 1], rec.sat_u[k], k, h):
                 alive.remove(r)
-                length[r], failure[r] = k + 1, ((k + 1) * h, reason)
+                rec.end(r, k + 1, h, reason)
             if wall:
                 plant.wall_forces(alive, f_now)
-                f_rec[k] = f_now
+                rec.f_wall[k] = f_now
             # 6. compensate
             if tick:
-                sat_tick[:] = sat_rec[k]
+                sat_tick[:] = rec.sat_u[k]
                 if needs_excess:  # J_y M^-1 (u - sat(u)) of the saturated rows (eq. 18's input)
                     actuation.withheld(u_sat, sat_tick_sat, excess_sat)
                     model.inverse_inertia_times_rows(q_s[:n_sat], excess_sat, minv_excess_sat)
                     excess_accel_sat[:] = output.output_accel_rows(q_s[:n_sat], minv_excess_sat)
-            u_rec[k], x_c_rec[k] = u, x_c
+            rec.u[k], rec.x_c[k] = u, x_c
             for law, rows_of, x_c_view, signals in law_views:
                 if law.uses_x_aw:  # the record starts at zero, as x_aw does for the other laws
-                    x_aw_rec[k, rows_of] = law.x_aw
+                    rec.x_aw[k, rows_of] = law.x_aw
                 if hold_ends:
                     x_c_view[:] = law.advance(signals)
             if not alive:
                 break
 
-    traces = []
-    for r, label in enumerate(labels):
-        cut = length[r]
-        traces.append(
-            Trace(
-                label=label,
-                saturated=saturated[r],
-                t=t[:cut],
-                q=q[:cut, r].copy(),
-                qd=qd[:cut, r].copy(),
-                y=(q if joint_output else y_rec)[:cut, r].copy(),
-                dy=(qd if joint_output else dy_rec)[:cut, r].copy(),
-                y_d=reference[:cut, 0],
-                x_c=x_c_rec[:cut, r].copy(),
-                x_aw=x_aw_rec[:cut, r].copy(),
-                u=u_rec[:cut, r].copy(),
-                sat_u=sat_rec[:cut, r].copy(),
-                f_wall=f_rec[:cut, r].copy() if wall else np.zeros(cut),
-                d=d_rec[:cut, r].copy(),
-                status="ok" if failure[r] is None else "diverged",
-                diverged_at=None if failure[r] is None else failure[r][0],
-                reason="" if failure[r] is None else failure[r][1],
-                output_names=list(output.names),
-                joint_names=list(model.joint_names),
-                mujoco_warnings=warning_counts(plant.datas[r]),
-            )
-        )
-    return traces
+    return rec.traces(
+        labels=labels,
+        saturated=saturated,
+        t=t,
+        y_d=reference[:, 0],
+        output_names=output.names,
+        joint_names=model.joint_names,
+        plant=plant,
+    )

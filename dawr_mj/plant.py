@@ -84,10 +84,20 @@ class PlantDescription:
 class Plant:
     """MuJoCo models (saturated and twin) and the `MjData` of every batch row."""
 
-    def __init__(self, description: PlantDescription, *, saturated_rows: int, twin_rows: int):
+    def __init__(
+        self,
+        description: PlantDescription,
+        *,
+        saturated_rows: int,
+        twin_rows: int,
+        compiled: tuple[mujoco.MjModel, mujoco.MjModel] | None = None,
+    ):
+        """`compiled`: the (saturated, twin) models of `description`, if already compiled (an
+        `MjModel` is only read while stepping, so runs of one experiment can share them)."""
         self.description = description
-        self.model = compile_plant(description, saturated=True)
-        self.twin_model = compile_plant(description, saturated=False)
+        if compiled is None:
+            compiled = compile_plant(description, saturated=True), compile_plant(description, saturated=False)
+        self.model, self.twin_model = compiled
         self.nv = self.model.nv
         self.joint_names = [self.model.joint(i).name for i in range(self.model.njnt)]
         models = [self.model] * saturated_rows + [self.twin_model] * twin_rows

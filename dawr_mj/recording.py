@@ -74,8 +74,8 @@ from dawr_mj.plant import WallContact, quat_z_to
 from dawr_mj.table import metrics_table
 from dawr_mj.trace import Trace
 
-if TYPE_CHECKING:  # run.py writes recordings: importing it here would point upwards
-    from dawr_mj.run import ScenarioOutcome
+if TYPE_CHECKING:
+    from dawr_mj.outcome import ScenarioOutcome
 
 TIMELINE = "sim_time"
 RECORDING_FILE = "recording.rrd"

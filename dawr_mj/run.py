@@ -5,7 +5,6 @@ from __future__ import annotations
 import hashlib
 import importlib.metadata
 import platform
-from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -15,48 +14,9 @@ from dawr_mj.artifacts import staged, write_json
 from dawr_mj.build import Experiment, build
 from dawr_mj.conventions import TWIN
 from dawr_mj.loop import simulate
-from dawr_mj.metrics import METRICS, compute_metrics, default_band
+from dawr_mj.metrics import compute_metrics, default_band
+from dawr_mj.outcome import ScenarioOutcome
 from dawr_mj.scenario import Scenario
-from dawr_mj.trace import RunResult
-
-
-@dataclass
-class ScenarioOutcome:
-    """A finished scenario: its traces and its metrics per compensator (arrays per output)."""
-
-    experiment: Experiment
-    result: RunResult
-    metrics: dict[str, dict[str, np.ndarray]]
-
-    @property
-    def output_names(self) -> list[str]:
-        return list(self.experiment.output.names)
-
-    def metrics_document(self) -> dict:
-        """The `metrics.json` contract: {"scenario", "compensators": {COMP: {METRIC: VALUE}}}."""
-        names = self.output_names
-
-        def shape(values: np.ndarray):
-            if len(names) == 1:
-                return float(values[0])
-            return {name: float(v) for name, v in zip(names, values, strict=True)}
-
-        compensators = {}
-        for comp, metrics in self.metrics.items():
-            entry = {metric: shape(metrics[metric]) for metric in METRICS}
-            trace = self.result.traces.get(comp) or self.result.twin
-            entry["status"] = trace.status
-            if trace.status != "ok":
-                entry["diverged_at"] = trace.diverged_at
-                entry["reason"] = trace.reason
-            compensators[comp] = entry
-        unsat = compensators.pop(TWIN)
-        return {
-            "scenario": self.experiment.scenario.name,
-            "outputs": names,
-            "compensators": compensators,
-            "unsaturated": unsat,
-        }
 
 
 def run_scenario(scenario: Scenario, *, compensators: list[str] | None = None) -> ScenarioOutcome:

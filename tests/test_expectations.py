@@ -19,7 +19,7 @@ from dawr_mj.expectations import (
     scenario_files,
 )
 from dawr_mj.metrics import METRICS
-from dawr_mj.run import ScenarioOutcome
+from dawr_mj.outcome import ScenarioOutcome
 from dawr_mj.scenario import TWIN_NAME, MetricName, validate_scenario
 from tests.conftest import paper_document, paper_outcome
 

@@ -1,0 +1,54 @@
+"""A finished scenario: its experiment, its traces and its metrics, and the `metrics.json` it makes.
+
+Below both `run` (which makes outcomes) and `recording`, `expectations` (which read them).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from dawr_mj.build import Experiment
+from dawr_mj.conventions import TWIN
+from dawr_mj.metrics import METRICS
+from dawr_mj.trace import RunResult
+
+
+@dataclass
+class ScenarioOutcome:
+    """A finished scenario: its traces and its metrics per compensator (arrays per output)."""
+
+    experiment: Experiment
+    result: RunResult
+    metrics: dict[str, dict[str, np.ndarray]]
+
+    @property
+    def output_names(self) -> list[str]:
+        return list(self.experiment.output.names)
+
+    def metrics_document(self) -> dict:
+        """The `metrics.json` contract: {"scenario", "compensators": {COMP: {METRIC: VALUE}}}."""
+        names = self.output_names
+
+        def shape(values: np.ndarray):
+            if len(names) == 1:
+                return float(values[0])
+            return {name: float(v) for name, v in zip(names, values, strict=True)}
+
+        compensators = {}
+        for comp, metrics in self.metrics.items():
+            entry = {metric: shape(metrics[metric]) for metric in METRICS}
+            trace = self.result.traces.get(comp) or self.result.twin
+            entry["status"] = trace.status
+            if trace.status != "ok":
+                entry["diverged_at"] = trace.diverged_at
+                entry["reason"] = trace.reason
+            compensators[comp] = entry
+        unsat = compensators.pop(TWIN)
+        return {
+            "scenario": self.experiment.scenario.name,
+            "outputs": names,
+            "compensators": compensators,
+            "unsaturated": unsat,
+        }
