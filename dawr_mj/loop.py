@@ -32,7 +32,7 @@ import numpy as np
 from dawr_mj.compensators import COMPENSATORS, Compensator, StepSignals
 from dawr_mj.compensators.factory import make_compensator
 from dawr_mj.conventions import DIVERGED_CONTROL, TWIN, control_is_huge
-from dawr_mj.plant import Plant, warning_counts
+from dawr_mj.plant import Plant
 from dawr_mj.plant_forces import PlantForces
 from dawr_mj.trace import RunResult, Trace, require_memory
 
@@ -143,7 +143,7 @@ class Record:
                     reason="" if failure is None else failure[1],
                     output_names=list(output_names),
                     joint_names=list(joint_names),
-                    mujoco_warnings=warning_counts(plant.datas[r]),
+                    mujoco_warnings=plant.warnings(r),
                 )
             )
         return traces
@@ -169,7 +169,14 @@ def run_rows(exp, labels: list[str], saturated: list[bool]) -> list[Trace]:
     n_sat = sum(saturated)
     if list(saturated) != [True] * n_sat + [False] * (rows - n_sat):
         raise ValueError("saturated rows come before the twin rows (the plant orders them so)")
-    plant = Plant(exp.plant, saturated_rows=n_sat, twin_rows=rows - n_sat, compiled=exp.compiled_plant)
+    # end-effector pushes are applied through each row's own MjData (mj_applyFT)
+    plant = Plant(
+        exp.plant,
+        saturated_rows=n_sat,
+        twin_rows=rows - n_sat,
+        compiled=exp.compiled_plant,
+        stepping="rows" if exp.wrenches else "auto",
+    )
     plant.reset(exp.q0)
     laws = _laws(exp, labels, saturated)
     needs_excess = any(law.needs_excess_accel for law, _ in laws)

@@ -21,16 +21,22 @@ from dawr_mj.urdf import RobotDescription, load_description
 
 
 @numba.njit(cache=True)
-def _nonzero_rows(a):
-    """Indices of the rows of a (rows, n) with a nonzero entry (numpy needs three calls for it)."""
+def _nonzero_rows(a, out):
+    """Indices of the rows of a (rows, n) with a nonzero entry; the other rows of out are zeroed
+    (M^-1 0 = 0). One pass, where numpy needs three calls."""
     found = np.empty(a.shape[0], dtype=np.int64)
     count = 0
     for r in range(a.shape[0]):
+        nonzero = False
         for j in range(a.shape[1]):
             if a[r, j] != 0.0:
-                found[count] = r
-                count += 1
+                nonzero = True
                 break
+        if nonzero:
+            found[count] = r
+            count += 1
+        else:
+            out[r, :] = 0.0
     return found[:count]
 
 
@@ -106,11 +112,10 @@ class RobotModel:
         differently, so its results agree with `inverse_inertia_times` to about 1e-14 relative,
         not bit for bit. Fewer rows are solved one by one, with exactly that method's numbers.
         """
-        nonzero = _nonzero_rows(tau)
+        nonzero = _nonzero_rows(tau, out)
         if nonzero.size >= BATCH_SOLVE_ROWS:
             pin.abaInParallel(1, self._pool("free"), q.T, np.zeros_like(q).T, tau.T, out.T)
             return
-        out[:] = 0.0
         for r in nonzero:
             out[r] = pin.aba(self.free_model, self.free_data, q[r], self._zero, tau[r])
 

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
+import mujoco.batch
 import numpy as np
 
 from dawr_mj.payload import Payload
@@ -38,6 +39,14 @@ INTEGRATORS = {
 # Constraint impedance of the wall contact. With d this small MuJoCo's soft contact force is
 # (k pen + b pen') / A to within d of the other forces: a pure spring-damper (see `WallContact`).
 WALL_IMPEDANCE = 1e-4
+
+WALL_SENSOR = "wall_force"
+"""The plant's contact sensor on the end effector and the wall: (normal, tangential, tangential)
+force [N] in the contact frame, the normal one first; zero without contact."""
+
+BATCH_STEP_ROWS = 16
+"""From this many rows on, the plant steps them with `mujoco.batch.Batch` on one thread, which
+costs 2-3 us less per row-step than a Python loop of `mj_step` (measured in `dawr-mj bench`)."""
 
 
 @dataclass(frozen=True)
@@ -82,7 +91,13 @@ class PlantDescription:
 
 
 class Plant:
-    """MuJoCo models (saturated and twin) and the `MjData` of every batch row."""
+    """MuJoCo models (saturated and twin) and the state of every batch row.
+
+    Rows are stepped one `MjData` each, or, from `BATCH_STEP_ROWS` rows on, by one
+    `mujoco.batch.Batch` on one thread, which gives the same numbers to the bit. A batch keeps no
+    `MjData` per row: `stepping="rows"` asks for them, for the forces that need a row's own
+    `MjData` (end-effector pushes, `mj_applyFT`).
+    """
 
     def __init__(
         self,
@@ -91,32 +106,53 @@ class Plant:
         saturated_rows: int,
         twin_rows: int,
         compiled: tuple[mujoco.MjModel, mujoco.MjModel] | None = None,
+        stepping: str = "auto",
     ):
         """`compiled`: the (saturated, twin) models of `description`, if already compiled (an
-        `MjModel` is only read while stepping, so runs of one experiment can share them)."""
+        `MjModel` is only read while stepping, so runs of one experiment can share them).
+        `stepping`: "rows", "batch", or "auto" (a batch from `BATCH_STEP_ROWS` rows on)."""
         self.description = description
         if compiled is None:
             compiled = compile_plant(description, saturated=True), compile_plant(description, saturated=False)
         self.model, self.twin_model = compiled
         self.nv = self.model.nv
         self.joint_names = [self.model.joint(i).name for i in range(self.model.njnt)]
-        models = [self.model] * saturated_rows + [self.twin_model] * twin_rows
-        self.models = models
-        self.datas = [mujoco.MjData(m) for m in models]
-        self._contact_pair = 0 if description.wall is not None else None
-        # Per row, the MjData arrays a step touches: fetching a view from MjData costs more than
-        # copying a few numbers, so they are fetched once.
-        self._handles = [
-            (m, d, d.ctrl, d.qfrc_applied, d.actuator_force, d.qpos, d.qvel)
-            for m, d in zip(models, self.datas, strict=True)
-        ]
-        self._force = np.zeros(6)
+        self.models = [self.model] * saturated_rows + [self.twin_model] * twin_rows
+        if stepping not in ("auto", "rows", "batch"):
+            raise ValueError(f"stepping must be 'auto', 'rows' or 'batch', got {stepping!r}")
+        self.batched = stepping == "batch" or (stepping == "auto" and len(self.models) >= BATCH_STEP_ROWS)
+        self._sensor = (
+            int(self.model.sensor_adr[self.model.sensor(WALL_SENSOR).id]) if description.wall else None
+        )
+        if self.batched:
+            self.datas = None
+            self._batch = mujoco.batch.Batch(self.model, len(self.models), 1)
+            self._batch.set_models(self.models)
+            bind = self._batch.bind
+            self._bound = {
+                name: bind(name)
+                for name in ("ctrl", "qfrc_applied", "qpos", "qvel", "actuator_force", "time", "sensordata")
+            }
+        else:
+            self.datas = [mujoco.MjData(m) for m in self.models]
+            # Per row, the MjData arrays a step touches: fetching a view from MjData costs more
+            # than copying a few numbers, so they are fetched once.
+            self._handles = [
+                (m, d, d.ctrl, d.qfrc_applied, d.actuator_force, d.qpos, d.qvel, d.sensordata)
+                for m, d in zip(self.models, self.datas, strict=True)
+            ]
 
     @property
     def rows(self) -> int:
-        return len(self.datas)
+        return len(self.models)
 
     def reset(self, q0: np.ndarray) -> None:
+        """Every row at rest at q0, with its forward dynamics computed (contacts, sensors)."""
+        if self.batched:
+            self._batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+            self._bound["qpos"][:] = q0
+            self._batch.forward()
+            return
         for m, d in zip(self.models, self.datas, strict=True):
             mujoco.mj_resetData(m, d)
             d.qpos[:] = q0
@@ -124,23 +160,29 @@ class Plant:
 
     def wall_force(self, row: int) -> float:
         """Normal force [N] the wall exerted on the robot during the last step (0 without contact)."""
-        d = self.datas[row]
-        total = 0.0
-        if d.ncon:
-            force = self._force
-            for i in range(d.ncon):
-                mujoco.mj_contactForce(self.models[row], d, i, force)
-                total += force[0]
-        return total
+        if self.batched:
+            return float(self._bound["sensordata"][row, self._sensor])
+        return float(self._handles[row][7][self._sensor])
 
     def wall_forces(self, rows, out: np.ndarray) -> None:
         """`wall_force` of each row in `rows` into out[row] (out: (rows,))."""
+        if self.batched:
+            out[rows] = self._bound["sensordata"][rows, self._sensor]
+            return
+        adr, handles = self._sensor, self._handles
         for r in rows:
-            out[r] = self.wall_force(r)
+            out[r] = handles[r][7][adr]
+
+    def warnings(self, row: int) -> dict[str, int]:
+        """MuJoCo's warnings raised so far in `row`, by name, with how often each was raised."""
+        if not self.batched:
+            return warning_counts(self.datas[row])
+        counts = self._batch.warning[row, :, 1]
+        return {mujoco.mjtWarning(i).name: int(c) for i, c in enumerate(counts) if c}
 
     def step_rows(
         self,
-        rows,
+        rows: list[int],
         ctrl: np.ndarray,
         applied: np.ndarray,
         q_out: np.ndarray,
@@ -154,15 +196,17 @@ class Plant:
         are copied into q_out, qd_out, force_out [row]. k: the step's index, h: the step [s].
 
         Returns the rows whose state went bad in this step, with the reason. MuJoCo resets such a
-        row's `MjData`, which sets its clock back: a clock short of (k + 1) h after the step is the
+        row's state, which sets its clock back: a clock short of (k + 1) h after the step is the
         sign, except in the very first step, where the reset leaves the clock where it should be
         and the warning counts tell instead.
         """
+        late = (k + 0.5) * h
+        if self.batched:
+            return self._step_batch(rows, ctrl, applied, q_out, qd_out, force_out, k, late)
         failed = []
         handles = self._handles
-        late = (k + 0.5) * h
         for r in rows:
-            model, data, c, qfrc, force, qpos, qvel = handles[r]
+            model, data, c, qfrc, force, qpos, qvel, _ = handles[r]
             c[:] = ctrl[r]
             qfrc[:] = applied[r]
             mujoco.mj_step(model, data)
@@ -170,12 +214,31 @@ class Plant:
             q_out[r] = qpos
             qd_out[r] = qvel
             if data.time < late or (k == 0 and warning_counts(data)):
-                names = ", ".join(warning_counts(data))
-                failed.append((r, f"MuJoCo warning: {names}"))
+                failed.append((r, "MuJoCo warning: " + ", ".join(warning_counts(data))))
         return failed
 
+    def _step_batch(self, rows, ctrl, applied, q_out, qd_out, force_out, k, late):
+        bound = self._bound
+        every = len(rows) == self.rows
+        ids = None if every else rows
+        bound["ctrl"][:] = ctrl
+        bound["qfrc_applied"][:] = applied
+        self._batch.step(ids)
+        if every:
+            force_out[:] = bound["actuator_force"]
+            q_out[:] = bound["qpos"]
+            qd_out[:] = bound["qvel"]
+        else:
+            force_out[rows] = bound["actuator_force"][rows]
+            q_out[rows] = bound["qpos"][rows]
+            qd_out[rows] = bound["qvel"][rows]
+        time = bound["time"]
+        bad = [r for r in rows if time[r] < late or (k == 0 and self.warnings(r))]
+        return [(r, "MuJoCo warning: " + ", ".join(self.warnings(r))) for r in bad]
+
     def wall_penetration(self, row: int) -> float:
-        """Depth [m] of the contact sphere behind the wall plane (negative: clear of it)."""
+        """Depth [m] of the contact sphere behind the wall plane (negative: clear of it); rows
+        with their own `MjData` only."""
         wall = self.description.wall
         d = self.datas[row]
         body = self.models[row].body(wall.body).id
@@ -306,6 +369,15 @@ def _add_wall(spec: mujoco.MjSpec, wall: WallContact) -> None:
     pair.margin = 0.0
     pair.gap = 0.0
     pair.solimp = [WALL_IMPEDANCE, WALL_IMPEDANCE, 0.001, 0.5, 2.0]
+    # The contact's force as a sensor: MuJoCo computes it with mj_contactForce's own numbers, and
+    # a sensor can be read from a batch of simulations, which keeps no contact list per row.
+    sensor = spec.add_sensor(name=WALL_SENSOR)
+    sensor.type = mujoco.mjtSensor.mjSENS_CONTACT
+    sensor.objtype, sensor.objname = mujoco.mjtObj.mjOBJ_GEOM, tip.name
+    sensor.reftype, sensor.refname = mujoco.mjtObj.mjOBJ_GEOM, plane.name
+    sensor.intprm[0] = 1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE)  # the force alone
+    sensor.intprm[1] = 0  # no reduction: the one contact of the pair
+    sensor.intprm[2] = 1  # one contact
 
 
 def _calibrate_wall(model: mujoco.MjModel, wall: WallContact) -> None:

@@ -37,6 +37,16 @@ _WARNINGS = (
 )
 
 
+def _contact_force(plant: Plant, row: int) -> float:
+    """The normal force of the row's contacts [N], summed from MuJoCo's contact list (the loop
+    reads the plant's contact sensor instead)."""
+    data, force, total = plant.datas[row], np.zeros(6), 0.0
+    for i in range(data.ncon):
+        mujoco.mj_contactForce(plant.models[row], data, i, force)
+        total += force[0]
+    return total
+
+
 def simulate_oracle(exp: Experiment, compensators: list[str] | None = None) -> RunResult:
     """The plain loop, called as `dawr_mj.loop.simulate`: one row at a time, every step as the
     module docstring lists it; with a control period longer than the plant's step
@@ -44,7 +54,7 @@ def simulate_oracle(exp: Experiment, compensators: list[str] | None = None) -> R
     is held in between."""
     names = list(compensators or exp.scenario.compensator_names)
     rows = len(names) + 1
-    plant = Plant(exp.plant, saturated_rows=len(names), twin_rows=1)
+    plant = Plant(exp.plant, saturated_rows=len(names), twin_rows=1, stepping="rows")
     plant.reset(exp.q0)
     laws: list[Compensator] = [make_compensator(exp, n, 1) for n in names]
     laws.append(COMPENSATORS["none"](exp.gains, 1))
@@ -89,7 +99,7 @@ def simulate_oracle(exp: Experiment, compensators: list[str] | None = None) -> R
                 continue
             d = plant.datas[r]
             q, qd = d.qpos.copy(), d.qvel.copy()
-            wall_force = plant.wall_force(r) if exp.plant.wall is not None else 0.0
+            wall_force = _contact_force(plant, r) if exp.plant.wall is not None else 0.0
             y, dy = output.measure(q, qd, wall_force)
             if tick:
                 e, de = y - y_d[k], dy - dy_d[k]
@@ -129,7 +139,7 @@ def simulate_oracle(exp: Experiment, compensators: list[str] | None = None) -> R
             rec["q"][r, k], rec["qd"][r, k], rec["y"][r, k], rec["dy"][r, k] = q, qd, y, dy
             rec["x_c"][r, k], rec["x_aw"][r, k] = x_c[r], law.x_aw[0]
             rec["u"][r, k], rec["sat_u"][r, k], rec["d"][r, k] = u, sat_u, disturbance
-            rec["f_wall"][r, k] = plant.wall_force(r) if exp.plant.wall is not None else 0.0
+            rec["f_wall"][r, k] = _contact_force(plant, r) if exp.plant.wall is not None else 0.0
             if hold_ends:
                 x_c[r] = law.advance(latched[r])[0]
             if bad:

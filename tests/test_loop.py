@@ -129,3 +129,40 @@ def test_rows_must_put_the_saturated_ones_first():
     exp = build(load_scenario(SCENARIOS / "paper_position.yaml", ["duration=0.1", "disturbances=[]"]))
     with pytest.raises(ValueError, match="saturated rows come before"):
         run_rows(exp, ["unsaturated", "daw"], [False, True])
+
+
+@pytest.mark.parametrize("name", ["bench_panda", "paper_force"])
+def test_a_batch_of_simulations_steps_like_one_mjdata_per_row(name, monkeypatch):
+    """From `BATCH_STEP_ROWS` rows on the plant steps with `mujoco.batch.Batch`: the same numbers,
+    the wall's force included (read from the contact sensor either way)."""
+    import dawr_mj.plant as plant_module
+
+    overrides = ["duration=0.8"]
+    if name == "paper_force":
+        overrides = ["duration=1.6", "disturbances.0.start=0.5", "disturbances.0.end=1.2"]
+    exp = build(load_scenario(SCENARIOS / f"{name}.yaml", overrides))
+    labels, saturated = ["none", "daw", "daw", "unsaturated"], [True, True, True, False]
+    per_row = run_rows(exp, labels, saturated)
+    monkeypatch.setattr(plant_module, "BATCH_STEP_ROWS", 2)
+    batched = run_rows(exp, labels, saturated)
+    for a, b in zip(batched, per_row, strict=True):
+        assert a.status == b.status == "ok" and a.mujoco_warnings == b.mujoco_warnings
+        for field in FIELDS:
+            assert np.array_equal(getattr(a, field), getattr(b, field)), (a.label, field)
+    assert np.any(per_row[1].u != per_row[1].sat_u)  # DAW's row saturates
+
+
+def test_a_batch_of_simulations_reports_mujoco_warnings(monkeypatch):
+    import dawr_mj.plant as plant_module
+
+    doc = paper_document()
+    doc["duration"] = 0.5
+    doc["disturbances"] = []
+    doc["robot"]["initial_q"] = 1.0e11
+    doc["controller"]["gains"] = {"level": "acceleration", "kp": 1.0e-6, "kd": 1.0e-2, "ki": 1.0e-9}
+    exp = build(validate_scenario(doc, file="t.yaml"))
+    monkeypatch.setattr(plant_module, "BATCH_STEP_ROWS", 2)
+    batched, oracle = simulate(exp), simulate_oracle(exp)
+    for a, b in zip(_rows(batched), _rows(oracle), strict=True):
+        assert a.status == b.status == "diverged" and a.t.size == b.t.size == 1
+        assert a.mujoco_warnings == b.mujoco_warnings == {"mjWARN_BADQPOS": 1}
