@@ -155,11 +155,16 @@ def _rows_of(signals: StepSignals, rows: slice) -> StepSignals:
     return StepSignals(**views, h=signals.h)
 
 
-def run_rows(exp, labels: list[str], saturated: list[bool]) -> list[Trace]:
+def run_rows(
+    exp, labels: list[str], saturated: list[bool], *, plant_models: list | None = None
+) -> list[Trace]:
     """Simulate one row per entry in one batch; see the module docstring.
 
     labels: (rows,) compensator names (rows of one compensator adjacent); saturated: (rows,)
-    False for an unsaturated twin row, which runs `none`. Saturated rows come first. Returns the
+    False for an unsaturated twin row, which runs `none`. Saturated rows come first.
+    plant_models: (rows,) a MuJoCo model per row (`plant.compile_plant` of a variant of
+    `exp.plant`, saturated or not as the row is), for rows whose plants differ; by default the
+    experiment's own. The controller and its model are the experiment's for every row. Returns the
     traces in row order.
     """
     labels = list(labels)
@@ -176,6 +181,7 @@ def run_rows(exp, labels: list[str], saturated: list[bool]) -> list[Trace]:
         twin_rows=rows - n_sat,
         compiled=exp.compiled_plant,
         stepping="rows" if exp.wrenches else "auto",
+        row_models=plant_models,
     )
     plant.reset(exp.q0)
     laws = _laws(exp, labels, saturated)

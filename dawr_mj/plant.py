@@ -107,10 +107,14 @@ class Plant:
         twin_rows: int,
         compiled: tuple[mujoco.MjModel, mujoco.MjModel] | None = None,
         stepping: str = "auto",
+        row_models: list[mujoco.MjModel] | None = None,
     ):
         """`compiled`: the (saturated, twin) models of `description`, if already compiled (an
         `MjModel` is only read while stepping, so runs of one experiment can share them).
-        `stepping`: "rows", "batch", or "auto" (a batch from `BATCH_STEP_ROWS` rows on)."""
+        `stepping`: "rows", "batch", or "auto" (a batch from `BATCH_STEP_ROWS` rows on).
+        `row_models`: a model per row instead, each compiled from a variant of `description` (a
+        plant parameter that differs between rows: masses, friction, limits), with the same
+        joints, actuators and wall."""
         self.description = description
         if compiled is None:
             compiled = compile_plant(description, saturated=True), compile_plant(description, saturated=False)
@@ -118,6 +122,10 @@ class Plant:
         self.nv = self.model.nv
         self.joint_names = [self.model.joint(i).name for i in range(self.model.njnt)]
         self.models = [self.model] * saturated_rows + [self.twin_model] * twin_rows
+        if row_models is not None:
+            if len(row_models) != len(self.models):
+                raise ValueError(f"row_models: one model per row ({len(self.models)}), got {len(row_models)}")
+            self.models = list(row_models)
         if stepping not in ("auto", "rows", "batch"):
             raise ValueError(f"stepping must be 'auto', 'rows' or 'batch', got {stepping!r}")
         self.batched = stepping == "batch" or (stepping == "auto" and len(self.models) >= BATCH_STEP_ROWS)

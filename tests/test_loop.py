@@ -166,3 +166,28 @@ def test_a_batch_of_simulations_reports_mujoco_warnings(monkeypatch):
     for a, b in zip(_rows(batched), _rows(oracle), strict=True):
         assert a.status == b.status == "diverged" and a.t.size == b.t.size == 1
         assert a.mujoco_warnings == b.mujoco_warnings == {"mjWARN_BADQPOS": 1}
+
+
+def test_rows_may_carry_plants_of_their_own():
+    """Rows of one batch on different plants (here the second saturated row's slider is 50 %
+    heavier than the model) give what each plant gives in a run of its own."""
+    import mujoco
+
+    from dawr_mj.plant import compile_plant
+
+    doc = paper_document()
+    doc["duration"] = 5.0
+    exp = build(validate_scenario(doc, file="t.yaml"))
+    nominal, heavier, twin = (compile_plant(exp.plant, saturated=s) for s in (True, True, False))
+    heavier.body_mass[heavier.body("carriage").id] *= 1.5
+    mujoco.mj_setConst(heavier, mujoco.MjData(heavier))  # MuJoCo 4 keeps derived inertias
+    mixed = run_rows(
+        exp, ["daw", "daw", "unsaturated"], [True, True, False], plant_models=[nominal, heavier, twin]
+    )
+    alone = run_rows(exp, ["daw", "unsaturated"], [True, False])
+    alone_heavier = run_rows(exp, ["daw", "unsaturated"], [True, False], plant_models=[heavier, twin])
+    for field in FIELDS:
+        assert np.array_equal(getattr(mixed[0], field), getattr(alone[0], field)), field
+        assert np.array_equal(getattr(mixed[1], field), getattr(alone_heavier[0], field)), field
+        assert np.array_equal(getattr(mixed[2], field), getattr(alone[1], field)), field
+    assert not np.allclose(mixed[0].q, mixed[1].q)  # the plants do differ
