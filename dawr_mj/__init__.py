@@ -16,10 +16,11 @@ from dawr_mj.errors import DawrError, ModelParityError, Problem, ScenarioError, 
 from dawr_mj.expectations import Check, evaluate
 from dawr_mj.friction import CoulombViscous, LuGre, MujocoJointFriction, NoFriction
 from dawr_mj.gains import PidGains, check_assumptions
-from dawr_mj.loop import simulate
+from dawr_mj.loop import run_rows, simulate
 from dawr_mj.metrics import METRICS, compute_metrics
 from dawr_mj.model import RobotModel
 from dawr_mj.outcome import ScenarioOutcome
+from dawr_mj.outputs import JointPositions, Output, WallForce
 from dawr_mj.payload import Payload
 from dawr_mj.robots import known_robots
 from dawr_mj.run import run_scenario
@@ -44,11 +45,13 @@ __all__ = [
     "DynamicAntiWindup",
     "Experiment",
     "IntegratorClamp",
+    "JointPositions",
     "LuGre",
     "ModelParityError",
     "MujocoJointFriction",
     "NoCompensator",
     "NoFriction",
+    "Output",
     "Payload",
     "PidGains",
     "Problem",
@@ -63,6 +66,7 @@ __all__ = [
     "TaskSpacePose",
     "TaskSpaceWallForce",
     "Trace",
+    "WallForce",
     "build",
     "check_assumptions",
     "compute_metrics",
@@ -71,6 +75,7 @@ __all__ = [
     "load_description",
     "load_scenario",
     "load_sweep",
+    "run_rows",
     "run_scenario",
     "run_sweep",
     "simulate",

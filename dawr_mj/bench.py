@@ -67,6 +67,9 @@ WORKLOADS = {
     "wall_force": SCENARIOS / "paper_force.yaml",
     "task_force": SCENARIOS / "panda_force_wall.yaml",
 }
+WORKLOAD_OVERRIDES = {"wall_force": ("disturbances.0.start=0.05",)}
+"""Moves a workload's saturation into the timed window: the slider's 98 N push starts at 1 s, after
+the first 2000 steps of 0.1 ms, so without this nothing would clamp there (no M^-1 solves)."""
 TARGETS = {"single_ratio": 2.5, "batch_ratio": 1.5}
 COMPARE_TARGET = 3.0  # `compare paper_force` / `compare paper_position`, wall time
 WALL_PUSH = 10.0  # [N] into the wall, in the floor and in the MuJoCo stepping comparison
@@ -185,9 +188,11 @@ def _targets(values: dict[str, float], targets: dict[str, float]) -> dict[str, d
     return {key: {"max": limit, "met": bool(values[key] <= limit)} for key, limit in targets.items()}
 
 
-def workload(scenario: Path, *, steps: int, repeats: int, batch: int) -> dict:
+def workload(
+    scenario: Path, *, steps: int, repeats: int, batch: int, overrides: tuple[str, ...] = ()
+) -> dict:
     """One workload's entry: its floor and the loop under test, timed interleaved."""
-    exp = _with_steps(build(load_scenario(scenario)), steps)
+    exp = _with_steps(build(load_scenario(scenario, list(overrides))), steps)
     floor = Floor(exp, steps)
     single_rows, batch_rows = _batch_rows(2), _batch_rows(batch)
     last: list[list[Trace]] = []
@@ -206,6 +211,7 @@ def workload(scenario: Path, *, steps: int, repeats: int, batch: int) -> dict:
     ratios = {"single_ratio": single_s / 2 / floor_s, "batch_ratio": batch_s / batch / floor_s}
     return {
         "scenario": str(scenario),
+        "overrides": list(overrides),
         "robot_dof": exp.model.nv,
         "timestep": exp.timestep,
         "steps": steps,
@@ -228,7 +234,13 @@ def workload(scenario: Path, *, steps: int, repeats: int, batch: int) -> dict:
 def measure(sizes: Sizes = FULL) -> dict:
     """The `joint` workload's keys at the top level, and `workloads` with all three."""
     workloads = {
-        name: workload(path, steps=sizes.steps, repeats=sizes.repeats, batch=sizes.batch)
+        name: workload(
+            path,
+            steps=sizes.steps,
+            repeats=sizes.repeats,
+            batch=sizes.batch,
+            overrides=WORKLOAD_OVERRIDES.get(name, ()),
+        )
         for name, path in WORKLOADS.items()
     }
     return {**workloads["joint"], "workloads": workloads}

@@ -28,7 +28,7 @@ TINY = bench.Sizes(
     overrides=("duration=0.02", "disturbances=[]"),
 )
 WORKLOAD_KEYS = {
-    "scenario", "robot_dof", "timestep", "steps", "simulated_s", "repeats", "batch", "floor",
+    "scenario", "overrides", "robot_dof", "timestep", "steps", "simulated_s", "repeats", "batch", "floor",
     "saturated_fraction", "floor_us", "single_us_per_step", "single_us_per_plant_step", "single_ratio",
     "single_step_ratio", "batch_us_per_run_step", "batch_ratio", "targets",
 }  # fmt: skip
