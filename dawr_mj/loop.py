@@ -217,7 +217,7 @@ def run_rows(
     u_sat, sat_tick_sat, excess_sat = u[:n_sat], sat_tick[:n_sat], excess[:n_sat]
     minv_excess_sat, excess_accel_sat = minv_excess[:n_sat], excess_accel[:n_sat]
     signals = StepSignals(e=e, de=de, x_c=x_c, excess_accel=excess_accel, u=u, sat_u=sat_tick, h=period)
-    law_views = [(law, rows_of, x_c[rows_of], _rows_of(signals, rows_of)) for law, rows_of in laws]
+    law_views = [(law, rows_of, _rows_of(signals, rows_of)) for law, rows_of in laws]
     alive = list(range(rows))
 
     # Rows that ended keep being computed (on zero states, unused) until the batch ends; numpy's
@@ -258,11 +258,11 @@ def run_rows(
                     model.inverse_inertia_times_rows(q_s[:n_sat], excess_sat, minv_excess_sat)
                     excess_accel_sat[:] = output.output_accel_rows(q_s[:n_sat], minv_excess_sat)
             rec.u[k], rec.x_c[k] = u, x_c
-            for law, rows_of, x_c_view, signals in law_views:
+            for law, rows_of, signals in law_views:
                 if law.uses_x_aw:  # the record starts at zero, as x_aw does for the other laws
                     rec.x_aw[k, rows_of] = law.x_aw
                 if hold_ends:
-                    x_c_view[:] = law.advance(signals)
+                    law.advance_in_place(signals)  # signals.x_c is a view of the rows' x_c
             if not alive:
                 break
 

@@ -252,3 +252,21 @@ def test_clamp_keeps_x_c_in_its_box_and_reaches_the_wall():
     limit = 100.0 / 4000.0
     assert np.max(np.abs(trace.x_c)) <= limit * (1 + 1e-12)
     assert np.max(np.abs(trace.x_c)) == pytest.approx(limit, rel=1e-9)
+
+
+@given(e=st.lists(finite, min_size=2, max_size=2), x_c=st.lists(st.floats(-2.0, 2.0), min_size=2, max_size=2),
+       a=st.lists(finite, min_size=2, max_size=2), h=st.floats(1e-5, 1e-2))
+def test_advancing_in_place_gives_the_same_numbers_and_state(e, x_c, a, h):
+    """The loop advances each law in place on its own x_c buffer: the same x_c and x_aw as
+    `advance`, for every law."""
+    for name, cls in COMPENSATORS.items():
+        params = {"limit": 1.0} if name == "clamp" else {}
+        returned, in_place = cls(GAINS, 1, **params), cls(GAINS, 1, **params)
+        s = _signals(e=e, x_c=x_c, excess_accel=a, h=h)
+        t = _signals(e=e, x_c=x_c, excess_accel=a, h=h)
+        for _ in range(3):  # a state that evolves (DAW's x_aw) stays equal too
+            expected = returned.advance(s)
+            s.x_c[:] = expected
+            in_place.advance_in_place(t)
+            np.testing.assert_array_equal(t.x_c, expected, err_msg=name)
+            np.testing.assert_array_equal(in_place.x_aw, returned.x_aw, err_msg=name)

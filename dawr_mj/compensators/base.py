@@ -99,3 +99,8 @@ class Compensator(ABC):
     @abstractmethod
     def advance(self, s: StepSignals) -> np.ndarray:
         """x_c at step k+1, shape (rows, m)."""
+
+    def advance_in_place(self, s: StepSignals) -> None:
+        """`advance`, with x_c at step k+1 written over s.x_c (the loop's own buffer); a law whose
+        update is elementwise may do it without the intermediate array."""
+        s.x_c[:] = self.advance(s)

@@ -40,3 +40,7 @@ class DynamicAntiWindup(Compensator):
         x_c_next = np.empty_like(s.x_c)
         _advance(s.x_c, self.x_aw, s.e, s.excess_accel, self.gains.kp, self.gains.kd, s.h, x_c_next)
         return x_c_next
+
+    def advance_in_place(self, s: StepSignals) -> None:
+        """`advance` writing x_c+ over s.x_c (each entry reads only its own x_c first)."""
+        _advance(s.x_c, self.x_aw, s.e, s.excess_accel, self.gains.kp, self.gains.kd, s.h, s.x_c)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from dawr_mj.compensators.base import Compensator, StepSignals
@@ -14,3 +15,15 @@ class NoCompensator(Compensator):
 
     def advance(self, s: StepSignals) -> np.ndarray:
         return s.x_c + s.h * s.e
+
+    def advance_in_place(self, s: StepSignals) -> None:
+        """x_c += h e: the same numbers as `advance`, without a temporary array."""
+        _integrate(s.x_c, s.e, s.h)
+
+
+@numba.njit(cache=True)
+def _integrate(x_c, e, h):
+    rows, m = x_c.shape
+    for r in range(rows):
+        for j in range(m):
+            x_c[r, j] = x_c[r, j] + h * e[r, j]
