@@ -1,11 +1,14 @@
 """Task-space outputs (dawr_mj.task_space): the kinematics against finite differences, the
-controller's linearisation, Theorem 1 to O(h) on the pose output, and section 5.2 on a Panda."""
+controller's linearisation, the batched forms against a plain copy of the one-row formulas (bit for
+bit), Theorem 1 to O(h) on the pose output, and section 5.2 on a Panda."""
 
 import json
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
+from dawr_mj import task_space
 from dawr_mj.build import build
 from dawr_mj.errors import ScenarioError
 from dawr_mj.model import RobotModel
@@ -111,6 +114,204 @@ def test_force_feedforward_cancels_the_wall_on_the_joints(model):
     n = np.array([-1.0, 0.0, 0.0])
     measured = np.array([12.0, 0, 0, 0, 0, 0])
     np.testing.assert_allclose(force.feedforward(Q, measured), -j_c.T @ n * 12.0, atol=1e-12)
+
+
+# ---- the batched forms against the plain one-row formulas, bit for bit ----------------------
+
+
+class PlainTaskOutput:
+    """The one-row formulas of `TaskSpacePose` / `TaskSpaceWallForce`, written out plainly as the
+    module computed them before its batched forms (one Pinocchio call per quantity, numpy's
+    `np.linalg`, `RobotModel.inertia`): the reference the fast path must equal bit for bit, the
+    closed loop being chaotic enough to amplify any rounding change. It reads only the output's
+    parameters, and has its own Pinocchio data."""
+
+    def __init__(self, out: TaskSpacePose, model: RobotModel, q0: np.ndarray):
+        self.out, self.model = out, model
+        self.force = isinstance(out, TaskSpaceWallForce)
+        self.data = out.pin_model.createData()
+        self.R0 = self._pose(q0)[1]
+        self.steps: dict[bytes, np.ndarray] = {}
+
+    def _pose(self, q):
+        pin.framesForwardKinematics(self.out.pin_model, self.data, q)
+        placement = self.data.oMf[self.out.frame]
+        return placement.translation.copy(), placement.rotation.copy()
+
+    def _jac6(self, q):
+        out = self.out
+        jac = pin.computeFrameJacobian(out.pin_model, self.data, q, out.frame, pin.LOCAL_WORLD_ALIGNED)
+        return np.reshape(jac, (6, self.model.nv)).copy()
+
+    def _geometry(self, q):
+        c, R = self._pose(q)
+        E = R @ self.R0.T
+        jac6 = self._jac6(q)
+        L = 0.5 * (np.trace(E) * np.eye(3) - E)
+        y = np.concatenate([self.out.axes @ (c - self.out.origin), rotation_error(E)])
+        y, jac = y, np.vstack([self.out.axes @ jac6[:3], L @ jac6[3:]])
+        if self.force:
+            y[0] = self.out.k_e * (self.out.radius - y[0])
+            jac[0] *= -self.out.k_e
+        return y, jac, E
+
+    def value(self, q):
+        return self._geometry(q)[0]
+
+    def jacobian(self, q):
+        return self._geometry(q)[1]
+
+    def bias(self, q, qd):
+        _, _, E = self._geometry(q)
+        out = self.out
+        pin.forwardKinematics(out.pin_model, self.data, q, qd, np.zeros_like(q))
+        acc = pin.getFrameClassicalAcceleration(out.pin_model, self.data, out.frame, pin.LOCAL_WORLD_ALIGNED)
+        w = self._jac6(q)[3:] @ qd
+        W = pin.skew(w)
+        L = 0.5 * (np.trace(E) * np.eye(3) - E)
+        Ldot = 0.5 * (np.trace(W @ E) * np.eye(3) - W @ E)
+        bias = np.concatenate([out.axes @ acc.linear, L @ acc.angular + Ldot @ w])
+        if self.force:
+            bias[0] *= -out.k_e
+        return bias
+
+    def measure(self, q, qd, wall_force):
+        y = self.value(q)
+        h = self.out.timestep
+        dy = self.jacobian(q) @ qd if h is None else (y - self.value(q - h * qd)) / h
+        if self.force:
+            y[0] = wall_force
+        return y, dy
+
+    def inverse(self, q, at=None):
+        jac = self.jacobian(q if at is None else at)
+        minv_jt = np.linalg.solve(self.model.inertia(q), jac.T)
+        try:
+            return minv_jt @ np.linalg.inv(jac @ minv_jt), jac
+        except np.linalg.LinAlgError:
+            return np.full_like(minv_jt, np.nan), jac
+
+    def joint_accel(self, q, a_y):
+        return self.inverse(q)[0] @ a_y
+
+    def command_accel(self, q, qd, a_y):
+        out = self.out
+        inverse, jac = self.inverse(q)
+        posture = -out.posture_kp * (q - out.posture_q) - out.posture_kd * qd
+        qdd = inverse @ (a_y - self.bias(q, qd)) + posture - inverse @ (jac @ posture)
+        if out.timestep is None:
+            return qdd
+        h = out.timestep
+        base = q + h * qd
+        target = 2.0 * self.value(q) - self.value(q - h * qd) + h * h * a_y
+        tolerance = task_space.NEWTON_TOLERANCE * max(1.0, float(np.abs(target).max()))
+        for _ in range(task_space.NEWTON_ITERATIONS):
+            z = base + h * h * qdd
+            residual = self.value(z) - target
+            if np.abs(residual).max() <= tolerance:
+                break
+            qdd = qdd - self.inverse(q, z)[0] @ residual / (h * h)
+        if len(self.steps) > 64:
+            self.steps.clear()
+        self.steps[q.tobytes()] = base + h * h * qdd
+        return qdd
+
+    def command_accel_rows(self, q, qd, a_y):
+        self.steps.clear()
+        return [self.command_accel(q[r], qd[r], a_y[r]) for r in range(len(q))]
+
+    def output_accel(self, q, qdd):
+        z = self.steps.get(q.tobytes()) if self.out.timestep is not None else None
+        if z is None:
+            return self.jacobian(q) @ qdd
+        h2 = self.out.timestep**2
+        return (self.value(z) - self.value(z - h2 * qdd)) / h2
+
+    def feedforward(self, q, y):
+        return self.jacobian(q)[0] * (y[0] / self.out.k_e) if self.force else 0.0
+
+
+def _same(a, b) -> bool:
+    """Equal bit for bit: dtype, shape and bytes, so -0.0 differs from 0.0. Any NaN equals any NaN:
+    which operand's NaN a product of two NaNs returns is the hardware's choice, and numba may order
+    the operands of a product otherwise than numpy (no finite number depends on it)."""
+    a, b = np.array(a), np.array(b)
+    if a.dtype.kind == "f":
+        a[np.isnan(a)], b[np.isnan(b)] = np.nan, np.nan
+    return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+
+
+FORMS = {
+    "pose": dict(axes=task_axes(np.array([-1.0, 0.0, 0.0])), origin=np.zeros(3)),
+    "pose, exact discrete form": dict(axes=np.eye(3), origin=np.zeros(3), timestep=1e-3),
+    "wall force": dict(stiffness=5000.0, radius=0.02, wall_point=np.array([0.50371, 0.0, 0.4]),
+                       normal=np.array([-1.0, 0.0, 0.0])),
+}
+
+
+def _make(model, form):
+    kind = TaskSpaceWallForce if form == "wall force" else TaskSpacePose
+    return kind(model, **FORMS[form], **_common())
+
+
+def _batch(rows, seed):
+    """Random states with the cases a run meets: a row equal to another (the twin before anything
+    saturates), a row with another's q but its own qd, and the run's start (q0, qd = 0: E is
+    R_0 R_0^T and w = 0, where signed zeros appear)."""
+    rng = np.random.default_rng(seed)
+    q = Q0 + rng.uniform(-0.4, 0.4, (rows, 7))
+    qd = rng.uniform(-1.5, 1.5, (rows, 7))
+    q[1], qd[1] = q[0], qd[0]
+    q[2] = q[0]
+    q[3], qd[3] = Q0, 0.0
+    a_y = rng.normal(size=(rows, 6)) * np.array([300.0, 2.0, 2.0, 2.0, 2.0, 2.0])
+    return q, qd, a_y, rng.uniform(0.0, 30.0, rows), rng.normal(size=(rows, 7)) * 0.3
+
+
+@pytest.mark.parametrize("form", list(FORMS))
+def test_the_batched_forms_equal_the_plain_one_row_formulas_bit_for_bit(model, form):
+    """What the loop calls (`*_rows`, the saturated rows a prefix) and the one-row methods the
+    oracle loop calls, against `PlainTaskOutput`, over several steps of a batch."""
+    out, fresh = _make(model, form), _make(model, form)
+    plain = PlainTaskOutput(out, model, Q0)
+    for seed in range(4):
+        q, qd, a_y, f, excess = _batch(6, seed)
+        y, dy = out.measure_rows(q, qd, f)
+        qdd = out.command_accel_rows(q, qd, a_y)
+        ff = out.feedforward_rows(q, y)
+        ex = out.output_accel_rows(q[:4], excess[:4])
+        plain_qdd = plain.command_accel_rows(q, qd, a_y)
+        for r in range(len(q)):
+            y_r, dy_r = plain.measure(q[r], qd[r], f[r])
+            assert _same(y[r], y_r) and _same(dy[r], dy_r), (seed, r)
+            assert _same(qdd[r], plain_qdd[r]), (seed, r)
+            assert _same(ff, 0.0) if form.startswith("pose") else _same(ff[r], plain.feedforward(q[r], y_r))
+            if r < 4:
+                assert _same(ex[r], plain.output_accel(q[r], excess[r])), (seed, r)
+        for r in range(len(q)):  # one row at a time, on an output that has seen none of them
+            assert _same(fresh.value(q[r]), plain.value(q[r]))
+            assert _same(fresh.jacobian(q[r]), plain.jacobian(q[r]))
+            assert _same(fresh.bias(q[r], qd[r]), plain.bias(q[r], qd[r]))
+            assert _same(fresh.joint_accel(q[r], a_y[r]), plain.joint_accel(q[r], a_y[r]))
+            assert all(map(_same, fresh.measure(q[r], qd[r], f[r]), plain.measure(q[r], qd[r], f[r])))
+            assert _same(fresh.command_accel(q[r], qd[r], a_y[r]), plain.command_accel(q[r], qd[r], a_y[r]))
+            assert _same(fresh.output_accel(q[r], excess[r]), plain.output_accel(q[r], excess[r]))
+            assert _same(fresh.feedforward(q[r], y[r]), plain.feedforward(q[r], y[r]))
+
+
+def test_a_large_batch_of_the_discrete_form_keeps_the_one_row_forms_numbers(model):
+    """70 rows: more than the predicted z_k the discrete form keeps (64), as the one-row loop
+    forgot them; and more configurations than the output remembers."""
+    out = _make(model, "pose, exact discrete form")
+    plain = PlainTaskOutput(out, model, Q0)
+    q, qd, a_y, f, excess = _batch(70, 11)
+    y, dy = out.measure_rows(q, qd, f)
+    qdd = out.command_accel_rows(q, qd, a_y)
+    ex = out.output_accel_rows(q, excess)
+    plain_qdd = plain.command_accel_rows(q, qd, a_y)
+    for r in range(len(q)):
+        assert all(map(_same, (y[r], dy[r]), plain.measure(q[r], qd[r], f[r])))
+        assert _same(qdd[r], plain_qdd[r]) and _same(ex[r], plain.output_accel(q[r], excess[r])), r
 
 
 def _pose_doc(h, *, discrete, duration=1.5):
