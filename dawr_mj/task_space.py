@@ -72,10 +72,24 @@ of the link's rotation R against its rotation R_0 at the initial configuration. 
 y_r' = L(E) w with L(E) = 1/2 (tr(E) I - E) and w the link's angular velocity in the world frame,
 and y_r'' = L(E) w' + 1/2 (tr(W E) I - W E) w with W = [w]x: exact, with no series, and L is
 invertible for rotation errors below 90 degrees.
+
+**Rows at once.** The loop asks for all rows of a batch together (`Output`'s `*_rows` forms). Each
+row's configuration costs one Pinocchio pass for the geometry (`computeFrameJacobian`, whose
+joint placements also place the point frame), one for b_y (`forwardKinematics` with qdd = 0) and
+one `crba`; the rest is arithmetic on (rows, ...) stacks. numpy's stacked matmul and its LAPACK
+solvers work slice by slice with the BLAS and LAPACK calls of the one-row products, and small
+numba kernels do the elementwise steps between them in numpy's order of operations, so every row
+gets, bit for bit, the numbers of the formulas above evaluated for it alone (tests/test_task_space.py
+keeps a plain one-row copy of them as the reference: the chaotic closed loop would amplify any
+rounding change). One step asks for the kinematics of each q several times (measure, controller,
+compensator input): they are remembered by q's exact values.
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
+import numba
 import numpy as np
 import pinocchio as pin
 
@@ -87,6 +101,10 @@ TASK_DIM = 6
 NEWTON_ITERATIONS = 12
 NEWTON_TOLERANCE = 4.0 * np.finfo(float).eps
 """Relative residual of eq. (iv) at which the discrete form's Newton solve stops: round-off."""
+KNOWN_CONFIGURATIONS = 64
+"""How many configurations' kinematics an output remembers before it forgets them all."""
+STEPS_KEPT = 64
+"""How many predicted z_k the discrete form keeps before it forgets them all."""
 
 
 def task_axes(normal: np.ndarray) -> np.ndarray:
@@ -109,6 +127,109 @@ def rotation_error(E: np.ndarray) -> np.ndarray:
     return 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
 
 
+def _row(x) -> np.ndarray:
+    """One row as a batch of one: (n,) -> (1, n)."""
+    return np.asarray(x, dtype=float)[None]
+
+
+def _matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """a[r] @ x[r] for every row: a (rows, m, n) or one (m, n) for all, x (rows, n) -> (rows, m).
+
+    The stacked matmul calls BLAS once per row with that row's operands, so each row's numbers
+    are those of the one-row product `a[r] @ x[r]`.
+    """
+    return np.matmul(a, x[..., None])[..., 0]
+
+
+# ---- the elementwise steps between the BLAS products, row by row --------------------------------
+# Each kernel does, operation for operation, what the numpy expression it names does: numba without
+# fastmath neither reorders nor fuses (FMA) floating-point operations, so the numbers are the same
+# (of a product of two NaNs, which NaN comes out may differ). The products stay numpy's: OpenBLAS
+# sums them in an order of its own, with FMA, which a loop here would not reproduce.
+
+
+@numba.njit(cache=True)
+def _half_trace_form(A, out):
+    """out[r] = 0.5 * (np.trace(A[r]) * np.eye(3) - A[r]) for A, out (rows, 3, 3): L(E) of E, or
+    1/2 (tr(W E) I - W E) of W E. numpy's trace adds the diagonal to 0.0 in order."""
+    for r in range(A.shape[0]):
+        trace = ((0.0 + A[r, 0, 0]) + A[r, 1, 1]) + A[r, 2, 2]
+        for i in range(3):
+            for j in range(3):
+                out[r, i, j] = 0.5 * (trace * (1.0 if i == j else 0.0) - A[r, i, j])
+
+
+@numba.njit(cache=True)
+def _rotation_errors(E, y):
+    """y[r, 3:6] = rotation_error(E[r]) for E (rows, 3, 3), y (rows, 6)."""
+    for r in range(E.shape[0]):
+        y[r, 3] = 0.5 * (E[r, 2, 1] - E[r, 1, 2])
+        y[r, 4] = 0.5 * (E[r, 0, 2] - E[r, 2, 0])
+        y[r, 5] = 0.5 * (E[r, 1, 0] - E[r, 0, 1])
+
+
+@numba.njit(cache=True)
+def _skews(w, W):
+    """W[r] = pin.skew(w[r]) = [[0, -w2, w1], [w2, 0, -w0], [-w1, w0, 0]] for w (rows, 3)."""
+    for r in range(w.shape[0]):
+        W[r, 0, 0], W[r, 0, 1], W[r, 0, 2] = 0.0, -w[r, 2], w[r, 1]
+        W[r, 1, 0], W[r, 1, 1], W[r, 1, 2] = w[r, 2], 0.0, -w[r, 0]
+        W[r, 2, 0], W[r, 2, 1], W[r, 2, 2] = -w[r, 1], w[r, 0], 0.0
+
+
+@numba.njit(cache=True)
+def _mirror_upper(A, M):
+    """M[r] = np.triu(A[r]) + np.triu(A[r], 1).T (`RobotModel.inertia` of crba's A): the upper
+    triangle mirrored, each entry formed as that sum forms it (x + 0.0 turns -0.0 into 0.0)."""
+    n = A.shape[1]
+    for r in range(A.shape[0]):
+        for i in range(n):
+            for j in range(n):
+                M[r, i, j] = A[r, i, j] + 0.0 if i <= j else 0.0 + A[r, j, i]
+
+
+@numba.njit(cache=True)
+def _wall_force_rows(y, jac, stiffness, radius):
+    """y[r, 0] = k_e * (r_s - y[r, 0]) and jac[r, 0] *= -k_e: the pose's n^T (c - p_w) made the
+    wall force k_e pen, pen = r_s - n^T (c - p_w) (`TaskSpaceWallForce`)."""
+    for r in range(y.shape[0]):
+        y[r, 0] = stiffness * (radius - y[r, 0])
+        for j in range(jac.shape[2]):
+            jac[r, 0, j] *= -stiffness
+
+
+@numba.njit(cache=True)
+def _postures(q, qd, kp, kd, q_n, out):
+    """out = -kp * (q - q_n) - kd * qd (eq. ii's qdd_0) for q, qd, out (rows, nv), the rest (nv,)."""
+    for r in range(q.shape[0]):
+        for j in range(q.shape[1]):
+            out[r, j] = -kp[j] * (q[r, j] - q_n[j]) - kd[j] * qd[r, j]
+
+
+class _Kinematics(NamedTuple):
+    """The pose kinematics at configurations q (rows, nv); row r is that of q[r]."""
+
+    keys: list[bytes]
+    """q[r].tobytes(): the exact values the rows are remembered by."""
+    first: list[int]
+    """The first row with row r's q (r itself if none before it): equal rows are computed once."""
+    y: np.ndarray
+    """(rows, 6) the output (after the output's `_output_geometry`)."""
+    jac: np.ndarray
+    """(rows, 6, nv) its Jacobian J_y (likewise)."""
+    jac6: np.ndarray
+    """(rows, 6, nv) the point frame's Jacobian, [v_c; w] = J6 qd, LOCAL_WORLD_ALIGNED."""
+    E: np.ndarray
+    """(rows, 3, 3) the rotation error E = R R_0^T."""
+    L: np.ndarray
+    """(rows, 3, 3) L(E) = 1/2 (tr(E) I - E), y_r' = L(E) w."""
+
+    def rows(self, start: int, stop: int) -> _Kinematics:
+        """Rows start..stop - 1 (views)."""
+        first = [f - start if f >= start else i for i, f in enumerate(self.first[start:stop])]
+        return _Kinematics(self.keys[start:stop], first, *(field[start:stop] for field in self[2:]))
+
+
 class TaskSpacePose(Output):
     """y = [A (c - o), 1/2 vee(R R_0^T - R_0 R^T)]: a point's coordinates and a link's rotation.
 
@@ -119,6 +240,9 @@ class TaskSpacePose(Output):
     `posture_q`: (nv,) [rad or m] of the posture task in the null space, eq. (ii) of the module.
     `timestep`: None for the continuous normal form (eqs. i, ii), or the plant's h [s] for the
     exact discrete one (eqs. iii-v of the module docstring).
+
+    The batch forms (`measure_rows`, `command_accel_rows`, ...) do the work; the one-row methods
+    call them with one row.
     """
 
     def __init__(self, model: RobotModel, *, body: str, point: np.ndarray, axes: np.ndarray,
@@ -148,7 +272,12 @@ class TaskSpacePose(Output):
         self.posture_kd = np.array(posture_kd, dtype=float)
         self.posture_q = np.array(posture_q, dtype=float)
         self.R0 = self._pose(np.asarray(q0, dtype=float))[1]
-        self._cache: dict[tuple, object] = {}
+        nv = model.nv
+        self._zero = np.zeros(nv)
+        self._known: dict[bytes, tuple[_Kinematics, int]] = {}
+        """q.tobytes() -> (kinematics, row): the configurations of the last few calls."""
+        self._last: tuple[bytes, _Kinematics | None] = (b"", None)
+        """The batch computed last, by its q's bytes: the loop asks for it, or its first rows, next."""
         self._steps: dict[bytes, np.ndarray] = {}
         """q_k -> z_k: the discrete form's predicted next configuration for the last command at
         q_k (one entry per row of the current step)."""
@@ -157,17 +286,7 @@ class TaskSpacePose(Output):
             raise ValueError(f"the task Jacobian at the initial configuration has rank below "
                              f"{TASK_DIM} (a singular pose): choose another robot.initial_q")
 
-    # ---- kinematics of the point frame -----------------------------------------------------
-
-    def _memo(self, kind: str, arrays: tuple[np.ndarray, ...], compute):
-        """compute() once per (kind, exact values of arrays): one step asks for the same
-        kinematics several times (measure, controller, compensator input)."""
-        key = (kind, *(a.tobytes() for a in arrays))
-        if key not in self._cache:
-            if len(self._cache) > 64:
-                self._cache.clear()
-            self._cache[key] = compute()
-        return self._cache[key]
+    # ---- kinematics of the point frame, for rows of configurations ----------------------------
 
     def _pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(c, R): the point [m] (3,) and the link's rotation (3, 3), world frame."""
@@ -175,61 +294,148 @@ class TaskSpacePose(Output):
         placement = self.pin_data.oMf[self.frame]
         return placement.translation.copy(), placement.rotation.copy()
 
-    def _frame_jacobian(self, q: np.ndarray) -> np.ndarray:
-        """[v_c; w] = J6 qd, LOCAL_WORLD_ALIGNED: (6, nv)."""
-        def compute():
-            jac = pin.computeFrameJacobian(
-                self.pin_model, self.pin_data, q, self.frame, pin.LOCAL_WORLD_ALIGNED
+    def _lookup(self, q: np.ndarray) -> tuple[_Kinematics, slice]:
+        """Kinematics holding those at q (rows, nv), and which of its rows they are. They are
+        remembered by q's exact values: one step asks for them in `measure`, in the controller
+        and for the compensator's input (the saturated rows, the batch's first)."""
+        blob, last = q.tobytes(), self._last
+        if last[0].startswith(blob) and blob and len(blob) % len(last[1].keys[0]) == 0:
+            return last[1], slice(0, len(blob) // len(last[1].keys[0]))
+        keys = [row.tobytes() for row in q]
+        known = self._known.get(keys[0])
+        if known is not None:
+            kin, start = known
+            stop = start + len(keys)
+            if kin.keys[start:stop] == keys:
+                return kin, slice(start, stop)
+        kin = self._compute_kinematics(q, keys)
+        if len(self._known) > KNOWN_CONFIGURATIONS:
+            self._known.clear()
+        for r in range(len(keys) - 1, -1, -1):  # of equal rows, the first is the one found
+            self._known[keys[r]] = (kin, r)
+        self._last = (blob, kin)
+        return kin, slice(0, len(keys))
+
+    def _kinematics(self, q: np.ndarray) -> _Kinematics:
+        """The kinematics at q (rows, nv)."""
+        kin, rows = self._lookup(q)
+        return kin if rows.start == 0 and rows.stop == len(kin.keys) else kin.rows(rows.start, rows.stop)
+
+    def _values(self, q: np.ndarray) -> np.ndarray:
+        """y at q (rows, nv): (rows, 6), not to be written to."""
+        kin, rows = self._lookup(q)
+        return kin.y[rows]
+
+    def _jacobians(self, q: np.ndarray) -> np.ndarray:
+        """J_y at q (rows, nv): (rows, 6, nv), not to be written to."""
+        kin, rows = self._lookup(q)
+        return kin.jac[rows]
+
+    def _compute_kinematics(self, q: np.ndarray, keys: list[bytes]) -> _Kinematics:
+        """y and J_y of the module docstring ('Outputs') at q (rows, nv): y = [A (c - o),
+        1/2 vee(E - E^T)], J_y = [A J_c; L(E) J_w]."""
+        rows, nv = len(keys), self.robot.nv
+        jac6 = np.empty((rows, 6, nv))
+        placement = np.empty((rows, 4, 4))
+        seen: dict[bytes, int] = {}
+        first = [seen.setdefault(key, r) for r, key in enumerate(keys)]
+        for r, earlier in enumerate(first):
+            if earlier != r:  # equal rows (the twin, before anything saturates): computed once
+                jac6[r], placement[r] = jac6[earlier], placement[earlier]
+                continue
+            # the Jacobian's pass computes the joints' placements: the frame's is one product more
+            jac6[r] = pin.computeFrameJacobian(
+                self.pin_model, self.pin_data, q[r], self.frame, pin.LOCAL_WORLD_ALIGNED
             )
-            return np.reshape(jac, (6, self.robot.nv)).copy()
-        return self._memo("J6", (q,), compute)
+            placement[r] = pin.updateFramePlacement(self.pin_model, self.pin_data, self.frame).homogeneous
+        E = np.ascontiguousarray(placement[:, :3, :3]) @ self.R0.T
+        L = np.empty((rows, 3, 3))
+        _half_trace_form(E, L)
+        y = np.empty((rows, TASK_DIM))
+        np.matmul(self.axes, (placement[:, :3, 3] - self.origin)[..., None], out=y[:, :3, None])
+        _rotation_errors(E, y)
+        jac = np.empty((rows, TASK_DIM, nv))
+        np.matmul(self.axes, jac6[:, :3], out=jac[:, :3])
+        np.matmul(L, jac6[:, 3:], out=jac[:, 3:])
+        self._output_geometry(y, jac)
+        return _Kinematics(keys, first, y, jac, jac6, E, L)
 
-    def _geometry(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(y, J_y, E) of the pose output at q: (6,), (6, nv), (3, 3)."""
-        def compute():
-            c, R = self._pose(q)
-            E = R @ self.R0.T
-            jac6 = self._frame_jacobian(q)
-            L = 0.5 * (np.trace(E) * np.eye(3) - E)
-            y = np.concatenate([self.axes @ (c - self.origin), rotation_error(E)])
-            return y, np.vstack([self.axes @ jac6[:3], L @ jac6[3:]]), E
-        return self._memo("geometry", (q,), compute)
+    def _bias_rows(self, q: np.ndarray, qd: np.ndarray, kin: _Kinematics) -> np.ndarray:
+        """b_y = Jdot_y qd (rows, 6) at the rows of `kin` (at q): the point's classical
+        acceleration at qdd = 0 and L(E) w' + 1/2 (tr(W E) I - W E) w (module docstring)."""
+        rows = len(kin.keys)
+        acc = np.empty((rows, 6))
+        for r, earlier in enumerate(kin.first):
+            if earlier != r and qd[r].tobytes() == qd[earlier].tobytes():
+                acc[r] = acc[earlier]
+                continue
+            pin.forwardKinematics(self.pin_model, self.pin_data, q[r], qd[r], self._zero)
+            acc[r] = pin.getFrameClassicalAcceleration(
+                self.pin_model, self.pin_data, self.frame, pin.LOCAL_WORLD_ALIGNED
+            ).vector
+        w = _matvec(kin.jac6[:, 3:], qd)
+        W = np.empty((rows, 3, 3))
+        _skews(w, W)
+        WE = W @ kin.E
+        Ldot = np.empty((rows, 3, 3))
+        _half_trace_form(WE, Ldot)
+        bias = np.empty((rows, TASK_DIM))
+        np.matmul(self.axes, acc[:, :3, None], out=bias[:, :3, None])
+        np.add(_matvec(kin.L, acc[:, 3:]), _matvec(Ldot, w), out=bias[:, 3:])
+        self._output_bias(bias)
+        return bias
 
-    def _bias_pose(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """b_y = Jdot_y qd of the pose output: (6,)."""
-        _, _, E = self._geometry(q)
-        pin.forwardKinematics(self.pin_model, self.pin_data, q, qd, np.zeros_like(q))
-        acc = pin.getFrameClassicalAcceleration(
-            self.pin_model, self.pin_data, self.frame, pin.LOCAL_WORLD_ALIGNED
-        )
-        w = self._frame_jacobian(q)[3:] @ qd
-        W = pin.skew(w)
-        L = 0.5 * (np.trace(E) * np.eye(3) - E)
-        Ldot = 0.5 * (np.trace(W @ E) * np.eye(3) - W @ E)
-        return np.concatenate([self.axes @ acc.linear, L @ acc.angular + Ldot @ w])
+    def _inertia_rows(self, q: np.ndarray, kin: _Kinematics) -> np.ndarray:
+        """M(q) (rows, nv, nv) at the rows of `kin` (at q), with `RobotModel.inertia`'s numbers
+        (crba, then `_mirror_upper`)."""
+        rows, nv = len(kin.keys), self.robot.nv
+        crba = np.empty((rows, nv, nv))
+        for r, earlier in enumerate(kin.first):
+            crba[r] = crba[earlier] if earlier != r else pin.crba(self.robot.model, self.robot.data, q[r])
+        M = np.empty_like(crba)
+        _mirror_upper(crba, M)
+        return M
+
+    @staticmethod
+    def _inverse_rows(M: np.ndarray, jac: np.ndarray) -> np.ndarray:
+        """J^# = M^-1 J_y^T (J_y M^-1 J_y^T)^-1 (rows, nv, 6) of M (rows, nv, nv), J_y (rows, 6, nv)."""
+        minv_jt = np.linalg.solve(M, jac.transpose(0, 2, 1))
+        gram = jac @ minv_jt
+        try:
+            return minv_jt @ np.linalg.inv(gram)
+        except np.linalg.LinAlgError:
+            inverse = np.empty_like(minv_jt)
+            for r in range(len(gram)):
+                try:
+                    inverse[r] = minv_jt[r] @ np.linalg.inv(gram[r])
+                except np.linalg.LinAlgError:
+                    # a singular pose (or a rotation error of 90 degrees, where L(E) is singular):
+                    # the command is undefined, and NaN lets the loop report the row as diverged
+                    inverse[r] = np.nan
+            return inverse
 
     # ---- what the loop and the controller ask of an output -----------------------------------
-    # Subclasses change single coordinates through `_output_rows`.
+    # Subclasses change single coordinates through `_output_geometry` and `_output_bias`.
 
-    def _output_rows(self, y: np.ndarray, jac: np.ndarray, bias: np.ndarray | None):
-        """Hook: turn the pose's (y, J_y, b_y) into this output's, in place on the copies it is
-        given (the cached arrays are never passed). The pose output: unchanged."""
-        return y, jac, bias
+    def _output_geometry(self, y: np.ndarray, jac: np.ndarray) -> None:
+        """Hook: turn the pose's y (rows, 6) and J_y (rows, 6, nv) into this output's, in place.
+        The pose output: unchanged."""
+
+    def _output_bias(self, bias: np.ndarray) -> None:
+        """Hook: turn the pose's b_y (rows, 6) into this output's, in place. The pose: unchanged."""
 
     def value(self, q: np.ndarray) -> np.ndarray:
         """y(q) from the kinematics alone: (6,)."""
-        y, jac, _ = self._geometry(q)
-        return self._output_rows(y.copy(), jac.copy(), None)[0]
+        return self._values(_row(q))[0].copy()
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """J_y(q): (6, nv)."""
-        y, jac, _ = self._geometry(q)
-        return self._output_rows(y.copy(), jac.copy(), None)[1]
+        return self._jacobians(_row(q))[0].copy()
 
     def bias(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """b_y = Jdot_y(q, qd) qd: (6,) [output units / s^2]."""
-        y, jac, _ = self._geometry(q)
-        return self._output_rows(y.copy(), jac.copy(), self._bias_pose(q, qd))[2]
+        q, qd = _row(q), _row(qd)
+        return self._bias_rows(q, qd, self._kinematics(q))[0]
 
     def initial(self, q0: np.ndarray) -> np.ndarray:
         """y at q0, where the references start: (6,)."""
@@ -238,71 +444,98 @@ class TaskSpacePose(Output):
     def measure(self, q: np.ndarray, qd: np.ndarray, wall_force: float) -> tuple[np.ndarray, np.ndarray]:
         """(y, y'): y' = J_y qd (continuous form), or (y_k - y_k-1) / h (discrete form, eq. iii),
         with q_k-1 = q_k - h qd_k as semi-implicit Euler left it. (6,), (6,)."""
-        y = self.value(q)
+        y, dy = self.measure_rows(_row(q), _row(qd), _row(wall_force))
+        return y[0], dy[0]
+
+    def measure_rows(
+        self, q: np.ndarray, qd: np.ndarray, wall_force: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """`measure` for every row: (rows, 6) twice. The discrete form's y_k-1 are computed with y_k,
+        in one batch."""
         if self.timestep is None:
-            return y, self.jacobian(q) @ qd
-        return y, (y - self.value(q - self.timestep * qd)) / self.timestep
-
-    def _consistent_inverse(self, q: np.ndarray, at: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
-        """(J^#, J_y): J^# = M(q)^-1 J_y^T (J_y M(q)^-1 J_y^T)^-1 (nv, 6) with J_y (6, nv) taken at
-        `at` (default q)."""
-        at = q if at is None else at
-
-        def compute():
-            jac = self.jacobian(at)
-            minv_jt = np.linalg.solve(self.robot.inertia(q), jac.T)
-            try:
-                return minv_jt @ np.linalg.inv(jac @ minv_jt), jac
-            except np.linalg.LinAlgError:
-                # a singular pose (or a rotation error of 90 degrees, where L(E) is singular): the
-                # command is undefined, and NaN lets the loop report the row as diverged
-                return np.full_like(minv_jt, np.nan), jac
-        return self._memo("inverse", (q, at), compute)
+            kin = self._kinematics(q)
+            return kin.y.copy(), _matvec(kin.jac, qd)
+        rows = len(q)
+        y = self._values(np.concatenate([q, q - self.timestep * qd]))
+        return y[:rows].copy(), (y[:rows] - y[rows:]) / self.timestep
 
     def joint_accel(self, q: np.ndarray, a_y: np.ndarray) -> np.ndarray:
         """J^# a_y: (nv,), the joint acceleration of a commanded output acceleration (linear part)."""
-        return self._consistent_inverse(q)[0] @ a_y
+        q = _row(q)
+        kin = self._kinematics(q)
+        inverse = self._inverse_rows(self._inertia_rows(q, kin), kin.jac)
+        return inverse[0] @ a_y
 
     def command_accel(self, q: np.ndarray, qd: np.ndarray, a_y: np.ndarray) -> np.ndarray:
         """qdd_cmd: (nv,). Continuous form: eq. (ii), J^# (a_y - b_y) + N qdd_0. Discrete form:
         that as the first guess of the Newton solve of eq. (iv)."""
-        inverse, jac = self._consistent_inverse(q)
-        posture = -self.posture_kp * (q - self.posture_q) - self.posture_kd * qd
-        qdd = inverse @ (a_y - self.bias(q, qd)) + posture - inverse @ (jac @ posture)
+        return self._command_rows(_row(q), _row(qd), _row(a_y))[0]
+
+    def command_accel_rows(self, q: np.ndarray, qd: np.ndarray, a_y: np.ndarray) -> np.ndarray:
+        """`command_accel` for every row: (rows, nv); the discrete form remembers each row's
+        predicted z_k for `output_accel_rows`, forgetting those of earlier steps."""
+        self._steps.clear()
+        return self._command_rows(q, qd, a_y)
+
+    def _command_rows(self, q: np.ndarray, qd: np.ndarray, a_y: np.ndarray) -> np.ndarray:
+        kin = self._kinematics(q)
+        M = self._inertia_rows(q, kin)
+        inverse = self._inverse_rows(M, kin.jac)
+        posture = np.empty_like(q)
+        _postures(q, qd, self.posture_kp, self.posture_kd, self.posture_q, posture)
+        qdd = (_matvec(inverse, a_y - self._bias_rows(q, qd, kin)) + posture
+               - _matvec(inverse, _matvec(kin.jac, posture)))
         if self.timestep is None:
             return qdd
         h = self.timestep
         base = q + h * qd
-        target = 2.0 * self.value(q) - self.value(q - h * qd) + h * h * a_y
-        tolerance = NEWTON_TOLERANCE * max(1.0, float(np.abs(target).max()))
+        target = 2.0 * kin.y - self._values(q - h * qd) + h * h * a_y
+        # np.fmax: Python's max(1.0, nan) is 1.0, and so is this
+        tolerance = NEWTON_TOLERANCE * np.fmax(1.0, np.abs(target).max(axis=1))
+        active = np.arange(len(q))  # the rows whose residual is not yet round-off
         for _ in range(NEWTON_ITERATIONS):
-            z = base + h * h * qdd
-            residual = self.value(z) - target
-            if np.abs(residual).max() <= tolerance:
+            step = self._kinematics(base[active] + h * h * qdd[active])
+            residual = step.y - target[active]
+            going = ~(np.abs(residual).max(axis=1) <= tolerance[active])
+            if not going.any():
                 break
-            qdd = qdd - self._consistent_inverse(q, z)[0] @ residual / (h * h)
-        if len(self._steps) > 64:
-            self._steps.clear()
-        self._steps[q.tobytes()] = base + h * h * qdd
+            active = active[going]
+            newton = _matvec(self._inverse_rows(M[active], step.jac[going]), residual[going])
+            qdd[active] = qdd[active] - newton / (h * h)
+        z = base + h * h * qdd
+        for r in range(len(q)):
+            if len(self._steps) > STEPS_KEPT:
+                self._steps.clear()
+            self._steps[kin.keys[r]] = z[r]
         return qdd
-
-    def command_accel_rows(self, q: np.ndarray, qd: np.ndarray, a_y: np.ndarray) -> np.ndarray:
-        """`command_accel` row by row, remembering each row's predicted z_k for `output_accel`."""
-        self._steps.clear()
-        return super().command_accel_rows(q, qd, a_y)
 
     def output_accel(self, q: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """The compensator's input map (module docstring), (6,). Continuous form: J_y(q) qdd.
         Discrete form, after `command_accel` at this q: the secant of eq. (v),
         (y(z_k) - y(z_k - h^2 qdd)) / h^2; for any other q only J_y(q) qdd can be formed."""
-        z = self._steps.get(q.tobytes()) if self.timestep is not None else None
-        if z is None:
-            return self.jacobian(q) @ qdd
+        return self.output_accel_rows(_row(q), _row(qdd))[0]
+
+    def output_accel_rows(self, q: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """`output_accel` for every row: (rows, 6)."""
+        z = [] if self.timestep is None else [self._steps.get(row.tobytes()) for row in q]
+        secant = [r for r, z_r in enumerate(z) if z_r is not None]
+        if not secant:
+            return _matvec(self._jacobians(q), qdd)
+        out = np.empty((len(q), TASK_DIM))
+        tangent = [r for r, z_r in enumerate(z) if z_r is None]
+        if tangent:
+            out[tangent] = _matvec(self._jacobians(q[tangent]), qdd[tangent])
         h2 = self.timestep**2
-        return (self.value(z) - self.value(z - h2 * qdd)) / h2
+        z_k = np.array([z[r] for r in secant])
+        out[secant] = (self._values(z_k) - self._values(z_k - h2 * qdd[secant])) / h2
+        return out
 
     def feedforward(self, q: np.ndarray, y: np.ndarray) -> np.ndarray:
         """No force acts on the pose output's model: 0."""
+        return 0.0
+
+    def feedforward_rows(self, q: np.ndarray, y: np.ndarray) -> np.ndarray | float:
+        """`feedforward` for every row: 0."""
         return 0.0
 
     def inertia(self, model: RobotModel, q0: np.ndarray) -> np.ndarray:
@@ -341,25 +574,30 @@ class TaskSpaceWallForce(TaskSpacePose):
         axes = task_axes(normal)
         super().__init__(model, axes=axes, origin=np.asarray(wall_point, dtype=float), **kwargs)
 
-    def _output_rows(self, y, jac, bias):
+    def _output_geometry(self, y: np.ndarray, jac: np.ndarray) -> None:
         # the pose's first coordinate is n^T (c - p_w): pen = r - that
-        y[0] = self.k_e * (self.radius - y[0])
-        jac[0] *= -self.k_e
-        if bias is not None:
-            bias[0] *= -self.k_e
-        return y, jac, bias
+        _wall_force_rows(y, jac, self.k_e, self.radius)
+
+    def _output_bias(self, bias: np.ndarray) -> None:
+        bias[:, 0] *= -self.k_e
 
     uses_wall_force = True
 
-    def measure(self, q: np.ndarray, qd: np.ndarray, wall_force: float) -> tuple[np.ndarray, np.ndarray]:
-        """As the pose output's, with y[0] the sensed wall force [N]."""
-        y, dy = super().measure(q, qd, wall_force)
-        y[0] = wall_force
+    def measure_rows(
+        self, q: np.ndarray, qd: np.ndarray, wall_force: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """As the pose output's, with y[:, 0] the sensed wall force [N]."""
+        y, dy = super().measure_rows(q, qd, wall_force)
+        y[:, 0] = wall_force
         return y, dy
 
     def feedforward(self, q: np.ndarray, y: np.ndarray) -> np.ndarray:
         """-J_c^T n f_e = J_y[0]^T f_e / k_e with the measured f_e = y[0]: (nv,)."""
-        return self.jacobian(q)[0] * (y[0] / self.k_e)
+        return self.feedforward_rows(_row(q), _row(y))[0]
+
+    def feedforward_rows(self, q: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """`feedforward` for every row: (rows, nv)."""
+        return self._jacobians(q)[:, 0] * (y[:, 0] / self.k_e)[:, None]
 
     def inertia(self, model: RobotModel, q0: np.ndarray) -> np.ndarray:
         """As the pose output's, with Lambda_n / k_e for the force (eq. 42), (6,)."""

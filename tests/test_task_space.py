@@ -314,6 +314,60 @@ def test_a_large_batch_of_the_discrete_form_keeps_the_one_row_forms_numbers(mode
         assert _same(qdd[r], plain_qdd[r]) and _same(ex[r], plain.output_accel(q[r], excess[r])), r
 
 
+def test_the_inertia_rows_are_the_models_inertia_bit_for_bit(model):
+    out, _ = _outputs(model)
+    q = _batch(6, 3)[0]
+    kin = out._kinematics(q)
+    for r, M in enumerate(out._inertia_rows(q, kin)):
+        assert _same(M, model.inertia(q[r]))
+
+
+SPECIAL = np.array([0.0, -0.0, 1.0, -2.5, 1e-300, -1e300, np.inf, -np.inf, np.nan])
+
+
+def _special(shape, seed):
+    """Random numbers, a third of them signed zeros, infinities, NaN and extremes."""
+    rng = np.random.default_rng(seed)
+    x = rng.normal(size=shape)
+    pick = rng.uniform(size=shape) < 0.33
+    x[pick] = rng.choice(SPECIAL, size=int(pick.sum()))
+    return x
+
+
+@pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning", "ignore:overflow:RuntimeWarning")
+def test_each_kernel_does_what_its_numpy_expression_does_bit_for_bit():
+    """The numba steps between the products (dawr_mj.task_space) against the numpy expressions
+    of the one-row formulas, on random and special numbers."""
+    for seed in range(50):
+        A, w = _special((5, 3, 3), seed), _special((5, 3), seed + 100)
+        A[0] = [[-0.0, 1.0, 0.0], [-0.0, -0.0, 2.0], [0.0, -0.0, -0.0]]  # a trace of -0.0s
+        out = np.empty_like(A)
+        task_space._half_trace_form(A, out)
+        assert all(_same(out[r], 0.5 * (np.trace(A[r]) * np.eye(3) - A[r])) for r in range(5))
+        y = np.zeros((5, 6))
+        task_space._rotation_errors(A, y)
+        assert all(_same(y[r, 3:], rotation_error(A[r])) for r in range(5))
+        W = np.empty_like(A)
+        task_space._skews(w, W)
+        assert all(_same(W[r], pin.skew(w[r])) for r in range(5))
+        crba = _special((3, 7, 7), seed + 200)
+        M = np.empty_like(crba)
+        task_space._mirror_upper(crba, M)
+        assert all(_same(M[r], np.triu(crba[r]) + np.triu(crba[r], 1).T) for r in range(3))
+        q, qd = _special((4, 7), seed + 300), _special((4, 7), seed + 400)
+        kp, kd, q_n = _special(7, seed + 500), _special(7, seed + 600), _special(7, seed + 700)
+        posture = np.empty_like(q)
+        task_space._postures(q, qd, kp, kd, q_n, posture)
+        assert all(_same(posture[r], -kp * (q[r] - q_n) - kd * qd[r]) for r in range(4))
+        y, jac = _special((4, 6), seed + 800), _special((4, 6, 7), seed + 900)
+        y_np, jac_np = y.copy(), jac.copy()
+        task_space._wall_force_rows(y, jac, 5000.0, 0.02)
+        for r in range(4):
+            y_np[r, 0] = 5000.0 * (0.02 - y_np[r, 0])
+            jac_np[r, 0] *= -5000.0
+        assert _same(y, y_np) and _same(jac, jac_np)
+
+
 def _pose_doc(h, *, discrete, duration=1.5):
     """A task_pose move of the hand (10 cm along x and down) on a half-strength Panda: d = 0, no
     contact, eq. (4) friction compensated exactly, so only the discretisation separates the runs."""
