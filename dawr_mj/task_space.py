@@ -103,8 +103,6 @@ NEWTON_TOLERANCE = 4.0 * np.finfo(float).eps
 """Relative residual of eq. (iv) at which the discrete form's Newton solve stops: round-off."""
 KNOWN_CONFIGURATIONS = 64
 """How many configurations' kinematics an output remembers before it forgets them all."""
-STEPS_KEPT = 64
-"""How many predicted z_k the discrete form keeps before it forgets them all."""
 
 
 def task_axes(normal: np.ndarray) -> np.ndarray:
@@ -278,9 +276,9 @@ class TaskSpacePose(Output):
         """q.tobytes() -> (kinematics, row): the configurations of the last few calls."""
         self._last: tuple[bytes, _Kinematics | None] = (b"", None)
         """The batch computed last, by its q's bytes: the loop asks for it, or its first rows, next."""
-        self._steps: dict[bytes, np.ndarray] = {}
-        """q_k -> z_k: the discrete form's predicted next configuration for the last command at
-        q_k (one entry per row of the current step)."""
+        self._step: tuple[np.ndarray, np.ndarray] | None = None
+        """(q_k, z_k) of the last command (rows, nv) each: the discrete form's predicted next
+        configurations, for `output_accel_rows` at those rows (or their first ones) next."""
         jac = self.jacobian(np.asarray(q0, dtype=float))
         if np.linalg.matrix_rank(jac, tol=1e-6 * max(1.0, np.abs(jac).max())) < TASK_DIM:
             raise ValueError(f"the task Jacobian at the initial configuration has rank below "
@@ -472,9 +470,8 @@ class TaskSpacePose(Output):
         return self._command_rows(_row(q), _row(qd), _row(a_y))[0]
 
     def command_accel_rows(self, q: np.ndarray, qd: np.ndarray, a_y: np.ndarray) -> np.ndarray:
-        """`command_accel` for every row: (rows, nv); the discrete form remembers each row's
-        predicted z_k for `output_accel_rows`, forgetting those of earlier steps."""
-        self._steps.clear()
+        """`command_accel` for every row: (rows, nv); the discrete form remembers the rows'
+        predicted z_k for `output_accel_rows`."""
         return self._command_rows(q, qd, a_y)
 
     def _command_rows(self, q: np.ndarray, qd: np.ndarray, a_y: np.ndarray) -> np.ndarray:
@@ -502,11 +499,8 @@ class TaskSpacePose(Output):
             active = active[going]
             newton = _matvec(self._inverse_rows(M[active], step.jac[going]), residual[going])
             qdd[active] = qdd[active] - newton / (h * h)
-        z = base + h * h * qdd
-        for r in range(len(q)):
-            if len(self._steps) > STEPS_KEPT:
-                self._steps.clear()
-            self._steps[kin.keys[r]] = z[r]
+        # by row, not by q: two rows may share q_k with different qd_k, hence different z_k
+        self._step = (q.copy(), base + h * h * qdd)
         return qdd
 
     def output_accel(self, q: np.ndarray, qdd: np.ndarray) -> np.ndarray:
@@ -516,19 +510,20 @@ class TaskSpacePose(Output):
         return self.output_accel_rows(_row(q), _row(qdd))[0]
 
     def output_accel_rows(self, q: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-        """`output_accel` for every row: (rows, 6)."""
-        z = [] if self.timestep is None else [self._steps.get(row.tobytes()) for row in q]
-        secant = [r for r, z_r in enumerate(z) if z_r is not None]
-        if not secant:
+        """`output_accel` for every row: (rows, 6). The secant needs the rows of the last
+        command (all of them, or its first ones, in order); for other rows only the tangent
+        J_y(q) qdd can be formed."""
+        step, n = self._step, len(q)
+        if (
+            self.timestep is None
+            or step is None
+            or len(step[0]) < n
+            or not np.array_equal(step[0][:n], q, equal_nan=True)
+        ):
             return _matvec(self._jacobians(q), qdd)
-        out = np.empty((len(q), TASK_DIM))
-        tangent = [r for r, z_r in enumerate(z) if z_r is None]
-        if tangent:
-            out[tangent] = _matvec(self._jacobians(q[tangent]), qdd[tangent])
         h2 = self.timestep**2
-        z_k = np.array([z[r] for r in secant])
-        out[secant] = (self._values(z_k) - self._values(z_k - h2 * qdd[secant])) / h2
-        return out
+        z_k = step[1][:n]
+        return (self._values(z_k) - self._values(z_k - h2 * qdd)) / h2
 
     def feedforward(self, q: np.ndarray, y: np.ndarray) -> np.ndarray:
         """No force acts on the pose output's model: 0."""

@@ -286,7 +286,8 @@ def test_the_batched_forms_equal_the_plain_one_row_formulas_bit_for_bit(model, f
             assert _same(y[r], y_r) and _same(dy[r], dy_r), (seed, r)
             assert _same(qdd[r], plain_qdd[r]), (seed, r)
             assert _same(ff, 0.0) if form.startswith("pose") else _same(ff[r], plain.feedforward(q[r], y_r))
-            if r < 4:
+            if r < 4:  # each row's own secant: its command, then its input, as the oracle asks
+                plain.command_accel(q[r], qd[r], a_y[r])
                 assert _same(ex[r], plain.output_accel(q[r], excess[r])), (seed, r)
         for r in range(len(q)):  # one row at a time, on an output that has seen none of them
             assert _same(fresh.value(q[r]), plain.value(q[r]))
@@ -300,18 +301,20 @@ def test_the_batched_forms_equal_the_plain_one_row_formulas_bit_for_bit(model, f
 
 
 def test_a_large_batch_of_the_discrete_form_keeps_the_one_row_forms_numbers(model):
-    """70 rows: more than the predicted z_k the discrete form keeps (64), as the one-row loop
-    forgot them; and more configurations than the output remembers."""
+    """70 rows, more than the 64 predicted z_k kept between one-row calls: every row of a batch
+    still gets the secant of eq. (v), as each row alone would (command, then its input)."""
     out = _make(model, "pose, exact discrete form")
     plain = PlainTaskOutput(out, model, Q0)
     q, qd, a_y, f, excess = _batch(70, 11)
     y, dy = out.measure_rows(q, qd, f)
     qdd = out.command_accel_rows(q, qd, a_y)
     ex = out.output_accel_rows(q, excess)
-    plain_qdd = plain.command_accel_rows(q, qd, a_y)
     for r in range(len(q)):
         assert all(map(_same, (y[r], dy[r]), plain.measure(q[r], qd[r], f[r])))
-        assert _same(qdd[r], plain_qdd[r]) and _same(ex[r], plain.output_accel(q[r], excess[r])), r
+        alone = plain.command_accel(q[r], qd[r], a_y[r])
+        secant = plain.output_accel(q[r], excess[r])
+        assert _same(qdd[r], alone) and _same(ex[r], secant), r
+        assert not _same(secant, plain.jacobian(q[r]) @ excess[r]), r  # the secant, not J_y qdd
 
 
 def test_the_inertia_rows_are_the_models_inertia_bit_for_bit(model):
