@@ -149,7 +149,7 @@ def _run(args) -> int:
             f"model parity (Pinocchio vs MuJoCo, {report.samples} random states): max |dM| = "
             f"{report.inertia:.1e}, max |d(C qd)| = {report.coriolis:.1e}, max |dG| = {report.gravity:.1e}"
         )
-    print(metrics_table(outcome.metrics, outcome.output_names))
+    print(metrics_table(outcome.metrics, outcome.output_names, outcome.experiment.output.units))
     for label, trace in [*outcome.result.traces.items(), ("unsaturated", outcome.result.twin)]:
         if trace.status != "ok":
             print(f"{label}: diverged at t = {trace.diverged_at:.6g} s: {trace.reason}")

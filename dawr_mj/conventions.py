@@ -42,3 +42,21 @@ def _any_huge(u):
 def control_is_huge(u: np.ndarray) -> bool:
     """The divergence rule on commands: any entry non-finite or at least `HUGE` in magnitude."""
     return bool(_any_huge(np.asarray(u, dtype=float)))
+
+
+METRICS = (
+    "overshoot",
+    "peak_error_after_release",
+    "peak_abs_xc",
+    "xc_at_release",
+    "iae",
+    "settling_time",
+    "saturated_fraction",
+    "J",
+    "tracking_deviation",
+    "l2_gain",
+    "unwinding_time",
+    "peak_torque_rate",
+)
+"""Every metric of a row, in the order of metrics.json (definitions: `dawr_mj.metrics`); the
+names `expect:` gates may bound and the sweep table's columns."""

@@ -1,70 +1,170 @@
 """Metrics of one saturated trace, judged against the reference and the unsaturated twin.
 
 Every metric is per output (an array of length m); `metrics.json` writes a scalar for one output
-and an object keyed by output name for several. Definitions (e = y - y_d, the tracking error):
+and an object keyed by output name for several. Every row of a scenario is judged the same way
+(`Judging`: one release time, one overshoot side and one settling band per output), so that the
+compensators and the twin are compared on the same terms. Definitions (e = y - y_d):
 
-- `overshoot` [output units]: with a release time t_r (the end of the last disturbance, or the
-  scenario's `metrics.release_time`) and s = sign(e(t_r)), the side the disturbance pushed the
-  output to: max(0, max over t >= t_r of -s e(t)), how far the output swings past the reference
-  on the other side (NOTES.md sec. 4). Without a release time: the classical step overshoot,
-  max(0, max over t of sign(r) (y - y_d(end))).
-- `peak_abs_xc`: max over t of |x_c(t)|, the integrator's largest excursion.
-- `xc_at_release`: x_c(t_r) (0 without a release time).
-- `iae` [output units x s]: integral of |e| dt over the run.
+- `overshoot` [output unit]: with the release time t_r (the scenario's `metrics.release_time`,
+  else the end of the last disturbance, else the end of the last reference move) and s the side
+  the output was pushed to (`overshoot_sides`): max(0, max over t >= t_r of -s e(t)), how far the
+  output swings past the reference on the other side (NOTES.md sec. 4). Without a release time,
+  the classical step overshoot: s = -sign(y_d(end) - y_d(0)), the same formula on
+  y - y_d(end) over the whole run (0 for a zero step: see `peak_error_after_release`).
+- `peak_error_after_release` [output unit]: max over t >= t_r (or t >= 0) of |e(t)|: two-sided,
+  so an output that keeps running away on the side it was pushed to is not scored zero.
+- `peak_abs_xc` [output unit x s]: max over t of |x_c(t)|, the integrator's largest excursion.
+- `xc_at_release` [output unit x s]: x_c(t_r) (0 without a release time).
+- `iae` [output unit x s]: integral of |e| dt over the run.
 - `settling_time` [s]: after t_r (or t = 0), the time until |e| stays within the settling band
-  for the rest of the run; None if it never does.
+  for the rest of the run; NaN (`null` in metrics.json) if it never does.
 - `saturated_fraction`: the fraction of steps in which the output's actuator clamped
-  (u != sat(u)); for a force output, any actuator.
+  (u != sat(u)); for outputs that are not joints, any actuator.
 - `J`: eq. (12), sum over k of (x_c_twin - x_c)^2 h: zero when Theorem 1 holds.
+- `tracking_deviation` [output unit x s^0.5]: ||y - y_twin||_2 = sqrt(sum over k of
+  (y - y_twin)^2 h), the distance from the unsaturated response over the run (the "performance
+  recovery" of the anti-windup literature).
+- `l2_gain`: tracking_deviation / ||d||_2, with ||d||_2 = sqrt(sum over k of |d_k|^2 h) over
+  every joint's d (eq. 1, pushes as J^T f): an empirical L2 gain from the disturbance to the
+  deviation; NaN without a disturbance.
+- `unwinding_time` [s]: after t_r (or t = 0), the time until |x_c - x_c_twin| stays within the
+  settling band (read in the output's unit x s) for the rest of the run; NaN if it never does.
+- `peak_torque_rate` [N/s or N m/s]: max over k of |sat(u)_k+1 - sat(u)_k| / h of the applied
+  actuator forces (what a real drive limits): the output's actuator, or any for outputs that are
+  not joints.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from dawr_mj.conventions import WINDOW_EPSILON
+from dawr_mj.conventions import METRICS, WINDOW_EPSILON, in_window
 from dawr_mj.trace import Trace
 
-METRICS = ("overshoot", "peak_abs_xc", "xc_at_release", "iae", "settling_time", "saturated_fraction", "J")
+DEFAULT_BAND_FRACTION = 0.02
+"""The default settling band: 2 % of the output's step."""
+ABSOLUTE_BANDS = {"m": 1e-3, "rad": 1e-3, "N": 0.5}
+"""The default settling band of an output whose step is zero (holding a pose, a force), by unit:
+1 mm, 1 mrad, 0.5 N."""
 
 
-def compute_metrics(
-    trace: Trace, twin: Trace, *, release_time: float | None, band: np.ndarray, h: float
-) -> dict[str, np.ndarray]:
-    """All METRICS for one trace: each an array (m,), settling_time may hold NaN for 'never'."""
+@dataclass(frozen=True)
+class Judging:
+    """How every row of one scenario is judged. Shapes (m,).
+
+    release_index: the first sample at or after t_r, or None without a release. side: +1 or -1,
+    the side each output was pushed to (0: no side, the overshoot is 0); band: the settling band
+    [output unit]; h: the step [s] of the samples.
+    """
+
+    release_index: int | None
+    side: np.ndarray
+    band: np.ndarray
+    h: float
+
+
+def outputs_are_joints(trace: Trace) -> bool:
+    """Whether the outputs are the joints themselves (y = q), so that output j has actuator j; a
+    task-space output of a 6-joint arm has 6 outputs too, and is not."""
+    return list(trace.output_names) == list(trace.joint_names)
+
+
+def clamped_steps(trace: Trace) -> np.ndarray:
+    """(n, m) bool: whether the output's actuator clamped at each step (any actuator for outputs
+    that are not joints)."""
+    clamped = np.abs(trace.u - trace.sat_u) > 1e-9 * np.maximum(1.0, np.abs(trace.u))
+    if outputs_are_joints(trace):
+        return clamped
+    return np.repeat(clamped.any(axis=1, keepdims=True), trace.e.shape[1], axis=1)
+
+
+def overshoot_sides(
+    reference: Trace, release_index: int | None, windows: list[tuple[float, float]]
+) -> np.ndarray:
+    """The side (+1 or -1 per output) each output was pushed to, once for the whole scenario.
+
+    `reference` is the saturated uncompensated row (or the first saturated row). With a release:
+    the sign of its mean error over the disturbance windows; without windows, over the steps
+    before t_r in which its actuator clamped; without either, over all steps before t_r. A mean
+    of exactly zero counts as +1. Without a release, -sign(y_d(end) - y_d(0)) (the classical
+    step's side, 0 for a zero step).
+    """
+    e = reference.e
+    if release_index is None:
+        return -np.sign(reference.y_d[-1] - reference.y_d[0])
+    before = np.arange(e.shape[0]) < release_index
+    during = np.zeros(e.shape[0], dtype=bool)
+    for start, end in windows:
+        during |= in_window(reference.t, start, end)
+    if during.any():
+        masks = np.repeat((during & before)[:, None], e.shape[1], axis=1)
+    else:
+        masks = clamped_steps(reference) & before[:, None]
+    side = np.ones(e.shape[1])
+    for j in range(e.shape[1]):
+        mask = masks[:, j] if masks[:, j].any() else before
+        if mask.any() and np.mean(e[mask, j]) < 0.0:
+            side[j] = -1.0
+    return side
+
+
+def release_index_of(trace: Trace, release_time: float | None) -> int | None:
+    """The first sample at or after `release_time` (within `WINDOW_EPSILON`), or None."""
+    if release_time is None or trace.t.size == 0:
+        return None
+    return min(int(np.searchsorted(trace.t, release_time - WINDOW_EPSILON)), trace.t.size - 1)
+
+
+def compute_metrics(trace: Trace, twin: Trace, judging: Judging) -> dict[str, np.ndarray]:
+    """All METRICS for one trace: each an array (m,); the time metrics hold NaN for 'never'."""
     e = trace.e
     n, m = e.shape
     if n == 0:
-        nan = np.full(m, np.nan)
-        return {name: nan.copy() for name in METRICS}
-    release_index = None
-    if release_time is not None:
-        release_index = min(int(np.searchsorted(trace.t, release_time - WINDOW_EPSILON)), n - 1)
-    if release_index is not None:
-        side = np.sign(e[release_index])
-        overshoot = np.maximum(0.0, np.max(-side * e[release_index:], axis=0))
-        xc_release = trace.x_c[release_index].copy()
-        start = release_index
+        return {name: np.full(m, np.nan) for name in METRICS}
+    h, side, band = judging.h, judging.side, judging.band
+    if judging.release_index is not None:
+        start = min(judging.release_index, n - 1)
+        overshoot = np.maximum(0.0, np.max(-side * e[start:], axis=0))
+        xc_release = trace.x_c[start].copy()
     else:
-        direction = np.sign(trace.y_d[-1] - trace.y_d[0])
-        overshoot = np.maximum(0.0, np.max(direction * (trace.y - trace.y_d[-1]), axis=0))
-        xc_release = np.zeros(m)
         start = 0
-    k = min(n, twin.x_c.shape[0])
-    J = np.sum((twin.x_c[:k] - trace.x_c[:k]) ** 2, axis=0) * h
-    clamped = np.abs(trace.u - trace.sat_u) > 1e-9 * np.maximum(1.0, np.abs(trace.u))
-    if m == clamped.shape[1]:
-        saturated = clamped.mean(axis=0)
-    else:
-        saturated = np.full(m, clamped.any(axis=1).mean())
+        overshoot = np.maximum(0.0, np.max(-side * (trace.y - trace.y_d[-1]), axis=0))
+        xc_release = np.zeros(m)
+    rates = np.abs(np.diff(trace.sat_u, axis=0)) / h if n > 1 else np.zeros((1, trace.sat_u.shape[1]))
+    rate = rates.max(axis=0)
     return {
         "overshoot": overshoot,
+        "peak_error_after_release": np.max(np.abs(e[start:]), axis=0),
         "peak_abs_xc": np.max(np.abs(trace.x_c), axis=0),
         "xc_at_release": xc_release,
         "iae": np.sum(np.abs(e), axis=0) * h,
         "settling_time": settling_time(trace.t, e, band, start),
-        "saturated_fraction": saturated,
-        "J": J,
+        "saturated_fraction": clamped_steps(trace).mean(axis=0),
+        **_against_twin(trace, twin, judging, start),
+        "peak_torque_rate": rate if outputs_are_joints(trace) else np.full(m, rate.max()),
+    }
+
+
+def _against_twin(trace: Trace, twin: Trace, judging: Judging, start: int) -> dict[str, np.ndarray]:
+    """The metrics that compare a row with the twin, over the samples both have (a twin that ended
+    early is compared over what it ran; one with no sample leaves them NaN, not a perfect 0)."""
+    m, h = trace.e.shape[1], judging.h
+    k = min(trace.t.size, twin.t.size)
+    if k == 0:
+        nothing = np.full(m, np.nan)
+        return {"J": nothing, "tracking_deviation": nothing.copy(), "l2_gain": nothing.copy(),
+                "unwinding_time": nothing.copy()}
+    deviation = np.sqrt(np.sum((trace.y[:k] - twin.y[:k]) ** 2, axis=0) * h)
+    d_norm = float(np.sqrt(np.sum(trace.d**2) * h))
+    return {
+        "J": np.sum((twin.x_c[:k] - trace.x_c[:k]) ** 2, axis=0) * h,  # eq. (12)
+        "tracking_deviation": deviation,
+        "l2_gain": deviation / d_norm if d_norm > 0.0 else np.full(m, np.nan),
+        "unwinding_time": settling_time(
+            trace.t[:k], trace.x_c[:k] - twin.x_c[:k], judging.band, min(start, k - 1)
+        ),
     }
 
 
@@ -80,6 +180,9 @@ def settling_time(t: np.ndarray, e: np.ndarray, band: np.ndarray, start: int) ->
     return out
 
 
-def default_band(step: np.ndarray) -> np.ndarray:
-    """2 % of the largest step magnitude, for every output."""
-    return np.full(np.size(step), 0.02 * float(np.max(np.abs(step))))
+def default_band(step: np.ndarray, units: list[str]) -> np.ndarray:
+    """Per output: 2 % of its step, or for a zero step the absolute default of its unit
+    (`ABSOLUTE_BANDS`)."""
+    step = np.abs(np.broadcast_to(np.asarray(step, dtype=float), (len(units),)))
+    absolute = np.array([ABSOLUTE_BANDS[unit] for unit in units])
+    return np.where(step > 0.0, DEFAULT_BAND_FRACTION * step, absolute)

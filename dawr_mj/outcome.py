@@ -11,7 +11,7 @@ import numpy as np
 
 from dawr_mj.build import Experiment
 from dawr_mj.conventions import TWIN
-from dawr_mj.metrics import METRICS
+from dawr_mj.metrics import METRICS, Judging
 from dawr_mj.trace import RunResult
 
 
@@ -22,6 +22,8 @@ class ScenarioOutcome:
     experiment: Experiment
     result: RunResult
     metrics: dict[str, dict[str, np.ndarray]]
+    judging: Judging
+    """The release, overshoot side and settling band every row was judged by."""
 
     @property
     def output_names(self) -> list[str]:
@@ -49,6 +51,10 @@ class ScenarioOutcome:
         return {
             "scenario": self.experiment.scenario.name,
             "outputs": names,
+            "units": dict(zip(names, self.experiment.output.units, strict=True)),
+            "overshoot_side": {name: int(s) for name, s in zip(names, self.judging.side, strict=True)},
+            "settling_band": {name: float(b) for name, b in zip(names, self.judging.band, strict=True)},
+            "release_time": self.result.release_time,
             "compensators": compensators,
             "unsaturated": unsat,
         }

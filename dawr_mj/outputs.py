@@ -26,6 +26,8 @@ class Output(ABC):
 
     names: list[str]
     """The m outputs' names, in order."""
+    units: list[str]
+    """The m outputs' units: "m", "rad" or "N" (metrics.json and the tables say them)."""
     uses_wall_force: bool = False
     """Whether `measure` reads the wall's sensed contact force (the loop reads it from the plant
     only then)."""
@@ -96,8 +98,10 @@ class JointPositions(Output):
 
     is_joint_position = True
 
-    def __init__(self, names: list[str]):
+    def __init__(self, names: list[str], units: list[str] | None = None):
+        """units: per joint, "m" (prismatic) or "rad" (revolute); default "rad"."""
         self.names = list(names)
+        self.units = list(units) if units is not None else ["rad"] * len(self.names)
 
     def initial(self, q0: np.ndarray) -> np.ndarray:
         return np.array(q0, dtype=float)
@@ -152,6 +156,7 @@ class WallForce(Output):
     """
 
     names = ["f_e"]
+    units = ["N"]
     uses_wall_force = True
 
     def __init__(

@@ -488,7 +488,7 @@ def _info_markdown(
         f"Time step {h:g} s; the 3D scene is sampled every {scene.stride * h:g} s.",
         "",
         "```",
-        metrics_table(outcome.metrics, outcome.output_names),
+        metrics_table(outcome.metrics, outcome.output_names, outcome.experiment.output.units),
         "```",
         "",
         "Runs in the 3D view, side by side along +y: " + ", ".join(layout.runs) + ".",

@@ -14,9 +14,10 @@ from dawr_mj.artifacts import staged, write_json
 from dawr_mj.build import Experiment, build
 from dawr_mj.conventions import TWIN
 from dawr_mj.loop import simulate
-from dawr_mj.metrics import compute_metrics, default_band
+from dawr_mj.metrics import Judging, compute_metrics, default_band, overshoot_sides, release_index_of
 from dawr_mj.outcome import ScenarioOutcome
 from dawr_mj.scenario import Scenario
+from dawr_mj.trace import RunResult
 
 
 def run_scenario(scenario: Scenario, *, compensators: list[str] | None = None) -> ScenarioOutcome:
@@ -25,20 +26,31 @@ def run_scenario(scenario: Scenario, *, compensators: list[str] | None = None) -
 
 def run_experiment(experiment: Experiment, *, compensators: list[str] | None = None) -> ScenarioOutcome:
     """Simulate a built scenario (its compensators, or `compensators`) and compute the metrics."""
-    scenario = experiment.scenario
     result = simulate(experiment, compensators)
+    judging = judge(experiment, result)
+    metrics = {
+        label: compute_metrics(trace, result.twin, judging)
+        for label, trace in [*result.traces.items(), (TWIN, result.twin)]
+    }
+    return ScenarioOutcome(experiment, result, metrics, judging)
+
+
+def judge(experiment: Experiment, result: RunResult) -> Judging:
+    """How every row of this run is judged (`metrics.Judging`): the release, the settling band
+    (`metrics.settling_band`, else `metrics.default_band`) and the overshoot's side per output,
+    taken from the saturated uncompensated row if it ran, else from the first saturated row."""
+    scenario, output = experiment.scenario, experiment.output
     band = scenario.metrics.settling_band
     band = (
-        np.full(len(experiment.output.names), band)
+        np.full(len(output.names), band)
         if band is not None
-        else default_band(experiment.reference.step)
+        else default_band(experiment.reference.step, output.units)
     )
-    metrics = {}
-    for label, trace in [*result.traces.items(), (TWIN, result.twin)]:
-        metrics[label] = compute_metrics(
-            trace, result.twin, release_time=result.release_time, band=band, h=result.timestep
-        )
-    return ScenarioOutcome(experiment, result, metrics)
+    rows = result.traces
+    reference = rows.get("none") or next(iter(rows.values()), result.twin)
+    release = release_index_of(reference, result.release_time)
+    windows = [(d.start, d.end) for d in [*experiment.disturbances, *experiment.wrenches]]
+    return Judging(release, overshoot_sides(reference, release, windows), band, result.timestep)
 
 
 RUN_INFO_FILE = "run_info.json"

@@ -28,7 +28,7 @@ from pydantic import (
     model_validator,
 )
 
-from dawr_mj.conventions import TWIN
+from dawr_mj.conventions import METRICS, TWIN
 from dawr_mj.errors import Problem, ScenarioError
 
 M = TypeVar("M", bound=BaseModel)
@@ -456,9 +456,7 @@ _SPEC_TAGS = tuple(_SPEC_MODELS)
 _TAGGED_MODELS = {**_KIND_MODELS, **_SPEC_MODELS}
 """Every tag a discriminated union may put in an error location, and the model it names."""
 
-MetricName = Literal[
-    "overshoot", "peak_abs_xc", "xc_at_release", "iae", "settling_time", "saturated_fraction", "J"
-]
+MetricName = Literal[*METRICS]
 """The metrics an `expect:` block may bound (the metrics module's METRICS)."""
 
 
@@ -566,10 +564,13 @@ class Scenario(_Strict):
     @property
     def release_time(self) -> float | None:
         """t_r [s] for the overshoot: `metrics.release_time`, else the end of the last disturbance,
-        else None (no release)."""
+        else the end of the last move of a minimum-jerk reference (an out-and-back move is judged
+        after it comes back), else None (no release: the classical step overshoot)."""
         release = self.metrics.release_time
         if release is None and self.disturbances:
             release = max(d.end for d in self.disturbances)
+        if release is None and isinstance(self.reference, MinimumJerkSpec):
+            release = max(move.start + move.duration for move in self.reference.moves)
         return release
 
     @property

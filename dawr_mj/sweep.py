@@ -207,7 +207,8 @@ def _claim(out: Path, spec: SweepSpec, job: SweepJob, points: list[Point], store
         if previous != fingerprint:
             raise ScenarioError([Problem(str(manifest), "fingerprint", previous,
                                          f"{fingerprint}: the base scenario, its 'set' overrides, the "
-                                         "compensators or the axes changed; start a new --out")])
+                                         "compensators, the axes or the harness's metrics changed; "
+                                         "start a new --out")])
     write_json(manifest, {
         "name": spec.label, "spec": str(spec.source), "scenario": job.base_file,
         "fingerprint": fingerprint, "axes": spec.axis_keys, "compensators": list(job.compensators),

@@ -258,8 +258,9 @@ class SweepJob:
         return validate_scenario(doc, file=self.base_file, overrides=point.set_lines())
 
     def fingerprint(self, axis_keys: list[str]) -> str:
-        """Hash of everything except the axis values: a resumed sweep must match it."""
-        text = canonical_json([self.base_doc, list(self.compensators), axis_keys])
+        """Hash of everything except the axis values: a resumed sweep must match it. The metric
+        names are in it: a table with other metric columns cannot be continued."""
+        text = canonical_json([self.base_doc, list(self.compensators), axis_keys, list(METRICS)])
         return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
 
 

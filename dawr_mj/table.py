@@ -8,13 +8,16 @@ import numpy as np
 
 COLUMNS = (
     ("overshoot", "overshoot"),
+    ("peak_error_after_release", "peak |e| after t_r"),
     ("peak_abs_xc", "peak |x_c|"),
-    ("xc_at_release", "x_c(t_r)"),
     ("iae", "IAE"),
     ("settling_time", "settle [s]"),
+    ("unwinding_time", "unwind [s]"),
     ("saturated_fraction", "sat. frac"),
     ("J", "J (eq. 12)"),
+    ("tracking_deviation", "||y - y_twin||"),
 )
+"""The terminal's columns; metrics.json has every metric (`metrics.METRICS`)."""
 
 
 def _fmt(value: float) -> str:
@@ -27,25 +30,29 @@ def _fmt(value: float) -> str:
     return f"{value:.4g}"
 
 
-def metrics_table(metrics: dict[str, dict[str, np.ndarray]], output_names: list[str]) -> str:
-    """One row per compensator (per output when there are several).
+def metrics_table(
+    metrics: dict[str, dict[str, np.ndarray]], output_names: list[str], units: list[str] | None = None
+) -> str:
+    """One row per compensator (per output when there are several), with the output's unit.
 
     With several outputs each compensator is a block of rows, one per output (names left-aligned),
-    and a rule separates the blocks, so a 7-joint arm reads as one block per compensator.
+    and a rule separates the blocks, so a 7-joint arm reads as one block per compensator. The
+    overshoot, the peak error and x_c are in the unit column's unit (x_c and IAE times s).
     """
     several = len(output_names) > 1
-    header = ["compensator"] + (["output"] if several else []) + [c[1] for c in COLUMNS]
+    units = list(units) if units is not None else [""] * len(output_names)
+    header = ["compensator"] + (["output"] if several else []) + ["unit"] + [c[1] for c in COLUMNS]
     blocks = []
     for comp, values in metrics.items():
         block = []
         for j, name in enumerate(output_names):
-            row = [comp if j == 0 else ""] + ([name] if several else [])
+            row = [comp if j == 0 else ""] + ([name] if several else []) + [units[j]]
             row += [_fmt(float(values[key][j])) for key, _ in COLUMNS]
             block.append(row)
         blocks.append(block)
     rows = [row for block in blocks for row in block]
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
-    left = 2 if several else 1  # compensator and output name columns read left to right
+    left = 3 if several else 2  # compensator, output name and unit columns read left to right
 
     def line(r):
         cells = enumerate(zip(r, widths, strict=True))

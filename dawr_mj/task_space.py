@@ -250,6 +250,7 @@ class TaskSpacePose(Output):
             raise ValueError(f"a task-space output has {TASK_DIM} coordinates and needs at least "
                              f"{TASK_DIM} joints; the robot has {model.nv}")
         self.names = list(names)
+        self.units = ["m", "m", "m", "rad", "rad", "rad"]  # the rotation error: sin(angle) ~ rad
         self.robot = model
         self.timestep = None if timestep is None else float(timestep)
         # A copy with a frame at the point: Pinocchio's classical acceleration of that frame is
@@ -568,6 +569,7 @@ class TaskSpaceWallForce(TaskSpacePose):
         self.radius = float(radius)
         axes = task_axes(normal)
         super().__init__(model, axes=axes, origin=np.asarray(wall_point, dtype=float), **kwargs)
+        self.units = ["N", *self.units[1:]]  # f_e, then the tangential position and the rotation
 
     def _output_geometry(self, y: np.ndarray, jac: np.ndarray) -> None:
         # the pose's first coordinate is n^T (c - p_w): pen = r - that

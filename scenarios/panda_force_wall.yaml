@@ -53,6 +53,7 @@ expect:
     overshoot: {joints: {f_e: {min: 100.0}}}        # without AW: the hand crashes back
   daw:
     overshoot: {joints: {f_e: {max: 10.0, relative_to: none, max_ratio: 0.5}}}
+    peak_error_after_release: {joints: {f_e: {max: 10.0}}}   # two-sided: the force never strays
     peak_abs_xc: {joints: {f_e: {relative_to: none, max_ratio: 0.1}}}
     J: {joints: {f_e: {relative_to: none, max_ratio: 1.0e-3}}}
   conditional:

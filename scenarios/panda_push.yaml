@@ -28,4 +28,5 @@ expect:
     overshoot: {joints: {panda_joint6: {min: 1.0}}}       # joint 6 winds up and swings far past
   daw:
     overshoot: {relative_to: none, max_ratio: 0.5}        # every joint's overshoot at least halved
+    peak_error_after_release: {relative_to: none, max_ratio: 0.5}   # two-sided: no joint runs away
     J: {relative_to: none, max_ratio: 0.01}               # Remark 1: bounded, much smaller

@@ -36,4 +36,5 @@ metrics:
 expect:
   daw:
     overshoot: {relative_to: none, max_ratio: 0.5}        # still halved with a 20 % heavier model
+    peak_error_after_release: {relative_to: none, max_ratio: 0.5}   # two-sided: no joint runs away
     J: {relative_to: none, max_ratio: 0.01}

@@ -32,5 +32,7 @@ metrics:
 expect:
   daw:
     overshoot: {relative_to: none, max_ratio: 0.5}        # every joint's overshoot at least halved
+    peak_error_after_release: {relative_to: none, max_ratio: 0.8}   # two-sided; joint 6 leaves the
+                                                          # wall 0.26 rad behind (none: 0.38)
     J: {joints: {panda_joint6: {relative_to: none, max_ratio: 0.6}}}   # the saturating joint; the wall
                                                           # is a disturbance (Remark 1), so J stays > 0

@@ -11,10 +11,11 @@ import pytest
 from dawr_mj.build import build
 from dawr_mj.errors import ScenarioError
 from dawr_mj.friction import CoulombViscous, LuGre
+from dawr_mj.metrics import METRICS
 from dawr_mj.model import RobotModel
 from dawr_mj.robots import MODELS_DIR
 from dawr_mj.scenario import validate_scenario
-from dawr_mj.table import metrics_table
+from dawr_mj.table import COLUMNS, metrics_table
 from tests.conftest import SCENARIOS, run_cli, shipped_document, shipped_outcome
 
 ALL = sorted(p.stem for p in SCENARIOS.glob("*.yaml"))
@@ -94,14 +95,18 @@ def test_metrics_json_is_keyed_by_joint_and_the_table_reads_with_seven_joints(tm
     joints = [f"panda_joint{i}" for i in range(1, 8)]
     assert doc["outputs"] == joints
     for comp in ("none", "daw"):
-        for metric in ("overshoot", "peak_abs_xc", "iae", "settling_time", "saturated_fraction", "J"):
+        for metric in METRICS:
             assert list(doc["compensators"][comp][metric]) == joints
+    assert doc["units"] == dict.fromkeys(joints, "rad")
+    assert set(doc["overshoot_side"]) == set(joints) and set(doc["overshoot_side"].values()) <= {-1, 1}
     outcome = shipped_outcome("panda_push")
-    table = metrics_table(outcome.metrics, outcome.output_names).splitlines()
+    table = metrics_table(outcome.metrics, outcome.output_names, outcome.experiment.output.units).splitlines()
     assert len({len(line) for line in table}) == 1  # aligned
     assert len(table) == 2 + 3 * 7 + 2  # header, rule, 7 rows per block, a rule between blocks
     assert table[2].split()[:2] == ["none", "panda_joint1"] and table[3].startswith(" ")
-    assert [line.split()[-8] for line in table[2:9]] == joints  # the output column, then 7 metrics
+    # the output column, the unit, then one column per metric
+    assert [line.split()[-len(COLUMNS) - 2] for line in table[2:9]] == joints
+    assert [line.split()[-len(COLUMNS) - 1] for line in table[2:9]] == ["rad"] * 7
     assert set(table[9]) == {"-", " "} and table[10].split()[:2] == ["daw", "panda_joint1"]
 
 

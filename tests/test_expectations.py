@@ -58,8 +58,9 @@ def test_schema_names_agree_with_metrics_and_simulate():
      "field 'expect.pid': got 'pid'; one of the known compensators (none, daw, conditional, backcalc, "
      "clamp) or 'unsaturated' (the twin)"),
     ({"daw": {"overshot": {"max": 1.0}}},
-     "field 'expect.daw.overshot': got 'overshot'; input should be 'overshoot', 'peak_abs_xc', "
-     "'xc_at_release', 'iae', 'settling_time', 'saturated_fraction' or 'J'"),
+     "field 'expect.daw.overshot': got 'overshot'; input should be 'overshoot', "
+     "'peak_error_after_release', 'peak_abs_xc', 'xc_at_release', 'iae', 'settling_time', "
+     "'saturated_fraction', 'J', 'tracking_deviation', 'l2_gain', 'unwinding_time' or 'peak_torque_rate'"),
     ({"daw": {"J": {"maximum": 1.0}}},
      "field 'expect.daw.J.maximum': got 1.0; unknown field (did you mean 'max'?); allowed: joints, "
      "max, max_ratio, min, min_ratio, relative_to"),
@@ -176,7 +177,7 @@ def _with_expect(outcome: ScenarioOutcome, block: dict) -> ScenarioOutcome:
     doc = paper_document()
     doc["expect"] = block
     experiment = dataclasses.replace(outcome.experiment, scenario=validate_scenario(doc))
-    return ScenarioOutcome(experiment, outcome.result, outcome.metrics)
+    return ScenarioOutcome(experiment, outcome.result, outcome.metrics, outcome.judging)
 
 
 def test_the_shipped_position_expectations_hold_with_the_measured_values():

@@ -17,8 +17,9 @@ def _sgn(x):
     return (x > 0) - (x < 0)
 
 
-def _simulate(*, force: bool, daw: bool, h: float, t_end: float):
-    """Eqs. (32)-(37) (position) or (38)-(44) (force); returns (t, y, y_d) lists."""
+def _simulate(*, force: bool, daw: bool, h: float, t_end: float, limit: float = ULIM):
+    """Eqs. (32)-(37) (position) or (38)-(44) (force), the actuator clamped at +-limit (infinite:
+    the unsaturated loop); returns (t, y, y_d) lists."""
     if force:
         k_e, KP, KD, KI, r, d_on = 1000.0, 10.0, 5.0, 10.0, 50.0, (1.0, 6.0)
         g = k_e / M  # eq. (42)
@@ -39,7 +40,7 @@ def _simulate(*, force: bool, daw: bool, h: float, t_end: float):
         else:
             y, dy = q, v
             u = fric + M * (ddyd - kp * (y - yd) - kd * (dy - dyd) - ki * xc)  # eq. (34)
-        sat = max(-ULIM, min(ULIM, u))
+        sat = max(-limit, min(limit, u))
         a = (sat - fric - f_dist - k_e * q) / M  # eqs. (32), (38)
         aw_in = g * (u - sat) if daw else 0.0  # eq. (18): B_p K_aw (u - sat(u))
         return (v, a, (y - yd) + (p if daw else 0.0), w, -kp * p - kd * w + aw_in, dyd, ddyd)
@@ -78,3 +79,25 @@ def test_overshoot_matches_plain_ode(scenario, force, release, tolerance, compen
     measured = outcome.metrics[compensator]["overshoot"][0]
     assert expected > 0
     assert measured == pytest.approx(expected, rel=tolerance), (measured, expected)
+
+
+@pytest.mark.parametrize(
+    ("scenario", "force", "window"),
+    [("paper_position", False, (1.0, 4.0)), ("paper_force", True, (1.0, 6.0))],
+)
+def test_the_unsaturated_loops_overshoot_matches_the_plain_ode(scenario, force, window):
+    """The twin is judged on the side the disturbance pushed the saturated uncompensated loop to
+    (the sign of its mean error over the window), not on the sign of its own small residual at
+    release: in 5.2 that reported 0.275 N for a 6.36 N bump."""
+    start, release = window
+    t, y, yd = _simulate(force=force, daw=False, h=5e-5, t_end=release + 4.0)
+    pushed = [yk - ydk for tk, yk, ydk in zip(t, y, yd, strict=True) if start <= tk < release]
+    side = math.copysign(1.0, sum(pushed))
+    t, y, yd = _simulate(force=force, daw=False, h=5e-5, t_end=release + 4.0, limit=math.inf)
+    i = next(k for k, tk in enumerate(t) if tk >= release - 1e-12)
+    expected = max(0.0, max(-side * (yk - ydk) for yk, ydk in zip(y[i:], yd[i:], strict=True)))
+    outcome = paper_outcome(scenario)
+    assert outcome.judging.side[0] == side
+    measured = outcome.metrics["unsaturated"]["overshoot"][0]
+    assert expected > 0
+    assert measured == pytest.approx(expected, rel=0.03), (measured, expected)

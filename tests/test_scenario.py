@@ -114,3 +114,17 @@ def test_a_friction_estimate_keeps_the_plants_value_for_what_it_leaves_out():
     doc["controller"]["friction_estimate"] = {"coulomb": 20.0}
     friction = build(validate_scenario(doc, file="s.yaml")).controller.friction
     assert list(friction.coulomb) == [20.0] and list(friction.viscous) == [48.54]
+
+
+def test_the_release_time_defaults_to_the_last_disturbance_then_to_the_last_move():
+    doc = paper_document()
+    assert validate_scenario(doc, file="t.yaml").release_time == 4.0  # the push ends
+    doc["disturbances"] = []
+    assert validate_scenario(doc, file="t.yaml").release_time is None  # a step: classical overshoot
+    doc["reference"] = {"kind": "minimum_jerk", "moves": [
+        {"to": 0.1, "start": 0.5, "duration": 1.0}, {"to": 0.0, "start": 2.0, "duration": 0.75}]}
+    # an out-and-back move is judged after it comes back, not over the whole run (where the
+    # final target equals the start and the classical overshoot would be 0)
+    assert validate_scenario(doc, file="t.yaml").release_time == 2.75
+    doc["metrics"]["release_time"] = 1.5
+    assert validate_scenario(doc, file="t.yaml").release_time == 1.5

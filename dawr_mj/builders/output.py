@@ -35,8 +35,14 @@ OutputBuilder = Callable[[Scenario, Robot, RobotModel], BuiltOutput]
 
 def joint_positions(scenario: Scenario, robot: Robot, model: RobotModel) -> BuiltOutput:
     """`position`: y = q (eq. 6), starting at q0."""
-    output = JointPositions(robot.names)
+    output = JointPositions(robot.names, joint_units(model))
     return BuiltOutput(output, output.initial(robot.q0))
+
+
+def joint_units(model: RobotModel) -> list[str]:
+    """Per joint, "m" for a prismatic joint and "rad" for a revolute one (Pinocchio's joint kind)."""
+    kinds = [model.model.joints[i].shortname() for i in range(1, model.model.njoints)]
+    return ["m" if kind.startswith(("JointModelP", "JointModelPrismatic")) else "rad" for kind in kinds]
 
 
 def wall_force(scenario: Scenario, robot: Robot, model: RobotModel) -> BuiltOutput:

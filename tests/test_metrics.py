@@ -1,0 +1,402 @@
+"""The metrics of one trace (dawr_mj.metrics) on hand-made traces: each expected number is derived
+by hand in the test. h = 0.25 s and errors in powers of two keep every expected number exact."""
+
+import numpy as np
+import pytest
+
+from dawr_mj.metrics import (
+    METRICS,
+    Judging,
+    clamped_steps,
+    compute_metrics,
+    default_band,
+    overshoot_sides,
+    release_index_of,
+    settling_time,
+)
+from dawr_mj.trace import Trace
+
+H = 0.25
+"""[s] t = 0, 0.25, ..., 1.75 for the usual 8 samples."""
+
+
+def _columns(a) -> np.ndarray:
+    a = np.asarray(a, dtype=float)
+    return a.reshape(-1, 1) if a.ndim == 1 else a
+
+
+def _trace(y, *, y_d=None, x_c=None, u=None, sat_u=None, d=None, h=H, label="none",
+           joints=None) -> Trace:
+    """A row of n samples at step h. y, y_d, x_c: (n,) or (n, m); u, sat_u, d: (n,) or (n, nv).
+    Omitted: y_d = x_c = 0, u = 0 (nv = m), sat_u = u (no clamp), d = 0. `joints`: whether the
+    outputs are the joints (their names the same); default: when nv = m."""
+    y = _columns(y)
+    n, m = y.shape
+    u = np.zeros((n, m)) if u is None else _columns(u)
+    nv = u.shape[1]
+    return Trace(
+        label=label,
+        saturated=label != "unsaturated",
+        t=np.arange(n) * h,
+        q=np.zeros((n, nv)),
+        qd=np.zeros((n, nv)),
+        y=y,
+        dy=np.zeros((n, m)),
+        y_d=np.zeros((n, m)) if y_d is None else _columns(y_d),
+        x_c=np.zeros((n, m)) if x_c is None else _columns(x_c),
+        x_aw=np.zeros((n, 2, m)),
+        u=u,
+        sat_u=u.copy() if sat_u is None else _columns(sat_u),
+        f_wall=np.zeros(n),
+        d=np.zeros((n, nv)) if d is None else _columns(d),
+        output_names=[f"j{i}" for i in range(m)] if (nv == m if joints is None else joints) else
+        [f"y{i}" for i in range(m)],
+        joint_names=[f"j{i}" for i in range(nv)],
+    )
+
+
+def _metrics(trace, twin=None, *, release=None, side=1.0, band=0.125, h=H) -> dict[str, np.ndarray]:
+    """compute_metrics with one Judging for every output (side and band scalars or (m,)); the trace
+    is its own twin unless one is given."""
+    m = trace.y.shape[1]
+    judging = Judging(release, np.broadcast_to(np.asarray(side, dtype=float), (m,)).copy(),
+                      np.broadcast_to(np.asarray(band, dtype=float), (m,)).copy(), h)
+    return compute_metrics(trace, trace if twin is None else twin, judging)
+
+
+# ---- overshoot and peak_error_after_release
+
+
+def test_overshoot_is_the_swing_past_the_reference_opposite_to_the_push():
+    # pushed up (side +1), released at k = 4 (t_r = 1.0 s), then swings below the reference
+    e = [0.0, 0.5, 1.0, 1.0, 0.75, -0.25, -0.5, -0.125]
+    out = _metrics(_trace(e), release=4, side=1.0)
+    # max over k >= 4 of -e: max(-0.75, 0.25, 0.5, 0.125) = 0.5 (k = 6)
+    assert out["overshoot"][0] == 0.5
+    # max over k >= 4 of |e|: 0.75 at the release itself
+    assert out["peak_error_after_release"][0] == 0.75
+    # the side is the Judging's: told the push was downwards, the same row's overshoot is max e = 0.75
+    assert _metrics(_trace(e), release=4, side=-1.0)["overshoot"][0] == 0.75
+
+
+def test_overshoot_side_comes_from_the_judging_not_from_the_rows_error_at_release():
+    # the reference row (uncompensated): pushed up in the window [0.25, 1.0) s, released at t_r = 1.0
+    reference = _trace([0.0, 1.0, 2.0, 1.0, 0.5, -0.5, -1.0, 0.0])
+    side = overshoot_sides(reference, 4, [(0.25, 1.0)])
+    np.testing.assert_array_equal(side, [1.0])  # mean of e over k = 1, 2, 3: 4 / 3 > 0
+    # a twin-like row that nearly recovered: at t_r a small residual of the other sign, then its bump
+    twin_like = [0.0, 0.25, 0.5, 0.25, -0.0625, -0.25, -0.125, 0.0]
+    assert np.sign(twin_like[4]) == -1.0  # sign(e(t_r)) would have judged it as pushed down ...
+    # ... and measured max(0, max e[4:]) = 0; judged on the scenario's side: max(-e[4:]) = 0.25 (k = 5)
+    assert _metrics(_trace(twin_like), release=4, side=side)["overshoot"][0] == 0.25
+
+
+def test_a_same_side_runaway_has_no_overshoot_but_its_peak_error_after_release():
+    # pushed up and still running away upwards after t_r (k = 4): never below the reference
+    e = [0.0, 0.25, 0.5, 0.5, 0.5, 0.75, 1.0, 1.5]
+    out = _metrics(_trace(e), release=4, side=1.0)
+    assert out["overshoot"][0] == 0.0  # max(0, max of -e[4:] = -0.5)
+    assert out["peak_error_after_release"][0] == 1.5  # max |e[4:]|: the last sample
+
+
+def test_classical_step_overshoot_without_a_release():
+    # output 0 steps up 0 -> 1, output 1 steps down 0 -> -1 (y_d moves at k = 1)
+    y_d = np.array([[0.0, 0.0]] + [[1.0, -1.0]] * 7)
+    y = np.array([[0.0, 0.0], [0.5, -0.5], [1.0, -1.5], [1.25, -1.0],
+                  [1.125, -1.0], [1.0, -1.0], [1.0, -1.0], [1.0, -1.0]])
+    x_c = np.full((8, 2), 0.5)
+    trace = _trace(y, y_d=y_d, x_c=x_c)
+    side = overshoot_sides(trace, None, [])
+    np.testing.assert_array_equal(side, [-1.0, 1.0])  # -sign(y_d(end) - y_d(0)) = -sign(1), -sign(-1)
+    out = _metrics(trace, side=side)
+    # up: max(0, max(y - 1)) = 0.25 at k = 3; down: max(0, max(-(y + 1))) = 0.5 at k = 2
+    np.testing.assert_array_equal(out["overshoot"], [0.25, 0.5])
+    # over the whole run: |e| = |y - y_d| peaks at k = 1 (0.5, 0.5), and at k = 2 for output 1 (0.5)
+    np.testing.assert_array_equal(out["peak_error_after_release"], [0.5, 0.5])
+    np.testing.assert_array_equal(out["xc_at_release"], [0.0, 0.0])  # no release: 0, whatever x_c
+
+
+def test_a_zero_step_has_no_side_and_no_overshoot():
+    trace = _trace([0.0, 0.5, -0.25, 0.0, 0.0, 0.0, 0.0, 0.0])  # y_d = 0 throughout
+    side = overshoot_sides(trace, None, [])
+    np.testing.assert_array_equal(side, [0.0])  # -sign(0 - 0)
+    out = _metrics(trace, side=side)
+    assert out["overshoot"][0] == 0.0  # max(0, max of 0 * e)
+    assert out["peak_error_after_release"][0] == 0.5  # the excursion is scored here instead
+
+
+# ---- overshoot_sides
+
+
+def test_sides_are_the_mean_error_over_the_disturbance_windows_before_release():
+    # the window [0.25, 1.5) s holds k = 1 .. 5; the release at k = 4 keeps k = 1, 2, 3
+    e = np.array([[4.0, -4.0], [-1.0, 1.0], [-1.0, 0.5], [-1.0, 0.5],
+                  [8.0, -8.0], [8.0, -8.0], [0.0, 0.0], [0.0, 0.0]])
+    u = np.zeros((8, 2))
+    u[0] = [9.0, -9.0]  # both actuators clamp at k = 0 (sat_u = 0): ignored, windows come first
+    reference = _trace(e, u=u, sat_u=np.zeros((8, 2)))
+    # output 0: mean(-1, -1, -1) = -1 (all k < 4: +1 / 4 > 0; the whole window: 13 / 5 > 0)
+    # output 1: mean(1, 0.5, 0.5) = 2 / 3 > 0 (all k < 4: -2 / 4 < 0; the whole window: -14 / 5 < 0)
+    np.testing.assert_array_equal(overshoot_sides(reference, 4, [(0.25, 1.5)]), [-1.0, 1.0])
+
+
+def test_without_windows_the_sides_come_from_the_clamped_steps_before_release():
+    e = np.array([[4.0, -1.0], [-1.0, 1.0], [-1.0, 2.0], [0.0, 0.0],
+                  [0.0, -8.0], [8.0, -8.0], [0.0, 0.0], [0.0, 0.0]])
+    u = np.zeros((8, 2))
+    u[[1, 2, 5], 0] = 9.0  # joint 0 clamps at k = 1, 2 and, after the release, at k = 5
+    reference = _trace(e, u=u, sat_u=np.zeros((8, 2)))
+    # output 0: clamped before k = 4: mean(-1, -1) = -1 (all k < 4: 2 / 4 > 0; with k = 5: 6 / 3 > 0)
+    # output 1 never clamps: all k < 4, mean(-1, 1, 2, 0) = 1 / 2 > 0 (k = 4, 5 would make it negative)
+    np.testing.assert_array_equal(overshoot_sides(reference, 4, []), [-1.0, 1.0])
+
+
+def test_the_side_of_an_output_that_is_not_a_joint_reads_any_actuators_clamps():
+    # one output, two actuators: only actuator 1 clamps, at k = 2
+    u = np.zeros((8, 2))
+    u[2, 1] = -9.0
+    reference = _trace([4.0, 4.0, -1.0, 4.0, 0.0, 0.0, 0.0, 0.0], u=u, sat_u=np.zeros((8, 2)))
+    assert clamped_steps(reference)[:, 0].tolist() == [False, False, True, False, False, False, False, False]
+    # mean over the clamped step k = 2: -1 (all k < 4: 11 / 4 > 0)
+    np.testing.assert_array_equal(overshoot_sides(reference, 4, []), [-1.0])
+
+
+def test_a_mean_error_of_exactly_zero_counts_as_plus_one():
+    # no windows, no clamps: all k < 4, mean(1, -1, 0.5, -0.5) = 0 exactly; k = 4 .. 7 are after t_r
+    reference = _trace([1.0, -1.0, 0.5, -0.5, -4.0, -4.0, -4.0, -4.0])
+    np.testing.assert_array_equal(overshoot_sides(reference, 4, []), [1.0])
+
+
+def test_without_a_release_the_side_is_minus_the_sign_of_the_step():
+    y_d = np.zeros((8, 3))
+    y_d[4:] = [2.0, -0.5, 0.0]  # steps up, down, none
+    e = np.full((8, 3), -1.0)  # the error plays no part without a release
+    np.testing.assert_array_equal(overshoot_sides(_trace(y_d + e, y_d=y_d), None, []), [-1.0, 1.0, 0.0])
+
+
+# ---- settling_time and unwinding_time
+
+
+def test_settling_time_settles_never_settles_or_never_leaves():
+    t = np.arange(8) * H
+    e = np.array([
+        [1.0, 0.5, 0.25, 0.125, 0.0625, 0.0, 0.0, 0.0],  # outside (> 0.125) at k = 0, 1, 2
+        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.25],  # outside at the last sample
+        [0.125, -0.125, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],  # on the band's edge: inside
+        [0.0, 0.0, 0.5, 0.0, 0.0, -0.25, 0.0, 0.0],  # leaves twice, last at k = 5
+    ]).T
+    band = np.full(4, 0.125)
+    # from k = 0: inside for good from k = 3 (t = 0.75), never, from the start, from k = 6 (t = 1.5)
+    np.testing.assert_array_equal(settling_time(t, e, band, 0), [0.75, np.nan, 0.0, 1.5])
+    # from k = 2 (t = 0.5): t[3] - t[2] = 0.25, never, 0, t[6] - t[2] = 1.0
+    np.testing.assert_array_equal(settling_time(t, e, band, 2), [0.25, np.nan, 0.0, 1.0])
+
+
+def test_settling_time_is_counted_from_the_release_with_the_judgings_band():
+    e = [1.0, 1.0, 1.0, 1.0, 0.5, 0.25, 0.0625, 0.0]  # t_r = 1.0 s (k = 4)
+    # band 0.125: last outside at k = 5, inside from k = 6: 1.5 - 1.0 = 0.5
+    assert _metrics(_trace(e), release=4, band=0.125)["settling_time"][0] == 0.5
+    # band 0.25: last outside at k = 4, inside from k = 5: 1.25 - 1.0 = 0.25
+    assert _metrics(_trace(e), release=4, band=0.25)["settling_time"][0] == 0.25
+    # band 1/32: the last sample is inside but k = 6 is not: from k = 7, 1.75 - 1.0 = 0.75
+    assert _metrics(_trace(e), release=4, band=1 / 32)["settling_time"][0] == 0.75
+    # without a release, from t = 0: band 0.125 as above, inside from k = 6: 1.5
+    assert _metrics(_trace(e), band=0.125)["settling_time"][0] == 1.5
+
+
+def test_unwinding_time_is_the_settling_of_x_c_onto_the_twins_x_c():
+    x_c = [0.0, 1.0, 2.0, 2.0, 1.5, 0.5, 0.25, 0.25]
+    twin_x_c = [0.0, 0.5, 1.0, 1.0, 1.0, 0.5, 0.25, 0.25]
+    y = np.zeros(8)
+    trace, twin = _trace(y, x_c=x_c), _trace(y, x_c=twin_x_c, label="unsaturated")
+    # x_c - x_c_twin = [0, 0.5, 1, 1, 0.5, 0, 0, 0]: after k = 2, last outside 0.125 at k = 4,
+    # inside from k = 5: 1.25 - 0.5 = 0.75
+    assert _metrics(trace, twin, release=2, band=0.125)["unwinding_time"][0] == 0.75
+    # band 0.5 (the same band as the error's): last outside at k = 3, inside from k = 4: 1.0 - 0.5 = 0.5
+    assert _metrics(trace, twin, release=2, band=0.5)["unwinding_time"][0] == 0.5
+    # the twin against itself never leaves; an x_c still off at the end never unwinds
+    assert _metrics(twin, twin, release=2)["unwinding_time"][0] == 0.0
+    stuck = _trace(y, x_c=[0.0, 1.0, 2.0, 2.0, 1.5, 0.5, 0.25, 1.0])
+    assert np.isnan(_metrics(stuck, twin, release=2)["unwinding_time"][0])
+
+
+# ---- the distance from the twin: J, tracking_deviation, l2_gain
+
+
+def test_j_is_eq_12_the_squared_distance_of_x_c_from_the_twins():
+    trace = _trace(np.zeros(8), x_c=[0.0, 1.0, 2.0, 2.0, 1.5, 0.5, 0.25, 0.25])
+    twin = _trace(np.zeros(8), x_c=[0.0, 0.5, 1.0, 1.0, 1.0, 0.5, 0.25, 0.25], label="unsaturated")
+    # (x_c_twin - x_c)^2 = [0, 1/4, 1, 1, 1/4, 0, 0, 0]: sum 5/2, times h: 5/8
+    assert _metrics(trace, twin)["J"][0] == 0.625
+    assert _metrics(twin, twin)["J"][0] == 0.0  # Theorem 1 holds trivially
+
+
+def test_tracking_deviation_and_l2_gain():
+    y_twin = np.zeros(8)
+    y = [0.0, 0.5, 0.5, 0.5, 0.5, 0.0, 0.0, 0.0]
+    # one output, two joints: d on joint 0 at k = 1, 2 and on joint 1 at k = 2, 3
+    d = np.zeros((8, 2))
+    d[[1, 2], 0] = 2.0
+    d[[2, 3], 1] = 2.0
+    trace = _trace(y, u=np.zeros((8, 2)), d=d)
+    twin = _trace(y_twin, u=np.zeros((8, 2)), d=d, label="unsaturated")
+    out = _metrics(trace, twin)
+    # sqrt(4 x 0.5^2 x 0.25) = sqrt(1/4) = 0.5
+    assert out["tracking_deviation"][0] == 0.5
+    # ||d||_2 over both joints: sqrt(4 x 2^2 x 0.25) = 2, so 0.5 / 2
+    assert out["l2_gain"][0] == 0.25
+
+
+def test_l2_gain_is_nan_without_a_disturbance():
+    trace = _trace([0.0, 0.5, 0.5, 0.5, 0.5, 0.0, 0.0, 0.0])
+    out = _metrics(trace, _trace(np.zeros(8), label="unsaturated"))
+    assert out["tracking_deviation"][0] == 0.5  # as above: the deviation is still measured
+    assert np.isnan(out["l2_gain"][0])
+
+
+# ---- actuator metrics: peak_torque_rate, saturated_fraction
+
+
+def test_peak_torque_rate_of_joint_outputs_is_per_joint():
+    sat_u = np.array([[0.0, 0.0], [0.5, 0.0], [1.0, -1.0], [1.0, -1.0],
+                      [0.75, 1.0], [0.75, 1.0], [0.75, 1.0], [0.75, 1.0]])
+    u = sat_u * 4.0  # the commands change 4 times faster: the applied forces are what counts
+    out = _metrics(_trace(np.zeros((8, 2)), u=u, sat_u=sat_u))
+    # joint 0: |diff| max 0.5 (k = 0->1, 1->2), / 0.25 = 2; joint 1: 2 (k = 3->4), / 0.25 = 8
+    np.testing.assert_array_equal(out["peak_torque_rate"], [2.0, 8.0])
+
+
+def test_peak_torque_rate_of_an_output_that_is_not_a_joint_is_the_max_over_actuators():
+    sat_u = np.array([[0.0, 0.0], [0.5, 0.0], [1.0, -1.0], [1.0, -1.0],
+                      [0.75, 1.0], [0.75, 1.0], [0.75, 1.0], [0.75, 1.0]])
+    # one output on two actuators: max(2, 8) as above
+    out = _metrics(_trace(np.zeros(8), u=sat_u, sat_u=sat_u))
+    np.testing.assert_array_equal(out["peak_torque_rate"], [8.0])
+    # two outputs on three actuators: the same maximum repeated for both outputs
+    three = np.hstack([sat_u, np.zeros((8, 1))])
+    three[7, 2] = -0.5  # 0.5 / 0.25 = 2 < 8
+    out = _metrics(_trace(np.zeros((8, 2)), u=three, sat_u=three))
+    np.testing.assert_array_equal(out["peak_torque_rate"], [8.0, 8.0])
+    # a single sample has no rate
+    np.testing.assert_array_equal(_metrics(_trace([0.0], u=[[1.0, 2.0]]))["peak_torque_rate"], [0.0])
+
+
+def test_saturated_fraction_per_joint_and_for_outputs_that_are_not_joints():
+    sat_u = np.zeros((8, 2))
+    u = np.zeros((8, 2))
+    u[[1, 2], 0] = 4.0  # joint 0 clamps at k = 1, 2
+    u[[2, 3, 4, 5], 1] = -4.0  # joint 1 at k = 2 .. 5
+    out = _metrics(_trace(np.zeros((8, 2)), u=u, sat_u=sat_u))
+    np.testing.assert_array_equal(out["saturated_fraction"], [0.25, 0.5])  # 2 / 8, 4 / 8
+    # one output on both: any actuator, k = 1 .. 5: 5 / 8
+    out = _metrics(_trace(np.zeros(8), u=u, sat_u=sat_u))
+    np.testing.assert_array_equal(out["saturated_fraction"], [0.625])
+    # a rounding-level difference is not a clamp: |u - sat u| = 2^-24 < 1e-9 x 1024
+    u = np.full((8, 1), 1024.0)
+    out = _metrics(_trace(np.zeros(8), u=u, sat_u=u - 2.0**-24))
+    np.testing.assert_array_equal(out["saturated_fraction"], [0.0])
+
+
+# ---- the error and the integrator: iae, peak_abs_xc, xc_at_release
+
+
+def test_iae_integrates_the_error_over_the_whole_run():
+    # sum |e| = 0.5 + 0.5 + 1 + 0.25 + 0.25 = 2.5, times h: 0.625 (the release plays no part)
+    y_d = np.ones(8)
+    out = _metrics(_trace(1.0 + np.array([0.0, 0.5, -0.5, 1.0, -0.25, 0.25, 0.0, 0.0]), y_d=y_d), release=4)
+    assert out["iae"][0] == 0.625
+
+
+def test_peak_abs_xc_and_xc_at_release():
+    trace = _trace(np.zeros(8), x_c=[0.0, 0.5, 1.5, -2.0, 0.75, 0.25, 0.0, 0.0])
+    out = _metrics(trace, release=4)
+    assert out["peak_abs_xc"][0] == 2.0  # |-2| at k = 3
+    assert out["xc_at_release"][0] == 0.75  # x_c at k = 4
+    assert _metrics(trace)["xc_at_release"][0] == 0.0  # no release
+
+
+# ---- an empty row
+
+
+def test_an_empty_row_has_every_metric_nan():
+    empty = _trace(np.zeros((0, 2)), u=np.zeros((0, 3)))
+    twin = _trace(np.ones((8, 2)), u=np.ones((8, 3)), label="unsaturated")
+    out = _metrics(empty, twin, release=4)
+    assert list(out) == list(METRICS)
+    for name, value in out.items():
+        assert value.shape == (2,), name
+        assert np.isnan(value).all(), name
+
+
+def test_every_metric_is_an_array_per_output():
+    out = _metrics(_trace(np.zeros((8, 3))), release=4)
+    assert list(out) == list(METRICS)
+    assert all(value.shape == (3,) for value in out.values())
+
+
+# ---- default_band, release_index_of
+
+
+def test_default_band_is_two_percent_of_the_step_or_the_units_absolute_default():
+    # 0.02 x 2^k is exact: 0.02 x 0.5 = 0.01, 0.02 x 2 = 0.04 (of |step|)
+    band = default_band(np.array([0.5, 0.0, -2.0, 0.0]), ["m", "N", "rad", "rad"])
+    np.testing.assert_array_equal(band, [0.01, 0.5, 0.04, 1e-3])
+    # a scalar step is every output's
+    np.testing.assert_array_equal(default_band(0.0, ["m", "rad", "N"]), [1e-3, 1e-3, 0.5])
+    np.testing.assert_array_equal(default_band(0.25, ["m", "N"]), [0.005, 0.005])
+
+
+def test_release_index_of_a_time_on_a_step_instant():
+    # h = 0.3: t[3] = 3 x 0.3 = 0.8999999999999999, just below the 0.9 it names
+    below = _trace(np.zeros(8), h=0.3)
+    assert below.t[3] < 0.9
+    assert release_index_of(below, 0.9) == 3
+    # h = 0.1: t[3] = 0.30000000000000004, just above 0.3; and 0.1 + 0.2 lands on it exactly
+    above = _trace(np.zeros(8), h=0.1)
+    assert above.t[3] > 0.3
+    assert release_index_of(above, 0.3) == 3
+    assert release_index_of(above, 0.1 + 0.2) == 3
+    # between samples: the next one; on t = 0: the first
+    assert release_index_of(_trace(np.zeros(8)), 0.3) == 2  # t = 0.5
+    assert release_index_of(_trace(np.zeros(8)), 0.0) == 0
+
+
+def test_release_index_of_past_the_end_none_or_empty():
+    trace = _trace(np.zeros(8))
+    assert release_index_of(trace, 5.0) == 7  # the last sample
+    assert release_index_of(trace, None) is None
+    assert release_index_of(_trace(np.zeros(0)), 0.5) is None
+
+
+@pytest.mark.parametrize("release", [None, 4])
+def test_the_twin_judged_against_itself_is_perfect(release):
+    y = [0.0, 0.5, 1.0, 1.0, 0.75, -0.25, -0.5, -0.125]
+    twin = _trace(y, x_c=[0.0, 0.5, 1.0, 1.0, 1.0, 0.5, 0.25, 0.25], d=np.ones(8), label="unsaturated")
+    out = _metrics(twin, twin, release=release)
+    assert (out["J"][0], out["tracking_deviation"][0], out["l2_gain"][0], out["unwinding_time"][0]) == (
+        0.0, 0.0, 0.0, 0.0)
+
+
+def test_an_output_that_is_not_a_joint_reads_every_actuator_even_when_m_equals_nv():
+    """A task-space output of a 6-joint arm has 6 outputs: output j is not joint j. Here 2 outputs
+    on 2 joints, only joint 1 clamps (steps 2 and 3 of 8) and changes by 4 per step of 0.25 s."""
+    u = np.zeros((8, 2))
+    u[2:4, 1] = 4.0
+    sat = np.zeros((8, 2))
+    sat[:, 1] = [0, 0, 1, 1, 0, 0, 0, 0]
+    trace = _trace(np.zeros((8, 2)), u=u, sat_u=sat, joints=False)
+    got = _metrics(trace)
+    assert got["saturated_fraction"].tolist() == [0.25, 0.25]  # any actuator, for both outputs
+    assert got["peak_torque_rate"].tolist() == [4.0, 4.0]  # |1 - 0| / 0.25, the max over actuators
+    as_joints = _metrics(_trace(np.zeros((8, 2)), u=u, sat_u=sat, joints=True))
+    assert as_joints["saturated_fraction"].tolist() == [0.0, 0.25]
+    assert as_joints["peak_torque_rate"].tolist() == [0.0, 4.0]
+
+
+def test_a_twin_with_no_sample_leaves_the_comparisons_undefined():
+    row = _trace(np.full(8, 0.5), x_c=np.full(8, 0.25), d=np.ones(8))
+    empty = _trace(np.zeros((0, 1)))
+    got = _metrics(row, empty)
+    for name in ("J", "tracking_deviation", "l2_gain", "unwinding_time"):
+        assert np.isnan(got[name]).all(), name
+    assert got["iae"].tolist() == [1.0]  # the row's own metrics still count: 8 x 0.5 x 0.25
