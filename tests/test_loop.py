@@ -95,9 +95,14 @@ def test_all_laws_on_the_pushed_arm_within_the_batched_solves_tolerance():
     _assert_equal(batched, oracle, tolerance=1e-9)
 
 
-def test_mujoco_warnings_end_a_row_as_in_the_oracle():
+@pytest.mark.parametrize("batch_from", [None, 2], ids=["one MjData per row", "mujoco.batch"])
+def test_mujoco_warnings_end_a_row_as_in_the_oracle(batch_from, monkeypatch):
     # A start beyond MuJoCo's bound on positions (1e10): MuJoCo warns and resets at the first
     # step, while gentle gains keep the control itself below the bound.
+    import dawr_mj.plant as plant_module
+
+    if batch_from is not None:
+        monkeypatch.setattr(plant_module, "BATCH_STEP_ROWS", batch_from)
     doc = paper_document()
     doc["duration"] = 0.5
     doc["disturbances"] = []
@@ -150,22 +155,6 @@ def test_a_batch_of_simulations_steps_like_one_mjdata_per_row(name, monkeypatch)
         for field in FIELDS:
             assert np.array_equal(getattr(a, field), getattr(b, field)), (a.label, field)
     assert np.any(per_row[1].u != per_row[1].sat_u)  # DAW's row saturates
-
-
-def test_a_batch_of_simulations_reports_mujoco_warnings(monkeypatch):
-    import dawr_mj.plant as plant_module
-
-    doc = paper_document()
-    doc["duration"] = 0.5
-    doc["disturbances"] = []
-    doc["robot"]["initial_q"] = 1.0e11
-    doc["controller"]["gains"] = {"level": "acceleration", "kp": 1.0e-6, "kd": 1.0e-2, "ki": 1.0e-9}
-    exp = build(validate_scenario(doc, file="t.yaml"))
-    monkeypatch.setattr(plant_module, "BATCH_STEP_ROWS", 2)
-    batched, oracle = simulate(exp), simulate_oracle(exp)
-    for a, b in zip(_rows(batched), _rows(oracle), strict=True):
-        assert a.status == b.status == "diverged" and a.t.size == b.t.size == 1
-        assert a.mujoco_warnings == b.mujoco_warnings == {"mjWARN_BADQPOS": 1}
 
 
 def test_rows_may_carry_plants_of_their_own():
