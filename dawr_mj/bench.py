@@ -22,16 +22,17 @@ Each entry of `workloads` (`joint`: `scenarios/bench_panda.yaml`, the 7-DOF Pand
 - `batch_ratio`: a batch of `batch` rows (`batch - 1` DAW rows and the twin), time per run-step
   / floor;
 - the times in us, `targets` (`single_ratio` <= 2.5, `batch_ratio` <= 1.5, each with `met`),
-  which `loop` ran and the DAW row's `saturated_fraction` in the timed window.
+  the `overrides` applied to its scenario (`WORKLOAD_OVERRIDES`) and the DAW row's
+  `saturated_fraction` in the timed window.
 
 The top-level `floor_us`, `single_ratio`, `batch_ratio` and their times are the `joint` workload's.
 `scaling` is the cost by joint count and batch size (each arm against its own floor),
 `mujoco_batch` MuJoCo's `mujoco.batch.Batch` against a per-row `mj_step` loop (`mujoco_stepping`),
 `recording` the recording's cost in process, `end_to_end` wall times of whole commands in fresh
-processes. The plain reference loop is no longer timed here (`reference_ratio` is gone): it is
-a test oracle, not the loop the package runs.
+processes. The plain one-row loop is not timed here (no `reference_ratio`): it is a test
+oracle (`tests/oracle_loop.py`), not a loop the package runs.
 
-The loop under test is reached through `_run_rows` alone.
+The loop under test is `dawr_mj.loop.run_rows`, the one every command runs.
 """
 
 from __future__ import annotations
