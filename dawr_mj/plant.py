@@ -3,8 +3,9 @@
 Two compiled models share one description: the saturated plant, whose actuators clamp `ctrl` to
 their `ctrlrange` (sat of eq. 1), and the unsaturated twin, identical but for the clamp. Each
 batch row has its own state: an `MjData`, or a row of one `mujoco.batch.Batch` from
-`BATCH_STEP_ROWS` rows on; the wall's force is read from a contact sensor. MuJoCo adds nothing the controller's model does not know of: no armature,
-no joint damping, no joint limits unless asked, and no collisions except end effector vs wall.
+`BATCH_STEP_ROWS` rows on; the wall's force is read from a contact sensor. MuJoCo adds nothing
+the controller's model does not know of: no armature, no joint damping, no joint limits unless
+asked, and no collisions except end effector vs wall.
 
 What MuJoCo's URDF import would otherwise add, and what is done about it:
 - `<dynamics damping friction>` become joint `damping` / `frictionloss`: zeroed (a friction law
