@@ -56,7 +56,7 @@ import pinocchio as pin
 from dawr_mj.build import Experiment, build
 from dawr_mj.conventions import TWIN
 from dawr_mj.loop import run_rows
-from dawr_mj.plant import compile_plant
+from dawr_mj.plant import Plant, compile_plant
 from dawr_mj.scenario import load_scenario, read_yaml, validate_scenario
 from dawr_mj.trace import Trace
 
@@ -291,43 +291,40 @@ def scaling(scenario: Path = DEFAULT_SCENARIO, sizes: Sizes = FULL) -> list[dict
 
 
 def mujoco_stepping(exp: Experiment, rows: int, *, steps: int, repeats: int) -> dict:
-    """MuJoCo's stepping of `rows` rows, per row-step: a Python loop of `mj_step` over the rows'
-    `MjData` against `mujoco.batch.Batch` stepping all rows once per call, on all cores and on one.
+    """MuJoCo's stepping of `rows` rows, per row-step: the plant's own two ways (`Plant.step_rows`:
+    a Python loop of `mj_step` over the rows' `MjData`, and one `mujoco.batch.Batch` call on one
+    thread) against a `Batch` on all cores.
 
-    Both run as a closed loop must: per step, write every row's `ctrl` and `qfrc_applied`, step
+    All run as a closed loop must: per step, write every row's `ctrl` and `qfrc_applied`, step
     once, read `qpos`, `qvel` and `actuator_force` back (the copies in and out are timed). The rows
-    are `rows - 1` saturated plants and the twin (`Batch.set_models`); the controls hold the arm in
-    `q0` and push on the wall, if any. `identical`: both give the same states to the bit.
+    are `rows - 1` saturated plants and the twin; the controls hold the arm in `q0` and push on the
+    wall, if any. `identical`: the three give the same states to the bit.
     """
-    saturated = compile_plant(exp.plant, saturated=True)
-    twin = compile_plant(exp.plant, saturated=False)
+    saturated, twin = exp.compiled_plant
     models = [saturated] * (rows - 1) + [twin]
     u = np.tile(_hold(saturated, exp), (rows, 1))
     applied = np.zeros((rows, saturated.nv))
     q, qd = np.zeros((rows, saturated.nq)), np.zeros((rows, saturated.nv))
     force = np.zeros((rows, saturated.nu))
-    datas = [mujoco.MjData(m) for m in models]
+    every_row = list(range(rows))
 
-    def per_row() -> None:
-        handles = []
-        for m, d in zip(models, datas, strict=True):
-            _reset(m, d, exp.q0)
-            handles.append((m, d, d.ctrl, d.qfrc_applied, d.actuator_force, d.qpos, d.qvel))
-        for _ in range(steps):
-            for r, (m, d, ctrl, qfrc, actuator, qpos, qvel) in enumerate(handles):
-                ctrl[:] = u[r]
-                qfrc[:] = applied[r]
-                mujoco.mj_step(m, d)
-                force[r] = actuator
-                q[r] = qpos
-                qd[r] = qvel
+    def plant_stepping(stepping: str) -> Callable[[], None]:
+        plant = Plant(exp.plant, saturated_rows=rows - 1, twin_rows=1, compiled=exp.compiled_plant,
+                      stepping=stepping)
+
+        def run() -> None:
+            plant.reset(exp.q0)
+            for k in range(steps):
+                plant.step_rows(every_row, u, applied, q, qd, force, k, exp.timestep)
+
+        return run
 
     def make_batch(nthread: int) -> mujoco.batch.Batch:
         batch = mujoco.batch.Batch(saturated, rows, nthread)
         batch.set_models(models)
         return batch
 
-    def stepped(batch: mujoco.batch.Batch) -> Callable[[], None]:
+    def threaded(batch: mujoco.batch.Batch) -> Callable[[], None]:
         ctrl, qfrc = batch.bind("ctrl"), batch.bind("qfrc_applied")
         qpos, qvel, actuator = batch.bind("qpos"), batch.bind("qvel"), batch.bind("actuator_force")
 
@@ -346,12 +343,13 @@ def mujoco_stepping(exp: Experiment, rows: int, *, steps: int, repeats: int) -> 
         return run
 
     threads = os.cpu_count() or 1
-    on_all, on_one = stepped(make_batch(threads)), stepped(make_batch(1))
+    per_row, on_one, on_all = plant_stepping("rows"), plant_stepping("batch"), threaded(make_batch(threads))
     medians = interleaved_medians([("loop", per_row), ("batch", on_all), ("batch_1thread", on_one)], repeats)
-    per_row()
-    expected = np.concatenate([q, qd, force], axis=1)
-    on_all()
-    identical = np.array_equal(np.concatenate([q, qd, force], axis=1), expected)
+    results = []
+    for run in (per_row, on_one, on_all):
+        run()
+        results.append(np.concatenate([q, qd, force], axis=1))
+    identical = all(np.array_equal(results[0], other) for other in results[1:])
     setup_s = statistics.median(_timed(lambda: make_batch(threads)) for _ in range(max(3, repeats)))
     us = 1e6 / steps / rows
     return {

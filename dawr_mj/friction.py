@@ -18,12 +18,18 @@ import numba
 import numpy as np
 
 
-@numba.vectorize(["float64(float64, float64, float64)"], cache=True)
-def _eq4(qd, coulomb, viscous):
-    """Eq. (4) for one joint, f_c sgn(qd) + sigma_2 qd with sgn(0) = 0; a ufunc, so it broadcasts
-    over rows in one call (a batch step costs one call, not four array operations)."""
+@numba.njit(cache=True)
+def _eq4_joint(qd, coulomb, viscous):
+    """Eq. (4) for one joint: f_c sgn(qd) + sigma_2 qd, with sgn(0) = 0."""
     sgn = 1.0 if qd > 0.0 else (-1.0 if qd < 0.0 else 0.0)
     return coulomb * sgn + viscous * qd
+
+
+@numba.vectorize(["float64(float64, float64, float64)"], cache=True)
+def _eq4(qd, coulomb, viscous):
+    """`_eq4_joint` as a ufunc, so it broadcasts over rows in one call (a batch step costs one
+    call, not four array operations)."""
+    return _eq4_joint(qd, coulomb, viscous)
 
 
 @numba.njit(cache=True)
@@ -33,9 +39,7 @@ def _eq4_rows(qd, coulomb, viscous, d, add, out):
     rows, nv = qd.shape
     for r in range(rows):
         for j in range(nv):
-            v = qd[r, j]
-            sgn = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-            force = coulomb[j] * sgn + viscous[j] * v
+            force = _eq4_joint(qd[r, j], coulomb[j], viscous[j])
             if add:
                 out[r, j] += force
             else:

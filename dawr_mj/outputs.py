@@ -28,9 +28,6 @@ class Output(ABC):
     """The m outputs' names, in order."""
     units: list[str]
     """The m outputs' units: "m", "rad" or "N" (metrics.json and the tables say them)."""
-    uses_wall_force: bool = False
-    """Whether `measure` reads the wall's sensed contact force (the loop reads it from the plant
-    only then)."""
     is_joint_position: bool = False
     """y = q and y' = qd exactly: the loop may then record q as y without a copy."""
 
@@ -157,7 +154,6 @@ class WallForce(Output):
 
     names = ["f_e"]
     units = ["N"]
-    uses_wall_force = True
 
     def __init__(
         self, model: RobotModel, *, body: str, point: np.ndarray, normal: np.ndarray, stiffness: float

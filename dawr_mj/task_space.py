@@ -578,8 +578,6 @@ class TaskSpaceWallForce(TaskSpacePose):
     def _output_bias(self, bias: np.ndarray) -> None:
         bias[:, 0] *= -self.k_e
 
-    uses_wall_force = True
-
     def measure_rows(
         self, q: np.ndarray, qd: np.ndarray, wall_force: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
