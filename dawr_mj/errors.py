@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import difflib
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 
@@ -48,7 +48,7 @@ class Problem:
         return f"{where}field '{field}': got {_show(self.value)}; {self.allowed}"
 
     def __repr__(self) -> str:
-        return f"Problem({self.file!r}, {self.field!r}, {self.value!r}, {self.allowed!r})"
+        return f"Problem({self.file!r}, {self.field!r}, {_show(self.value, 200)}, {self.allowed!r})"
 
 
 class ModelParityError(DawrError):
@@ -64,8 +64,84 @@ class SimulationDiverged(DawrError):
 
 
 def _show(value: object, limit: int = 80) -> str:
-    text = repr(value)
+    """repr(value), cut to `limit` characters ("..." at the end); a large value is walked only as
+    far as the cut (a shared list nested ten levels deep may stand for billions of items)."""
+    text = bounded_repr(value, limit + 1)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def bounded_repr(value: object, budget: int) -> str:
+    """repr(value) when it is shorter than `budget` characters, else a prefix of it at least that
+    long. Lists, tuples and dicts are written item by item and abandoned past the budget; a list
+    inside itself reads `[...]` as in repr; an integer too long for str() is described."""
+    pieces: list[str] = []
+    written = 0
+    for piece in _repr_pieces(value):
+        pieces.append(piece)
+        written += len(piece)
+        if written >= budget:
+            break
+    return "".join(pieces)
+
+
+_CONTAINERS = {list: ("[", "]"), tuple: ("(", ")"), dict: ("{", "}")}
+
+
+def _repr_pieces(value: object) -> Iterator[str]:
+    """repr(value) in pieces, depth first with a stack of its own (no recursion limit)."""
+    stack: list[tuple[Iterator, int | None]] = [(iter([value]), None)]
+    inside: set[int] = set()  # the containers being written, to spot one inside itself
+    while stack:
+        items, owner = stack[-1]
+        item = next(items, _END)
+        if item is _END:
+            stack.pop()
+            inside.discard(owner)
+        elif isinstance(item, _Text):
+            yield item.text
+        elif type(item) in _CONTAINERS and id(item) in inside:
+            yield _CONTAINERS[type(item)][0] + "..." + _CONTAINERS[type(item)][1]
+        elif type(item) in _CONTAINERS:
+            inside.add(id(item))
+            stack.append((_container_parts(item), id(item)))
+        else:
+            yield _leaf_repr(item)
+
+
+class _Text:
+    """Punctuation between a container's items (a plain str would be an item)."""
+
+    __slots__ = ("text",)
+
+    def __init__(self, text: str):
+        self.text = text
+
+
+_END = object()
+
+
+def _container_parts(value: list | tuple | dict) -> Iterator[object]:
+    opening, closing = _CONTAINERS[type(value)]
+    yield _Text(opening)
+    for i, item in enumerate(value):
+        if i:
+            yield _Text(", ")
+        if isinstance(value, dict):
+            yield item
+            yield _Text(": ")
+            yield value[item]
+        else:
+            yield item
+    yield _Text("," + closing if isinstance(value, tuple) and len(value) == 1 else closing)
+
+
+def _leaf_repr(value: object) -> str:
+    try:
+        return repr(value)
+    except ValueError:  # an int past sys.get_int_max_str_digits
+        if isinstance(value, int):
+            return f"<an integer of about {int(value.bit_length() * 0.30103) + 1} digits>"
+        raise
 
 
 def did_you_mean(value: object, choices: Iterable[str]) -> str:

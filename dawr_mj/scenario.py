@@ -15,6 +15,7 @@ from typing import Annotated, Any, Literal, TypeVar, get_args, get_origin
 
 import yaml
 from pydantic import (
+    AfterValidator,
     BaseModel,
     BeforeValidator,
     ConfigDict,
@@ -29,12 +30,15 @@ from pydantic import (
 )
 
 from dawr_mj.conventions import METRICS, TWIN
-from dawr_mj.errors import Problem, ScenarioError, did_you_mean, did_you_mean_file
+from dawr_mj.errors import Problem, ScenarioError, _show, did_you_mean, did_you_mean_file
 
 M = TypeVar("M", bound=BaseModel)
 
 MAX_FILE_BYTES = 1_000_000
 MAX_ALIASES = 64
+MAX_NODES = 100_000
+"""Nodes (scalars, lists, mappings) a YAML document may expand to, each alias counted as a copy of
+what it names: a scenario has a few hundred; the bound keeps validation and messages quick."""
 MAX_DEPTH = 64
 """Nesting levels a YAML document may have (a scenario needs about 6)."""
 
@@ -48,7 +52,11 @@ Vector3 = Annotated[list[Finite], Field(min_length=3, max_length=3)]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    """Unknown keys are refused, and every value must have its field's type: numbers are numbers
+    (an integer where a float is asked is one), booleans are booleans, strings are strings;
+    nothing is converted (pydantic's lax mode reads `true` as 1 and "100" as 100)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
 class PayloadSpec(_Strict):
@@ -159,6 +167,24 @@ class WallSpec(_Strict):
             raise ValueError("the wall normal must be a nonzero vector")
         return v
 
+
+def is_folder_name(name: str) -> bool:
+    """Whether `name` is one plain folder name: letters, digits, _, - and ., not starting with a
+    dot (so not `.`, `..` or hidden), no separators."""
+    return _FOLDER_NAME.fullmatch(name) is not None
+
+
+def _folder_name(name: str) -> str:
+    if not is_folder_name(name):
+        raise ValueError("letters, digits, _, - and . (not first): the name of the run's folder, so never "
+                         "'.', '..', a hidden name or a path")
+    return name
+
+
+_FOLDER_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]*")
+RunName = Annotated[str, AfterValidator(_folder_name)]
+"""A scenario's or sweep's name: the default output folder is runs/NAME, so it must stay one
+folder inside runs/ (no separators, not `.` or `..`, not hidden)."""
 
 SampleCount = Annotated[int, Field(ge=0, le=10_000, strict=True)]
 """A whole number of control samples."""
@@ -545,7 +571,7 @@ class PluginSpec(BaseModel):
     Validating the entry imports the class (a `class:` module runs its code) and registers it.
     """
 
-    model_config = ConfigDict(extra="allow", frozen=True, populate_by_name=True)
+    model_config = ConfigDict(extra="allow", frozen=True, populate_by_name=True, strict=True)
     __pydantic_extra__: dict[str, PerJoint] = Field(init=False)
 
     name: Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9_]*$")]
@@ -586,7 +612,7 @@ def _law_tag(value: Any) -> str | None:
     if name is None or name in _BUILTIN_NAMES:
         return name
     if not isinstance(name, str):
-        return repr(name)
+        return _show(name)
     return _PLUGIN if name in _law_names() else name
 
 
@@ -677,7 +703,7 @@ Expectations = dict[str, dict[MetricName, Bound]]
 class Scenario(_Strict):
     """One experiment: a robot, a plant, a controller, a reference, disturbances, compensators."""
 
-    name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")]
+    name: RunName
     description: str = ""
     duration: Positive
     """[s]"""
@@ -749,39 +775,124 @@ class Scenario(_Strict):
 
 class _LimitedLoader(yaml.SafeLoader):
     """SafeLoader that refuses what no scenario needs and what could exhaust the machine: many
-    aliases (expansion bombs), deep nesting (PyYAML composes recursively) and duplicate keys
-    (PyYAML keeps the last silently, so a file would not mean what it reads as)."""
+    aliases, documents that expand past MAX_NODES nodes (an alias is a full copy of what it names,
+    so a few nested ones make an expansion bomb), recursive anchors, deep nesting (PyYAML composes
+    recursively), duplicate keys (PyYAML keeps the last silently, so a file would not mean what it
+    reads as) and merge keys (`<<`, whose merged keys override silently).
+
+    Plain scalars are read by YAML 1.2's core schema (`_CORE_SCHEMA`), not PyYAML's YAML 1.1: only
+    true/false are booleans (`off` is the string 'off'), `1e-3` is a number, `1:30` is a string.
+    """
+
+    yaml_implicit_resolvers: dict = {}
 
     def __init__(self, stream: Any):
         super().__init__(stream)
         self._aliases = 0
         self._depth = 0
+        self._sizes: dict[yaml.Node, int] = {}
+        """Each composed node's expanded size: itself and everything below it, aliases expanded."""
 
     def compose_node(self, parent: Any, index: Any) -> Any:
         if self.check_event(yaml.AliasEvent):
+            alias = self.peek_event()
             self._aliases += 1
             if self._aliases > MAX_ALIASES:
-                raise yaml.YAMLError(f"more than {MAX_ALIASES} aliases: refused")
+                raise _marked(f"more than {MAX_ALIASES} aliases: refused", alias.start_mark)
+            target = self.anchors.get(alias.anchor)
+            if target is not None and target not in self._sizes:  # still being composed
+                raise _marked(f"the alias *{alias.anchor} is inside its own anchor (a recursive "
+                              "document): refused", alias.start_mark)
+            return super().compose_node(parent, index)  # the target, already counted
         self._depth += 1
         try:
             if self._depth > MAX_DEPTH:
-                raise yaml.MarkedYAMLError(
-                    problem=f"nesting deeper than {MAX_DEPTH} levels: refused",
-                    problem_mark=self.peek_event().start_mark,
-                )
-            return super().compose_node(parent, index)
+                raise _marked(f"nesting deeper than {MAX_DEPTH} levels: refused",
+                              self.peek_event().start_mark)
+            node = super().compose_node(parent, index)
         finally:
             self._depth -= 1
+        self._sizes[node] = size = 1 + sum(self._sizes[child] for child in _children(node))
+        if size > MAX_NODES:
+            raise _marked(f"this value expands to more than {MAX_NODES} nodes, each alias counted as a "
+                          "copy of what it names: refused", node.start_mark)
+        return node
 
     def construct_mapping(self, node: Any, deep: bool = False) -> dict:
         seen = set()
         for key_node, _ in node.value:
+            if key_node.tag == _MERGE_TAG:
+                raise _marked("merge keys (<<) are not supported: write the keys out", key_node.start_mark)
             key = self.construct_object(key_node, deep=True)
             if isinstance(key, Hashable) and key in seen:
-                raise yaml.MarkedYAMLError(problem=f"duplicate key {key!r}", problem_mark=key_node.start_mark)
+                raise _marked(f"duplicate key {key!r}", key_node.start_mark)
             if isinstance(key, Hashable):
                 seen.add(key)
         return super().construct_mapping(node, deep=deep)
+
+    def construct_core_scalar(self, node: Any) -> Any:
+        """A bool, int or null scalar (plain, or tagged explicitly) as YAML 1.2's core schema reads it."""
+        text = self.construct_scalar(node)
+        kind = node.tag.rsplit(":", 1)[-1]
+        if not _CORE_SCHEMA[kind].fullmatch(text):
+            raise yaml.constructor.ConstructorError(
+                None, None, f"{text!r} is not a YAML 1.2 {_CORE_NAMES[kind]}", node.start_mark)
+        if kind == "bool":
+            return text.lower() == "true"
+        if kind == "null":
+            return None
+        base = {"0o": 8, "0x": 16}.get(text[:2], 10)
+        try:
+            return int(text[2:] if base != 10 else text, base)
+        except ValueError:  # more digits than Python converts (sys.get_int_max_str_digits)
+            raise yaml.constructor.ConstructorError(
+                None, None, f"an integer of {len(text)} digits is too long", node.start_mark) from None
+
+
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+_CORE_SCHEMA = {
+    "null": re.compile(r"null|Null|NULL|~|"),
+    "bool": re.compile(r"true|True|TRUE|false|False|FALSE"),
+    "int": re.compile(r"[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+"),
+    "float": re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?"
+                        r"|[-+]?\.(inf|Inf|INF)|\.(nan|NaN|NAN)"),
+}
+"""The plain scalars YAML 1.2's core schema resolves (its section 10.3.2); anything else is a string."""
+_CORE_NAMES = {"null": "null", "bool": "boolean (true or false)", "int": "integer"}
+
+_FIRST_CHARACTERS = {"null": [*"~nN", ""], "bool": [*"tTfF"], "int": [*"-+0123456789"],
+                     "float": [*"-+.0123456789"]}
+"""The characters a plain scalar of each kind may start with ("": the empty scalar), for PyYAML's lookup."""
+
+for _kind, _pattern in _CORE_SCHEMA.items():
+    _tag = f"tag:yaml.org,2002:{_kind}"
+    _whole = re.compile(f"^(?:{_pattern.pattern})$")
+    _LimitedLoader.add_implicit_resolver(_tag, _whole, _FIRST_CHARACTERS[_kind])
+    if _kind != "float":  # PyYAML's float constructor reads 1.2's floats as they are
+        _LimitedLoader.add_constructor(_tag, _LimitedLoader.construct_core_scalar)
+_LimitedLoader.add_implicit_resolver(_MERGE_TAG, re.compile(r"^<<$"), ["<"])  # to refuse it by name
+
+
+class _CoreDumper(yaml.SafeDumper):
+    """SafeDumper that quotes every string `_LimitedLoader` would read as something else (`1e3`,
+    `0o17`; PyYAML's own resolvers know only YAML 1.1's), so that what it writes reads back as it was."""
+
+    yaml_implicit_resolvers = _LimitedLoader.yaml_implicit_resolvers
+
+
+def dump_yaml(value: Any, **options: Any) -> str:
+    """`value` as YAML that `read_yaml` and `--set` read back equal (`yaml.dump`'s options)."""
+    return yaml.dump(value, Dumper=_CoreDumper, **options)
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.MappingNode):
+        return [part for pair in node.value for part in pair]
+    return node.value if isinstance(node, yaml.SequenceNode) else []
+
+
+def _marked(problem: str, mark: Any) -> yaml.MarkedYAMLError:
+    return yaml.MarkedYAMLError(problem=problem, problem_mark=mark)
 
 
 def _parse_yaml(text: str) -> Any:
@@ -871,14 +982,11 @@ def _child(node: Any, part: str, file: str, path: str, *, create: bool) -> Any:
 
 
 def _index(node: list, part: str, file: str, path: str) -> int:
-    try:
-        index = int(part)
-        node[index]
-    except (ValueError, IndexError):
-        raise ScenarioError(
-            [Problem(file, path, part, f"an index from 0 to {len(node) - 1}")]
-        ) from None
-    return index
+    """`part` as a position in `node`: ASCII digits only (int() would also take -1, +1, 1_0, ' 1')."""
+    if re.fullmatch(r"[0-9]+", part) and int(part) < len(node):
+        return int(part)
+    allowed = f"an index from 0 to {len(node) - 1}" if node else "no index: the list is empty"
+    raise ScenarioError([Problem(file, path, part, allowed)])
 
 
 def validate_document(model: type[M], doc: Any, *, file: str, what: str, tidy=None) -> M:
@@ -1057,7 +1165,13 @@ def expectation_problems(scenario: Scenario, runs: list[str] | None = None) -> l
 
 def problems_from_validation(exc: ValidationError, file: str, root: type[BaseModel]) -> list[Problem]:
     """Turn pydantic's errors into our Problems, one per error, with a suggestion for typos."""
-    problems, mismatched = [], set()
+    return [problem for problem, _ in classified_problems(exc, file, root)]
+
+
+def classified_problems(exc: ValidationError, file: str, root: type[BaseModel]) -> list[tuple[Problem, str]]:
+    """`problems_from_validation`'s Problems, each with pydantic's error type (`float_type`,
+    `greater_than`, ...): `is_wrong_type` tells a value of the wrong type from a wrong value."""
+    problems = []
     for err in exc.errors(include_url=False):
         raw = [str(p) for p in err["loc"] if str(p) != "[key]"]  # a bad mapping key: the key is the path
         kind = err["type"]
@@ -1090,10 +1204,24 @@ def problems_from_validation(exc: ValidationError, file: str, root: type[BaseMod
             message = _message(err) + did_you_mean(value, expected)
         else:
             message = _message(err)
-        problems.append(Problem(file, field, value, message))
-        if kind.endswith(("_type", "_parsing")):
-            mismatched.add(field)
-    return _dedupe(problems, mismatched)
+        problems.append((Problem(file, field, value, message), kind))
+    return _dedupe(problems)
+
+
+def is_wrong_type(kind: str) -> bool:
+    """Whether pydantic's error type `kind` says the value is not of the field's type."""
+    return kind in _EXPECTED_TYPES
+
+
+def wrong_type_problems(doc: dict, *, file: str, under: str) -> list[Problem]:
+    """The problems of `doc` as a scenario that are values of the wrong type at the dotted field
+    `under` or inside it (a `true` for a number); wrong values of the right type are not among them."""
+    try:
+        Scenario.model_validate({**doc, "source": file})
+    except ValidationError as exc:
+        return [p for p, kind in classified_problems(exc, file, Scenario)
+                if is_wrong_type(kind) and (p.field == under or p.field.startswith(under + "."))]
+    return []
 
 
 def _is_type_tag(part: str) -> bool:
@@ -1104,6 +1232,8 @@ def _is_type_tag(part: str) -> bool:
 
 
 def _message(err: dict) -> str:
+    if err["type"] in _EXPECTED_TYPES:
+        return _type_message(err["type"], err.get("input"))
     msg = err["msg"]
     msg = msg.replace("Value error, ", "")
     replacements = {
@@ -1112,15 +1242,50 @@ def _message(err: dict) -> str:
     return replacements.get(err["type"], msg[:1].lower() + msg[1:])
 
 
-def _dedupe(problems: list[Problem], mismatched: set[str]) -> list[Problem]:
+_EXPECTED_TYPES = {
+    "float_type": "a number",
+    "int_type": "a whole number",
+    "bool_type": "a boolean: true or false",
+    "string_type": "a string",
+    "list_type": "a list",
+    "dict_type": "a mapping",
+    "model_type": "a mapping",
+}
+"""What a field of each kind takes, by pydantic's strict-mode error type."""
+
+
+_YAML_11_BOOLEANS = ("yes", "no", "on", "off", "y", "n")
+"""Words YAML 1.1 (PyYAML's SafeLoader) reads as booleans, strings to the loader."""
+
+
+def _type_message(kind: str, value: Any) -> str:
+    """What the field takes, and why the value is not that when YAML makes it look alike."""
+    expected = _EXPECTED_TYPES[kind]
+    if kind in ("float_type", "int_type"):
+        if isinstance(value, bool):
+            return f"{expected} (a boolean is not a number)"
+        if isinstance(value, str):
+            return f"{expected} (a string is not a number: write it without quotes)"
+        if kind == "int_type" and isinstance(value, float):
+            return f"{expected} (written without a decimal point)"
+    if kind == "string_type" and isinstance(value, (bool, int, float)):
+        read_as = "a boolean" if isinstance(value, bool) else "a number"
+        return f"{expected} (unquoted, {_show(value)} is {read_as}: put it in quotes)"
+    if kind == "bool_type" and isinstance(value, str) and value.lower() in _YAML_11_BOOLEANS:
+        return f"{expected} (as in YAML 1.2, {value} is a string)"
+    return expected
+
+
+def _dedupe(problems: list[tuple[Problem, str]]) -> list[tuple[Problem, str]]:
     """One Problem per field. Several union members fail for one field: keep the first
     explanation; and where one member refused the value's type (`mismatched`: a list is not a
     number) while another looked inside it, keep only the inner, more precise, problems."""
-    seen: dict[str, Problem] = {}
-    for p in problems:
-        seen.setdefault(p.field, p)
+    seen: dict[str, tuple[Problem, str]] = {}
+    for problem, kind in problems:
+        seen.setdefault(problem.field, (problem, kind))
+    mismatched = {p.field for p, kind in problems if kind.endswith(("_type", "_parsing"))}
     inner = {f for f in seen for g in seen if g.startswith(f + ".")} if len(seen) > 1 else set()
-    return [p for f, p in seen.items() if not (f in inner and f in mismatched)]
+    return [pair for f, pair in seen.items() if not (f in inner and f in mismatched)]
 
 
 def _allowed_keys(root: type[BaseModel], loc: list[str]) -> list[str]:

@@ -34,7 +34,6 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-import yaml
 from pydantic import (
     BaseModel,
     ConfigDict,
@@ -49,12 +48,16 @@ from pydantic import (
 from dawr_mj.errors import Problem, ScenarioError, did_you_mean, did_you_mean_file
 from dawr_mj.metrics import METRICS
 from dawr_mj.scenario import (
+    RunName,
     Scenario,
     apply_overrides,
+    dump_yaml,
     field_models,
+    is_folder_name,
     read_yaml,
     validate_document,
     validate_scenario,
+    wrong_type_problems,
 )
 
 MAX_POINTS = 100_000
@@ -63,7 +66,9 @@ Finite = Annotated[float, Field(allow_inf_nan=False)]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    """As the scenario's models: unknown keys refused, every value of its field's type."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
 class Linspace(_Strict):
@@ -152,7 +157,7 @@ _TAG_PARTS = re.compile(r"\.(values|linspace)(?=\.|$)")
 class SweepSpec(_Strict):
     """A validated sweep file; `source` is set by the loader."""
 
-    name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")] | None = None
+    name: RunName | None = None
     description: str = ""
     scenario: Annotated[str, Field(min_length=1)]
     """The base scenario, relative to the spec file."""
@@ -182,7 +187,10 @@ class SweepSpec(_Strict):
 
     @property
     def label(self) -> str:
-        return self.name or Path(self.source).stem or "sweep"
+        """The name, else the spec file's stem if it is a plain folder name (`..yaml`'s is '.'),
+        else 'sweep': the default output folder is runs/LABEL."""
+        stem = Path(self.source).stem
+        return self.name or (stem if is_folder_name(stem) else "sweep")
 
     @property
     def scenario_path(self) -> Path:
@@ -263,7 +271,7 @@ def point_id(overrides: list[tuple[str, Any]]) -> str:
 
 def yaml_value(value: Any) -> str:
     """One-line YAML for a value; floats keep every digit (repr), NaN is `.nan`."""
-    text = yaml.safe_dump(value, default_flow_style=True, width=math.inf).strip()
+    text = dump_yaml(value, default_flow_style=True, width=math.inf).strip()
     return text.removesuffix("...").strip()
 
 
@@ -336,7 +344,7 @@ def _untagged(problem: Problem) -> Problem:
     allowed = problem.allowed
     if ".linspace." in problem.field and allowed.startswith("unknown field"):
         allowed = "unknown field; a linspace has start, stop, num (or give a list of values)"
-    elif problem.field.endswith(".values") and allowed == "input should be a valid list":
+    elif problem.field.endswith(".values") and allowed == "a list":
         allowed = "a list of values, or a linspace {start, stop, num}"
     return Problem(problem.file, field, problem.value, allowed)
 
@@ -394,12 +402,34 @@ def prepare_job(spec: SweepSpec, overrides: Sequence[str] = ()) -> SweepJob:
         experiment = build(validate_scenario(copy.deepcopy(doc), file=base_file))
     except ScenarioError as exc:
         raise ScenarioError([_blame_spec(p, spec) for p in exc.problems]) from None
+    wrong = _axis_type_problems(spec, doc, base_file)
+    if wrong:
+        raise ScenarioError(wrong)
     return SweepJob(
         base_doc=doc,
         base_file=base_file,
         compensators=compensator_labels(experiment.scenario),
         output_names=tuple(experiment.output.names),
     )
+
+
+def _axis_type_problems(spec: SweepSpec, base_doc: dict, base_file: str) -> list[Problem]:
+    """Axis values of the wrong type for their field (a `true` for a number), found before any
+    point runs: every point holding one would fail alike. A wrong value of the right type (a
+    negative gain) stays the error row of its point. Each distinct listed value is tried on the
+    base once; a linspace's or a random axis's values are floats alike, so one of them stands for
+    all."""
+    axes = {**spec.grid_values(), **{key: [float(low)] for key, (low, _) in
+                                      (spec.random.uniform.items() if spec.random else [])}}
+    sections = {key: "grid" if key in spec.grid else "random.uniform" for key in axes}
+    problems = []
+    for key, values in axes.items():
+        tried = values[:1] if isinstance(spec.grid.get(key), Linspace) else values
+        for value in tried:
+            doc = apply_overrides(copy.deepcopy(base_doc), [f"{key}={yaml_value(value)}"], file=base_file)
+            problems += [Problem(spec.source, f"{sections[key]}.{p.field}", p.value, p.allowed)
+                         for p in wrong_type_problems(doc, file=base_file, under=key)]
+    return problems
 
 
 def _shadowed(spec: SweepSpec, item: str) -> Problem | None:
@@ -422,9 +452,13 @@ def compensator_labels(scenario: Scenario) -> tuple[str, ...]:
 
 
 def _blame_spec(problem: Problem, spec: SweepSpec) -> Problem:
-    """A problem in the compensators the spec put into the scenario belongs to the spec."""
+    """A problem in what the spec put into the scenario (its compensators, a `set:` value) belongs
+    to the spec."""
     if spec.compensators is not None and problem.field.split(".")[0] == "compensators":
         return Problem(spec.source, problem.field, problem.value, problem.allowed)
+    for key in spec.set:
+        if problem.field == key or problem.field.startswith(key + "."):
+            return Problem(spec.source, f"set.{problem.field}", problem.value, problem.allowed)
     return problem
 
 

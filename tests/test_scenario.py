@@ -96,7 +96,8 @@ def test_yaml_alias_bombs_are_refused(tmp_path):
         lines.append(f"a{i}: &a{i} [{', '.join([prev] * 10)}]")
     path = tmp_path / "bomb.yaml"
     path.write_text("\n".join(lines))
-    with pytest.raises(ScenarioError, match="aliases"):
+    # the expansion passes 100 000 nodes at a4 (10^5 x's and the lists), long before the 65th alias
+    with pytest.raises(ScenarioError, match="line 5, column 5.*expands to more than 100000 nodes"):
         load_scenario(path)
 
 

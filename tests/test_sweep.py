@@ -148,11 +148,20 @@ def test_bad_compensators_are_the_specs_fault(tmp_path, compensators, field, wor
 
 
 def test_invalid_base_scenario_is_named(tmp_path):
-    spec = load_sweep(write_spec(tmp_path, {"grid": {"duration": [5.0]}, "set": {"plant.timestep": -1}}))
+    spec = load_sweep(write_spec(tmp_path, {"grid": {"controller.gains.kd": [500.0]}}))
     with pytest.raises(ScenarioError) as info:
-        prepare_job(spec)
+        prepare_job(spec, ["plant.timestep=-1"])
     (p,) = info.value.problems
     assert p.file == BASE and p.field == "plant.timestep"
+
+
+def test_a_bad_set_value_is_the_specs(tmp_path):
+    """What the spec's `set:` puts into the base is the spec's to fix, not the base file's."""
+    path = write_spec(tmp_path, {"grid": {"duration": [5.0]}, "set": {"plant.timestep": -1}})
+    with pytest.raises(ScenarioError) as info:
+        prepare_job(load_sweep(path))
+    (p,) = info.value.problems
+    assert (p.file, p.field, p.value) == (str(path), "set.plant.timestep", -1)
 
 
 def test_metric_columns_per_output():
