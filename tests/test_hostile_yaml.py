@@ -237,6 +237,19 @@ def test_a_wrong_type_is_refused_naming_its_field(case):
     assert problem.file == str(BASE) and problem.allowed.startswith(f"a {kind}"), problem
 
 
+@pytest.mark.parametrize(("value", "accepted"), [(0.1, True), ([0.1], True), (True, False), ("0.1", False)])
+def test_a_plugin_laws_parameters_are_numbers_too(value, accepted):
+    """The extra keys of a `class:` entry are its law's parameters: a number or one per output."""
+    doc = paper()
+    law = "dawr_mj.compensators.backcalc:BackCalculation"
+    doc["compensators"] = ["none", {"name": "tracking", "class": law, "tracking_time": value}]
+    if accepted:
+        assert validate_scenario(doc, file=str(BASE)).compensators[1].tracking_time == value
+    else:
+        with pytest.raises(ScenarioError, match=r"field 'compensators.1.tracking_time': got .*; a number \("):
+            validate_scenario(doc, file=str(BASE))
+
+
 def test_an_integer_is_a_number():
     scenario = validate_scenario(paper(), file=str(BASE), overrides=["duration=5", "robot.effort_limit=[80]"])
     assert scenario.duration == 5.0 and isinstance(scenario.duration, float)
@@ -275,11 +288,12 @@ def test_yaml_values_read_back_equal(value):
     assert _parse_yaml(yaml_value(value)) == value
 
 
-def test_a_huge_integer_is_a_problem_not_a_traceback(tmp_path):
+def test_a_huge_integer_is_a_problem_not_a_value_error(tmp_path):
+    """PyYAML's int() of more digits than Python converts raised ValueError (a traceback)."""
     path = tmp_path / "big.yaml"
     path.write_text("duration: " + "9" * 5000 + "\n", encoding="utf-8")
-    proc = run_cli("run", str(path))
-    refused(proc, str(path), "line 1, column 11", "an integer of 5000 digits is too long")
+    with pytest.raises(ScenarioError, match="line 1, column 11.*an integer of 5000 digits is too long"):
+        read_yaml(path)
 
 
 def write_spec(folder: Path, body: str, fixed: str = "{duration: 2.0, disturbances.0.end: 1.5}") -> Path:
@@ -343,16 +357,16 @@ def test_every_shipped_yaml_loads_and_validates():
 # 11. Loader left-overs: names, indices, merge keys
 
 
-@pytest.mark.parametrize("name", ["..", "a/b"])
-def test_a_name_that_leaves_runs_is_refused_and_nothing_is_written(tmp_path, name):
+def test_a_name_that_leaves_runs_is_refused_and_nothing_is_written(tmp_path):
     """runs/.. is the working folder itself: the run would have written its files there."""
-    proc = run_cli("run", str(BASE), "--set", f"name={name}", cwd=tmp_path)
-    refused(proc, f"field 'name': got '{name}'", "letters, digits, _, - and . (not first)")
+    proc = run_cli("run", str(BASE), "--set", "name=..", cwd=tmp_path)
+    refused(proc, "field 'name': got '..'", "letters, digits, _, - and . (not first)")
     assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.parametrize(("name", "accepted"), [
-    (".", False), (".hidden", False), ("a\\b", False), ("", False), ("../x", False), ("a b", False),
+    ("a/b", False), (".", False), (".hidden", False), ("a\\b", False), ("", False), ("../x", False),
+    ("a b", False),
     ("paper_position", True), ("run-2", True), ("v1.2", True), ("A_b.c-d", True), ("a..b", True),
 ])
 def test_names_are_one_plain_folder(name, accepted):
@@ -382,11 +396,6 @@ def test_set_indices_are_plain_digits_in_range(index):
     (problem,) = info.value.problems
     assert (problem.field, problem.value, problem.allowed) == (
         f"disturbances.{index}", index, "an index from 0 to 0")
-
-
-def test_a_negative_index_is_refused_by_the_cli(tmp_path):
-    proc = run_cli("run", str(BASE), "--set", "disturbances.-1.value=5", "--out", str(tmp_path / "out"))
-    refused(proc, "field 'disturbances.-1': got '-1'; an index from 0 to 0")
 
 
 def test_merge_keys_are_refused_with_their_place(tmp_path):

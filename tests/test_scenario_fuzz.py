@@ -129,7 +129,11 @@ def test_random_documents_raise_scenario_errors(doc):
     only_our_errors(lambda: validate_scenario(doc, file="random.yaml"))
 
 
-NASTY_VALUES = ["[", "{a: [", ".nan", "-1", "!!python/name:os.system", "&a [*a]"]
+NASTY_VALUES = [
+    "[", "{a: [", ".nan", "-1", "!!python/name:os.system", "&a [*a]", "off", "!!bool yes", "{<<: {a: 1}}",
+    "9" * 5000, "[&a [x, x, x, x], " + ", ".join(f"&b{i} [{', '.join([f'*b{i - 1}' if i else '*a'] * 4)}]"
+                                                 for i in range(14)) + "]",  # 4^15 x's from 56 aliases
+]
 
 
 @settings(FUZZ, max_examples=150)
