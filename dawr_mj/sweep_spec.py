@@ -415,10 +415,9 @@ def prepare_job(spec: SweepSpec, overrides: Sequence[str] = ()) -> SweepJob:
 
 def _axis_type_problems(spec: SweepSpec, base_doc: dict, base_file: str) -> list[Problem]:
     """Axis values of the wrong type for their field (a `true` for a number), found before any
-    point runs: every point holding one would fail alike. A wrong value of the right type (a
-    negative gain) stays the error row of its point. Each distinct listed value is tried on the
-    base once; a linspace's or a random axis's values are floats alike, so one of them stands for
-    all."""
+    point runs: a typo in the spec, not a result. A wrong value of the right type (a negative
+    gain) stays the error row of its point. Each listed value is tried on the base alone; a
+    linspace's or a random axis's values are all floats, so one of them stands for the rest."""
     axes = {**spec.grid_values(), **{key: [float(low)] for key, (low, _) in
                                       (spec.random.uniform.items() if spec.random else [])}}
     sections = {key: "grid" if key in spec.grid else "random.uniform" for key in axes}
@@ -426,7 +425,10 @@ def _axis_type_problems(spec: SweepSpec, base_doc: dict, base_file: str) -> list
     for key, values in axes.items():
         tried = values[:1] if isinstance(spec.grid.get(key), Linspace) else values
         for value in tried:
-            doc = apply_overrides(copy.deepcopy(base_doc), [f"{key}={yaml_value(value)}"], file=base_file)
+            try:
+                doc = apply_overrides(copy.deepcopy(base_doc), [f"{key}={yaml_value(value)}"], file=base_file)
+            except ScenarioError:  # a place only another axis makes (disturbances.1): left to the points
+                continue
             problems += [Problem(spec.source, f"{sections[key]}.{p.field}", p.value, p.allowed)
                          for p in wrong_type_problems(doc, file=base_file, under=key)]
     return problems
