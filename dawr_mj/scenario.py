@@ -1244,7 +1244,7 @@ def _message(err: dict) -> str:
 
 _EXPECTED_TYPES = {
     "float_type": "a number",
-    "int_type": "a whole number",
+    "int_type": "an integer",
     "bool_type": "a boolean: true or false",
     "string_type": "a string",
     "list_type": "a list",
@@ -1266,7 +1266,7 @@ def _type_message(kind: str, value: Any) -> str:
             return f"{expected} (a boolean is not a number)"
         if isinstance(value, str):
             return f"{expected} (a string is not a number: write it without quotes)"
-        if kind == "int_type" and isinstance(value, float):
+        if kind == "int_type" and isinstance(value, float) and value.is_integer():
             return f"{expected} (written without a decimal point)"
     if kind == "string_type" and isinstance(value, (bool, int, float)):
         read_as = "a boolean" if isinstance(value, bool) else "a number"

@@ -206,13 +206,13 @@ FIELD_KINDS = {
     "number": ["duration", "plant.timestep", "robot.effort_limit", "robot.effort_scale",
                "controller.gains.kp", "disturbances.0.value", "reference.step", "reference.prefilter.a1",
                "model.mass_scale", "metrics.settling_band", "plant.friction.coulomb"],
-    "whole number": ["sensing.delay", "sensing.seed"],
+    "integer": ["sensing.delay", "sensing.seed"],
     "boolean": ["plant.joint_limits", "robot.balance_inertia"],
     "string": ["name", "description", "robot.name", "disturbances.0.joint"],
 }
 WRONG = {
     "number": st.booleans() | st.text(max_size=6) | st.sampled_from(["100", "1e3", "yes", ""]),
-    "whole number": st.booleans() | st.floats(allow_nan=False) | st.sampled_from(["3", "0"]),
+    "integer": st.booleans() | st.floats(allow_nan=False) | st.sampled_from(["3", "0"]),
     "boolean": st.integers() | st.floats(allow_nan=False)
     | st.sampled_from(["yes", "no", "on", "off", "y", "true", ""]),
     "string": st.booleans() | st.integers() | st.floats(allow_nan=False),
@@ -234,7 +234,8 @@ def test_a_wrong_type_is_refused_naming_its_field(case):
     with pytest.raises(ScenarioError) as info:
         validate_scenario(paper(), file=str(BASE), overrides=[f"{field}={yaml_value(value)}"])
     (problem,) = [p for p in info.value.problems if p.field == field]
-    assert problem.file == str(BASE) and problem.allowed.startswith(f"a {kind}"), problem
+    article = "an" if kind == "integer" else "a"
+    assert problem.file == str(BASE) and problem.allowed.startswith(f"{article} {kind}"), problem
 
 
 @pytest.mark.parametrize(("value", "accepted"), [(0.1, True), ([0.1], True), (True, False), ("0.1", False)])
