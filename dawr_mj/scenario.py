@@ -784,7 +784,7 @@ class _LimitedLoader(yaml.SafeLoader):
     true/false are booleans (`off` is the string 'off'), `1e-3` is a number, `1:30` is a string.
     """
 
-    yaml_implicit_resolvers: dict = {}
+    yaml_implicit_resolvers: dict = {}  # none of PyYAML's YAML 1.1 ones: the core schema's are added below
 
     def __init__(self, stream: Any):
         super().__init__(stream)
