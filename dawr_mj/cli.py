@@ -1,4 +1,5 @@
-"""The `dawr-mj` command line. Exit codes: 0 success, 1 a failed check, 2 bad input, 130 interrupted.
+"""The `dawr-mj` command line. Exit codes: 0 success, 1 a failed check, 2 bad input, 130 interrupted,
+143 terminated (SIGTERM: sweep and study).
 
 Parsing and `--help` import nothing heavy: each command imports what it needs when it runs.
 """
@@ -6,6 +7,8 @@ Parsing and `--help` import nothing heavy: each command imports what it needs wh
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
 from pathlib import Path
 
@@ -13,6 +16,7 @@ from dawr_mj.errors import DawrError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_INTERRUPTED = 130  # the shell's code for SIGINT
+EXIT_TERMINATED = 143  # the shell's code for SIGTERM
 
 
 DESCRIPTION = """\
@@ -39,7 +43,8 @@ exit codes:
   1    a check failed: an expect: bound does not hold (dawr-mj check)
   2    bad input: one line per problem, naming the file, the field, the value
        and what is allowed
-  130  interrupted (Ctrl-C): files are written whole or not at all"""
+  130  interrupted (Ctrl-C): files are written whole or not at all
+  143  terminated (SIGTERM) during a sweep or study: stopped as on Ctrl-C"""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -310,21 +315,48 @@ def _sweep(args) -> int:
         return EXIT_OK
     out = args.out or Path("runs") / spec.label
     try:
-        report = run_sweep(
-            spec,
-            out=out,
-            executor=args.executor,
-            workers=args.workers,
-            address=args.address,
-            resume=args.resume,
-            overrides=args.overrides,
-            limit=args.limit,
-        )
-    except KeyboardInterrupt:
-        print(f"interrupted: the finished runs are kept in {out}; continue with --resume", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        with _terminate_as_interrupt():
+            report = run_sweep(
+                spec,
+                out=out,
+                executor=args.executor,
+                workers=args.workers,
+                address=args.address,
+                resume=args.resume,
+                overrides=args.overrides,
+                limit=args.limit,
+            )
+    except KeyboardInterrupt as stop:
+        what, code = _stopped(stop)
+        print(f"{what}: the finished runs are kept in {out}; continue with --resume", file=sys.stderr)
+        return code
     print(report.summary())
     return EXIT_OK
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM during a sweep: raised where the sweep is, so that it stops as on Ctrl-C (workers
+    ended, finished runs kept) rather than dying with its workers still running."""
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt():
+    def stop(signum, frame):
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # once: a second one must not cut the clean-up short
+        raise _Terminated
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _stopped(stop: KeyboardInterrupt) -> tuple[str, int]:
+    """What stopped a sweep, as its message begins, and the exit code."""
+    if isinstance(stop, _Terminated):
+        return "terminated (SIGTERM)", EXIT_TERMINATED
+    return "interrupted", EXIT_INTERRUPTED
 
 
 def _study(args) -> int:
@@ -333,11 +365,14 @@ def _study(args) -> int:
 
     specs = [load_sweep(path) for path in args.specs]
     try:
-        reports = run_study(specs, root=args.root, figure=args.figure, workers=args.workers, title=args.title)
-    except KeyboardInterrupt:
-        print(f"interrupted: the finished runs are kept under {args.root}; run the same command again",
+        with _terminate_as_interrupt():
+            reports = run_study(specs, root=args.root, figure=args.figure, workers=args.workers,
+                                title=args.title)
+    except KeyboardInterrupt as stop:
+        what, code = _stopped(stop)
+        print(f"{what}: the finished runs are kept under {args.root}; run the same command again",
               file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return code
     for report in reports:
         print(report.summary())
     print(f"wrote {args.figure}")

@@ -5,13 +5,24 @@ for every chunk elsewhere and yields the results as they finish (completion orde
 order: the sweep sorts its table, so nothing downstream depends on it). `fn` must catch its own
 per-run failures; an exception that escapes means the machinery itself broke (a worker process
 died) and is raised as `ExecutorError`.
+
+Workers never outlive the sweep: on any exception leaving the `with` block (Ctrl-C, SIGTERM
+turned into one by the CLI, an error) the local pool kills them at once instead of waiting for
+their chunks, and each worker also dies with its parent process when that is killed outright
+(SIGKILL): see `_die_with`.
 """
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
 import os
+import select
+import signal
 import socket
+import sys
+import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any
@@ -51,13 +62,18 @@ class LocalExecutor:
         context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
         if context.get_start_method() == "forkserver":
             context.set_forkserver_preload(["dawr_mj.sweep"])
-        self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=context)
+        self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=context,
+                                         initializer=_die_with, initargs=(os.getpid(),))
         return self
 
-    def __exit__(self, *exc) -> None:
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+    def __exit__(self, exc_type, exc, traceback) -> None:
+        if self._pool is None:
+            return
+        if exc_type is not None:  # interrupted or failed: the running chunks' results would be dropped
+            for process in list((self._pool._processes or {}).values()):  # no public API before 3.14
+                process.kill()
+        self._pool.shutdown(wait=True, cancel_futures=True)
+        self._pool = None
 
     def map_unordered(self, fn: Callable, job: Any, chunks: Sequence[Any]) -> Iterator[Any]:
         if self._pool is None:
@@ -71,6 +87,55 @@ class LocalExecutor:
                 except Exception as exc:  # BrokenProcessPool: a worker died (e.g. killed, segfault)
                     raise ExecutorError(f"a worker process failed ({type(exc).__name__}: {exc}); the "
                                         f"finished runs are kept: rerun with --resume") from exc
+
+
+PR_SET_PDEATHSIG = 1
+"""Linux prctl(2) option: the signal a process receives when its parent ends."""
+ORPHAN_POLL_SECONDS = 0.5
+"""Where there is no pidfd (not Linux): how often a worker checks that its sweep still runs."""
+
+
+def _die_with(owner: int) -> None:
+    """Worker initializer: end when the sweep process `owner` ends, however it ends; leave Ctrl-C
+    to the sweep (it stops its workers itself, without a traceback from each).
+
+    Without this a SIGKILLed sweep leaves its workers waiting for chunks forever, holding the
+    sweep's stdout open, so that a pipe or a CI log never ends. The parent of a worker is the
+    fork server, not the sweep, and the fork server lives as long as any worker does: so a
+    thread watches the sweep itself (a pidfd, readable once it has ended, zombie or not) and
+    exits. PR_SET_PDEATHSIG covers a worker whose own parent ends (the fork server, or the sweep
+    under `spawn`).
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):  # no prctl in this libc: the watch below still works
+            pass
+    try:
+        watch = os.pidfd_open(owner)
+    except ProcessLookupError:  # the sweep ended while this worker started
+        os._exit(1)
+    except (AttributeError, OSError):  # no pidfd here (not Linux, or an old kernel): poll instead
+        watch = None
+    threading.Thread(target=_exit_when_ended, args=(owner, watch), name="sweep-watch", daemon=True).start()
+
+
+def _exit_when_ended(owner: int, watch: int | None) -> None:
+    if watch is not None:
+        select.select([watch], [], [])
+    else:
+        while _running(owner):
+            time.sleep(ORPHAN_POLL_SECONDS)
+    os._exit(1)
+
+
+def _running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except (ProcessLookupError, PermissionError):  # gone, or its pid reused by another user's process
+        return False
+    return True
 
 
 class RayExecutor:

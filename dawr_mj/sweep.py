@@ -164,7 +164,7 @@ def run_sweep(
     points = spec.points()
     layout = TableLayout({key: axis_type([dict(p.overrides)[key] for p in points]) for key in spec.axis_keys},
                          job.output_names)
-    store = ResultStore(out, layout)
+    store = ResultStore(out, layout, job.fingerprint(spec.axis_keys))
     _claim(out, spec, job, points, store, resume=resume, overrides=overrides)
 
     done = store.done_points() if resume else set()
@@ -185,7 +185,7 @@ def run_sweep(
                 bar.update(len(finished.runs))
             slots = pool.slots
     seconds = time.perf_counter() - start
-    table = store.compact([points[i].id for i in spec.table_order()], [*job.compensators, TWIN])
+    table = store.compact([points[i] for i in spec.table_order()], [*job.compensators, TWIN])
     figure = _figure(spec, table, out)
     write_json(out / TIMING, {
         "executor": executor, "workers": slots, "points_run": len(todo),
@@ -308,25 +308,49 @@ def _table_rows(layout: TableLayout, point: Point, runs: list[RunRow]) -> list[d
 
 def _claim(out: Path, spec: SweepSpec, job: SweepJob, points: list[Point], store: ResultStore,
            *, resume: bool, overrides: Sequence[str]) -> None:
-    """Refuse to mix sweeps in one folder; record what this folder holds."""
-    fingerprint = job.fingerprint(spec.axis_keys)
+    """Refuse to mix sweeps in one folder, or to resume from files that are damaged or another
+    sweep's (one problem per file, nothing changed on disk); record what this folder holds."""
     manifest = out / MANIFEST
     if store.has_results() and not resume:
         raise ScenarioError([Problem(str(out), "--out", str(out),
                                      "a folder without sweep results (it has some: add --resume to "
                                      "continue that sweep, or choose another --out)")])
-    if resume and manifest.exists():
-        previous = json.loads(manifest.read_text(encoding="utf-8")).get("fingerprint")
-        if previous != fingerprint:
-            raise ScenarioError([Problem(str(manifest), "fingerprint", previous,
-                                         f"{fingerprint}: the base scenario, its 'set' overrides or "
-                                         "--set, the compensators, the axes or the harness's metrics "
-                                         "changed; start a new --out")])
+    if resume:
+        problems = _manifest_problems(manifest, store.fingerprint) + store.problems()
+        if problems:
+            raise ScenarioError(problems)
     write_json(manifest, {
         "name": spec.label, "spec": str(spec.source), "scenario": job.base_file, "set": list(overrides),
-        "fingerprint": fingerprint, "axes": spec.axis_keys, "compensators": list(job.compensators),
+        "fingerprint": store.fingerprint, "axes": spec.axis_keys, "compensators": list(job.compensators),
         "outputs": list(job.output_names), "points": len(points),
     })
+
+
+def _manifest_problems(manifest: Path, fingerprint: str) -> list[Problem]:
+    """The manifest of a folder to resume: absent is fine (every results file carries its own
+    fingerprint), unreadable is a problem; another sweep's is raised at once (one line: the folder's
+    files would each say so too)."""
+    if not manifest.exists():
+        return []
+    try:
+        document = json.loads(manifest.read_text(encoding="utf-8"))
+    except ValueError as exc:  # empty, truncated, not UTF-8
+        return [_damaged_manifest(manifest, f"not JSON: {exc}")]
+    previous = document.get("fingerprint") if isinstance(document, dict) else None
+    if not isinstance(previous, str):
+        return [_damaged_manifest(manifest, "no 'fingerprint' in it")]
+    if previous != fingerprint:
+        raise ScenarioError([Problem(str(manifest), "fingerprint", previous,
+                                     f"{fingerprint}: the base scenario, its 'set' overrides or --set, the "
+                                     "compensators, the axes or the harness's metrics changed; start a new "
+                                     "--out")])
+    return []
+
+
+def _damaged_manifest(manifest: Path, reason: str) -> Problem:
+    return Problem(str(manifest), "", str(manifest),
+                   f"damaged: not a sweep manifest ({reason}); delete it and --resume writes it anew "
+                   "(each results file carries its own fingerprint)")
 
 
 def _figure(spec: SweepSpec, table, out: Path) -> Path | None:

@@ -252,7 +252,10 @@ def test_resume_runs_only_new_points(mixed, tmp_path):
     result = run_sweep(grown, out=folder / "out", workers=1, resume=True, progress=False)
     assert (result.ran, result.resumed) == (1, 4)
     without_new = result.table.filter(pc.not_equal(result.table.column("controller.gains.kd"), 400.0))
-    assert parquet_bytes(without_new) == (report.out / "results.parquet").read_bytes()
+    # the file's metadata holds the fingerprint and a digest of its rows: equal rows, equal digest
+    stamp = pq.read_schema(report.out / "results.parquet").metadata
+    written = (report.out / "results.parquet").read_bytes()
+    assert parquet_bytes(without_new.replace_schema_metadata(stamp)) == written
 
 
 # ---------------------------------------------------------------------------------------------
