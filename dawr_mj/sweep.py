@@ -162,9 +162,8 @@ def run_sweep(
     pool = make_executor(executor, workers=workers, address=address)
     job = prepare_job(spec, overrides)
     points = spec.points()
-    layout = TableLayout({key: axis_type([dict(p.overrides)[key] for p in points]) for key in spec.axis_keys},
-                         job.output_names)
-    store = ResultStore(out, layout, job.fingerprint(spec.axis_keys))
+    store = result_store(spec, job, out)
+    layout = store.layout
     _claim(out, spec, job, points, store, resume=resume, overrides=overrides)
 
     done = store.done_points() if resume else set()
@@ -198,6 +197,14 @@ def run_sweep(
         seconds=seconds,
         statuses=dict(Counter(table.column("status").to_pylist())), table=table, figure=figure,
     )
+
+
+def result_store(spec: SweepSpec, job: SweepJob, out: Path) -> ResultStore:
+    """The sweep's results folder `out`: its table layout (an axis column's type follows the
+    spec's values) and the fingerprint every file in it must carry."""
+    points = spec.points()
+    axes = {key: axis_type([dict(p.overrides)[key] for p in points]) for key in spec.axis_keys}
+    return ResultStore(Path(out), TableLayout(axes, job.output_names), job.fingerprint(spec.axis_keys))
 
 
 def _require_limit(limit: int | None) -> None:
