@@ -14,6 +14,7 @@ their chunks, and each worker also dies with its parent process when that is kil
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import multiprocessing
 import os
@@ -78,7 +79,8 @@ class LocalExecutor:
     def map_unordered(self, fn: Callable, job: Any, chunks: Sequence[Any]) -> Iterator[Any]:
         if self._pool is None:
             raise ExecutorError("LocalExecutor runs chunks only inside its `with` block")
-        pending: set[Future] = {self._pool.submit(fn, job, chunk) for chunk in chunks}
+        with _signals_held():  # submit starts the workers: one half-started would be missing from the pool
+            pending: set[Future] = {self._pool.submit(fn, job, chunk) for chunk in chunks}
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for future in done:
@@ -87,6 +89,28 @@ class LocalExecutor:
                 except Exception as exc:  # BrokenProcessPool: a worker died (e.g. killed, segfault)
                     raise ExecutorError(f"a worker process failed ({type(exc).__name__}: {exc}); the "
                                         f"finished runs are kept: rerun with --resume") from exc
+
+
+@contextlib.contextmanager
+def _signals_held(signals=(signal.SIGINT, signal.SIGTERM)):
+    """Hold SIGINT and SIGTERM until the block ends, then act on the first as it would have been.
+
+    Starting a worker forks it before the pool records it; an interrupt in between would leave a
+    worker the pool does not know (and so does not stop). Only the main thread handles signals,
+    so elsewhere this holds nothing.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    previous = {sig: signal.signal(sig, lambda signum, frame: caught.append(signum)) for sig in signals}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, signal.SIG_DFL if handler is None else handler)  # None: not set from Python
+        if caught:
+            signal.raise_signal(caught[0])
 
 
 PR_SET_PDEATHSIG = 1

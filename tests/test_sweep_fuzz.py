@@ -245,7 +245,7 @@ def test_the_undamaged_folder_resumes_to_the_uninterrupted_table(sweep, tmp_path
     assert (folder / RESULTS).read_bytes() == sweep.reference and not (folder / PARTS).exists()
 
 
-@pytest.mark.parametrize("case", ["truncated part", "foreign results", "broken manifest"])
+@pytest.mark.parametrize("case", ["truncated part", "broken manifest"])  # another sweep's: test_hostile_sweep
 def test_the_real_command_refuses_a_damaged_folder_with_one_line_per_file(sweep, tmp_path, case):
     folder = tmp_path / "out"
     shutil.copytree(sweep.base, folder)
@@ -253,10 +253,6 @@ def test_the_real_command_refuses_a_damaged_folder_with_one_line_per_file(sweep,
     if case == "truncated part":
         part.write_bytes(part.read_bytes()[:100])
         expected = [f"{part}: damaged: not a readable Parquet file ("]
-    elif case == "foreign results":
-        (folder / RESULTS).write_bytes(sweep.foreign)
-        (folder / MANIFEST).unlink()
-        expected = [f"{folder / RESULTS}: belongs to another sweep (its fingerprint "]
     else:
         (folder / MANIFEST).write_text('{"name": "fuzz"', encoding="utf-8")
         part.write_bytes(sweep.unstamped)
