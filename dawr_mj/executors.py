@@ -186,6 +186,7 @@ class RayExecutor:
     def __enter__(self) -> RayExecutor:
         ray = self._module
         if not ray.is_initialized():
+            ours = signal.getsignal(signal.SIGTERM)
             try:
                 if self.address is not None:
                     ray.init(address=self.address, logging_level="WARNING", runtime_env=_runtime_env())
@@ -195,6 +196,8 @@ class RayExecutor:
             except Exception as exc:  # ConnectionError, a version mismatch, no free port, ...
                 where = f"join the Ray cluster at {self.address}" if self.address else "start a local Ray"
                 raise ExecutorError(f"could not {where}: {type(exc).__name__}: {exc}") from None
+            finally:
+                _keep_sigterm_handler(ours)
             self._owns = True
         self._ray = ray
         return self
@@ -231,6 +234,13 @@ class RayExecutor:
             except Exception as exc:  # RayTaskError, WorkerCrashedError: the task itself broke
                 raise ExecutorError(f"a Ray task failed ({type(exc).__name__}: {exc}); the finished "
                                     f"runs are kept: rerun with --resume") from exc
+
+
+def _keep_sigterm_handler(handler) -> None:
+    """`ray.init` makes SIGTERM a bare sys.exit; a handler this process set itself (the CLI's,
+    which stops a sweep as Ctrl-C does) is put back."""
+    if callable(handler) and threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, handler)
 
 
 LOOPBACK_ONLY = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
