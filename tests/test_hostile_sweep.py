@@ -15,8 +15,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import NamedTuple
 
-import psutil
 import pyarrow.parquet as pq
 import pytest
 
@@ -95,55 +95,75 @@ def _same(a, b) -> bool:
 # Signals: the real command in its own session, its output on pipes
 
 
-def _start(*args: str, parts: Path | None = None) -> tuple[subprocess.Popen, list[psutil.Process]]:
+class Proc(NamedTuple):
+    """A process as /proc shows it: its pid and start time (together: this process, not a reused pid)."""
+
+    pid: int
+    started: int
+
+    def running(self) -> bool:
+        """Still this process, and not ended (a zombie has ended: it holds no files)."""
+        stat = _stat(self.pid)
+        return stat is not None and stat[19] == str(self.started) and stat[0] != "Z"
+
+
+def _stat(pid: int) -> list[str] | None:
+    """/proc/PID/stat's fields after the command name (state, ppid, ...), or None once it is gone."""
+    try:
+        text = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return None
+    return text.rpartition(")")[2].split()
+
+
+def _descendants(root: int) -> list[tuple[Proc, int]]:
+    """Every running process below `root`, with its parent's pid."""
+    parents = {}
+    for entry in Path("/proc").iterdir():
+        stat = _stat(int(entry.name)) if entry.name.isdigit() else None
+        if stat is not None and stat[0] != "Z":
+            parents[Proc(int(entry.name), int(stat[19]))] = int(stat[1])
+    below, frontier = [], {root}
+    while frontier:
+        children = [(proc, ppid) for proc, ppid in parents.items() if ppid in frontier]
+        below += children
+        frontier = {proc.pid for proc, _ in children}
+    return below
+
+
+def _start(*args: str, parts: Path | None = None) -> tuple[subprocess.Popen, list[Proc]]:
     """`dawr-mj ARGS` with stdout and stderr on pipes, once its worker processes run (and, given
     `parts`, a first chunk is there): the process and all its descendants (the workers,
     multiprocessing's fork server and resource tracker)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen([sys.executable, "-m", "dawr_mj", *args], cwd=ROOT, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
-    parent = psutil.Process(proc.pid)
     deadline = time.monotonic() + 120
     while True:
         assert proc.poll() is None, proc.communicate()
         assert time.monotonic() < deadline, "no workers within 120 s"
-        try:
-            descendants = parent.children(recursive=True)
-            workers = [p for p in descendants if p.ppid() != proc.pid]  # the fork server's children
-        except psutil.NoSuchProcess:  # one ended while listed
-            continue
+        descendants = _descendants(proc.pid)
+        workers = [p for p, ppid in descendants if ppid != proc.pid]  # the fork server's children
         if len(workers) >= WORKERS and (parts is None or any(parts.glob("[!.]*.parquet"))):
-            return proc, descendants
+            return proc, [p for p, _ in descendants]
         time.sleep(0.02)
 
 
-def _ended(processes: list[psutil.Process]) -> bool:
-    def running(p: psutil.Process) -> bool:
-        try:
-            return p.is_running() and p.status() != psutil.STATUS_ZOMBIE
-        except psutil.NoSuchProcess:
-            return False
-
-    return not any(running(p) for p in processes)
-
-
-def _signal_and_drain(proc: subprocess.Popen, processes: list[psutil.Process],
-                      send) -> tuple[str, str, float]:
+def _signal_and_drain(proc: subprocess.Popen, processes: list[Proc], send) -> tuple[str, str, float]:
     """Send the signal; stdout and stderr once they reach their end (every writer has closed them),
     and the seconds that took; every descendant must have ended by then."""
     start = time.monotonic()
     send()
     try:
         stdout, stderr = proc.communicate(timeout=GONE_WITHIN)
-        deadline = start + GONE_WITHIN
-        while not _ended(processes) and time.monotonic() < deadline:
+        while any(p.running() for p in processes) and time.monotonic() < start + GONE_WITHIN:
             time.sleep(0.05)
         seconds = time.monotonic() - start
-        assert _ended(processes), [p.pid for p in processes if p.is_running()]
+        assert not any(p.running() for p in processes), [p for p in processes if p.running()]
     finally:
-        for p in processes:  # a failing test leaves nothing behind: only these pids, each once
-            if p.is_running():
-                p.kill()
+        for p in processes:  # a failing test leaves nothing behind: only these processes, each once
+            if p.running():
+                os.kill(p.pid, signal.SIGKILL)
     return stdout.decode(), stderr.decode(), seconds
 
 

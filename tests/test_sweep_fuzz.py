@@ -245,24 +245,27 @@ def test_the_undamaged_folder_resumes_to_the_uninterrupted_table(sweep, tmp_path
     assert (folder / RESULTS).read_bytes() == sweep.reference and not (folder / PARTS).exists()
 
 
-@pytest.mark.parametrize("case", ["truncated part", "broken manifest"])  # another sweep's: test_hostile_sweep
-def test_the_real_command_refuses_a_damaged_folder_with_one_line_per_file(sweep, tmp_path, case):
+def test_the_real_command_refuses_a_damaged_folder_with_one_line_per_file(sweep, tmp_path):
     folder = tmp_path / "out"
     shutil.copytree(sweep.base, folder)
-    part = folder / PARTS / sweep.parts[0]
-    if case == "truncated part":
-        part.write_bytes(part.read_bytes()[:100])
-        expected = [f"{part}: damaged: not a readable Parquet file ("]
-    else:
-        (folder / MANIFEST).write_text('{"name": "fuzz"', encoding="utf-8")
-        part.write_bytes(sweep.unstamped)
-        expected = [f"{folder / MANIFEST}: damaged: not a sweep manifest (not JSON: ",
-                    f"{part}: carries no sweep fingerprint, so it cannot be shown to belong to this sweep"]
+    truncated, unstamped = (folder / PARTS / name for name in sweep.parts)
+    truncated.write_bytes(truncated.read_bytes()[:100])
+    unstamped.write_bytes(sweep.unstamped)
+    (folder / MANIFEST).write_text('{"name": "fuzz"', encoding="utf-8")
+    expected = {  # another sweep's file: tests/test_hostile_sweep.py
+        str(folder / MANIFEST): "damaged: not a sweep manifest (not JSON: ",
+        str(truncated): "damaged: not a readable Parquet file (",
+        str(unstamped): "carries no sweep fingerprint, so it cannot be shown to belong to this sweep",
+    }
     before = snapshot(folder)
     proc = run_cli("sweep", str(sweep.spec), "--out", str(folder), "--resume")
     assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
     lines = proc.stderr.removeprefix("error: ").splitlines()
-    assert len(lines) == len(expected) and all(
-        line.startswith(start) for line, start in zip(lines, expected, strict=True)), proc.stderr
-    assert all(line.endswith("or start a new --out") for line in lines if MANIFEST not in line)
+    said = dict(line.split(": ", 1) for line in lines)
+    assert len(lines) == len(said) == 3 and said.keys() == expected.keys(), proc.stderr
+    assert all(said[path].startswith(start) for path, start in expected.items()), proc.stderr
+    assert all(said[str(part)].endswith("; delete it and --resume reruns its points (the other files are "
+                                        "kept), or start a new --out") for part in (truncated, unstamped))
+    assert said[str(folder / MANIFEST)].endswith("; delete it and --resume writes it anew (each results file "
+                                                  "carries its own fingerprint)")
     assert snapshot(folder) == before
