@@ -10,6 +10,10 @@ streams every finished chunk into the results folder (`dawr_mj.sweep_table`):
     DIR/sweep.json        what was swept (spec, base scenario, fingerprint, points)
     DIR/timing.json       wall time, CPU time and throughput of the last invocation (not in the table)
 
+A resume first checks the folder (`_claim`): a broken manifest, or a results file that is damaged,
+another sweep's or without a fingerprint, is refused with one line per file before anything runs
+or changes. The CLI turns SIGTERM into a stop like Ctrl-C's; the executor ends its workers then.
+
 A run is one point: one `run_scenario`, all compensators and the unsaturated twin together. A
 point that fails validation (a `ScenarioError`), raises, or diverges becomes rows with that status
 and the message; it never ends the sweep. `plan_sweep` says what a sweep would run and about how

@@ -9,11 +9,13 @@ same spec gives a byte-identical table whatever the executor, the worker count o
 which runs finished.
 
 On disk (DIR): every finished chunk of runs is one file `parts/*.parquet`, written atomically, so
-an interrupted sweep keeps what finished. `compact` merges `results.parquet` and the parts into
-a new `results.parquet`, then removes the parts; rows of points the spec no longer has are left
-out, so the table always is the spec's. Its rows follow the grid: the points in the spec's table
-order (`SweepSpec.table_order`: by axis values, first axis slowest), each point's rows in the
-scenario's compensator order, the twin last.
+an interrupted sweep keeps what finished. Every file carries the sweep's fingerprint and a digest
+of its rows (Parquet key-value metadata): a resume uses a file only if it provably is this sweep's
+and intact (`ResultStore.problems` names the others, one line each). `compact` merges
+`results.parquet` and the parts into a new `results.parquet`, then removes the parts; rows of
+points the spec no longer has are left out, so the table always is the spec's. Its rows follow
+the grid: the points in the spec's table order (`SweepSpec.table_order`: by axis values, first
+axis slowest), each point's rows in the scenario's compensator order, the twin last.
 """
 
 from __future__ import annotations
