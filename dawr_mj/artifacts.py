@@ -8,7 +8,7 @@ import math
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -90,17 +90,25 @@ def write_error(folder: Path, exc: OSError) -> OutputError:
     )
 
 
+STAGING_PREFIX = ".staging-"
+"""Staging folders are `.staging-PID-xxxxxxxx`: the pid says whether their writer still runs."""
+
+
 @contextlib.contextmanager
-def staged(out_dir: Path) -> Iterator[Path]:
+def staged(out_dir: Path, *, commit: Callable[[Path], None] | None = None) -> Iterator[Path]:
     """A hidden folder inside `out_dir` to write a set of files into. When the block ends without
-    an error every file in it is renamed into `out_dir` (each rename is atomic: one file system);
-    on an error nothing in `out_dir` changes. The folder is removed either way."""
+    an error, `commit(stage)` moves them in; by default every file in it is renamed into `out_dir`
+    (each rename is atomic: one file system). On an error nothing in `out_dir` changes. The folder
+    is removed either way."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(dir=out_dir, prefix=".staging-"))
+    stage = Path(tempfile.mkdtemp(dir=out_dir, prefix=f"{STAGING_PREFIX}{os.getpid()}-"))
     try:
         yield stage
-        for path in stage.iterdir():
-            os.replace(path, out_dir / path.name)
+        if commit is not None:
+            commit(stage)
+        else:
+            for path in stage.iterdir():
+                os.replace(path, out_dir / path.name)
     finally:
         shutil.rmtree(stage, ignore_errors=True)

@@ -79,7 +79,7 @@ def _parser() -> argparse.ArgumentParser:
         run = sub.add_parser(command, help=text, description=description, epilog=example)
         run.add_argument("scenario", type=Path, metavar="SCENARIO", help="the scenario file (YAML)")
         run.add_argument(
-            "--out", type=Path, default=None, metavar="DIR", help="output folder (default: runs/NAME)"
+            "--out", type=_folder, default=None, metavar="DIR", help="output folder (default: runs/NAME)"
         )
         run.add_argument(
             "--set",
@@ -130,7 +130,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     study.add_argument("--figure", type=Path, required=True, metavar="PNG", help="the PNG to write")
     study.add_argument(
-        "--root", type=Path, default=Path("runs"), help="each sweep's folder is ROOT/NAME (default: runs)"
+        "--root", type=_folder, default=Path("runs"), help="each sweep's folder is ROOT/NAME (default: runs)"
     )
     study.add_argument(
         "--workers", type=_positive_int, default=None, metavar="N", help="worker processes (default: CPUs)"
@@ -187,7 +187,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("--address", default=None, help="with --executor ray: the cluster to join")
     sweep.add_argument(
-        "--out", type=Path, default=None, metavar="DIR", help="output folder (default: runs/NAME)"
+        "--out", type=_folder, default=None, metavar="DIR", help="output folder (default: runs/NAME)"
     )
     sweep.add_argument("--resume", action="store_true", help="run only the points not yet in --out")
     sweep.add_argument(
@@ -213,6 +213,13 @@ def _add_quiet(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--quiet", "-q", action="store_true", help="no progress on stderr (shown only on a terminal)"
     )
+
+
+def _folder(text: str) -> Path:
+    """A folder argument: an empty one would be the working folder, which nobody means to fill."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"got {text!r}; a folder path (use . for the working folder)")
+    return Path(text)
 
 
 def _positive_int(text: str) -> int:
@@ -263,9 +270,9 @@ def _run(args) -> int:
     from dawr_mj.compensators import COMPENSATORS
     from dawr_mj.progress import terminal_progress
     from dawr_mj.report import REPORT_FILE
-    from dawr_mj.run import run_info, run_scenario, utc_now, write_outputs
+    from dawr_mj.run import planned_files, run_info, run_scenario, utc_now, write_outputs
+    from dawr_mj.run_folder import RunFolder
     from dawr_mj.scenario import load_scenario
-    from dawr_mj.table import metrics_table
 
     started = utc_now()
     scenario = load_scenario(args.scenario, args.overrides)
@@ -275,8 +282,29 @@ def _run(args) -> int:
     # parameters where it lists them (an installed law it does not list is not run)
     own = [name for name in scenario.compensator_names if name not in COMPENSATORS]
     compensators = [*COMPENSATORS, *own] if args.command == "compare" else None
-    with terminal_progress(scenario.name, scenario.duration, quiet=args.quiet) as progress:
-        outcome = run_scenario(scenario, compensators=compensators, progress=progress)
+    with RunFolder(out) as folder:  # held from here: a second run into `out` is refused at once
+        folder.refuse_foreign(planned_files(compensators or scenario.compensator_names,
+                                            recording=not args.no_rerun))
+        with terminal_progress(scenario.name, scenario.duration, quiet=args.quiet) as progress:
+            outcome = run_scenario(scenario, compensators=compensators, progress=progress)
+        _print_outcome(scenario, outcome)
+        info = run_info(scenario, command=args.command_line, started=started, overrides=args.overrides)
+        try:
+            with terminal_progress(scenario.name, quiet=args.quiet) as progress:
+                written = write_outputs(outcome, folder, recording=not args.no_rerun, info=info,
+                                        progress=progress)
+        except OSError as exc:
+            raise write_error(out, exc) from None
+    for path in written:
+        print(f"wrote {path}")
+    print(f"report: {(out / REPORT_FILE).absolute()}")
+    return EXIT_OK
+
+
+def _print_outcome(scenario, outcome) -> None:
+    """The run's heading, model parity, metrics table and the rows that diverged, on stdout."""
+    from dawr_mj.table import outcome_table
+
     print(f"{scenario.name}: {scenario.description}")
     report = outcome.experiment.parity
     if report is not None:
@@ -284,20 +312,9 @@ def _run(args) -> int:
             f"model parity (Pinocchio vs MuJoCo, {report.samples} random states): max |dM| = "
             f"{report.inertia:.1e}, max |d(C qd)| = {report.coriolis:.1e}, max |dG| = {report.gravity:.1e}"
         )
-    print(metrics_table(outcome.metrics, outcome.output_names, outcome.experiment.output.units))
-    for label, trace in [*outcome.result.traces.items(), ("unsaturated", outcome.result.twin)]:
-        if trace.status != "ok":
-            print(f"{label}: diverged at t = {trace.diverged_at:.6g} s: {trace.reason}")
-    info = run_info(scenario, command=args.command_line, started=started, overrides=args.overrides)
-    try:
-        with terminal_progress(scenario.name, quiet=args.quiet) as progress:
-            written = write_outputs(outcome, out, recording=not args.no_rerun, info=info, progress=progress)
-    except OSError as exc:
-        raise write_error(out, exc) from None
-    for path in written:
-        print(f"wrote {path}")
-    print(f"report: {(out / REPORT_FILE).absolute()}")
-    return EXIT_OK
+    print(outcome_table(outcome))
+    for label, why in outcome.diverged().items():
+        print(f"{label}: {why}")
 
 
 def _sweep(args) -> int:

@@ -13,13 +13,15 @@ A scenario's `expect:` maps compensator -> metric -> bound (schema: `scenario.Bo
 Each key of a bound is one `Check`: `max`/`min` bound the metric, `max_ratio`/`min_ratio` bound
 metric / (the same metric of `relative_to`), output by output. Without `joints` a bound holds for
 every output and the check reports the worst one; under `joints` for the named output only.
-A `settling_time` of "never" counts as +infinity (shown "inf"). A check on a run that diverged fails.
+A `settling_time` of "never" counts as +infinity (shown "inf"). A check on a run that diverged fails,
+and so does one on a metric that is undefined (a metric against the twin when the twin diverged),
+saying why.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -94,23 +96,28 @@ def joint_problems(scenario: Scenario, output_names: list[str]) -> list[Problem]
 class Measured:
     """What expectations are judged on: metrics per compensator (each an (m,) array, as
     `ScenarioOutcome.metrics`, the twin under 'unsaturated'), the output names, and why a
-    compensator's run is unusable ("" when it finished)."""
+    compensator's run is unusable ("" when it finished), and {metric: why} for each label's
+    metrics that are undefined (`ScenarioOutcome.undefined`: the twin or the row diverged)."""
 
     scenario: str
     metrics: dict[str, dict[str, np.ndarray]]
     output_names: list[str]
     failures: dict[str, str]
+    undefined: dict[str, dict[str, str]] = field(default_factory=dict)
 
 
 def measured(outcome: ScenarioOutcome) -> Measured:
-    """The outcome's metrics, with a note for every run that diverged."""
+    """The outcome's metrics, with a note for every run that diverged and every metric that is
+    undefined for it."""
     runs = {**outcome.result.traces, TWIN_NAME: outcome.result.twin}
     failures = {
         label: f"{label} diverged at t = {trace.diverged_at:.6g} s"
         for label, trace in runs.items()
         if trace.status != "ok"
     }
-    return Measured(outcome.experiment.scenario.name, outcome.metrics, outcome.output_names, failures)
+    undefined = {label: outcome.undefined(label) for label in runs}
+    return Measured(outcome.experiment.scenario.name, outcome.metrics, outcome.output_names, failures,
+                    {label: reasons for label, reasons in undefined.items() if reasons})
 
 
 def evaluate(outcome: ScenarioOutcome) -> list[Check]:
@@ -137,7 +144,12 @@ def _evaluate_bound(data: Measured, comp: str, metric: str, bound: JointBound,
     values = _values(data, comp, metric)[selected]
     ref = bound.relative_to
     ref_values = _values(data, ref, metric)[selected] if ref else np.full(len(selected), np.nan)
-    note = "; ".join(filter(None, (data.failures.get(comp), ref and data.failures.get(ref))))
+    labels = [comp, *([ref] if ref else [])]
+    undefined = [
+        f"{metric} of '{label}' is undefined: {data.undefined[label][metric]}"
+        for label in labels if metric in data.undefined.get(label, {})
+    ]
+    note = "; ".join(filter(None, [*(data.failures.get(label) for label in labels), *undefined]))
     checks = []
     for kind in KINDS:
         limit = getattr(bound, kind)
@@ -203,7 +215,7 @@ def _fmt(value: float | None) -> str:
     if value is None:
         return "-"
     if math.isnan(value):
-        return "nan"
+        return "undefined"
     if math.isinf(value):
         return "inf" if value > 0 else "-inf"
     if value == 0 or 1e-3 <= abs(value) < 1e4:

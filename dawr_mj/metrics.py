@@ -44,6 +44,11 @@ compensators and the twin are compared on the same terms. Definitions (e = y - y
   constraint acts (its joint margin is 0, and its soft constraint lets a joint held against its
   stop sit slightly past it). It is computed with the limits off too: then it says how long the
   simulated arm was where the real arm's stops would not have let it go.
+
+The metrics that compare a row with the twin (`NEEDS_TWIN`) are undefined (NaN, `null` in
+metrics.json, with the reason under the row's `undefined`) when the twin or the row diverged: a
+comparison over the samples before the divergence is not the metric, and looked perfect (J of
+1e-37 against a twin that blew up at 29 ms). `undefined_metrics` says which and why.
 """
 
 from __future__ import annotations
@@ -78,6 +83,22 @@ METRIC_UNITS = {
 }
 """Each metric's unit, as this docstring gives it: {y} the output's unit, {f} the unit of the
 actuator forces the metric reads (N or N m), {d} that of the disturbance over every joint."""
+
+
+NEEDS_TWIN = ("J", "tracking_deviation", "l2_gain", "unwinding_time")
+"""The metrics measured against the unsaturated twin."""
+
+
+def undefined_metrics(trace: Trace, twin: Trace) -> dict[str, str]:
+    """{metric: why it is undefined} for `trace`'s metrics that cannot be had: those of `NEEDS_TWIN`
+    when the twin diverged, or the row itself did (the twin first: it undoes every row's)."""
+    if twin.status != "ok":
+        reason = f"the unsaturated twin diverged at t = {twin.diverged_at:.6g} s"
+    elif trace.status != "ok":
+        reason = f"'{trace.label}' diverged at t = {trace.diverged_at:.6g} s"
+    else:
+        return {}
+    return dict.fromkeys(NEEDS_TWIN, reason)
 
 
 def metric_unit(metric: str, output: str, *, force: str, disturbance: str) -> str:
@@ -202,7 +223,8 @@ def release_index_of(trace: Trace, release_time: float | None) -> int | None:
 
 
 def compute_metrics(trace: Trace, twin: Trace, judging: Judging) -> dict[str, np.ndarray]:
-    """All METRICS for one trace: each an array (m,); the time metrics hold NaN for 'never'."""
+    """All METRICS for one trace: each an array (m,); the time metrics hold NaN for 'never', and
+    those of `undefined_metrics(trace, twin)` NaN (the twin or the row diverged)."""
     if judging.joint_range.shape[0] != trace.q.shape[1]:
         raise ValueError(
             f"judging.joint_range has {judging.joint_range.shape[0]} joints, the trace {trace.q.shape[1]}"
@@ -223,6 +245,9 @@ def compute_metrics(trace: Trace, twin: Trace, judging: Judging) -> dict[str, np
     rates = np.abs(np.diff(trace.sat_u, axis=0)) / h if n > 1 else np.zeros((1, trace.sat_u.shape[1]))
     rate = rates.max(axis=0)  # (nv,)
     at_limit = outside_range(trace.q, judging.joint_range).sum(axis=0) * h  # (nv,)
+    against_twin = _against_twin(trace, twin, judging, start)
+    for metric in undefined_metrics(trace, twin):
+        against_twin[metric] = np.full(m, np.nan)
     return {
         "overshoot": overshoot,
         "peak_error_after_release": np.max(np.abs(e[start:]), axis=0),
@@ -231,15 +256,15 @@ def compute_metrics(trace: Trace, twin: Trace, judging: Judging) -> dict[str, np
         "iae": np.sum(np.abs(e), axis=0) * h,
         "settling_time": settling_time(trace.t, e, band, start),
         "saturated_fraction": clamped_steps(trace, judging.effort_limit).mean(axis=0),
-        **_against_twin(trace, twin, judging, start),
+        **against_twin,
         "peak_torque_rate": _per_output(trace, rate),
         "time_at_joint_limit": _per_output(trace, at_limit),
     }
 
 
 def _against_twin(trace: Trace, twin: Trace, judging: Judging, start: int) -> dict[str, np.ndarray]:
-    """The metrics that compare a row with the twin, over the samples both have (a twin that ended
-    early is compared over what it ran; one with no sample leaves them NaN, not a perfect 0)."""
+    """The metrics that compare a row with the twin, over the samples both have (one with no
+    sample leaves them NaN, not a perfect 0); `compute_metrics` drops them for a diverged run."""
     m, h = trace.e.shape[1], judging.h
     k = min(trace.t.size, twin.t.size)
     if k == 0:

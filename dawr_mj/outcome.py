@@ -12,8 +12,8 @@ import numpy as np
 from dawr_mj.artifacts import json_ready
 from dawr_mj.build import Experiment
 from dawr_mj.conventions import TWIN
-from dawr_mj.metrics import METRICS, Judging
-from dawr_mj.trace import RunResult
+from dawr_mj.metrics import METRICS, Judging, undefined_metrics
+from dawr_mj.trace import RunResult, Trace
 
 
 @dataclass
@@ -37,8 +37,27 @@ class ScenarioOutcome:
     def output_names(self) -> list[str]:
         return list(self.experiment.output.names)
 
+    def trace(self, label: str) -> Trace:
+        """The row `label`'s trace: a compensator's, or the twin's under "unsaturated"."""
+        return self.result.twin if label == TWIN else self.result.traces[label]
+
+    def undefined(self, label: str) -> dict[str, str]:
+        """{metric: why} for the row's metrics that are undefined because a run diverged
+        (`metrics.undefined_metrics`); NaN in `metrics`, null in metrics.json."""
+        return undefined_metrics(self.trace(label), self.result.twin)
+
+    def diverged(self) -> dict[str, str]:
+        """{label: "diverged at t = T s: REASON"} for every row (the twin too) that diverged."""
+        return {
+            label: f"diverged at t = {trace.diverged_at:.6g} s: {trace.reason}"
+            for label in self.metrics
+            if (trace := self.trace(label)).status != "ok"
+        }
+
     def metrics_document(self) -> dict:
-        """The `metrics.json` contract: {"scenario", "compensators": {COMP: {METRIC: VALUE}}}."""
+        """The `metrics.json` contract: {"scenario", "compensators": {COMP: {METRIC: VALUE}}}; a row
+        whose metrics are undefined because a run diverged has them null and says why under
+        "undefined": {METRIC: REASON}."""
         names = self.output_names
 
         def shape(values: np.ndarray):
@@ -49,11 +68,14 @@ class ScenarioOutcome:
         compensators = {}
         for comp, metrics in self.metrics.items():
             entry = {metric: shape(metrics[metric]) for metric in METRICS}
-            trace = self.result.traces.get(comp) or self.result.twin
+            trace = self.trace(comp)
             entry["status"] = trace.status
             if trace.status != "ok":
                 entry["diverged_at"] = trace.diverged_at
                 entry["reason"] = trace.reason
+            undefined = self.undefined(comp)
+            if undefined:
+                entry["undefined"] = undefined
             compensators[comp] = entry
         unsat = compensators.pop(TWIN)
         return {

@@ -71,7 +71,7 @@ from dawr_mj.loop import simulate
 from dawr_mj.meshes import MeshFile, mesh_files, resolve_uri
 from dawr_mj.outputs import WALL_GROUP
 from dawr_mj.plant import WallContact, quat_z_to
-from dawr_mj.table import metrics_table
+from dawr_mj.table import outcome_table
 from dawr_mj.trace import Trace
 
 if TYPE_CHECKING:
@@ -513,7 +513,7 @@ def _info_markdown(
         f"Time step {h:g} s; the 3D scene is sampled every {scene.stride * h:g} s.",
         "",
         "```",
-        metrics_table(outcome.metrics, outcome.output_names, outcome.experiment.output.units),
+        outcome_table(outcome),
         "```",
         "",
         "Runs in the 3D view, side by side along +y: " + ", ".join(layout.runs) + ".",

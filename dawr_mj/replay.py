@@ -1,19 +1,24 @@
-"""`dawr-mj replay PATH`: open a recording in the rerun viewer, or say how to open it elsewhere.
+"""`dawr-mj replay PATH`: open a recording in the rerun viewer, or say why it cannot open here.
 
 PATH is a run folder holding `recording.rrd` (what `dawr-mj run` writes) or an `.rrd` file. The
-viewer is a desktop window: where there is no display (Linux or BSD without DISPLAY or
-WAYLAND_DISPLAY, e.g. over ssh or in CI) or no viewer binary, the command prints the one to run
-on a machine that has both, and succeeds: the recording is fine, only this machine cannot show it.
+viewer is a desktop window. Where it cannot open (Linux or BSD without DISPLAY or WAYLAND_DISPLAY,
+e.g. over ssh or in CI; no viewer binary; a viewer that exits with an error) the command fails
+with one line saying why and giving the command to run on a machine that can (exit 2).
+
+The viewer also serves its recordings to other viewers over gRPC, on 0.0.0.0 (every network the
+machine is on) by default: replay binds it to 127.0.0.1 (`VIEWER_BIND`).
 """
 
 from __future__ import annotations
 
 import importlib.util
 import os
+import re
 import shlex
 import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 from dawr_mj.errors import DawrError
@@ -47,6 +52,15 @@ def resolve_recording(path: Path) -> Path:
     return path
 
 
+class ViewerUnavailable(DawrError):
+    """The viewer cannot open here: no display, no viewer binary, or the viewer failed."""
+
+
+VIEWER_BIND = ("--bind", "127.0.0.1")
+"""rerun's option for the address its server listens on: this machine only."""
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")  # the colours of rerun's log lines
+
+
 def display_problem() -> str | None:
     """Why no viewer window can open here, or None if it can."""
     has_display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
@@ -59,22 +73,41 @@ def display_problem() -> str | None:
 
 
 def viewer_command() -> list[str] | None:
-    """The command that starts the viewer: rerun-sdk's bundled binary, else `rerun` on PATH."""
+    """The command that starts the viewer: `rerun` on PATH (what a user would type), else the
+    binary bundled with rerun-sdk. The binary itself, not `python -m rerun_cli`, whose exit code is
+    always 0 (rerun-sdk 0.41), so that a viewer that fails is seen to."""
+    found = shutil.which("rerun")
+    if found:
+        return [found]
     spec = importlib.util.find_spec("rerun_cli")
     if spec is not None and spec.origin and (Path(spec.origin).parent / "rerun").is_file():
-        return [sys.executable, "-m", "rerun_cli"]
-    found = shutil.which("rerun")
-    return [found] if found else None
+        return [str(Path(spec.origin).parent / "rerun")]
+    return None
 
 
 def replay(path: Path) -> int:
-    """Open `path` in the viewer and wait for it; without a display, print the command instead."""
+    """Open `path` in the viewer (listening on 127.0.0.1 only) and wait for it to close. Raises
+    `RecordingNotFound` for a path that holds no recording and `ViewerUnavailable`, with the
+    command to run elsewhere, when no viewer can open here or it exits with an error."""
     rrd = resolve_recording(path).resolve()
+    elsewhere = f"open it where there is one: rerun {shlex.quote(str(rrd))}"
     problem = display_problem()
     if problem is not None:
-        print(f"cannot open the viewer here: {problem}.")
-        print("Open the recording on a machine with a display and rerun-sdk installed:")
-        print(f"  rerun {shlex.quote(str(rrd))}")
-        return 0
+        raise ViewerUnavailable(f"cannot open the viewer here: {problem}; {elsewhere}")
+    command = [*viewer_command(), *VIEWER_BIND, str(rrd)]
     print(f"opening {rrd} in the rerun viewer")
-    return subprocess.call([*viewer_command(), str(rrd)])
+    with tempfile.TemporaryFile() as log:  # a file, not a pipe: a long session never fills it up
+        try:
+            code = subprocess.call(command, stdin=subprocess.DEVNULL, stderr=log)
+        except OSError as exc:
+            raise ViewerUnavailable(
+                f"cannot start the rerun viewer {command[0]}: {exc.strerror or exc}; {elsewhere}"
+            ) from None
+        if code != 0:
+            log.seek(0)
+            lines = [_ANSI.sub("", line).strip() for line in log.read().decode(errors="replace").splitlines()]
+            said = next((line for line in reversed(lines) if line), "no message")
+            raise ViewerUnavailable(
+                f"the rerun viewer ({command[0]}) failed with exit code {code}: {said}; {elsewhere}"
+            )
+    return 0

@@ -11,13 +11,14 @@ from pathlib import Path
 
 import numpy as np
 
-from dawr_mj.artifacts import staged, write_atomic, write_json
+from dawr_mj.artifacts import write_atomic, write_json
 from dawr_mj.build import Experiment, build
 from dawr_mj.conventions import TWIN
 from dawr_mj.loop import simulate
 from dawr_mj.metrics import Judging, compute_metrics, default_band, overshoot_sides, release_index_of
 from dawr_mj.outcome import ScenarioOutcome
 from dawr_mj.progress import Progress, announce
+from dawr_mj.run_folder import RunFolder
 from dawr_mj.scenario import Scenario
 from dawr_mj.trace import RunResult
 
@@ -118,9 +119,21 @@ def run_info(scenario: Scenario, *, command: list[str], started: str, overrides:
     }
 
 
+def planned_files(labels: Sequence[str], *, recording: bool = True, info: bool = True) -> list[str]:
+    """The names `write_outputs` writes for saturated rows `labels`, in its order: to refuse,
+    before a simulation, a folder whose own files a run would replace (`RunFolder.refuse_foreign`)."""
+    from dawr_mj.recording import RECORDING_FILE
+    from dawr_mj.report import REPORT_FILE
+    from dawr_mj.tables import TRACES_FILE
+
+    figures = ["overlay.png", *(f"{label}.png" for label in labels)]
+    return ["metrics.json", TRACES_FILE, *figures, *([RUN_INFO_FILE] if info else []),
+            *([RECORDING_FILE] if recording else []), REPORT_FILE]
+
+
 def write_outputs(
     outcome: ScenarioOutcome,
-    out_dir: Path,
+    out_dir: Path | RunFolder,
     *,
     recording: bool = True,
     info: dict | None = None,
@@ -131,14 +144,22 @@ def write_outputs(
     False recording.rrd, and last report.html (the page that shows and links them,
     `dawr_mj.report`) into out_dir; `progress` is told each stage. Returns the files written.
 
-    All of them are made in a staging folder and moved into out_dir only once every one is
-    complete (`artifacts.staged`): a failure or a crash part-way leaves out_dir as it was.
+    out_dir is a folder, or a `RunFolder` the caller holds (the CLI holds it from before the
+    simulation). Either way the run owns the folder (`dawr_mj.run_folder`): the files are made in
+    a staging folder and moved in only once every one is complete, so a failure or a crash
+    part-way leaves out_dir as it was; the previous run's files this one does not write again are
+    removed, a file the harness did not write is never touched (one at a name written here is
+    refused: `OutputError`), and while it holds the folder another run into it is refused.
     """
+    if not isinstance(out_dir, RunFolder):
+        with RunFolder(out_dir) as folder:
+            return write_outputs(outcome, folder, recording=recording, info=info, progress=progress)
     from dawr_mj.figures import write_figures  # matplotlib takes 0.3 s to import: only writers pay it
     from dawr_mj.report import REPORT_FILE, write_report
     from dawr_mj.tables import TRACES_FILE, traces_parquet
 
-    with staged(out_dir) as stage:
+    folder = out_dir
+    with folder.staged() as stage:
         write_json(stage / "metrics.json", outcome.metrics_document())
         written = [stage / "metrics.json"]
         announce(progress, TRACES_FILE)
@@ -156,5 +177,6 @@ def write_outputs(
             written.append(write_recording(outcome, stage / RECORDING_FILE))
         announce(progress, REPORT_FILE)
         names = [path.name for path in written]
-        written.append(write_report(outcome, stage / REPORT_FILE, files=names, info=info, out_dir=out_dir))
-    return [Path(out_dir) / path.name for path in written]
+        report = write_report(outcome, stage / REPORT_FILE, files=names, info=info, out_dir=folder.path)
+        written.append(report)
+    return [folder.path / path.name for path in written]

@@ -5,16 +5,22 @@ Each header carries its unit, built from the outputs' units (`Output.units`): `o
 column gives each row's and the headers read `[unit]`, `[unit s]`. A settling or unwinding time
 of exactly 0 (the output already within its band at t_r and for the rest of the run: there was
 nothing to settle) reads `in band`, explained in a note under the table; `never`: not within the
-run.
+run. A row whose run diverged reads `NAME (diverged)`, and a metric that is undefined because
+a run diverged (a metric against the twin, `metrics.undefined_metrics`) reads `undefined`: the
+numbers of what ran before a divergence must not pass for results; notes under the table say so.
 """
 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from dawr_mj.metrics import METRIC_UNITS
+
+if TYPE_CHECKING:
+    from dawr_mj.outcome import ScenarioOutcome
 
 _SHOWN = (
     ("overshoot", "overshoot"),
@@ -46,6 +52,14 @@ IN_BAND_NOTE = (
     "(settle: |e|; unwind: |x_c - the twin's x_c|)"
 )
 _SINCE_RELEASE = ("settling_time", "unwinding_time")
+UNDEFINED = "undefined"
+"""A metric that cannot be had: measured against a twin (or on a row) that diverged."""
+DIVERGED = " (diverged)"
+"""After the name of a row whose run diverged."""
+DIVERGED_NOTE = (
+    "(diverged): the run stopped early (see below); its numbers cover only what it ran; "
+    f"{UNDEFINED}: a metric against the twin, with the twin or the row diverged"
+)
 
 
 def table_columns(metrics: dict[str, dict[str, np.ndarray]]) -> tuple[tuple[str, str, str], ...]:
@@ -57,9 +71,10 @@ def table_columns(metrics: dict[str, dict[str, np.ndarray]]) -> tuple[tuple[str,
     return COLUMNS + shown
 
 
-def _fmt(value: float) -> str:
+def _fmt(value: float, metric: str = "") -> str:
+    """A value for the table; NaN reads `never` for a time (it never settled), else `-`."""
     if value is None or (isinstance(value, float) and math.isnan(value)):
-        return "never" if value is not None else "-"
+        return "never" if value is not None and metric in _SINCE_RELEASE else "-"
     if value == 0:
         return "0"
     if abs(value) >= 1e4 or abs(value) < 1e-3:
@@ -74,10 +89,27 @@ def _title(title: str, unit: str, output_unit: str) -> str:
     return f"{title} [{unit.format(u=output_unit)}]" if unit else title
 
 
+def outcome_table(outcome: ScenarioOutcome) -> str:
+    """`metrics_table` of a finished scenario, its diverged rows and undefined metrics marked."""
+    return metrics_table(
+        outcome.metrics, outcome.output_names, outcome.experiment.output.units,
+        diverged=set(outcome.diverged()),
+        undefined={label: outcome.undefined(label) for label in outcome.metrics},
+    )
+
+
 def metrics_table(
-    metrics: dict[str, dict[str, np.ndarray]], output_names: list[str], units: list[str] | None = None
+    metrics: dict[str, dict[str, np.ndarray]],
+    output_names: list[str],
+    units: list[str] | None = None,
+    *,
+    diverged: set[str] = frozenset(),
+    undefined: dict[str, dict[str, str]] | None = None,
 ) -> str:
     """One row per compensator (per output when there are several), the units in the headers.
+
+    diverged: the labels of the rows whose run diverged, marked `(diverged)`; undefined: {label:
+    {metric: why}} for the metrics shown as `undefined` (`ScenarioOutcome.undefined`).
 
     With several outputs each compensator is a block of rows, one per output (names left-aligned),
     and a rule separates the blocks, so a 7-joint arm reads as one block per compensator. The
@@ -91,16 +123,18 @@ def metrics_table(
     columns = table_columns(metrics)
     header = ["compensator"] + (["output"] if several else []) + (["unit"] if mixed else [])
     header += [_title(title, unit, output_unit) for _, title, unit in columns]
+    undefined = undefined or {}
     blocks, in_band = [], False
     for comp, values in metrics.items():
-        block = []
+        block, label = [], comp + (DIVERGED if comp in diverged else "")
+        lacking = undefined.get(comp, {})
         for j, name in enumerate(output_names):
-            row = [comp if j == 0 else ""] + ([name] if several else []) + ([units[j]] if mixed else [])
+            row = [label if j == 0 else ""] + ([name] if several else []) + ([units[j]] if mixed else [])
             for key, _, _ in columns:
                 value = float(values[key][j])
                 zero = key in _SINCE_RELEASE and value == 0
                 in_band |= zero
-                row.append(IN_BAND if zero else _fmt(value))
+                row.append(UNDEFINED if key in lacking else IN_BAND if zero else _fmt(value, key))
             block.append(row)
         blocks.append(block)
     rows = [row for block in blocks for row in block]
@@ -119,4 +153,6 @@ def metrics_table(
         lines.extend(map(line, block))
     if in_band:
         lines.append(IN_BAND_NOTE)
+    if diverged or any(undefined.values()):
+        lines.append(DIVERGED_NOTE)
     return "\n".join(lines)

@@ -11,7 +11,8 @@ import pytest
 from dawr_mj import artifacts, recording
 from dawr_mj.artifacts import staged, write_atomic, write_json
 from dawr_mj.cli import main
-from dawr_mj.run import write_outputs
+from dawr_mj.run import planned_files, write_outputs
+from dawr_mj.run_folder import LOCK_FILE, RECORD_FILE
 from tests.conftest import paper_outcome
 
 
@@ -112,7 +113,7 @@ def test_a_full_disk_exits_2_with_a_message_and_no_traceback(tmp_path, monkeypat
     assert code == 2
     assert err.startswith(f"error: cannot write the results to {out}: ") and "No space left on device" in err
     assert "Traceback" not in err
-    assert list(out.iterdir()) == []  # nothing half-written, no staging folder left
+    assert not out.exists()  # nothing half-written: the folder the run made is gone, staging and all
 
 
 def test_outputs_name_what_was_written(tmp_path):
@@ -121,5 +122,6 @@ def test_outputs_name_what_was_written(tmp_path):
     names = ["metrics.json", "traces.parquet", "overlay.png", "none.png", "daw.png", "run_info.json",
              "report.html"]
     assert [p.name for p in written] == names
-    assert snapshot(tmp_path).keys() == {p.name for p in written}
+    assert snapshot(tmp_path).keys() == {p.name for p in written} | {LOCK_FILE, RECORD_FILE}
+    assert planned_files(["none", "daw"], recording=False) == names
     assert json.loads((tmp_path / "run_info.json").read_text()) == {"command": ["x"]}

@@ -62,20 +62,22 @@ def test_no_rerun_writes_no_recording(run_folders):
     assert "recording.rrd" not in proc.stdout
 
 
-def test_replay_without_display_prints_the_command(run_folders, no_display):
+def test_replay_without_display_fails_with_the_command_to_run_elsewhere(run_folders, no_display):
     base, _, _ = run_folders
     proc = run_cli("replay", str(base / "with"))
-    assert proc.returncode == 0, proc.stderr
-    assert "no display" in proc.stdout
-    assert f"  rerun {base / 'with' / 'recording.rrd'}" in proc.stdout.splitlines()
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr == (
+        "error: cannot open the viewer here: no display (DISPLAY and WAYLAND_DISPLAY are not set); "
+        f"open it where there is one: rerun {base / 'with' / 'recording.rrd'}\n"
+    )
 
 
 def test_replay_accepts_the_rrd_file_itself(run_folders, no_display):
     base, _, _ = run_folders
     rrd = base / "with" / "recording.rrd"
     proc = run_cli("replay", str(rrd))
-    assert proc.returncode == 0, proc.stderr
-    assert f"  rerun {rrd}" in proc.stdout.splitlines()
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.rstrip().endswith(f"open it where there is one: rerun {rrd}")
 
 
 def test_replay_missing_path_is_bad_input(tmp_path):
