@@ -117,25 +117,25 @@ def test_a_file_the_harness_did_not_write_at_a_name_it_writes_is_refused_before_
 
 
 def test_two_concurrent_runs_into_one_folder_never_mix(tmp_path):
-    """compare holds the folder; a run started meanwhile is refused (or, had compare finished
+    """A run holds the folder; a compare started meanwhile is refused (or, had the run finished
     first, replaces it whole): the folder holds one run's files, never some of each."""
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    command = [sys.executable, "-m", "dawr_mj", "compare", PAPER, "--out", str(out), *TINY[:-1],
+    command = [sys.executable, "-m", "dawr_mj", "run", PAPER, "--out", str(out), *TINY[:-1],
                "--set", "duration=2", "--quiet"]
     first = subprocess.Popen(command, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              text=True)
     deadline = time.monotonic() + 120
     while not _holder_is(out, first.pid) and first.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)
-    second = run_cli("run", PAPER, "--out", str(out), *TINY, "--no-rerun")
+    second = run_cli("compare", PAPER, "--out", str(out), *TINY, "--no-rerun")
     stdout, stderr = first.communicate(timeout=300)
     assert first.returncode == 0, stderr
     if second.returncode == 2:
         in_use = f"output folder {out} is in use: another dawr-mj run (pid {first.pid}) holds it"
         assert_refused(second, in_use)
         assert visible(out) == written(subprocess.CompletedProcess([], 0, stdout, ""))
-    else:  # the compare was done before the run looked
+    else:  # the run was done before the compare looked
         assert second.returncode == 0, second.stderr
         assert visible(out) == written(second)
 
