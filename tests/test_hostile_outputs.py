@@ -27,7 +27,7 @@ from hypothesis import strategies as st
 
 from dawr_mj.artifacts import write_atomic
 from dawr_mj.errors import OutputError
-from dawr_mj.replay import RecordingNotFound, resolve_recording
+from dawr_mj.replay import resolve_recording
 from dawr_mj.run_folder import LOCK_FILE, RECORD_FILE, RunFolder
 from tests.conftest import ROOT, SCENARIOS, paper_document, run_cli
 
@@ -68,9 +68,9 @@ def assert_refused(proc: subprocess.CompletedProcess, *fragments: str) -> None:
 
 
 def test_runs_into_one_folder_replace_each_other_whole_and_keep_the_users_files(tmp_path):
-    """compare, then run, then compare again into one folder: each time the folder holds exactly
-    the last run's files (and replay finds its recording, or none), beside the user's own file;
-    staging folders of killed runs go, a live process's stays."""
+    """run, then compare, then run again (with one law) into one folder: each time the folder holds
+    exactly the last run's files, and replay opens the last run's recording, beside the user's own
+    file; staging folders of killed runs go, a live process's stays."""
     out = tmp_path / "out"
     out.mkdir()
     (out / "notes.txt").write_text("mine")
@@ -81,27 +81,26 @@ def test_runs_into_one_folder_replace_each_other_whole_and_keep_the_users_files(
         for name in (f".staging-{dead.pid}-killed", ".staging-abc123", f".staging-{live.pid}-running"):
             (out / name).mkdir()
             (out / name / "metrics.json").write_text("half")
-        first = run_cli("compare", PAPER, "--out", str(out), *TINY)
+        first = run_cli("run", PAPER, "--out", str(out), *TINY, "--no-rerun")
         assert first.returncode == 0, first.stderr
-        assert written(first) >= {"conditional.png", "recording.rrd"}
-        assert visible(out) == written(first) | {"notes.txt"}
+        assert visible(out) == written(first) | {"notes.txt"} and "recording.rrd" not in written(first)
         assert {p.name for p in out.iterdir()} - visible(out) == HARNESS | {f".staging-{live.pid}-running"}
     finally:
         live.kill()
         live.wait()
 
-    second = run_cli("run", PAPER, "--out", str(out), *TINY)
+    second = run_cli("compare", PAPER, "--out", str(out), *TINY)
     assert second.returncode == 0, second.stderr
+    assert written(second) >= {"conditional.png", "recording.rrd"}
     assert visible(out) == written(second) | {"notes.txt"}
-    assert "conditional.png" not in written(second)
-    assert entity_roots(resolve_recording(out)) & {"none", "daw", "conditional"} == {"none", "daw"}
-    assert json.loads((out / "metrics.json").read_text())["compensators"].keys() == {"none", "daw"}
+    assert entity_roots(resolve_recording(out)) >= {"none", "daw", "conditional", "backcalc", "clamp"}
 
-    third = run_cli("compare", PAPER, "--out", str(out), *TINY, "--no-rerun")
+    third = run_cli("run", PAPER, "--out", str(out), *TINY, "--set", "compensators=[none]")
     assert third.returncode == 0, third.stderr
-    assert visible(out) == written(third) | {"notes.txt"} and "recording.rrd" not in visible(out)
-    with pytest.raises(RecordingNotFound, match="no recording.rrd in this folder"):
-        resolve_recording(out)  # what replay opens: not the first compare's
+    assert visible(out) == written(third) | {"notes.txt"}
+    assert {"daw.png", "conditional.png"} & visible(out) == set()
+    assert entity_roots(resolve_recording(out)) & {"none", "daw", "conditional"} == {"none"}
+    assert json.loads((out / "metrics.json").read_text())["compensators"].keys() == {"none"}
     assert (out / "notes.txt").read_text() == "mine"
     assert json.loads((out / RECORD_FILE).read_text())["files"] == sorted(written(third))
 
@@ -233,11 +232,11 @@ def test_a_link_planted_at_a_name_the_run_writes_never_writes_through(tmp_path):
     assert (fresh / "metrics.json").is_symlink() and victim.read_text() == "export PATH=..."
 
     owned = tmp_path / "owned"
-    with RunFolder(owned) as folder, folder.staged() as stage:
+    with RunFolder(owned) as folder, folder.staged() as stage:  # a run's folder, by its record
         write_atomic(stage / "metrics.json", b"{}")
     (owned / "metrics.json").unlink()
     (owned / "metrics.json").symlink_to(victim)
-    proc = run_cli("run", PAPER, "--out", str(owned), *TINY, "--no-rerun")
+    proc = run_cli("run", PAPER, "--out", str(owned), *TINY, "--no-rerun", "--set", "compensators=[none]")
     assert proc.returncode == 0, proc.stderr
     assert victim.read_text() == "export PATH=..."
     assert stat.S_ISREG((owned / "metrics.json").lstat().st_mode)
