@@ -71,7 +71,7 @@ def test_an_axis_whose_values_change_type_keeps_the_finished_runs(reference, tmp
     out = tmp_path / "out"
     shutil.copytree(done, out)
     grown = load_sweep(write_spec(tmp_path, {**BODY, "grid": {**GRID, "plant.friction.coulomb": [
-        *GRID["plant.friction.coulomb"], "rough"]}}, "grown.yaml"))  # a text value: a text column now
+        *GRID["plant.friction.coulomb"], [35.0]]}}, "grown.yaml"))  # a per-joint list: a text column now
     report = run_sweep(grown, out=out, workers=1, resume=True, progress=False)
     assert (report.ran, report.resumed) == (2, 8)
     rows = report.table.to_pylist()
@@ -83,8 +83,9 @@ def test_an_axis_whose_values_change_type_keeps_the_finished_runs(reference, tmp
         assert row["plant.friction.coulomb"] == json.dumps(before["plant.friction.coulomb"])
         assert row.keys() == before.keys()
         assert all(_same(row[k], before[k]) for k in row if k != "plant.friction.coulomb"), row
-    new = [r for r in rows if r["plant.friction.coulomb"] == "rough"]
-    assert len(new) == 6 and {r["status"] for r in new} == {"error"}
+    new = [r for r in rows if (r["point_id"], r["compensator"]) not in old]
+    assert len(new) == 6 and {r["plant.friction.coulomb"] for r in new} == {json.dumps([35.0])}
+    assert {r["status"] for r in new} == {"ok"}
 
 
 def _same(a, b) -> bool:
