@@ -17,6 +17,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from dawr_mj.compensators import registry
 from dawr_mj.errors import Problem, ScenarioError, _show
 from dawr_mj.scenario import (
     MAX_ALIASES,
@@ -239,8 +240,9 @@ def test_a_wrong_type_is_refused_naming_its_field(case):
 
 
 @pytest.mark.parametrize(("value", "accepted"), [(0.1, True), ([0.1], True), (True, False), ("0.1", False)])
-def test_a_plugin_laws_parameters_are_numbers_too(value, accepted):
+def test_a_plugin_laws_parameters_are_numbers_too(value, accepted, monkeypatch):
     """The extra keys of a `class:` entry are its law's parameters: a number or one per output."""
+    monkeypatch.setattr(registry, "_USER", {})  # validating registers the law: not for later tests
     doc = paper()
     law = "dawr_mj.compensators.backcalc:BackCalculation"
     doc["compensators"] = ["none", {"name": "tracking", "class": law, "tracking_time": value}]
