@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from dawr_mj.errors import ModelParityError
+from dawr_mj.native_stderr import native_call
 from dawr_mj.payload import Payload
 from dawr_mj.urdf import RobotDescription, load_description
 
@@ -57,7 +58,8 @@ class RobotModel:
     ):
         description = urdf if isinstance(urdf, RobotDescription) else load_description(Path(urdf))
         self.description = description
-        full = pin.buildModelFromXML(description.xml)
+        parser = f"{description.path}: Pinocchio's URDF parser"
+        full = native_call(parser, pin.buildModelFromXML, description.xml)
         if description.locked:
             q_lock = pin.neutral(full)
             for name, value in description.locked.items():

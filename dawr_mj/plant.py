@@ -31,6 +31,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
+from dawr_mj.native_stderr import native_call
 from dawr_mj.payload import Payload
 from dawr_mj.urdf import RobotDescription, load_description
 
@@ -267,7 +268,7 @@ class Plant:
 def compile_plant(description: PlantDescription, *, saturated: bool) -> mujoco.MjModel:
     """Compile the plant; `saturated=False` gives the twin, whose actuators do not clamp."""
     robot = description.robot_description()
-    spec = mujoco.MjSpec.from_string(robot.xml)
+    spec = native_call(f"{robot.path}: MuJoCo", mujoco.MjSpec.from_string, robot.xml)
     spec.compiler.fusestatic = False
     spec.compiler.balanceinertia = description.balance_inertia
     spec.option.timestep = description.timestep
@@ -314,7 +315,7 @@ def compile_plant(description: PlantDescription, *, saturated: bool) -> mujoco.M
         )
     if description.wall is not None:
         _add_wall(spec, description.wall)
-    model = spec.compile()
+    model = native_call(f"{robot.path}: MuJoCo", spec.compile)
     if description.wall is not None:
         _calibrate_wall(model, description.wall)
     return model

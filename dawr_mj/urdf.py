@@ -29,21 +29,10 @@ from pathlib import Path
 from types import MappingProxyType
 
 from dawr_mj.errors import did_you_mean
+from dawr_mj.urdf_checks import UrdfError, check_size, check_tree
 
-MOVABLE = ("revolute", "prismatic", "continuous")
 UNBOUNDED = 1e9
 """Range [rad] written for a continuous joint turned revolute (only its one coordinate matters)."""
-
-
-class UrdfError(ValueError):
-    """The URDF cannot be used as an arm: the message says which joint or tag, and why.
-
-    `field`: "locked" when the locked joints are at fault, "file" otherwise.
-    """
-
-    def __init__(self, message: str, *, field: str = "file"):
-        super().__init__(message)
-        self.field = field
 
 
 @dataclass(frozen=True)
@@ -76,17 +65,20 @@ class RobotDescription:
 def load_description(path: Path, *, locked: Mapping[str, float] | None = None) -> RobotDescription:
     """Read and sanitise `path`; `locked` maps joint names to the positions they are held at.
 
-    Raises `UrdfError` for an unreadable file, an unknown locked joint, an unlocked mimic joint,
-    a joint type other than revolute/prismatic/continuous/fixed, or a tree with no movable joint.
+    Raises `UrdfError` for an unreadable or oversized file, links and joints that are no tree or
+    hold invalid numbers (`dawr_mj.urdf_checks`), an unknown locked joint, an unlocked mimic
+    joint, or a tree with no movable joint.
     """
     path = Path(path)
     locked = dict(locked or {})
+    check_size(path)
     try:
         root = ET.parse(path).getroot()
     except (ET.ParseError, OSError) as exc:
         raise UrdfError(f"{path}: not a readable URDF ({exc})") from None
     if root.tag != "robot":
         raise UrdfError(f"{path}: the root element is <{root.tag}>, a URDF's is <robot>")
+    ordered = check_tree(root, path)
     for link in root.iter("link"):
         for tag in ("visual", "collision"):
             for element in link.findall(tag):
@@ -96,7 +88,6 @@ def load_description(path: Path, *, locked: Mapping[str, float] | None = None) -
         # plant's inertias behind the model's back; the plant sets what it needs itself (a scenario
         # asks for balanceinertia with robot.balance_inertia, and the parity check sees its effect)
         root.remove(extension)
-    ordered = _tree_order(root.findall("joint"), path)
     names = [j.get("name", "") for j in ordered if j.get("type", "") != "fixed"]
     unknown = sorted(set(locked) - set(names))
     if unknown:
@@ -110,9 +101,6 @@ def load_description(path: Path, *, locked: Mapping[str, float] | None = None) -
         name, kind = joint.get("name", ""), joint.get("type", "")
         if kind == "fixed":
             continue
-        if kind not in MOVABLE:
-            supported = f"{', '.join(MOVABLE)}, fixed"
-            raise UrdfError(f"{path}: joint '{name}' has type '{kind}'; supported: {supported}")
         mimic = joint.find("mimic")
         if mimic is not None:
             if name not in locked:
@@ -163,26 +151,3 @@ def position_range(limit: ET.Element | None) -> tuple[float, float]:
         return -math.inf, math.inf
     lower, upper = float(limit.get("lower")), float(limit.get("upper"))
     return (lower, upper) if lower < upper else (-math.inf, math.inf)
-
-
-def _tree_order(joints: list[ET.Element], path: Path) -> list[ET.Element]:
-    """Joints depth first from the root link, siblings in file order: the order of q that both
-    MuJoCo and Pinocchio use (a file may list its joints in any order)."""
-    children: dict[str, list[ET.Element]] = {}
-    child_links = set()
-    for joint in joints:
-        parent, child = joint.find("parent"), joint.find("child")
-        if parent is None or child is None:
-            raise UrdfError(
-                f"{path}: joint '{joint.get('name', '')}' needs a <parent link> and a <child link>"
-            )
-        children.setdefault(parent.get("link", ""), []).append(joint)
-        child_links.add(child.get("link", ""))
-    roots = [link for link in children if link not in child_links]
-    ordered: list[ET.Element] = []
-    stack = [joint for root in reversed(roots) for joint in reversed(children[root])]
-    while stack:
-        joint = stack.pop()
-        ordered.append(joint)
-        stack.extend(reversed(children.get(joint.find("child").get("link", ""), [])))
-    return ordered
