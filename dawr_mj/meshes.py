@@ -20,6 +20,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from dawr_mj.mesh_formats import mesh_problem
+
 READABLE = (".stl", ".obj", ".msh")
 """Mesh formats MuJoCo reads."""
 
@@ -44,12 +46,22 @@ BELOW_DEPTH = 3
 @dataclass(frozen=True)
 class MeshFile:
     """One mesh a link's `<visual>` or `<collision>` names: its `uri` as written in the URDF, the
-    file it resolved to (`path`, None if it cannot be found) and where it was looked for."""
+    file it resolved to (`path`, None if it cannot be found or is left out) and where it was
+    looked for; `skipped`: why a URI is left out although it names a file (a `package://` path
+    out of its package folder, a file that is not a mesh: `dawr_mj.mesh_formats`)."""
 
     link: str
     uri: str
     path: Path | None
     looked_for: str
+    skipped: str = ""
+
+    @property
+    def why_left_out(self) -> str:
+        """Why the recording shows the link without this mesh ("" if it shows it)."""
+        if self.path is not None:
+            return ""
+        return self.skipped or f"not found (looked for {self.looked_for})"
 
 
 def resolve_uri(uri: str, urdf: Path, *, mesh_dirs: Sequence[Path] = ()) -> Path | None:
@@ -111,9 +123,18 @@ def _resolve(uri: str, urdf: Path, mesh_dirs: tuple[Path, ...], cache: dict) -> 
 
 
 def _inside(root: Path, rest: str) -> Path | None:
-    """root/rest if it is a file inside `root` once `..` and `.` are resolved lexically, else None."""
+    """root/rest if it is a file inside `root` once `..` and `.` are resolved lexically and links
+    are followed (a link to a file elsewhere is outside), else None."""
     path = Path(os.path.normpath(root / rest))
-    return path if path.is_relative_to(root) and path != root and path.is_file() else None
+    if not path.is_relative_to(root) or path == root or not path.is_file():
+        return None
+    return path if path.resolve().is_relative_to(root.resolve()) else None
+
+
+def _leaves_package(uri: str) -> bool:
+    """Whether a `package://` URI's path leads out of its package folder (`..` past it, or absolute)."""
+    rest = uri[len("package://") :].partition("/")[2]
+    return rest.startswith("/") or os.path.normpath(rest).split(os.sep)[0] == ".."
 
 
 def _below(folder: Path, package: str) -> list[Path]:
@@ -209,13 +230,19 @@ def mesh_files(urdf: Path, *, mesh_dirs: Sequence[Path] = ()) -> list[MeshFile]:
                 continue
             seen.add((name, uri))
             path = _resolve(uri, urdf_path, dirs, cache)
-            files.append(MeshFile(name, uri, path, _looked_for(uri, urdf_path, bool(dirs))))
+            looked_for = _looked_for(uri, urdf_path, bool(dirs))
+            skipped = ""
+            if path is None and uri.startswith("package://") and _leaves_package(uri):
+                skipped = "leads out of its package folder (a '..' past it, or an absolute path)"
+            elif path is not None and (problem := mesh_problem(path)) is not None:
+                path, skipped = None, f"names {path}, {problem}"
+            files.append(MeshFile(name, uri, path, looked_for, skipped))
     return files
 
 
 def missing_meshes(urdf: Path, *, mesh_dirs: Sequence[Path] = ()) -> list[MeshFile]:
-    """The meshes of `urdf` that `resolve_uri` cannot find. The plant never reads meshes, so a
-    missing one only leaves that geometry out of the recording."""
+    """The meshes of `urdf` that `resolve_uri` cannot find, or that are left out (`MeshFile.skipped`).
+    The plant never reads meshes, so such a mesh only leaves that geometry out of the recording."""
     return [m for m in mesh_files(urdf, mesh_dirs=mesh_dirs) if m.path is None]
 
 

@@ -520,10 +520,15 @@ def _info_markdown(
     ]
     if scene.force_scale > 0:
         lines.append(f"Contact-force arrows: {scene.force_scale * 1000:.3g} mm per N.")
-    missing = [m for m in outcome.experiment.meshes or () if m.path is None]
+    meshes = outcome.experiment.meshes or ()
+    missing = [m for m in meshes if m.path is None and not m.skipped]
     if missing:
         shown = ", ".join(f"`{m.uri}` (link {m.link})" for m in missing)
         lines.append(f"Meshes not found, left out of the 3D view: {shown}.")
+    skipped = [m for m in meshes if m.skipped]
+    if skipped:
+        shown = ", ".join(f"`{m.uri}` (link {m.link})" for m in skipped)
+        lines.append(f"Not mesh files or out of their package folder, left out of the 3D view: {shown}.")
     for run in layout.runs:
         trace = traces[run]
         if trace.status != "ok":

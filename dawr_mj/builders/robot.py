@@ -27,8 +27,8 @@ class Robot:
     robot's default link for pushes, payloads and the wall's sphere (None for a URDF by path).
     effort_limit: (nv,) actuator limits [N or N m], `robot.effort_scale` applied. q0: (nv,)
     initial joint positions [m or rad]. payload: the carried mass, or None. meshes: every mesh
-    the URDF names, resolved (`robot.mesh_dirs` first); a missing one has no path and is left out
-    of the recording.
+    the URDF names, resolved (`robot.mesh_dirs` first); a missing one, or one that is not a mesh
+    file, has no path and is left out of the recording.
     """
 
     file: str
@@ -133,7 +133,8 @@ same robot once per run, and one line per mesh is enough."""
 
 
 def _warn_missing(urdf: Path, meshes: tuple[MeshFile, ...]) -> None:
-    """One line on stderr per mesh that cannot be found. Not an error: the plant reads no meshes
+    """One line on stderr per mesh that cannot be found or is left out (not a mesh file, out of
+    its package folder: `MeshFile.skipped`). Not an error: the plant reads no meshes
     (`dawr_mj.urdf` drops geometry), so the run is the same; the recording shows the link without
     that geometry (its frame, the joints' motion and the end-effector path stay)."""
     for mesh in meshes:
@@ -141,10 +142,10 @@ def _warn_missing(urdf: Path, meshes: tuple[MeshFile, ...]) -> None:
         if mesh.path is not None or key in _warned:
             continue
         _warned.add(key)
+        hint = "" if mesh.skipped else " (robot.mesh_dirs names more folders to look in)"
         print(
-            f"warning: {urdf}: link '{mesh.link}': mesh '{mesh.uri}' not found (looked for "
-            f"{mesh.looked_for}); the recording shows the link without it (robot.mesh_dirs names "
-            "more folders to look in)",
+            f"warning: {urdf}: link '{mesh.link}': mesh '{mesh.uri}' {mesh.why_left_out}; the recording "
+            f"shows the link without it{hint}",
             file=sys.stderr,
         )
 
