@@ -139,6 +139,7 @@ SINGLE = {
     "inertial": ("origin", "mass", "inertia"),
     "visual": ("origin", "geometry", "material"),
     "collision": ("origin", "geometry"),
+    "material": ("color", "texture"),
 }
 """Elements a parent may hold at most once: the parsers would each pick one of several."""
 
@@ -167,7 +168,7 @@ def check_tree(root: ET.Element, path: Path) -> list[ET.Element]:
         raise UrdfError(f"{path}: {movable} movable joints; at most {MAX_MOVABLE_JOINTS}")
     link_names = _unique_names(links, "link", path)
     _unique_names(joints, "joint", path)
-    for element in links + joints:
+    for element in links + joints + root.findall("material"):
         _check_single(element, f"{element.tag} '{element.get('name')}'", path)
         _check_numbers(element, path)
     parents: dict[str, ET.Element] = {}
@@ -195,6 +196,11 @@ def check_tree(root: ET.Element, path: Path) -> list[ET.Element]:
         parents[ends["child"]] = joint
         children.setdefault(ends["parent"], []).append(joint)
         _check_mimic(joint, joints, path)
+    if not root.get("name"):
+        raise UrdfError(f"{path}: <robot name>: missing; the robot's name")
+    for material in root.iter("material"):
+        if not material.get("name"):
+            raise UrdfError(f"{path}: a <material> without a name; every material needs one")
     roots = [link.get("name") for link in links if link.get("name") not in parents]
     if len(roots) != 1:
         found = ", ".join(f"'{r}'" for r in roots[:5]) if roots else "none (the joints form a loop)"
@@ -227,12 +233,14 @@ def _check_single(element: ET.Element, where: str, path: Path) -> None:
 
 
 def _check_numbers(element: ET.Element, path: Path) -> None:
-    """Every numeric attribute of a joint or link, by `JOINT_NUMBERS` / `LINK_NUMBERS`, and of
-    each of a link's visuals and collisions by `GEOMETRY_NUMBERS`."""
+    """Every numeric attribute of a joint or link, by `JOINT_NUMBERS` / `LINK_NUMBERS`, of each
+    of a link's visuals and collisions by `GEOMETRY_NUMBERS`, and of a top-level material."""
     name = element.get("name")
     if element.tag == "joint":
         table = MOVING_JOINT_NUMBERS if element.get("type") in MOVABLE else JOINT_NUMBERS
         groups = [(f"joint '{name}'", element, table)]
+    elif element.tag == "material":  # a material defined once for the whole file
+        groups = [(f"material '{name}'", element, {"color": GEOMETRY_NUMBERS["material/color"]})]
     else:
         groups = [(f"link '{name}'", element, LINK_NUMBERS)]
         for tag in ("visual", "collision"):
@@ -251,7 +259,8 @@ def _check_numbers(element: ET.Element, path: Path) -> None:
                     if why is not None:
                         tags = "".join(f"<{t}>" for t in child_path.split("/"))[:-1]
                         shown = "missing" if value is None else f"got {value!r}"
-                        raise UrdfError(f"{path}: {where} {tags} {attribute}>: {shown}; {rule.allowed()}")
+                        element = f"{where}{'' if where.endswith('>') else ' '}{tags} {attribute}>"
+                        raise UrdfError(f"{path}: {element}: {shown}; {rule.allowed()}")
 
 
 def _check_geometry(shape: ET.Element, where: str, path: Path) -> None:

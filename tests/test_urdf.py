@@ -76,7 +76,7 @@ def test_bad_files_are_refused(tmp_path):
     bad.write_text("<robot>")
     with pytest.raises(UrdfError, match="not a readable URDF"):
         load_description(bad)
-    bad.write_text("<robot><link name='a'/></robot>")
+    bad.write_text("<robot name='r'><link name='a'/></robot>")
     with pytest.raises(UrdfError, match="no movable joint left to control"):
         load_description(bad)
 
