@@ -58,7 +58,7 @@ def test_the_urdf_ranges_are_exactly_the_ones_mujoco_enforces(name):
         ("<limit effort='1' lower='-0.5' velocity='1'/>", (-math.inf, math.inf)),  # half a range
         ("<limit effort='1' lower='0.5' upper='0.5' velocity='1'/>", (-math.inf, math.inf)),  # ignored
         ("<limit effort='1' lower='0.5' upper='-0.5' velocity='1'/>", (-math.inf, math.inf)),  # reversed
-        ("", (-math.inf, math.inf)),
+        # no <limit> at all: refused (urdfdom, Pinocchio's parser, refuses it; tests/test_hostile_urdf.py)
     ],
 )
 @pytest.mark.parametrize("kind", ["revolute", "prismatic"])
