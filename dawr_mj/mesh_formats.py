@@ -11,6 +11,7 @@ which no file of another kind passes by accident.
 
 from __future__ import annotations
 
+import functools
 import re
 import struct
 import xml.etree.ElementTree as ET
@@ -102,14 +103,23 @@ FORMATS: dict[str, tuple[str, Callable[[bytes], str | None]]] = {
 def mesh_problem(path: Path) -> str | None:
     """Why `path` is not a mesh the recording may embed, or None if it is one of `FORMATS`."""
     accepted = ", ".join(f"{name} ({suffix})" for suffix, (name, _) in FORMATS.items())
-    kind = FORMATS.get(path.suffix.lower())
-    if kind is None:
+    if path.suffix.lower() not in FORMATS:
         return f"not a mesh format the recording shows: {accepted}"
-    name, check = kind
     try:
-        size = path.stat().st_size
-        if size > MAX_MESH_BYTES:
-            return f"{size} bytes, over the {MAX_MESH_BYTES // 2**20} MiB a mesh may have"
+        stat = path.stat()
+    except OSError as exc:
+        return f"not readable ({exc.strerror or exc})"
+    if stat.st_size > MAX_MESH_BYTES:
+        return f"{stat.st_size} bytes, over the {MAX_MESH_BYTES // 2**20} MiB a mesh may have"
+    return _content_problem(path, stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=1024)
+def _content_problem(path: Path, mtime_ns: int, size: int) -> str | None:
+    """`mesh_problem` of the file's content, once per version of the file (`mtime_ns`, `size`):
+    a sweep builds the same robot for every run."""
+    name, check = FORMATS[path.suffix.lower()]
+    try:
         data = path.read_bytes()
     except OSError as exc:
         return f"not readable ({exc.strerror or exc})"
