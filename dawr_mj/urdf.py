@@ -1,5 +1,7 @@
 """One URDF, read once, handed to both MuJoCo (the plant) and Pinocchio (the model).
 
+Before either parser sees the file, `dawr_mj.urdf_checks` refuses one that is too large, is no
+tree, or holds an invalid number (one `UrdfError` line naming the element and the value).
 The two parsers differ in what they make of a URDF; `RobotDescription` removes the differences
 before either sees the file:
 

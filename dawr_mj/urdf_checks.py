@@ -190,7 +190,7 @@ def check_tree(root: ET.Element, path: Path) -> list[ET.Element]:
         if ends["child"] in parents:
             first = parents[ends["child"]].get("name")
             raise UrdfError(
-                f"{path}: link '{ends['child']}' is the child of joints '{first}' and {where[6:]}; "
+                f"{path}: link '{ends['child']}' is the child of joints '{first}' and '{joint.get('name')}'; "
                 "a link has one parent"
             )
         parents[ends["child"]] = joint
