@@ -239,7 +239,8 @@ def test_a_urdf_mujoco_refuses_is_a_scenario_error(tmp_path):
     with pytest.raises(
         ScenarioError,
         match=r"field 'robot.urdf': .*a URDF Pinocchio and MuJoCo both load "
-        r"\(Error: mass and inertia of moving bodies must be larger than mjMINVAL; Element name 'b'",
+        r"\(.*massless.urdf: MuJoCo: mass and inertia of moving bodies must be larger than mjMINVAL; "
+        r"Element name 'b'",
     ) as info:
         build(validate_scenario(doc, file="m.yaml"))
     assert "\n" not in str(info.value)  # MuJoCo's two-line message, on one line
