@@ -158,7 +158,8 @@ class ParityReport:
 
     @property
     def worst(self) -> float:
-        return max(self.inertia, self.coriolis, self.gravity)
+        """The largest difference; NaN if any is NaN (Python's max would hide one placed after a number)."""
+        return float(np.max([self.inertia, self.coriolis, self.gravity]))
 
 
 def parity(model: RobotModel, mj_model: mujoco.MjModel, *, samples: int = 8, seed: int = 0) -> ParityReport:
@@ -189,7 +190,7 @@ def parity(model: RobotModel, mj_model: mujoco.MjModel, *, samples: int = 8, see
 def require_parity(report: ParityReport, tolerance: float, *, what: str, hint: str | None = None) -> None:
     """Refuse a plant/model pair that differ beyond `tolerance`; `hint` replaces the advice that
     ends the message (where the difference is known to come from)."""
-    if report.worst > tolerance:
+    if not report.worst <= tolerance:  # a NaN difference (a model gone non-finite) is no agreement
         advice = hint or "check the URDF's inertias, or declare a perturbed model"
         raise ModelParityError(
             f"{what}: Pinocchio and MuJoCo disagree: max |dM| = {report.inertia:.3g}, "

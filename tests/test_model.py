@@ -29,3 +29,13 @@ def test_inverse_inertia_is_the_inverse_of_inertia():
 def test_parity_refuses_beyond_tolerance():
     with pytest.raises(ModelParityError, match=r"max \|dM\| = 0.5"):
         require_parity(ParityReport(0.5, 0.0, 0.0, 4), 1e-8, what="x.urdf")
+
+
+@pytest.mark.parametrize("position", [0, 1, 2])
+def test_a_nan_difference_is_no_agreement(position):
+    """A model gone non-finite (a huge mass, say) gives NaN differences; NaN > tol is False, so
+    a plain comparison would pass it wherever the NaN stands."""
+    diffs = [0.0, 0.0, 0.0]
+    diffs[position] = float("nan")
+    with pytest.raises(ModelParityError, match="disagree"):
+        require_parity(ParityReport(*diffs, 4), 1e-8, what="x.urdf")
