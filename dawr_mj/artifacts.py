@@ -10,9 +10,12 @@ import shutil
 import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from dawr_mj.errors import OutputError
+
+if TYPE_CHECKING:
+    import pyarrow as pa
 
 
 @contextlib.contextmanager
@@ -112,3 +115,21 @@ def staged(out_dir: Path, *, commit: Callable[[Path], None] | None = None) -> It
                 os.replace(path, out_dir / path.name)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
+
+
+def parquet_bytes(
+    table: pa.Table, *, dictionary: bool | list[str] = True, byte_stream_split: bool = False
+) -> bytes:
+    """The table as one zstd Parquet file in memory (one row group, no timestamps: reproducible).
+
+    `dictionary`: dictionary-encode every column (True) or only those named; `byte_stream_split`:
+    store floats byte plane by byte plane, which zstd then packs better (time series: a third less
+    than dictionaries of unique values).
+    """
+    import pyarrow as pa  # here: the other writers need no pyarrow
+    import pyarrow.parquet as pq
+
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink, row_group_size=max(1, table.num_rows), compression="zstd",
+                   use_dictionary=dictionary, use_byte_stream_split=byte_stream_split)
+    return sink.getvalue().to_pybytes()

@@ -29,7 +29,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
-from dawr_mj.artifacts import write_atomic
+from dawr_mj.artifacts import parquet_bytes, write_atomic
 from dawr_mj.errors import Problem, ScenarioError
 from dawr_mj.metrics import METRICS
 
@@ -264,18 +264,3 @@ def _unique_rows(table: pa.Table) -> pa.Table:
             seen.add(key)
             keep.append(i)
     return table.take(pa.array(keep, pa.int64())) if len(keep) != table.num_rows else table
-
-
-def parquet_bytes(
-    table: pa.Table, *, dictionary: bool | list[str] = True, byte_stream_split: bool = False
-) -> bytes:
-    """The table as one zstd Parquet file in memory (one row group, no timestamps: reproducible).
-
-    `dictionary`: dictionary-encode every column (True) or only those named; `byte_stream_split`:
-    store floats byte plane by byte plane, which zstd then packs better (time series: a third less
-    than dictionaries of unique values).
-    """
-    sink = pa.BufferOutputStream()
-    pq.write_table(table, sink, row_group_size=max(1, table.num_rows), compression="zstd",
-                   use_dictionary=dictionary, use_byte_stream_split=byte_stream_split)
-    return sink.getvalue().to_pybytes()

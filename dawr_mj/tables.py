@@ -36,8 +36,8 @@ from dataclasses import dataclass
 import numpy as np
 import pyarrow as pa
 
+from dawr_mj.artifacts import parquet_bytes
 from dawr_mj.conventions import TWIN
-from dawr_mj.sweep_table import parquet_bytes
 from dawr_mj.trace import RunResult, Trace
 
 TRACES_FILE = "traces.parquet"
@@ -201,7 +201,7 @@ def traces_long(result: RunResult) -> pa.Table:
 
 
 def traces_parquet(result: RunResult) -> bytes:
-    """`traces_table(result)` as one zstd-compressed Parquet file (`sweep_table.parquet_bytes`), the
+    """`traces_table(result)` as one zstd-compressed Parquet file (`artifacts.parquet_bytes`), the
     floats byte-stream-split and only `row` dictionary-encoded (6.5 MB instead of 10 MB for
     panda_push): the same run gives the same bytes."""
     return parquet_bytes(traces_table(result), dictionary=["row"], byte_stream_split=True)

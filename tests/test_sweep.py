@@ -14,11 +14,12 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
+from dawr_mj.artifacts import parquet_bytes
 from dawr_mj.errors import ScenarioError
 from dawr_mj.metrics import METRICS
 from dawr_mj.sweep import run_sweep
 from dawr_mj.sweep_spec import load_sweep, point_id, prepare_job
-from dawr_mj.sweep_table import metric_columns, parquet_bytes
+from dawr_mj.sweep_table import metric_columns
 from tests.conftest import ROOT, SCENARIOS, run_cli
 
 BASE = str(SCENARIOS / "paper_position.yaml")

@@ -22,10 +22,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from dawr_mj import cli
+from dawr_mj.artifacts import parquet_bytes
 from dawr_mj.conventions import TWIN
 from dawr_mj.sweep import run_sweep
 from dawr_mj.sweep_spec import load_sweep, prepare_job
-from dawr_mj.sweep_table import PARTS, RESULTS, parquet_bytes
+from dawr_mj.sweep_table import PARTS, RESULTS
 from tests.conftest import run_cli
 from tests.test_sweep import write_spec
 
