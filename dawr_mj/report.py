@@ -136,6 +136,7 @@ def _metrics_table(outcome: ScenarioOutcome) -> str:
     for comp, values in outcome.metrics.items():
         trace = runs[comp]
         ok = trace.status == "ok"
+        undefined = outcome.undefined(comp)  # {metric: why}: measured against a twin that diverged
         status = "ok" if ok else f"diverged at t = {trace.diverged_at:.6g} s: {trace.reason}"
         rows = []
         for j, name in enumerate(names):
@@ -149,6 +150,9 @@ def _metrics_table(outcome: ScenarioOutcome) -> str:
             if several:
                 cells.append(f'<td class="name">{_e(name)}</td>')
             for metric in METRICS:
+                if metric in undefined:
+                    cells.append(f'<td class="bad" title="{_e(undefined[metric])}">undefined</td>')
+                    continue
                 value = float(np.asarray(values[metric])[j])
                 unit = metric_unit(metric, units[j], force=force, disturbance=any_force)
                 shown = f' <span class="unit">{_e(unit)}</span>' if unit and not math.isnan(value) else ""
@@ -158,7 +162,8 @@ def _metrics_table(outcome: ScenarioOutcome) -> str:
     note = (
         "<p>Definitions: the docstring of <code>dawr_mj.metrics</code>; the same numbers are in "
         "<code>metrics.json</code>. <em>never</em>: the run did not settle (or unwind) within the band; "
-        "-: undefined (e.g. an L2 gain without a disturbance).</p>"
+        "-: undefined (e.g. an L2 gain without a disturbance); <em>undefined</em>: measured against "
+        "the unsaturated twin, which (or the row itself) diverged (the cell's tooltip says when).</p>"
     )
     return f'<table class="metrics">\n<thead><tr>{"".join(head)}</tr></thead>\n' + "\n".join(bodies) + (
         "\n</table>\n" + note

@@ -291,6 +291,10 @@ def test_metrics_against_a_diverged_twin_are_null_with_the_reason_and_marked(div
         cells = line.split()  # ... unwind, sat. frac, J, ||y - y_twin||, at limit
         assert [cells[-5], cells[-3], cells[-2]] == ["undefined"] * 3
     assert "(diverged): the run stopped early" in proc.stdout
+    report = (tmp_path / "o" / "report.html").read_text()  # the page says what the table says
+    none_row = report[report.index('<tr data-compensator="none">'):]
+    none_row = none_row[: none_row.index("</tr>")]
+    assert none_row.count(f'<td class="bad" title="{twin_gone}">undefined</td>') == 4, none_row
 
 
 def test_a_gate_on_a_metric_against_a_diverged_twin_fails_saying_why(diverging):
