@@ -989,6 +989,22 @@ def _index(node: list, part: str, file: str, path: str) -> int:
     raise ScenarioError([Problem(file, path, part, allowed)])
 
 
+def python_values(value: Any, depth: int = 0) -> Any:
+    """`value` with numpy scalars and arrays as the Python numbers, booleans and lists they hold,
+    and tuples as lists: what a document built in Python may hold where YAML gives an int, a
+    float, a bool or a list. The types stay what they are (an `np.bool_` is a boolean, refused
+    where a number is asked); past MAX_DEPTH levels values are left for validation to refuse."""
+    if depth > MAX_DEPTH:
+        return value
+    if isinstance(value, dict):
+        return {key: python_values(item, depth + 1) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [python_values(item, depth + 1) for item in value]
+    if type(value).__module__ == "numpy" and hasattr(value, "tolist"):  # np.float64(1), np.array([1, 2])
+        return python_values(value.tolist(), depth + 1)
+    return value
+
+
 def validate_document(model: type[M], doc: Any, *, file: str, what: str, tidy=None) -> M:
     """Validate a plain document into `model` (which has a `source` field the loader fills in).
 
@@ -998,6 +1014,7 @@ def validate_document(model: type[M], doc: Any, *, file: str, what: str, tidy=No
         raise ScenarioError([Problem(file, "", type(doc).__name__, f"a mapping of {what} fields")])
     if "source" in doc:
         raise ScenarioError([Problem(file, "source", doc["source"], "no such field; the loader sets it")])
+    doc = python_values(doc)
     try:
         return model.model_validate({**doc, "source": file})
     except ValidationError as exc:

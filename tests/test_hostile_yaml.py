@@ -12,6 +12,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from hypothesis import given, settings
@@ -410,3 +411,20 @@ def test_merge_keys_are_refused_with_their_place(tmp_path):
     line = refused(proc, str(path), "merge keys (<<) are not supported: write the keys out")
     assert "line 12, column 3" in line, line
     assert _parse_yaml("'<<': 1") == {"<<": 1}  # a quoted << is an ordinary key
+
+
+def test_numpy_values_and_tuples_from_python_are_numbers_and_lists():
+    """A document built in Python may hold numpy scalars and arrays, and tuples: they are the
+    numbers, booleans and lists they hold; their type still counts (np.bool_ is no number)."""
+    doc = paper()
+    doc["duration"] = np.int64(5)
+    doc["robot"]["effort_limit"] = np.array([80.0])
+    doc["disturbances"][0]["value"] = np.float32(90.0)
+    doc["compensators"] = ("none", "daw")
+    scenario = validate_scenario(doc, file=str(BASE))
+    assert scenario.duration == 5.0 and scenario.disturbances[0].value == 90.0
+    assert [c.name for c in scenario.compensators] == ["none", "daw"]
+    doc["duration"] = np.bool_(True)
+    refused = r"field 'duration': got True; a number \(a boolean is not a number\)"
+    with pytest.raises(ScenarioError, match=refused):
+        validate_scenario(doc, file=str(BASE))
