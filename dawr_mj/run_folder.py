@@ -23,6 +23,7 @@ import fcntl
 import json
 import os
 import shutil
+from collections.abc import Iterator
 from pathlib import Path
 
 from dawr_mj.artifacts import STAGING_PREFIX, staged, write_json
@@ -49,10 +50,7 @@ class RunFolder:
         self._created = False
 
     def __enter__(self) -> RunFolder:
-        refuse_link(self.path)
-        self._created = not self.path.exists()
-        self.path.mkdir(parents=True, exist_ok=True)
-        refuse_link(self.path)  # made a link between the check and mkdir: refuse it all the same
+        self._created = _real_folder(self.path)
         self._lock_fd = _take_lock(self.path)
         remove_stale_staging(self.path)
         return self
@@ -111,6 +109,29 @@ class RunFolder:
         for name in sorted(previous - set(names)):
             _remove_file(self.path / name)
         write_record(self.path, set(names))
+
+
+@contextlib.contextmanager
+def folder_held(path: Path) -> Iterator[Path]:
+    """The folder's lock alone, for a writer that owns a folder without a run's set of files (a
+    sweep): a run or another sweep into the same folder is refused while it is held. The folder
+    is made if needed, and may not be a symbolic link."""
+    path = Path(path)
+    _real_folder(path)
+    fd = _take_lock(path)
+    try:
+        yield path
+    finally:
+        os.close(fd)  # releases the flock
+
+
+def _real_folder(path: Path) -> bool:
+    """Make `path` a folder if it is none, refusing a link; whether it was made."""
+    refuse_link(path)
+    created = not path.exists()
+    path.mkdir(parents=True, exist_ok=True)
+    refuse_link(path)  # made a link between the check and mkdir: refuse it all the same
+    return created
 
 
 def refuse_link(path: Path) -> None:

@@ -41,6 +41,7 @@ from dawr_mj.errors import DawrError, Problem, ScenarioError, SimulationDiverged
 from dawr_mj.executors import default_workers, make_executor
 from dawr_mj.metrics import METRICS
 from dawr_mj.run import run_scenario
+from dawr_mj.run_folder import folder_held
 from dawr_mj.scenario import Scenario
 from dawr_mj.sweep_spec import Point, SweepJob, SweepSpec, prepare_job
 from dawr_mj.sweep_table import ResultStore, TableLayout, axis_cell, axis_type, metric_columns
@@ -168,39 +169,40 @@ def run_sweep(
     points = spec.points()
     store = result_store(spec, job, out)
     layout = store.layout
-    _claim(out, spec, job, points, store, resume=resume, overrides=overrides)
+    with folder_held(out):  # while it runs, a run or another sweep into this folder is refused
+        _claim(out, spec, job, points, store, resume=resume, overrides=overrides)
 
-    done = store.done_points() if resume else set()
-    selected = points[:limit]
-    todo = [p for p in selected if p.id not in done]
-    start = time.perf_counter()
-    startup, slots, cpu = 0.0, workers, 0.0
-    if todo:
-        with pool, tqdm(
-            total=len(todo), unit="run", desc=spec.label, file=sys.stderr, disable=not progress,
-            dynamic_ncols=True, smoothing=0.1,
-        ) as bar:
-            startup = time.perf_counter() - start
-            for finished in pool.map_unordered(run_chunk, job, chunked(todo, pool.slots)):
-                store.write_part([row for point, runs in finished.runs
-                                  for row in _table_rows(layout, point, runs)])
-                cpu += finished.cpu_seconds
-                bar.update(len(finished.runs))
-            slots = pool.slots
-    seconds = time.perf_counter() - start
-    table = store.compact([points[i] for i in spec.table_order()], [*job.compensators, TWIN])
-    figure = _figure(spec, table, out)
-    write_json(out / TIMING, {
-        "executor": executor, "workers": slots, "points_run": len(todo),
-        "seconds": seconds, "startup_seconds": startup,
-        "runs_per_second": len(todo) / seconds if todo and seconds > 0 else None,
-        "cpu_seconds_per_run": cpu / len(todo) if todo else None,
-    })
-    return SweepReport(
-        out=out, points=len(selected), total=len(points), ran=len(todo), resumed=len(selected) - len(todo),
-        seconds=seconds,
-        statuses=dict(Counter(table.column("status").to_pylist())), table=table, figure=figure,
-    )
+        done = store.done_points() if resume else set()
+        selected = points[:limit]
+        todo = [p for p in selected if p.id not in done]
+        start = time.perf_counter()
+        startup, slots, cpu = 0.0, workers, 0.0
+        if todo:
+            with pool, tqdm(
+                total=len(todo), unit="run", desc=spec.label, file=sys.stderr, disable=not progress,
+                dynamic_ncols=True, smoothing=0.1,
+            ) as bar:
+                startup = time.perf_counter() - start
+                for finished in pool.map_unordered(run_chunk, job, chunked(todo, pool.slots)):
+                    store.write_part([row for point, runs in finished.runs
+                                      for row in _table_rows(layout, point, runs)])
+                    cpu += finished.cpu_seconds
+                    bar.update(len(finished.runs))
+                slots = pool.slots
+        seconds = time.perf_counter() - start
+        table = store.compact([points[i] for i in spec.table_order()], [*job.compensators, TWIN])
+        figure = _figure(spec, table, out)
+        write_json(out / TIMING, {
+            "executor": executor, "workers": slots, "points_run": len(todo),
+            "seconds": seconds, "startup_seconds": startup,
+            "runs_per_second": len(todo) / seconds if todo and seconds > 0 else None,
+            "cpu_seconds_per_run": cpu / len(todo) if todo else None,
+        })
+        return SweepReport(
+            out=out, points=len(selected), total=len(points), ran=len(todo),
+            resumed=len(selected) - len(todo), seconds=seconds,
+            statuses=dict(Counter(table.column("status").to_pylist())), table=table, figure=figure,
+        )
 
 
 def result_store(spec: SweepSpec, job: SweepJob, out: Path) -> ResultStore:

@@ -20,6 +20,8 @@ from typing import NamedTuple
 import pyarrow.parquet as pq
 import pytest
 
+from dawr_mj.errors import OutputError
+from dawr_mj.run_folder import LOCK_FILE, RunFolder, folder_held
 from dawr_mj.sweep import run_sweep
 from dawr_mj.sweep_spec import load_sweep
 from dawr_mj.sweep_table import PARTS, RESULTS
@@ -86,6 +88,24 @@ def test_an_axis_whose_values_change_type_keeps_the_finished_runs(reference, tmp
     new = [r for r in rows if (r["point_id"], r["compensator"]) not in old]
     assert len(new) == 6 and {r["plant.friction.coulomb"] for r in new} == {json.dumps([35.0])}
     assert {r["status"] for r in new} == {"ok"}
+
+
+def test_a_sweep_holds_its_folder_as_a_run_does(reference, tmp_path):
+    """A sweep takes the folder's lock: into a folder a run (or another sweep) holds it is refused
+    before anything is written, and a run into a folder a sweep holds is refused the same way."""
+    spec, done = reference
+    out = tmp_path / "out"
+    shutil.copytree(done, out)
+    before = {p.name: p.read_bytes() for p in out.rglob("*") if p.is_file() and p.name != LOCK_FILE}
+    with folder_held(out):
+        with pytest.raises(OutputError, match=f"output folder {out} is in use: another dawr-mj run "
+                                              rf"\(pid {os.getpid()}\) holds it"):
+            run_sweep(load_sweep(spec), out=out, workers=1, resume=True, progress=False)
+        with pytest.raises(OutputError, match="is in use"), RunFolder(out):
+            pass
+    assert {p.name: p.read_bytes() for p in out.rglob("*") if p.is_file() and p.name != LOCK_FILE} == before
+    report = run_sweep(load_sweep(spec), out=out, workers=1, resume=True, progress=False)
+    assert (report.ran, report.resumed) == (0, 8)  # released: the sweep resumes as before
 
 
 def _same(a, b) -> bool:

@@ -24,6 +24,7 @@ from hypothesis import strategies as st
 from dawr_mj import cli
 from dawr_mj.artifacts import parquet_bytes
 from dawr_mj.conventions import TWIN
+from dawr_mj.run_folder import LOCK_FILE
 from dawr_mj.sweep import run_sweep
 from dawr_mj.sweep_spec import load_sweep, prepare_job
 from dawr_mj.sweep_table import PARTS, RESULTS
@@ -94,8 +95,10 @@ def resume(spec: Path, out: Path) -> tuple[int, str, str]:
 
 
 def snapshot(folder: Path) -> dict[str, bytes | None]:
+    """Every file's bytes, but the folder's lock file: the sweep takes the lock before it checks
+    the files (so no run slips in between), and the lock holds only the holder's pid."""
     return {str(p.relative_to(folder)): (p.read_bytes() if p.is_file() else None)
-            for p in sorted(folder.rglob("*"))}
+            for p in sorted(folder.rglob("*")) if p.name != LOCK_FILE}
 
 
 # ---------------------------------------------------------------------------------------------
