@@ -21,13 +21,15 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from dawr_mj.artifacts import write_atomic
+from dawr_mj.conventions import TWIN
+from dawr_mj.palette import DISTURBANCE, FIXED, REFERENCE_ON_LIGHT, colours, matplotlib_colour
 from dawr_mj.trace import RunResult, Trace
 
 DPI = 100
 COLUMN_SIZE = (8.0, 9.0)
 """Inches per output column: a figure of m outputs is (800 m) x 900 pixels at DPI."""
-TWIN_STYLE = {"color": "0.45", "linestyle": ":", "linewidth": 1.6}
-REFERENCE_STYLE = {"color": "black", "linestyle": "--", "linewidth": 1.0}
+TWIN_STYLE = {"color": matplotlib_colour(FIXED[TWIN]), "linestyle": ":", "linewidth": 1.6}
+REFERENCE_STYLE = {"color": matplotlib_colour(REFERENCE_ON_LIGHT), "linestyle": "--", "linewidth": 1.0}
 _IGNORED_RC = {"backend", "backend_fallback", "interactive"}
 BUCKETS = 1500
 """Lines longer than 2 BUCKETS samples are drawn as a min/max envelope of BUCKETS buckets."""
@@ -59,7 +61,7 @@ def _draw(result: RunResult, traces: list[Trace], title: str, effort_limit: np.n
         fig = Figure(figsize=(COLUMN_SIZE[0] * m, COLUMN_SIZE[1]), dpi=DPI, layout="constrained")
         FigureCanvasAgg(fig)
         axes = fig.subplots(3, m, sharex=True, squeeze=False)
-        colors = {t.label: f"C{i}" for i, t in enumerate(result.traces.values())}
+        colors = {label: matplotlib_colour(rgb) for label, rgb in colours(result.traces).items()}
         for j, name in enumerate(outputs):
             y_ax, xc_ax, u_ax = axes[:, j]
             _line(y_ax, twin.t, twin.y_d[:, j], label="reference $y_d$", **REFERENCE_STYLE)
@@ -116,7 +118,7 @@ def _line(ax, t: np.ndarray, v: np.ndarray, **style) -> None:
 
 def _shade_disturbances(ax, result: RunResult) -> None:
     for i, d in enumerate(getattr(result.scenario, "disturbances", [])):
-        ax.axvspan(d.start, d.end, color="tab:red", alpha=0.08, linewidth=0,
+        ax.axvspan(d.start, d.end, color=matplotlib_colour(DISTURBANCE), alpha=0.12, linewidth=0,
                    label="disturbance" if i == 0 else None)
 
 

@@ -70,6 +70,7 @@ from dawr_mj.conventions import TWIN
 from dawr_mj.loop import simulate
 from dawr_mj.meshes import MeshFile, mesh_files, resolve_uri
 from dawr_mj.outputs import WALL_GROUP
+from dawr_mj.palette import REFERENCE_ON_DARK, colours
 from dawr_mj.plant import WallContact, quat_z_to
 from dawr_mj.table import outcome_table
 from dawr_mj.trace import Trace
@@ -83,10 +84,6 @@ APPLICATION_ID = "dawr_mj"
 VIEW_PERIOD = 5e-3  # [s] between 3D samples: 200 per simulated second, smooth even in slow motion
 SIZING_SAMPLES = 25  # configurations per run that size the 3D scene
 
-# Known runs keep their colour across recordings; other baselines take the palette in order.
-RUN_COLORS = {"none": (214, 39, 40), "daw": (31, 119, 180), TWIN: (90, 90, 90)}
-PALETTE = ((44, 160, 44), (255, 127, 14), (148, 103, 189), (140, 86, 75), (227, 119, 194), (23, 190, 207))
-REFERENCE_COLOR = (0, 0, 0)
 
 # The joint types whose value moves the child link; fixed joints stay as the URDF loader logs them.
 _MOVING_JOINTS = ("revolute", "continuous", "prismatic")
@@ -140,10 +137,8 @@ class RecordingLayout:
         return "/".join(rr.escape_entity_path_part(p) for p in parts)
 
     def color(self, run: str) -> tuple[int, int, int]:
-        if run in RUN_COLORS:
-            return RUN_COLORS[run]
-        others = [r for r in self.runs if r not in RUN_COLORS]
-        return PALETTE[others.index(run) % len(PALETTE)]
+        """The run's colour (`dawr_mj.palette`: the same as in the figures and sweep plots)."""
+        return colours(self.runs)[run]
 
 
 def write_recording(outcome: ScenarioOutcome, path: Path, *, view_period: float = VIEW_PERIOD) -> Path:
@@ -222,7 +217,7 @@ def _log_signals(rec: rr.RecordingStream, layout: RecordingLayout, run: str, tra
     for i, group in enumerate(layout.outputs):
         if not layout.outputs_are_joints:
             send((group, layout.y_name), trace.y[:, i], run)
-        send((group, layout.yd_name), trace.y_d[:, i], "reference", rgb=REFERENCE_COLOR, width=1.0)
+        send((group, layout.yd_name), trace.y_d[:, i], "reference", rgb=REFERENCE_ON_DARK, width=1.0)
         send((group, "e"), trace.e[:, i], run)
         send((group, "x_c"), trace.x_c[:, i], run)
         send((group, "x_aw", "pos"), trace.x_aw[:, 0, i], run)

@@ -9,16 +9,11 @@ import pyarrow as pa
 
 from dawr_mj.artifacts import write_atomic
 from dawr_mj.conventions import TWIN
+from dawr_mj.palette import colours, matplotlib_colour
 from dawr_mj.sweep_spec import PlotSpec, SweepSpec
 
-_STYLE = {
-    "none": dict(color="tab:red", marker="o"),
-    "daw": dict(color="tab:blue", marker="s"),
-    "conditional": dict(color="tab:green", marker="^"),
-    "backcalc": dict(color="tab:purple", marker="v"),
-    "clamp": dict(color="tab:orange", marker="D"),
-    TWIN: dict(color="0.45", marker="", linestyle="--"),
-}
+_MARKERS = {"none": "o", "daw": "s", "conditional": "^", "backcalc": "v", "clamp": "D", TWIN: ""}
+"""Each built-in law's marker (colours: `dawr_mj.palette`); other laws take "^"."""
 
 
 def _log_axis(panel, values: list[float], *, span: float = 1e9) -> None:
@@ -80,7 +75,9 @@ def _draw_panel(panel, rows: list[dict], column: str, plot: PlotSpec, *, single_
         )
         if not ok:
             continue
-        style = dict(_STYLE.get(comp, {"marker": "^"}))
+        style = {"color": matplotlib_colour(colours(comps)[comp]), "marker": _MARKERS.get(comp, "^")}
+        if comp == TWIN:
+            style["linestyle"] = "--"
         if not single_axis:
             style["linestyle"] = "none"  # other axes vary too: points, not a curve
             style["marker"] = style["marker"] or "x"

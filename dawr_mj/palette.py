@@ -1,0 +1,57 @@
+"""One colour per compensator, the same in every figure, sweep plot and recording.
+
+People compare a run's PNGs, a sweep's summary and the rerun viewer side by side; if `none` were
+blue in one and red in another they would read one law for the other. So the colours live here
+and nowhere else: the five built-in laws and the twin have fixed colours, and any other label (a
+plugin law) takes the next free colour of `EXTRA`, in the order the labels come (a run's rows
+always come in the scenario's order, so a run's figures and its recording agree).
+
+Colours are 0-255 RGB triples; `matplotlib_colour` turns one into what matplotlib takes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from dawr_mj.conventions import TWIN
+
+RGB = tuple[int, int, int]
+
+FIXED: dict[str, RGB] = {
+    "none": (214, 39, 40),  # red: the windup every other law is measured against
+    "daw": (31, 119, 180),  # blue
+    "conditional": (44, 160, 44),  # green
+    "backcalc": (148, 103, 189),  # purple
+    "clamp": (255, 127, 14),  # orange
+    TWIN: (110, 110, 110),  # grey, drawn dotted or dashed: a reference, not a competitor
+}
+"""The built-in laws' colours (matplotlib's tab10 hues) and the unsaturated twin's."""
+
+EXTRA: tuple[RGB, ...] = ((140, 86, 75), (227, 119, 194), (188, 189, 34), (23, 190, 207), (127, 127, 127))
+"""Colours for other labels (plugin laws), in turn; they repeat past five."""
+
+REFERENCE_ON_LIGHT: RGB = (0, 0, 0)
+"""The reference y_d on a white figure."""
+REFERENCE_ON_DARK: RGB = (235, 235, 235)
+"""The reference y_d on the rerun viewer's dark theme (black would vanish there)."""
+DISTURBANCE: RGB = (230, 171, 2)
+"""The shade of a disturbance window: amber, no law's hue (red would read as `none`'s)."""
+
+
+def colours(labels: Iterable[str]) -> dict[str, RGB]:
+    """Each label's colour: `FIXED` where it has one, else the next of `EXTRA` in label order."""
+    result, extra = {}, 0
+    for label in labels:
+        if label in result:
+            continue
+        if label in FIXED:
+            result[label] = FIXED[label]
+        else:
+            result[label] = EXTRA[extra % len(EXTRA)]
+            extra += 1
+    return result
+
+
+def matplotlib_colour(rgb: RGB) -> tuple[float, float, float]:
+    """`rgb` as matplotlib's 0-1 floats."""
+    return tuple(c / 255.0 for c in rgb)
