@@ -1,6 +1,7 @@
 """Figures: PNG files of the promised pixel size, the same bytes for the same traces, written by
 `run` and `compare`."""
 
+import dataclasses
 import json
 import struct
 
@@ -100,3 +101,62 @@ def test_compare_bad_set_is_bad_input(tmp_path):
     assert result.returncode == 2
     assert "field 'compensators.0': got 'pid'; a compensator name, one of: none, daw" in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def _result(traces: dict, twin):
+    t = twin.t
+    return RunResult(scenario=validate_scenario(paper_document()), traces=traces, twin=twin,
+                     release_time=None, timestep=t[1] - t[0])
+
+
+def _with_units(trace):
+    return dataclasses.replace(trace, output_units=["m", "rad"], joint_units=["m", "rad"])
+
+
+def test_every_axis_has_its_unit_and_the_effort_panel_says_what_its_lines_are():
+    from dawr_mj.figures import _draw
+
+    t = np.linspace(0.0, 5.0, 200)
+    result = _result({"none": _with_units(_trace("none", t, True, 1.0))},
+                     _with_units(_trace("unsaturated", t, False, 0.5)))
+    fig = _draw(result, list(result.traces.values()), "none", np.array([2.0, 2.0]))
+    labels = {ax.get_label(): ax.get_ylabel() for ax in fig.axes}
+    assert labels["y.0"] == "output shoulder [m]" and labels["y.1"] == "output elbow [rad]"
+    assert labels["x_c.0"] == "controller state $x_c$ [m s]"
+    assert labels["x_c.1"] == "controller state $x_c$ [rad s]"
+    assert labels["u.0"] == "effort [N]" and labels["u.1"] == "effort [N m]"
+    u_legend = [text.get_text() for text in next(ax for ax in fig.axes if ax.get_label() == "u.0")
+                .get_legend().get_texts()]
+    assert u_legend == ["$u$ commanded", "sat$(u)$ applied", "effort limit"]
+
+
+def test_a_scenarios_figures_share_the_overlays_y_limits_and_name_the_laws_drawn():
+    from dawr_mj.figures import draw_figures
+
+    t = np.linspace(0.0, 5.0, 200)
+    result = _result({"none": _trace("none", t, True, 3.0), "daw": _trace("daw", t, True, 0.2)},
+                     _trace("unsaturated", t, False, 0.5))
+    figures = draw_figures(result, effort_limit=np.array([2.0, 2.0]))
+    assert list(figures) == ["overlay.png", "none.png", "daw.png"]
+    assert figures["overlay.png"].axes[0].get_title() == "paper_position: shoulder (none, daw)"
+    limits = {name: {ax.get_label(): ax.get_ylim() for ax in fig.axes if "." in ax.get_label()}
+              for name, fig in figures.items()}
+    assert len(limits["overlay.png"]) == 6  # 3 panels x 2 outputs
+    # daw swings 15 times less than none, yet its panels keep the overlay's (none's) range
+    assert limits["daw.png"] == limits["none.png"] == limits["overlay.png"]
+
+
+def test_a_law_whose_x_c_is_the_twins_says_so_where_the_lines_coincide():
+    from dawr_mj.figures import _draw
+
+    t = np.linspace(0.0, 5.0, 200)
+    twin = _trace("unsaturated", t, False, 0.5)
+    same = dataclasses.replace(_trace("daw", t, True, 1.0), x_c=twin.x_c.copy())
+    other = _trace("none", t, True, 1.0)
+    notes = {}
+    for trace in (same, other):
+        fig = _draw(_result({trace.label: trace}, twin), [trace], trace.label, None)
+        notes[trace.label] = [text.get_text() for ax in fig.axes if ax.get_label().startswith("x_c")
+                              for text in ax.texts]
+    assert all("equals the twin's" in note and "Theorem 1" in note for note in notes["daw"])
+    assert len(notes["daw"]) == 2 and notes["none"] == []
