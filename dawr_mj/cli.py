@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import signal
 import sys
 from pathlib import Path
@@ -165,11 +166,17 @@ def _parser() -> argparse.ArgumentParser:
 
     replay = sub.add_parser(
         "replay", help="open a recording (run folder or .rrd file) in the rerun viewer",
-        description="Open a recording in the rerun viewer; without a display, print the command to\n"
-        "run where there is one.",
-        epilog=_examples("dawr-mj replay runs/paper_position"),
+        description="Open a recording in the rerun viewer (its server on 127.0.0.1); without a display,\n"
+        "say so and give the command to run where there is one. With --screenshot T --out FILE.png,\n"
+        "render the viewer headless at sim time T instead (software Vulkan is enough).",
+        epilog=_examples("dawr-mj replay runs/paper_position",
+                         "dawr-mj replay runs/paper_position --screenshot 4.0 --out release.png"),
     )
     replay.add_argument("path", type=Path, metavar="PATH", help="a run folder or an .rrd file")
+    replay.add_argument("--screenshot", type=float, default=None, metavar="T",
+                        help="sim time [s] to render the viewer at, headless (needs --out)")
+    replay.add_argument("--out", type=Path, default=None, metavar="FILE.png",
+                        help="where --screenshot writes its PNG")
 
     sweep = sub.add_parser(
         "sweep", help="run a sweep spec: DIR/results.parquet and DIR/summary.png",
@@ -250,9 +257,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "bench":
             return _bench(args)
         if args.command == "replay":
-            from dawr_mj.replay import replay
-
-            return replay(args.path)
+            return _replay(args)
         if args.command == "sweep":
             return _sweep(args)
         if args.command == "study":
@@ -268,6 +273,24 @@ def main(argv: list[str] | None = None) -> int:
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     return EXIT_BAD_INPUT
+
+
+def _replay(args) -> int:
+    if (args.screenshot is None) != (args.out is None):
+        print("error: replay: --screenshot T and --out FILE.png go together", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.screenshot is None:
+        from dawr_mj.replay import replay
+
+        return replay(args.path)
+    if args.out.suffix.lower() != ".png" or not math.isfinite(args.screenshot):
+        print(f"error: replay: --out {args.out} --screenshot {args.screenshot}: a .png file and a finite "
+              f"time [s]", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from dawr_mj.screenshot import screenshot
+
+    print(f"wrote {screenshot(args.path, args.screenshot, args.out)}")
+    return 0
 
 
 def _run(args) -> int:

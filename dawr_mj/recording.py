@@ -206,7 +206,10 @@ def _log_signals(rec: rr.RecordingStream, layout: RecordingLayout, run: str, tra
         entity = layout.path(run, *parts)
         columns = rr.Scalars.columns(scalars=np.asarray(values, dtype=float))
         rec.send_columns(entity, indexes=times, columns=columns)
-        rec.log(entity, rr.SeriesLines(colors=[rgb], names=[name], widths=[width]), static=True)
+        # zoomed out, rerun would average a chattering u into a line the PNGs never show: keep
+        # each pixel column's min and max, as the figures' envelopes do
+        style = rr.SeriesLines(colors=[rgb], names=[name], widths=[width], aggregation_policy="minmax")
+        rec.log(entity, style, static=True)
 
     light = tuple(int(c + (255 - c) * 0.55) for c in color)  # u drawn paler than sat(u)
     for j, joint in enumerate(layout.joints):

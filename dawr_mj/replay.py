@@ -58,7 +58,7 @@ class ViewerUnavailable(DawrError):
 
 VIEWER_BIND = ("--bind", "127.0.0.1")
 """rerun's option for the address its server listens on: this machine only."""
-_ANSI = re.compile(r"\x1b\[[0-9;]*m")  # the colours of rerun's log lines
+ANSI_COLOURS = re.compile(r"\x1b\[[0-9;]*m")  # the colours of rerun's log lines
 
 
 def display_problem() -> str | None:
@@ -105,7 +105,8 @@ def replay(path: Path) -> int:
             ) from None
         if code != 0:
             log.seek(0)
-            lines = [_ANSI.sub("", line).strip() for line in log.read().decode(errors="replace").splitlines()]
+            text = ANSI_COLOURS.sub("", log.read().decode(errors="replace"))
+            lines = [line.strip() for line in text.splitlines()]
             said = next((line for line in reversed(lines) if line), "no message")
             raise ViewerUnavailable(
                 f"the rerun viewer ({command[0]}) failed with exit code {code}: {said}; {elsewhere}"

@@ -9,6 +9,7 @@ import numpy as np
 import pinocchio as pin
 import pyarrow as pa
 import pytest
+import rerun as rr
 from rerun.chunk import RrdReader
 
 from dawr_mj.recording import (
@@ -130,6 +131,10 @@ def test_series_are_styled_per_run(position):
     assert names == {"none": ["none"], "daw": ["daw"]}
     colors = {run: entities[f"/{run}/slider/x_c"]["static"]["SeriesLines:colors"] for run in ("none", "daw")}
     assert colors["none"] != colors["daw"]
+    # the chattering u keeps its band when zoomed out, as in the PNGs (rerun's default averages it)
+    minmax = int(rr.components.AggregationPolicy.MinMax.value)
+    for leaf in ("u", "sat_u", "q", "x_c"):
+        assert entities[f"/none/slider/{leaf}"]["static"]["SeriesLines:aggregation_policy"] == [minmax], leaf
 
 
 def test_joint_transforms_follow_q(position):

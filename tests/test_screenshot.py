@@ -1,0 +1,58 @@
+"""`dawr-mj replay --screenshot T --out FILE.png`: rerun's own viewer, headless on software Vulkan,
+renders a real recording; the picture is written, is not blank, and shows the runs' colours."""
+
+from __future__ import annotations
+
+import matplotlib.image
+import numpy as np
+import pytest
+
+from dawr_mj.palette import FIXED
+from tests.conftest import SCENARIOS, run_cli
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    out = tmp_path_factory.mktemp("shot") / "run"
+    proc = run_cli("run", str(SCENARIOS / "paper_position.yaml"), "--out", str(out), "--quiet",
+                   "--set", "duration=2.0", "--set", "disturbances.0.end=1.5")
+    assert proc.returncode == 0, proc.stderr
+    return out
+
+
+def _share_near(image: np.ndarray, rgb: tuple[int, int, int], tolerance: int = 40) -> float:
+    pixels = (image[..., :3] * 255.0).astype(int)
+    return float((np.abs(pixels - np.array(rgb)).max(axis=2) <= tolerance).mean())
+
+
+def test_a_screenshot_at_a_sim_time_is_a_picture_of_the_runs(recording, tmp_path):
+    shot = tmp_path / "release.png"
+    proc = run_cli("replay", str(recording), "--screenshot", "1.5", "--out", str(shot), timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == f"wrote {shot}"
+    image = matplotlib.image.imread(shot)
+    assert image.shape[:2] == (1080, 1920)
+    assert float(image[..., :3].std()) > 0.05  # not one flat colour
+    # none's red and daw's blue lines are drawn (the palette's colours, on the dark theme)
+    assert _share_near(image, FIXED["none"]) > 1e-4 and _share_near(image, FIXED["daw"]) > 1e-4
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_a_time_outside_the_recording_is_refused_in_one_line(recording, tmp_path):
+    proc = run_cli("replay", str(recording), "--screenshot", "7", "--out", str(tmp_path / "x.png"),
+                   timeout=300)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        "error: --screenshot 7: the recording spans 0 to 1.999 s of sim_time; give a time within it"]
+    assert not (tmp_path / "x.png").exists()
+
+
+@pytest.mark.parametrize(("args", "says"), [
+    (["--screenshot", "1.0"], "--screenshot T and --out FILE.png go together"),
+    (["--out", "x.png"], "--screenshot T and --out FILE.png go together"),
+    (["--screenshot", "1.0", "--out", "x.jpg"], "a .png file and a finite time"),
+    (["--screenshot", "nan", "--out", "x.png"], "a .png file and a finite time"),
+])
+def test_screenshot_arguments_are_checked_before_any_viewer_starts(recording, args, says):
+    proc = run_cli("replay", str(recording), *args)
+    assert proc.returncode == 2 and says in proc.stderr and "Traceback" not in proc.stderr
