@@ -79,9 +79,17 @@ def viewer_command() -> list[str] | None:
     found = shutil.which("rerun")
     if found:
         return [found]
+    bundled = bundled_viewer()
+    return [str(bundled)] if bundled else None
+
+
+def bundled_viewer() -> Path | None:
+    """The viewer binary rerun-sdk ships (`rerun_cli/rerun`), or None. `rerun` on PATH is often a
+    wrapper (a pip console script, a pyenv shim) that runs it as a child: stopping the wrapper
+    would leave the viewer running."""
     spec = importlib.util.find_spec("rerun_cli")
     if spec is not None and spec.origin and (Path(spec.origin).parent / "rerun").is_file():
-        return [str(Path(spec.origin).parent / "rerun")]
+        return Path(spec.origin).parent / "rerun"
     return None
 
 

@@ -9,7 +9,9 @@ the time cursor at T, and asks for the screenshot. The viewer is stopped whateve
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import socket
 import subprocess
 import tempfile
@@ -22,6 +24,7 @@ from dawr_mj.replay import (
     ANSI_COLOURS,
     VIEWER_BIND,
     ViewerUnavailable,
+    bundled_viewer,
     resolve_recording,
     viewer_command,
 )
@@ -41,7 +44,8 @@ def screenshot(path: Path, at: float, out: Path, *, size: tuple[int, int] = (192
     from rerun.experimental import ViewerClient
 
     rrd = resolve_recording(path).resolve()
-    command = viewer_command()
+    bundled = bundled_viewer()  # the binary itself, so that stopping it stops the viewer
+    command = [str(bundled)] if bundled else viewer_command()
     if command is None:
         raise ViewerUnavailable("no rerun viewer found (pip install rerun-sdk provides it)")
     port = _free_port()
@@ -49,7 +53,9 @@ def screenshot(path: Path, at: float, out: Path, *, size: tuple[int, int] = (192
             "--window-size", f"{size[0]}x{size[1]}", str(rrd)]
     with tempfile.TemporaryFile() as log:
         try:
-            viewer = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=log, stderr=log)
+            # its own session: the viewer and anything it starts are stopped together
+            viewer = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=log, stderr=log,
+                                      start_new_session=True)
         except OSError as exc:
             why = exc.strerror or exc
             raise ViewerUnavailable(f"cannot start the rerun viewer {command[0]}: {why}") from None
@@ -67,13 +73,22 @@ def screenshot(path: Path, at: float, out: Path, *, size: tuple[int, int] = (192
                     raise ViewerUnavailable("the rerun viewer returned no PNG image for the screenshot")
                 Path(tmp).write_bytes(png)
         finally:
-            viewer.terminate()
-            try:
-                viewer.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                viewer.kill()
-                viewer.wait()
+            _stop(viewer)
     return Path(out)
+
+
+def _stop(viewer: subprocess.Popen) -> None:
+    """Stop the viewer's whole process group: SIGTERM, then SIGKILL after 10 s."""
+    for sig, wait in ((signal.SIGTERM, 10.0), (signal.SIGKILL, None)):
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(viewer.pid, sig)
+        try:
+            viewer.wait(timeout=wait)
+        except subprocess.TimeoutExpired:
+            continue
+        with contextlib.suppress(ProcessLookupError):  # whatever it started and left behind
+            os.killpg(viewer.pid, signal.SIGKILL)
+        return
 
 
 def _free_port() -> int:

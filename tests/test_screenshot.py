@@ -3,6 +3,8 @@ renders a real recording; the picture is written, is not blank, and shows the ru
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import matplotlib.image
 import numpy as np
 import pytest
@@ -36,6 +38,20 @@ def test_a_screenshot_at_a_sim_time_is_a_picture_of_the_runs(recording, tmp_path
     # none's red and daw's blue lines are drawn (the palette's colours, on the dark theme)
     assert _share_near(image, FIXED["none"]) > 1e-4 and _share_near(image, FIXED["daw"]) > 1e-4
     assert not list(tmp_path.glob(".*.tmp"))
+    assert _viewers_of(recording) == []  # the headless viewer is stopped, whatever started it
+
+
+def _viewers_of(folder) -> list[int]:
+    """Live processes whose command line names a file in `folder` (zombies have no command line)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                if str(folder).encode() in (entry / "cmdline").read_bytes():
+                    found.append(int(entry.name))
+            except OSError:
+                continue
+    return found
 
 
 def test_a_time_outside_the_recording_is_refused_in_one_line(recording, tmp_path):
