@@ -107,6 +107,8 @@ class RecordingLayout:
     yd_name: str
     has_wall: bool
     robot: str
+    opening: str | None = None
+    """The output tab the blueprint opens on: the joint that saturates longest (None: the first)."""
 
     @classmethod
     def of(cls, outcome: ScenarioOutcome) -> RecordingLayout:
@@ -121,6 +123,7 @@ class RecordingLayout:
             yd_name=yd_name,
             has_wall=exp.plant.wall is not None,
             robot=ElementTree.parse(exp.plant.urdf).getroot().get("name", "robot"),
+            opening=_most_saturated(outcome.result.traces, outputs) if outputs == joints else None,
         )
 
     @property
@@ -440,13 +443,23 @@ def _viewer_urdf(urdf: Path, meshes: Sequence[MeshFile] | None) -> Iterator[Path
         yield copy
 
 
+def _most_saturated(traces: dict[str, Trace], joints: tuple[str, ...]) -> str | None:
+    """The joint whose actuator the saturated rows hold at the limit longest (u != sat(u)), or None
+    if none saturates: a 7-joint recording should open where the windup is, not on joint 1."""
+    clamped = np.zeros(len(joints))
+    for trace in traces.values():
+        clamped += np.count_nonzero(trace.u[:, : len(joints)] != trace.sat_u[:, : len(joints)], axis=0)
+    return joints[int(np.argmax(clamped))] if clamped.any() else None
+
+
 def build_blueprint(layout: RecordingLayout) -> rrb.Blueprint:
     """The opening layout: the 3D scene (and `info`) beside time series that overlay the runs.
 
     One tab per joint-position output (q vs q_d, x_c, u vs sat(u)); for the wall-force output one
     tab with f_e vs f_d, x_c and each joint's u vs sat(u). A wall adds the contact force.
     Task-space outputs: one tab per output (y vs y_d, x_c) and a `joints` tab with the contact
-    force and each joint's u vs sat(u).
+    force and each joint's u vs sat(u). Joint tabs open on `layout.opening`, the joint that
+    saturates longest.
     """
     runs, p = layout.runs, layout.path
 
@@ -481,7 +494,8 @@ def build_blueprint(layout: RecordingLayout) -> rrb.Blueprint:
         if layout.has_wall:
             panels.insert(0, series("contact force f_wall", [p(r, WALL_GROUP, "f_wall") for r in runs]))
         tabs.append(rrb.Vertical(*panels, name="joints"))
-    right = tabs[0] if len(tabs) == 1 else rrb.Tabs(*tabs)
+    opening = layout.outputs.index(layout.opening) if layout.opening in layout.outputs else 0
+    right = tabs[0] if len(tabs) == 1 else rrb.Tabs(*tabs, active_tab=opening)
     scene_contents = []
     for r in runs:
         scene_contents += [f"/{p(r, 'scene')}/**", f"/{p(r, layout.robot)}/**"]

@@ -12,6 +12,7 @@ import pytest
 import rerun as rr
 from rerun.chunk import RrdReader
 
+from dawr_mj.conventions import TWIN
 from dawr_mj.recording import (
     RECORDING_FILE,
     TIMELINE,
@@ -450,3 +451,29 @@ def test_end_effector_is_the_tool_frame_of_an_arm(urdf, frame):
 def test_end_effector_falls_back_to_the_deepest_body():
     model = pin.buildModelFromUrdf(str(MODELS_DIR / "slider" / "slider.urdf"))
     assert model.frames[end_effector_frame(model)].name == "carriage"
+
+
+def test_a_multi_joint_recording_opens_on_the_joint_that_saturates_longest():
+    import rerun.blueprint as rrb
+
+    from dawr_mj.recording import _most_saturated, build_blueprint
+    from tests.test_figures import _trace
+
+    t = np.linspace(0.0, 5.0, 200)
+    trace = _trace("none", t, True, 1.0)  # u = 3 y clipped to +-2: both joints clamp at times
+    held = dataclasses.replace(trace, sat_u=trace.sat_u.copy())
+    held.sat_u[:, 0] = held.u[:, 0]  # the shoulder never clamps; the elbow does
+    assert _most_saturated({"none": held}, ("shoulder", "elbow")) == "elbow"
+    free = dataclasses.replace(trace, sat_u=trace.u.copy())
+    assert _most_saturated({"none": free}, ("shoulder", "elbow")) is None
+
+    def tabs(opening):
+        layout = RecordingLayout(runs=("none", TWIN), joints=("shoulder", "elbow"),
+                                 outputs=("shoulder", "elbow"), y_name="q", yd_name="q_d", has_wall=False,
+                                 robot="r", opening=opening)
+        right = build_blueprint(layout).root_container.contents[1]
+        assert isinstance(right, rrb.Tabs)
+        return right
+
+    assert tabs("elbow").active_tab == rrb.Tabs(rrb.Spatial3DView(), active_tab=1).active_tab
+    assert tabs(None).active_tab == rrb.Tabs(rrb.Spatial3DView(), active_tab=0).active_tab
