@@ -199,7 +199,11 @@ def test_a_signalled_sweep_ends_its_workers_and_resumes_to_the_uninterrupted_tab
     # Ctrl-C reaches the workers too: once they run chunks they ignore it (a worker still starting
     # up would print its KeyboardInterrupt), so SIGINT comes once a chunk is done, SIGTERM at once
     parts = out / PARTS if how == "SIGINT" else None
-    proc, processes = _start("sweep", str(spec), "--out", str(out), "--workers", str(WORKERS), parts=parts)
+    # after that first chunk the rest must still take a while, or an idle machine finishes the
+    # sweep before the signal: SIGINT's points run 4 times longer (its folder is not resumed)
+    longer = ["--set", "duration=8.0"] if how == "SIGINT" else []
+    proc, processes = _start("sweep", str(spec), "--out", str(out), "--workers", str(WORKERS), *longer,
+                             parts=parts)
     if how == "SIGTERM":
         send = lambda: proc.send_signal(signal.SIGTERM)  # noqa: E731
     else:
