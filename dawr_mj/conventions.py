@@ -26,6 +26,11 @@ instant k h (1.0 s at 1 ms is 1000 * 0.001, which rounds either side of 1.0) the
 step it names, whatever the rounding."""
 
 
+def effort_unit(joint_unit: str) -> str:
+    """The unit of a joint's effort (u, sat(u), d) from its position unit: N m for rad, N for m."""
+    return {"rad": "N m", "m": "N"}.get(joint_unit, "")
+
+
 def in_window(t: np.ndarray | float, start: float, end: float) -> np.ndarray | bool:
     """Whether t [s] lies in [start, end), by the rule of `WINDOW_EPSILON`."""
     return (t >= start - WINDOW_EPSILON) & (t < end - WINDOW_EPSILON)

@@ -21,7 +21,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from dawr_mj.artifacts import write_atomic
-from dawr_mj.conventions import TWIN
+from dawr_mj.conventions import TWIN, effort_unit
 from dawr_mj.palette import DISTURBANCE, FIXED, REFERENCE_ON_LIGHT, colours, matplotlib_colour
 from dawr_mj.trace import RunResult, Trace
 
@@ -77,10 +77,6 @@ THEOREM1_TOLERANCE = 1e-9
 round-off); the figure then says so, since the two lines are drawn one on the other."""
 
 
-def _force_unit(joint_unit: str) -> str:
-    return {"rad": "N m", "m": "N"}.get(joint_unit, "")
-
-
 def _bracket(unit: str) -> str:
     return f" [{unit}]" if unit else ""
 
@@ -129,7 +125,7 @@ def _draw(result: RunResult, traces: list[Trace], title: str, effort_limit: np.n
             y_ax.set_title(f"{getattr(result.scenario, 'name', '')}: {name} ({title})", fontsize=10)
             y_ax.set_ylabel(f"output {name}{_bracket(out_units[j])}")
             xc_ax.set_ylabel(f"controller state $x_c${_bracket(out_units[j] + ' s' if out_units[j] else '')}")
-            u_unit = _force_unit(joint_units[actuators[0]])
+            u_unit = effort_unit(joint_units[actuators[0]])
             u_ax.set_ylabel(f"effort{_bracket(u_unit)}")
             u_ax.set_xlabel("t [s]")
             if ylim is not None:  # the overlay's limits, panel by panel

@@ -5,8 +5,8 @@ viewer is a desktop window. Where it cannot open (Linux or BSD without DISPLAY o
 e.g. over ssh or in CI; no viewer binary; a viewer that exits with an error) the command fails
 with one line saying why and giving the command to run on a machine that can (exit 2).
 
-The viewer also serves its recordings to other viewers over gRPC, on 0.0.0.0 (every network the
-machine is on) by default: replay binds it to 127.0.0.1 (`VIEWER_BIND`).
+The viewer also serves its recordings to other viewers over gRPC, by default on every network
+interface of the machine: replay binds it to 127.0.0.1 (`VIEWER_BIND`).
 """
 
 from __future__ import annotations

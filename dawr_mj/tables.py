@@ -37,7 +37,7 @@ import numpy as np
 import pyarrow as pa
 
 from dawr_mj.artifacts import parquet_bytes
-from dawr_mj.conventions import TWIN
+from dawr_mj.conventions import TWIN, effort_unit
 from dawr_mj.trace import RunResult, Trace
 
 TRACES_FILE = "traces.parquet"
@@ -58,10 +58,6 @@ class Column:
     def title(self) -> str:
         """The column's name: `SIGNAL.NAME`, or `SIGNAL` alone when it is of no output or joint."""
         return f"{self.signal}.{self.name}" if self.name else self.signal
-
-
-def _force_unit(joint_unit: str) -> str:
-    return {"rad": "N m", "m": "N"}.get(joint_unit, "")
 
 
 def _per(unit: str, suffix: str) -> str:
@@ -104,9 +100,9 @@ def columns(result: RunResult) -> list[Column]:
 
     joint_signal("q", same, lambda tr: tr.q)
     joint_signal("qd", speed, lambda tr: tr.qd)
-    joint_signal("u", _force_unit, lambda tr: tr.u)
-    joint_signal("sat_u", _force_unit, lambda tr: tr.sat_u)
-    joint_signal("d", _force_unit, lambda tr: tr.d)
+    joint_signal("u", effort_unit, lambda tr: tr.u)
+    joint_signal("sat_u", effort_unit, lambda tr: tr.sat_u)
+    joint_signal("d", effort_unit, lambda tr: tr.d)
     cols.append(Column("f_wall", "", "N", lambda tr: tr.f_wall))
     if any(tr.measured is not None for tr in rows):
         joint_signal("q_measured", same, lambda tr: _measured(tr, 0))
