@@ -34,6 +34,8 @@ REFERENCE_ON_LIGHT: RGB = (0, 0, 0)
 """The reference y_d on a white figure."""
 REFERENCE_ON_DARK: RGB = (235, 235, 235)
 """The reference y_d on the rerun viewer's dark theme (black would vanish there)."""
+LIMIT_ON_DARK: RGB = (170, 170, 170)
+"""The effort limits +-u_max in the rerun viewer: light grey, fainter than the reference."""
 DISTURBANCE: RGB = (230, 171, 2)
 """The shade of a disturbance window: amber, no law's hue (red would read as `none`'s)."""
 

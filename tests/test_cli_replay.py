@@ -35,10 +35,10 @@ def test_run_writes_the_recording(run_folders):
     rrd = base / "with" / "recording.rrd"
     assert f"wrote {rrd}" in proc.stdout
     assert {"metrics.json", "recording.rrd"} <= {p.name for p in (base / "with").iterdir()}
-    # 2 s at 1 ms: 2000 samples of DAW's x_c, the last one below the metrics' peak |x_c|
+    # 2 s at 1 ms: DAW's x_c thinned from 2000 samples (its peak is one of those kept, exactly)
     rows = [c for c in RrdReader(rrd).stream() if c.entity_path == "/daw/slider/x_c" and not c.is_static]
     values = np.concatenate([c.to_record_batch().column("Scalars:scalars").flatten() for c in rows])
-    assert values.shape == (2000,)
+    assert 10 < values.shape[0] < 2000
     peak = json.loads((base / "with" / "metrics.json").read_text())["compensators"]["daw"]["peak_abs_xc"]
     assert np.abs(values).max() == pytest.approx(peak, rel=1e-12)
 

@@ -97,7 +97,7 @@ def test_a_diverging_arm_row_is_marked_and_the_others_finish(loop):
 
 
 def test_a_diverged_arm_run_writes_metrics_figures_and_a_recording_up_to_the_divergence(tmp_path):
-    from tests.test_recording import read_entities, series, sim_time_ns
+    from tests.test_recording import assert_follows, read_entities
 
     outcome = run_scenario(_unstable_arm())
     written = write_outputs(outcome, tmp_path, recording=True)
@@ -113,8 +113,7 @@ def test_a_diverged_arm_run_writes_metrics_figures_and_a_recording_up_to_the_div
     entities = read_entities(tmp_path / "recording.rrd")
     for run, trace in [("daw", outcome.result.traces["daw"]), ("unsaturated", outcome.result.twin),
                        ("none", outcome.result.traces["none"])]:
-        times, q = series(entities, f"{run}/panda_joint4/q")
-        assert np.array_equal(times, sim_time_ns(trace.t)) and np.array_equal(q, trace.q[:, 3])
+        assert_follows(entities, f"{run}/panda_joint4/q", trace.t, trace.q[:, 3])  # up to its end
 
 
 def test_an_arm_scenario_gives_byte_identical_metrics_and_a_separate_run_info(tmp_path):

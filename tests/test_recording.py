@@ -1,4 +1,6 @@
-"""Recordings read back with rerun's own reader hold the runs' arrays, sample for sample."""
+"""Recordings read back with rerun's own reader hold the runs' own samples, thinned within the
+stated tolerance: every value sent is the trace's, at its time, and the viewer's line (time series)
+or held pose (3D) is within the tolerance of every sample of the trace."""
 
 import dataclasses
 import os
@@ -15,6 +17,7 @@ from rerun.chunk import RrdReader
 from dawr_mj.conventions import TWIN
 from dawr_mj.recording import (
     RECORDING_FILE,
+    SERIES_TOLERANCE,
     TIMELINE,
     VIEW_PERIOD,
     RecordingLayout,
@@ -25,6 +28,7 @@ from dawr_mj.recording import (
 from dawr_mj.robots import MODELS_DIR
 from dawr_mj.run import run_scenario
 from dawr_mj.scenario import load_scenario, validate_scenario
+from dawr_mj.recording.scene import JOINT_TOLERANCE
 from tests.conftest import SCENARIOS, paper_outcome, two_link_urdf
 
 SIGNALS = ("q", "q_d", "e", "x_c", "x_aw/pos", "x_aw/vel", "u", "sat_u", "d")
@@ -56,6 +60,27 @@ def read_entities(path) -> dict[str, dict]:
 def series(entities, entity) -> tuple[np.ndarray, np.ndarray]:
     rows = entities[f"/{entity}"]["rows"]
     return np.array([r["time"] for r in rows]), np.array([r["Scalars:scalars"][0] for r in rows])
+
+
+def assert_follows(entities, entity, t, values, *, fraction=SERIES_TOLERANCE) -> np.ndarray:
+    """The series `entity` holds samples of (t, values) unchanged, the first and the last among them,
+    and the line through them is within `fraction` of the values' range of every sample. Returns
+    the indices of the samples sent."""
+    times, stored = series(entities, entity)
+    full = sim_time_ns(t)
+    index = np.searchsorted(full, times)
+    assert np.array_equal(full[np.minimum(index, len(full) - 1)], times), f"{entity}: a time not sampled"
+    np.testing.assert_array_equal(stored, values[index], err_msg=entity)
+    assert index[0] == 0 and index[-1] == len(t) - 1, entity
+    drawn = np.interp(t, t[index], stored)
+    slack = 1e-12 * max(1.0, float(np.abs(values).max()))  # np.interp rounds unlike the thinning's chord
+    assert np.abs(drawn - values).max() <= fraction * np.ptp(values) + slack, entity
+    return index
+
+
+def held(sent_times: np.ndarray, sent: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """What a latest-at query returns at `times` [ns] from samples sent at `sent_times` [ns]."""
+    return sent[np.searchsorted(sent_times, times, side="right") - 1]
 
 
 def view_stride(trace) -> int:
@@ -96,9 +121,32 @@ def test_position_signals_equal_the_traces(position):
             "u": trace.u[:, 0], "sat_u": trace.sat_u[:, 0], "d": trace.d[:, 0],
         }
         for leaf in SIGNALS:
-            times, values = series(entities, f"{run}/slider/{leaf}")
-            np.testing.assert_array_equal(times, sim_time_ns(trace.t), err_msg=f"{run}/slider/{leaf}")
-            np.testing.assert_array_equal(values, expected[leaf], err_msg=f"{run}/slider/{leaf}")
+            assert_follows(entities, f"{run}/slider/{leaf}", trace.t, expected[leaf])
+
+
+def test_thinning_keeps_what_moves_and_drops_what_does_not(position):
+    """The held reference costs a few samples; the chattering u of the saturated run keeps its
+    chatter (every sample of it); the whole recording sends a fraction of the samples."""
+    outcome, _, entities = position
+    none = outcome.result.traces["none"]
+    reference = series(entities, "unsaturated/slider/q_d")[0]
+    assert len(reference) < len(none.t) / 20
+    index = assert_follows(entities, "none/slider/u", none.t, none.u[:, 0])
+    steps = np.abs(np.diff(none.u[:, 0]))
+    chatter = np.flatnonzero(steps > 0.5 * steps.max())  # the largest jumps of u, step to step
+    assert np.isin(chatter, index).all() and np.isin(chatter + 1, index).all()
+    sent = sum(len(series(entities, f"{run}/slider/{leaf}")[0])
+               for run in ("none", "daw", "unsaturated") for leaf in SIGNALS)
+    assert sent < 0.5 * 3 * len(SIGNALS) * len(none.t)
+
+
+def test_zero_tolerance_sends_every_sample_off_a_straight_line(tmp_path):
+    outcome = paper_outcome("paper_position")
+    entities = read_entities(write_recording(outcome, tmp_path / RECORDING_FILE, tolerance=0.0))
+    none = outcome.result.traces["none"]
+    index = assert_follows(entities, "none/slider/x_c", none.t, none.x_c[:, 0], fraction=0.0)
+    curved = np.flatnonzero(np.abs(np.diff(none.x_c[:, 0], 2)) > 1e-9) + 1  # off its neighbours' line
+    assert np.isin(curved, index).all()
 
 
 def test_imperfect_sensing_records_the_readings_beside_the_truth(tmp_path):
@@ -108,7 +156,7 @@ def test_imperfect_sensing_records_the_readings_beside_the_truth(tmp_path):
     for run, trace in {**outcome.result.traces, "unsaturated": outcome.result.twin}.items():
         leaves = (("q", trace.q), ("q_measured", trace.measured[0]), ("qd_measured", trace.measured[1]))
         for leaf, values in leaves:
-            np.testing.assert_array_equal(series(entities, f"{run}/slider/{leaf}")[1], values[:, 0])
+            assert_follows(entities, f"{run}/slider/{leaf}", trace.t, values[:, 0])
     exact = paper_outcome("paper_position")
     assert all(trace.measured is None for trace in exact.result.traces.values())
 
@@ -145,12 +193,17 @@ def test_joint_transforms_follow_q(position):
     rows = entities["/daw/scene/joints/slider"]["rows"]
     stride = view_stride(trace)
     assert stride == 5  # 5 ms of 1 ms steps
-    np.testing.assert_array_equal([r["time"] for r in rows], sim_time_ns(trace.t[::stride]))
+    view_times, view_q = sim_time_ns(trace.t[::stride]), trace.q[::stride, 0]
+    times = np.array([r["time"] for r in rows])
+    assert np.isin(times, view_times).all() and times[0] == view_times[0] and len(times) < len(view_times)
     assert {r["Transform3D:parent_frame"][0] for r in rows} == {"daw/base"}
     assert {r["Transform3D:child_frame"][0] for r in rows} == {"daw/carriage"}
     translation = np.array([r["Transform3D:translation"][0] for r in rows])
-    np.testing.assert_allclose(translation[:, 0], trace.q[::stride, 0], atol=1e-7)  # stored as float32
+    np.testing.assert_allclose(translation[:, 0], view_q[np.isin(view_times, times)], atol=1e-7)  # float32
     np.testing.assert_array_equal(translation[:, 1:], 0.0)
+    # the pose the viewer holds between samples is within the joint tolerance of every view sample
+    shown = held(times, translation[:, 0], view_times)
+    assert np.abs(shown - view_q).max() <= JOINT_TOLERANCE + 1e-7
 
 
 def test_urdf_geometry_and_frames(position):
@@ -174,11 +227,15 @@ def test_end_effector_path_is_forward_kinematics(position):
     model = outcome.experiment.model.model
     data = model.createData()
     frame = model.getFrameId("carriage")
+    rows = entities["/none/scene/end_effector"]["rows"]
+    view_times = sim_time_ns(trace.t[:: view_stride(trace)])
+    sent = np.isin(view_times, [r["time"] for r in rows])
+    assert sent.sum() == len(rows) > 10
     expected = []
-    for q in trace.q[:: view_stride(trace)]:
+    for q in trace.q[:: view_stride(trace)][sent]:
         pin.framesForwardKinematics(model, data, q)
         expected.append(data.oMf[frame].translation.copy())
-    points = np.array([r["Points3D:positions"][0] for r in entities["/none/scene/end_effector"]["rows"]])
+    points = np.array([r["Points3D:positions"][0] for r in rows])
     np.testing.assert_allclose(points, expected, atol=1e-7)
     path = np.array(entities["/none/scene/path"]["static"]["LineStrips3D:strips"][0])
     np.testing.assert_allclose(path, expected, atol=1e-7)
@@ -214,22 +271,28 @@ def _views(outcome) -> list:
 @pytest.mark.parametrize(
     ("case", "panels"),
     [
-        ("position", ["slider: q vs q_d", "slider: x_c", "slider: u vs sat(u)"]),
-        ("force", ["wall: f_e vs f_d", "wall: x_c", "slider: u vs sat(u)"]),
+        ("position", ["slider: q vs q_d", "slider: x_c", "slider: u vs sat(u)", "slider: e",
+                      "slider: x_aw pos", "slider: x_aw vel", "slider: d"]),
+        ("force", ["wall: f_e vs f_d", "wall: x_c", "slider: u vs sat(u)", "wall: e", "wall: x_aw pos",
+                   "wall: x_aw vel", "slider: d"]),
     ],
 )
 def test_blueprint_panels_name_logged_entities(case, panels, request):
     """The panels overlay every run, and each entity they list was logged (a typo plots nothing)."""
     outcome, _, entities = request.getfixturevalue(case)
     views = _views(outcome)
-    assert [v.class_identifier for v in views[:2]] == ["3D", "TextDocument"]
+    assert [v.class_identifier for v in views[:3]] == ["3D", "TextDocument", "TextLog"]
     plots = [v for v in views if v.class_identifier == "TimeSeries"]
     assert [v.name for v in plots] == panels
     for view in plots:
         for expression in view.contents:
             assert expression in entities, f"{view.name}: {expression}"
-        for run in ("none", "daw", "unsaturated"):
+        # the twin has no compensator, so no x_aw of its own
+        runs = ("none", "daw") if "x_aw" in view.name else ("none", "daw", "unsaturated")
+        for run in runs:
             assert any(e.startswith(f"/{run}/") for e in view.contents), f"{view.name}: {run}"
+    effort = next(v for v in plots if v.name == "slider: u vs sat(u)")
+    assert {"/limits/slider/upper", "/limits/slider/lower"} <= set(effort.contents)
     three_d = views[0].contents
     assert all(any(e.startswith(c.removesuffix("**")) for c in three_d) for e in entities if "/scene/" in e)
 
@@ -243,11 +306,8 @@ def test_force_output_and_wall(force):
             "f_e": trace.y[:, 0], "f_d": trace.y_d[:, 0], "e": trace.e[:, 0], "x_c": trace.x_c[:, 0],
             "x_aw/pos": trace.x_aw[:, 0, 0], "x_aw/vel": trace.x_aw[:, 1, 0], "f_wall": trace.f_wall,
         }.items():
-            times, stored = series(entities, f"{run}/wall/{leaf}")
-            np.testing.assert_array_equal(times, sim_time_ns(trace.t), err_msg=f"{run}/wall/{leaf}")
-            np.testing.assert_array_equal(stored, values, err_msg=f"{run}/wall/{leaf}")
-        _, q = series(entities, f"{run}/slider/q")
-        np.testing.assert_array_equal(q, trace.q[:, 0])
+            assert_follows(entities, f"{run}/wall/{leaf}", trace.t, values)
+        assert_follows(entities, f"{run}/slider/q", trace.t, trace.q[:, 0])
         assert f"/{run}/slider/q_d" not in entities  # the reference belongs to the force output
 
 
@@ -260,15 +320,21 @@ def test_contact_force_arrows(force):
     assert stride == 50
     for run, trace in {**outcome.result.traces, "unsaturated": outcome.result.twin}.items():
         rows = entities[f"/{run}/scene/contact_force"]["rows"]
-        np.testing.assert_array_equal([r["time"] for r in rows], sim_time_ns(trace.t[::stride]))
+        sent = np.isin(sim_time_ns(trace.t[::stride]), [r["time"] for r in rows])
+        assert sent.sum() == len(rows) and sent[0]
+        f_wall, q = trace.f_wall[::stride][sent], trace.q[::stride, 0][sent]
         vectors = np.array([r["Arrows3D:vectors"][0] for r in rows])
         np.testing.assert_array_equal(vectors[:, 1:], 0.0)
-        loaded = trace.f_wall[::stride] > 1.0
+        loaded = f_wall > 1.0
         assert loaded.sum() > 20
-        scales += list(vectors[loaded, 0] / (trace.f_wall[::stride][loaded] * wall.normal[0]))
+        scales += list(vectors[loaded, 0] / (f_wall[loaded] * wall.normal[0]))
         origins = np.array([r["Arrows3D:origins"][0] for r in rows])
         # the contact sphere (centre 0.04 m ahead of the carriage, radius 0.01 m) meets the wall there
-        np.testing.assert_allclose(origins[:, 0], trace.q[::stride, 0] + 0.05, atol=1e-6)
+        np.testing.assert_allclose(origins[:, 0], q + 0.05, atol=1e-6)
+        # between samples the viewer holds an arrow within a thousandth of the largest force
+        shown = held(np.array([r["time"] for r in rows]), vectors[:, 0] / scales[-1] / wall.normal[0],
+                     sim_time_ns(trace.t[::stride]))
+        assert np.abs(shown - trace.f_wall[::stride]).max() <= 1.01e-3 * np.ptp(trace.f_wall) + 1e-6
     assert min(scales) > 0
     np.testing.assert_allclose(scales, scales[0], rtol=1e-5)  # one scale for every run
 
@@ -309,8 +375,12 @@ def test_a_diverged_run_is_recorded_up_to_its_end(tmp_path, steps):
     traces = {**outcome.result.traces, "daw": _diverged(outcome.result.traces["daw"], steps)}
     diverged = dataclasses.replace(outcome, result=dataclasses.replace(outcome.result, traces=traces))
     entities = read_entities(write_recording(diverged, tmp_path / RECORDING_FILE))
-    assert len(entities.get("/daw/slider/x_c", {"rows": []})["rows"]) == steps
-    assert len(entities["/none/slider/x_c"]["rows"]) == len(outcome.result.traces["none"].t)
+    if steps:  # the run's data ends where it diverged; the others run to the end
+        assert_follows(entities, "daw/slider/x_c", traces["daw"].t, traces["daw"].x_c[:, 0])
+    else:
+        assert "/daw/slider/x_c" not in entities
+    none = outcome.result.traces["none"]
+    assert_follows(entities, "none/slider/x_c", none.t, none.x_c[:, 0])
     info = entities["/info"]["static"]["TextDocument:text"][0]
     assert f"**daw diverged at t = {steps * 1e-3:.6g} s**: non-finite" in info
 
@@ -370,10 +440,11 @@ def test_arm_joints_rotate_by_q(arm):
     q = trace.q[::stride]
     for j, (joint, origin) in enumerate([("shoulder", 0.0), ("elbow", 0.3)]):
         rows = entities[f"/daw/scene/joints/{joint}"]["rows"]
-        np.testing.assert_array_equal([r["time"] for r in rows], sim_time_ns(trace.t[::stride]))
+        sent = np.isin(sim_time_ns(trace.t[::stride]), [r["time"] for r in rows])
+        assert sent.sum() == len(rows) > 10
         quat = np.array([r["Transform3D:quaternion"][0] for r in rows])  # x y z w
-        np.testing.assert_allclose(quat[:, 1], np.sin(q[:, j] / 2), atol=1e-6)
-        np.testing.assert_allclose(quat[:, 3], np.cos(q[:, j] / 2), atol=1e-6)
+        np.testing.assert_allclose(quat[:, 1], np.sin(q[sent, j] / 2), atol=1e-6)
+        np.testing.assert_allclose(quat[:, 3], np.cos(q[sent, j] / 2), atol=1e-6)
         np.testing.assert_allclose(quat[:, [0, 2]], 0.0, atol=1e-7)
         translation = np.array([r["Transform3D:translation"][0] for r in rows])
         np.testing.assert_allclose(translation, [[0, 0, origin]] * len(rows), atol=1e-7)
@@ -384,15 +455,14 @@ def test_arm_signals_per_joint_and_end_effector(arm):
     outcome, entities = arm
     trace = outcome.result.twin
     for j, joint in enumerate(["shoulder", "elbow"]):
-        _, x_c = series(entities, f"unsaturated/{joint}/x_c")
-        np.testing.assert_array_equal(x_c, trace.x_c[:, j])
-        _, sat_u = series(entities, f"unsaturated/{joint}/sat_u")
-        np.testing.assert_array_equal(sat_u, trace.sat_u[:, j])
+        assert_follows(entities, f"unsaturated/{joint}/x_c", trace.t, trace.x_c[:, j])
+        assert_follows(entities, f"unsaturated/{joint}/sat_u", trace.t, trace.sat_u[:, j])
     # the end effector is the deepest body frame, the tool 0.2 m past the elbow
-    q1, q2 = trace.q[:: view_stride(trace), 0], trace.q[:: view_stride(trace), 1]
+    rows = entities["/unsaturated/scene/end_effector"]["rows"]
+    sent = np.isin(sim_time_ns(trace.t[:: view_stride(trace)]), [r["time"] for r in rows])
+    q1, q2 = trace.q[:: view_stride(trace), 0][sent], trace.q[:: view_stride(trace), 1][sent]
     expected_x = 0.3 * np.sin(q1) + 0.2 * np.sin(q1 + q2)
     expected_z = 0.3 * np.cos(q1) + 0.2 * np.cos(q1 + q2)
-    rows = entities["/unsaturated/scene/end_effector"]["rows"]
     points = np.array([r["Points3D:positions"][0] for r in rows])
     np.testing.assert_allclose(points[:, 0], expected_x, atol=1e-6)
     np.testing.assert_allclose(points[:, 2], expected_z, atol=1e-6)
@@ -456,16 +526,17 @@ def test_end_effector_falls_back_to_the_deepest_body():
 def test_a_multi_joint_recording_opens_on_the_joint_that_saturates_longest():
     import rerun.blueprint as rrb
 
-    from dawr_mj.recording import _most_saturated, build_blueprint
+    from dawr_mj.recording import build_blueprint
+    from dawr_mj.recording.layout import most_saturated
     from tests.test_figures import _trace
 
     t = np.linspace(0.0, 5.0, 200)
     trace = _trace("none", t, True, 1.0)  # u = 3 y clipped to +-2: both joints clamp at times
     held = dataclasses.replace(trace, sat_u=trace.sat_u.copy())
     held.sat_u[:, 0] = held.u[:, 0]  # the shoulder never clamps; the elbow does
-    assert _most_saturated({"none": held}, ("shoulder", "elbow")) == "elbow"
+    assert most_saturated({"none": held}, ("shoulder", "elbow")) == "elbow"
     free = dataclasses.replace(trace, sat_u=trace.u.copy())
-    assert _most_saturated({"none": free}, ("shoulder", "elbow")) is None
+    assert most_saturated({"none": free}, ("shoulder", "elbow")) is None
 
     def tabs(opening):
         layout = RecordingLayout(runs=("none", TWIN), joints=("shoulder", "elbow"),

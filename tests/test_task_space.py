@@ -480,7 +480,7 @@ def test_recording_holds_the_force_its_reference_and_the_saturation(tmp_path):
     import rerun.blueprint as rrb
 
     from dawr_mj.recording import RecordingLayout, build_blueprint, write_recording
-    from tests.test_recording import read_entities, series, sim_time_ns
+    from tests.test_recording import assert_follows, read_entities
 
     doc = shipped_document("panda_force_wall")  # 2.5 s of it: the recording of 7 s takes 15 s
     doc.update(duration=2.5, compensators=["none", "daw"], expect={})
@@ -493,9 +493,7 @@ def test_recording_holds_the_force_its_reference_and_the_saturation(tmp_path):
                            ("none/ry/y", outcome.result.traces["none"].y[:, 4]),
                            ("daw/panda_joint6/u", daw.u[:, 5]), ("daw/panda_joint6/sat_u", daw.sat_u[:, 5]),
                            ("daw/wall/f_wall", daw.f_wall)):
-        times, stored = series(entities, entity)
-        np.testing.assert_array_equal(times, sim_time_ns(daw.t), err_msg=entity)
-        np.testing.assert_array_equal(stored, values, err_msg=entity)
+        assert_follows(entities, entity, daw.t, values)
     assert np.abs(daw.u[:, 5] - daw.sat_u[:, 5]).max() > 0.1  # the recording shows a clamp
     # every panel of the blueprint names entities that were logged; the joints get one tab
     blueprint = build_blueprint(RecordingLayout.of(outcome))

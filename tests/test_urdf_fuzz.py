@@ -21,7 +21,7 @@ from rerun.urdf import UrdfTree
 
 from dawr_mj.build import build
 from dawr_mj.errors import DawrError
-from dawr_mj.recording import _viewer_urdf as viewer_urdf
+from dawr_mj.recording.viewer_urdf import viewer_urdf
 from dawr_mj.robots import known_robots
 from dawr_mj.scenario import validate_scenario
 from tests.conftest import paper_document

@@ -141,13 +141,15 @@ def test_a_missing_mesh_warns_once_and_the_run_goes_on_without_it(tmp_path):
     for run in RUNS:
         assert not [e for e in entities if e.startswith(f"/{run}/two_link/visual_geometries/fore")]
         for joint in ("shoulder", "elbow"):
-            # the 3D scene every 4 ms (2 ms steps): the rotation by q about y
-            times, q = series(entities, f"{run}/{joint}/q")
+            # the 3D scene (every 4 ms, a joint sent again once it moved): the rotation by q about y
+            times, q = series(entities, f"{run}/{joint}/q")  # thinned: the line through it is q
             rows = entities[f"/{run}/scene/joints/{joint}"]["rows"]
-            np.testing.assert_array_equal([r["time"] for r in rows], times[::2])
+            at = np.array([r["time"] for r in rows])
+            assert len(rows) > 20 and np.all(at % 4_000_000 == 0)
             quat = np.array([r["Transform3D:quaternion"][0] for r in rows])  # x y z w
-            np.testing.assert_allclose(quat[:, 1], np.sin(q[::2] / 2), atol=1e-6)
-        assert len(entities[f"/{run}/scene/end_effector"]["rows"]) == len(times[::2]) > 20
+            q_at = np.interp(at, times, q)
+            np.testing.assert_allclose(quat[:, 1], np.sin(q_at / 2), atol=1e-4 * np.ptp(q) + 1e-6)
+        assert len(entities[f"/{run}/scene/end_effector"]["rows"]) > 20
         assert entities[f"/{run}/scene/path"]["static"]["LineStrips3D:strips"]
     info = entities["/info"]["static"]["TextDocument:text"][0]
     missing = "`package://two_link_description/meshes/fore.stl` (link fore)"

@@ -1,0 +1,136 @@
+"""Error-bounded thinning of sampled signals: which samples a viewer needs to draw them faithfully.
+
+A recording sends time series to a viewer that draws straight lines between the samples it has
+(rerun's time-series views) and 3D poses that it holds until the next sample (latest-at). At a
+1 kHz plant rate most samples add nothing a person can see: a held pose or a smooth response is
+drawn the same from a few of them. `keep_linear` and `keep_held` choose the samples to send so
+that what the viewer draws stays within a stated tolerance of *every* sample:
+
+- `keep_linear`: linear interpolation between kept samples is within `tolerance` of each
+  dropped sample (the line a time-series view draws);
+- `keep_held`: each dropped sample is within `tolerance` of the last kept one (what a latest-at
+  query returns between samples).
+
+The first and last samples are always kept, and so is each sample the caller names (`always`, for
+example a series' largest and smallest value, so that the peak a metric reports is a sample the
+viewer shows); kept samples are sent unchanged, and only samples that lie on (or within the
+tolerance of) the drawn line are left out. A non-finite sample is never bridged: the blocks around
+it split down to single samples.
+
+The method is a bisection over aligned blocks of samples, vectorised over rows and blocks: a
+block is accepted when its interior is within the tolerance of the approximation between its
+end points; otherwise it is halved, down to single steps, which are always accepted. This is a
+top-down split like Ramer-Douglas-Peucker's, but at fixed midpoints instead of the worst sample,
+so that each level is a few array operations over all rows at once. It keeps more samples than
+the optimal choice on curves, and the bound holds all the same.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+LARGEST_BLOCK = 64
+"""Steps in the first blocks: a signal that never moves is sent as one sample per 256 steps (and
+its last), so a viewer's latest-at query over a long still stretch stays cheap."""
+
+
+def keep_linear(
+    t: np.ndarray, values: np.ndarray, tolerance: np.ndarray | float, *, always: np.ndarray | None = None
+) -> np.ndarray:
+    """Mask of the samples to keep so that the line through them is within `tolerance` of all.
+
+    `t` (n,) increasing sample times, `values` (k, n) rows sampled at `t` (or (n,)), `tolerance`
+    absolute, per row (k,) or one for all; `always` a mask like `values` of samples to keep
+    whatever their distance. Returns a boolean mask shaped like `values`.
+    """
+    return _keep(np.asarray(t, dtype=float), values, tolerance, always, held=False)
+
+
+def keep_held(
+    values: np.ndarray, tolerance: np.ndarray | float, *, always: np.ndarray | None = None
+) -> np.ndarray:
+    """Mask of the samples to keep so that each dropped one is within `tolerance` of the last kept.
+
+    `values` (k, n) or (n,), `tolerance` absolute, per row (k,) or one for all; `always` as for
+    `keep_linear`.
+    """
+    return _keep(None, values, tolerance, always, held=True)
+
+
+def extremes(values: np.ndarray) -> np.ndarray:
+    """Mask of each row's largest and smallest finite sample (the first of ties), for `always`."""
+    v = np.atleast_2d(np.asarray(values, dtype=float))
+    mask = np.zeros(v.shape, dtype=bool)
+    if v.shape[1] == 0:
+        return mask
+    rows = np.arange(v.shape[0])
+    mask[rows, np.argmax(np.where(np.isnan(v), -np.inf, v), axis=1)] = True
+    mask[rows, np.argmin(np.where(np.isnan(v), np.inf, v), axis=1)] = True
+    return mask.reshape(np.shape(values))
+
+
+def relative_tolerance(values: np.ndarray, fraction: float) -> np.ndarray:
+    """`fraction` of each row's peak-to-peak range over its finite samples (0 for a constant row).
+
+    Each row is kept faithful at its own scale: a compensator's small controller state, zoomed in
+    on, is drawn as accurately as the uncompensated run's large one.
+    """
+    values = np.atleast_2d(np.asarray(values, dtype=float))
+    finite = np.isfinite(values)
+    high = np.where(finite, values, -np.inf).max(axis=1, initial=-np.inf)
+    low = np.where(finite, values, np.inf).min(axis=1, initial=np.inf)
+    span = np.where(np.isfinite(high) & np.isfinite(low), high - low, 0.0)
+    return fraction * span
+
+
+def _keep(t: np.ndarray | None, values: np.ndarray, tolerance, always, *, held: bool) -> np.ndarray:
+    values = np.asarray(values, dtype=float)
+    single = values.ndim == 1
+    v = np.atleast_2d(values)
+    rows_count, n = v.shape
+    tol = np.broadcast_to(np.asarray(tolerance, dtype=float), (rows_count,))
+    keep = np.zeros(v.shape, dtype=bool)
+    if n:
+        keep[:, [0, n - 1]] = True
+    forced = None
+    if always is not None:
+        always = np.atleast_2d(np.asarray(always, dtype=bool))
+        keep |= always
+        # forced[r, i]: how many named samples row r has before sample i; a block holding one
+        # inside it is split until that sample is a block end
+        forced = np.zeros((rows_count, n + 1), dtype=np.int64)
+        np.cumsum(always, axis=1, out=forced[:, 1:])
+    size = LARGEST_BLOCK
+    while size > 1 and size >= 2 * (n - 1):  # no block longer than the signal needs
+        size //= 2
+    starts = np.arange(0, max(n - 1, 0), size)
+    rows = np.repeat(np.arange(rows_count), len(starts))
+    starts = np.tile(starts, rows_count)
+    while rows.size:
+        ends = np.minimum(starts + size, n - 1)
+        if size == 1:  # a single step: both ends are samples, nothing lies between
+            keep[rows, starts] = True
+            keep[rows, ends] = True
+            break
+        # samples start..end of each block; past the signal's end the index repeats the last one
+        index = np.minimum(starts[:, None] + np.arange(size + 1), ends[:, None])
+        block = v[rows[:, None], index]
+        if held:
+            # the start's value holds until the end sample, which is kept and exact
+            error = np.where(index < ends[:, None], np.abs(block - block[:, :1]), 0.0)
+        else:
+            times = t[index]
+            span = times[:, -1:] - times[:, :1]
+            slope = (block[:, -1:] - block[:, :1]) / span
+            error = np.abs(block - (block[:, :1] + slope * (times - times[:, :1])))
+        accepted = np.all(error <= tol[rows][:, None], axis=1)  # NaN compares False: it splits
+        if forced is not None:
+            accepted &= forced[rows, ends] == forced[rows, starts + 1]  # none strictly inside
+        keep[rows[accepted], starts[accepted]] = True
+        keep[rows[accepted], ends[accepted]] = True
+        rows, starts, ends = rows[~accepted], starts[~accepted], ends[~accepted]
+        size //= 2
+        second = starts + size < ends  # a block cut short by the signal's end may have no second half
+        rows = np.concatenate([rows, rows[second]])
+        starts = np.concatenate([starts, starts[second] + size])
+    return keep[0] if single else keep
