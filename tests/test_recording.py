@@ -25,10 +25,10 @@ from dawr_mj.recording import (
     measure_overhead,
     write_recording,
 )
+from dawr_mj.recording.scene import JOINT_TOLERANCE
 from dawr_mj.robots import MODELS_DIR
 from dawr_mj.run import run_scenario
 from dawr_mj.scenario import load_scenario, validate_scenario
-from dawr_mj.recording.scene import JOINT_TOLERANCE
 from tests.conftest import SCENARIOS, paper_outcome, two_link_urdf
 
 SIGNALS = ("q", "q_d", "e", "x_c", "x_aw/pos", "x_aw/vel", "u", "sat_u", "d")

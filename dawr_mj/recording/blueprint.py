@@ -10,8 +10,11 @@ from dawr_mj.conventions import TWIN
 from dawr_mj.outputs import WALL_GROUP
 from dawr_mj.recording.layout import EVENTS, LIMITS, TIMELINE, RecordingLayout
 
+Eye = tuple[Sequence[float], Sequence[float]]
+"""A 3D view's eye position and look target [m]."""
 
-def build_blueprint(layout: RecordingLayout, *, eye: tuple[Sequence[float], Sequence[float]] | None = None) -> rrb.Blueprint:
+
+def build_blueprint(layout: RecordingLayout, *, eye: Eye | None = None) -> rrb.Blueprint:
     """The opening layout.
 
     Left: the 3D scene, framed by `eye` (position, look target) when given, above tabs with the

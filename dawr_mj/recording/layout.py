@@ -96,7 +96,8 @@ class RecordingLayout:
     @property
     def limited_joints(self) -> tuple[str, ...]:
         """The joints with a finite effort limit: those get `limits/JOINT/upper` and `lower`."""
-        return tuple(j for j, limit in zip(self.joints, self.effort_limit, strict=False) if np.isfinite(limit))
+        pairs = zip(self.joints, self.effort_limit, strict=False)
+        return tuple(joint for joint, limit in pairs if np.isfinite(limit))
 
     def path(self, *parts: str) -> str:
         """`RUN/GROUP/LEAF` with each part escaped (joint names may hold any character)."""

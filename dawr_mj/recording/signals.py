@@ -83,7 +83,8 @@ def log_signals(
     keep = keep_linear(trace.t, values, relative_tolerance(values, tolerance), always=extremes(values))
     for (parts, _, style), row, mask in zip(series, values, keep, strict=True):
         entity = layout.path(run, *parts)
-        rec.send_columns(entity, indexes=[sim_time(trace.t[mask])], columns=rr.Scalars.columns(scalars=row[mask]))
+        columns = rr.Scalars.columns(scalars=row[mask])
+        rec.send_columns(entity, indexes=[sim_time(trace.t[mask])], columns=columns)
         rec.log(entity, _style(*style), static=True)
 
 
