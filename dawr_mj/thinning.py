@@ -84,6 +84,11 @@ def relative_tolerance(values: np.ndarray, fraction: float) -> np.ndarray:
 
 
 def _keep(t: np.ndarray | None, values: np.ndarray, tolerance, always, *, held: bool) -> np.ndarray:
+    with np.errstate(invalid="ignore", divide="ignore"):  # a non-finite sample splits its blocks
+        return _bisect(t, values, tolerance, always, held=held)
+
+
+def _bisect(t: np.ndarray | None, values: np.ndarray, tolerance, always, *, held: bool) -> np.ndarray:
     values = np.asarray(values, dtype=float)
     single = values.ndim == 1
     v = np.atleast_2d(values)
