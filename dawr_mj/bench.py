@@ -75,6 +75,8 @@ WORKLOAD_OVERRIDES = {"wall_force": ("disturbances.0.start=0.05",)}
 the first 2000 steps of 0.1 ms, so without this nothing would clamp there (no M^-1 solves)."""
 TARGETS = {"single_ratio": 2.5, "batch_ratio": 1.5}
 COMPARE_TARGET = 3.0  # `compare paper_force` / `compare paper_position`, wall time
+RECORDING_OVERHEAD_TARGET = 0.10  # writing panda_push's recording / its simulation, in one process
+RECORDING_BYTES_TARGET = 10e6  # [bytes] panda_push's recording.rrd
 WALL_PUSH = 10.0  # [N] into the wall, in the floor and in the MuJoCo stepping comparison
 FLOOR = "mj_step + rnea"
 
@@ -398,7 +400,8 @@ def mujoco_batch(sizes: Sizes = FULL) -> dict:
 
 
 def recording_cost(scenario: Path = SCENARIOS / "panda_push.yaml", sizes: Sizes = FULL) -> dict:
-    """Median run time and recording time of one scenario (all its compensators and the twin)."""
+    """Median run time and recording time of one scenario (all its compensators and the twin),
+    the file's size, and both against their targets (`RECORDING_OVERHEAD_TARGET`, `_BYTES_TARGET`)."""
     from dawr_mj.recording import measure_overhead
     from dawr_mj.run import run_scenario
 
@@ -406,12 +409,15 @@ def recording_cost(scenario: Path = SCENARIOS / "panda_push.yaml", sizes: Sizes 
     samples = [measure_overhead(outcome) for _ in range(max(1, sizes.repeats // 2))]
     run_s = statistics.median(s.run_seconds for s in samples)
     record_s = statistics.median(s.recording_seconds for s in samples)
+    values = {"overhead": record_s / run_s, "file_bytes": samples[0].file_bytes}
     return {
         "scenario": str(scenario),
         "run_s": run_s,
         "record_s": record_s,
-        "overhead": record_s / run_s,
-        "file_bytes": samples[0].file_bytes,
+        **values,
+        "targets": _targets(
+            values, {"overhead": RECORDING_OVERHEAD_TARGET, "file_bytes": RECORDING_BYTES_TARGET}
+        ),
     }
 
 
@@ -505,6 +511,11 @@ def _met(entry: dict, key: str) -> str:
     return f"(target <= {target['max']:g}: {'met' if target['met'] else 'MISSED'})"
 
 
+def _met_bytes(entry: dict) -> str:
+    target = entry["targets"]["file_bytes"]
+    return f"(target <= {target['max'] / 1e6:g} MB: {'met' if target['met'] else 'MISSED'})"
+
+
 def format_report(report: dict) -> str:
     """The bench's numbers as a short human-readable report."""
     m = report["machine"]
@@ -552,7 +563,8 @@ def format_report(report: dict) -> str:
         r = report["recording"]
         lines.append(
             f"recording ({Path(r['scenario']).name}, in process): simulation {r['run_s']:.3f} s, "
-            f"recording {r['record_s']:.3f} s = +{100 * r['overhead']:.1f} % of the simulation"
+            f"recording {r['record_s']:.3f} s = +{100 * r['overhead']:.1f} % of the simulation "
+            f"{_met(r, 'overhead')}; {r['file_bytes'] / 1e6:.1f} MB {_met_bytes(r)}"
         )
     if "end_to_end" in report:
         e = report["end_to_end"]
