@@ -548,3 +548,71 @@ def test_a_multi_joint_recording_opens_on_the_joint_that_saturates_longest():
 
     assert tabs("elbow").active_tab == rrb.Tabs(rrb.Spatial3DView(), active_tab=1).active_tab
     assert tabs(None).active_tab == rrb.Tabs(rrb.Spatial3DView(), active_tab=0).active_tab
+
+
+def _rgba(rgb) -> int:
+    """Rerun's packed colour, 0xRRGGBBAA."""
+    r, g, b = rgb
+    return (r << 24) | (g << 16) | (b << 8) | 0xFF
+
+
+def test_effort_limits_and_events_are_recorded(position):
+    outcome, _, entities = position
+    limit = float(outcome.experiment.plant.effort_limit[0])
+    t_end = sim_time_ns(outcome.result.twin.t)[-1]
+    for leaf, sign in (("upper", 1.0), ("lower", -1.0)):
+        times, values = series(entities, f"limits/slider/{leaf}")
+        np.testing.assert_array_equal(times, [0, t_end])
+        np.testing.assert_array_equal(values, [sign * limit] * 2)
+    events = entities["/events"]["rows"]
+    assert [(r["time"], r["TextLog:text"][0]) for r in events] == [
+        (1_000_000_000, "disturbance on: joint_force on slider"),
+        (4_000_000_000, "disturbance off: joint_force on slider"),
+    ]
+    info = entities["/info"]["static"]["TextDocument:text"][0]
+    assert "joint_force on slider on [1, 4) s" in info and "traces.parquet" in info
+
+
+def test_each_arm_is_tinted_with_its_runs_colour(position, arm):
+    outcome, _, entities = position
+    layout = RecordingLayout.of(outcome)
+    tints = set()
+    for run in layout.runs:
+        visual = entities[f"/{run}/skill_assist_slider/visual_geometries/carriage/visual_0"]["static"]
+        assert visual["Boxes3D:colors"] == [_rgba(layout.tint(run))]
+        tints.add(layout.tint(run))
+    assert len(tints) == len(layout.runs)
+    arm_outcome, arm_entities = arm
+    arm_layout = RecordingLayout.of(arm_outcome)
+    for run in arm_layout.runs:  # a mesh: the tint multiplies the mesh's own colours
+        mesh = arm_entities[f"/{run}/two_link/visual_geometries/fore/visual_0"]["static"]
+        assert mesh["Asset3D:albedo_factor"] == [_rgba(arm_layout.tint(run))]
+
+
+@pytest.mark.parametrize("case", ["position", "arm"])
+def test_the_camera_sees_every_arm_whole(case, request):
+    """Every frame of every arm, at every view sample, lies inside the eye's field of view."""
+    from dawr_mj.recording.scene import FIELD_OF_VIEW, SceneGeometry
+
+    outcome = request.getfixturevalue(case)[0]
+    traces = {**outcome.result.traces, TWIN: outcome.result.twin}
+    scene = SceneGeometry.of(outcome, traces, view_period=VIEW_PERIOD)
+    eye, target = scene.camera(len(traces))
+    back = (eye - target) / np.linalg.norm(eye - target)
+    right = np.cross([0.0, 0.0, 1.0], back)
+    right /= np.linalg.norm(right)
+    up = np.cross(back, right)
+    model = outcome.experiment.model.model
+    data = model.createData()
+    for i, trace in enumerate(traces.values()):
+        offset = np.array(scene.offset(i, len(traces)))
+        for q in trace.q[:: view_stride(trace) * 10]:
+            pin.framesForwardKinematics(model, data, q)
+            for frame in data.oMf:
+                c = frame.translation + offset - eye
+                depth = -(c @ back)
+                assert depth > 0
+                assert abs(c @ right) / depth <= np.tan(FIELD_OF_VIEW / 2)
+                assert abs(c @ up) / depth <= np.tan(FIELD_OF_VIEW / 2)
+    views = _views(outcome)
+    assert views[0].class_identifier == "3D"

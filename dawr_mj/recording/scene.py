@@ -74,14 +74,18 @@ class SceneGeometry:
         else:
             ee_frame, ee_point = end_effector_frame(model), np.zeros(3)
         stride = max(1, int(round(view_period / exp.timestep)))
-        # Size the scene from where the frames go, over a few configurations spread over each run.
+        # Size the scene from where the frames go: a few configurations spread over each run, and
+        # those where a joint is at its extremes (the peak excursion after the release, say).
         data = model.createData()
         points = [np.zeros(3)]
         for trace in traces.values():
-            picks = np.linspace(0, len(trace.q) - 1, min(SIZING_SAMPLES, len(trace.q))).astype(int)
+            if len(trace.q) == 0:
+                continue
+            spread = np.linspace(0, len(trace.q) - 1, min(SIZING_SAMPLES, len(trace.q))).astype(int)
+            picks = np.unique(np.concatenate([spread, trace.q.argmin(axis=0), trace.q.argmax(axis=0)]))
             for q in trace.q[picks]:
                 pin.framesForwardKinematics(model, data, q)
-                points.extend(f.translation for f in data.oMf)
+                points.extend(f.translation.copy() for f in data.oMf)  # pinocchio reuses its arrays
         points = np.array(points)
         low, high = points.min(axis=0), points.max(axis=0)
         extent = high - low
