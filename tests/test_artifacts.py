@@ -11,6 +11,7 @@ import pytest
 from dawr_mj import artifacts, recording
 from dawr_mj.artifacts import staged, write_atomic, write_json
 from dawr_mj.cli import main
+from dawr_mj.recording import writer
 from dawr_mj.run import planned_files, write_outputs
 from dawr_mj.run_folder import LOCK_FILE, RECORD_FILE
 from tests.conftest import paper_outcome
@@ -89,13 +90,13 @@ def test_a_crash_while_writing_the_recording_keeps_every_old_output(tmp_path, mo
     write_outputs(outcome, tmp_path, recording=False)
     (tmp_path / recording.RECORDING_FILE).write_bytes(b"previous recording")
     before = snapshot(tmp_path)
-    real = recording.log_outcome
+    real = writer.log_outcome
 
     def crash_midway(rec, *args, **kwargs):
         real(rec, *args, **kwargs)  # the stream holds the whole run, the footer is not written
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(recording, "log_outcome", crash_midway)
+    monkeypatch.setattr(writer, "log_outcome", crash_midway)  # where write_recording calls it
     with pytest.raises(KeyboardInterrupt):
         write_outputs(outcome, tmp_path, recording=True)
     assert snapshot(tmp_path) == before
