@@ -191,7 +191,7 @@ def run_sweep(
                 slots = pool.slots
         seconds = time.perf_counter() - start
         table = store.compact([points[i] for i in spec.table_order()], [*job.compensators, TWIN])
-        figure = _figure(spec, table, out)
+        figure = _figure(spec, job, table, out)
         write_json(out / TIMING, {
             "executor": executor, "workers": slots, "points_run": len(todo),
             "seconds": seconds, "startup_seconds": startup,
@@ -366,15 +366,24 @@ def _damaged_manifest(manifest: Path, reason: str) -> Problem:
                    "(each results file carries its own fingerprint)")
 
 
-def _figure(spec: SweepSpec, table, out: Path) -> Path | None:
+def _figure(spec: SweepSpec, job: SweepJob, table, out: Path) -> Path | None:
     from dawr_mj.sweep_plot import plot_summary, summary_plot_spec
 
     plot = summary_plot_spec(spec, table)
     if plot is None:
         return None
     path = out / SUMMARY
-    plot_summary(table, plot, path, axes=spec.axis_keys, title=spec.description or spec.label)
+    plot_summary(table, plot, path, axes=spec.axis_keys, grid_axes=list(spec.grid), units=_units(job),
+                 title=spec.description or spec.label)
     return path
+
+
+def _units(job: SweepJob) -> dict[str, str]:
+    """Each metric column's unit, from the base scenario's outputs and joints (one build)."""
+    from dawr_mj.build import build
+    from dawr_mj.sweep_plot import column_units
+
+    return column_units(build(job.scenario(Point.of([]))))
 
 
 def run_study(specs: list[SweepSpec], *, root: Path, figure: Path, workers: int | None = None,
@@ -392,5 +401,5 @@ def run_study(specs: list[SweepSpec], *, root: Path, figure: Path, workers: int 
         for spec in specs
     ]
     plot_study([(report.table, summary_plot_spec(spec, report.table)) for spec, report in zip(specs, reports,
-               strict=True)], figure, title=title)
+               strict=True)], figure, title=title, units=_units(prepare_job(specs[0])))
     return reports

@@ -168,3 +168,32 @@ def test_table_order_sorts_numbers_keeps_listed_order_otherwise_and_samples_by_d
     assert kd == [400] * 4 + [500.0] * 4 + ["nan"] * 4  # ascending, NaN last
     assert [law for _, law, _ in order] == ["none", "none", "eq4", "eq4"] * 3  # as listed
     assert [step for _, _, step in order] == draws * 6  # draw order
+
+
+def test_a_two_axis_grid_with_a_plot_is_drawn_as_heatmaps(full, tmp_path):
+    """The CLI's summary.png is `sweep_plot.summary_figure`'s heatmaps with the metrics' units:
+    the same bytes as drawing the table here. The plot block is not part of the fingerprint, so
+    the finished folder is resumed and only the figure is drawn."""
+    import shutil
+
+    from PIL import Image
+
+    from dawr_mj.sweep import SUMMARY
+    from dawr_mj.sweep_plot import plot_summary
+    from dawr_mj.sweep_spec import PlotSpec
+
+    _, reference = full
+    out = tmp_path / "out"
+    shutil.copytree(reference, out)
+    plot = {"x": "plant.friction.coulomb", "metrics": ["overshoot", "J"]}
+    spec = _spec(tmp_path, plot=plot, description="two axes")
+    proc = run_cli("sweep", str(spec), "--out", str(out), "--resume")
+    assert proc.returncode == 0, proc.stderr
+    assert "(4 already done, 0 run" in proc.stdout and f"wrote {out / SUMMARY}" in proc.stdout
+    drawn = tmp_path / "here.png"
+    units = {"overshoot": "m", "J": "m^2 s^3"}
+    plot_summary(pq.read_table(out / "results.parquet"), PlotSpec(**plot), drawn, axes=list(GRID),
+                 grid_axes=list(GRID), units=units, title="two axes")
+    assert (out / SUMMARY).read_bytes() == drawn.read_bytes()
+    width, height = Image.open(drawn).size
+    assert width > height  # compensators across, the two metrics down: not 2 stacked line panels
