@@ -168,15 +168,21 @@ def _parser() -> argparse.ArgumentParser:
         "replay", help="open a recording (run folder or .rrd file) in the rerun viewer",
         description="Open a recording in the rerun viewer (its server on 127.0.0.1); without a display,\n"
         "say so and give the command to run where there is one. With --screenshot T --out FILE.png,\n"
-        "render the viewer headless at sim time T instead (software Vulkan is enough).",
+        "render the viewer headless at sim time T instead (software Vulkan is enough). With --web,\n"
+        "serve rerun's web viewer on 127.0.0.1 and print the URL to open; Ctrl-C stops it.",
         epilog=_examples("dawr-mj replay runs/paper_position",
-                         "dawr-mj replay runs/paper_position --screenshot 4.0 --out release.png"),
+                         "dawr-mj replay runs/paper_position --screenshot 4.0 --out release.png",
+                         "dawr-mj replay runs/paper_position --web --port 9090"),
     )
     replay.add_argument("path", type=Path, metavar="PATH", help="a run folder or an .rrd file")
     replay.add_argument("--screenshot", type=float, default=None, metavar="T",
                         help="sim time [s] to render the viewer at, headless (needs --out)")
     replay.add_argument("--out", type=Path, default=None, metavar="FILE.png",
                         help="where --screenshot writes its PNG")
+    replay.add_argument("--web", action="store_true",
+                        help="serve the web viewer on 127.0.0.1 until Ctrl-C, print the URL to open")
+    replay.add_argument("--port", type=_port, default=None, metavar="N",
+                        help="with --web: the web viewer's HTTP port (default: a free one)")
 
     sweep = sub.add_parser(
         "sweep", help="run a sweep spec: DIR/results.parquet and DIR/summary.png",
@@ -275,7 +281,36 @@ def main(argv: list[str] | None = None) -> int:
     return EXIT_BAD_INPUT
 
 
+def _port(text: str) -> int:
+    """A TCP port to listen on: 1 to 65535."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"got {text!r}; a TCP port, 1 to 65535")
+    return value
+
+
 def _replay(args) -> int:
+    if args.web and (args.screenshot is not None or args.out is not None):
+        print("error: replay: --web serves the viewer, --screenshot T --out FILE.png renders it: give one",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.port is not None and not args.web:
+        print(f"error: replay: --port {args.port} is the web viewer's port: give it with --web",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.web:
+        from dawr_mj.replay import serve_web
+
+        try:
+            with _terminate_as_interrupt():
+                serve_web(args.path, args.port)  # serves until stopped, or raises why it cannot
+        except KeyboardInterrupt as stop:  # the viewer is stopped by now
+            what, code = _stopped(stop)
+            print(f"{what}: the web viewer is stopped", file=sys.stderr)
+            return code
     if (args.screenshot is None) != (args.out is None):
         print("error: replay: --screenshot T and --out FILE.png go together", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -5,21 +5,34 @@ viewer is a desktop window. Where it cannot open (Linux or BSD without DISPLAY o
 e.g. over ssh or in CI; no viewer binary; a viewer that exits with an error) the command fails
 with one line saying why and giving the command to run on a machine that can (exit 2).
 
+`dawr-mj replay PATH --web [--port N]` (`serve_web`) needs no display: rerun serves its web viewer
+over HTTP and the recording over gRPC, and the command prints the URL to open in a browser and
+serves until Ctrl-C.
+
 The viewer also serves its recordings to other viewers over gRPC, by default on every network
-interface of the machine: replay binds it to 127.0.0.1 (`VIEWER_BIND`).
+interface of the machine: replay binds it, and the web viewer's HTTP server, to 127.0.0.1
+(`VIEWER_BIND`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import os
 import re
 import shlex
 import shutil
+import signal
+import socket
 import subprocess
 import sys
 import tempfile
+import time
+import urllib.error
+import urllib.parse
+import urllib.request
 from pathlib import Path
+from typing import NoReturn
 
 from dawr_mj.errors import DawrError
 from dawr_mj.recording import RECORDING_FILE
@@ -112,11 +125,127 @@ def replay(path: Path) -> int:
                 f"cannot start the rerun viewer {command[0]}: {exc.strerror or exc}; {elsewhere}"
             ) from None
         if code != 0:
-            log.seek(0)
-            text = ANSI_COLOURS.sub("", log.read().decode(errors="replace"))
-            lines = [line.strip() for line in text.splitlines()]
-            said = next((line for line in reversed(lines) if line), "no message")
             raise ViewerUnavailable(
-                f"the rerun viewer ({command[0]}) failed with exit code {code}: {said}; {elsewhere}"
+                f"the rerun viewer ({command[0]}) failed with exit code {code}: {last_line(log)}; {elsewhere}"
             )
     return 0
+
+
+class PortUnavailable(DawrError):
+    """The port asked for cannot be listened on here (taken, or not allowed)."""
+
+
+WEB_START_TIMEOUT = 60.0
+"""[s] for the web viewer's HTTP server to answer after it is started."""
+
+
+def serve_web(path: Path, port: int | None = None) -> NoReturn:
+    """Serve `path`'s recording to a browser until Ctrl-C: rerun's web viewer over HTTP on
+    127.0.0.1:`port` (a free port if None), the recording over gRPC on another free port of
+    127.0.0.1. Prints one line on stdout, `open URL`, once the page answers. Ctrl-C
+    (KeyboardInterrupt) stops the viewer, then propagates. Raises `RecordingNotFound`,
+    `PortUnavailable` for a `port` taken or not allowed, `ViewerUnavailable` when the viewer cannot
+    start or exits."""
+    rrd = resolve_recording(path).resolve()
+    binary = bundled_viewer()  # the binary itself, so that stopping it stops the servers
+    command = [str(binary)] if binary else viewer_command()
+    if command is None:
+        raise ViewerUnavailable("no rerun viewer found (pip install rerun-sdk provides it)")
+    if port is not None:
+        require_free_port(port)
+    web_port = port if port is not None else free_port()
+    grpc_port = free_port(other_than=web_port)
+    argv = [*command, "--web-viewer", *VIEWER_BIND, "--web-viewer-port", str(web_port),
+            "--port", str(grpc_port), str(rrd)]
+    with tempfile.TemporaryFile() as log:  # a file, not a pipe: a long session never fills it up
+        viewer = start_viewer(argv, log)
+        try:
+            _wait_for_page(viewer, web_port, log)
+            proxy = urllib.parse.quote(f"rerun+http://127.0.0.1:{grpc_port}/proxy", safe="")
+            print(f"open http://127.0.0.1:{web_port}/?url={proxy}", flush=True)
+            print(f"serving {rrd} on 127.0.0.1 only; Ctrl-C stops", file=sys.stderr, flush=True)
+            code = viewer.wait()
+            raise ViewerUnavailable(f"the rerun web viewer exited with code {code}: {last_line(log)}")
+        finally:
+            stop_viewer(viewer)
+
+
+def _wait_for_page(viewer: subprocess.Popen, port: int, log) -> None:
+    """Return once the web viewer's page answers on 127.0.0.1:`port`; a viewer that exits says why."""
+    deadline = time.monotonic() + WEB_START_TIMEOUT
+    while time.monotonic() < deadline:
+        code = viewer.poll()
+        if code is not None:
+            raise ViewerUnavailable(f"the rerun web viewer exited with code {code}: {last_line(log)}")
+        try:
+            with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=2.0) as page:
+                if page.status == 200:
+                    return
+        except (urllib.error.URLError, OSError):  # not listening yet
+            pass
+        time.sleep(0.2)
+    raise ViewerUnavailable(f"the rerun web viewer did not answer on 127.0.0.1:{port} within "
+                            f"{WEB_START_TIMEOUT:g} s")
+
+
+def require_free_port(port: int) -> None:
+    """Raise `PortUnavailable` if nothing may listen on 127.0.0.1:`port` now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        # a closed connection's TIME_WAIT does not own the port; a listener does
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            probe.bind(("127.0.0.1", port))
+        except OSError as exc:
+            raise PortUnavailable(f"--port {port}: cannot listen on 127.0.0.1:{port} "
+                                  f"({exc.strerror or exc}); give a free port, or leave --port out "
+                                  "for a free one") from None
+
+
+def free_port(other_than: int | None = None) -> int:
+    """A port nothing listens on now, on 127.0.0.1 (the viewer binds it a moment later)."""
+    while True:
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+            probe.bind(("127.0.0.1", 0))
+            port = probe.getsockname()[1]
+        if port != other_than:
+            return port
+
+
+def start_viewer(argv: list[str], log) -> subprocess.Popen:
+    """Start the viewer in its own session (stopped with whatever it starts: `stop_viewer`), its
+    output into `log`."""
+    try:
+        return subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=log, stderr=log,
+                                start_new_session=True)
+    except OSError as exc:
+        raise ViewerUnavailable(f"cannot start the rerun viewer {argv[0]}: {exc.strerror or exc}") from None
+
+
+def stop_viewer(viewer: subprocess.Popen) -> None:
+    """Stop the viewer's whole process group: SIGTERM, then SIGKILL after 10 s. Ctrl-C and SIGTERM
+    wait until it is done (a second Ctrl-C must not leave the viewer running), then take effect."""
+    blocked = {signal.SIGINT, signal.SIGTERM}
+    masking = hasattr(signal, "pthread_sigmask")
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, blocked) if masking else None
+    try:
+        for sig, wait in ((signal.SIGTERM, 10.0), (signal.SIGKILL, None)):
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(viewer.pid, sig)
+            try:
+                viewer.wait(timeout=wait)
+            except subprocess.TimeoutExpired:
+                continue
+            with contextlib.suppress(ProcessLookupError):  # whatever it started and left behind
+                os.killpg(viewer.pid, signal.SIGKILL)
+            return
+    finally:
+        if masking:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+def last_line(log) -> str:
+    """The last line the viewer wrote to `log` (a binary file), without its colours."""
+    log.seek(0)
+    text = ANSI_COLOURS.sub("", log.read().decode(errors="replace"))
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    return lines[-1] if lines else "no message"

@@ -9,10 +9,7 @@ the time cursor at T, and asks for the screenshot. The viewer is stopped whateve
 
 from __future__ import annotations
 
-import contextlib
 import os
-import signal
-import socket
 import subprocess
 import tempfile
 import time
@@ -21,11 +18,14 @@ from pathlib import Path
 from dawr_mj.artifacts import replacing
 from dawr_mj.recording import TIMELINE
 from dawr_mj.replay import (
-    ANSI_COLOURS,
     VIEWER_BIND,
     ViewerUnavailable,
     bundled_viewer,
+    free_port,
+    last_line,
     resolve_recording,
+    start_viewer,
+    stop_viewer,
     viewer_command,
 )
 
@@ -48,17 +48,11 @@ def screenshot(path: Path, at: float, out: Path, *, size: tuple[int, int] = (192
     command = [str(bundled)] if bundled else viewer_command()
     if command is None:
         raise ViewerUnavailable("no rerun viewer found (pip install rerun-sdk provides it)")
-    port = _free_port()
+    port = free_port()
     argv = [*command, "--headless", *VIEWER_BIND, "--port", str(port),
             "--window-size", f"{size[0]}x{size[1]}", str(rrd)]
     with tempfile.TemporaryFile() as log:
-        try:
-            # its own session: the viewer and anything it starts are stopped together
-            viewer = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=log, stderr=log,
-                                      start_new_session=True)
-        except OSError as exc:
-            why = exc.strerror or exc
-            raise ViewerUnavailable(f"cannot start the rerun viewer {command[0]}: {why}") from None
+        viewer = start_viewer(argv, log)  # its own session: stopped with whatever it starts
         try:
             client = _connect(ViewerClient, viewer, port, log)
             start, end = _timeline(client, viewer, log)
@@ -73,29 +67,8 @@ def screenshot(path: Path, at: float, out: Path, *, size: tuple[int, int] = (192
                     raise ViewerUnavailable("the rerun viewer returned no PNG image for the screenshot")
                 Path(tmp).write_bytes(png)
         finally:
-            _stop(viewer)
+            stop_viewer(viewer)
     return Path(out)
-
-
-def _stop(viewer: subprocess.Popen) -> None:
-    """Stop the viewer's whole process group: SIGTERM, then SIGKILL after 10 s."""
-    for sig, wait in ((signal.SIGTERM, 10.0), (signal.SIGKILL, None)):
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(viewer.pid, sig)
-        try:
-            viewer.wait(timeout=wait)
-        except subprocess.TimeoutExpired:
-            continue
-        with contextlib.suppress(ProcessLookupError):  # whatever it started and left behind
-            os.killpg(viewer.pid, signal.SIGKILL)
-        return
-
-
-def _free_port() -> int:
-    """A port nothing listens on now, on 127.0.0.1 (the viewer binds it a moment later)."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
 
 
 def _connect(client_class, viewer: subprocess.Popen, port: int, log):
@@ -132,9 +105,6 @@ def _require_running(viewer: subprocess.Popen, log) -> None:
     code = viewer.poll()
     if code is None:
         return
-    log.seek(0)
-    text = ANSI_COLOURS.sub("", log.read().decode(errors="replace"))
-    lines = [line.strip() for line in text.splitlines() if line.strip()]
-    said = lines[-1] if lines else "no message"
+    said = last_line(log)
     hint = "" if os.path.exists(_VULKAN_DRIVERS) else "; no Vulkan driver found (Debian: mesa-vulkan-drivers)"
     raise ViewerUnavailable(f"the headless rerun viewer exited with code {code}: {said}{hint}")

@@ -1,15 +1,26 @@
 """`dawr-mj run` writes recording.rrd (or not, with --no-rerun); `dawr-mj replay` opens it."""
 
+import contextlib
 import json
 import os
+import re
+import selectors
+import signal
+import socket
 import subprocess
+import sys
+import time
+import urllib.parse
+import urllib.request
+import warnings
 
 import numpy as np
+import psutil
 import pytest
 from rerun.chunk import RrdReader
 
-from dawr_mj.replay import viewer_command
-from tests.conftest import SCENARIOS, SHORT, run_cli
+from dawr_mj.replay import bundled_viewer, free_port, viewer_command
+from tests.conftest import ROOT, SCENARIOS, SHORT, run_cli
 
 
 @pytest.fixture(scope="module")
@@ -113,3 +124,165 @@ def test_a_pipe_is_refused_without_blocking(tmp_path):
     os.mkfifo(fifo)
     proc = run_cli("replay", str(fifo), timeout=60)
     assert proc.returncode == 2 and "not a regular file" in proc.stderr and "Traceback" not in proc.stderr
+
+
+# --------------------------------------------------------------------------------------------
+# replay --web: rerun's web viewer, served on 127.0.0.1 until Ctrl-C
+
+URL_LINE = re.compile(r"open (http://127\.0\.0\.1:(\d+)/\?url=(\S+))\n")
+
+
+def _start_web(*args: str) -> subprocess.Popen:
+    """`dawr-mj replay ARGS` in its own session, with Ctrl-C's default handling (a test run in the
+    background inherits SIGINT ignored, and Python then never raises KeyboardInterrupt)."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "dawr_mj", "replay", *args], cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT)}, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True,
+        start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+
+
+def _first_line(proc: subprocess.Popen, timeout: float) -> str:
+    with selectors.DefaultSelector() as selector:
+        selector.register(proc.stdout, selectors.EVENT_READ)
+        assert selector.select(timeout), f"no line on stdout within {timeout} s"
+    return proc.stdout.readline()
+
+
+def _listening(procs: list[psutil.Process]) -> list:
+    """The addresses every process of the tree listens on (TCP, IPv4 and IPv6)."""
+    return [c.laddr for p in procs for c in p.net_connections(kind="inet") if c.status == psutil.CONN_LISTEN]
+
+
+def _streamed(grpc_url: str, into) -> list[tuple[str, int]]:
+    """The recording as a second rerun receives it from the gRPC server: (entity, rows) per chunk,
+    once the file it saves stops growing."""
+    saver = subprocess.Popen([str(bundled_viewer()), grpc_url, "--save", str(into)], stdin=subprocess.DEVNULL,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        size, deadline = -1, time.monotonic() + 60
+        while time.monotonic() < deadline:
+            time.sleep(0.5)
+            now = into.stat().st_size if into.exists() else 0
+            if now == size and now > 0:
+                break
+            size = now
+    finally:
+        os.killpg(saver.pid, signal.SIGKILL)
+        saver.wait()
+    return _chunks(into)
+
+
+def _chunks(rrd) -> list[tuple[str, int]]:
+    with warnings.catch_warnings():  # a streamed file has no footer: rerun warns and scans it whole
+        warnings.simplefilter("ignore")
+        return sorted((c.entity_path, c.num_rows) for c in RrdReader(rrd).stream() if not c.is_static)
+
+
+@contextlib.contextmanager
+def _web_replay(*args: str):
+    """`dawr-mj replay ARGS --web` started, its first stdout line read: yields (the process, the
+    line, the process tree then: dawr-mj and the viewer). Nothing of the tree survives the test."""
+    proc = _start_web(*args, "--web")
+    tree: list[psutil.Process] = []
+    try:
+        line = _first_line(proc, timeout=90)
+        parent = psutil.Process(proc.pid)
+        tree = [parent, *parent.children(recursive=True)]
+        yield proc, line, tree
+    finally:
+        for process in tree:
+            with contextlib.suppress(psutil.NoSuchProcess):
+                process.kill()
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait(timeout=30)
+
+
+def test_replay_web_serves_the_recording_on_localhost_only_until_ctrl_c(run_folders, tmp_path, no_display):
+    base, _, _ = run_folders
+    rrd = base / "with" / "recording.rrd"
+    port = free_port()
+    with _web_replay(str(base / "with"), "--port", str(port)) as (proc, line, tree):
+        match = URL_LINE.fullmatch(line)
+        assert match and int(match[2]) == port, line
+        grpc = re.fullmatch(r"rerun\+http://127\.0\.0\.1:(\d+)/proxy", urllib.parse.unquote(match[3]))
+        assert grpc, match[3]
+        with urllib.request.urlopen(match[1], timeout=30) as page:
+            assert page.status == 200 and page.headers["Content-Type"].startswith("text/html")
+            assert b"Rerun" in page.read()
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/re_viewer_bg.wasm", timeout=60) as wasm:
+            assert wasm.status == 200 and wasm.headers["Content-Type"] == "application/wasm"
+        # what the page's viewer loads: the gRPC server streams the whole recording
+        assert _streamed(grpc[0], tmp_path / "streamed.rrd") == _chunks(rrd)
+
+        assert len(tree) >= 2  # dawr-mj and the viewer
+        listening = _listening(tree)
+        assert {a.port for a in listening} == {port, int(grpc[1])}
+        assert {a.ip for a in listening} == {"127.0.0.1"}, listening
+
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+        assert proc.returncode == 130, err
+        assert out == ""  # the URL was the one line
+        assert err == (f"serving {rrd} on 127.0.0.1 only; Ctrl-C stops\n"
+                       "interrupted: the web viewer is stopped\n")
+        _, alive = psutil.wait_procs(tree, timeout=10)
+        assert alive == []
+        for open_port in (port, int(grpc[1])):
+            with pytest.raises(ConnectionRefusedError), socket.create_connection(("127.0.0.1", open_port), 2):
+                pass
+
+
+def test_replay_web_sigterm_stops_the_viewer_too(run_folders, no_display):
+    """The viewer runs in its own session: dawr-mj must stop it when it is itself stopped."""
+    base, _, _ = run_folders
+    with _web_replay(str(base / "with")) as (proc, line, tree):
+        assert URL_LINE.fullmatch(line) and len(tree) >= 2
+        proc.terminate()
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == 143, err
+        assert err.endswith("terminated (SIGTERM): the web viewer is stopped\n"), err
+        _, alive = psutil.wait_procs(tree, timeout=10)
+        assert alive == []
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--web", "--screenshot", "1.0", "--out", "x.png"],
+     "error: replay: --web serves the viewer, --screenshot T --out FILE.png renders it: give one\n"),
+    (["--port", "9090"], "error: replay: --port 9090 is the web viewer's port: give it with --web\n"),
+])
+def test_replay_web_refuses_conflicting_options(run_folders, args, message):
+    base, _, _ = run_folders
+    proc = run_cli("replay", str(base / "with"), *args)
+    assert (proc.returncode, proc.stdout, proc.stderr) == (2, "", message)
+
+
+@pytest.mark.parametrize("port", ["0", "65536", "-1", "http", "80.5"])
+def test_replay_web_refuses_a_port_out_of_range(run_folders, port):
+    base, _, _ = run_folders
+    proc = run_cli("replay", str(base / "with"), "--web", "--port", port)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr.splitlines()[-1] == (
+        f"dawr-mj replay: error: argument --port: got {port!r}; a TCP port, 1 to 65535")
+    assert "Traceback" not in proc.stderr
+
+
+def test_replay_web_refuses_a_port_already_taken(run_folders):
+    base, _, _ = run_folders
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        proc = run_cli("replay", str(base / "with"), "--web", "--port", str(port), timeout=60)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr == (f"error: --port {port}: cannot listen on 127.0.0.1:{port} (Address already in "
+                           "use); give a free port, or leave --port out for a free one\n")
+
+
+def test_replay_web_of_a_folder_without_recording_is_bad_input(run_folders):
+    base, _, _ = run_folders
+    proc = run_cli("replay", str(base / "without"), "--web", timeout=60)
+    assert proc.returncode == 2 and "no recording.rrd in this folder" in proc.stderr
+    assert "Traceback" not in proc.stderr and proc.stdout == ""
