@@ -106,7 +106,7 @@ def _x_name(plot: PlotSpec) -> str:
 
 def _x_label(rows: list[dict], plot: PlotSpec) -> str:
     failed = sum(1 for r in rows if r["status"] != "ok")
-    return _x_name(plot) + (f"   ({failed} rows diverged or failed: not drawn)" if failed else "")
+    return _x_name(plot) + (f"\n({failed} rows diverged or failed: not drawn)" if failed else "")
 
 
 def _value(row: dict, column: str) -> float:
