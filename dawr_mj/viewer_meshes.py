@@ -27,6 +27,7 @@ before this module) and `ViewerMesh.reason` says why, for the caller to warn onc
 from __future__ import annotations
 
 import atexit
+import functools
 import hashlib
 import importlib.metadata
 import os
@@ -339,11 +340,16 @@ def shading_normals(
     )
 
 
+@functools.cache
+def _converter_versions() -> str:
+    """`_CONVERTERS` with their installed versions, looked up once (each look-up reads metadata)."""
+    return " ".join(f"{name}={importlib.metadata.version(name)}" for name in _CONVERTERS)
+
+
 def _cache_key(data: bytes, suffix: str, max_faces: int) -> str:
     """The name of the cache entry for a source's bytes: everything the output depends on."""
     digest = hashlib.sha256()
-    versions = [f"{p}={importlib.metadata.version(p)}" for p in _CONVERTERS]
-    digest.update(f"v{CONVERSION_VERSION} {suffix} max_faces={max_faces} {' '.join(versions)}\n".encode())
+    digest.update(f"v{CONVERSION_VERSION} {suffix} max_faces={max_faces} {_converter_versions()}\n".encode())
     digest.update(data)
     return digest.hexdigest()[:40]
 
