@@ -63,6 +63,10 @@ triangles drew dark streaks along the Panda's links in rerun; split at 30 degree
 for ~40 % more vertices."""
 
 
+class MeshConversionError(Exception):
+    """A mesh file could not be turned into a light copy; the message says why."""
+
+
 @dataclass(frozen=True)
 class ViewerMesh:
     """What the viewer should be given for the mesh file `source`: `path`, the light glTF copy, or
@@ -108,9 +112,10 @@ def viewer_mesh(
 ) -> ViewerMesh:
     """The light copy of the mesh file `source` for the viewer (see the module's docstring).
 
-    Never raises for a file `dawr_mj.mesh_formats` accepts: a file that cannot be read, loaded or
-    decimated gives `ViewerMesh(source, source, reason)`. An unwritable `cache_dir` (default
-    `default_cache_dir()`) is replaced by a temporary folder that lasts until the process exits.
+    Never raises for a file `dawr_mj.mesh_formats` accepts (only for `max_faces` < 1): a file that
+    cannot be read, loaded or decimated gives `ViewerMesh(source, source, reason)`. An unwritable
+    `cache_dir` (default `default_cache_dir()`) is replaced by a temporary folder that lasts until
+    the process exits.
     """
     source = Path(source)
     if max_faces < 1:
@@ -149,10 +154,6 @@ def mesh_bytes(
     )
 
 
-class MeshConversionError(Exception):
-    """A mesh file could not be turned into a light copy; the message says why."""
-
-
 def light_glb(source: Path, *, max_faces: int = DEFAULT_MAX_FACES) -> bytes:
     """The light copy of `source` as glTF binary bytes, built without the cache.
 
@@ -171,6 +172,16 @@ def light_glb(source: Path, *, max_faces: int = DEFAULT_MAX_FACES) -> bytes:
         raise MeshConversionError("it holds no triangles")
     if total > max_faces:
         parts = _decimated(parts, max_faces)
+    try:
+        return _glb(parts)
+    except Exception as exc:  # noqa: BLE001 - as for loading: a file trimesh reads should not stop a run
+        raise MeshConversionError(f"glTF export failed ({type(exc).__name__}: {exc})") from None
+
+
+def _glb(parts: dict) -> bytes:
+    """`parts` as glTF binary: one mesh per colour, in colour order, with crease-aware normals."""
+    import trimesh
+
     out = trimesh.Scene()
     for i, (colour, (vertices, faces)) in enumerate(sorted(parts.items(), key=_colour_order)):
         vertices, faces, normals = shading_normals(vertices, faces, CREASE_ANGLE)
@@ -347,7 +358,8 @@ def _converter_versions() -> str:
 
 
 def _cache_key(data: bytes, suffix: str, max_faces: int) -> str:
-    """The name of the cache entry for a source's bytes: everything the output depends on."""
+    """The name of the cache entry for a source's bytes: everything the output depends on (but
+    for the files an OBJ's `mtllib` names: their colours are read, their bytes not hashed)."""
     digest = hashlib.sha256()
     digest.update(f"v{CONVERSION_VERSION} {suffix} max_faces={max_faces} {_converter_versions()}\n".encode())
     digest.update(data)

@@ -262,3 +262,14 @@ def test_shading_splits_a_cube_at_its_edges_and_keeps_a_sphere_smooth():
     assert len(vertices) == len(sphere.vertices)
     radial = vertices / np.linalg.norm(vertices, axis=1, keepdims=True)
     assert np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", normals, radial), -1, 1))).max() < 1.0
+
+
+TETRAHEDRON = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+
+
+def test_an_obj_keeps_the_colour_its_material_file_gives_and_gets_none_without_one(tmp_path):
+    (tmp_path / "red.mtl").write_text("newmtl red\nKd 1 0 0\n")
+    (tmp_path / "red.obj").write_text("mtllib red.mtl\nusemtl red\n" + TETRAHEDRON)
+    (tmp_path / "plain.obj").write_text(TETRAHEDRON)
+    assert parts(light_glb(tmp_path / "red.obj")) == [((255, 0, 0, 255), 4)]
+    assert parts(light_glb(tmp_path / "plain.obj")) == [(None, 4)]
