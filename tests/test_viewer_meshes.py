@@ -131,16 +131,19 @@ def test_any_file_of_coloured_parts_keeps_its_colours_under_any_budget(spheres, 
     assert {c for c, _ in found} == {c for _, c in spheres}  # each colour holds >= 80/3920 of the faces
 
 
+CONVERT = (
+    "import sys; from pathlib import Path; from dawr_mj.viewer_meshes import viewer_mesh\n"
+    "print(viewer_mesh(Path(sys.argv[1]), cache_dir=Path(sys.argv[2])).path)\n"
+)
+"""A process that converts the mesh argv[1] into the cache argv[2] and prints the copy's path."""
+
+
 def test_two_processes_write_the_same_bytes(tmp_path):
-    script = (
-        "import sys; from pathlib import Path; from dawr_mj.viewer_meshes import viewer_mesh\n"
-        "print(viewer_mesh(Path(sys.argv[1]), cache_dir=Path(sys.argv[2])).path)\n"
-    )
     digests = []
     for seed in ("1", "2"):  # another hash seed: no set or dict order may leak into the file
         env = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONHASHSEED": seed}
         done = subprocess.run(
-            [sys.executable, "-c", script, str(VISUAL["link0.dae"]), str(tmp_path / seed)],
+            [sys.executable, "-c", CONVERT, str(VISUAL["link0.dae"]), str(tmp_path / seed)],
             capture_output=True, text=True, env=env, timeout=120, check=True,
         )
         path = Path(done.stdout.strip())
@@ -148,6 +151,17 @@ def test_two_processes_write_the_same_bytes(tmp_path):
         digests.append(hashlib.sha256(path.read_bytes()).hexdigest())
     assert digests[0] == digests[1]
     assert digests[0] == hashlib.sha256(light_glb(VISUAL["link0.dae"])).hexdigest()
+
+
+def test_two_processes_filling_one_cache_at_once_leave_one_whole_entry(tmp_path):
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    command = [sys.executable, "-c", CONVERT, str(VISUAL["link5.dae"]), str(tmp_path)]
+    both = [subprocess.Popen(command, stdout=subprocess.PIPE, text=True, env=env) for _ in range(2)]
+    paths = {Path(p.communicate(timeout=120)[0].strip()) for p in both}
+    assert [p.returncode for p in both] == [0, 0]
+    (path,) = paths
+    assert sorted(tmp_path.iterdir()) == [path]  # no temporary file left behind
+    assert path.read_bytes() == light_glb(VISUAL["link5.dae"])
 
 
 def test_a_cached_copy_is_read_back_not_rewritten(tmp_path):
