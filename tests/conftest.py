@@ -12,6 +12,14 @@ SHORT = ["--set", "duration=2", "--set", "disturbances.0.end=1.5"]
 """`--set` options that cut `paper_position.yaml` to 2 s of sec. 5.1 (2000 steps of 1 ms)."""
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _mesh_cache(tmp_path_factory):
+    """The light viewer meshes of this session (and of the CLI it starts) go to a folder of its
+    own: tests never read, nor fill, the user's cache."""
+    os.environ["DAWR_MJ_CACHE"] = str(tmp_path_factory.mktemp("dawr_mj_cache"))
+    yield
+
+
 @functools.cache
 def paper_outcome(name: str, compensators: tuple[str, ...] | None = None):
     """The shipped paper scenario (its compensators, or `compensators`), run once per test

@@ -11,6 +11,7 @@ import yaml
 from dawr_mj.model import RobotModel
 from dawr_mj.urdf import RobotDescription, UrdfError, load_description
 from dawr_mj.urdf_checks import MAX_LINKS, MAX_URDF_BYTES
+from dawr_mj.viewer_meshes import light_glb
 from tests.conftest import run_cli, two_link_urdf
 from tests.test_recording import read_entities
 
@@ -95,15 +96,15 @@ def test_files_that_are_no_mesh_or_lie_outside_their_package_are_left_out_of_the
     assert "not found" in warnings[3]
     recording = out / "recording.rrd"
     data = recording.read_bytes()
-    assert b"GENUINE_UPPER_MESH" in data  # the byte search finds an embedded mesh
     for marker in (b"DECOY_TEXT_STL", b"DECOY_FILE_URI", b"DECOY_DOTDOT", b"DECOY_SYMLINK"):
         assert marker not in data
     entities = read_entities(recording)
     meshes = sorted(e for e in entities if "Asset3D:blob" in entities[e]["static"])
     assert meshes == ["/none/two_link/visual_geometries/upper/visual_0",
                       "/unsaturated/two_link/visual_geometries/upper/visual_0"]
+    genuine = light_glb(package / "meshes" / "upper.stl")  # the viewer gets the mesh's light copy
     for entity in meshes:
-        assert bytes(entities[entity]["static"]["Asset3D:blob"][0]) == _stl(b"GENUINE_UPPER_MESH")
+        assert bytes(entities[entity]["static"]["Asset3D:blob"][0]) == genuine
 
 
 # --- class 4: bad numbers are one line before the simulation -----------------------------------

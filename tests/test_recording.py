@@ -6,6 +6,7 @@ import dataclasses
 import os
 from importlib.metadata import distribution
 from pathlib import Path
+from xml.etree import ElementTree
 
 import numpy as np
 import pinocchio as pin
@@ -408,6 +409,21 @@ _TIP = np.array([[-0.02, -0.02, 0.0], [0.02, -0.02, 0.0], [0.0, 0.02, 0.0], [0.0
 FOREARM_STL = _stl(_TIP[[[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]]])
 
 
+def _light(stl: bytes) -> bytes:
+    """The light glTF copy `dawr_mj.viewer_meshes` makes of an STL file's bytes."""
+    import tempfile
+
+    from dawr_mj.viewer_meshes import light_glb
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "mesh.stl"
+        path.write_bytes(stl)
+        return light_glb(path)
+
+
+FOREARM_GLB = _light(FOREARM_STL)
+
+
 @pytest.fixture(scope="module")
 def arm(tmp_path_factory):
     """A two-link arm laid out like a ROS package, its forearm a mesh named by a package:// URI."""
@@ -478,9 +494,25 @@ def test_arm_mesh_is_found_through_its_package(arm):
     runs = ("none", "daw", "unsaturated")
     assert meshes == [f"/{run}/two_link/visual_geometries/fore/visual_0" for run in runs]
     for entity in meshes:
-        assert bytes(entities[entity]["static"]["Asset3D:blob"][0]) == FOREARM_STL
+        assert bytes(entities[entity]["static"]["Asset3D:blob"][0]) == FOREARM_GLB
         assert entities[entity]["static"]["CoordinateFrame:frame"] == [entity.split("/")[1] + "/fore"]
     assert "ROS_PACKAGE_PATH" not in os.environ
+
+
+def test_the_viewer_gets_each_meshs_light_copy(arm, tmp_path):
+    """The embedded mesh is the light glTF copy of the URDF's STL (`dawr_mj.viewer_meshes`), the
+    same bytes for every arm; without `light`, the URDF copy names the file itself."""
+    from dawr_mj.recording.viewer_urdf import viewer_urdf
+
+    outcome, entities = arm
+    meshes = [entities[e]["static"] for e in entities if "Asset3D:blob" in entities[e]["static"]]
+    assert {bytes(m["Asset3D:blob"][0]) for m in meshes} == {FOREARM_GLB} and FOREARM_GLB[:4] == b"glTF"
+    assert {m["Asset3D:media_type"][0] for m in meshes} == {"model/gltf-binary"}
+    exp = outcome.experiment
+    for light in (True, False):
+        with viewer_urdf(exp.plant.urdf, exp.meshes, light=light) as copy:
+            names = [m.get("filename") for m in ElementTree.parse(copy).getroot().iter("mesh")]
+        assert len(names) == 1 and names[0].endswith(".glb" if light else "fore.stl")
 
 
 def test_arm_blueprint_has_a_tab_per_joint(arm):

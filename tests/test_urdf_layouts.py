@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
+from dawr_mj.viewer_meshes import light_glb
 from tests.conftest import run_cli, two_link_urdf
 from tests.test_recording import read_entities, series
 
@@ -101,11 +102,14 @@ def test_meshes_of_other_projects_layouts_reach_the_recording(tmp_path, layout):
     assert "warning:" not in proc.stderr and "not found" not in proc.stderr
     assert "Failed to read" not in proc.stderr  # rerun's URDF loader found every file too
     blobs = _mesh_blobs(read_entities(out / "recording.rrd"))
+    # the visuals only (the collision shapes repeat them), each as its light glTF copy
+    upper_glb = light_glb(tmp_path / upper_dir / "upper.obj")
+    fore_glb = light_glb(tmp_path / fore_dir / "fore.stl")
     expected = {}
     for run in RUNS:
-        expected[f"/{run}/two_link/visual_geometries/upper/visual_0"] = UPPER_OBJ.encode()
-        expected[f"/{run}/two_link/visual_geometries/fore/visual_0"] = FORE_STL.encode()
-    assert blobs == expected  # the visuals only: the collision shapes repeat them
+        expected[f"/{run}/two_link/visual_geometries/upper/visual_0"] = upper_glb
+        expected[f"/{run}/two_link/visual_geometries/fore/visual_0"] = fore_glb
+    assert blobs == expected
 
 
 def test_a_missing_mesh_warns_once_and_the_run_goes_on_without_it(tmp_path):
