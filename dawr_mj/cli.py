@@ -96,6 +96,7 @@ def _parser() -> argparse.ArgumentParser:
             help="override a scenario field (value parsed as YAML); repeatable",
         )
         run.add_argument("--no-rerun", action="store_true", help="do not write recording.rrd")
+        _add_figure_arguments(run)
         _add_quiet(run)
 
     check = sub.add_parser(
@@ -221,6 +222,31 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _add_figure_arguments(parser: argparse.ArgumentParser) -> None:
+    from dawr_mj.figure_options import DEFAULT_JOINT_CAP, FORMATS, PRESETS
+
+    parser.add_argument(
+        "--joints", type=_names, default=None, metavar="NAME[,NAME...]",
+        help="the joints the figures show, in this order (default: all, those held at the effort "
+        f"limit longest first, at most {DEFAULT_JOINT_CAP})",
+    )
+    parser.add_argument("--figure-format", choices=FORMATS, default="png",
+                        help="the figures' file format (default: png; pdf and svg are vector)")
+    parser.add_argument(
+        "--figure-preset", choices=tuple(PRESETS), default="screen",
+        help="screen (default); paper-1col or paper-2col: an IEEE column's width (3.5 or 7.16 in), "
+        "7-8 pt text, 300 dpi",
+    )
+
+
+def _names(text: str) -> tuple[str, ...]:
+    """A comma-separated list of names, none empty."""
+    names = tuple(name.strip() for name in text.split(","))
+    if not all(names):
+        raise argparse.ArgumentTypeError(f"got {text!r}; joint names separated by commas, none empty")
+    return names
+
+
 def _add_quiet(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--quiet", "-q", action="store_true", help="no progress on stderr (shown only on a terminal)"
@@ -295,10 +321,12 @@ def _replay(args) -> int:
 
 def _run(args) -> int:
     from dawr_mj.artifacts import require_output_folder, write_error
+    from dawr_mj.build import build
     from dawr_mj.compensators import COMPENSATORS
-    from dawr_mj.progress import terminal_progress
+    from dawr_mj.figure_options import FigureOptions, check_joints
+    from dawr_mj.progress import announce, terminal_progress
     from dawr_mj.report import REPORT_FILE
-    from dawr_mj.run import planned_files, run_info, run_scenario, utc_now, write_outputs
+    from dawr_mj.run import planned_files, run_experiment, run_info, utc_now, write_outputs
     from dawr_mj.run_folder import RunFolder
     from dawr_mj.scenario import load_scenario
 
@@ -310,17 +338,22 @@ def _run(args) -> int:
     # parameters where it lists them (an installed law it does not list is not run)
     own = [name for name in scenario.compensator_names if name not in COMPENSATORS]
     compensators = [*COMPENSATORS, *own] if args.command == "compare" else None
+    figures = FigureOptions(joints=args.joints, fmt=args.figure_format, preset=args.figure_preset)
     with RunFolder(out) as folder:  # held from here: a second run into `out` is refused at once
         folder.refuse_foreign(planned_files(compensators or scenario.compensator_names,
-                                            recording=not args.no_rerun))
+                                            recording=not args.no_rerun, figures=figures))
         with terminal_progress(scenario.name, scenario.duration, quiet=args.quiet) as progress:
-            outcome = run_scenario(scenario, compensators=compensators, progress=progress)
+            announce(progress, "build")
+            experiment = build(scenario)
+            # the robot's joints are known once its URDF is read: refuse --joints before the simulation
+            check_joints(args.joints, experiment.model.joint_names, file=str(args.scenario))
+            outcome = run_experiment(experiment, compensators=compensators, progress=progress)
         _print_outcome(scenario, outcome)
         info = run_info(scenario, command=args.command_line, started=started, overrides=args.overrides)
         try:
             with terminal_progress(scenario.name, quiet=args.quiet) as progress:
                 written = write_outputs(outcome, folder, recording=not args.no_rerun, info=info,
-                                        progress=progress)
+                                        progress=progress, figures=figures)
         except OSError as exc:
             raise write_error(out, exc) from None
     for path in written:

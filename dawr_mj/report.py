@@ -171,20 +171,28 @@ def _metrics_table(outcome: ScenarioOutcome) -> str:
 
 
 def _figures(outcome: ScenarioOutcome, files: list[str]) -> str:
-    captions = {"overlay.png": "every compensator together"}
-    captions.update({
-        f"{label}.png": f"{label} beside the unsaturated twin" for label in outcome.result.traces
-    })
-    shown = [name for name in files if name in captions]
+    captions = {"overlay": "every compensator together"}
+    captions.update({label: f"{label} beside the unsaturated twin" for label in outcome.result.traces})
+    shown = [name for name in files if Path(name).suffix in _FIGURE_SUFFIXES and Path(name).stem in captions]
     if not shown:
         return "<p>No figures.</p>"
     figures = [
-        f'<figure>\n<img src="{_e(name)}" alt="{_e(captions[name])}">\n'
-        f"<figcaption><code>{_e(name)}</code>: {_e(captions[name])}; per output: y against y_d, "
-        "the controller state x_c, u (thin) and sat(u) (dashed)</figcaption>\n</figure>"
+        f"<figure>\n{_figure_view(name, captions[Path(name).stem])}\n"
+        f"<figcaption><code>{_e(name)}</code>: {_e(captions[Path(name).stem])}; per output: y against y_d, "
+        "the controller state x_c, u (band) and sat(u) (dashed)</figcaption>\n</figure>"
         for name in shown
     ]
-    return "<p>The PNG files beside this page, linked (not embedded).</p>\n" + "\n".join(figures)
+    return "<p>The figure files beside this page, linked (not embedded).</p>\n" + "\n".join(figures)
+
+
+_FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
+
+
+def _figure_view(name: str, caption: str) -> str:
+    """An image for PNG and SVG; a link for a PDF, which browsers do not show in an <img>."""
+    if name.endswith(".pdf"):
+        return f'<a href="{_e(name)}">{_e(name)} (PDF)</a>'
+    return f'<img src="{_e(name)}" alt="{_e(caption)}">'
 
 
 def _scenario(outcome: ScenarioOutcome, info: dict | None) -> str:

@@ -14,6 +14,7 @@ import numpy as np
 from dawr_mj.artifacts import write_atomic, write_json
 from dawr_mj.build import Experiment, build
 from dawr_mj.conventions import TWIN
+from dawr_mj.figure_options import DEFAULT_FIGURES, FigureOptions
 from dawr_mj.loop import simulate
 from dawr_mj.metrics import Judging, compute_metrics, default_band, overshoot_sides, release_index_of
 from dawr_mj.outcome import ScenarioOutcome
@@ -119,15 +120,15 @@ def run_info(scenario: Scenario, *, command: list[str], started: str, overrides:
     }
 
 
-def planned_files(labels: Sequence[str], *, recording: bool = True, info: bool = True) -> list[str]:
+def planned_files(labels: Sequence[str], *, recording: bool = True, info: bool = True,
+                  figures: FigureOptions = DEFAULT_FIGURES) -> list[str]:
     """The names `write_outputs` writes for saturated rows `labels`, in its order: to refuse,
     before a simulation, a folder whose own files a run would replace (`RunFolder.refuse_foreign`)."""
     from dawr_mj.recording import RECORDING_FILE
     from dawr_mj.report import REPORT_FILE
     from dawr_mj.tables import TRACES_FILE
 
-    figures = ["overlay.png", *(f"{label}.png" for label in labels)]
-    return ["metrics.json", TRACES_FILE, *figures, *([RUN_INFO_FILE] if info else []),
+    return ["metrics.json", TRACES_FILE, *figures.figure_names(labels), *([RUN_INFO_FILE] if info else []),
             *([RECORDING_FILE] if recording else []), REPORT_FILE]
 
 
@@ -138,11 +139,13 @@ def write_outputs(
     recording: bool = True,
     info: dict | None = None,
     progress: Progress | None = None,
+    figures: FigureOptions = DEFAULT_FIGURES,
 ) -> list[Path]:
     """Write metrics.json, traces.parquet (every row's trace, `dawr_mj.tables`), the figures
-    (overlay.png, COMP.png), if given `info` (see `run_info`) run_info.json, unless `recording` is
-    False recording.rrd, and last report.html (the page that shows and links them,
-    `dawr_mj.report`) into out_dir; `progress` is told each stage. Returns the files written.
+    (overlay.png, COMP.png; `figures`: their joints, format and preset), if given `info` (see
+    `run_info`) run_info.json, unless `recording` is False recording.rrd, and last report.html
+    (the page that shows and links them, `dawr_mj.report`) into out_dir; `progress` is told each
+    stage. Returns the files written.
 
     out_dir is a folder, or a `RunFolder` the caller holds (the CLI holds it from before the
     simulation). Either way the run owns the folder (`dawr_mj.run_folder`): the files are made in
@@ -153,7 +156,8 @@ def write_outputs(
     """
     if not isinstance(out_dir, RunFolder):
         with RunFolder(out_dir) as folder:
-            return write_outputs(outcome, folder, recording=recording, info=info, progress=progress)
+            return write_outputs(outcome, folder, recording=recording, info=info, progress=progress,
+                                 figures=figures)
     from dawr_mj.figures import write_figures  # matplotlib takes 0.3 s to import: only writers pay it
     from dawr_mj.report import REPORT_FILE, write_report
     from dawr_mj.tables import TRACES_FILE, traces_parquet
@@ -165,8 +169,9 @@ def write_outputs(
         announce(progress, TRACES_FILE)
         write_atomic(stage / TRACES_FILE, traces_parquet(outcome.result))
         written.append(stage / TRACES_FILE)
-        announce(progress, f"figures ({len(outcome.result.traces) + 1} PNG)")
-        written += write_figures(outcome.result, stage, effort_limit=outcome.experiment.plant.effort_limit)
+        announce(progress, f"figures ({len(outcome.result.traces) + 1} {figures.fmt.upper()})")
+        written += write_figures(outcome.result, stage, effort_limit=outcome.experiment.plant.effort_limit,
+                                 options=figures)
         if info is not None:
             write_json(stage / RUN_INFO_FILE, info)
             written.append(stage / RUN_INFO_FILE)

@@ -1,5 +1,5 @@
 """Figures: PNG files of the promised pixel size, the same bytes for the same traces, written by
-`run` and `compare`."""
+`run` and `compare`. (The grid, `--joints`, small multiples, formats and presets: test_figures_*.py.)"""
 
 import dataclasses
 import json
@@ -8,7 +8,8 @@ import struct
 import numpy as np
 import pytest
 
-from dawr_mj.figures import BUCKETS, _envelope, pixel_size, write_figures
+from dawr_mj.figure_options import PRESETS
+from dawr_mj.figures import BUCKETS, _envelope, write_figures
 from dawr_mj.scenario import validate_scenario
 from dawr_mj.trace import RunResult, Trace
 from tests.conftest import SCENARIOS, paper_document, paper_outcome, run_cli
@@ -27,7 +28,7 @@ def test_paper_figures_are_pngs_of_the_promised_size_and_deterministic(tmp_path)
     limit = outcome.experiment.plant.effort_limit
     first = write_figures(outcome.result, tmp_path / "a", effort_limit=limit)
     assert [p.name for p in first] == ["overlay.png", "none.png", "daw.png"]
-    assert pixel_size(1) == (800, 900)
+    assert PRESETS["screen"].figure_size(1, 3) == (8.0, 9.0)  # 100 dpi
     for path in first:
         assert _png_size(path) == (800, 900)
     second = write_figures(outcome.result, tmp_path / "b", effort_limit=limit)
@@ -55,7 +56,6 @@ def test_a_column_per_output(tmp_path):
         release_time=None, timestep=t[1] - t[0],
     )
     paths = write_figures(result, tmp_path, effort_limit=np.array([2.0, 2.0]))
-    assert pixel_size(2) == (1600, 900)
     assert [_png_size(p) for p in paths] == [(1600, 900), (1600, 900)]
 
 
@@ -92,8 +92,9 @@ def test_compare_runs_every_compensator_with_the_scenarios_parameters(tmp_path):
     doc = json.loads((tmp_path / "metrics.json").read_text())
     assert list(doc["compensators"]) == ["none", "daw", "conditional", "backcalc", "clamp"]
     assert doc["compensators"]["clamp"]["peak_abs_xc"] == pytest.approx(0.01, rel=1e-12)  # --set's limit
-    for name in ("overlay", "none", "daw", "conditional", "backcalc", "clamp"):
+    for name in ("none", "daw", "conditional", "backcalc", "clamp"):
         assert _png_size(tmp_path / f"{name}.png") == (800, 900)
+    assert _png_size(tmp_path / "overlay.png") == (800, 2100)  # y, x_c and five effort panels of 300 px
 
 
 def test_compare_bad_set_is_bad_input(tmp_path):
@@ -121,13 +122,14 @@ def test_every_axis_has_its_unit_and_the_effort_panel_says_what_its_lines_are():
                      _with_units(_trace("unsaturated", t, False, 0.5)))
     fig = _draw(result, list(result.traces.values()), "none", np.array([2.0, 2.0]))
     labels = {ax.get_label(): ax.get_ylabel() for ax in fig.axes}
-    assert labels["y.0"] == "output shoulder [m]" and labels["y.1"] == "output elbow [rad]"
-    assert labels["x_c.0"] == "controller state $x_c$ [m s]"
-    assert labels["x_c.1"] == "controller state $x_c$ [rad s]"
+    assert labels["y.0"] == "$y$ [m]" and labels["y.1"] == "$y$ [rad]"  # the cells' titles name them
+    assert labels["x_c.0"] == "$x_c$ [m s]"
+    assert labels["x_c.1"] == "$x_c$ [rad s]"
     assert labels["u.0"] == "effort [N]" and labels["u.1"] == "effort [N m]"
-    u_legend = [text.get_text() for text in next(ax for ax in fig.axes if ax.get_label() == "u.0")
-                .get_legend().get_texts()]
-    assert u_legend == ["$u$ commanded", "sat$(u)$ applied", "effort limit"]
+    assert [ax.get_title() for ax in fig.axes if ax.get_title()] == ["shoulder", "elbow"]
+    (legend,) = fig.legends  # one legend for the figure, its effort entries among the laws'
+    entries = [text.get_text() for text in legend.get_texts()]
+    assert entries[-4:] == ["$u$ commanded", "sat$(u)$ applied", "effort limit", "disturbance"]
 
 
 def test_a_scenarios_figures_share_the_overlays_y_limits_and_name_the_laws_drawn():
@@ -137,13 +139,14 @@ def test_a_scenarios_figures_share_the_overlays_y_limits_and_name_the_laws_drawn
     result = _result({"none": _trace("none", t, True, 3.0), "daw": _trace("daw", t, True, 0.2)},
                      _trace("unsaturated", t, False, 0.5))
     figures = draw_figures(result, effort_limit=np.array([2.0, 2.0]))
-    assert list(figures) == ["overlay.png", "none.png", "daw.png"]
-    assert figures["overlay.png"].axes[0].get_title() == "paper_position: shoulder (none, daw)"
+    assert list(figures) == ["overlay", "none", "daw"]
+    assert figures["overlay"].legends[0].get_title().get_text() == "paper_position (none, daw)"
+    assert figures["none"].legends[0].get_title().get_text() == "paper_position (none)"
     limits = {name: {ax.get_label(): ax.get_ylim() for ax in fig.axes if "." in ax.get_label()}
               for name, fig in figures.items()}
-    assert len(limits["overlay.png"]) == 6  # 3 panels x 2 outputs
+    assert len(limits["overlay"]) == 6  # 3 panels x 2 outputs
     # daw swings 15 times less than none, yet its panels keep the overlay's (none's) range
-    assert limits["daw.png"] == limits["none.png"] == limits["overlay.png"]
+    assert limits["daw"] == limits["none"] == limits["overlay"]
 
 
 def test_a_law_whose_x_c_is_the_twins_says_so_where_the_lines_coincide():
@@ -158,5 +161,5 @@ def test_a_law_whose_x_c_is_the_twins_says_so_where_the_lines_coincide():
         fig = _draw(_result({trace.label: trace}, twin), [trace], trace.label, None)
         notes[trace.label] = [text.get_text() for ax in fig.axes if ax.get_label().startswith("x_c")
                               for text in ax.texts]
-    assert all("equals the twin's" in note and "Theorem 1" in note for note in notes["daw"])
+    assert all("= twin's (Theorem 1)" in note for note in notes["daw"])
     assert len(notes["daw"]) == 2 and notes["none"] == []
