@@ -98,7 +98,7 @@ def test_an_interrupted_run_exits_130_without_a_traceback(tmp_path, monkeypatch,
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(run, "run_scenario", interrupted)
+    monkeypatch.setattr(run, "run_experiment", interrupted)  # the simulation, after the build
     out = tmp_path / "out"
     assert main(["run", "scenarios/paper_position.yaml", "--out", str(out)]) == 130
     assert capsys.readouterr().err == "interrupted\n"
