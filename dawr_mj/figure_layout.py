@@ -12,10 +12,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import numpy as np
-
 from dawr_mj.figure_options import DEFAULT_JOINT_CAP
-from dawr_mj.trace import Trace
+from dawr_mj.trace import Trace, samples_at_limit
 
 
 @dataclass(frozen=True)
@@ -26,14 +24,6 @@ class Cell:
     title: str
     output: int | None
     actuator: int | None
-
-
-def samples_at_limit(traces: Sequence[Trace], joints: int) -> np.ndarray:
-    """Per joint, the samples the rows spend at the actuator's limit (u != sat(u)), summed over rows."""
-    held = np.zeros(joints, dtype=np.int64)
-    for trace in traces:
-        held += np.count_nonzero(trace.u[:, :joints] != trace.sat_u[:, :joints], axis=0)
-    return held
 
 
 def joint_order(traces: Sequence[Trace], joint_names: Sequence[str],

@@ -128,6 +128,15 @@ MEMORY_BUDGET_CAP = 8 * GIB
 MEMORY_BUDGET_FRACTION = 0.6
 
 
+def samples_at_limit(traces, joints: int) -> np.ndarray:
+    """Per joint, the samples the rows of `traces` spend at the actuator's limit (u != sat(u)),
+    summed over rows: which joint a figure or a recording shows first."""
+    held = np.zeros(joints, dtype=np.int64)
+    for trace in traces:
+        held += np.count_nonzero(trace.u[:, :joints] != trace.sat_u[:, :joints], axis=0)
+    return held
+
+
 def trace_bytes(steps: float, rows: int, nv: int, m: int, *, measured: bool = False) -> float:
     """Estimated peak memory [bytes] of the recorded arrays of one batch, before any is allocated.
 

@@ -15,7 +15,7 @@ import rerun as rr
 
 from dawr_mj.conventions import TWIN
 from dawr_mj.palette import colours
-from dawr_mj.trace import Trace
+from dawr_mj.trace import Trace, samples_at_limit
 
 if TYPE_CHECKING:
     from dawr_mj.outcome import ScenarioOutcome
@@ -115,10 +115,8 @@ class RecordingLayout:
 def most_saturated(traces: dict[str, Trace], joints: tuple[str, ...]) -> str | None:
     """The joint whose actuator the saturated rows hold at the limit longest (u != sat(u)), or None
     if none saturates: a 7-joint recording should open where the windup is, not on joint 1."""
-    clamped = np.zeros(len(joints))
-    for trace in traces.values():
-        clamped += np.count_nonzero(trace.u[:, : len(joints)] != trace.sat_u[:, : len(joints)], axis=0)
-    return joints[int(np.argmax(clamped))] if clamped.any() else None
+    held = samples_at_limit(traces.values(), len(joints))
+    return joints[int(np.argmax(held))] if held.any() else None
 
 
 def _describe(disturbance) -> str:
