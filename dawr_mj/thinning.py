@@ -28,6 +28,7 @@ the optimal choice on curves, and the bound holds all the same.
 from __future__ import annotations
 
 import numpy as np
+from numpy.lib.stride_tricks import as_strided
 
 LARGEST_BLOCK = 64
 """Steps in the first blocks: a signal that never moves is sent as one sample per 256 steps (and
@@ -108,15 +109,14 @@ def _bisect(t: np.ndarray | None, values: np.ndarray, tolerance, always, *, held
     size = LARGEST_BLOCK
     while size > 1 and size >= 2 * (n - 1):  # no block longer than the signal needs
         size //= 2
-    starts = np.arange(0, max(n - 1, 0), size)
-    rows = np.repeat(np.arange(rows_count), len(starts))
-    starts = np.tile(starts, rows_count)
-    while rows.size:
+
+    def level(rows: np.ndarray, starts: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+        """Accept the blocks [start, start + size] within the tolerance; return the others' halves."""
         ends = np.minimum(starts + size, n - 1)
         if size == 1:  # a single step: both ends are samples, nothing lies between
             keep[rows, starts] = True
             keep[rows, ends] = True
-            break
+            return rows[:0], starts[:0]
         # samples start..end of each block; past the signal's end the index repeats the last one
         index = np.minimum(starts[:, None] + np.arange(size + 1), ends[:, None])
         block = v[rows[:, None], index]
@@ -133,9 +133,56 @@ def _bisect(t: np.ndarray | None, values: np.ndarray, tolerance, always, *, held
             accepted &= forced[rows, ends] == forced[rows, starts + 1]  # none strictly inside
         keep[rows[accepted], starts[accepted]] = True
         keep[rows[accepted], ends[accepted]] = True
-        rows, starts, ends = rows[~accepted], starts[~accepted], ends[~accepted]
+        return _halves(rows[~accepted], starts[~accepted], ends[~accepted], size // 2)
+
+    # The first level's whole blocks, every row at once on strided views (no copies: this level
+    # looks at every sample); the blocks past them, and what fails, go level by level.
+    whole = max(n - 1, 0) // size
+    rows, starts = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    if whole and size > 1:
+        accepted = _whole_blocks(v, t, tol, forced, size, whole, held=held)
+        r, j = np.nonzero(accepted)
+        keep[r, j * size] = True
+        keep[r, (j + 1) * size] = True
+        r, j = np.nonzero(~accepted)
+        rows, starts = _halves(r, j * size, (j + 1) * size, size // 2)
+        whole_end = whole * size
+    else:
+        whole_end = 0
+    tail = np.arange(whole_end, max(n - 1, 0), size)
+    every_row = np.repeat(np.arange(rows_count), len(tail))
+    tail_rows, tail_starts = level(every_row, np.tile(tail, rows_count), size)
+    if size > 1:
+        rows, starts = np.concatenate([rows, tail_rows]), np.concatenate([starts, tail_starts])
         size //= 2
-        second = starts + size < ends  # a block cut short by the signal's end may have no second half
-        rows = np.concatenate([rows, rows[second]])
-        starts = np.concatenate([starts, starts[second] + size])
+    while rows.size:
+        rows, starts = level(rows, starts, size)
+        size //= 2
     return keep[0] if single else keep
+
+
+def _halves(rows: np.ndarray, starts: np.ndarray, ends: np.ndarray, half: int):
+    """The halves of blocks [start, end] of `2 * half` steps; one cut short by the signal's end may
+    have no second half."""
+    second = starts + half < ends
+    return np.concatenate([rows, rows[second]]), np.concatenate([starts, starts[second] + half])
+
+
+def _whole_blocks(v, t, tol, forced, size: int, count: int, *, held: bool) -> np.ndarray:
+    """(rows, count) mask: whether block j = [j size, (j + 1) size] of each row is within the
+    tolerance (and holds no named sample inside), on strided views of `v` and `t`."""
+    rows = v.shape[0]
+    row_step, step = v.strides
+    blocks = as_strided(v, shape=(rows, count, size + 1), strides=(row_step, size * step, step))
+    first, last = blocks[:, :, :1], blocks[:, :, -1:]
+    if held:
+        error = np.abs(blocks[:, :, :-1] - first)
+    else:
+        times = as_strided(t, shape=(count, size + 1), strides=(size * t.strides[0], t.strides[0]))
+        weight = (times - times[:, :1]) / (times[:, -1:] - times[:, :1])  # the same for every row
+        error = np.abs(blocks - (first + (last - first) * weight))
+    accepted = error.max(axis=2) <= tol[:, None]  # a NaN makes the max NaN: the block splits
+    if forced is not None:
+        j = np.arange(count)
+        accepted &= forced[:, (j + 1) * size] == forced[:, j * size + 1]
+    return accepted

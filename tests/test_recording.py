@@ -122,7 +122,21 @@ def test_position_signals_equal_the_traces(position):
             "u": trace.u[:, 0], "sat_u": trace.sat_u[:, 0], "d": trace.d[:, 0],
         }
         for leaf in SIGNALS:
-            assert_follows(entities, f"{run}/slider/{leaf}", trace.t, expected[leaf])
+            if recorded_for(run, leaf):
+                assert_follows(entities, f"{run}/slider/{leaf}", trace.t, expected[leaf])
+            else:
+                assert f"/{run}/slider/{leaf}" not in entities
+    # what is recorded once stands for every run: the reference is the same, the twin's x_aw zero
+    for trace in result.traces.values():
+        np.testing.assert_array_equal(trace.y_d, result.twin.y_d)
+    assert not result.twin.x_aw.any()
+
+
+def recorded_for(run: str, leaf: str) -> bool:
+    """The reference is recorded with the twin only, x_aw for the compensated runs only."""
+    if leaf in ("q_d", "f_d", "y_d"):
+        return run == TWIN
+    return not (leaf.startswith("x_aw") and run == TWIN)
 
 
 def test_thinning_keeps_what_moves_and_drops_what_does_not(position):
@@ -137,7 +151,7 @@ def test_thinning_keeps_what_moves_and_drops_what_does_not(position):
     chatter = np.flatnonzero(steps > 0.5 * steps.max())  # the largest jumps of u, step to step
     assert np.isin(chatter, index).all() and np.isin(chatter + 1, index).all()
     sent = sum(len(series(entities, f"{run}/slider/{leaf}")[0])
-               for run in ("none", "daw", "unsaturated") for leaf in SIGNALS)
+               for run in ("none", "daw", "unsaturated") for leaf in SIGNALS if recorded_for(run, leaf))
     assert sent < 0.5 * 3 * len(SIGNALS) * len(none.t)
 
 
@@ -307,7 +321,8 @@ def test_force_output_and_wall(force):
             "f_e": trace.y[:, 0], "f_d": trace.y_d[:, 0], "e": trace.e[:, 0], "x_c": trace.x_c[:, 0],
             "x_aw/pos": trace.x_aw[:, 0, 0], "x_aw/vel": trace.x_aw[:, 1, 0], "f_wall": trace.f_wall,
         }.items():
-            assert_follows(entities, f"{run}/wall/{leaf}", trace.t, values)
+            if recorded_for(run, leaf):
+                assert_follows(entities, f"{run}/wall/{leaf}", trace.t, values)
         assert_follows(entities, f"{run}/slider/q", trace.t, trace.q[:, 0])
         assert f"/{run}/slider/q_d" not in entities  # the reference belongs to the force output
 

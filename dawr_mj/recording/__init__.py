@@ -14,14 +14,16 @@ or `unsaturated` (the twin), JOINT a joint of the URDF and OUTPUT a controlled o
     RUN/JOINT/u            commanded force u of eq. (9) [N or N m]
     RUN/JOINT/sat_u        applied force sat(u) [N or N m]
     RUN/JOINT/d            disturbance force d [N or N m]
-    RUN/OUTPUT/q_d         reference of a joint-position output (OUTPUT = JOINT); or
-    RUN/wall/f_e, f_d      the wall-force output and its reference [N] (force control, sec. 5.2)
-    RUN/OUTPUT/y, y_d      a task-space output and its reference (OUTPUT = f_e [N], t1, t2, n,
-                           x, y, z [m], rx, ry, rz; dawr_mj.task_space)
+    unsaturated/OUTPUT/q_d reference of a joint-position output (OUTPUT = JOINT), the same for
+                           every run and so recorded once, with the twin; or
+    RUN/wall/f_e           the wall-force output [N] (force control, sec. 5.2), and
+                           unsaturated/wall/f_d its reference
+    RUN/OUTPUT/y           a task-space output (OUTPUT = f_e [N], t1, t2, n, x, y, z [m], rx, ry,
+                           rz; dawr_mj.task_space), and unsaturated/OUTPUT/y_d its reference
     RUN/OUTPUT/e           tracking error y - y_d
     RUN/OUTPUT/x_c         controller state x_c (the PID's integral of e + x_aw,pos, eq. 8)
-    RUN/OUTPUT/x_aw/pos    compensator state, position part (eq. 18)
-    RUN/OUTPUT/x_aw/vel    compensator state, velocity part
+    RUN/OUTPUT/x_aw/pos    compensator state, position part (eq. 18); not for the twin, which
+    RUN/OUTPUT/x_aw/vel    runs no compensator (x_aw = 0); velocity part
     RUN/wall/f_wall        normal force the wall exerts on the robot [N] (scenarios with a wall)
     limits/JOINT/upper, lower   the actuator's effort limit +-u_max [N or N m], one for all runs
     events                 disturbance windows opening and closing, runs diverging (a text log)

@@ -17,6 +17,7 @@ from functools import cache
 import numpy as np
 import rerun as rr
 
+from dawr_mj.conventions import TWIN
 from dawr_mj.outputs import WALL_GROUP
 from dawr_mj.palette import LIMIT_ON_DARK, REFERENCE_ON_DARK
 from dawr_mj.recording.layout import EVENTS, LIMITS, TIMELINE, RecordingLayout
@@ -63,11 +64,13 @@ def log_signals(
     for i, group in enumerate(layout.outputs):
         if not layout.outputs_are_joints:
             add((group, layout.y_name), trace.y[:, i], run)
-        add((group, layout.yd_name), trace.y_d[:, i], "reference", rgb=REFERENCE_ON_DARK, width=1.0)
+        if run == TWIN:  # one reference for every run (it depends on time alone)
+            add((group, layout.yd_name), trace.y_d[:, i], "reference", rgb=REFERENCE_ON_DARK, width=1.0)
         add((group, "e"), trace.e[:, i], run)
         add((group, "x_c"), trace.x_c[:, i], run)
-        add((group, "x_aw", "pos"), trace.x_aw[:, 0, i], run)
-        add((group, "x_aw", "vel"), trace.x_aw[:, 1, i], run)
+        if run != TWIN:  # the twin runs no compensator: its x_aw is zero
+            add((group, "x_aw", "pos"), trace.x_aw[:, 0, i], run)
+            add((group, "x_aw", "vel"), trace.x_aw[:, 1, i], run)
     if layout.has_wall:
         add((WALL_GROUP, "f_wall"), trace.f_wall, run)
     if trace.measured is not None:  # imperfect sensing: what the controller read, beside the truth
