@@ -406,7 +406,9 @@ def recording_cost(scenario: Path = SCENARIOS / "panda_push.yaml", sizes: Sizes 
     from dawr_mj.run import run_scenario
 
     outcome = run_scenario(load_scenario(scenario, list(sizes.overrides)))
-    samples = [measure_overhead(outcome) for _ in range(max(1, sizes.repeats // 2))]
+    # the first recording of a process also pays rerun's start-up (what one `dawr-mj run` pays);
+    # the median of the later ones is the steady cost (what each run of a sweep or study pays)
+    first, *samples = [measure_overhead(outcome) for _ in range(1 + max(1, sizes.repeats // 2))]
     run_s = statistics.median(s.run_seconds for s in samples)
     record_s = statistics.median(s.recording_seconds for s in samples)
     values = {"overhead": record_s / run_s, "file_bytes": samples[0].file_bytes}
@@ -414,6 +416,7 @@ def recording_cost(scenario: Path = SCENARIOS / "panda_push.yaml", sizes: Sizes 
         "scenario": str(scenario),
         "run_s": run_s,
         "record_s": record_s,
+        "record_first_s": first.recording_seconds,
         **values,
         "targets": _targets(
             values, {"overhead": RECORDING_OVERHEAD_TARGET, "file_bytes": RECORDING_BYTES_TARGET}
@@ -564,7 +567,8 @@ def format_report(report: dict) -> str:
         lines.append(
             f"recording ({Path(r['scenario']).name}, in process): simulation {r['run_s']:.3f} s, "
             f"recording {r['record_s']:.3f} s = +{100 * r['overhead']:.1f} % of the simulation "
-            f"{_met(r, 'overhead')}; {r['file_bytes'] / 1e6:.1f} MB {_met_bytes(r)}"
+            f"{_met(r, 'overhead')}, the first in the process {r['record_first_s']:.3f} s; "
+            f"{r['file_bytes'] / 1e6:.1f} MB {_met_bytes(r)}"
         )
     if "end_to_end" in report:
         e = report["end_to_end"]

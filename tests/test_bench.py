@@ -124,7 +124,7 @@ def test_bench_report_has_every_key():
     assert e["compare_ratio"] == pytest.approx(e["compare_force_s"] / e["compare_position_s"])
     assert e["targets"] == {"compare_ratio": {"max": 3.0, "met": e["compare_ratio"] <= 3.0}}
     r = report["recording"]
-    assert r["run_s"] > 0 and r["file_bytes"] > 0
+    assert r["run_s"] > 0 and r["file_bytes"] > 0 and r["record_first_s"] > 0
     assert r["targets"] == {
         "overhead": {"max": 0.10, "met": r["overhead"] <= 0.10},
         "file_bytes": {"max": 10e6, "met": r["file_bytes"] <= 10e6},
