@@ -12,6 +12,7 @@ applied by MuJoCo itself (joint `frictionloss` and `damping`), so its `plant_for
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numba
@@ -19,27 +20,31 @@ import numpy as np
 
 
 @numba.njit(cache=True)
-def _eq4_joint(qd, coulomb, viscous):
-    """Eq. (4) for one joint: f_c sgn(qd) + sigma_2 qd, with sgn(0) = 0."""
-    sgn = 1.0 if qd > 0.0 else (-1.0 if qd < 0.0 else 0.0)
+def _eq4_joint(qd, coulomb, viscous, smoothing):
+    """Eq. (4) for one joint: f_c sgn(qd) + sigma_2 qd, with sgn(0) = 0; with a smoothing velocity
+    v_s > 0, f_c tanh(qd / v_s) + sigma_2 qd instead (sgn is tanh's limit as v_s -> 0)."""
+    if smoothing > 0.0:
+        sgn = math.tanh(qd / smoothing)
+    else:
+        sgn = 1.0 if qd > 0.0 else (-1.0 if qd < 0.0 else 0.0)
     return coulomb * sgn + viscous * qd
 
 
-@numba.vectorize(["float64(float64, float64, float64)"], cache=True)
-def _eq4(qd, coulomb, viscous):
+@numba.vectorize(["float64(float64, float64, float64, float64)"], cache=True)
+def _eq4(qd, coulomb, viscous, smoothing):
     """`_eq4_joint` as a ufunc, so it broadcasts over rows in one call (a batch step costs one
     call, not four array operations)."""
-    return _eq4_joint(qd, coulomb, viscous)
+    return _eq4_joint(qd, coulomb, viscous, smoothing)
 
 
 @numba.njit(cache=True)
-def _eq4_rows(qd, coulomb, viscous, d, add, out):
+def _eq4_rows(qd, coulomb, viscous, smoothing, d, add, out):
     """Per row r and joint j, with F = eq. (4): out += F (add) or out = -F - d (the plant's
     applied force, eq. 1), in one pass over (rows, nv) arrays."""
     rows, nv = qd.shape
     for r in range(rows):
         for j in range(nv):
-            force = _eq4_joint(qd[r, j], coulomb[j], viscous[j])
+            force = _eq4_joint(qd[r, j], coulomb[j], viscous[j], smoothing[j])
             if add:
                 out[r, j] += force
             else:
@@ -114,30 +119,40 @@ class CoulombViscous(FrictionLaw):
     """Eq. (4): F_j = f_c,j sgn(qd_j) + sigma_2,j qd_j, with sgn(0) = 0.
 
     coulomb: (nv,) f_c [N or N m]; viscous: (nv,) sigma_2 [N s/m or N m s/rad].
+
+    smoothing_velocity: (nv,) v_s [m/s or rad/s], or None (all zero, the default): a joint with v_s > 0
+    gets f_c tanh(qd_j / v_s,j) + sigma_2,j qd_j instead, a smoothed estimate for the controller
+    (`controller.friction_estimate.shape: tanh`). The exact sgn flips the estimate by 2 f_c in one
+    step whenever qd crosses zero, which is every step while a stuck joint jitters about rest;
+    tanh's slope, at most f_c / v_s, bounds it by (f_c / v_s + sigma_2) |qd_k+1 - qd_k|.
     """
 
     coulomb: np.ndarray
     viscous: np.ndarray
+    smoothing_velocity: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        _frozen_arrays(self, ("coulomb", "viscous"))
+        if self.smoothing_velocity is None:  # eq. (4)'s exact sgn on every joint
+            object.__setattr__(self, "smoothing_velocity", np.zeros(np.shape(np.atleast_1d(self.coulomb))))
+        _frozen_arrays(self, ("coulomb", "viscous", "smoothing_velocity"))
 
     def force(self, qd: np.ndarray) -> np.ndarray:
         """qd: (..., nv) [m/s or rad/s] -> F: (..., nv)."""
-        return _eq4(qd, self.coulomb, self.viscous)
+        return _eq4(qd, self.coulomb, self.viscous, self.smoothing_velocity)
 
     def add_force(self, qd: np.ndarray, out: np.ndarray) -> None:
         """out += F(qd), qd and out (rows, nv): one compiled pass, the same numbers as `force`."""
-        _eq4_rows(qd, self.coulomb, self.viscous, out, True, out)
+        _eq4_rows(qd, self.coulomb, self.viscous, self.smoothing_velocity, out, True, out)
 
     def applied_force(self, qd, z, h, d, out):
         """out = -F - d, one compiled pass with `force`'s numbers; no state."""
-        _eq4_rows(qd, self.coulomb, self.viscous, d, False, out)
+        _eq4_rows(qd, self.coulomb, self.viscous, self.smoothing_velocity, d, False, out)
         return z
 
     def scaled(self, factor: float) -> CoulombViscous:
-        """The same law with f_c and sigma_2 times `factor` (a deliberately wrong estimate)."""
-        return CoulombViscous(self.coulomb * factor, self.viscous * factor)
+        """The same law with f_c and sigma_2 times `factor` (a deliberately wrong estimate); the
+        same smoothing."""
+        return CoulombViscous(self.coulomb * factor, self.viscous * factor, self.smoothing_velocity)
 
 
 @dataclass(frozen=True)

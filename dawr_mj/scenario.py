@@ -130,13 +130,37 @@ class FrictionSpec(_Strict):
     """LuGre sigma_1 [N s/m or N m s/rad]; h sigma_1 / M_jj must stay below 1 (checked)."""
 
 
+DEFAULT_SMOOTHING_VELOCITY = 0.01
+"""v_s [m/s or rad/s] of `shape: tanh` when `smoothing_velocity` is left out."""
+
+
 class FrictionEstimate(_Strict):
-    """The controller's own eq. (4) parameters; a parameter left out is the plant's."""
+    """The controller's own eq. (4) parameters; a parameter left out is the plant's.
+
+    `shape: sign` is eq. (4) itself, f_c sgn(qd) + sigma_2 qd. `shape: tanh` smooths the Coulomb
+    term, f_c tanh(qd / v_s) + sigma_2 qd: while the actuator saturates and the joint is stuck, qd
+    jitters about zero and the exact sgn flips the command by 2 f_c every step; tanh does not. The
+    plant keeps its own law (`plant.friction`), so the friction no longer cancels exactly (J of
+    eq. 12 is no longer zero). The smoothing is issue 14's (not the paper's); either shape is
+    evaluated at the sampled qd_k and held over the control period, as eq. (9)'s other terms.
+    """
 
     coulomb: PerJointNonNegative | None = None
     """f_c [N or N m]; default: plant.friction.coulomb."""
     viscous: PerJointNonNegative | None = None
     """sigma_2 [N s/m or N m s/rad]; default: plant.friction.viscous."""
+    shape: Literal["sign", "tanh"] = "sign"
+    """The Coulomb term's shape: `sign` (eq. 4, exact) or `tanh` (smoothed over `smoothing_velocity`)."""
+    smoothing_velocity: PerJointPositive | None = None
+    """v_s [m/s or rad/s] per joint, `shape: tanh` only; default: DEFAULT_SMOOTHING_VELOCITY."""
+
+    @field_validator("smoothing_velocity")
+    @classmethod
+    def _tanh_only(cls, v: float | list[float] | None, info: ValidationInfo) -> float | list[float] | None:
+        # a field validator (not a model one) so that the error names `smoothing_velocity`
+        if v is not None and info.data.get("shape") == "sign":
+            raise ValueError("smoothing_velocity smooths the tanh estimate: it needs shape 'tanh'")
+        return v
 
 
 class EndEffectorSpec(_Strict):

@@ -9,7 +9,7 @@ import numpy as np
 from dawr_mj.builders.robot import Robot
 from dawr_mj.errors import Problem, ScenarioError
 from dawr_mj.friction import CoulombViscous, FrictionLaw, LuGre, MujocoJointFriction, NoFriction
-from dawr_mj.scenario import Scenario
+from dawr_mj.scenario import DEFAULT_SMOOTHING_VELOCITY, FrictionEstimate, Scenario
 
 
 class JointFriction(NamedTuple):
@@ -66,12 +66,21 @@ def controller_friction(scenario: Scenario, robot: Robot, params: JointFriction)
         law = CoulombViscous(
             coulomb if estimate.coulomb is None else robot.per_joint(estimate.coulomb, field + "coulomb"),
             viscous if estimate.viscous is None else robot.per_joint(estimate.viscous, field + "viscous"),
+            _smoothing_velocity(estimate, robot),
         )
     elif scenario.plant.friction.law == "none":
         return NoFriction()
     else:
         law = CoulombViscous(coulomb, viscous)
     return law.scaled(scenario.model.friction_scale) if scenario.model.friction_scale != 1.0 else law
+
+
+def _smoothing_velocity(estimate: FrictionEstimate, robot: Robot) -> np.ndarray | None:
+    """v_s per joint for `shape: tanh`; None (eq. 4's exact sgn) for `shape: sign`."""
+    if estimate.shape == "sign":
+        return None
+    v_s = DEFAULT_SMOOTHING_VELOCITY if estimate.smoothing_velocity is None else estimate.smoothing_velocity
+    return robot.per_joint(v_s, "controller.friction_estimate.smoothing_velocity")
 
 
 def check_lugre_step(law: LuGre, inertia: np.ndarray, h: float, file: str) -> None:
