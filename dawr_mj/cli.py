@@ -225,7 +225,36 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument(
         "--dry-run", action="store_true", help="list the points and an estimated time; run and write nothing"
     )
+    _add_suite(sub)
     return parser
+
+
+def _add_suite(sub) -> None:
+    suite = sub.add_parser(
+        "suite", help="the benchmark suite: every law on every suite scenario, a league table",
+        description="Run every law (built-ins and plugins) on every scenario of scenarios/suite/,\n"
+        "the baselines also at their best setting per scenario, and write DIR/league.md,\n"
+        "league.csv, suite_heatmap.png, suite.json and each scenario's NAME.metrics.json.",
+        epilog=_examples("dawr-mj suite --out runs/suite",
+                         "dawr-mj suite --short --laws none,daw,backcalc --scenarios paper_position"),
+    )
+    suite.add_argument("--out", type=_folder, default=Path("runs") / "suite", metavar="DIR",
+                       help="output folder (default: runs/suite)")
+    suite.add_argument("--laws", type=_list, default=None, metavar="LAW[,LAW...]",
+                       help="only these laws (default: every built-in and plugin law)")
+    suite.add_argument("--scenarios", type=_list, default=None, metavar="NAME[,NAME...]",
+                       help="only these suite scenarios (default: all of scenarios/suite/)")
+    suite.add_argument("--short", action="store_true",
+                       help="the short form for CI: each scenario's suite-short: overrides (shorter runs)")
+    _add_quiet(suite)
+
+
+def _list(text: str) -> tuple[str, ...]:
+    """A comma-separated list of names, none empty."""
+    names = tuple(name.strip() for name in text.split(","))
+    if not all(names):
+        raise argparse.ArgumentTypeError(f"got {text!r}; names separated by commas, none empty")
+    return names
 
 
 def _add_figure_arguments(parser: argparse.ArgumentParser) -> None:
@@ -294,6 +323,8 @@ def main(argv: list[str] | None = None) -> int:
             return _sweep(args)
         if args.command == "study":
             return _study(args)
+        if args.command == "suite":
+            return _suite(args)
     except DawrError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -484,6 +515,19 @@ def _study(args) -> int:
     for report in reports:
         print(report.summary())
     print(f"wrote {args.figure}")
+    return EXIT_OK
+
+
+def _suite(args) -> int:
+    from dawr_mj.suite import run_suite
+
+    def say(stage: str) -> None:
+        if not args.quiet:
+            print(stage, file=sys.stderr, flush=True)
+
+    written = run_suite(args.out, laws=args.laws, scenarios=args.scenarios, short=args.short, progress=say)
+    for path in written:
+        print(f"wrote {path}")
     return EXIT_OK
 
 

@@ -182,7 +182,7 @@ def test_unknown_robot_lists_the_known_ones():
     with pytest.raises(
         ScenarioError,
         match=r"got 'pandaa'; one of the known robots: "
-        r"kinova, panda, slider, so100, so101, ur10, ur5, xarm7, z1",
+        r"kinova, panda, slider, so100, so101, two_link, ur10, ur5, xarm7, z1",
     ):
         build(validate_scenario(doc, file="arm.yaml"))
 

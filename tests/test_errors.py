@@ -60,8 +60,8 @@ KNOWN = f"one of the known compensators ({COMPENSATORS}) or 'unsaturated' (the t
 
 @pytest.mark.parametrize(("document", "path", "value", "message"), [
     ("paper_position", "robot", {"name": "slidr", "effort_limit": 100.0},
-     "field 'robot.name': got 'slidr'; one of the known robots: kinova, panda, slider, so100, so101, ur10, "
-     "ur5, xarm7, z1 (did you mean 'slider'?)"),
+     "field 'robot.name': got 'slidr'; one of the known robots: kinova, panda, slider, so100, so101, "
+     "two_link, ur10, ur5, xarm7, z1 (did you mean 'slider'?)"),
     ("paper_position", "compensators", ["none", "dqw"],
      f"field 'compensators.1': got 'dqw'; a compensator name, one of: {COMPENSATORS} (did you mean 'daw'?), "
      "or a mapping {name: NAME, class: MODULE:ATTRIBUTE} for a law of your own"),

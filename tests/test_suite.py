@@ -1,0 +1,266 @@
+"""`dawr-mj suite`: the benchmark suite's scenarios, its league table, heatmap and suite.json.
+
+The short suite runs once through the real CLI (module fixture, about 25 s on two cores); the
+other tests read its folder, run small subsets, or need no simulation at all.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import re
+import shutil
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from dawr_mj.conventions import TWIN
+from dawr_mj.errors import ScenarioError
+from dawr_mj.scenario import load_scenario
+from dawr_mj.suite import (
+    SUITE_DIR,
+    SUITE_VERSION,
+    TABLE_METRICS,
+    ScenarioResult,
+    SuiteResult,
+    SuiteScenario,
+    best_label,
+    choose,
+    read_header,
+    suite_laws,
+    suite_scenarios,
+)
+from dawr_mj.suite_table import heatmap_matrix
+from tests.conftest import run_cli
+
+NAMES = sorted(p.stem for p in SUITE_DIR.glob("*.yaml"))
+LAWS = ["none", "daw", "conditional", "backcalc", "clamp"]
+SCAN_LABEL = re.compile(r"\((\w+_scan\d+)\)$")
+
+
+@pytest.fixture(scope="module")
+def short_suite(tmp_path_factory):
+    out = tmp_path_factory.mktemp("suite") / "out"
+    result = run_cli("suite", "--short", "--out", str(out), "--quiet")
+    assert result.returncode == 0, result.stderr
+    assert "Traceback" not in result.stderr
+    return out, result
+
+
+def _table(out):
+    with open(out / "league.csv", newline="") as handle:
+        rows = list(csv.reader(handle))
+    return rows[0], {row[0]: dict(zip(rows[0], row, strict=True)) for row in rows[1:]}
+
+
+def _metrics_json_value(document: dict, label: str, metric: str, output: str) -> float:
+    """A value of a run's metrics.json: one output is a scalar, several are keyed by name."""
+    row = document[TWIN] if label == TWIN else document["compensators"][label]
+    value = row[metric]
+    value = value[output] if isinstance(value, dict) else value
+    return math.nan if value is None else value
+
+
+def test_the_short_suite_writes_every_file_with_a_row_per_law_and_a_group_per_scenario(short_suite):
+    out, result = short_suite
+    for name in ("league.md", "league.csv", "suite.json", "suite_heatmap.png"):
+        assert (out / name).is_file() and f"wrote {out / name}" in result.stdout
+    header, rows = _table(out)
+    expected_rows = [*LAWS[:3], "backcalc", best_label("backcalc"), "clamp", best_label("clamp"), TWIN]
+    assert list(rows) == expected_rows
+    groups = list(dict.fromkeys(column.split("/")[0] for column in header[1:]))
+    assert groups == NAMES
+    for name in NAMES:  # the metric vector, then the setting, for every scenario
+        columns = [c.split("/")[1].split(" [")[0] for c in header if c.startswith(f"{name}/")]
+        assert columns == [*TABLE_METRICS, "setting"]
+    markdown = (out / "league.md").read_text()
+    table_lines = [line for line in markdown.splitlines() if line.startswith("| ")]
+    assert len(table_lines) == 1 + len(expected_rows)  # the header and one line per row
+    assert "J (DAW's objective)" in table_lines[0] and "DAW's own design objective" in markdown
+    assert f"version {SUITE_VERSION} (short form)" in markdown
+    assert (out / "suite_heatmap.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_table_holds_the_runs_metrics_json_values(short_suite):
+    out, _ = short_suite
+    header, rows = _table(out)
+    document = json.loads((out / "suite.json").read_text())
+    assert document["suite_version"] == SUITE_VERSION and document["short"] is True
+    assert [s["name"] for s in document["scenarios"]] == NAMES
+    assert document["wall_seconds"] > 0 and document["laws"] == LAWS
+    checked = 0
+    for scenario in document["scenarios"]:
+        name, output = scenario["name"], scenario["output"]
+        metrics = json.loads((out / f"{name}.metrics.json").read_text())
+        for label, row in rows.items():
+            setting = row[f"{name}/setting"]
+            source = SCAN_LABEL.search(setting).group(1) if label.endswith("(best)") else label
+            assert setting == "default" or label.endswith("(best)")
+            for metric in TABLE_METRICS:
+                if metric == "error_at_release":
+                    continue  # from the trace, not metrics.json (the table's notes say so)
+                column = next(c for c in header if c.startswith(f"{name}/{metric} ["))
+                expected = _metrics_json_value(metrics, source, metric, output)
+                cell = row[column]
+                assert (cell == "" and math.isnan(expected)) or float(cell) == expected, (name, label, metric)
+                assert scenario["values"][label][metric] == (None if math.isnan(expected) else expected)
+                checked += 1
+    assert checked == len(NAMES) * len(rows) * (len(TABLE_METRICS) - 1)
+
+
+def test_a_best_baseline_is_never_worse_than_its_default_on_the_criterion(short_suite):
+    out, _ = short_suite
+    document = json.loads((out / "suite.json").read_text())
+    for scenario in document["scenarios"]:
+        values = scenario["values"]
+        for law in ("backcalc", "clamp"):
+            best, default = values[best_label(law)], values[law]
+            assert best["tracking_deviation"] <= default["tracking_deviation"], scenario["name"]
+    # DAW on the paper's 5.1: Theorem 1 exact, J is round-off (its own objective)
+    position = next(s for s in document["scenarios"] if s["name"] == "paper_position")
+    assert position["values"]["daw"]["J"] < 1e-12 * position["values"]["none"]["J"]
+
+
+def test_subsets_run_only_what_they_name_and_the_same_suite_gives_the_same_files(tmp_path):
+    args = ["suite", "--short", "--laws", "daw,none", "--scenarios", "ur5_payload,two_link_step", "-q"]
+    first, second = tmp_path / "a", tmp_path / "b"
+    for out in (first, second):
+        result = run_cli(*args, "--out", str(out))
+        assert result.returncode == 0, result.stderr
+    header, rows = _table(first)
+    assert list(rows) == ["daw", "none", TWIN]  # no baseline: no scan rows
+    assert list(dict.fromkeys(c.split("/")[0] for c in header[1:])) == ["ur5_payload", "two_link_step"]
+    assert sorted(p.name for p in first.iterdir()) == sorted(
+        ["league.md", "league.csv", "suite.json", "suite_heatmap.png", "two_link_step.metrics.json",
+         "ur5_payload.metrics.json"])
+    for name in ("league.md", "league.csv", "suite_heatmap.png"):
+        assert (first / name).read_bytes() == (second / name).read_bytes(), name
+
+
+@pytest.mark.parametrize(("option", "value", "said"), [
+    ("--laws", "none,dwa", "got 'dwa'; one of none, daw, conditional, backcalc, clamp (did you mean 'daw'?)"),
+    ("--scenarios", "paper_positon", "got 'paper_positon'; one of panda_force_wall"),
+])
+def test_an_unknown_law_or_scenario_is_one_line_and_nothing_runs(tmp_path, option, value, said):
+    out = tmp_path / "out"
+    result = run_cli("suite", option, value, "--out", str(out))
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: field '{option}': ") and said in lines[0]
+    if option == "--scenarios":
+        assert "(did you mean 'paper_position'?)" in lines[0]
+    assert "Traceback" not in result.stderr and not out.exists()
+
+
+def test_an_output_folder_that_is_a_file_is_refused_before_the_runs(tmp_path):
+    taken = tmp_path / "taken"
+    taken.write_text("kept")
+    result = run_cli("suite", "--scenarios", "two_link_step", "--out", str(taken))
+    assert result.returncode == 2 and "is a file" in result.stderr and "Traceback" not in result.stderr
+    assert taken.read_text() == "kept"
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_every_suite_scenario_validates_and_says_its_version_output_and_purpose(name):
+    path = SUITE_DIR / f"{name}.yaml"
+    entry = read_header(path)
+    text = path.read_text()
+    assert text.startswith(f"# suite-version: {SUITE_VERSION}\n")
+    assert "# Benchmark suite: " in text and len(entry.what) > 40
+    scenario = load_scenario(path)
+    load_scenario(path, list(entry.short))  # the short form's overrides are valid too
+    assert scenario.name == name and not scenario.expect or name in ("two_link_step", "xarm7_lift_push")
+
+
+def test_the_suite_covers_the_issue_s_scenarios():
+    robots = {name: load_scenario(SUITE_DIR / f"{name}.yaml").robot for name in NAMES}
+    assert {"paper_position", "paper_force", "panda_push", "ur5_payload", "panda_wall",
+            "panda_force_wall", "two_link_step", "xarm7_lift_push"} == set(NAMES)
+    assert robots["xarm7_lift_push"].name == "xarm7"  # a 7-DOF arm no other shipped scenario uses
+    others = [load_scenario(p).robot.name for p in (SUITE_DIR.parent).glob("*.yaml")]
+    assert "xarm7" not in others
+
+
+@pytest.mark.parametrize(("line", "field"), [
+    ("# suite-version: 0", "'# suite-version': got '0'"),
+    ("# suite-joint:", "'# suite-joint'"),
+    ("# nothing", "'comment'"),
+])
+def test_a_wrong_header_names_the_file_and_the_line(tmp_path, line, field):
+    source = (SUITE_DIR / "paper_position.yaml").read_text().splitlines()
+    keep = {"version": 0, "joint": 1}
+    if "version" in line or "joint" in line:
+        source[keep["version" if "version" in line else "joint"]] = line
+    else:
+        source = [row for row in source if not row.startswith("# Benchmark suite:")]
+    (tmp_path / "paper_position.yaml").write_text("\n".join(source) + "\n")
+    with pytest.raises(ScenarioError) as caught:
+        suite_scenarios(tmp_path)
+    assert str(tmp_path / "paper_position.yaml") in str(caught.value) and field in str(caught.value)
+
+
+def test_a_suite_joint_that_is_no_output_is_refused_before_anything_runs(tmp_path):
+    from dawr_mj.suite import run_suite
+
+    folder = tmp_path / "suite"
+    folder.mkdir()
+    shutil.copy(SUITE_DIR / "paper_position.yaml", folder)  # planned first: built, not run
+    text = (SUITE_DIR / "ur5_payload.yaml").read_text().replace("# suite-joint: shoulder_lift_joint",
+                                                                 "# suite-joint: shoulder_lift")
+    (folder / "ur5_payload.yaml").write_text(text)
+    said = r"got 'shoulder_lift'; one of the scenario's outputs .*did you mean 'shoulder_lift_joint'"
+    with pytest.raises(ScenarioError, match=said):
+        run_suite(tmp_path / "out", laws=["none"], short=True, folder=folder)
+    assert not (tmp_path / "out").exists()
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.sampled_from(LAWS), min_size=1, max_size=8))
+def test_choose_keeps_the_order_given_once_each(names):
+    assert choose(names, LAWS, "--laws") == list(dict.fromkeys(names))
+    assert choose(None, LAWS, "--laws") == LAWS
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.text(
+    alphabet="abcdefghijklmnopqrstuvwxyz_", min_size=1, max_size=12
+).filter(lambda s: s not in LAWS))
+def test_choose_refuses_any_unknown_name(name):
+    with pytest.raises(ScenarioError, match=f"got '{name}'; one of none, daw"):
+        choose(["daw", name], LAWS, "--laws")
+
+
+def _synthetic_suite(deviations: np.ndarray) -> SuiteResult:
+    """A SuiteResult with the given tracking_deviation per (law, scenario), NaN as undefined."""
+    laws = LAWS[: deviations.shape[0]]
+    scenarios = []
+    for j in range(deviations.shape[1]):
+        values = {law: {m: float(deviations[i, j]) if m == "tracking_deviation" else 0.0
+                        for m in TABLE_METRICS} for i, law in enumerate(laws)}
+        values[TWIN] = dict.fromkeys(TABLE_METRICS, 0.0)
+        entry = SuiteScenario(f"s{j}", SUITE_DIR / f"s{j}.yaml", "q", (), "a test")
+        scenarios.append(ScenarioResult(entry, "m", values, dict.fromkeys(values, "default"), {}, 0.0))
+    return SuiteResult(scenarios, laws, False, 0.0)  # none of these laws is scanned: no best rows
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 3), st.integers(1, 4), st.data())
+def test_the_heatmap_divides_each_scenario_by_its_largest_deviation(laws, columns, data):
+    values = data.draw(st.lists(st.one_of(st.floats(0.0, 1e3), st.just(math.nan)),
+                                min_size=laws * columns, max_size=laws * columns))
+    deviations = np.array(values).reshape(laws, columns)
+    labels, matrix = heatmap_matrix(_synthetic_suite(deviations))
+    assert TWIN not in labels and matrix.shape == deviations.shape
+    assert np.array_equal(np.isnan(matrix), np.isnan(deviations))
+    for j in range(columns):
+        column = deviations[:, j][np.isfinite(deviations[:, j])]
+        if column.size and column.max() > 0:
+            assert np.nanmax(matrix[:, j]) == 1.0 and np.nanmin(matrix[:, j]) >= 0.0
+            assert np.allclose(matrix[:, j][np.isfinite(matrix[:, j])], column / column.max())
+
+
+def test_the_suite_takes_its_laws_from_the_registry():
+    assert suite_laws()[:5] == LAWS
