@@ -240,21 +240,14 @@ def _add_suite(sub) -> None:
     )
     suite.add_argument("--out", type=_folder, default=Path("runs") / "suite", metavar="DIR",
                        help="output folder (default: runs/suite)")
-    suite.add_argument("--laws", type=_list, default=None, metavar="LAW[,LAW...]",
+    suite.add_argument("--laws", type=_names_of("law names"), default=None, metavar="LAW[,LAW...]",
                        help="only these laws (default: every built-in and plugin law)")
-    suite.add_argument("--scenarios", type=_list, default=None, metavar="NAME[,NAME...]",
+    suite.add_argument("--scenarios", type=_names_of("scenario names"), default=None,
+                       metavar="NAME[,NAME...]",
                        help="only these suite scenarios (default: all of scenarios/suite/)")
     suite.add_argument("--short", action="store_true",
                        help="the short form for CI: each scenario's suite-short: overrides (shorter runs)")
     _add_quiet(suite)
-
-
-def _list(text: str) -> tuple[str, ...]:
-    """A comma-separated list of names, none empty."""
-    names = tuple(name.strip() for name in text.split(","))
-    if not all(names):
-        raise argparse.ArgumentTypeError(f"got {text!r}; names separated by commas, none empty")
-    return names
 
 
 def _add_figure_arguments(parser: argparse.ArgumentParser) -> None:
@@ -274,12 +267,18 @@ def _add_figure_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _names(text: str) -> tuple[str, ...]:
-    """A comma-separated list of names, none empty."""
-    names = tuple(name.strip() for name in text.split(","))
-    if not all(names):
-        raise argparse.ArgumentTypeError(f"got {text!r}; joint names separated by commas, none empty")
+def _names_of(what: str):
+    """The argument type of a comma-separated list of `what` (e.g. "joint names"), none empty."""
+    def names(text: str) -> tuple[str, ...]:
+        found = tuple(name.strip() for name in text.split(","))
+        if not all(found):
+            raise argparse.ArgumentTypeError(f"got {text!r}; {what} separated by commas, none empty")
+        return found
+
     return names
+
+
+_names = _names_of("joint names")
 
 
 def _add_quiet(parser: argparse.ArgumentParser) -> None:
