@@ -2,15 +2,20 @@
 
 The loop sends every row's u through one `Actuation` object each plant step and writes what it
 returns to MuJoCo's `ctrl`; the saturated rows' actuators then clamp it to their `ctrlrange`
-(sat of eq. 1) and the loop reads back what was applied (`actuator_force`). `saturation_seen`
-says which sat(u) the compensators are fed, in their signals and in eq. (18)'s input u - sat(u)
-(`withheld`). Actuator dynamics (rate limit, lag) live
-here, once, for the saturated rows and the twin alike: the twin is the same arm with actuators
-big enough never to clamp, not an arm with ideal ones.
+(sat of eq. 1) and the loop reads back what was applied (`actuator_force`). The saturation's
+policy (`dawr_mj.saturation`, `plant.saturation.policy`) decides how u is cut back: `clip` is
+MuJoCo's own clamp, joint by joint; `scale`, which couples the joints, is applied here to the
+saturated rows' command before it goes anywhere else (before the drives' lag and rate limit
+too: a drive limits its own reference), so MuJoCo's clamp then finds nothing to clamp.
+`saturation_seen` says which sat(u) the compensators are fed, in their signals and in eq. (18)'s
+input u - sat(u) (`withheld`). Actuator dynamics (rate limit, lag) live here, once, for the
+saturated rows and the twin alike: the twin is the same arm with actuators big enough never to
+clamp, not an arm with ideal ones.
 
-`DirectActuation` (the paper's eq. 1) sends u unchanged. `ActuatorDynamics` models a drive:
+`DirectActuation` (the paper's eq. 1) sends u unchanged (scaled, with `scale`). `ActuatorDynamics`
+models a drive:
 
-    target_k = clip(u_k, -limit, limit)      saturated rows (a drive limits its own reference)
+    target_k = sat(u_k)                      saturated rows (a drive limits its own reference)
     target_k = u_k                           twin rows
     tau_k = tau_{k-1} + clip(alpha (target_k - tau_{k-1}), -R h, R h)
     alpha = 1 - exp(-2 pi f_b h)
@@ -18,7 +23,8 @@ big enough never to clamp, not an arm with ideal ones.
 the exact zero-order-hold discretisation of the lag tau' = 2 pi f_b (target - tau) over one
 plant step h (exact at the samples for a target held over the step, as the controller's
 zero-order hold holds it), followed by the rate limit |tau_k - tau_{k-1}| <= R h. Without a lag
-alpha = 1 (tau_k = target_k unless the rate limit binds); without a rate limit R = inf.
+alpha = 1 (tau_k = target_k unless the rate limit binds); without a rate limit R = inf. sat is
+the policy's: clip(u_k, -limit, limit), or u_k scaled as a vector.
 """
 
 from __future__ import annotations
@@ -27,6 +33,8 @@ from abc import ABC, abstractmethod
 from typing import Literal
 
 import numpy as np
+
+from dawr_mj.saturation import Saturation, SaturationPolicy
 
 CompensatorInput = Literal["clamp", "applied"]
 COMPENSATOR_INPUTS: tuple[CompensatorInput, ...] = ("clamp", "applied")
@@ -60,13 +68,33 @@ class Actuation(ABC):
 
 
 class DirectActuation(Actuation):
-    """u goes to the actuators unchanged; they saturate it, and nothing else (the paper's eq. 1).
+    """u goes to the actuators; they saturate it, and nothing else (the paper's eq. 1).
 
-    The applied force is then exactly clip(u, -limit, limit), so u - applied is the clamp's excess.
+    With the `clip` policy u goes unchanged and MuJoCo's clamp is the saturation: the applied
+    force is exactly clip(u, -limit, limit), so u - applied is the clamp's excess. With `scale`
+    the saturated rows' u is scaled here (`effort_limit` (nu,) [N or N m] needed) and the twin
+    rows' goes unchanged; the applied force is then exactly the scaled u.
     """
 
+    def __init__(self, effort_limit: np.ndarray | None = None, *, saturation: SaturationPolicy = "clip"):
+        if saturation == "scale" and effort_limit is None:
+            raise ValueError("the scale saturation needs the effort limits")
+        nu = 0 if effort_limit is None else np.size(effort_limit)
+        limit = np.zeros(0) if effort_limit is None else _positive("effort_limit", effort_limit, nu)
+        self.saturation = Saturation(saturation, limit)
+        self.reset(0, nu, 0)
+
+    def reset(self, rows, nu, saturated_rows):
+        self._saturated = saturated_rows
+        self._ctrl = np.zeros((rows, nu)) if self.saturation.policy == "scale" else None
+
     def command(self, k, u):
-        return u
+        if self._ctrl is None:  # clip: MuJoCo's ctrlrange clamps each joint itself
+            return u
+        s = self._saturated
+        self._ctrl[s:] = u[s:]
+        self.saturation(u[:s], self._ctrl[:s])
+        return self._ctrl
 
     def saturation_seen(self, u, applied, out):
         np.copyto(out, applied)
@@ -79,8 +107,9 @@ class ActuatorDynamics(Actuation):
     (the experiment's plant's; rows given plants of their own, `loop.run_rows(plant_models=)`,
     share them). timestep: the plant step h [s]. rate_limit: (nu,) or one for all, R [N/s or
     N m/s], or None. bandwidth_hz: (nu,) or one for all, f_b [Hz], or None. compensator_input:
-    what `saturation_seen` returns, `clamp` (clip(u, -limit, limit)) or `applied`; see
-    `scenario.ActuationSpec.compensator_input`.
+    what `saturation_seen` returns, `clamp` (sat(u), the policy's) or `applied`; see
+    `scenario.ActuationSpec.compensator_input`. saturation: the policy of sat (`clip` or `scale`,
+    `dawr_mj.saturation`), applied to the saturated rows' reference before the lag.
 
     Initial state: tau_{-1} = target_0, the drive at steady state holding the first command, so
     an arm that starts holding a pose against gravity does not sag at t = 0.
@@ -94,9 +123,11 @@ class ActuatorDynamics(Actuation):
         rate_limit: np.ndarray | None = None,
         bandwidth_hz: np.ndarray | None = None,
         compensator_input: CompensatorInput = "clamp",
+        saturation: SaturationPolicy = "clip",
     ):
         nu = np.size(effort_limit)
         self.effort_limit = _positive("effort_limit", effort_limit, nu)
+        self.saturation = Saturation(saturation, self.effort_limit)
         if not (np.isfinite(timestep) and timestep > 0.0):
             raise ValueError(f"timestep must be a positive number of seconds, got {timestep}")
         if compensator_input not in COMPENSATOR_INPUTS:
@@ -130,7 +161,7 @@ class ActuatorDynamics(Actuation):
     def command(self, k, u):
         target, tau, work, s = self._target, self.tau, self._work, self._saturated
         target[s:] = u[s:]
-        np.clip(u[:s], -self.effort_limit, self.effort_limit, out=target[:s])
+        self.saturation(u[:s], target[:s])
         if not self._started:  # tau_{-1} = target_0: at rest holding the first command
             tau[:] = target
             self._started = True
@@ -153,7 +184,7 @@ class ActuatorDynamics(Actuation):
         if self.compensator_input == "applied":
             np.copyto(out, applied)
         else:
-            np.clip(u, -self.effort_limit, self.effort_limit, out=out)
+            self.saturation(u, out)
 
 
 def _positive(name: str, value, size: int) -> np.ndarray:

@@ -11,10 +11,11 @@ a leading row axis. Per step k (NOTES.md sec. 3 fixes the order), for all rows a
    y_k, y'_k from the output (`dawr_mj.outputs.Output`), e_k, e'_k against the shared reference
    samples, a_y and u_k of eq. (9), one inverse-dynamics call for every row;
 3. actuate: the held u_k through the drives to MuJoCo's ctrl, every plant step
-   (`dawr_mj.actuation`: unchanged, or lagged and rate-limited);
+   (`dawr_mj.actuation`: unchanged, or lagged and rate-limited; with the `scale` saturation
+   policy the saturated rows' u_k is scaled into the limits first, `dawr_mj.saturation`);
 4. plant forces: -F(qd_k) of the friction law and -d(t_k) of eq. (1) (`dawr_mj.plant_forces`);
 5. MuJoCo steps each row (semi-implicit Euler) and applies sat(ctrl) (sat(u_k) without drive
-   dynamics);
+   dynamics; its clamp finds nothing to clamp in a scaled ctrl);
 6. compensate: at the end of a hold, each law advances x_c and its own state with the values of
    the control step (u_k - sat(u_k) through J_y M^-1, eq. 18's input, with the sat(u_k) that
    `Actuation.saturation_seen` states).

@@ -31,6 +31,7 @@ from pydantic import (
 
 from dawr_mj.conventions import METRICS, TWIN
 from dawr_mj.errors import Problem, ScenarioError, _show, did_you_mean, did_you_mean_file
+from dawr_mj.saturation import SaturationPolicy
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -242,6 +243,17 @@ class SensingSpec(_Strict):
         return self.model_copy(update={"seed": 0}) == SensingSpec()
 
 
+class SaturationSpec(_Strict):
+    """How the actuators' limits cut back a torque vector beyond them (dawr_mj.saturation)."""
+
+    policy: SaturationPolicy = "clip"
+    """`clip`: each joint clamped to its own limit (eq. 1, what MuJoCo's actuators do). `scale`:
+    the whole vector u shrunk by the smallest factor s in (0, 1] that brings every joint within
+    its limit, sat(u) = s u, s = min(1, min_i limit_i / |u_i|): the direction of u is kept. The
+    loop scales u itself before it reaches MuJoCo (or the drives of `actuation:`), so MuJoCo's
+    clamp changes nothing; the twin is not saturated either way."""
+
+
 class PlantSpec(_Strict):
     timestep: Positive
     """Physics step h [s]."""
@@ -252,14 +264,15 @@ class PlantSpec(_Strict):
     joint_limits: bool = False
     """Let MuJoCo enforce the URDF's joint ranges as hard stops (forces the controller's model does
     not know); the metric `time_at_joint_limit` reports the time past them either way."""
+    saturation: SaturationSpec = SaturationSpec()
 
 
 class ActuationSpec(_Strict):
     """The drives between u and the joint (dawr_mj.actuation): every plant step h the saturated
-    rows' reference is clamped to the effort limit, then lagged and rate-limited, tau_k = tau_k-1 +
-    clip(alpha (target_k - tau_k-1), -R h, R h), alpha = 1 - exp(-2 pi f_b h) (the lag's exact
-    zero-order-hold step). Neither `rate_limit` nor `bandwidth_hz`: u goes to the clamp unchanged,
-    the applied force is clip(u) and both `compensator_input`s are the same (eq. 1)."""
+    rows' reference is saturated (clipped or scaled to the effort limits, `plant.saturation`),
+    then lagged and rate-limited, tau_k = tau_k-1 + clip(alpha (target_k - tau_k-1), -R h, R h),
+    alpha = 1 - exp(-2 pi f_b h) (the lag's exact zero-order-hold step). Neither `rate_limit` nor
+    `bandwidth_hz`: the applied force is sat(u) and both `compensator_input`s are the same (eq. 1)."""
 
     rate_limit: PerJointPositive | None = None
     """R [N/s or N m/s] per joint, the fastest the applied force may change (the Franka Panda's
@@ -268,13 +281,14 @@ class ActuationSpec(_Strict):
     """f_b [Hz] per joint: the first-order lag tau' = 2 pi f_b (target - tau) of the drive's
     current (torque) loop; default: no lag."""
     compensator_input: Literal["clamp", "applied"] = "clamp"
-    """The u - sat(u) the anti-windup laws are fed (eq. 18's input). `clamp`: u - clip(u, -limit,
-    limit), the controller's own model of the actuator, which knows the limits and not the
-    dynamics: zero while the command is within the limits, so a loop that never saturates is left
-    alone (x_c equals the twin's until the first clamp), but while saturated it assumes the excess
-    acted at once. `applied`: u - the force the drive delivered, as a drive with torque feedback
-    reports it: it includes the lag's and the rate limit's shortfall, so the laws also react to
-    u != applied when nothing saturates (the twin's drive lags too, and its x_c does not see it)."""
+    """The u - sat(u) the anti-windup laws are fed (eq. 18's input). `clamp`: u - sat(u) by the
+    policy of `plant.saturation` (clip(u, -limit, limit) by default), the controller's own model
+    of the actuator, which knows the limits and not the dynamics: zero while the command is
+    within the limits, so a loop that never saturates is left alone (x_c equals the twin's until
+    the first clamp), but while saturated it assumes the excess acted at once. `applied`: u - the
+    force the drive delivered, as a drive with torque feedback reports it: it includes the lag's
+    and the rate limit's shortfall, so the laws also react to u != applied when nothing saturates
+    (the twin's drive lags too, and its x_c does not see it)."""
 
     @property
     def has_dynamics(self) -> bool:

@@ -10,8 +10,10 @@ compensator i with the saturating actuators; the last row is the twin. Per step 
    y_k, y'_k from them; error e_k, e'_k against the shared reference samples;
 2. u_k from eq. (9); plant forces -F(qd_k) (friction law, advancing its own state if it has one)
    and -d(t_k) (eq. 1): joint forces, and end-effector pushes J(q_k)^T f from the row's own q_k;
-3. the row's drives, if the scenario has drive dynamics, turn u_k into the ctrl, one joint at a
-   time (`_drive_step`); MuJoCo steps the row (semi-implicit Euler) and applies sat(ctrl);
+3. on a saturated row with the `scale` saturation policy, u_k is scaled into the limits
+   (`_scaled`, one joint at a time); the row's drives, if the scenario has drive dynamics, turn
+   that (or u_k clamped, on a saturated row with `clip`) into the ctrl, one joint at a time
+   (`_drive_step`); MuJoCo steps the row (semi-implicit Euler) and applies sat(ctrl);
 4. the compensator advances x_c and its own state with the step-k values.
 
 It shares with the batched loop only the per-row objects (plant, output, controller, laws, friction
@@ -54,9 +56,26 @@ def _contact_force(plant: Plant, row: int) -> float:
     return total
 
 
+def _scaled(u: np.ndarray, limit: np.ndarray) -> np.ndarray:
+    """The `scale` saturation of one row, spelled out: r, the largest |u_j| / limit_j (at least 1);
+    the joint that sets r (if r > 1) exactly at its limit, every other one divided by r (and kept
+    within its limit against the division's rounding)."""
+    r = 1.0
+    for j in range(u.size):
+        r = max(r, abs(u[j]) / limit[j])
+    out = np.zeros(u.size)
+    for j in range(u.size):
+        if r > 1.0 and abs(u[j]) / limit[j] == r:
+            out[j] = limit[j] if u[j] > 0 else -limit[j]
+        else:
+            out[j] = min(max(u[j] / r, -limit[j]), limit[j])
+    return out
+
+
 def _drive_step(drive: ActuatorDynamics, tau: np.ndarray, u: np.ndarray, *, saturated: bool, first: bool):
     """One plant step of one row's drives, in place on tau (nv,), joint by joint: the reference
-    clamped on a saturated row, tau_-1 = the first reference, then the lag and the rate limit."""
+    clamped on a saturated row (already scaled with the `scale` policy, so the clamp keeps it),
+    tau_-1 = the first reference, then the lag and the rate limit."""
     for j in range(u.size):
         limit = drive.effort_limit[j]
         target = min(max(u[j], -limit), limit) if saturated else u[j]
@@ -118,6 +137,7 @@ def simulate_oracle(exp: Experiment, compensators: list[str] | None = None) -> R
     drive = exp.actuation if isinstance(exp.actuation, ActuatorDynamics) else None
     tau = [np.zeros(nv) for _ in range(rows)]  # each row's drive forces
     latched: list[StepSignals | None] = [None] * rows
+    scale, limit = exp.scenario.plant.saturation.policy == "scale", exp.plant.effort_limit
 
     for k in range(n):
         tick, hold_ends = k % every == 0, k % every == every - 1
@@ -145,10 +165,11 @@ def simulate_oracle(exp: Experiment, compensators: list[str] | None = None) -> R
                 if push.active(t[k]):
                     disturbance -= push.generalized_force(plant.models[r], d)
             friction_force, z[r] = friction.plant_force(qd, z[r], h)
+            command = _scaled(u, limit) if scale and r < len(names) else u
             if drive is None:
-                d.ctrl[:] = u
+                d.ctrl[:] = command
             else:
-                _drive_step(drive, tau[r], u, saturated=r < len(names), first=k == 0)
+                _drive_step(drive, tau[r], command, saturated=r < len(names), first=k == 0)
                 d.ctrl[:] = tau[r]
             d.qfrc_applied[:] = -friction_force - disturbance
             mujoco.mj_step(plant.models[r], d)
@@ -159,7 +180,7 @@ def simulate_oracle(exp: Experiment, compensators: list[str] | None = None) -> R
                 excess = u - sat_u
                 q_s = sensed[r][0]
                 if drive is not None and drive.compensator_input == "clamp":
-                    excess = u - np.clip(u, -drive.effort_limit, drive.effort_limit)
+                    excess = u - (_scaled(u, limit) if scale else np.clip(u, -limit, limit))
                 excess_accel = (
                     output.output_accel(q_s, model.inverse_inertia_times(q_s, excess))
                     if law.needs_excess_accel

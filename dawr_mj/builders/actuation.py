@@ -1,4 +1,5 @@
-"""The drives of a scenario (`actuation:`): the plain clamp of eq. (1), or `ActuatorDynamics`."""
+"""The drives of a scenario (`actuation:`): the plain saturation of eq. (1), or `ActuatorDynamics`;
+either saturates by `plant.saturation.policy`."""
 
 from __future__ import annotations
 
@@ -10,10 +11,10 @@ from dawr_mj.scenario import Scenario
 def build_actuation(scenario: Scenario, robot: Robot) -> Actuation:
     """`DirectActuation` unless `actuation.rate_limit` or `.bandwidth_hz` is set (then every number
     of a run is the same as without the section); else the drives, with their per-joint values
-    sized to the robot's joints and the robot's effort limits."""
-    spec = scenario.actuation
+    sized to the robot's joints. Both get the robot's effort limits and the saturation policy."""
+    spec, policy = scenario.actuation, scenario.plant.saturation.policy
     if not spec.has_dynamics:
-        return DirectActuation()
+        return DirectActuation(robot.effort_limit, saturation=policy)
 
     def per_joint(value, field):
         return None if value is None else robot.per_joint(value, f"actuation.{field}")
@@ -24,4 +25,5 @@ def build_actuation(scenario: Scenario, robot: Robot) -> Actuation:
         rate_limit=per_joint(spec.rate_limit, "rate_limit"),
         bandwidth_hz=per_joint(spec.bandwidth_hz, "bandwidth_hz"),
         compensator_input=spec.compensator_input,
+        saturation=policy,
     )
