@@ -9,7 +9,8 @@ a leading row axis. Per step k (NOTES.md sec. 3 fixes the order), for all rows a
    of q_k, qd_k and the wall force (`dawr_mj.sensing`);
 2. control (at the same steps; u is held in between, a zero-order hold):
    y_k, y'_k from the output (`dawr_mj.outputs.Output`), e_k, e'_k against the shared reference
-   samples, a_y and u_k of eq. (9), one inverse-dynamics call for every row;
+   samples, a_y (with the correction of a law that changes the plant input,
+   `Compensator.correct_accel`) and u_k of eq. (9), one inverse-dynamics call for every row;
 3. actuate: the held u_k through the drives to MuJoCo's ctrl, every plant step
    (`dawr_mj.actuation`: unchanged, or lagged and rate-limited);
 4. plant forces: -F(qd_k) of the friction law and -d(t_k) of eq. (1) (`dawr_mj.plant_forces`);
@@ -209,6 +210,7 @@ def run_rows(
     plant.reset(exp.q0)
     laws = _laws(exp, labels, saturated)
     needs_excess = any(law.needs_excess_accel for law, _ in laws)
+    command_laws = [(law, rows_of) for law, rows_of in laws if law.corrects_command]
     sensing, actuation = exp.sensing, exp.actuation
     sensing.reset(rows, nv)
     actuation.reset(rows, nv, n_sat)
@@ -264,6 +266,8 @@ def run_rows(
             if tick:
                 y, dy = output.measure_rows(q_s, qd_s, f_s)
                 _pid(y, dy, reference[k], x_c, gains, e, de, a_y)
+                for law, rows_of in command_laws:  # a law's plant-input correction, through a_y
+                    law.correct_accel(a_y[rows_of])
                 controller.force_rows(q_s, qd_s, y, a_y, u)
                 if control_is_huge(u):  # rows that ended still compute: their q stays at zero
                     for r in [r for r in alive if control_is_huge(u[r])]:

@@ -515,7 +515,7 @@ class MetricsSpec(_Strict):
     """t_r for the overshoot; default: the end of the last disturbance."""
 
 
-CompensatorName = Literal["none", "daw", "conditional", "backcalc", "clamp"]
+CompensatorName = Literal["none", "daw", "conditional", "backcalc", "clamp", "mraw"]
 
 
 def _named(value: Any) -> Any:
@@ -561,6 +561,17 @@ class ClampSpec(_Strict):
     name: Literal["clamp"]
     limit: PerJointPositive | None = None
     """[output units x s]; default: the x_c whose integral term alone demands the actuator limit."""
+
+
+class MrawSpec(_Strict):
+    """Model-recovery anti-windup: a copy of the arm driven by the withheld force, with a PD
+    stabiliser of its own (compensators.mraw)."""
+
+    name: Literal["mraw"]
+    natural_frequency: PerJointPositive | None = None
+    """The stabiliser's omega [rad/s] per output; default sqrt(kp) (the controller's own)."""
+    damping: PerJointPositive | None = None
+    """The stabiliser's zeta per output; default 1 (critically damped)."""
 
 
 class PluginSpec(BaseModel):
@@ -631,6 +642,7 @@ CompensatorSpec = Annotated[
         | Annotated[ConditionalSpec, Tag("conditional")]
         | Annotated[BackcalcSpec, Tag("backcalc")]
         | Annotated[ClampSpec, Tag("clamp")]
+        | Annotated[MrawSpec, Tag("mraw")]
         | Annotated[PluginSpec, Tag(_PLUGIN)],
         Discriminator(_law_tag),
     ],
@@ -639,7 +651,7 @@ CompensatorSpec = Annotated[
 _SPEC_ADAPTER: TypeAdapter = TypeAdapter(CompensatorSpec)
 _SPEC_MODELS = {
     cls.model_fields["name"].annotation.__args__[0]: cls
-    for cls in (NoneSpec, DawSpec, ConditionalSpec, BackcalcSpec, ClampSpec)
+    for cls in (NoneSpec, DawSpec, ConditionalSpec, BackcalcSpec, ClampSpec, MrawSpec)
 }
 _SPEC_TAGS = tuple(_SPEC_MODELS)
 _TAGGED_MODELS = {**_KIND_MODELS, **_SPEC_MODELS, _PLUGIN: PluginSpec}

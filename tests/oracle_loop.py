@@ -8,8 +8,9 @@ compensator i with the saturating actuators; the last row is the twin. Per step 
 1. sense q_k, qd_k and the wall force with the row's own copy of the sensors (a fresh copy per
    row, so the rows see the same realisation of the noise because they share the seed); measure
    y_k, y'_k from them; error e_k, e'_k against the shared reference samples;
-2. u_k from eq. (9); plant forces -F(qd_k) (friction law, advancing its own state if it has one)
-   and -d(t_k) (eq. 1): joint forces, and end-effector pushes J(q_k)^T f from the row's own q_k;
+2. u_k from eq. (9), its a_y first corrected by a law that changes the plant input; plant forces
+   -F(qd_k) (friction law, advancing its own state if it has one) and -d(t_k) (eq. 1): joint
+   forces, and end-effector pushes J(q_k)^T f from the row's own q_k;
 3. the row's drives, if the scenario has drive dynamics, turn u_k into the ctrl, one joint at a
    time (`_drive_step`); MuJoCo steps the row (semi-implicit Euler) and applies sat(ctrl);
 4. the compensator advances x_c and its own state with the step-k values.
@@ -135,6 +136,8 @@ def simulate_oracle(exp: Experiment, compensators: list[str] | None = None) -> R
                 y_s, dy_s = output.measure(q_s, qd_s, f_s)
                 e, de = y_s - y_d[k], dy_s - dy_d[k]
                 a_y = controller.output_accel_command(e, de, ddy_d[k], x_c[r])
+                if laws[r].corrects_command:
+                    laws[r].correct_accel(a_y[None])  # a view: corrected in place
                 held_u[r] = controller.force(q_s, qd_s, y_s, a_y)
             u = held_u[r]
             if not (np.all(np.abs(u) < HUGE) and np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):

@@ -7,11 +7,19 @@ from dawr_mj.compensators.base import Compensator, LoopFacts, StepSignals
 from dawr_mj.compensators.clamp import IntegratorClamp
 from dawr_mj.compensators.conditional import ConditionalIntegration
 from dawr_mj.compensators.daw import DynamicAntiWindup
+from dawr_mj.compensators.mraw import ModelRecoveryAntiWindup
 from dawr_mj.compensators.none import NoCompensator
 
 COMPENSATORS: dict[str, type[Compensator]] = {
     cls.name: cls
-    for cls in (NoCompensator, DynamicAntiWindup, ConditionalIntegration, BackCalculation, IntegratorClamp)
+    for cls in (
+        NoCompensator,
+        DynamicAntiWindup,
+        ConditionalIntegration,
+        BackCalculation,
+        IntegratorClamp,
+        ModelRecoveryAntiWindup,
+    )
 }
 
 __all__ = [
@@ -22,6 +30,7 @@ __all__ = [
     "DynamicAntiWindup",
     "IntegratorClamp",
     "LoopFacts",
+    "ModelRecoveryAntiWindup",
     "NoCompensator",
     "StepSignals",
 ]

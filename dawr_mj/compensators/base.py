@@ -4,7 +4,9 @@ The controller state obeys eq. (8) with the section-5 PID (A_c = 0, B_c = [1 0])
 
     x_c' = e - xi
 
-and a compensator chooses the correction `xi` (and may keep a state of its own). All arrays carry
+and a compensator chooses the correction `xi` (and may keep a state of its own); a law may also
+correct the plant input, through the output acceleration the controller turns into u
+(`Compensator.correct_accel`). All arrays carry
 a leading batch axis: `(rows, m)` for `rows` runs of one robot with `m` outputs. States are
 advanced with the plant's semi-implicit Euler rule (NOTES.md sec. 3): `x_c` with the values of
 step k, any velocity-like state before the position-like state that integrates it.
@@ -84,6 +86,8 @@ class Compensator(ABC):
     """Whether `excess_accel` must be computed for this law (it costs one M^-1 solve per row)."""
     uses_x_aw: ClassVar[bool] = False
     """Whether the law keeps a state in `x_aw` (otherwise it stays zero and is not recorded)."""
+    corrects_command: ClassVar[bool] = False
+    """Whether the law changes the plant input through `correct_accel` (the loop calls it only then)."""
 
     def __init_subclass__(cls, **kwargs) -> None:
         # A law that redefines `advance` but inherits a parent's fast `advance_in_place` (none and
@@ -108,6 +112,14 @@ class Compensator(ABC):
     @abstractmethod
     def advance(self, s: StepSignals) -> np.ndarray:
         """x_c at step k+1, shape (rows, m)."""
+
+    def correct_accel(self, a_y: np.ndarray) -> None:
+        """Add the law's correction to the output acceleration command a_y (rows, m), in place, at
+        a control step before u is formed from it: the controller maps a_y to u affinely (eq. 9),
+        so a correction delta adds M(q) J_y^-1 delta to the plant input. Called only when
+        `corrects_command`; the law reads its state of step k (before `advance`). By default no
+        correction: most laws change only the integrator's input."""
+        return None
 
     def advance_in_place(self, s: StepSignals) -> None:
         """`advance`, with x_c at step k+1 written over s.x_c (the loop's own buffer); a law whose
