@@ -38,7 +38,7 @@ def _signals(*, e, x_c, excess_accel, h=0.25):
 
 def test_registry_matches_the_scenario_schema():
     assert list(COMPENSATORS) == list(get_args(CompensatorName))
-    assert list(COMPENSATORS) == ["none", "daw", "conditional", "backcalc", "clamp"]
+    assert list(COMPENSATORS) == ["none", "daw", "conditional", "backcalc", "clamp", "mraw"]
     assert all(COMPENSATORS[name].name == name for name in COMPENSATORS)
 
 
@@ -190,7 +190,8 @@ def test_list_items_may_be_names_or_mappings_with_parameters():
 
 @pytest.mark.parametrize(("entry", "message"), [
     ("pid", "field 'compensators.1': got 'pid'; a compensator name, one of: none, daw, conditional, "
-            "backcalc, clamp, or a mapping {name: NAME, class: MODULE:ATTRIBUTE} for a law of your own"),
+            "backcalc, clamp, mraw, or a mapping {name: NAME, class: MODULE:ATTRIBUTE} for a law of your "
+            "own"),
     ({"name": "backcalc", "tracking_tim": 0.1},
      "field 'compensators.1.tracking_tim': got 0.1; unknown field (did you mean 'tracking_time'?); "
      "allowed: name, tracking_time"),

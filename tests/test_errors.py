@@ -54,7 +54,7 @@ def _set(doc: dict, path: str, value) -> dict:
 
 
 WRENCH = {"kind": "ee_wrench", "body": "carriag", "force": [1.0, 0.0, 0.0], "start": 1.0, "end": 2.0}
-COMPENSATORS = "none, daw, conditional, backcalc, clamp"
+COMPENSATORS = "none, daw, conditional, backcalc, clamp, mraw"
 KNOWN = f"one of the known compensators ({COMPENSATORS}) or 'unsaturated' (the twin)"
 
 

@@ -56,7 +56,7 @@ def test_schema_names_agree_with_metrics_and_simulate():
 @pytest.mark.parametrize(("block", "message"), [
     ({"pid": {"J": {"max": 1.0}}},
      "field 'expect.pid': got 'pid'; one of the known compensators (none, daw, conditional, backcalc, "
-     "clamp) or 'unsaturated' (the twin)"),
+     "clamp, mraw) or 'unsaturated' (the twin)"),
     ({"daw": {"overshot": {"max": 1.0}}},
      "field 'expect.daw.overshot': got 'overshot'; input should be 'overshoot', "
      "'peak_error_after_release', 'peak_abs_xc', 'xc_at_release', 'iae', 'settling_time', "
@@ -74,10 +74,10 @@ def test_schema_names_agree_with_metrics_and_simulate():
      "field 'expect.daw.J': got {'min': 2.0, 'max': 1.0}; min (2.0) must not exceed max (1.0)"),
     ({"daw": {"J": {"relative_to": "daw", "max_ratio": 1.0}}},
      "field 'expect.daw.J.relative_to': got 'daw'; another of the known compensators (none, daw, "
-     "conditional, backcalc, clamp) or 'unsaturated' (the twin)"),
+     "conditional, backcalc, clamp, mraw) or 'unsaturated' (the twin)"),
     ({"daw": {"J": {"joints": {"slider": {"relative_to": "nne", "max_ratio": 1.0}}}}},
      "field 'expect.daw.J.joints.slider.relative_to': got 'nne'; another of the known compensators "
-     "(none, daw, conditional, backcalc, clamp) or 'unsaturated' (the twin) (did you mean 'none'?)"),
+     "(none, daw, conditional, backcalc, clamp, mraw) or 'unsaturated' (the twin) (did you mean 'none'?)"),
     ({"daw": {"J": {"joints": {"slider": {"mx": 1.0}}}}},
      "field 'expect.daw.J.joints.slider.mx': got 1.0; unknown field (did you mean 'max'?); allowed: "
      "max, max_ratio, min, min_ratio, relative_to"),

@@ -109,11 +109,15 @@ def test_it_recovers_the_unsaturated_response_once_the_actuators_leave_saturatio
         assert np.allclose(deviation[k], np.abs(pk), rtol=0, atol=1e-12)
         wk = wk + h * (-k1 * pk - k2 * wk)
         pk = pk + h * wk
-    released = float(np.max(deviation[last]))
-    assert released > 1e-3  # the saturated run had left the twin
+    assert np.max(deviation[last]) > 1e-3  # the saturated run had left the twin
+    released = float(np.max(np.hypot(p[last], w[last] / omega)))  # the copy's state, in rad
     slowest = omega * (zeta - math.sqrt(zeta**2 - 1)) if zeta > 1 else zeta * omega  # [1/s]
-    # 1.5 s and more after release: at most the envelope's e^(-slowest t) with a factor 10
-    assert np.max(deviation[-1]) <= 10 * released * math.exp(-slowest * (run.t[-1] - run.t[last]))
+    after = run.t[-1] - run.t[last]  # 1.5 s and more
+    # the envelope of a second-order decay: e^(-slowest t), times (1 + omega t) near zeta = 1
+    envelope = 10 * released * (1 + omega * after) * math.exp(-slowest * after)
+    assert np.max(deviation[-1]) <= envelope + 1e-15  # + round-off, where both are nothing
+    # measured on the corners of the range: 1e-3 of the deviation at release at worst (10 rad/s, 1.5)
+    assert np.max(deviation[-1]) < 2e-3 * np.max(deviation[last])
 
 
 def test_the_controllers_own_pd_gains_make_it_daw():

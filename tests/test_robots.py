@@ -107,7 +107,7 @@ def test_models_command_lists_every_arm_with_dof_and_effort_limits():
     table, _, laws = result.stdout.partition("\n\n")  # the robots, then the compensators
     lines = {line.split()[0]: line for line in table.splitlines()[1:]}
     assert set(lines) == set(ROBOTS)
-    assert laws.startswith("compensators: none, daw, conditional, backcalc, clamp\n")
+    assert laws.startswith("compensators: none, daw, conditional, backcalc, clamp, mraw\n")
     assert re.match(r"panda\s+7\s+87 87 87 87 12 12 12\s+\d\.\de-1[4-6]", lines["panda"])
     assert re.match(r"ur10\s+6\s+330 330 150 54 54 54\s", lines["ur10"])
     assert "does not load" not in result.stdout

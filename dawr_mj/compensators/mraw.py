@@ -1,11 +1,13 @@
 """Model-recovery anti-windup (MRAW) for Euler-Lagrange systems, in this harness's normal form.
 
-Source: L. Zaccarian and A. R. Teel, "Modern Anti-windup Synthesis" (Princeton, 2011), the
-model recovery anti-windup (MRAW) chapter, and F. Morabito, A. R. Teel, L. Zaccarian,
-"Nonlinear antiwindup applied to Euler-Lagrange systems", IEEE Trans. Robotics and Automation
-20(3), 2004 (ref. [15] of the paper). The structure (the equations below were written from it,
-not copied): the compensator is a copy of the plant, x_aw = (q_aw, qd_aw), driven by what the
-saturation withheld plus a stabilising input v,
+Sources: F. Morabito, A. R. Teel, L. Zaccarian, "Nonlinear antiwindup applied to Euler-Lagrange
+systems", IEEE Trans. Robotics and Automation 20(3), 2004 (ref. [15] of the paper); the MRAW
+construction in L. Zaccarian and A. R. Teel, "Modern Anti-windup Synthesis" (Princeton, 2011)
+and in S. Galeani, S. Tarbouriech, M. Turner, L. Zaccarian, "A tutorial on modern anti-windup
+design", European J. Control 15(3-4), 2009. (The 2004 paper's own equations were not at hand;
+what follows is the MRAW structure these works share, derived here for this normal form.) The
+compensator is a copy of the plant, x_aw = (q_aw, qd_aw), driven by what the saturation withheld
+plus a stabilising input v,
 
     M(q) q_aw'' + (C, G terms of the copy) = sat(u_c + v) - u_c,      (MRAW state equation)
     controller input  y - q_aw,   plant input  sat(u_c + v),           (MRAW interconnection)
