@@ -118,7 +118,7 @@ def test_compare_shows_its_progress_too(tmp_path):
     assert proc.returncode == 0, proc.stderr
     lines = screen_lines(proc.stderr)
     assert any(line.startswith("paper_position  2.0/2.0 s sim |") for line in lines), lines
-    assert any(line.startswith("paper_position: figures (6 PNG) ... ") for line in lines), lines
+    assert any(line.startswith("paper_position: figures (7 PNG) ... ") for line in lines), lines
 
 
 @pytest.fixture
