@@ -2,7 +2,7 @@
 
 People compare a run's PNGs, a sweep's summary and the rerun viewer side by side; if `none` were
 blue in one and red in another they would read one law for the other. So the colours live here
-and nowhere else: the five built-in laws and the twin have fixed colours, and any other label (a
+and nowhere else: the built-in laws and the twin have fixed colours, and any other label (a
 plugin law) takes the next free colour of `EXTRA`, in the order the labels come (a run's rows
 always come in the scenario's order, so a run's figures and its recording agree).
 
@@ -23,12 +23,13 @@ FIXED: dict[str, RGB] = {
     "conditional": (44, 160, 44),  # green
     "backcalc": (148, 103, 189),  # purple
     "clamp": (255, 127, 14),  # orange
+    "mraw": (23, 190, 207),  # cyan
     TWIN: (110, 110, 110),  # grey, drawn dotted or dashed: a reference, not a competitor
 }
 """The built-in laws' colours (matplotlib's tab10 hues) and the unsaturated twin's."""
 
-EXTRA: tuple[RGB, ...] = ((140, 86, 75), (227, 119, 194), (188, 189, 34), (23, 190, 207), (127, 127, 127))
-"""Colours for other labels (plugin laws), in turn; they repeat past five."""
+EXTRA: tuple[RGB, ...] = ((140, 86, 75), (227, 119, 194), (188, 189, 34), (127, 127, 127))
+"""Colours for other labels (plugin laws), in turn; they repeat past four."""
 
 REFERENCE_ON_LIGHT: RGB = (0, 0, 0)
 """The reference y_d on a white figure."""

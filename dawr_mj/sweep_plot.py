@@ -29,7 +29,7 @@ from dawr_mj.metrics import METRICS, NEEDS_TWIN, metric_unit
 from dawr_mj.palette import FIXED, colours, matplotlib_colour
 from dawr_mj.sweep_spec import PlotSpec, SweepSpec
 
-_MARKERS = {"none": "o", "daw": "s", "conditional": "^", "backcalc": "v", "clamp": "D", TWIN: ""}
+_MARKERS = {"none": "o", "daw": "s", "conditional": "^", "backcalc": "v", "clamp": "D", "mraw": "P", TWIN: ""}
 """Each built-in law's marker (colours: `dawr_mj.palette`); other laws take "^"."""
 MAX_ANNOTATED_CELLS = 12
 """A heatmap writes each cell's value when it has at most this many cells each way."""
