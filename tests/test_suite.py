@@ -17,6 +17,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from dawr_mj.compensators import COMPENSATORS
 from dawr_mj.conventions import TWIN
 from dawr_mj.errors import ScenarioError
 from dawr_mj.scenario import load_scenario
@@ -37,7 +38,7 @@ from dawr_mj.suite_table import heatmap_matrix
 from tests.conftest import run_cli
 
 NAMES = sorted(p.stem for p in SUITE_DIR.glob("*.yaml"))
-LAWS = ["none", "daw", "conditional", "backcalc", "clamp"]
+LAWS = list(COMPENSATORS)  # the built-in laws, in the registry's order (plugins are none here)
 SCAN_LABEL = re.compile(r"\((\w+_scan\d+)\)$")
 
 
@@ -69,7 +70,8 @@ def test_the_short_suite_writes_every_file_with_a_row_per_law_and_a_group_per_sc
     for name in ("league.md", "league.csv", "suite.json", "suite_heatmap.png"):
         assert (out / name).is_file() and f"wrote {out / name}" in result.stdout
     header, rows = _table(out)
-    expected_rows = [*LAWS[:3], "backcalc", best_label("backcalc"), "clamp", best_label("clamp"), TWIN]
+    tuned = ("backcalc", "clamp")  # each followed by its best setting's row
+    expected_rows = [*(r for law in LAWS for r in ([law, best_label(law)] if law in tuned else [law])), TWIN]
     assert list(rows) == expected_rows
     groups = list(dict.fromkeys(column.split("/")[0] for column in header[1:]))
     assert groups == NAMES
@@ -141,7 +143,7 @@ def test_subsets_run_only_what_they_name_and_the_same_suite_gives_the_same_files
 
 
 @pytest.mark.parametrize(("option", "value", "said"), [
-    ("--laws", "none,dwa", "got 'dwa'; one of none, daw, conditional, backcalc, clamp (did you mean 'daw'?)"),
+    ("--laws", "none,dwa", f"got 'dwa'; one of {', '.join(LAWS)} (did you mean 'daw'?)"),
     ("--scenarios", "paper_positon", "got 'paper_positon'; one of panda_force_wall"),
 ])
 def test_an_unknown_law_or_scenario_is_one_line_and_nothing_runs(tmp_path, option, value, said):
@@ -263,4 +265,4 @@ def test_the_heatmap_divides_each_scenario_by_its_largest_deviation(laws, column
 
 
 def test_the_suite_takes_its_laws_from_the_registry():
-    assert suite_laws()[:5] == LAWS
+    assert suite_laws()[: len(LAWS)] == LAWS and "mraw" in LAWS
