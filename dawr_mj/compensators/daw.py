@@ -9,7 +9,7 @@ from dawr_mj.compensators.base import Compensator, StepSignals
 
 
 @numba.njit(cache=True)
-def _advance(x_c, x_aw, e, excess_accel, kp, kd, h, x_c_next):
+def eq18_step(x_c, x_aw, e, excess_accel, kp, kd, h, x_c_next):
     """One semi-implicit Euler step of eq. (18) and eq. (8), in place on x_aw; see the class."""
     rows, m = x_c.shape
     for r in range(rows):
@@ -38,9 +38,9 @@ class DynamicAntiWindup(Compensator):
 
     def advance(self, s: StepSignals) -> np.ndarray:
         x_c_next = np.empty_like(s.x_c)
-        _advance(s.x_c, self.x_aw, s.e, s.excess_accel, self.gains.kp, self.gains.kd, s.h, x_c_next)
+        eq18_step(s.x_c, self.x_aw, s.e, s.excess_accel, self.gains.kp, self.gains.kd, s.h, x_c_next)
         return x_c_next
 
     def advance_in_place(self, s: StepSignals) -> None:
         """`advance` writing x_c+ over s.x_c (each entry reads only its own x_c first)."""
-        _advance(s.x_c, self.x_aw, s.e, s.excess_accel, self.gains.kp, self.gains.kd, s.h, s.x_c)
+        eq18_step(s.x_c, self.x_aw, s.e, s.excess_accel, self.gains.kp, self.gains.kd, s.h, s.x_c)

@@ -70,6 +70,7 @@ from __future__ import annotations
 import numpy as np
 
 from dawr_mj.compensators.base import Compensator, LoopFacts, StepSignals, per_output
+from dawr_mj.compensators.daw import eq18_step
 from dawr_mj.gains import PidGains
 
 
@@ -122,8 +123,7 @@ class ModelRecoveryAntiWindup(Compensator):
         a_y += (self.k1 - self.gains.kp) * p + (self.k2 - self.gains.kd) * w
 
     def advance(self, s: StepSignals) -> np.ndarray:
-        p, w = self.x_aw[:, 0], self.x_aw[:, 1]
-        x_c_next = s.x_c + s.h * (s.e + p)
-        w += s.h * (-self.k1 * p - self.k2 * w + s.excess_accel)  # in place: x_aw[:, 1]
-        p += s.h * w  # the new w
+        # eq. (18)'s step with the stabiliser's gains in place of kp, kd: DAW's own update
+        x_c_next = np.empty_like(s.x_c)
+        eq18_step(s.x_c, self.x_aw, s.e, s.excess_accel, self.k1, self.k2, s.h, x_c_next)
         return x_c_next
