@@ -104,7 +104,7 @@ class ActuatorDynamics(Actuation):
     """A drive with a first-order lag and a rate limit per joint; see the module docstring.
 
     effort_limit: (nu,) [N or N m], the limits the saturated rows' references are clamped to
-    (the experiment's plant's; rows given plants of their own, `loop.run_rows(plant_models=)`,
+    (the experiment's plant's; rows given plants of their own, `RowBatch.of(plant_models=)`,
     share them). timestep: the plant step h [s]. rate_limit: (nu,) or one for all, R [N/s or
     N m/s], or None. bandwidth_hz: (nu,) or one for all, f_b [Hz], or None. compensator_input:
     what `saturation_seen` returns, `clamp` (sat(u), the policy's) or `applied`; see

@@ -59,6 +59,7 @@ from dawr_mj.loop import run_rows
 from dawr_mj.metrics import clamped_steps
 from dawr_mj.plant import Plant, compile_plant
 from dawr_mj.progress import Progress, announce
+from dawr_mj.row_batch import RowBatch
 from dawr_mj.scenario import load_scenario, read_yaml, validate_scenario
 from dawr_mj.trace import Trace
 
@@ -202,10 +203,10 @@ def workload(
     last: list[list[Trace]] = []
 
     def single() -> None:
-        last[:] = [run_rows(exp, *single_rows)]
+        last[:] = [run_rows(RowBatch.of(exp, *single_rows))]
 
     def batched() -> None:
-        run_rows(exp, *batch_rows)
+        run_rows(RowBatch.of(exp, *batch_rows))
 
     medians = interleaved_medians(
         [("floor", floor), ("single", single), ("floor", floor), ("batch", batched)], repeats
@@ -280,7 +281,8 @@ def scaling(
         schedule: list[tuple[str, Callable[[], object]]] = []
         for b in sizes.scaling_batches:
             rows = _batch_rows(b)
-            schedule += [("floor", floor), (f"batch {b}", lambda rows=rows, exp=exp: run_rows(exp, *rows))]
+            batch = lambda rows=rows, exp=exp: run_rows(RowBatch.of(exp, *rows))  # noqa: E731
+            schedule += [("floor", floor), (f"batch {b}", batch)]
         medians = interleaved_medians(schedule, sizes.repeats)
         floor_s = medians["floor"] / steps
         for b in sizes.scaling_batches:
@@ -451,7 +453,7 @@ def end_to_end(scenario: Path = SCENARIOS / "paper_position.yaml", sizes: Sizes 
     exp = build(load_scenario(scenario, list(sizes.overrides)))
     names = exp.scenario.compensator_names
     rows = [*names, TWIN], [True] * len(names) + [False]
-    sim_s = interleaved_medians([("simulation", lambda: run_rows(exp, *rows))], 1)["simulation"]
+    sim_s = interleaved_medians([("simulation", lambda: run_rows(RowBatch.of(exp, *rows)))], 1)["simulation"]
     ratio = medians["paper_force"] / medians["paper_position"]
     return {
         "scenario": str(scenario),

@@ -12,6 +12,7 @@ applied by MuJoCo itself (joint `frictionloss` and `damping`), so its `plant_for
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -40,11 +41,14 @@ def _eq4(qd, coulomb, viscous, smoothing):
 @numba.njit(cache=True)
 def _eq4_rows(qd, coulomb, viscous, smoothing, d, add, out):
     """Per row r and joint j, with F = eq. (4): out += F (add) or out = -F - d (the plant's
-    applied force, eq. 1), in one pass over (rows, nv) arrays."""
+    applied force, eq. 1), in one pass over (rows, nv) arrays; the parameters are (1, nv), shared
+    by every row, or (rows, nv), one row each (`stack_rows`)."""
     rows, nv = qd.shape
+    shared = coulomb.shape[0] == 1  # one parameter row for every row, or one per row
     for r in range(rows):
+        p = 0 if shared else r
         for j in range(nv):
-            force = _eq4_joint(qd[r, j], coulomb[j], viscous[j], smoothing[j])
+            force = _eq4_joint(qd[r, j], coulomb[p, j], viscous[p, j], smoothing[p, j])
             if add:
                 out[r, j] += force
             else:
@@ -102,14 +106,17 @@ class NoFriction(FrictionLaw):
 
 
 def _frozen_arrays(obj, names: tuple[str, ...], *, positive: tuple[str, ...] = ()) -> None:
-    """Validate 1-D finite arrays >= 0 (> 0 for `positive`), store read-only copies on a frozen obj."""
+    """Validate finite arrays >= 0 (> 0 for `positive`), (nv,), or (rows, nv) for a law whose
+    parameters differ between the rows of a batch (`stack_rows`); store read-only copies on a
+    frozen obj."""
     for name in names:
         value = np.array(getattr(obj, name), dtype=float, ndmin=1)
         strict = name in positive
         bad = np.any(value <= 0) if strict else np.any(value < 0)
-        if value.ndim != 1 or bad or not np.all(np.isfinite(value)):
+        if value.ndim not in (1, 2) or bad or not np.all(np.isfinite(value)):
             bound = "> 0" if strict else ">= 0"
-            raise ValueError(f"{name} must be a 1-D array of finite values {bound}, got {value!r}")
+            raise ValueError(f"{name} must be a 1-D (or rows x joints) array of finite values {bound}, "
+                             f"got {value!r}")
         value.flags.writeable = False
         object.__setattr__(obj, name, value)
 
@@ -135,6 +142,9 @@ class CoulombViscous(FrictionLaw):
         if self.smoothing_velocity is None:  # eq. (4)'s exact sgn on every joint
             object.__setattr__(self, "smoothing_velocity", np.zeros(np.shape(np.atleast_1d(self.coulomb))))
         _frozen_arrays(self, ("coulomb", "viscous", "smoothing_velocity"))
+        # the compiled pass reads (rows or 1, nv) parameters: the views are made once
+        rows = tuple(np.atleast_2d(a) for a in (self.coulomb, self.viscous, self.smoothing_velocity))
+        object.__setattr__(self, "_rows", rows)
 
     def force(self, qd: np.ndarray) -> np.ndarray:
         """qd: (..., nv) [m/s or rad/s] -> F: (..., nv)."""
@@ -142,11 +152,11 @@ class CoulombViscous(FrictionLaw):
 
     def add_force(self, qd: np.ndarray, out: np.ndarray) -> None:
         """out += F(qd), qd and out (rows, nv): one compiled pass, the same numbers as `force`."""
-        _eq4_rows(qd, self.coulomb, self.viscous, self.smoothing_velocity, out, True, out)
+        _eq4_rows(qd, *self._rows, out, True, out)
 
     def applied_force(self, qd, z, h, d, out):
         """out = -F - d, one compiled pass with `force`'s numbers; no state."""
-        _eq4_rows(qd, self.coulomb, self.viscous, self.smoothing_velocity, d, False, out)
+        _eq4_rows(qd, *self._rows, d, False, out)
         return z
 
     def scaled(self, factor: float) -> CoulombViscous:
@@ -232,3 +242,21 @@ class LuGre(FrictionLaw):
         z_next = (z + h * qd) / (1.0 + h * self.alpha(qd) * np.abs(qd))
         dz = (z_next - z) / h
         return self.stiffness * z_next + self.damping * dz + self.viscous * qd, z_next
+
+
+def stack_rows(laws: list[FrictionLaw]) -> FrictionLaw:
+    """One law for the rows of a batch, row r's parameters those of laws[r]: the same class with
+    every parameter (rows, nv). The laws must be of one class; the same object for every row is
+    returned as it is. Elementwise, so each row gets the numbers its own law would give it."""
+    first = laws[0]
+    if all(law is first for law in laws):
+        return first
+    kinds = {type(law).__name__ for law in laws}
+    if len(kinds) > 1:
+        raise ValueError(f"the rows' friction laws differ in kind ({', '.join(sorted(kinds))}); a batch "
+                         "stacks parameters of one law only")
+    stacked = {
+        field.name: np.stack([np.asarray(getattr(law, field.name), dtype=float) for law in laws])
+        for field in dataclasses.fields(first)
+    }
+    return type(first)(**stacked)

@@ -35,12 +35,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from dawr_mj.compensators import COMPENSATORS, Compensator, StepSignals
-from dawr_mj.compensators.factory import make_compensator
-from dawr_mj.conventions import DIVERGED_CONTROL, TWIN, control_is_huge
+from dawr_mj.compensators import StepSignals
+from dawr_mj.conventions import DIVERGED_CONTROL, control_is_huge
 from dawr_mj.plant import Plant
 from dawr_mj.plant_forces import PlantForces
 from dawr_mj.progress import Progress
+from dawr_mj.row_batch import RowBatch, stack_points
 from dawr_mj.trace import RunResult, Trace, require_memory
 
 PROGRESS_UPDATES = 200
@@ -50,49 +50,35 @@ PROGRESS_UPDATES = 200
 @numba.njit(cache=True)
 def _pid(y, dy, ref, x_c, gains, e, de, a_y):
     """e = y - y_d, e' = y' - y_d' and a_y = y_d'' - kp e - kd e' - ki x_c (eq. 9), per row r and
-    output j. ref: (3, m) y_d, y_d', y_d''; gains: (3, m) kp, kd, ki; the rest (rows, m)."""
+    output j. ref: (3, m) y_d, y_d', y_d''; gains: (rows, 3, m) each row's kp, kd, ki; the rest
+    (rows, m)."""
     rows, m = y.shape
     for r in range(rows):
+        g = gains[r]
         for j in range(m):
             e[r, j] = y[r, j] - ref[0, j]
             de[r, j] = dy[r, j] - ref[1, j]
-            a_y[r, j] = ref[2, j] - gains[0, j] * e[r, j] - gains[1, j] * de[r, j] - gains[2, j] * x_c[r, j]
+            a_y[r, j] = ref[2, j] - g[0, j] * e[r, j] - g[1, j] * de[r, j] - g[2, j] * x_c[r, j]
 
 
 def simulate(exp, compensators: list[str] | None = None, *, progress: Progress | None = None) -> RunResult:
     """Run the scenario's compensators (or `compensators`) and the twin; return all traces.
     `progress` (see `run_rows`) is told the simulated time as the run goes."""
-    names = list(compensators or exp.scenario.compensator_names)
+    return simulate_points([exp], compensators, progress=progress)[0]
+
+
+def simulate_points(experiments: list, compensators: list[str] | None = None, *,
+                    progress: Progress | None = None) -> list[RunResult]:
+    """Run several points (experiments with equal `row_batch.batch_key`s) as rows of one batch,
+    each with its compensators (default the first's scenario's) and its twin; one `RunResult` per
+    point, the same traces as each point run alone."""
+    first = experiments[0]
+    names = list(compensators or first.scenario.compensator_names)
     # `build` checked the scenario's own list; `compare` may ask for more rows
-    require_memory(exp.scenario, exp.steps, rows=len(names) + 1, nv=exp.model.nv, m=len(exp.output.names))
-    rows = run_rows(exp, [*names, TWIN], [True] * len(names) + [False], progress=progress)
-    twin = rows.pop()
-    return RunResult(
-        scenario=exp.scenario,
-        traces={trace.label: trace for trace in rows},
-        twin=twin,
-        release_time=exp.release_time,
-        timestep=exp.timestep,
-    )
-
-
-def _laws(exp, labels: list[str], saturated: list[bool]) -> list[tuple[Compensator, slice]]:
-    """One law object per run of adjacent rows with the same compensator (twin rows run `none`),
-    each working on a slice of the rows (views, no copies)."""
-    groups: dict[tuple[str, bool], list[int]] = {}
-    for r, label in enumerate(labels):
-        groups.setdefault((label if saturated[r] else "none", saturated[r]), []).append(r)
-    laws = []
-    for (name, is_saturated), idx in groups.items():
-        if idx != list(range(idx[0], idx[-1] + 1)):
-            raise ValueError("rows of one compensator must be adjacent")
-        law = (
-            make_compensator(exp, name, len(idx))
-            if is_saturated
-            else COMPENSATORS["none"](exp.gains, len(idx))
-        )
-        laws.append((law, slice(idx[0], idx[-1] + 1)))
-    return laws
+    require_memory(first.scenario, first.steps, rows=(len(names) + 1) * len(experiments), nv=first.model.nv,
+                   m=len(first.output.names))
+    batch = stack_points(list(experiments), names)
+    return batch.results(run_rows(batch, progress=progress))
 
 
 class Record:
@@ -177,28 +163,19 @@ def _rows_of(signals: StepSignals, rows: slice) -> StepSignals:
     return StepSignals(**views, h=signals.h)
 
 
-def run_rows(
-    exp, labels: list[str], saturated: list[bool], *, plant_models: list | None = None,
-    progress: Progress | None = None,
-) -> list[Trace]:
-    """Simulate one row per entry in one batch; see the module docstring.
+def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace]:
+    """Simulate the rows of `batch` (`RowBatch.of` for one experiment's, `row_batch.stack_points`
+    for several points'); see the module docstring.
 
-    labels: (rows,) compensator names (rows of one compensator adjacent); saturated: (rows,)
-    False for an unsaturated twin row, which runs `none`. Saturated rows come first.
-    plant_models: (rows,) a MuJoCo model per row (`plant.compile_plant` of a variant of
-    `exp.plant`, saturated or not as the row is), for rows whose plants differ; by default the
-    experiment's own. The controller and its model are the experiment's for every row.
     progress: told the simulated time t [s] (`Progress.simulated`) every 1 / `PROGRESS_UPDATES`
     of the run and once at its end; without one the loop pays one integer comparison per step.
     Returns the traces in row order.
     """
-    labels = list(labels)
-    rows, h, n, nv = len(labels), exp.timestep, exp.steps, exp.model.nv
-    output, controller, model = exp.output, exp.controller, exp.model
+    exp, labels, saturated = batch.base, batch.labels, batch.saturated
+    rows, h, n, nv = batch.rows, exp.timestep, exp.steps, exp.model.nv
+    output, controller, model = exp.output, batch.controller, batch.model
     m = len(output.names)
     n_sat = sum(saturated)
-    if list(saturated) != [True] * n_sat + [False] * (rows - n_sat):
-        raise ValueError("saturated rows come before the twin rows (the plant orders them so)")
     # end-effector pushes are applied through each row's own MjData (mj_applyFT)
     plant = Plant(
         exp.plant,
@@ -206,20 +183,20 @@ def run_rows(
         twin_rows=rows - n_sat,
         compiled=exp.compiled_plant,
         stepping="rows" if exp.wrenches else "auto",
-        row_models=plant_models,
+        row_models=batch.plant_models,
     )
     plant.reset(exp.q0)
-    laws = _laws(exp, labels, saturated)
+    laws = batch.laws
     needs_excess = any(law.needs_excess_accel for law, _ in laws)
     command_laws = [(law, rows_of) for law, rows_of in laws if law.corrects_command]
     sensing, actuation = exp.sensing, exp.actuation
     sensing.reset(rows, nv)
     actuation.reset(rows, nv, n_sat)
     t = np.arange(n) * h
-    forces = PlantForces(exp.plant_friction, exp.disturbances, exp.wrenches, t, nv)
+    forces = PlantForces(batch.plant_friction, batch.row_disturbances, batch.row_wrenches, t, nv)
     forces.reset(rows, nv)
     reference = np.stack(exp.reference.sample(t), axis=1)  # (n, 3, m)
-    gains = np.stack([exp.gains.kp, exp.gains.kd, exp.gains.ki])
+    gains = batch.gains
     every, period = exp.control_every, exp.control_period
 
     joint_output = output.is_joint_position

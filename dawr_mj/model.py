@@ -43,6 +43,9 @@ def _nonzero_rows(a, out):
 
 BATCH_SOLVE_ROWS = 4
 """From this many rows on, `inverse_inertia_times_rows` solves them in one batched call."""
+ABA_CONVENTION = pin.Convention.WORLD
+"""The ABA variant `abaInParallel` runs; every M^-1 tau here uses it, so that a row's numbers do
+not depend on how many rows are solved with it (the local variant differs by about 1e-14)."""
 
 
 class RobotModel:
@@ -114,16 +117,16 @@ class RobotModel:
 
         Rows whose tau is zero get exactly zero (M^-1 0 = 0) without a solve. From
         `BATCH_SOLVE_ROWS` rows with a nonzero tau on, one `abaInParallel` call solves them all,
-        which costs less than a Python loop of `aba`; it orders its floating-point operations
-        differently, so its results agree with `inverse_inertia_times` to about 1e-14 relative,
-        not bit for bit. Fewer rows are solved one by one, with exactly that method's numbers.
+        which costs less than a Python loop of `aba`; fewer are solved one by one. Both use
+        Pinocchio's world-frame ABA (`ABA_CONVENTION`), so a row's numbers are the same to the bit
+        whichever way it is solved and whatever other rows share its batch.
         """
         nonzero = _nonzero_rows(tau, out)
         if nonzero.size >= BATCH_SOLVE_ROWS:
             pin.abaInParallel(1, self._pool("free"), q.T, np.zeros_like(q).T, tau.T, out.T)
             return
         for r in nonzero:
-            out[r] = pin.aba(self.free_model, self.free_data, q[r], self._zero, tau[r])
+            out[r] = pin.aba(self.free_model, self.free_data, q[r], self._zero, tau[r], ABA_CONVENTION)
 
     def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """M(q) qdd + C(q, qd) qd + G(q): (nv,) [N or N m]."""
@@ -131,7 +134,7 @@ class RobotModel:
 
     def inverse_inertia_times(self, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """M(q)^-1 tau: (nv,). Forward dynamics with zero velocity and no gravity."""
-        return pin.aba(self.free_model, self.free_data, q, self._zero, tau).copy()
+        return pin.aba(self.free_model, self.free_data, q, self._zero, tau, ABA_CONVENTION).copy()
 
     def inertia(self, q: np.ndarray) -> np.ndarray:
         """M(q): (nv, nv), symmetric."""
@@ -145,6 +148,56 @@ class RobotModel:
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """G(q): (nv,)."""
         return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+
+
+class RowModels:
+    """The controller's model of every row of a batch whose rows' models differ (points of a sweep
+    over the model's masses, or over a payload it knows of): the rows of each distinct model are
+    solved together with that model's batched calls, so each row gets the numbers its model alone
+    would give it. The same `*_rows` methods as `RobotModel`.
+
+    models: the distinct models (same robot, same joints); row_model: (rows,) each row's index
+    into `models`. The arrays a method is given may cover the first rows only (the loop solves
+    M^-1 for the saturated rows, which come first).
+    """
+
+    def __init__(self, models: list[RobotModel], row_model: np.ndarray):
+        first = models[0]
+        self.models = list(models)
+        self.nv, self.joint_names, self.joint_units = first.nv, first.joint_names, first.joint_units
+        self.row_model = np.asarray(row_model)
+        self._groups: dict[int, list[tuple[RobotModel, np.ndarray]]] = {}
+
+    def groups(self, rows: int) -> list[tuple[RobotModel, np.ndarray]]:
+        """(model, its rows) among the first `rows` rows, each model that has any."""
+        if rows not in self._groups:
+            head = self.row_model[:rows]
+            pairs = [(model, np.flatnonzero(head == i)) for i, model in enumerate(self.models)]
+            self._groups[rows] = [(model, idx) for model, idx in pairs if idx.size]
+        return self._groups[rows]
+
+    def inverse_dynamics_rows(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, out: np.ndarray) -> None:
+        """`RobotModel.inverse_dynamics_rows`, each row with its own model."""
+        for model, rows in self.groups(len(q)):
+            part = np.empty((rows.size, self.nv))
+            model.inverse_dynamics_rows(q[rows], qd[rows], qdd[rows], part)
+            out[rows] = part
+
+    def inverse_inertia_times_rows(self, q: np.ndarray, tau: np.ndarray, out: np.ndarray) -> None:
+        """`RobotModel.inverse_inertia_times_rows`, each row with its own model."""
+        for model, rows in self.groups(len(q)):
+            part = np.empty((rows.size, self.nv))
+            model.inverse_inertia_times_rows(q[rows], tau[rows], part)
+            out[rows] = part
+
+
+def inertial_signature(model: RobotModel) -> bytes:
+    """Every link's mass, centre of mass and rotational inertia, and gravity, as bytes: two models of
+    one robot with equal signatures give the same dynamics (batches solve such rows together)."""
+    parts = [model.model.gravity.linear]
+    for inertia in model.model.inertias:
+        parts += [np.array([inertia.mass]), inertia.lever, inertia.inertia]
+    return b"".join(np.ascontiguousarray(part, dtype=float).tobytes() for part in parts)
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from dawr_mj.artifacts import write_atomic, write_json
 from dawr_mj.build import Experiment, build
 from dawr_mj.conventions import TWIN
 from dawr_mj.figure_options import DEFAULT_FIGURES, FigureOptions
-from dawr_mj.loop import simulate
+from dawr_mj.loop import simulate_points
 from dawr_mj.metrics import Judging, compute_metrics, default_band, overshoot_sides, release_index_of
 from dawr_mj.outcome import ScenarioOutcome
 from dawr_mj.progress import Progress, announce
@@ -47,14 +47,26 @@ def run_experiment(
 ) -> ScenarioOutcome:
     """Simulate a built scenario (its compensators, or `compensators`) and compute the metrics;
     `progress` is told the simulated time, then the metrics' stage."""
-    result = simulate(experiment, compensators, progress=progress)
+    return run_experiments([experiment], compensators=compensators, progress=progress)[0]
+
+
+def run_experiments(
+    experiments: Sequence[Experiment], *, compensators: list[str] | None = None,
+    progress: Progress | None = None,
+) -> list[ScenarioOutcome]:
+    """`run_experiment` for several points at once: experiments with equal `row_batch.batch_key`s
+    simulated as rows of one batch (`loop.simulate_points`), each then judged on its own."""
+    results = simulate_points(list(experiments), compensators, progress=progress)
     announce(progress, "metrics")
-    judging = judge(experiment, result)
-    metrics = {
-        label: compute_metrics(trace, result.twin, judging)
-        for label, trace in [*result.traces.items(), (TWIN, result.twin)]
-    }
-    return ScenarioOutcome(experiment, result, metrics, judging)
+    outcomes = []
+    for experiment, result in zip(experiments, results, strict=True):
+        judging = judge(experiment, result)
+        metrics = {
+            label: compute_metrics(trace, result.twin, judging)
+            for label, trace in [*result.traces.items(), (TWIN, result.twin)]
+        }
+        outcomes.append(ScenarioOutcome(experiment, result, metrics, judging))
+    return outcomes
 
 
 def judge(experiment: Experiment, result: RunResult) -> Judging:

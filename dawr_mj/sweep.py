@@ -14,9 +14,11 @@ A resume first checks the folder (`_claim`): a broken manifest, or a results fil
 another sweep's or without a fingerprint, is refused with one line per file before anything runs
 or changes. The CLI turns SIGTERM into a stop like Ctrl-C's; the executor ends its workers then.
 
-A run is one point: one `run_scenario`, all compensators and the unsaturated twin together. A
-point that fails validation (a `ScenarioError`), raises, or diverges becomes rows with that status
-and the message; it never ends the sweep. `plan_sweep` says what a sweep would run and about how
+A point runs all compensators and the unsaturated twin together, and the points of a chunk that
+differ only in parameters a batch carries per row (`dawr_mj.row_batch`: friction, limits, masses,
+gains) run as rows of one simulation, with the numbers each would have alone. A point that fails
+validation (a `ScenarioError`), raises, or diverges becomes rows with that status and the message;
+it never ends the sweep. `plan_sweep` says what a sweep would run and about how
 long it would take, without running it (`dawr-mj sweep --dry-run`).
 """
 
@@ -40,17 +42,24 @@ from dawr_mj.conventions import TWIN
 from dawr_mj.errors import DawrError, Problem, ScenarioError, SimulationDiverged
 from dawr_mj.executors import default_workers, make_executor
 from dawr_mj.metrics import METRICS
-from dawr_mj.run import run_scenario
+from dawr_mj.row_batch import batch_key
+from dawr_mj.run import run_experiments
 from dawr_mj.run_folder import folder_held
 from dawr_mj.scenario import Scenario
 from dawr_mj.sweep_spec import Point, SweepJob, SweepSpec, prepare_job
 from dawr_mj.sweep_table import ResultStore, TableLayout, axis_cell, axis_type, metric_columns
+from dawr_mj.trace import trace_bytes
 
 MANIFEST = "sweep.json"
 TIMING = "timing.json"
 SUMMARY = "summary.png"
 CHUNKS_PER_WORKER = 4
 MAX_CHUNK = 64
+BATCH_POINTS = 32
+"""A chunk holds at least this many points (when each worker gets that many): its points are rows
+of one simulation, whose per-step cost is paid once for all of them."""
+BATCH_TRACE_BYTES = 1 << 30
+"""Largest traces [bytes] of one batched simulation; a chunk's points beyond it run as more batches."""
 PILOT_STEPS = 2000
 """Plant steps of the base scenario that `plan_sweep` times to estimate a sweep's cost."""
 
@@ -68,19 +77,19 @@ class RunRow(NamedTuple):
     """Metric column -> value; None for an error."""
 
 
-def run_point(job: SweepJob, point: Point) -> list[RunRow]:
-    """Run one point; every failure is caught and reported in its rows."""
-    labels = [*job.compensators, TWIN]
-    try:
-        outcome = run_scenario(job.scenario(point))
-    except Exception as exc:  # a bad point, or a crash inside the simulation: a row, not the end
-        message = str(exc) if isinstance(exc, DawrError) else f"{type(exc).__name__}: {exc}"
-        status = "diverged" if isinstance(exc, SimulationDiverged) else "error"
-        return [RunRow(label, status, message, None) for label in labels]
+def _failed(labels: list[str], exc: Exception) -> list[RunRow]:
+    """A point that could not run (a `ScenarioError`, a crash) or diverged as a whole: its rows."""
+    message = str(exc) if isinstance(exc, DawrError) else f"{type(exc).__name__}: {exc}"
+    status = "diverged" if isinstance(exc, SimulationDiverged) else "error"
+    return [RunRow(label, status, message, None) for label in labels]
+
+
+def _rows_of(outcome) -> list[RunRow]:
+    """One point's rows from its outcome: every compensator's and the twin's metric vector."""
     names = outcome.output_names
     columns = metric_columns(names)
     rows = []
-    for label in labels:
+    for label in [*outcome.result.traces, TWIN]:
         trace = outcome.result.twin if label == TWIN else outcome.result.traces[label]
         values = outcome.metrics[label]
         # metric-major, output-minor: the order of `metric_columns`
@@ -89,6 +98,53 @@ def run_point(job: SweepJob, point: Point) -> list[RunRow]:
         status = "ok" if trace.status == "ok" else "diverged"
         rows.append(RunRow(label, status, error, dict(zip(columns, cells, strict=True))))
     return rows
+
+
+def run_points(job: SweepJob, points: list[Point]) -> list[list[RunRow]]:
+    """Run points, each one's rows in order; every failure is caught and reported in its rows.
+
+    Every point is built first; points whose builds share a `batch_key` run as rows of one
+    simulation (`run.run_experiments`), in batches of at most `BATCH_TRACE_BYTES` of traces. Each
+    row's numbers are those of its point run alone. A batch that raises is run again point by
+    point, so that the failure is the failing point's alone.
+    """
+    from dawr_mj.build import build
+
+    labels = [*job.compensators, TWIN]
+    rows: list[list[RunRow] | None] = [None] * len(points)
+    groups: dict[str, list[tuple[int, Any]]] = {}
+    for i, point in enumerate(points):
+        try:
+            experiment = build(job.scenario(point))
+        except Exception as exc:  # a bad point: rows saying why, not the end of the sweep
+            rows[i] = _failed(labels, exc)
+            continue
+        groups.setdefault(batch_key(experiment), []).append((i, experiment))
+    for members in groups.values():
+        for batch in _memory_batches(members, rows_per_point=len(labels)):
+            for i, outcome_rows in _run_batch(job, batch, labels):
+                rows[i] = outcome_rows
+    return rows
+
+
+def _run_batch(job: SweepJob, batch: list[tuple[int, Any]], labels: list[str]):
+    try:
+        outcomes = run_experiments([exp for _, exp in batch], compensators=list(job.compensators))
+    except Exception as exc:  # noqa: BLE001 - attributed below, point by point
+        if len(batch) > 1:
+            return [item for member in batch for item in _run_batch(job, [member], labels)]
+        return [(batch[0][0], _failed(labels, exc))]
+    return [(i, _rows_of(outcome)) for (i, _), outcome in zip(batch, outcomes, strict=True)]
+
+
+def _memory_batches(members: list[tuple[int, Any]], *, rows_per_point: int) -> list[list[tuple[int, Any]]]:
+    """`members` cut into batches whose traces stay within `BATCH_TRACE_BYTES` (at least one
+    point each: a point too large alone is refused by the loop's own memory check)."""
+    first = members[0][1]
+    per_point = trace_bytes(first.steps, rows_per_point, first.model.nv, len(first.output.names),
+                            measured=not first.scenario.sensing.is_exact)
+    size = max(1, int(BATCH_TRACE_BYTES // max(per_point, 1)))
+    return [members[i: i + size] for i in range(0, len(members), size)]
 
 
 class ChunkResult(NamedTuple):
@@ -101,9 +157,10 @@ class ChunkResult(NamedTuple):
 
 
 def run_chunk(job: SweepJob, points: list[Point]) -> ChunkResult:
-    """The unit of work an executor ships: several points, so scheduling costs little per run."""
+    """The unit of work an executor ships (one Ray task, or one task of a local worker): several
+    points, run as rows of as few simulations as they allow (`run_points`)."""
     start = time.process_time()
-    runs = [(point, run_point(job, point)) for point in points]
+    runs = list(zip(points, run_points(job, points), strict=True))
     return ChunkResult(runs, time.process_time() - start)
 
 
@@ -305,8 +362,13 @@ def _steps(base: Scenario, point: Point) -> int:
 
 
 def chunked(points: list[Point], slots: int) -> list[list[Point]]:
-    """About CHUNKS_PER_WORKER chunks per worker: few tasks to schedule, yet balanced at the end."""
-    size = max(1, min(MAX_CHUNK, math.ceil(len(points) / (CHUNKS_PER_WORKER * max(1, slots)))))
+    """About CHUNKS_PER_WORKER chunks per worker (few tasks to schedule, yet balanced at the end),
+    of at least BATCH_POINTS points where every worker still gets a chunk (a chunk is one batched
+    simulation), at most MAX_CHUNK."""
+    slots = max(1, slots)
+    size = math.ceil(len(points) / (CHUNKS_PER_WORKER * slots))
+    size = min(MAX_CHUNK, max(size, BATCH_POINTS), math.ceil(len(points) / slots))
+    size = max(1, size)
     return [points[i: i + size] for i in range(0, len(points), size)]
 
 

@@ -79,7 +79,7 @@ def test_lugre_step_converges_to_the_ode_solution():
 def test_lugre_refuses_parameters_that_make_alpha_infinite():
     with pytest.raises(ValueError, match="LuGre needs f_c > 0 or f_s > 0"):
         _lugre(coulomb=0.0, stiction=0.0)
-    with pytest.raises(ValueError, match="stiffness must be a 1-D array of finite values > 0"):
+    with pytest.raises(ValueError, match=r"stiffness must be a 1-D \(or rows x joints\) array of finite"):
         _lugre(stiffness=0.0)
     with pytest.raises(TypeError, match="bristle state"):
         _lugre().force(np.zeros(1))

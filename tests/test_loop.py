@@ -13,6 +13,7 @@ import pytest
 from dawr_mj.build import build
 from dawr_mj.loop import run_rows, simulate
 from dawr_mj.model import BATCH_SOLVE_ROWS
+from dawr_mj.row_batch import RowBatch
 from dawr_mj.scenario import load_scenario, validate_scenario
 from tests.conftest import SCENARIOS, paper_document
 from tests.oracle_loop import simulate_oracle
@@ -101,14 +102,15 @@ def test_all_five_laws_on_the_paper_position_experiment():
     _assert_equal(simulate(exp), simulate_oracle(exp))
 
 
-def test_all_laws_on_the_pushed_arm_within_the_batched_solves_tolerance():
+def test_all_laws_on_the_pushed_arm_equal_the_oracle_through_the_batched_solve():
+    """Five saturated rows on a 7-DOF arm: the batched M^-1 solve runs, and since the oracle's
+    one-row solve uses the same (world-frame) ABA, the numbers are equal to the bit."""
     exp = build(load_scenario(SCENARIOS / "panda_push.yaml", [
         "duration=1.5", "disturbances.0.start=0.3", "disturbances.0.end=1.2",
         "compensators=[none, daw, conditional, backcalc, clamp]",
     ]))
-    batched, oracle = simulate(exp), simulate_oracle(exp)
-    assert not np.array_equal(batched.traces["daw"].u, oracle.traces["daw"].u)  # the solve differs
-    _assert_equal(batched, oracle, tolerance=1e-9)
+    assert len(exp.scenario.compensators) >= BATCH_SOLVE_ROWS
+    _assert_equal(simulate(exp), simulate_oracle(exp))
 
 
 @pytest.mark.parametrize("batch_from", [None, 2], ids=["one MjData per row", "mujoco.batch"])
@@ -134,22 +136,22 @@ def test_mujoco_warnings_end_a_row_as_in_the_oracle(batch_from, monkeypatch):
 
 
 def test_batched_rows_equal_single_rows():
-    # 5 DAW rows solve M^-1 (u - sat(u)) in one batched call; one DAW row alone does not
+    # 5 DAW rows solve M^-1 (u - sat(u)) in one batched call, one DAW row alone one by one: both
+    # with the world-frame ABA, so to the bit
     exp = build(load_scenario(SCENARIOS / "bench_panda.yaml", ["duration=0.8"]))
-    batch = run_rows(exp, ["daw"] * 5 + ["unsaturated"], [True] * 5 + [False])
-    single = run_rows(exp, ["daw", "unsaturated"], [True, False])
+    batch = run_rows(RowBatch.of(exp, ["daw"] * 5 + ["unsaturated"], [True] * 5 + [False]))
+    single = run_rows(RowBatch.of(exp, ["daw", "unsaturated"], [True, False]))
     assert np.any(single[0].u != single[0].sat_u)  # it saturates
     for row in batch[:5]:
         for field in FIELDS:
-            x, y = getattr(row, field), getattr(single[0], field)
-            assert np.max(np.abs(x - y)) <= 1e-9 * max(1.0, float(np.max(np.abs(y)))), field
+            assert np.array_equal(getattr(row, field), getattr(single[0], field)), field
     assert np.array_equal(batch[5].x_c, single[1].x_c)
 
 
 def test_rows_must_put_the_saturated_ones_first():
     exp = build(load_scenario(SCENARIOS / "paper_position.yaml", ["duration=0.1", "disturbances=[]"]))
     with pytest.raises(ValueError, match="saturated rows come before"):
-        run_rows(exp, ["unsaturated", "daw"], [False, True])
+        run_rows(RowBatch.of(exp, ["unsaturated", "daw"], [False, True]))
 
 
 @pytest.mark.parametrize("name", ["bench_panda", "paper_force"])
@@ -163,9 +165,9 @@ def test_a_batch_of_simulations_steps_like_one_mjdata_per_row(name, monkeypatch)
         overrides = ["duration=1.6", "disturbances.0.start=0.5", "disturbances.0.end=1.2"]
     exp = build(load_scenario(SCENARIOS / f"{name}.yaml", overrides))
     labels, saturated = ["none", "daw", "daw", "unsaturated"], [True, True, True, False]
-    per_row = run_rows(exp, labels, saturated)
+    per_row = run_rows(RowBatch.of(exp, labels, saturated))
     monkeypatch.setattr(plant_module, "BATCH_STEP_ROWS", 2)
-    batched = run_rows(exp, labels, saturated)
+    batched = run_rows(RowBatch.of(exp, labels, saturated))
     for a, b in zip(batched, per_row, strict=True):
         assert a.status == b.status == "ok" and a.mujoco_warnings == b.mujoco_warnings
         for field in FIELDS:
@@ -186,11 +188,12 @@ def test_rows_may_carry_plants_of_their_own():
     nominal, heavier, twin = (compile_plant(exp.plant, saturated=s) for s in (True, True, False))
     heavier.body_mass[heavier.body("carriage").id] *= 1.5
     mujoco.mj_setConst(heavier, mujoco.MjData(heavier))  # MuJoCo 4 keeps derived inertias
-    mixed = run_rows(
+    mixed = run_rows(RowBatch.of(
         exp, ["daw", "daw", "unsaturated"], [True, True, False], plant_models=[nominal, heavier, twin]
-    )
-    alone = run_rows(exp, ["daw", "unsaturated"], [True, False])
-    alone_heavier = run_rows(exp, ["daw", "unsaturated"], [True, False], plant_models=[heavier, twin])
+    ))
+    alone = run_rows(RowBatch.of(exp, ["daw", "unsaturated"], [True, False]))
+    alone_heavier = run_rows(RowBatch.of(exp, ["daw", "unsaturated"], [True, False],
+                                         plant_models=[heavier, twin]))
     for field in FIELDS:
         assert np.array_equal(getattr(mixed[0], field), getattr(alone[0], field)), field
         assert np.array_equal(getattr(mixed[1], field), getattr(alone_heavier[0], field)), field

@@ -1,0 +1,282 @@
+"""The rows of one batched simulation: which law and which point each row runs, and the
+parameters that may differ between rows.
+
+The loop (`dawr_mj.loop.run_rows`) steps a `RowBatch`. One scenario's run is a batch of one
+point: a row per compensator and the unsaturated twin (`RowBatch.of`). A sweep's points that
+share everything but a few parameters are one batch too (`stack_points`): every point's rows,
+each with its own values of
+
+    the plant's MuJoCo model        a payload's mass, effort limits, MuJoCo's joint friction
+    the plant's friction law        eq. (4) or LuGre parameters, (rows, nv)
+    the controller's model          Pinocchio, grouped by distinct model (`model.RowModels`)
+    the friction estimate           eq. (4) parameters, (rows, nv)
+    the PID gains                   (rows, 3, m)
+    each law's parameters           one law object per group of rows whose laws are equal
+
+and the rest (robot, step, duration, output, reference, disturbances, sensing, drives) shared.
+`batch_key` says which points may share a batch: the scenario with the fields of `STACKABLE`
+blanked out. Everything a row computes depends only on its own values, so a point's traces are
+the same to the bit in a batch of many points as alone (tested on every shipped sweep).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+from dataclasses import dataclass, fields, is_dataclass
+
+import mujoco
+import numpy as np
+
+from dawr_mj.actuation import DirectActuation
+from dawr_mj.build import Experiment
+from dawr_mj.compensators import COMPENSATORS, Compensator
+from dawr_mj.compensators.factory import make_compensator
+from dawr_mj.controller import NormalFormController
+from dawr_mj.conventions import TWIN
+from dawr_mj.disturbance import EndEffectorWrench, JointForce
+from dawr_mj.friction import FrictionLaw, stack_rows
+from dawr_mj.model import RobotModel, RowModels, inertial_signature
+from dawr_mj.trace import RunResult, Trace
+
+PLANT_FRICTION = tuple(f"plant.friction.{name}" for name in (
+    "coulomb", "viscous", "stiction", "stribeck_velocity", "bristle_stiffness", "bristle_damping"))
+ESTIMATE = ("controller.friction_estimate", "model.friction_scale")
+GAINS = ("controller.gains",)
+LIMITS = ("robot.effort_limit", "robot.effort_scale")
+"""Per-row in MuJoCo's model; shared only where the loop itself saturates (`_loop_saturates`)."""
+MODEL = ("model.mass_scale", "robot.payload.mass", "robot.payload.radius", "robot.payload.known")
+"""Per-row in the controller's model (and a payload's in MuJoCo's); shared where the output reads
+the model (`_output_reads_model`). Whether there is a payload is shared: it adds a body to MuJoCo's
+model, and a batch's models must have one layout."""
+DISTURBANCES = ("disturbances.*.value", "disturbances.*.force", "disturbances.*.torque")
+"""Per-row in the plant's forces; their windows (and so the release) are shared."""
+STACKABLE = PLANT_FRICTION + ESTIMATE + GAINS + LIMITS + MODEL + DISTURBANCES
+"""Scenario fields whose values may differ between the points of one batch, each carried per row."""
+
+
+def _loop_saturates(experiment: Experiment) -> bool:
+    """Whether the loop applies the effort limits itself (the scale policy, drive dynamics) rather
+    than leaving the clamp to each row's MuJoCo model."""
+    actuation = experiment.actuation
+    return not (isinstance(actuation, DirectActuation) and actuation.saturation.policy == "clip")
+
+
+def _output_reads_model(experiment: Experiment) -> bool:
+    """Whether the output's own computations read the controller's model (task space: M)."""
+    return not (experiment.output.is_joint_position or experiment.scenario.controller.output == "force")
+
+
+def batch_key(experiment: Experiment) -> str:
+    """16 hex digits naming what a point shares with the others of its batch: its scenario with
+    the `STACKABLE` fields left out (those where the loop cannot carry them per row put back), and
+    the kinds of its friction laws. Points with equal keys may be rows of one simulation."""
+    document = experiment.scenario.model_dump(mode="json")
+    shared = list(STACKABLE)
+    if _loop_saturates(experiment):
+        shared = [key for key in shared if key not in LIMITS]
+    if _output_reads_model(experiment):
+        shared = [key for key in shared if key not in MODEL]
+    for key in shared:
+        _drop(document, key.split("."))
+    laws = (experiment.plant_friction, experiment.controller.friction)
+    document["kinds"] = [type(law).__name__ for law in laws]
+    text = json.dumps(document, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+def _drop(document, path: list[str]) -> None:
+    """Remove the field at `path` (dotted keys; `*` for every item of a list) from `document`."""
+    head, *rest = path
+    if head == "*" and isinstance(document, list):
+        for item in document:
+            _drop(item, rest)
+        return
+    if not isinstance(document, dict) or head not in document:
+        return
+    if rest:
+        _drop(document[head], rest)
+    else:
+        del document[head]
+
+
+@dataclass
+class RowBatch:
+    """The rows of one simulation (see the module docstring). Row r runs `labels[r]` (saturated
+    rows first, then the twins) for point `row_point[r]`, whose experiment is `points[...]`."""
+
+    base: Experiment
+    """What every row shares: robot, step, duration, output, reference, disturbances, sensing,
+    drives (the first point's)."""
+    points: list[Experiment]
+    labels: list[str]
+    saturated: list[bool]
+    row_point: np.ndarray
+    laws: list[tuple[Compensator, slice]]
+    """One law object per run of adjacent rows that run the same law with equal parameters."""
+    gains: np.ndarray
+    """(rows, 3, m): kp, kd, ki of every row."""
+    controller: NormalFormController
+    """Eq. (9) with each row's model and friction estimate."""
+    model: RobotModel | RowModels
+    """The controller's model of each row (M^-1 of eq. 18's input)."""
+    plant_friction: FrictionLaw
+    """The plant's friction law, each row's parameters."""
+    plant_models: list[mujoco.MjModel] | None
+    """Each row's MuJoCo model; None: the base experiment's (saturated rows, twin rows)."""
+
+    @property
+    def row_disturbances(self) -> list[list[JointForce]]:
+        """Each row's joint-force windows (its point's)."""
+        return [self.points[p].disturbances for p in self.row_point]
+
+    @property
+    def row_wrenches(self) -> list[list[EndEffectorWrench]]:
+        """Each row's end-effector pushes (its point's)."""
+        return [self.points[p].wrenches for p in self.row_point]
+
+    @property
+    def rows(self) -> int:
+        return len(self.labels)
+
+    @classmethod
+    def of(cls, exp: Experiment, labels: list[str], saturated: list[bool], *,
+           plant_models: list[mujoco.MjModel] | None = None) -> RowBatch:
+        """One experiment's rows: labels (rows,) compensator names (rows of one law adjacent),
+        saturated (rows,) False for a twin row; plant_models: a MuJoCo model per row for rows
+        whose plants differ (`plant.compile_plant` of a variant of `exp.plant`), by default the
+        experiment's own."""
+        labels, saturated = list(labels), list(saturated)
+        return cls._make(exp, [exp], labels, saturated, np.zeros(len(labels), dtype=int), plant_models)
+
+    @classmethod
+    def _make(cls, base, points, labels, saturated, row_point, plant_models) -> RowBatch:
+        n_sat = sum(saturated)
+        if saturated != [True] * n_sat + [False] * (len(labels) - n_sat):
+            raise ValueError("saturated rows come before the twin rows (the plant orders them so)")
+        row_exps = [points[p] for p in row_point]
+        model, controller = _controller(base, points, row_point)
+        gains = np.stack([np.stack([e.gains.kp, e.gains.kd, e.gains.ki]) for e in row_exps])
+        return cls(
+            base=base, points=points, labels=labels, saturated=saturated, row_point=np.asarray(row_point),
+            laws=_laws(points, labels, saturated, row_point), gains=gains, controller=controller,
+            model=model, plant_friction=stack_rows([e.plant_friction for e in row_exps]),
+            plant_models=plant_models,
+        )
+
+    def results(self, traces: list[Trace]) -> list[RunResult]:
+        """The traces of `run_rows` (row order) as one `RunResult` per point, in point order."""
+        results = []
+        for p, exp in enumerate(self.points):
+            rows = [r for r in range(self.rows) if self.row_point[r] == p]
+            twin = next(traces[r] for r in rows if not self.saturated[r])
+            results.append(RunResult(
+                scenario=exp.scenario,
+                traces={traces[r].label: traces[r] for r in rows if self.saturated[r]},
+                twin=twin,
+                release_time=exp.release_time,
+                timestep=exp.timestep,
+            ))
+        return results
+
+
+def stack_points(points: list[Experiment], compensators: list[str]) -> RowBatch:
+    """The rows of several points with equal `batch_key`s, each point running `compensators` and
+    its twin. Rows are ordered by law (the twins, which run `none`, last), then by the law's
+    parameters, then by point, so that each law object works on adjacent rows."""
+    keys = {batch_key(exp) for exp in points}
+    if len(keys) > 1:
+        raise ValueError("the points differ in more than the fields a batch carries per row (batch_key)")
+    labels, saturated, row_point = [], [], []
+    for name, is_saturated in [*((name, True) for name in compensators), ("none", False)]:
+        by_law: dict[object, list[int]] = {}
+        for p, exp in enumerate(points):
+            by_law.setdefault(_law_signature(_law(exp, name, is_saturated)), []).append(p)
+        for group in by_law.values():
+            labels += [name if is_saturated else TWIN] * len(group)
+            saturated += [is_saturated] * len(group)
+            row_point += group
+    plant_models = [points[p].compiled_plant[0 if is_saturated else 1]
+                    for p, is_saturated in zip(row_point, saturated, strict=True)]
+    if len(points) == 1:
+        plant_models = None  # the experiment's own two models
+    return RowBatch._make(points[0], points, labels, saturated, np.asarray(row_point), plant_models)
+
+
+def _law(exp: Experiment, name: str, is_saturated: bool, rows: int = 1) -> Compensator:
+    """The law object of `name` for `rows` rows of `exp` (twin rows run `none`); one row: a probe
+    whose attributes say which points' rows may share one object (`_law_signature`)."""
+    if is_saturated:
+        return make_compensator(exp, name, rows)
+    return COMPENSATORS["none"](exp.gains, rows)
+
+
+def _laws(points, labels, saturated, row_point) -> list[tuple[Compensator, slice]]:
+    """One law object per run of adjacent rows with the same law and equal parameters (twin rows
+    run `none`), each working on a slice of the rows (views, no copies). A law's rows must be
+    adjacent."""
+    runs: list[tuple[object, list[int]]] = []
+    signatures: dict[tuple, object] = {}
+    for r, (label, is_saturated) in enumerate(zip(labels, saturated, strict=True)):
+        name = label if is_saturated else "none"
+        probe = (int(row_point[r]), name, is_saturated)
+        if probe not in signatures:
+            signatures[probe] = _law_signature(_law(points[probe[0]], name, is_saturated))
+        key = (name, is_saturated, signatures[probe])
+        if runs and runs[-1][0] == key:
+            runs[-1][1].append(r)
+        elif any(k == key for k, _ in runs):
+            raise ValueError("rows of one compensator must be adjacent")
+        else:
+            runs.append((key, [r]))
+    laws = []
+    for (name, is_saturated, _), rows in runs:
+        exp = points[row_point[rows[0]]]
+        laws.append((_law(exp, name, is_saturated, len(rows)), slice(rows[0], rows[-1] + 1)))
+    return laws
+
+
+def _law_signature(law: Compensator) -> object:
+    """What makes two fresh one-row law objects behave alike: their class and every attribute
+    but the rows' count (arrays by value). An attribute it cannot compare makes the law unique."""
+    return (type(law).__qualname__, _canonical({k: v for k, v in vars(law).items() if k != "rows"}))
+
+
+_unique = itertools.count()
+"""Tokens for values `_canonical` cannot compare: each is unequal to every other (an `id` could be
+reused once its object is gone)."""
+
+
+def _canonical(value):
+    if isinstance(value, np.ndarray):
+        return ("array", value.shape, str(value.dtype), value.tobytes())
+    if isinstance(value, dict):
+        return tuple(sorted((str(k), _canonical(v)) for k, v in value.items()))
+    if isinstance(value, (list, tuple)):
+        return tuple(_canonical(v) for v in value)
+    if is_dataclass(value) and not isinstance(value, type):
+        return (type(value).__qualname__, tuple(_canonical(getattr(value, f.name)) for f in fields(value)))
+    if value is None or isinstance(value, (bool, int, float, str, np.generic)):
+        return value
+    return ("object", next(_unique))
+
+
+def _controller(base: Experiment, points: list[Experiment], row_point: np.ndarray):
+    """The controller's model per row (one `RobotModel` if every row's is alike) and eq. (9)'s
+    controller with it and each row's friction estimate."""
+    if len(points) == 1:
+        return base.model, base.controller
+    distinct: dict[bytes, int] = {}
+    models: list[RobotModel] = []
+    point_model = []
+    for exp in points:
+        signature = inertial_signature(exp.model)
+        if signature not in distinct:
+            distinct[signature] = len(models)
+            models.append(exp.model)
+        point_model.append(distinct[signature])
+    row_model = np.asarray(point_model)[row_point]
+    model = models[0] if len(models) == 1 else RowModels(models, row_model)
+    estimate = stack_rows([points[p].controller.friction for p in row_point])
+    return model, NormalFormController(model, base.output, base.gains, estimate)
