@@ -28,9 +28,10 @@ Each entry of `workloads` (`joint`: `scenarios/bench_panda.yaml`, the 7-DOF Pand
 The top-level `floor_us`, `single_ratio`, `batch_ratio` and their times are the `joint` workload's.
 `scaling` is the cost by joint count and batch size (each arm against its own floor),
 `mujoco_batch` MuJoCo's `mujoco.batch.Batch` against a per-row `mj_step` loop (`mujoco_stepping`),
-`recording` the recording's cost in process, `end_to_end` wall times of whole commands in fresh
-processes. The plain one-row loop is not timed here (no `reference_ratio`): it is a test
-oracle (`tests/oracle_loop.py`), not a loop the package runs.
+`recording` the recording's cost in process, `sweeps` the throughput of whole sweeps with one
+simulation per point and with points as rows of one (`sweep_throughput`), `end_to_end` wall times
+of whole commands in fresh processes. The plain one-row loop is not timed here (no
+`reference_ratio`): it is a test oracle (`tests/oracle_loop.py`), not a loop the package runs.
 
 The loop under test is `dawr_mj.loop.run_rows`, the one every command runs.
 """
@@ -38,6 +39,7 @@ The loop under test is `dawr_mj.loop.run_rows`, the one every command runs.
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import platform
 import statistics
@@ -76,6 +78,12 @@ WORKLOAD_OVERRIDES = {"wall_force": ("disturbances.0.start=0.05",)}
 the first 2000 steps of 0.1 ms, so without this nothing would clamp there (no M^-1 solves)."""
 TARGETS = {"single_ratio": 2.5, "batch_ratio": 1.5}
 COMPARE_TARGET = 3.0  # `compare paper_force` / `compare paper_position`, wall time
+SWEEPS = {
+    "uncertainty_position": (SCENARIOS / "sweeps" / "uncertainty_position.yaml", 5.0),
+    "uncertainty_lugre": (SCENARIOS / "sweeps" / "uncertainty_lugre.yaml", 10.0),
+}
+"""The sweeps whose throughput `sweep_throughput` measures, each with its target: points/s with
+points as rows of one simulation over points/s with one simulation per point, on one worker."""
 RECORDING_OVERHEAD_TARGET = 0.10  # writing panda_push's recording / its simulation, in one process
 RECORDING_BYTES_TARGET = 10e6  # [bytes] panda_push's recording.rrd
 WALL_PUSH = 10.0  # [N] into the wall, in the floor and in the MuJoCo stepping comparison
@@ -96,6 +104,10 @@ class Sizes:
     mujoco_steps: int = 1000
     end_to_end_repeats: int = 3
     overrides: tuple[str, ...] = ()  # `--set` for the recording's and end-to-end runs' scenarios
+    sweep_workers: tuple[int, ...] = (1, 2)
+    sweep_rounds: int = 2  # interleaved rounds of the sweep throughput; medians
+    sweep_limit: int | None = None  # the sweeps' first N points only (tests); None: every point
+    sweep_set: tuple[str, ...] = ()  # `--set` for the sweeps' base scenario (tests)
 
 
 FULL = Sizes()
@@ -426,6 +438,51 @@ def recording_cost(scenario: Path = SCENARIOS / "panda_push.yaml", sizes: Sizes 
     }
 
 
+def sweep_throughput(sizes: Sizes = FULL) -> dict:
+    """Points per second of whole sweeps (`run_sweep`, local workers, results written, figure
+    drawn), with one simulation per point (`batch=1`, as before points became rows) and with
+    points as rows, on 1 and 2 workers; interleaved rounds, medians of the wall time and of the
+    workers' CPU time per point. `speedup` is the batched points/s over the per-point points/s on
+    one worker, judged against each sweep's target (`SWEEPS`); `identical` says whether the two
+    tables have the same bytes."""
+    from dawr_mj.sweep import run_sweep
+    from dawr_mj.sweep_spec import load_sweep
+
+    found = {}
+    with tempfile.TemporaryDirectory() as scratch:
+        for name, (path, target) in SWEEPS.items():
+            spec = load_sweep(path)
+            runs: dict[tuple[int, int | None], list] = {}
+            for round_ in range(sizes.sweep_rounds):
+                for workers in sizes.sweep_workers:
+                    for batch in (1, None):
+                        out = Path(scratch) / f"{name}-{workers}-{batch}-{round_}"
+                        report = run_sweep(spec, out=out, workers=workers, batch=batch, progress=False,
+                                           limit=sizes.sweep_limit, overrides=sizes.sweep_set)
+                        timing = json.loads((out / "timing.json").read_text(encoding="utf-8"))
+                        runs.setdefault((workers, batch), []).append(
+                            (report.runs_per_second, timing["cpu_seconds_per_run"],
+                             (out / "results.parquet").read_bytes()))
+            table = [
+                {"workers": workers, "batch": "one point per simulation" if batch == 1 else "points as rows",
+                 "points_per_s": statistics.median(r[0] for r in samples),
+                 "cpu_s_per_point": statistics.median(r[1] for r in samples)}
+                for (workers, batch), samples in runs.items()
+            ]
+            one = {row["batch"]: row for row in table if row["workers"] == sizes.sweep_workers[0]}
+            speedup = one["points as rows"]["points_per_s"] / one["one point per simulation"]["points_per_s"]
+            tables = {samples[0][2] for samples in runs.values()}
+            found[name] = {
+                "spec": str(path), "points": len(spec.points()[: sizes.sweep_limit]), "table": table,
+                "speedup": speedup,
+                "cpu_speedup": one["one point per simulation"]["cpu_s_per_point"]
+                / one["points as rows"]["cpu_s_per_point"],
+                "identical": len(tables) == 1,
+                "targets": {"speedup": {"min": target, "met": bool(speedup >= target)}},
+            }
+    return {"rounds": sizes.sweep_rounds, "sweeps": found}
+
+
 def _process(command: list[str]) -> Callable[[], None]:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     return lambda: subprocess.run(command, env=env, check=True, capture_output=True)
@@ -504,6 +561,8 @@ def report(sizes: Sizes = FULL, *, quick: bool = False, progress: Progress | Non
         out["mujoco_batch"] = mujoco_batch(sizes)
         announce(progress, "recording cost (panda_push)")
         out["recording"] = recording_cost(sizes=sizes)
+        announce(progress, f"sweep throughput ({', '.join(SWEEPS)}), {sizes.sweep_rounds} rounds")
+        out["sweeps"] = sweep_throughput(sizes)
         announce(progress, f"end to end: commands in fresh processes, {sizes.end_to_end_repeats} rounds")
         out["end_to_end"] = end_to_end(sizes=sizes)
     out["load_average_end"] = list(os.getloadavg())
@@ -572,6 +631,20 @@ def format_report(report: dict) -> str:
             f"{_met(r, 'overhead')}, the first in the process {r['record_first_s']:.3f} s; "
             f"{r['file_bytes'] / 1e6:.1f} MB {_met_bytes(r)}"
         )
+    if "sweeps" in report:
+        lines.append("sweeps, whole `run_sweep`s (points/s wall, CPU s per point; medians):")
+        for name, entry in report["sweeps"]["sweeps"].items():
+            target = entry["targets"]["speedup"]
+            lines.append(
+                f"  {name} ({entry['points']} points): points as rows {entry['speedup']:.2f} x the points/s "
+                f"of one simulation per point on one worker (target >= {target['min']:g}: "
+                f"{'met' if target['met'] else 'MISSED'}), CPU {entry['cpu_speedup']:.2f} x; "
+                f"tables identical: {entry['identical']}"
+            )
+            for row in entry["table"]:
+                lines.append(f"    {row['workers']} worker{'s' if row['workers'] > 1 else ' '}  "
+                             f"{row['batch']:<26}{row['points_per_s']:7.2f} points/s  "
+                             f"{row['cpu_s_per_point']:.3f} CPU s/point")
     if "end_to_end" in report:
         e = report["end_to_end"]
         lines += [

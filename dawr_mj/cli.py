@@ -223,6 +223,12 @@ def _parser() -> argparse.ArgumentParser:
         help="run only the first N points (grid order); --resume later runs the rest",
     )
     sweep.add_argument(
+        "--batch", type=_positive_int, default=None, metavar="N",
+        help="at most N points per batched simulation (default: a chunk's; points that differ only in "
+        "friction, limits, masses, gains or disturbance values run as rows of one); 1 runs every point "
+        "on its own. The table is the same either way",
+    )
+    sweep.add_argument(
         "--dry-run", action="store_true", help="list the points and an estimated time; run and write nothing"
     )
     _add_suite(sub)
@@ -463,6 +469,7 @@ def _sweep(args) -> int:
                 resume=args.resume,
                 overrides=args.overrides,
                 limit=args.limit,
+                batch=args.batch,
             )
     except KeyboardInterrupt as stop:
         what, code = _stopped(stop)

@@ -41,13 +41,14 @@ from dawr_mj.artifacts import write_json
 from dawr_mj.conventions import TWIN
 from dawr_mj.errors import DawrError, Problem, ScenarioError, SimulationDiverged
 from dawr_mj.executors import default_workers, make_executor
+from dawr_mj.margins import margins
 from dawr_mj.metrics import METRICS
 from dawr_mj.row_batch import batch_key
 from dawr_mj.run import run_experiments
 from dawr_mj.run_folder import folder_held
 from dawr_mj.scenario import Scenario
 from dawr_mj.sweep_spec import Point, SweepJob, SweepSpec, prepare_job
-from dawr_mj.sweep_table import ResultStore, TableLayout, axis_cell, axis_type, metric_columns
+from dawr_mj.sweep_table import CONDITION_11, ResultStore, TableLayout, axis_cell, axis_type, metric_columns
 from dawr_mj.trace import trace_bytes
 
 MANIFEST = "sweep.json"
@@ -56,8 +57,11 @@ SUMMARY = "summary.png"
 CHUNKS_PER_WORKER = 4
 MAX_CHUNK = 64
 BATCH_POINTS = 32
-"""A chunk holds at least this many points (when each worker gets that many): its points are rows
-of one simulation, whose per-step cost is paid once for all of them."""
+"""A chunk holds up to this many points even beyond CHUNKS_PER_WORKER chunks per worker: its points
+are rows of one simulation, whose per-step cost is paid once for all of them."""
+MIN_WAVES = 2
+"""...as long as each worker still gets this many chunks: a first chunk is on disk (and a kill
+loses less) well before the end."""
 BATCH_TRACE_BYTES = 1 << 30
 """Largest traces [bytes] of one batched simulation; a chunk's points beyond it run as more batches."""
 PILOT_STEPS = 2000
@@ -75,6 +79,9 @@ class RunRow(NamedTuple):
     """Why it diverged or failed; None when ok."""
     metrics: dict[str, float] | None
     """Metric column -> value; None for an error."""
+    condition_11: bool | None = None
+    """Whether the point's setup meets the paper's over-range condition (11) (`dawr_mj.margins`);
+    None for an error."""
 
 
 def _failed(labels: list[str], exc: Exception) -> list[RunRow]:
@@ -88,6 +95,7 @@ def _rows_of(outcome) -> list[RunRow]:
     """One point's rows from its outcome: every compensator's and the twin's metric vector."""
     names = outcome.output_names
     columns = metric_columns(names)
+    over_range = margins(outcome.experiment).condition_11
     rows = []
     for label in [*outcome.result.traces, TWIN]:
         trace = outcome.result.twin if label == TWIN else outcome.result.traces[label]
@@ -96,7 +104,7 @@ def _rows_of(outcome) -> list[RunRow]:
         cells = [float(values[metric][j]) for metric in METRICS for j in range(len(names))]
         error = None if trace.status == "ok" else f"diverged at t = {trace.diverged_at:.6g} s: {trace.reason}"
         status = "ok" if trace.status == "ok" else "diverged"
-        rows.append(RunRow(label, status, error, dict(zip(columns, cells, strict=True))))
+        rows.append(RunRow(label, status, error, dict(zip(columns, cells, strict=True)), over_range))
     return rows
 
 
@@ -121,7 +129,7 @@ def run_points(job: SweepJob, points: list[Point]) -> list[list[RunRow]]:
             continue
         groups.setdefault(batch_key(experiment), []).append((i, experiment))
     for members in groups.values():
-        for batch in _memory_batches(members, rows_per_point=len(labels)):
+        for batch in _memory_batches(members, rows_per_point=len(labels), most=job.batch_points):
             for i, outcome_rows in _run_batch(job, batch, labels):
                 rows[i] = outcome_rows
     return rows
@@ -137,13 +145,16 @@ def _run_batch(job: SweepJob, batch: list[tuple[int, Any]], labels: list[str]):
     return [(i, _rows_of(outcome)) for (i, _), outcome in zip(batch, outcomes, strict=True)]
 
 
-def _memory_batches(members: list[tuple[int, Any]], *, rows_per_point: int) -> list[list[tuple[int, Any]]]:
+def _memory_batches(members: list[tuple[int, Any]], *, rows_per_point: int,
+                    most: int | None = None) -> list[list[tuple[int, Any]]]:
     """`members` cut into batches whose traces stay within `BATCH_TRACE_BYTES` (at least one
-    point each: a point too large alone is refused by the loop's own memory check)."""
+    point each: a point too large alone is refused by the loop's own memory check), of at most
+    `most` points."""
     first = members[0][1]
     per_point = trace_bytes(first.steps, rows_per_point, first.model.nv, len(first.output.names),
                             measured=not first.scenario.sensing.is_exact)
     size = max(1, int(BATCH_TRACE_BYTES // max(per_point, 1)))
+    size = size if most is None else min(size, most)
     return [members[i: i + size] for i in range(0, len(members), size)]
 
 
@@ -154,6 +165,8 @@ class ChunkResult(NamedTuple):
     cpu_seconds: float
     """The worker's CPU time for the chunk [s]: a throughput measure that other load on the
     machine barely changes (it goes to timing.json, never into the table)."""
+    peak_rss_bytes: int = 0
+    """The worker process's peak resident memory so far [bytes] (timing.json)."""
 
 
 def run_chunk(job: SweepJob, points: list[Point]) -> ChunkResult:
@@ -161,7 +174,18 @@ def run_chunk(job: SweepJob, points: list[Point]) -> ChunkResult:
     points, run as rows of as few simulations as they allow (`run_points`)."""
     start = time.process_time()
     runs = list(zip(points, run_points(job, points), strict=True))
-    return ChunkResult(runs, time.process_time() - start)
+    return ChunkResult(runs, time.process_time() - start, peak_rss_bytes())
+
+
+def peak_rss_bytes() -> int:
+    """This process's peak resident set size [bytes] (getrusage: kB on Linux, bytes on macOS; 0
+    where there is no getrusage)."""
+    try:
+        import resource
+    except ImportError:  # Windows
+        return 0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return int(peak if sys.platform == "darwin" else peak * 1024)
 
 
 @dataclass(frozen=True)
@@ -209,20 +233,25 @@ def run_sweep(
     progress: bool = True,
     overrides: Sequence[str] = (),
     limit: int | None = None,
+    batch: int | None = None,
 ) -> SweepReport:
     """Run every point of `spec` not yet in `out` (all of them unless `resume`); see the module doc.
 
     overrides: `--set key.path=value` lines for the base scenario (`prepare_job`); they are part
     of the fingerprint, so a folder is resumed only with the same ones. limit: only the first
     `limit` points in the spec's order; the table keeps every point of the spec on disk, so a
-    later `resume` without it runs the rest and gives the table of the whole sweep.
+    later `resume` without it runs the rest and gives the table of the whole sweep. batch: at most
+    this many points per batched simulation (1: every point its own, as before points became
+    rows); the table is the same either way.
     """
     if workers is not None and workers < 1:
         raise ScenarioError([Problem("", "--workers", workers, "a positive number of worker processes")])
+    if batch is not None and batch < 1:
+        raise ScenarioError([Problem("", "--batch", batch, "a positive number of points per simulation")])
     _require_limit(limit)
     out = Path(out)
     pool = make_executor(executor, workers=workers, address=address)
-    job = prepare_job(spec, overrides)
+    job = dataclasses.replace(prepare_job(spec, overrides), batch_points=batch)
     points = spec.points()
     store = result_store(spec, job, out)
     layout = store.layout
@@ -233,7 +262,7 @@ def run_sweep(
         selected = points[:limit]
         todo = [p for p in selected if p.id not in done]
         start = time.perf_counter()
-        startup, slots, cpu = 0.0, workers, 0.0
+        startup, slots, cpu, worker_peak = 0.0, workers, 0.0, 0
         if todo:
             with pool, tqdm(
                 total=len(todo), unit="run", desc=spec.label, file=sys.stderr, disable=not progress,
@@ -244,16 +273,18 @@ def run_sweep(
                     store.write_part([row for point, runs in finished.runs
                                       for row in _table_rows(layout, point, runs)])
                     cpu += finished.cpu_seconds
+                    worker_peak = max(worker_peak, finished.peak_rss_bytes)
                     bar.update(len(finished.runs))
                 slots = pool.slots
         seconds = time.perf_counter() - start
         table = store.compact([points[i] for i in spec.table_order()], [*job.compensators, TWIN])
         figure = _figure(spec, job, table, out)
         write_json(out / TIMING, {
-            "executor": executor, "workers": slots, "points_run": len(todo),
+            "executor": executor, "workers": slots, "points_run": len(todo), "batch_points": batch,
             "seconds": seconds, "startup_seconds": startup,
             "runs_per_second": len(todo) / seconds if todo and seconds > 0 else None,
             "cpu_seconds_per_run": cpu / len(todo) if todo else None,
+            "peak_rss_bytes": {"driver": peak_rss_bytes(), "worker": worker_peak or None},
         })
         return SweepReport(
             out=out, points=len(selected), total=len(points), ran=len(todo),
@@ -363,12 +394,12 @@ def _steps(base: Scenario, point: Point) -> int:
 
 def chunked(points: list[Point], slots: int) -> list[list[Point]]:
     """About CHUNKS_PER_WORKER chunks per worker (few tasks to schedule, yet balanced at the end),
-    of at least BATCH_POINTS points where every worker still gets a chunk (a chunk is one batched
-    simulation), at most MAX_CHUNK."""
+    larger where that leaves each worker at least MIN_WAVES chunks: up to BATCH_POINTS points, as
+    a chunk's points are rows of one simulation; at most MAX_CHUNK."""
     slots = max(1, slots)
     size = math.ceil(len(points) / (CHUNKS_PER_WORKER * slots))
-    size = min(MAX_CHUNK, max(size, BATCH_POINTS), math.ceil(len(points) / slots))
-    size = max(1, size)
+    size = max(size, min(BATCH_POINTS, math.ceil(len(points) / (MIN_WAVES * slots))))
+    size = max(1, min(MAX_CHUNK, size))
     return [points[i: i + size] for i in range(0, len(points), size)]
 
 
@@ -376,7 +407,7 @@ def _table_rows(layout: TableLayout, point: Point, runs: list[RunRow]) -> list[d
     axes = {key: axis_cell(value, layout.axes[key]) for key, value in point.overrides}
     return [
         {"point_id": point.id, **axes, "compensator": run.compensator, "status": run.status,
-         "error": run.error, **(run.metrics or {})}
+         "error": run.error, CONDITION_11: run.condition_11, **(run.metrics or {})}
         for run in runs
     ]
 

@@ -287,6 +287,9 @@ class SweepJob:
     base_file: str
     compensators: tuple[str, ...]
     output_names: tuple[str, ...]
+    batch_points: int | None = None
+    """At most this many points per batched simulation (`sweep.run_points`); None: a chunk's.
+    How points are grouped changes no number, so it is not in the fingerprint."""
 
     def scenario(self, point: Point) -> Scenario:
         """Validate base + the point's overrides; a bad point raises `ScenarioError`."""
@@ -295,8 +298,10 @@ class SweepJob:
 
     def fingerprint(self, axis_keys: list[str]) -> str:
         """Hash of everything except the axis values: a resumed sweep must match it. The metric
-        names are in it: a table with other metric columns cannot be continued."""
-        text = canonical_json([self.base_doc, list(self.compensators), axis_keys, list(METRICS)])
+        names and the point columns are in it: a table with other columns cannot be continued."""
+        point_columns = ["condition_11"]  # sweep_table's column beside the metrics
+        text = canonical_json([self.base_doc, list(self.compensators), axis_keys, list(METRICS),
+                               point_columns])
         return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
 
 

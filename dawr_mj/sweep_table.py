@@ -2,7 +2,9 @@
 
 Columns: `point_id`, one column per axis key (named by the key), `compensator` (the scenario's
 compensators and `unsaturated`, the twin), `status` (`ok`, `diverged` or `error`), `error` (the
-message, null when ok), then every metric of `dawr_mj.metrics.METRICS`: named by the metric for a
+message, null when ok), `condition_11` (whether the point's setup meets the paper's over-range
+condition (11), `dawr_mj.margins`; the same on every row of a point, null for an error), then
+every metric of `dawr_mj.metrics.METRICS`: named by the metric for a
 single output and `METRIC.OUTPUT` per output otherwise (e.g. `overshoot.joint3`). A diverged row
 keeps the metrics of its finite part; an error row has null metrics. No timing is stored, so the
 same spec gives a byte-identical table whatever the executor, the worker count or the order in
@@ -62,6 +64,10 @@ def axis_cell(value: Any, kind: pa.DataType) -> Any:
     return value
 
 
+CONDITION_11 = "condition_11"
+"""The column saying whether a point meets condition (11) (`dawr_mj.margins.Margins.condition_11`)."""
+
+
 class TableLayout:
     """The column set of one sweep: fixed before any run so every part file agrees."""
 
@@ -75,7 +81,8 @@ class TableLayout:
         fields += [pa.field(key, kind) for key, kind in self.axes.items()]
         fields += [pa.field("compensator", pa.string(), nullable=False),
                    pa.field("status", pa.string(), nullable=False),
-                   pa.field("error", pa.string())]
+                   pa.field("error", pa.string()),
+                   pa.field(CONDITION_11, pa.bool_())]
         fields += [pa.field(name, pa.float64()) for name in self.metrics]
         return pa.schema(fields)
 

@@ -65,7 +65,8 @@ def test_a_batch_of_points_gives_each_the_numbers_it_gets_alone():
 
 def test_payloads_of_other_masses_and_knowledge_share_a_batch():
     payloads = ["{mass: 1.0, known: false, body: carriage}", "{mass: 2.0, known: false, body: carriage}",
-                "{mass: 2.0, known: true, body: carriage}", "{mass: 2.0, known: true, body: carriage, radius: 0.1}"]
+                "{mass: 2.0, known: true, body: carriage}",
+                "{mass: 2.0, known: true, body: carriage, radius: 0.1}"]
     experiments = [_slider([f"robot.payload={payload}"]) for payload in payloads]
     assert len({batch_key(exp) for exp in experiments}) == 1
     for result, exp in zip(simulate_points(experiments), experiments, strict=True):

@@ -221,7 +221,12 @@ def test_table_columns_and_order(mixed):
     _, report = mixed
     table = pq.read_table(report.out / "results.parquet")
     assert table.schema.names == [
-        "point_id", "controller.gains.kd", "compensator", "status", "error", *METRICS]
+        "point_id", "controller.gains.kd", "compensator", "status", "error", "condition_11", *METRICS]
+    # the paper's 98 N push and 25 N of friction exceed the 100 N limit (eq. 11) at every point that
+    # ran; a point that could not run has no condition
+    statuses = table.column("status").to_pylist()
+    condition = table.column("condition_11").to_pylist()
+    assert all(c is (None if s == "error" else True) for s, c in zip(statuses, condition, strict=True))
     # the axis's values ascending with NaN last (listed 500, 10, 20000, NaN), then the compensators
     # as the scenario lists them and the twin
     kd = ["nan" if v != v else v for v in table.column("controller.gains.kd").to_pylist()]
@@ -273,7 +278,9 @@ def test_resume_runs_only_new_points(mixed, tmp_path):
 
 
 def test_a_killed_sweep_resumes_to_the_uninterrupted_table(tmp_path):
-    body = {"grid": {"plant.friction.coulomb": [15.0, 20.0, 25.0, 30.0],
+    """48 points that batch (friction and the push's value): on one worker two chunks of 24 points,
+    each one simulation; killed once the first is on disk, resumed on two workers."""
+    body = {"grid": {"plant.friction.coulomb": {"start": 12.0, "stop": 35.0, "num": 24},
                      "disturbances.0.value": [80.0, 98.0]}}
     path = write_spec(tmp_path, body)
     reference = run_sweep(load_sweep(path), out=tmp_path / "reference", workers=2, progress=False)
@@ -297,17 +304,17 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_table(tmp_path):
     assert not (out / "results.parquet").exists()
     kept = {pid for part in (out / "parts").glob("[!.]*.parquet")
             for pid in pq.read_table(part).column("point_id").to_pylist()}
-    assert 0 < len(kept) < 8
+    assert len(kept) == 24  # the first chunk, whole: its points were rows of one simulation
 
     proc = run_cli("sweep", str(path), "--out", str(out), "--workers", "2", "--resume")
     assert proc.returncode == 0, proc.stderr
-    assert f"({len(kept)} already done, {8 - len(kept)} run" in proc.stdout
+    assert f"({len(kept)} already done, {48 - len(kept)} run" in proc.stdout
     assert re.search(r"\d+/\d+ \[\d\d:\d\d<\d\d:\d\d", proc.stderr)  # the bar: elapsed<left, rate
     assert (out / "results.parquet").read_bytes() == (reference.out / "results.parquet").read_bytes()
     assert not (out / "summary.png").exists()  # two axes and no plot block: no figure
 
     proc = run_cli("sweep", str(path), "--out", str(out), "--resume")  # nothing left to run
-    assert proc.returncode == 0 and "(8 already done, 0 run" in proc.stdout, proc.stderr
+    assert proc.returncode == 0 and "(48 already done, 0 run" in proc.stdout, proc.stderr
     assert (out / "results.parquet").read_bytes() == (reference.out / "results.parquet").read_bytes()
 
 

@@ -1,5 +1,6 @@
 """Sweeps on Ray: a real local Ray (2 CPUs, no dashboard), started and stopped here."""
 
+import json
 import os
 import subprocess
 import sys
@@ -41,6 +42,25 @@ def test_ray_and_local_executors_give_the_same_table(local_ray, spec_and_local_t
     assert report.ran == 4 and report.statuses == {"ok": 9, "error": 3}
     assert (report.out / "results.parquet").read_bytes() == local_bytes
     assert ray.is_initialized()  # a Ray the sweep did not start is left running
+
+
+def test_batched_chunks_give_the_same_table_on_ray_locally_and_point_by_point(local_ray, tmp_path):
+    """24 points that batch (friction x the push's value): 2 workers take chunks of 6, each one
+    simulation of 6 points as rows, on Ray as on local processes; `--batch 1` runs every point on
+    its own. The three tables have the same bytes."""
+    spec = load_sweep(write_spec(tmp_path, {
+        "grid": {"plant.friction.coulomb": {"start": 10.0, "stop": 40.0, "num": 12},
+                 "disturbances.0.value": [80.0, 98.0]},
+        "compensators": ["none", "daw"]}))
+    on_ray = run_sweep(spec, out=tmp_path / "ray", executor="ray", workers=2, progress=False)
+    local = run_sweep(spec, out=tmp_path / "local", workers=2, progress=False)
+    alone = run_sweep(spec, out=tmp_path / "alone", workers=2, progress=False, batch=1)
+    assert on_ray.statuses == {"ok": 24 * 3}
+    table = (local.out / "results.parquet").read_bytes()
+    assert (on_ray.out / "results.parquet").read_bytes() == table
+    assert (alone.out / "results.parquet").read_bytes() == table
+    timing = json.loads((on_ray.out / "timing.json").read_text())
+    assert timing["peak_rss_bytes"]["worker"] > 50e6 and timing["peak_rss_bytes"]["driver"] > 50e6
 
 
 def test_cli_joins_a_running_cluster_by_address(local_ray, spec_and_local_table):

@@ -1,0 +1,57 @@
+"""Eq. (10)'s saturation margins and condition (11), with hand-derived numbers for the slider."""
+
+import numpy as np
+import pytest
+
+from dawr_mj.build import build
+from dawr_mj.loop import simulate
+from dawr_mj.margins import disturbance_peak, gravity_extremes, margins
+from dawr_mj.scenario import load_scenario, validate_scenario
+from tests.conftest import SCENARIOS, paper_document
+
+
+def _slider(*overrides: str):
+    return build(validate_scenario(paper_document(), file="t.yaml", overrides=list(overrides)))
+
+
+@pytest.mark.parametrize(("overrides", "margin", "holds"), [
+    ((), 100.0 - 25.0, True),                                  # the paper: 98 N > 75 N
+    (("robot.effort_limit=130.0",), 130.0 - 25.0, False),      # 98 N < 105 N
+    (("robot.effort_limit=123.5",), 98.5, False),              # just above the push
+    (("robot.effort_limit=122.5",), 97.5, True),               # just below it
+    (("plant.friction.coulomb=0.0", "robot.effort_limit=97.0"), 97.0, True),
+])
+def test_the_slider_margins_are_the_limit_less_friction(overrides, margin, holds):
+    result = margins(_slider(*overrides))
+    assert result.upper == pytest.approx([margin]) and result.lower == pytest.approx([margin])
+    assert result.disturbance == pytest.approx([98.0])
+    assert result.condition_11 is holds
+
+
+def test_overlapping_windows_add_and_a_push_either_way_counts():
+    exp = _slider("disturbances=[{kind: joint_force, joint: slider, value: 60.0, start: 1.0, end: 3.0},"
+                  " {kind: joint_force, joint: slider, value: 30.0, start: 2.0, end: 4.0},"
+                  " {kind: joint_force, joint: slider, value: -70.0, start: 4.5, end: 5.0}]")
+    assert disturbance_peak(exp) == pytest.approx([90.0])  # 60 + 30 on [2, 3); |-70| is less
+    assert margins(exp).condition_11  # 90 N > 75 N
+
+
+def test_the_slider_has_no_gravity_and_the_panda_gravity_spans_its_ranges():
+    slider = _slider()
+    low, high = gravity_extremes(slider.compiled_plant[0], [(-1.0, 1.0)], slider.q0)
+    assert low == pytest.approx([0.0]) and high == pytest.approx([0.0])
+    panda = build(load_scenario(SCENARIOS / "panda_push.yaml"))
+    ranges = panda.plant.robot_description().joint_range
+    low, high = gravity_extremes(panda.compiled_plant[0], ranges, panda.q0)
+    at_q0 = panda.model.gravity(panda.q0)  # the controller's model, unperturbed here: the plant's G
+    assert np.all(low <= at_q0 + 1e-9) and np.all(at_q0 <= high + 1e-9)
+    assert high[1] - low[1] > 20.0  # the shoulder's gravity torque swings by tens of N m
+
+
+def test_a_push_counts_as_the_generalised_force_the_run_records_at_the_pose_held():
+    panda = build(load_scenario(SCENARIOS / "panda_push.yaml"))
+    trace = simulate(panda, ["none"]).traces["none"]
+    k = int(round(1.0 / panda.timestep))  # the push's first step: the arm is still at q0
+    assert disturbance_peak(panda) == pytest.approx(np.abs(trace.d[k]), rel=1e-3, abs=1e-6)
+    result = margins(panda)
+    assert result.condition_11 and result.disturbance[5] > result.upper[5]  # joint 6, as the file says
