@@ -47,7 +47,7 @@ from dawr_mj.row_batch import batch_key
 from dawr_mj.run import run_experiments
 from dawr_mj.run_folder import folder_held
 from dawr_mj.scenario import Scenario
-from dawr_mj.sweep_spec import Point, SweepJob, SweepSpec, prepare_job
+from dawr_mj.sweep_spec import MapSpec, Point, SweepJob, SweepSpec, prepare_job
 from dawr_mj.sweep_table import CONDITION_11, ResultStore, TableLayout, axis_cell, axis_type, metric_columns
 from dawr_mj.trace import trace_bytes
 
@@ -466,6 +466,11 @@ def _figure(spec: SweepSpec, job: SweepJob, table, out: Path) -> Path | None:
     if plot is None:
         return None
     path = out / SUMMARY
+    if isinstance(plot, MapSpec):
+        from dawr_mj.sweep_map import plot_map
+
+        plot_map(table, plot, path, units=_units(job), title=spec.description or spec.label)
+        return path
     plot_summary(table, plot, path, axes=spec.axis_keys, grid_axes=list(spec.grid), units=_units(job),
                  title=spec.description or spec.label)
     return path

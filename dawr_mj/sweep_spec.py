@@ -145,6 +145,57 @@ class PlotSpec(_Strict):
         return v
 
 
+MAX_FACETS = 6
+"""A map shows at most this many facet values (columns of panels); more need `facet_values`."""
+
+
+class MapSpec(_Strict):
+    """A map of one law's metrics over two axes (`dawr_mj.sweep_map`): `x` across, `y` up, a
+    column of panels per value of `facet` (a third axis), a row per metric, and the points where
+    condition (11) holds marked.
+
+    A metric is `METRIC` (or `METRIC.OUTPUT`), the `compensator`'s value, or `METRIC/LAW`, its
+    ratio to law LAW's at the same point (e.g. `overshoot/none`).
+    """
+
+    kind: Literal["map"]
+    x: DottedKey
+    y: DottedKey
+    facet: DottedKey | None = None
+    facet_values: Annotated[list[Finite], Field(min_length=1)] | None = None
+    """The facet's values shown; default every value (at most `MAX_FACETS`)."""
+    compensator: str = "daw"
+    metrics: Annotated[list[str], Field(min_length=1)] = ["overshoot/none", "tracking_deviation"]
+    x_label: str | None = None
+    y_label: str | None = None
+    facet_label: str | None = None
+
+    @field_validator("metrics")
+    @classmethod
+    def _known(cls, v: list[str]) -> list[str]:
+        for name in v:
+            metric = name.split("/", 1)[0].split(".", 1)[0]
+            if metric not in METRICS or name.count("/") > 1:
+                raise ValueError(f"unknown metric '{name}'; allowed: METRIC, METRIC.OUTPUT or METRIC/LAW "
+                                 f"with METRIC one of {', '.join(METRICS)}")
+        return v
+
+    @property
+    def ratio_laws(self) -> list[str]:
+        """The laws named after a '/' (the denominators)."""
+        return [name.split("/", 1)[1] for name in self.metrics if "/" in name]
+
+
+def _plot_kind(value: Any) -> str:
+    return "map" if isinstance(value, dict) and value.get("kind") == "map" else "lines"
+
+
+AnyPlot = Annotated[
+    Annotated[PlotSpec, Tag("lines")] | Annotated[MapSpec, Tag("map")],
+    Discriminator(_plot_kind),
+]
+
+
 # The tags make pydantic try only the member that fits (a mapping is a linspace), so an error
 # says what is wrong with that member instead of listing why each member failed.
 GridValues = Annotated[
@@ -166,7 +217,7 @@ class SweepSpec(_Strict):
     """Replaces the scenario's list; its entries are checked by the scenario's own schema."""
     grid: dict[DottedKey, GridValues] = {}
     random: RandomSpec | None = None
-    plot: PlotSpec | None = None
+    plot: AnyPlot | None = None
 
     source: str = ""
 
@@ -374,12 +425,49 @@ def _consistency(spec: SweepSpec, file: str) -> list[Problem]:
             elif (problem := _unknown_key(file, field, key)) is not None:
                 problems.append(problem)
             seen.setdefault(key, section)
-    if spec.plot is not None and spec.plot.x not in axes:
+    if isinstance(spec.plot, MapSpec):
+        problems += _map_problems(spec, spec.plot, file)
+    elif spec.plot is not None and spec.plot.x not in axes:
         problems.append(Problem(file, "plot.x", spec.plot.x, f"one of the axes: {', '.join(axes)}"))
     elif spec.plot is not None and not _numeric(spec.grid.get(spec.plot.x, [0.0])):
         problems.append(Problem(file, "plot.x", spec.plot.x, "an axis whose values are all numbers"))
     if spec.count() > MAX_POINTS:
         problems.append(Problem(file, "grid", spec.count(), f"at most {MAX_POINTS} points"))
+    return problems
+
+
+def _map_problems(spec: SweepSpec, plot: MapSpec, file: str) -> list[Problem]:
+    """A map's axes are distinct numeric grid axes, its facet values on the grid, its laws the spec's."""
+    problems = []
+    grid = spec.grid_values()
+    fields = {"x": plot.x, "y": plot.y, **({"facet": plot.facet} if plot.facet else {})}
+    for name, key in fields.items():
+        if key not in grid or not _numeric(grid[key]):
+            problems.append(Problem(file, f"plot.{name}", key,
+                                    f"one of the numeric grid axes: {', '.join(grid)}"))
+    if len(set(fields.values())) < len(fields):
+        problems.append(Problem(file, "plot", dict(fields), "x, y and facet: three different axes"))
+    if plot.facet in grid:
+        values = grid[plot.facet]
+        chosen = plot.facet_values or values
+        missing = [v for v in chosen if not any(math.isclose(v, w, rel_tol=1e-9) for w in values)]
+        if missing:
+            problems.append(Problem(file, "plot.facet_values", missing, f"values of {plot.facet}: {values}"))
+        elif len(chosen) > MAX_FACETS:
+            problems.append(Problem(file, "plot.facet_values", plot.facet_values,
+                                    f"at most {MAX_FACETS} values of {plot.facet} (it has {len(values)}): "
+                                    "list them"))
+    elif plot.facet_values is not None:
+        problems.append(Problem(file, "plot.facet_values", plot.facet_values,
+                                "a facet axis to take them from"))
+    if spec.compensators is not None:
+        names = [c if isinstance(c, str) else (c.get("name") if isinstance(c, dict) else None)
+                 for c in spec.compensators]
+        laws = [("compensator", plot.compensator), *(("metrics", law) for law in plot.ratio_laws)]
+        for field, law in laws:
+            if law not in names:
+                problems.append(Problem(file, f"plot.{field}", law,
+                                        f"one of the spec's compensators: {names}"))
     return problems
 
 

@@ -11,3 +11,13 @@ grid:
   model.mass_scale: [0.8, 0.9, 1.0, 1.1, 1.25]
   plant.friction.coulomb: [0.25, 0.5, 1.0]
   robot.effort_scale: {start: 0.6, stop: 1.8, num: 9}
+plot:
+  kind: map
+  x: robot.effort_scale
+  y: model.mass_scale
+  facet: plant.friction.coulomb
+  compensator: daw
+  metrics: [overshoot.panda_joint6/none, tracking_deviation.panda_joint6]
+  x_label: "effort limits / the URDF's"
+  y_label: "model mass / plant mass"
+  facet_label: "joint Coulomb friction [N m]"

@@ -19,3 +19,14 @@ grid:
   model.mass_scale: {start: 0.5, stop: 2.0, num: 10}
   plant.friction.coulomb: {start: 0.0, stop: 60.0, num: 25}
   robot.effort_limit: {start: 60.0, stop: 216.0, num: 40}
+plot:
+  kind: map
+  x: plant.friction.coulomb
+  y: robot.effort_limit
+  facet: model.mass_scale
+  facet_values: [0.5, 1.0, 2.0]
+  compensator: daw
+  metrics: [overshoot/none, tracking_deviation]
+  x_label: "plant Coulomb friction f_c [N]"
+  y_label: "effort limit u_max [N]"
+  facet_label: "model mass / plant mass"
