@@ -165,3 +165,30 @@ def test_bad_parameters_are_one_line_and_exit_2_before_anything_runs(tmp_path, e
     assert len(lines) == 1 and "Traceback" not in proc.stderr
     assert "panda_push.yaml" in lines[0] and f"field '{field}'" in lines[0] and said in lines[0]
     assert not out.exists()
+
+
+@settings(max_examples=40, deadline=None)
+@given(values=st.lists(st.floats(-5.0, 5.0), min_size=8, max_size=8), h=st.floats(1e-4, 1e-2),
+       omega=st.floats(0.5, 30.0), zeta=st.floats(0.2, 2.0))
+def test_advancing_in_place_equals_the_allocating_form_bit_for_bit(values, h, omega, zeta):
+    """The loop calls `advance_in_place` on its own x_c buffer: mraw's own (no array per control
+    step, not the generic copy of `advance`) gives the same x_c and x_aw, to the bit, over steps."""
+    assert "advance_in_place" in ModelRecoveryAntiWindup.__dict__
+    gains = PidGains(kp=[1.0, 4.0], kd=[8.0, 2.0], ki=[2.0, 0.5])
+    allocating = ModelRecoveryAntiWindup(gains, 2, natural_frequency=omega, damping=zeta)
+    in_place = ModelRecoveryAntiWindup(gains, 2, natural_frequency=omega, damping=zeta)
+    rows = np.array(values).reshape(2, 2, 2)
+
+    def signals():
+        zero = np.zeros((2, 2))
+        return StepSignals(e=rows[0].copy(), de=zero, x_c=rows[1].copy(), excess_accel=rows[0][::-1].copy(),
+                           u=zero, sat_u=zero, h=h)
+
+    s, t = signals(), signals()
+    buffer = t.x_c
+    for _ in range(4):  # x_aw evolves: it must stay equal too
+        s.x_c[:] = allocating.advance(s)
+        in_place.advance_in_place(t)
+        assert t.x_c is buffer  # written over the loop's buffer, not rebound
+        np.testing.assert_array_equal(t.x_c, s.x_c)
+        np.testing.assert_array_equal(in_place.x_aw, allocating.x_aw)

@@ -127,3 +127,8 @@ class ModelRecoveryAntiWindup(Compensator):
         x_c_next = np.empty_like(s.x_c)
         eq18_step(s.x_c, self.x_aw, s.e, s.excess_accel, self.k1, self.k2, s.h, x_c_next)
         return x_c_next
+
+    def advance_in_place(self, s: StepSignals) -> None:
+        """`advance` writing x_c+ over s.x_c, as DAW's: no array per control step (each entry of
+        the compiled step reads only its own x_c before writing it)."""
+        eq18_step(s.x_c, self.x_aw, s.e, s.excess_accel, self.k1, self.k2, s.h, s.x_c)
