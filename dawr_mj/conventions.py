@@ -54,6 +54,7 @@ METRICS = (
     "peak_error_after_release",
     "peak_abs_xc",
     "xc_at_release",
+    "error_at_release",
     "iae",
     "settling_time",
     "saturated_fraction",

@@ -15,16 +15,22 @@ compensators and the twin are compared on the same terms. Definitions (e = y - y
   so an output that keeps running away on the side it was pushed to is not scored zero.
 - `peak_abs_xc` [output unit x s]: max over t of |x_c(t)|, the integrator's largest excursion.
 - `xc_at_release` [output unit x s]: x_c(t_r) (0 without a release time).
+- `error_at_release` [output unit]: e(t_r) = y - y_d at the release sample, how far from the
+  reference the output was when the disturbance let go (what the recovery starts from); 0
+  without a release time (as `xc_at_release`), NaN for a row that diverged before t_r.
 - `iae` [output unit x s]: integral of |e| dt over the run.
 - `settling_time` [s]: after t_r (or t = 0), the time until |e| stays within the settling band
   for the rest of the run; NaN (`null` in metrics.json) if it never does.
-- `saturated_fraction`: the fraction of steps in which the output's command exceeded its
-  actuator's limit, |u| > limit beyond round-off (`clamped_steps`); for outputs that are not
-  joints, any actuator; 0 for the twin, whose actuators have no limit. The limit is the
-  experiment's (`Judging.effort_limit`): with drive dynamics (`actuation:`) the applied force
-  lags u, and u != sat(u) would count every step as clamped. Without them the applied force is
-  exactly clip(u), so the two rules give the same steps; a Judging without a limit (hand-made
-  traces) falls back on u != sat(u).
+- `saturated_fraction`: the fraction of steps in which the saturation changed the output's
+  actuator command, u != sat(u) beyond round-off (`clamped_steps`), with sat the experiment's
+  policy (`Judging.saturation`: `clip` cuts only the joints beyond their limits, `scale` cuts
+  every joint of a vector that has one beyond its limit, so a joint scaled down within its own
+  limit counts as saturated too); for outputs that are not joints, any actuator; 0 for the twin,
+  whose actuators have no limit. sat(u) is computed from u and the experiment's limits
+  (`Judging.effort_limit`), not read from the applied force: with drive dynamics (`actuation:`)
+  the applied force lags u, and comparing it with u would count every step. Without drive
+  dynamics the applied force is exactly sat(u), so the two give the same steps; a Judging
+  without a limit (hand-made traces) compares u with the trace's sat_u.
 - `J`: eq. (12), sum over k of (x_c_twin - x_c)^2 h: zero when Theorem 1 holds.
 - `tracking_deviation` [output unit x s^0.5]: ||y - y_twin||_2 = sqrt(sum over k of
   (y - y_twin)^2 h), the distance from the unsaturated response over the run (the "performance
@@ -58,6 +64,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dawr_mj.conventions import METRICS, WINDOW_EPSILON, in_window
+from dawr_mj.saturation import SaturationPolicy, saturate
 from dawr_mj.trace import Trace
 
 DEFAULT_BAND_FRACTION = 0.02
@@ -71,6 +78,7 @@ METRIC_UNITS = {
     "peak_error_after_release": "{y}",
     "peak_abs_xc": "{y} s",
     "xc_at_release": "{y} s",
+    "error_at_release": "{y}",
     "iae": "{y} s",
     "settling_time": "s",
     "saturated_fraction": "",
@@ -128,7 +136,10 @@ class Judging:
     h: float
     joint_range: np.ndarray = field(kw_only=True)
     effort_limit: np.ndarray | None = None
-    """(nv,) the saturated rows' actuator limits [N or N m]; None: judge a clamp by u != sat(u)."""
+    """(nv,) the saturated rows' actuator limits [N or N m]; None: judge a clamp by the trace's
+    u != sat_u."""
+    saturation: SaturationPolicy = "clip"
+    """The saturated rows' sat (`plant.saturation.policy`): the one a clamp is judged by."""
 
     def __post_init__(self) -> None:
         joint_range = np.array(self.joint_range, dtype=float)
@@ -150,17 +161,18 @@ def outputs_are_joints(trace: Trace) -> bool:
     return list(trace.output_names) == list(trace.joint_names)
 
 
-def clamped_steps(trace: Trace, effort_limit: np.ndarray | None = None) -> np.ndarray:
-    """(n, m) bool: whether the output's actuator clamped at each step (any actuator for outputs
-    that are not joints): |u| > effort_limit (nv,) beyond round-off, never on the twin; without
-    a limit, u != sat(u). Where sat(u) = clip(u) the two agree exactly: |u - clip(u)| and
-    |u| - limit are the same floating-point number."""
-    magnitude = np.abs(trace.u)
-    tolerance = 1e-9 * np.maximum(1.0, magnitude)
+def clamped_steps(trace: Trace, effort_limit: np.ndarray | None = None,
+                  saturation: SaturationPolicy = "clip") -> np.ndarray:
+    """(n, m) bool: whether the saturation changed the output's actuator command at each step
+    (any actuator for outputs that are not joints): |u - sat(u)| > 1e-9 max(1, |u|), round-off,
+    with sat the `saturation` policy's at `effort_limit` (nv,), never on the twin; without a
+    limit, the trace's own sat_u. Under `clip`, |u - clip(u)| and |u| - limit are the same
+    floating-point number: a step counts exactly when |u| exceeds the limit."""
+    tolerance = 1e-9 * np.maximum(1.0, np.abs(trace.u))
     if effort_limit is None:
         clamped = np.abs(trace.u - trace.sat_u) > tolerance
     elif trace.saturated:
-        clamped = magnitude - effort_limit > tolerance
+        clamped = np.abs(trace.u - saturate(saturation, trace.u, effort_limit)) > tolerance
     else:
         clamped = np.zeros(trace.u.shape, dtype=bool)
     if outputs_are_joints(trace):
@@ -187,12 +199,13 @@ def overshoot_sides(
     release_index: int | None,
     windows: list[tuple[float, float]],
     effort_limit: np.ndarray | None = None,
+    saturation: SaturationPolicy = "clip",
 ) -> np.ndarray:
     """The side (+1 or -1 per output) each output was pushed to, once for the whole scenario.
 
     `reference` is the saturated uncompensated row (or the first saturated row). With a release:
     the sign of its mean error over the disturbance windows; without windows, over the steps
-    before t_r in which its actuator clamped (`clamped_steps` with `effort_limit`); without
+    before t_r in which its actuator clamped (`clamped_steps` with `effort_limit`, `saturation`); without
     either, over all steps before t_r. A mean of exactly zero counts as +1. Without a release,
     -sign(y_d(end) - y_d(0)) (the classical step's side, 0 for a zero step).
     """
@@ -206,7 +219,7 @@ def overshoot_sides(
     if during.any():
         masks = np.repeat((during & before)[:, None], e.shape[1], axis=1)
     else:
-        masks = clamped_steps(reference, effort_limit) & before[:, None]
+        masks = clamped_steps(reference, effort_limit, saturation) & before[:, None]
     side = np.ones(e.shape[1])
     for j in range(e.shape[1]):
         mask = masks[:, j] if masks[:, j].any() else before
@@ -238,10 +251,13 @@ def compute_metrics(trace: Trace, twin: Trace, judging: Judging) -> dict[str, np
         start = min(judging.release_index, n - 1)
         overshoot = np.maximum(0.0, np.max(-side * e[start:], axis=0))
         xc_release = trace.x_c[start].copy()
+        # a row that ended before t_r has no error at the release
+        e_release = e[judging.release_index].copy() if judging.release_index < n else np.full(m, np.nan)
     else:
         start = 0
         overshoot = np.maximum(0.0, np.max(-side * (trace.y - trace.y_d[-1]), axis=0))
         xc_release = np.zeros(m)
+        e_release = np.zeros(m)
     rates = np.abs(np.diff(trace.sat_u, axis=0)) / h if n > 1 else np.zeros((1, trace.sat_u.shape[1]))
     rate = rates.max(axis=0)  # (nv,)
     at_limit = outside_range(trace.q, judging.joint_range).sum(axis=0) * h  # (nv,)
@@ -253,9 +269,10 @@ def compute_metrics(trace: Trace, twin: Trace, judging: Judging) -> dict[str, np
         "peak_error_after_release": np.max(np.abs(e[start:]), axis=0),
         "peak_abs_xc": np.max(np.abs(trace.x_c), axis=0),
         "xc_at_release": xc_release,
+        "error_at_release": e_release,
         "iae": np.sum(np.abs(e), axis=0) * h,
         "settling_time": settling_time(trace.t, e, band, start),
-        "saturated_fraction": clamped_steps(trace, judging.effort_limit).mean(axis=0),
+        "saturated_fraction": clamped_steps(trace, judging.effort_limit, judging.saturation).mean(axis=0),
         **against_twin,
         "peak_torque_rate": _per_output(trace, rate),
         "time_at_joint_limit": _per_output(trace, at_limit),

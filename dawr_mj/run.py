@@ -61,7 +61,7 @@ def judge(experiment: Experiment, result: RunResult) -> Judging:
     """How every row of this run is judged (`metrics.Judging`): the release, the settling band
     (`metrics.settling_band`, else `metrics.default_band`), the overshoot's side per output,
     taken from the saturated uncompensated row if it ran, else from the first saturated row, the
-    effort limits a clamp is judged by, and the joints' ranges from the URDF
+    effort limits and the saturation policy a clamp is judged by, and the joints' ranges from the URDF
     (`RobotDescription.joint_range`), whether or not the plant enforces them."""
     scenario, output = experiment.scenario, experiment.output
     band = scenario.metrics.settling_band
@@ -75,9 +75,11 @@ def judge(experiment: Experiment, result: RunResult) -> Judging:
     release = release_index_of(reference, result.release_time)
     windows = [(d.start, d.end) for d in [*experiment.disturbances, *experiment.wrenches]]
     joint_range = np.array(experiment.plant.robot_description().joint_range, dtype=float).reshape(-1, 2)
-    limit = experiment.plant.effort_limit  # a clamp is |u| > limit, whatever the drives do to u
-    side = overshoot_sides(reference, release, windows, limit)
-    return Judging(release, side, band, result.timestep, effort_limit=limit, joint_range=joint_range)
+    limit = experiment.plant.effort_limit  # a clamp is u != sat(u), whatever the drives do to u
+    policy = scenario.plant.saturation.policy
+    side = overshoot_sides(reference, release, windows, limit, policy)
+    return Judging(release, side, band, result.timestep, effort_limit=limit, joint_range=joint_range,
+                   saturation=policy)
 
 
 RUN_INFO_FILE = "run_info.json"

@@ -7,15 +7,25 @@ the unsaturated twin, and writes into DIR (`suite_table` formats them):
     DIR/league.md, league.csv   one row per law, one column group per scenario (`TABLE_METRICS`)
     DIR/suite_heatmap.png       laws x scenarios: tracking_deviation from the twin, per scenario
                                 divided by its largest value among the rows shown
-    DIR/suite.json              version, scenarios, laws, every table value, wall time
+    DIR/suite.json              version, scenarios, laws, every table value (byte-stable: no times,
+                                no absolute paths)
+    DIR/timing.json             the wall times, whole suite and per scenario
     DIR/NAME.metrics.json       each scenario's metrics.json, every row and output (the table's source)
+
+DIR is held as a run's folder is (`run_folder.RunFolder`): one suite at a time, its files staged
+and renamed in together, a file at one of their names that dawr-mj did not write refused.
 
 A suite scenario is an ordinary scenario file whose first lines say, as comments, what the suite
 needs beyond the schema (the scenario schema refuses unknown keys, so these cannot be fields):
 
-    # suite-version: 1              must equal SUITE_VERSION: a changed suite changes its number
+    # suite-version: 2              must equal SUITE_VERSION: a changed suite changes its number
     # suite-joint: NAME             the output the table reads on a multi-output scenario
     # suite-short: KEY=VALUE ...    `--set` overrides of the short form (`--short`, for CI)
+    # suite-variant: V KEY=VALUE ...  also run the scenario with these `--set` overrides, as the
+                                    scenario `NAME+V` (its own column group); one line per variant
+
+A variant measures the same scenario under one changed setting (`+tanh`: the smoothed friction
+estimate of `controller.friction_estimate`), with every law and every scan, in short form too.
 
 Multi-output scenarios are reduced to the one output the file names: the joint (or task output)
 its comment says saturates, so the number means the same thing in every row.
@@ -31,26 +41,28 @@ import json
 import re
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from dawr_mj.errors import Problem, ScenarioError, did_you_mean
 
-SUITE_VERSION = 1
+SUITE_VERSION = 2
 """The suite's version: raise it whenever a scenario of the suite changes what it measures."""
 SUITE_DIR = Path(__file__).resolve().parent.parent / "scenarios" / "suite"
 """The suite's scenarios in a source checkout."""
 
 TABLE_METRICS = ("overshoot", "peak_error_after_release", "iae", "error_at_release", "settling_time",
                  "tracking_deviation", "J")
-"""The league table's metric vector, in column order. All but `error_at_release` are the runs'
-metrics.json values; `error_at_release` is e = y - y_d at the release sample, read from the trace
-(0 when the scenario has no release)."""
+"""The league table's metric vector, in column order: the runs' metrics.json values
+(definitions: `dawr_mj.metrics`)."""
 BEST_CRITERION = "tracking_deviation"
 """What "best" means for a scanned baseline: the smallest distance from the unsaturated twin."""
-HEADER = re.compile(r"^#\s*suite-(version|joint|short):\s*(.*?)\s*$")
+HEADER = re.compile(r"^#\s*suite-(version|joint|short|variant):\s*(.*?)\s*$")
+VARIANT_NAME = re.compile(r"^[a-z][a-z0-9_]*$")
+VARIANT_SEPARATOR = "+"
+"""A variant's scenario is named FILE+VARIANT (`paper_position+tanh`)."""
 WHAT = "# Benchmark suite:"
 """The comment that says what a suite scenario tests begins so."""
 
@@ -68,6 +80,15 @@ class SuiteScenario:
     """`--set` overrides of the short form."""
     what: str
     """What it tests: the comment from `# Benchmark suite:` to the first line that ends a sentence."""
+    overrides: tuple[str, ...] = ()
+    """A variant's `--set` overrides (applied after the short form's); none for the file itself."""
+    variants: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    """The file's `# suite-variant:` lines: (variant, its overrides); `suite_scenarios` runs each."""
+
+    def variant(self, name: str, overrides: tuple[str, ...]) -> SuiteScenario:
+        """This scenario with a variant's overrides, named FILE+VARIANT, its `what` saying so."""
+        return replace(self, name=f"{self.name}{VARIANT_SEPARATOR}{name}", overrides=overrides, variants=(),
+                       what=f"{self.what} Variant {name}: the same with {' '.join(overrides)}.")
 
 
 @dataclass(frozen=True)
@@ -120,11 +141,15 @@ SCANS = (
 
 
 def suite_scenarios(folder: Path = SUITE_DIR) -> dict[str, SuiteScenario]:
-    """Every suite scenario in `folder`, by name, sorted; a header that is missing or wrong is a
-    `ScenarioError` naming the file and the line."""
+    """Every suite scenario in `folder`, by name, sorted by file, each file's variants right after
+    it; a header that is missing or wrong is a `ScenarioError` naming the file and the line."""
     found = {}
     for path in sorted(Path(folder).glob("*.yaml")):
-        found[path.stem] = read_header(path)
+        entry = read_header(path)
+        found[entry.name] = entry
+        for name, overrides in entry.variants:
+            variant = entry.variant(name, overrides)
+            found[variant.name] = variant
     if not found:
         raise ScenarioError([Problem(str(folder), "", str(folder), "a folder of suite scenarios (*.yaml)")])
     return found
@@ -133,10 +158,14 @@ def suite_scenarios(folder: Path = SUITE_DIR) -> dict[str, SuiteScenario]:
 def read_header(path: Path) -> SuiteScenario:
     """The suite's header comments of one scenario file (see the module doc)."""
     fields: dict[str, str] = {}
+    variants: dict[str, tuple[str, ...]] = {}
     what: list[str] = []  # from "# Benchmark suite:" to the first line that ends a sentence
     for line in path.read_text(encoding="utf-8").splitlines():
         match = HEADER.match(line)
-        if match:
+        if match and match.group(1) == "variant":
+            name, overrides = _variant(path, match.group(2), variants)
+            variants[name] = overrides
+        elif match:
             fields[match.group(1)] = match.group(2)
         elif line.startswith(WHAT) or what and not what[-1].endswith("."):
             if not line.startswith("#"):
@@ -154,7 +183,21 @@ def read_header(path: Path) -> SuiteScenario:
                                      f"a comment '{WHAT} ...' saying what the scenario tests")])
     return SuiteScenario(name=path.stem, path=path, joint=fields["joint"],
                          short=tuple(fields.get("short", "").split()),
-                         what=" ".join(what)[len(WHAT) - 1:].strip())
+                         what=" ".join(what)[len(WHAT) - 1:].strip(), variants=tuple(variants.items()))
+
+
+def _variant(path: Path, text: str, seen: dict[str, tuple[str, ...]]) -> tuple[str, tuple[str, ...]]:
+    """A `# suite-variant: NAME KEY=VALUE ...` line's (name, overrides); the overrides' values are
+    checked when the scenario is planned (`load_scenario` names the field)."""
+    name, *overrides = text.split()
+    if not VARIANT_NAME.match(name) or name in seen:
+        allowed = "a new variant name of lower-case letters, digits and _ (then its KEY=VALUE overrides)"
+        raise ScenarioError([Problem(str(path), "# suite-variant", name, allowed)])
+    wrong = next((item for item in overrides if "=" not in item[1:]), None)
+    if not overrides or wrong is not None:
+        raise ScenarioError([Problem(str(path), f"# suite-variant {name}", wrong,
+                                     "one or more `--set` overrides KEY=VALUE (no spaces inside one)")])
+    return name, tuple(overrides)
 
 
 def choose(given: Sequence[str] | None, known: Sequence[str], option: str) -> list[str]:
@@ -220,7 +263,7 @@ def plan_scenario(entry: SuiteScenario, laws: Sequence[str], *, short: bool) -> 
     from dawr_mj.scenario import load_scenario
 
     start = time.perf_counter()
-    given = list(entry.short if short else ())
+    given = [*(entry.short if short else ()), *entry.overrides]
     base = build(load_scenario(entry.path, [*given, "compensators=" + json.dumps(list(laws))]))
     names = base.output.names
     if entry.joint not in names:
@@ -269,19 +312,8 @@ def _criterion(values: dict[str, float]) -> float:
 
 
 def _row(outcome, label: str, j: int) -> dict[str, float]:
-    from dawr_mj.conventions import TWIN
-
     metrics = outcome.metrics[label]
-    values = {name: float(metrics[name][j]) for name in TABLE_METRICS if name != "error_at_release"}
-    trace = outcome.result.twin if label == TWIN else outcome.result.traces[label]
-    release = outcome.judging.release_index
-    if release is None:
-        values["error_at_release"] = 0.0
-    elif release < len(trace.t):
-        values["error_at_release"] = float(trace.y[release, j] - trace.y_d[release, j])
-    else:  # the row diverged before the release
-        values["error_at_release"] = float("nan")
-    return {name: values[name] for name in TABLE_METRICS}
+    return {name: float(metrics[name][j]) for name in TABLE_METRICS}
 
 
 @dataclass(frozen=True)
@@ -312,11 +344,14 @@ def run_suite(out: Path, *, laws: Sequence[str] | None = None, scenarios: Sequen
               ) -> list[Path]:
     """Run the suite (see the module doc) and write its files into `out`; returns their paths.
 
-    Every name is checked before anything runs; the files are written together at the end (staged,
-    then renamed in), so an interrupted or failed suite leaves `out` as it was.
+    Every name is checked and every scenario built before anything runs; `out` is held from then
+    on (`RunFolder`: a second suite into it is refused at once, and so is a file at one of the
+    suite's names that dawr-mj did not write), and the files are written together at the end
+    (staged, then renamed in), so an interrupted or failed suite leaves `out` as it was.
     """
-    from dawr_mj.artifacts import require_output_folder, staged, write_error
-    from dawr_mj.suite_table import write_tables
+    from dawr_mj.artifacts import require_output_folder, write_error
+    from dawr_mj.run_folder import RunFolder
+    from dawr_mj.suite_table import planned_files, write_tables
 
     known = suite_scenarios(folder)
     chosen = choose(scenarios, list(known), "--scenarios")
@@ -324,15 +359,17 @@ def run_suite(out: Path, *, laws: Sequence[str] | None = None, scenarios: Sequen
     require_output_folder(out)
     start = time.perf_counter()
     plans = [plan_scenario(known[name], chosen_laws, short=short) for name in chosen]  # all refusals first
-    results = []
-    for k, plan in enumerate(plans, 1):
-        if progress is not None:
-            progress(f"{k} of {len(plans)}: {plan.entry.name}")
-        results.append(run_plan(plan))
-    suite = SuiteResult(results, chosen_laws, short, time.perf_counter() - start)
-    try:
-        with staged(out) as stage:
-            names = write_tables(suite, stage)
-    except OSError as exc:
-        raise write_error(out, exc) from None
+    with RunFolder(out) as held:
+        held.refuse_foreign(planned_files(chosen))
+        results = []
+        for k, plan in enumerate(plans, 1):
+            if progress is not None:
+                progress(f"{k} of {len(plans)}: {plan.entry.name}")
+            results.append(run_plan(plan))
+        suite = SuiteResult(results, chosen_laws, short, time.perf_counter() - start)
+        try:
+            with held.staged() as stage:
+                names = write_tables(suite, stage)
+        except OSError as exc:
+            raise write_error(out, exc) from None
     return [Path(out) / name for name in names]

@@ -1,8 +1,8 @@
-"""The benchmark suite's files: the league table (Markdown, CSV), the heatmap and suite.json.
+"""The benchmark suite's files: the league table (Markdown, CSV), the heatmap, suite.json and timing.json.
 
-Every file is a function of the `SuiteResult` alone (no times in the tables, none in the figure),
-so the same suite gives the same league.md, league.csv and heatmap byte for byte; suite.json
-carries the wall time.
+Every file but timing.json is a function of the suite's results alone (no times, no absolute
+paths), so the same suite gives the same league.md, league.csv, suite.json and heatmap byte for
+byte; the wall times go to timing.json.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from dawr_mj.conventions import TWIN
 from dawr_mj.suite import BEST_CRITERION, SCANS, SUITE_VERSION, TABLE_METRICS, SuiteResult
 
 LEAGUE_MD, LEAGUE_CSV, SUITE_JSON, HEATMAP = "league.md", "league.csv", "suite.json", "suite_heatmap.png"
+TIMING = "timing.json"
 
 UNITS = {"overshoot": "{y}", "peak_error_after_release": "{y}", "iae": "{y} s", "error_at_release": "{y}",
          "settling_time": "s", "tracking_deviation": "{y} s^0.5", "J": "{y}^2 s^3"}
@@ -35,18 +36,22 @@ def metrics_file(name: str) -> str:
     return f"{name}.metrics.json"
 
 
+def planned_files(scenarios: list[str]) -> list[str]:
+    """The names `write_tables` writes for these scenarios, in its order."""
+    return [LEAGUE_MD, LEAGUE_CSV, SUITE_JSON, TIMING, HEATMAP, *map(metrics_file, scenarios)]
+
+
 def write_tables(suite: SuiteResult, folder: Path) -> list[str]:
-    """Write every file of the suite into `folder`; returns their names."""
+    """Write every file of the suite into `folder`; returns their names (`planned_files`)."""
     folder = Path(folder)
     write_atomic(folder / LEAGUE_MD, league_markdown(suite).encode("utf-8"))
     write_atomic(folder / LEAGUE_CSV, league_csv(suite).encode("utf-8"))
     write_json(folder / SUITE_JSON, suite_document(suite))
+    write_json(folder / TIMING, timing_document(suite))
     draw_heatmap(suite, folder / HEATMAP)
-    names = [LEAGUE_MD, LEAGUE_CSV, SUITE_JSON, HEATMAP]
     for result in suite.scenarios:
         write_json(folder / metrics_file(result.scenario.name), result.metrics_document)
-        names.append(metrics_file(result.scenario.name))
-    return names
+    return planned_files([result.scenario.name for result in suite.scenarios])
 
 
 def _unit(metric: str, unit: str) -> str:
@@ -83,8 +88,8 @@ def _notes(suite: SuiteResult) -> list[str]:
     notes = [
         "Each scenario's numbers are those of the output its file names (`# suite-joint:`): "
         + ", ".join(f"{r.scenario.name}: {r.scenario.joint}" for r in suite.scenarios) + ".",
-        "error at rel. is e = y - y_d at the release sample (0 without a release); every other value is "
-        "the run's metrics.json value (`NAME.metrics.json`). `-`: undefined (never settled, or diverged).",
+        "Every value is the run's metrics.json value (`NAME.metrics.json`; error at rel. is e = y - y_d at "
+        "the release sample, 0 without a release). `-`: undefined (never settled, or diverged).",
         OBJECTIVE_NOTE,
     ]
     if scans:
@@ -114,21 +119,27 @@ def league_csv(suite: SuiteResult) -> str:
 
 
 def suite_document(suite: SuiteResult) -> dict:
+    """What the suite measured, and nothing of where or when: the same suite, the same bytes."""
     return {
         "suite_version": SUITE_VERSION,
         "short": suite.short,
-        "wall_seconds": suite.seconds,
         "laws": list(suite.laws),
         "rows": suite.row_labels(),
         "metrics": list(TABLE_METRICS),
         "best_criterion": BEST_CRITERION,
         "scenarios": [
-            {"name": r.scenario.name, "file": str(r.scenario.path), "what": r.scenario.what,
-             "output": r.scenario.joint, "unit": r.unit, "seconds": r.seconds, "settings": r.settings,
+            {"name": r.scenario.name, "file": r.scenario.path.name, "overrides": list(r.scenario.overrides),
+             "what": r.scenario.what, "output": r.scenario.joint, "unit": r.unit, "settings": r.settings,
              "values": {label: r.values[label] for label in suite.row_labels()}}
             for r in suite.scenarios
         ],
     }
+
+
+def timing_document(suite: SuiteResult) -> dict:
+    """The suite's wall times [s]: the whole (building included) and each scenario's."""
+    return {"seconds": suite.seconds,
+            "scenarios": {r.scenario.name: r.seconds for r in suite.scenarios}}
 
 
 def heatmap_matrix(suite: SuiteResult) -> tuple[list[str], np.ndarray]:

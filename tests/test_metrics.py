@@ -3,6 +3,9 @@ by hand in the test. h = 0.25 s and errors in powers of two keep every expected 
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
 
 from dawr_mj.metrics import (
     METRIC_UNITS,
@@ -60,7 +63,7 @@ def _trace(y, *, y_d=None, x_c=None, u=None, sat_u=None, d=None, q=None, h=H, la
 
 
 def _metrics(trace, twin=None, *, release=None, side=1.0, band=0.125, h=H,
-             joint_range=None, effort_limit=None) -> dict[str, np.ndarray]:
+             joint_range=None, effort_limit=None, saturation="clip") -> dict[str, np.ndarray]:
     """compute_metrics with one Judging for every output (side and band scalars or (m,)); the trace
     is its own twin unless one is given. joint_range: (nv, 2); omitted, no joint has a stop."""
     m, nv = trace.y.shape[1], trace.q.shape[1]
@@ -68,7 +71,7 @@ def _metrics(trace, twin=None, *, release=None, side=1.0, band=0.125, h=H,
         joint_range = np.tile([-np.inf, np.inf], (nv, 1))
     judging = Judging(release, np.broadcast_to(np.asarray(side, dtype=float), (m,)).copy(),
                       np.broadcast_to(np.asarray(band, dtype=float), (m,)).copy(), h,
-                      joint_range=joint_range, effort_limit=effort_limit)
+                      joint_range=joint_range, effort_limit=effort_limit, saturation=saturation)
     return compute_metrics(trace, trace if twin is None else twin, judging)
 
 
@@ -389,7 +392,59 @@ def test_with_the_effort_limit_a_clamp_is_a_command_beyond_it_whatever_was_appli
     np.testing.assert_array_equal(_metrics(twin, effort_limit=limit)["saturated_fraction"], [0.0, 0.0])
 
 
-# ---- the error and the integrator: iae, peak_abs_xc, xc_at_release
+def test_under_scale_a_joint_scaled_within_its_own_limit_counts_as_saturated():
+    """u = (4, 1) against limits (2, 2): clip cuts joint 0 alone (to 2; joint 1 keeps 1), scale
+    divides both by r = 2 (to (2, 0.5)): joint 1 is cut though |1| < 2. k = 2, 3 of 8 carry it."""
+    u = np.zeros((8, 2))
+    u[[2, 3]] = [4.0, 1.0]
+    u[5] = [1.0, -1.5]  # within both limits: neither policy cuts it
+    limit = np.array([2.0, 2.0])
+    trace = _trace(np.zeros((8, 2)), u=u, sat_u=np.clip(u, -limit, limit))
+    clip = _metrics(trace, effort_limit=limit, saturation="clip")["saturated_fraction"]
+    scale = _metrics(trace, effort_limit=limit, saturation="scale")["saturated_fraction"]
+    np.testing.assert_array_equal(clip, [0.25, 0.0])
+    np.testing.assert_array_equal(scale, [0.25, 0.25])
+    # the twin is never saturated, whatever the policy
+    twin = _trace(np.zeros((8, 2)), u=u, label="unsaturated")
+    twin_fraction = _metrics(twin, effort_limit=limit, saturation="scale")["saturated_fraction"]
+    np.testing.assert_array_equal(twin_fraction, [0.0, 0.0])
+
+
+COMMAND = st.one_of(st.just(0.0), st.floats(0.01, 10.0), st.floats(-10.0, -0.01))
+"""An actuator command [N m]: zero, or clearly not."""
+
+
+@settings(max_examples=60, deadline=None)
+@given(u=hnp.arrays(float, (6, 3), elements=COMMAND),
+       limit=hnp.arrays(float, (3,), elements=st.floats(0.5, 5.0)))
+def test_saturated_fraction_counts_the_steps_the_policy_changes(u, limit):
+    """Under clip a step counts exactly when |u_i| > limit_i; under scale, for every nonzero joint
+    of a vector with some |u_j| > limit_j (all of it shrinks); clip's steps are among scale's."""
+    assume(np.all(np.abs(np.abs(u) / limit - 1.0) > 1e-6))  # clearly within or beyond: no round-off case
+    trace = _trace(np.zeros((6, 3)), u=u)
+    clip = clamped_steps(trace, limit, "clip")
+    scale = clamped_steps(trace, limit, "scale")
+    np.testing.assert_array_equal(clip, np.abs(u) > limit)
+    beyond = (np.abs(u) > limit).any(axis=1, keepdims=True)
+    np.testing.assert_array_equal(scale, beyond & (u != 0.0))
+    assert not np.any(clip & ~scale)
+
+
+# ---- the error and the integrator: iae, peak_abs_xc, error_at_release, xc_at_release
+
+
+def test_error_at_release_is_e_at_the_release_sample_in_the_output_unit():
+    """e = y - y_d = (0.5, 1, 0.75, -0.25, ...) - 0; released at k = 3 (t_r = 0.75 s): e_3 per
+    output. Without a release: 0 (as xc_at_release); a row that ended before t_r: NaN."""
+    y = np.array([[0.0, 0.5, 1.0, 0.75, -0.25, 0.0, 0.0, 0.0], [0.0, -0.5, -1.0, -2.0, 0.0, 0.0, 0.0, 0.0]]).T
+    y_d = np.full((8, 2), 0.25)
+    trace = _trace(y, y_d=y_d)
+    np.testing.assert_array_equal(_metrics(trace, release=3)["error_at_release"], [0.5, -2.25])
+    np.testing.assert_array_equal(_metrics(trace)["error_at_release"], [0.0, 0.0])
+    short = _trace(y[:3], y_d=y_d[:3])  # diverged at k = 3, before the release
+    assert np.isnan(_metrics(short, trace, release=5)["error_at_release"]).all()
+    assert METRIC_UNITS["error_at_release"] == "{y}"
+    assert metric_unit("error_at_release", "N", force="N", disturbance="N") == "N"
 
 
 def test_iae_integrates_the_error_over_the_whole_run():

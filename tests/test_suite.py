@@ -37,7 +37,9 @@ from dawr_mj.suite import (
 from dawr_mj.suite_table import heatmap_matrix
 from tests.conftest import run_cli
 
-NAMES = sorted(p.stem for p in SUITE_DIR.glob("*.yaml"))
+FILES = sorted(p.stem for p in SUITE_DIR.glob("*.yaml"))
+NAMES = list(suite_scenarios())
+"""Every scenario the suite runs: each file, then its variants (FILE+VARIANT)."""
 LAWS = list(COMPENSATORS)  # the built-in laws, in the registry's order (plugins are none here)
 SCAN_LABEL = re.compile(r"\((\w+_scan\d+)\)$")
 
@@ -67,7 +69,7 @@ def _metrics_json_value(document: dict, label: str, metric: str, output: str) ->
 
 def test_the_short_suite_writes_every_file_with_a_row_per_law_and_a_group_per_scenario(short_suite):
     out, result = short_suite
-    for name in ("league.md", "league.csv", "suite.json", "suite_heatmap.png"):
+    for name in ("league.md", "league.csv", "suite.json", "timing.json", "suite_heatmap.png"):
         assert (out / name).is_file() and f"wrote {out / name}" in result.stdout
     header, rows = _table(out)
     tuned = ("backcalc", "clamp")  # each followed by its best setting's row
@@ -92,7 +94,9 @@ def test_the_table_holds_the_runs_metrics_json_values(short_suite):
     document = json.loads((out / "suite.json").read_text())
     assert document["suite_version"] == SUITE_VERSION and document["short"] is True
     assert [s["name"] for s in document["scenarios"]] == NAMES
-    assert document["wall_seconds"] > 0 and document["laws"] == LAWS
+    assert document["laws"] == LAWS
+    timing = json.loads((out / "timing.json").read_text())
+    assert timing["seconds"] > 0 and list(timing["scenarios"]) == NAMES
     checked = 0
     for scenario in document["scenarios"]:
         name, output = scenario["name"], scenario["output"]
@@ -102,15 +106,13 @@ def test_the_table_holds_the_runs_metrics_json_values(short_suite):
             source = SCAN_LABEL.search(setting).group(1) if label.endswith("(best)") else label
             assert setting == "default" or label.endswith("(best)")
             for metric in TABLE_METRICS:
-                if metric == "error_at_release":
-                    continue  # from the trace, not metrics.json (the table's notes say so)
                 column = next(c for c in header if c.startswith(f"{name}/{metric} ["))
                 expected = _metrics_json_value(metrics, source, metric, output)
                 cell = row[column]
                 assert (cell == "" and math.isnan(expected)) or float(cell) == expected, (name, label, metric)
                 assert scenario["values"][label][metric] == (None if math.isnan(expected) else expected)
                 checked += 1
-    assert checked == len(NAMES) * len(rows) * (len(TABLE_METRICS) - 1)
+    assert checked == len(NAMES) * len(rows) * len(TABLE_METRICS)
 
 
 def test_a_best_baseline_is_never_worse_than_its_default_on_the_criterion(short_suite):
@@ -135,11 +137,14 @@ def test_subsets_run_only_what_they_name_and_the_same_suite_gives_the_same_files
     header, rows = _table(first)
     assert list(rows) == ["daw", "none", TWIN]  # no baseline: no scan rows
     assert list(dict.fromkeys(c.split("/")[0] for c in header[1:])) == ["ur5_payload", "two_link_step"]
-    assert sorted(p.name for p in first.iterdir()) == sorted(
-        ["league.md", "league.csv", "suite.json", "suite_heatmap.png", "two_link_step.metrics.json",
-         "ur5_payload.metrics.json"])
-    for name in ("league.md", "league.csv", "suite_heatmap.png"):
+    assert sorted(p.name for p in first.iterdir() if not p.name.startswith(".")) == sorted(
+        ["league.md", "league.csv", "suite.json", "timing.json", "suite_heatmap.png",
+         "two_link_step.metrics.json", "ur5_payload.metrics.json"])
+    for name in ("league.md", "league.csv", "suite.json", "suite_heatmap.png"):
         assert (first / name).read_bytes() == (second / name).read_bytes(), name
+    text = (first / "suite.json").read_text()  # nothing of where or when it ran
+    assert str(tmp_path) not in text and "seconds" not in text
+    assert json.loads((first / "timing.json").read_text())["seconds"] > 0
 
 
 @pytest.mark.parametrize(("option", "value", "said"), [
@@ -165,7 +170,7 @@ def test_an_output_folder_that_is_a_file_is_refused_before_the_runs(tmp_path):
     assert taken.read_text() == "kept"
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", FILES)
 def test_every_suite_scenario_validates_and_says_its_version_output_and_purpose(name):
     path = SUITE_DIR / f"{name}.yaml"
     entry = read_header(path)
@@ -174,13 +179,16 @@ def test_every_suite_scenario_validates_and_says_its_version_output_and_purpose(
     assert "# Benchmark suite: " in text and len(entry.what) > 40
     scenario = load_scenario(path)
     load_scenario(path, list(entry.short))  # the short form's overrides are valid too
+    for _, overrides in entry.variants:  # and each variant's, alone and after the short form's
+        load_scenario(path, list(overrides))
+        load_scenario(path, [*entry.short, *overrides])
     assert scenario.name == name and not scenario.expect or name in ("two_link_step", "xarm7_lift_push")
 
 
 def test_the_suite_covers_the_issue_s_scenarios():
-    robots = {name: load_scenario(SUITE_DIR / f"{name}.yaml").robot for name in NAMES}
+    robots = {name: load_scenario(SUITE_DIR / f"{name}.yaml").robot for name in FILES}
     assert {"paper_position", "paper_force", "panda_push", "ur5_payload", "panda_wall",
-            "panda_force_wall", "two_link_step", "xarm7_lift_push"} == set(NAMES)
+            "panda_force_wall", "two_link_step", "xarm7_lift_push"} == set(FILES)
     assert robots["xarm7_lift_push"].name == "xarm7"  # a 7-DOF arm no other shipped scenario uses
     others = [load_scenario(p).robot.name for p in (SUITE_DIR.parent).glob("*.yaml")]
     assert "xarm7" not in others
@@ -266,3 +274,90 @@ def test_the_heatmap_divides_each_scenario_by_its_largest_deviation(laws, column
 
 def test_the_suite_takes_its_laws_from_the_registry():
     assert suite_laws()[: len(LAWS)] == LAWS and "mraw" in LAWS
+
+
+# ---- variants: `# suite-variant:` runs a scenario again under its overrides
+
+
+@pytest.mark.parametrize("name", FILES)
+def test_every_suite_scenario_with_a_coulomb_estimate_also_runs_with_the_smoothed_one(name):
+    """The suite reports both friction estimates: each file whose controller compensates Coulomb
+    friction (every one: the estimate defaults to the plant's) has the variant `+tanh`."""
+    entry = read_header(SUITE_DIR / f"{name}.yaml")
+    scenario = load_scenario(entry.path)
+    assert np.any(np.asarray(scenario.plant.friction.coulomb) > 0)  # the sign estimate chatters
+    variants = dict(entry.variants)
+    tanh = load_scenario(entry.path, list(variants["tanh"])).controller.friction_estimate
+    assert tanh.shape == "tanh" and tanh.smoothing_velocity == 0.01
+    chosen = suite_scenarios()[f"{name}+tanh"]
+    assert chosen.overrides == variants["tanh"] and chosen.path == entry.path and chosen.joint == entry.joint
+
+
+def test_a_variant_is_its_own_column_group_with_its_own_numbers_and_scans(short_suite):
+    out, _ = short_suite
+    document = json.loads((out / "suite.json").read_text())
+    by_name = {s["name"]: s for s in document["scenarios"]}
+    sign, tanh = by_name["paper_position"], by_name["paper_position+tanh"]
+    assert sign["file"] == tanh["file"] == "paper_position.yaml" and sign["overrides"] == []
+    assert "controller.friction_estimate.shape=tanh" in tanh["overrides"]
+    assert "Variant tanh" in tanh["what"] and "Variant" not in sign["what"]
+    assert tanh["values"]["daw"] != sign["values"]["daw"]  # it measured something else
+    assert tanh["settings"][best_label("backcalc")].startswith("T_t=")  # the scans ran in it too
+    assert (out / "paper_position+tanh.metrics.json").is_file()
+
+
+@pytest.mark.parametrize(("line", "said"), [
+    ("# suite-variant: Tanh controller.friction_estimate.shape=tanh", "got 'Tanh'; a new variant name"),
+    ("# suite-variant: tanh", "'# suite-variant tanh': got None; one or more `--set` overrides"),
+    ("# suite-variant: tanh controller.friction_estimate.shape", "got 'controller.friction_estimate.shape'"),
+    ("# suite-variant: tanh duration=5.0\n# suite-variant: tanh duration=4.0", "got 'tanh'; a new variant"),
+])
+def test_a_wrong_variant_line_names_the_file_and_what_is_allowed(tmp_path, line, said):
+    source = (SUITE_DIR / "paper_position.yaml").read_text().splitlines()
+    source = [row for row in source if not row.startswith("# suite-variant:")]
+    source.insert(1, line)
+    (tmp_path / "paper_position.yaml").write_text("\n".join(source) + "\n")
+    with pytest.raises(ScenarioError) as caught:
+        suite_scenarios(tmp_path)
+    assert str(tmp_path / "paper_position.yaml") in str(caught.value) and said in str(caught.value)
+
+
+def test_a_variant_whose_override_is_invalid_is_refused_before_anything_runs(tmp_path):
+    folder = tmp_path / "suite"
+    folder.mkdir()
+    text = (SUITE_DIR / "paper_position.yaml").read_text().replace(
+        "controller.friction_estimate.shape=tanh", "controller.friction_estimate.shape=tan")
+    (folder / "paper_position.yaml").write_text(text)
+    from dawr_mj.suite import run_suite
+
+    with pytest.raises(ScenarioError, match=r"controller.friction_estimate.shape': got 'tan'"):
+        run_suite(tmp_path / "out", laws=["none"], short=True, folder=folder)
+    assert not (tmp_path / "out").exists()
+
+
+# ---- the out folder is held as a run's
+
+
+def test_a_file_at_one_of_the_suite_s_names_that_dawr_mj_did_not_write_is_refused_and_kept(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "league.md").write_text("my notes")
+    result = run_cli("suite", "--short", "--laws", "none", "--scenarios", "two_link_step", "--out", str(out))
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "league.md, which dawr-mj did not write" in lines[0]
+    assert (out / "league.md").read_text() == "my notes"
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == ["league.md"]
+
+
+def test_a_second_suite_into_a_held_folder_is_refused_at_once(tmp_path):
+    from dawr_mj.run_folder import RunFolder
+
+    out = tmp_path / "out"
+    with RunFolder(out):  # another suite (or run) holds it
+        result = run_cli("suite", "--short", "--laws", "none", "--scenarios", "two_link_step",
+                         "--out", str(out))
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and f"output folder {out} is in use" in lines[0]
+    assert not (out / "league.md").exists()

@@ -1,6 +1,7 @@
-# suite-version: 1
+# suite-version: 2
 # suite-joint: f_e
 # suite-short: duration=4.5 disturbances.0.end=3.0
+# suite-variant: tanh controller.friction_estimate.shape=tanh controller.friction_estimate.smoothing_velocity=0.01
 # Benchmark suite: task-space force control: a Panda presses 20 N on a wall and is pulled away with 32 N;
 # the output is the contact force f_e, the others the hand's pose.
 # A copy of scenarios/panda_force_wall.yaml without its expect: block (`dawr-mj check` gates the original).

@@ -1,6 +1,7 @@
-# suite-version: 1
+# suite-version: 2
 # suite-joint: panda_joint6
 # suite-short: duration=5.0
+# suite-variant: tanh controller.friction_estimate.shape=tanh controller.friction_estimate.smoothing_velocity=0.01
 # Benchmark suite: a 7-DOF arm holding a pose under a 120 N push on the hand for 3 s: joint 6 saturates
 # for the whole window (Remark 1: M(q) varies under the push, so J is bounded, not zero).
 # A copy of scenarios/panda_push.yaml without its expect: block (`dawr-mj check` gates the original).

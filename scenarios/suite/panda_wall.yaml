@@ -1,6 +1,7 @@
-# suite-version: 1
+# suite-version: 2
 # suite-joint: panda_joint6
 # suite-short: duration=4.5
+# suite-variant: tanh controller.friction_estimate.shape=tanh controller.friction_estimate.smoothing_velocity=0.01
 # Benchmark suite: contact: a Panda pressed into a 5000 N/m wall, then retracted; the wall holds joint 6
 # in saturation and the windup shows on leaving the wall.
 # A copy of scenarios/panda_wall.yaml without its expect: block (`dawr-mj check` gates the original).

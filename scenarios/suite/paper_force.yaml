@@ -1,6 +1,7 @@
-# suite-version: 1
+# suite-version: 2
 # suite-joint: f_e
 # suite-short: duration=5.0 disturbances.0.end=3.0 plant.timestep=0.0002
+# suite-variant: tanh controller.friction_estimate.shape=tanh controller.friction_estimate.smoothing_velocity=0.01
 # Benchmark suite: the paper's sec. 5.2 as printed: 1-DOF force control against a 1000 N/m wall, a 98 N
 # pull saturates the actuator for 5 s; a stiff loop (pole near -750 1/s) at h = 0.1 ms.
 # A copy of scenarios/paper_force.yaml without its expect: block (`dawr-mj check` gates the original).

@@ -1,6 +1,7 @@
-# suite-version: 1
+# suite-version: 2
 # suite-joint: slider
 # suite-short: duration=6.0
+# suite-variant: tanh controller.friction_estimate.shape=tanh controller.friction_estimate.smoothing_velocity=0.01
 # Benchmark suite: the paper's sec. 5.1 as printed: 1-DOF position control, a 98 N push saturates the
 # actuator for 3 s; DAW's Theorem 1 holds exactly (constant M, d = 0 for the compensator).
 # A copy of scenarios/paper_position.yaml without its expect: block (`dawr-mj check` gates the original).

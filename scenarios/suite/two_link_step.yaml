@@ -1,6 +1,7 @@
-# suite-version: 1
+# suite-version: 2
 # suite-joint: shoulder
 # suite-short: duration=2.0
+# suite-variant: tanh controller.friction_estimate.shape=tanh controller.friction_estimate.smoothing_velocity=0.01
 # Benchmark suite: a 2-link planar arm (dawr_mj/models/two_link) steps both joints by 1 rad in a
 # vertical plane. The step alone saturates both actuators (the PID asks about 3 wn^2 M = 70 N m
 # of the shoulder's 30 N m), with no disturbance: the classical windup of a large set-point

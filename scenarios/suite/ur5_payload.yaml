@@ -1,6 +1,7 @@
-# suite-version: 1
+# suite-version: 2
 # suite-joint: shoulder_lift_joint
 # suite-short: duration=2.5
+# suite-variant: tanh controller.friction_estimate.shape=tanh controller.friction_estimate.smoothing_velocity=0.01
 # Benchmark suite: a 6-DOF arm braking a fast move with a known 5 kg payload: the shoulder saturates
 # on a moving reference with no disturbance (d = 0), so Theorem 1 holds exactly though M(q) varies.
 # A copy of scenarios/ur5_payload.yaml without its expect: block (`dawr-mj check` gates the original).

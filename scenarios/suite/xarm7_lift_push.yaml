@@ -1,6 +1,7 @@
-# suite-version: 1
+# suite-version: 2
 # suite-joint: joint4
 # suite-short: duration=3.5
+# suite-variant: tanh controller.friction_estimate.shape=tanh controller.friction_estimate.smoothing_velocity=0.01
 # Benchmark suite: a 7-DOF arm no other scenario uses (UFactory xArm7) lifts its arm (shoulder
 # joint2 and elbow joint4 over 2 s) while a person pushes down on the flange with 80 N on
 # [1, 2.5) s. Push and gravity together exceed the elbow's 30 N m and the shoulder's 50 N m
