@@ -233,10 +233,13 @@ def _add_suite(sub) -> None:
     suite = sub.add_parser(
         "suite", help="the benchmark suite: every law on every suite scenario, a league table",
         description="Run every law (built-ins and plugins) on every scenario of scenarios/suite/,\n"
-        "the baselines also at their best setting per scenario, and write DIR/league.md,\n"
-        "league.csv, suite_heatmap.png, suite.json and each scenario's NAME.metrics.json.",
+        "and each file's variants (NAME+VARIANT), the baselines also at their best setting per\n"
+        "scenario, and write DIR/league.md, league.csv, suite_heatmap.png, suite.json,\n"
+        "timing.json and each scenario's NAME.metrics.json.",
         epilog=_examples("dawr-mj suite --out runs/suite",
-                         "dawr-mj suite --short --laws none,daw,backcalc --scenarios paper_position"),
+                         "dawr-mj suite --short --laws none,daw,backcalc "
+                         "--scenarios paper_position,paper_position+tanh",
+                         "dawr-mj suite --out /tmp/suite --readme README.md   # README's suite tables"),
     )
     suite.add_argument("--out", type=_folder, default=Path("runs") / "suite", metavar="DIR",
                        help="output folder (default: runs/suite)")
@@ -244,9 +247,12 @@ def _add_suite(sub) -> None:
                        help="only these laws (default: every built-in and plugin law)")
     suite.add_argument("--scenarios", type=_names_of("scenario names"), default=None,
                        metavar="NAME[,NAME...]",
-                       help="only these suite scenarios (default: all of scenarios/suite/)")
+                       help="only these suite scenarios, FILE or FILE+VARIANT (default: all of them)")
     suite.add_argument("--short", action="store_true",
                        help="the short form for CI: each scenario's suite-short: overrides (shorter runs)")
+    suite.add_argument("--readme", type=Path, default=None, metavar="FILE",
+                       help="also publish the suite: docs/suite/league.md and docs/figures/suite_heatmap.png "
+                       "beside FILE, and FILE's part between <!-- suite:begin --> and <!-- suite:end -->")
     _add_quiet(suite)
 
 
@@ -524,7 +530,8 @@ def _suite(args) -> int:
         if not args.quiet:
             print(stage, file=sys.stderr, flush=True)
 
-    written = run_suite(args.out, laws=args.laws, scenarios=args.scenarios, short=args.short, progress=say)
+    written = run_suite(args.out, laws=args.laws, scenarios=args.scenarios, short=args.short, progress=say,
+                        readme=args.readme)
     for path in written:
         print(f"wrote {path}")
     return EXIT_OK

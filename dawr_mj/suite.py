@@ -340,9 +340,10 @@ class SuiteResult:
 
 
 def run_suite(out: Path, *, laws: Sequence[str] | None = None, scenarios: Sequence[str] | None = None,
-              short: bool = False, folder: Path = SUITE_DIR, progress: Callable[[str], None] | None = None
-              ) -> list[Path]:
+              short: bool = False, folder: Path = SUITE_DIR, progress: Callable[[str], None] | None = None,
+              readme: Path | None = None) -> list[Path]:
     """Run the suite (see the module doc) and write its files into `out`; returns their paths.
+    With `readme`, also publish it there (`suite_publish`: the README's markers are checked first).
 
     Every name is checked and every scenario built before anything runs; `out` is held from then
     on (`RunFolder`: a second suite into it is refused at once, and so is a file at one of the
@@ -351,11 +352,14 @@ def run_suite(out: Path, *, laws: Sequence[str] | None = None, scenarios: Sequen
     """
     from dawr_mj.artifacts import require_output_folder, write_error
     from dawr_mj.run_folder import RunFolder
+    from dawr_mj.suite_publish import publish, read_readme
     from dawr_mj.suite_table import planned_files, write_tables
 
     known = suite_scenarios(folder)
     chosen = choose(scenarios, list(known), "--scenarios")
     chosen_laws = choose(laws, suite_laws(), "--laws")
+    if readme is not None:
+        read_readme(readme)
     require_output_folder(out)
     start = time.perf_counter()
     plans = [plan_scenario(known[name], chosen_laws, short=short) for name in chosen]  # all refusals first
@@ -372,4 +376,10 @@ def run_suite(out: Path, *, laws: Sequence[str] | None = None, scenarios: Sequen
                 names = write_tables(suite, stage)
         except OSError as exc:
             raise write_error(out, exc) from None
-    return [Path(out) / name for name in names]
+    written = [Path(out) / name for name in names]
+    if readme is None:
+        return written
+    try:
+        return written + publish(suite, Path(out), readme)
+    except OSError as exc:
+        raise write_error(Path(readme).parent, exc) from None

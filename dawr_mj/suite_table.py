@@ -58,7 +58,8 @@ def _unit(metric: str, unit: str) -> str:
     return UNITS[metric].format(y=unit)
 
 
-def _cell(value: float) -> str:
+def cell_text(value: float) -> str:
+    """A table value as the Markdown tables show it: 3 significant digits, `-` if undefined."""
     return "-" if not math.isfinite(value) else f"{value:.3g}"
 
 
@@ -75,7 +76,7 @@ def league_markdown(suite: SuiteResult) -> str:
     for label in suite.row_labels():
         cells = [label]
         for result in suite.scenarios:
-            cells += [_cell(suite.value(result, label, m)) for m in TABLE_METRICS]
+            cells += [cell_text(suite.value(result, label, m)) for m in TABLE_METRICS]
             cells.append(result.settings[label])
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", *_notes(suite)]

@@ -59,9 +59,9 @@ def test_schema_names_agree_with_metrics_and_simulate():
      "clamp, mraw) or 'unsaturated' (the twin)"),
     ({"daw": {"overshot": {"max": 1.0}}},
      "field 'expect.daw.overshot': got 'overshot'; input should be 'overshoot', "
-     "'peak_error_after_release', 'peak_abs_xc', 'xc_at_release', 'iae', 'settling_time', "
-     "'saturated_fraction', 'J', 'tracking_deviation', 'l2_gain', 'unwinding_time', 'peak_torque_rate' "
-     "or 'time_at_joint_limit' (did you mean 'overshoot'?)"),
+     "'peak_error_after_release', 'peak_abs_xc', 'xc_at_release', 'error_at_release', 'iae', "
+     "'settling_time', 'saturated_fraction', 'J', 'tracking_deviation', 'l2_gain', 'unwinding_time', "
+     "'peak_torque_rate' or 'time_at_joint_limit' (did you mean 'overshoot'?)"),
     ({"daw": {"J": {"maximum": 1.0}}},
      "field 'expect.daw.J.maximum': got 1.0; unknown field (did you mean 'max'?); allowed: joints, "
      "max, max_ratio, min, min_ratio, relative_to"),

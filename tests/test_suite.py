@@ -182,7 +182,11 @@ def test_every_suite_scenario_validates_and_says_its_version_output_and_purpose(
     for _, overrides in entry.variants:  # and each variant's, alone and after the short form's
         load_scenario(path, list(overrides))
         load_scenario(path, [*entry.short, *overrides])
-    assert scenario.name == name and not scenario.expect or name in ("two_link_step", "xarm7_lift_push")
+    assert scenario.name == name
+    # every file gates the suite's first conclusion: DAW's overshoot is below none's
+    daw = scenario.expect["daw"]["overshoot"]
+    bound = daw.joints[entry.joint] if daw.joints else daw
+    assert bound.relative_to == "none" and bound.max_ratio < 1.0
 
 
 def test_the_suite_covers_the_issue_s_scenarios():
@@ -361,3 +365,94 @@ def test_a_second_suite_into_a_held_folder_is_refused_at_once(tmp_path):
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and f"output folder {out} is in use" in lines[0]
     assert not (out / "league.md").exists()
+
+
+# ---- publishing into the README: `--readme`
+
+
+README = SUITE_DIR.parent.parent / "README.md"
+PUBLISH = ["suite", "--short", "--laws", "none,daw", "--scenarios", "two_link_step,two_link_step+tanh", "-q"]
+
+
+def test_readme_publishes_the_tables_between_the_markers_and_the_docs_beside_it(tmp_path):
+    """A copy of the project's README: only its generated part changes, to the tables of this
+    suite; league.md and the heatmap land in its docs/, byte for byte the suite's own."""
+    readme = tmp_path / "README.md"
+    original = README.read_text()
+    readme.write_text(original)
+    result = run_cli(*PUBLISH, "--out", str(tmp_path / "out"), "--readme", str(readme))
+    assert result.returncode == 0, result.stderr
+    assert "Traceback" not in result.stderr
+    docs = tmp_path / "docs"
+    for path in (docs / "suite" / "league.md", docs / "figures" / "suite_heatmap.png", readme):
+        assert f"wrote {path}" in result.stdout
+    assert (tmp_path / "docs/suite/league.md").read_bytes() == (tmp_path / "out/league.md").read_bytes()
+    assert (tmp_path / "docs/figures/suite_heatmap.png").read_bytes() == (
+        tmp_path / "out/suite_heatmap.png").read_bytes()
+    text = readme.read_text()
+    before, rest = original.split("<!-- suite:begin -->\n")
+    after = rest.split("<!-- suite:end -->\n")[1]
+    assert text.startswith(before + "<!-- suite:begin -->\n")
+    assert text.endswith("<!-- suite:end -->\n" + after)
+    block = text[len(before):len(text) - len(after)]
+    assert "| scenario (output) | none | daw | unsaturated |" in block
+    assert "| two_link_step (shoulder) |" in block and "| two_link_step+tanh (shoulder) |" in block
+    assert block.count("|---|") == 2 and "short form" in block  # overshoot and deviation
+    assert "](docs/suite/league.md)" in block and "](docs/figures/suite_heatmap.png)" in block
+    # published again: the same README (the generated part replaced, not appended)
+    again = run_cli(*PUBLISH, "--out", str(tmp_path / "out"), "--readme", str(readme))
+    assert again.returncode == 0, again.stderr
+    assert readme.read_text() == text
+
+
+@pytest.mark.parametrize(("markers", "said"), [
+    ("", "got \"0 '<!-- suite:begin -->' and 0 '<!-- suite:end -->'\""),
+    ("<!-- suite:begin -->\n<!-- suite:end -->\n<!-- suite:begin -->\n",
+     "got \"2 '<!-- suite:begin -->' and 1"),
+    ("<!-- suite:begin -->\n<!-- suite:end -->\n<!-- suite:end -->\n", "and 2 '<!-- suite:end -->'"),
+    ("<!-- suite:end -->\n<!-- suite:begin -->\n", "the end first"),
+])
+def test_a_readme_without_one_pair_of_markers_is_refused_before_anything_runs(tmp_path, markers, said):
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# a project\n\n{markers}kept\n")
+    out = tmp_path / "out"
+    result = run_cli(*PUBLISH, "--out", str(out), "--readme", str(readme))
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {readme}: field '--readme': ")
+    assert said in lines[0]
+    assert "one '<!-- suite:begin -->' line and, after it, one '<!-- suite:end -->' line" in lines[0]
+    assert readme.read_text() == f"# a project\n\n{markers}kept\n" and not out.exists()
+    assert not (tmp_path / "docs").exists()
+
+
+def test_a_missing_readme_is_one_line_and_nothing_runs(tmp_path):
+    result = run_cli(*PUBLISH, "--out", str(tmp_path / "out"), "--readme", str(tmp_path / "NOPE.md"))
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(tmp_path / "NOPE.md") in lines[0] and "readable UTF-8 README" in lines[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_project_readme_has_the_markers_once():
+    from dawr_mj.suite_publish import read_readme
+
+    read_readme(README)
+
+
+# ---- the expect: gates keep the suite's conclusions
+
+
+def test_a_gate_fails_when_its_conclusion_flips(tmp_path):
+    """`dawr-mj check` on a copy of paper_position whose fixed setting no longer carries the
+    conclusion (backcalc at its default T_t = 0.354 s, 1.96 x DAW's overshoot, not the tuned 2 ms):
+    exit 1, and the FAIL lines are that row's overshoot bound and nothing else."""
+    text = (SUITE_DIR / "paper_position.yaml").read_text()
+    assert "tracking_time: 0.002" in text
+    copy = tmp_path / "paper_position.yaml"
+    copy.write_text(text.replace("tracking_time: 0.002", "tracking_time: 0.354"))
+    result = run_cli("check", str(copy))
+    assert result.returncode == 1 and "Traceback" not in result.stderr, result.stdout + result.stderr
+    fails = [line.split() for line in result.stdout.splitlines() if line.rstrip().endswith("FAIL")]
+    assert [line[:2] for line in fails] == [["backcalc_2ms", "overshoot"]], fails
+    assert "<= 1.15 x daw" in result.stdout

@@ -4,7 +4,8 @@
 # suite-variant: tanh controller.friction_estimate.shape=tanh controller.friction_estimate.smoothing_velocity=0.01
 # Benchmark suite: task-space force control: a Panda presses 20 N on a wall and is pulled away with 32 N;
 # the output is the contact force f_e, the others the hand's pose.
-# A copy of scenarios/panda_force_wall.yaml without its expect: block (`dawr-mj check` gates the original).
+# A copy of scenarios/panda_force_wall.yaml; `dawr-mj check` gates the original's claims there and the suite's
+# conclusions here (the expect: block below; the suite itself runs every law, not this list).
 # Section 5.2 on an arm, in task space: a Panda presses its fingertip sphere on a compliant wall
 # (5000 N/m) with a force ramped to 20 N by the prefilter of eq. (44), holding the tangential
 # position and the orientation of its hand; the seventh joint direction is a posture task.
@@ -43,6 +44,27 @@ reference:
   prefilter: {a1: 11.4, a0: 130.0}
 disturbances:
   - {kind: ee_wrench, body: panda_hand, point: [0.0, 0.0, 0.1], force: [-32.0, 0.0, 0.0], start: 1.5, end: 4.5}
-compensators: [none, daw, conditional, backcalc]
+compensators:
+  - none
+  - daw
+  - conditional
+  - backcalc                                                 # its default T_t = sqrt(kd / ki)
+  - {name: backcalc_26ms, class: "dawr_mj.compensators.backcalc:BackCalculation", tracking_time: 0.026}   # about the suite scan's best (0.02599 s)
 metrics:
   settling_band: 0.5           # 0.5 N on f_e (and the same number for the pose outputs)
+# The suite's conclusions on the task-space force, kept by `dawr-mj check` (full length, f_e):
+# overshoot none 642 N, daw 4.60 N (0.007 x none); backcalc at its default 0.149 N (0.032 x daw),
+# though its two-sided peak error after the release is 17.9 N (3.9 x daw's 4.60): it undershoots
+# instead; backcalc at T_t = 26 ms is closer to the twin, tracking_deviation 10.3 against 11.6 N s^0.5
+# (0.89 x daw). Near T_t = 26 ms the numbers move with T_t (0.0261 s: 9.97; 0.02599 s: 9.52): the
+# bound keeps the conclusion (closer than DAW), not the digits.
+expect:
+  none:
+    overshoot: {joints: {f_e: {min: 300.0}}}                 # the scenario winds up
+  daw:
+    overshoot: {joints: {f_e: {relative_to: none, max_ratio: 0.05}}}
+  backcalc:
+    overshoot: {joints: {f_e: {relative_to: daw, max_ratio: 0.2}}}   # where DAW loses: overshoot
+    peak_error_after_release: {joints: {f_e: {relative_to: daw, min_ratio: 2.0}}}   # ...one-sided only
+  backcalc_26ms:
+    tracking_deviation: {joints: {f_e: {relative_to: daw, max_ratio: 0.95}}}   # closer to the twin

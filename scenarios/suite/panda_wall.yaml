@@ -4,7 +4,8 @@
 # suite-variant: tanh controller.friction_estimate.shape=tanh controller.friction_estimate.smoothing_velocity=0.01
 # Benchmark suite: contact: a Panda pressed into a 5000 N/m wall, then retracted; the wall holds joint 6
 # in saturation and the windup shows on leaving the wall.
-# A copy of scenarios/panda_wall.yaml without its expect: block (`dawr-mj check` gates the original).
+# A copy of scenarios/panda_wall.yaml; `dawr-mj check` gates the original's claims there and the suite's
+# conclusions here (the expect: block below; the suite itself runs every law, not this list).
 # A Panda drives its hand into a wall 3 cm ahead and is then retracted. The reference lies 5 cm
 # behind the wall's face; joint 6 saturates while the hand presses on the wall (about 48 N at
 # 5000 N/m), and the integrator winds up until the reference retracts at t = 3 s.
@@ -36,3 +37,10 @@ compensators: [none, daw]
 metrics:
   release_time: 3.0            # the retraction starts
   settling_band: 0.01
+# The suite's conclusion on the wall, kept by `dawr-mj check` (full length, panda_joint6):
+# overshoot none 0.385 rad, daw 0.170 rad (0.44 x none; the twin's own is 0.300 rad).
+expect:
+  none:
+    overshoot: {joints: {panda_joint6: {min: 0.3}}}          # the scenario winds up
+  daw:
+    overshoot: {joints: {panda_joint6: {relative_to: none, max_ratio: 0.6}}}
