@@ -189,7 +189,7 @@ def read_header(path: Path) -> SuiteScenario:
 def _variant(path: Path, text: str, seen: dict[str, tuple[str, ...]]) -> tuple[str, tuple[str, ...]]:
     """A `# suite-variant: NAME KEY=VALUE ...` line's (name, overrides); the overrides' values are
     checked when the scenario is planned (`load_scenario` names the field)."""
-    name, *overrides = text.split()
+    name, *overrides = text.split() or [""]
     if not VARIANT_NAME.match(name) or name in seen:
         allowed = "a new variant name of lower-case letters, digits and _ (then its KEY=VALUE overrides)"
         raise ScenarioError([Problem(str(path), "# suite-variant", name, allowed)])
@@ -263,7 +263,8 @@ def plan_scenario(entry: SuiteScenario, laws: Sequence[str], *, short: bool) -> 
     from dawr_mj.scenario import load_scenario
 
     start = time.perf_counter()
-    given = [*(entry.short if short else ()), *entry.overrides]
+    # the file's expect: gates are `dawr-mj check`'s, on its own compensators, not the suite's laws
+    given = [*(entry.short if short else ()), *entry.overrides, "expect={}"]
     base = build(load_scenario(entry.path, [*given, "compensators=" + json.dumps(list(laws))]))
     names = base.output.names
     if entry.joint not in names:

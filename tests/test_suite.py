@@ -1,6 +1,6 @@
 """`dawr-mj suite`: the benchmark suite's scenarios, its league table, heatmap and suite.json.
 
-The short suite runs once through the real CLI (module fixture, about 25 s on two cores); the
+The short suite runs once through the real CLI (module fixture, about 30 s on two cores); the
 other tests read its folder, run small subsets, or need no simulation at all.
 """
 
@@ -313,6 +313,7 @@ def test_a_variant_is_its_own_column_group_with_its_own_numbers_and_scans(short_
 @pytest.mark.parametrize(("line", "said"), [
     ("# suite-variant: Tanh controller.friction_estimate.shape=tanh", "got 'Tanh'; a new variant name"),
     ("# suite-variant: tanh", "'# suite-variant tanh': got None; one or more `--set` overrides"),
+    ("# suite-variant:", "'# suite-variant': got ''; a new variant name"),
     ("# suite-variant: tanh controller.friction_estimate.shape", "got 'controller.friction_estimate.shape'"),
     ("# suite-variant: tanh duration=5.0\n# suite-variant: tanh duration=4.0", "got 'tanh'; a new variant"),
 ])
