@@ -557,3 +557,27 @@ def test_every_metric_has_a_unit_made_from_the_outputs_and_the_forces():
     assert units["settling_time"] == "s" and units["saturated_fraction"] == ""
     assert metric_unit("peak_torque_rate", "N", force="N or N m", disturbance="N") == "N/s or N m/s"
     assert metric_unit("l2_gain", "m", force="N", disturbance="N or N m") == "m/(N or N m)"
+
+
+@pytest.mark.parametrize("policy", ["clip", "scale"])
+def test_on_a_real_arm_the_saturated_fraction_is_the_steps_the_applied_force_differs_from_u(policy):
+    """Real MuJoCo: a Panda pushed with 120 N (joint 6 beyond its limit). Without drive dynamics
+    the applied force is exactly sat(u) of the policy, so the metric (computed from u and the
+    limits) counts exactly the steps in which MuJoCo applied something else than u; under
+    scale, joints within their own limits are counted too."""
+    from dawr_mj.build import build
+    from dawr_mj.run import run_experiment
+    from dawr_mj.scenario import load_scenario
+    from tests.conftest import SCENARIOS
+
+    sets = ["duration=1.5", "disturbances.0.start=0.3", "disturbances.0.end=1.2", "compensators=[none]",
+            f"plant.saturation.policy={policy}"]
+    outcome = run_experiment(build(load_scenario(SCENARIOS / "panda_push.yaml", sets)))
+    trace = outcome.result.traces["none"]
+    applied_differs = np.abs(trace.u - trace.sat_u) > 1e-9 * np.maximum(1.0, np.abs(trace.u))
+    fraction = outcome.metrics["none"]["saturated_fraction"]
+    np.testing.assert_array_equal(fraction, applied_differs.mean(axis=0))
+    within = np.abs(trace.u) <= outcome.experiment.plant.effort_limit
+    assert fraction[5] > 0.3  # joint 6 is held at its limit through the push
+    # clip never cuts a joint within its limit; scale does (the push's whole torque vector shrinks)
+    assert np.any(applied_differs & within) == (policy == "scale")

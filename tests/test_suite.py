@@ -210,10 +210,16 @@ def test_a_wrong_header_names_the_file_and_the_line(tmp_path, line, field):
         source[keep["version" if "version" in line else "joint"]] = line
     else:
         source = [row for row in source if not row.startswith("# Benchmark suite:")]
-    (tmp_path / "paper_position.yaml").write_text("\n".join(source) + "\n")
+    assert field in _header_refusal(tmp_path, source)
+
+
+def _header_refusal(folder, source: list[str]) -> str:
+    """The refusal of a suite folder holding `source` as its paper_position.yaml; it names the file."""
+    (folder / "paper_position.yaml").write_text("\n".join(source) + "\n")
     with pytest.raises(ScenarioError) as caught:
-        suite_scenarios(tmp_path)
-    assert str(tmp_path / "paper_position.yaml") in str(caught.value) and field in str(caught.value)
+        suite_scenarios(folder)
+    assert str(folder / "paper_position.yaml") in str(caught.value)
+    return str(caught.value)
 
 
 def test_a_suite_joint_that_is_no_output_is_refused_before_anything_runs(tmp_path):
@@ -321,10 +327,7 @@ def test_a_wrong_variant_line_names_the_file_and_what_is_allowed(tmp_path, line,
     source = (SUITE_DIR / "paper_position.yaml").read_text().splitlines()
     source = [row for row in source if not row.startswith("# suite-variant:")]
     source.insert(1, line)
-    (tmp_path / "paper_position.yaml").write_text("\n".join(source) + "\n")
-    with pytest.raises(ScenarioError) as caught:
-        suite_scenarios(tmp_path)
-    assert str(tmp_path / "paper_position.yaml") in str(caught.value) and said in str(caught.value)
+    assert said in _header_refusal(tmp_path, source)
 
 
 def test_a_variant_whose_override_is_invalid_is_refused_before_anything_runs(tmp_path):
