@@ -77,7 +77,7 @@ def test_an_integral_time_below_half_the_step_is_refused():
 
     gains = PidGains(kp=[1.0], kd=[1.0], ki=[4000.0])  # T_i = 0.25 ms
     facts = LoopFacts(gains, effort_limit=[1.0], accel_to_force=[[1.0]], timestep=1e-3)
-    with pytest.raises(ValueError, match=r"T_i = kp / ki = \[0.00025\] \[s\] must exceed h / 2 = 0.0005 s"):
+    with pytest.raises(ValueError, match=r"tracking_time \[0.00025\] \[s\] must exceed h / 2 = 0.0005 s"):
         ConditioningTechnique.from_params(facts, 1)
     assert isinstance(ConditioningTechnique.from_params(
         LoopFacts(PidGains(kp=[4.0], kd=[1.0], ki=[2.0]), [1.0], [[1.0]], 1e-3), 1), BackCalculation)

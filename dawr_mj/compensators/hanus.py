@@ -58,13 +58,8 @@ class ConditioningTechnique(BackCalculation):
 
     @classmethod
     def from_params(cls, facts: LoopFacts, rows: int, **params: np.ndarray) -> ConditioningTechnique:
+        """The law for a scenario entry, which takes no parameters; back-calculation's check of
+        T_t (here T_i = kp / ki) against the step applies."""
         if params:
             raise ValueError(f"hanus has no parameters (T_t is kp / ki), got {', '.join(sorted(params))}")
-        law = cls(facts.gains, rows)
-        if np.any(law.tracking_time <= facts.timestep / 2):
-            raise ValueError(
-                f"T_i = kp / ki = {law.tracking_time.tolist()} [s] must exceed h / 2 = "
-                f"{facts.timestep / 2:g} s, or the discrete tracking loop diverges (its multiplier per "
-                "step is 1 - h / T_i)"
-            )
-        return law
+        return super().from_params(facts, rows)
