@@ -27,13 +27,14 @@ if TYPE_CHECKING:  # what type checkers and editors see; at run time `__getattr_
     from dawr_mj.expectations import Check, evaluate
     from dawr_mj.friction import CoulombViscous, LuGre, MujocoJointFriction, NoFriction
     from dawr_mj.gains import PidGains, check_assumptions
-    from dawr_mj.loop import run_rows, simulate
+    from dawr_mj.loop import run_rows, simulate, simulate_points
     from dawr_mj.metrics import METRICS, compute_metrics
     from dawr_mj.model import RobotModel
     from dawr_mj.outcome import ScenarioOutcome
     from dawr_mj.outputs import JointPositions, Output, WallForce
     from dawr_mj.payload import Payload
     from dawr_mj.robots import known_robots
+    from dawr_mj.row_batch import RowBatch, batch_key
     from dawr_mj.run import run_scenario
     from dawr_mj.scenario import Scenario, load_scenario, validate_scenario
     from dawr_mj.sweep import plan_sweep, run_sweep
@@ -69,6 +70,7 @@ __all__ = [
     "Problem",
     "RobotDescription",
     "RobotModel",
+    "RowBatch",
     "RunResult",
     "Scenario",
     "ScenarioError",
@@ -79,6 +81,7 @@ __all__ = [
     "TaskSpaceWallForce",
     "Trace",
     "WallForce",
+    "batch_key",
     "build",
     "check_assumptions",
     "compute_metrics",
@@ -93,6 +96,7 @@ __all__ = [
     "run_scenario",
     "run_sweep",
     "simulate",
+    "simulate_points",
     "traces_long",
     "traces_table",
     "validate_scenario",
@@ -109,13 +113,14 @@ _HOMES = {
     "expectations": ("Check", "evaluate"),
     "friction": ("CoulombViscous", "LuGre", "MujocoJointFriction", "NoFriction"),
     "gains": ("PidGains", "check_assumptions"),
-    "loop": ("run_rows", "simulate"),
+    "loop": ("run_rows", "simulate", "simulate_points"),
     "metrics": ("METRICS", "compute_metrics"),
     "model": ("RobotModel",),
     "outcome": ("ScenarioOutcome",),
     "outputs": ("JointPositions", "Output", "WallForce"),
     "payload": ("Payload",),
     "robots": ("known_robots",),
+    "row_batch": ("RowBatch", "batch_key"),
     "run": ("run_scenario",),
     "scenario": ("Scenario", "load_scenario", "validate_scenario"),
     "sweep": ("plan_sweep", "run_sweep"),

@@ -321,9 +321,13 @@ class SweepPlan:
     build_seconds: float
     """[s] to validate and build the base scenario, timed once: each point pays it."""
     step_seconds: float
-    """[s] per row and plant step, timed on the first `pilot_steps` of the base scenario."""
+    """[s] per row and plant step, timed on the first `pilot_steps` of the base scenario, as rows of
+    a batch of `pilot_points` copies of it."""
     pilot_steps: int
     workers: int
+    pilot_points: int = 1
+    """How many copies of the base the pilot ran as rows of one simulation: the points' batch size
+    (`chunked`) where the spec's first and last points share a batch (`row_batch.batch_key`), else 1."""
 
     @property
     def seconds(self) -> float:
@@ -343,9 +347,10 @@ class SweepPlan:
             f"{low if low == high else f'{low}-{high}'} plant steps per point",
             f"estimate: about {self.seconds:.2g} s of compute, about {self.seconds / parallel:.2g} s on "
             f"{parallel} worker{'s' if parallel > 1 else ''} (plus their start-up)",
-            f"  from a pilot run here: {self.pilot_steps} plant steps of the base scenario at "
-            f"{self.step_seconds * 1e6:.2g} us per row and step, {self.build_seconds:.2g} s to build it; "
-            "nothing else was run or written",
+            f"  from a pilot run here: {self.pilot_steps} plant steps of the base scenario"
+            + (f" as {self.pilot_points} points in one batch" if self.pilot_points > 1 else "")
+            + f" at {self.step_seconds * 1e6:.2g} us per row and step, {self.build_seconds:.2g} s to build "
+            "it; nothing else was run or written",
         ]
         return "\n".join(lines)
 
@@ -354,11 +359,12 @@ def plan_sweep(spec: SweepSpec, *, overrides: Sequence[str] = (), limit: int | N
                workers: int | None = None) -> SweepPlan:
     """The points `run_sweep` would run (under `limit`), and their estimated cost from a pilot: the
     base scenario (the spec's `set`, then `overrides`; no axis values) built once and simulated for
-    min(its steps, PILOT_STEPS) plant steps, after a warm-up of two steps. A point's steps are its
-    duration / plant.timestep (either may be an axis); other axes are taken to cost what the base
-    does. Writes nothing."""
+    min(its steps, PILOT_STEPS) plant steps, after a warm-up of two steps; where the spec's points
+    batch (its first and last point share a `batch_key`), as copies in a batch of the size their
+    chunks would have. A point's steps are its duration / plant.timestep (either may be an axis);
+    other axes are taken to cost what the base does. Writes nothing."""
     from dawr_mj.build import build
-    from dawr_mj.loop import simulate
+    from dawr_mj.loop import simulate_points
 
     _require_limit(limit)
     job = prepare_job(spec, overrides)
@@ -366,19 +372,32 @@ def plan_sweep(spec: SweepSpec, *, overrides: Sequence[str] = (), limit: int | N
     start = time.perf_counter()
     base = build(job.scenario(Point.of([])))
     build_seconds = time.perf_counter() - start
-    pilot = min(base.steps, PILOT_STEPS)
-    simulate(dataclasses.replace(base, steps=2))  # first calls (numba's cache, allocations) are not timed
-    start = time.perf_counter()
-    simulate(dataclasses.replace(base, steps=pilot))
-    labels = (*job.compensators, TWIN)
-    step_seconds = (time.perf_counter() - start) / (pilot * len(labels))
     chosen = points[:limit]
+    slots = workers or default_workers()
+    copies = len(chunked(chosen, slots)[0]) if chosen and _batch(job, [chosen[0], chosen[-1]]) else 1
+    pilot = min(base.steps, PILOT_STEPS)
+    # first calls (numba's cache, allocations) are not timed
+    simulate_points([dataclasses.replace(base, steps=2)] * copies)
+    start = time.perf_counter()
+    simulate_points([dataclasses.replace(base, steps=pilot)] * copies)
+    labels = (*job.compensators, TWIN)
+    step_seconds = (time.perf_counter() - start) / (pilot * len(labels) * copies)
     return SweepPlan(
         points=chosen, total=len(points), labels=labels,
         steps=[_steps(base.scenario, point) for point in chosen],
         build_seconds=build_seconds, step_seconds=step_seconds, pilot_steps=pilot,
-        workers=workers or default_workers(),
+        workers=slots, pilot_points=copies,
     )
+
+
+def _batch(job: SweepJob, points: list[Point]) -> bool:
+    """Whether `points` build and share one `batch_key` (rows of one simulation)."""
+    from dawr_mj.build import build
+
+    try:
+        return len({batch_key(build(job.scenario(point))) for point in points}) == 1
+    except Exception:  # noqa: BLE001 - a point that does not build runs alone (as an error row)
+        return False
 
 
 def _steps(base: Scenario, point: Point) -> int:

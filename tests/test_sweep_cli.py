@@ -145,6 +145,17 @@ def test_dry_run_lists_the_points_and_an_estimate_and_writes_nothing(tmp_path):
     assert len(lines) == 6 and not out.exists()
 
 
+def test_the_pilot_runs_points_that_batch_as_one_batch_of_a_chunks_size(tmp_path):
+    grid = {"plant.friction.coulomb": {"start": 10.0, "stop": 40.0, "num": 24},
+            "disturbances.0.value": [80.0, 98.0]}
+    batching = load_sweep(_spec(tmp_path, grid=grid, set={"duration": 5.0}))
+    plan = plan_sweep(batching, workers=1)
+    assert plan.pilot_points == 24  # the first of two chunks: 48 points on one worker
+    assert "as 24 points in one batch at" in plan.summary().splitlines()[-1]
+    alone = load_sweep(_spec(tmp_path, grid={"sensing.delay": list(range(48))}, set={"duration": 5.0}))
+    assert plan_sweep(alone, workers=1).pilot_points == 1  # a delay per point: no batch
+
+
 def test_the_estimate_counts_each_points_steps(tmp_path):
     spec = load_sweep(_spec(tmp_path, grid={"duration": [4.0, 2.5], "controller.gains.kd": [400.0, 500.0]},
                             set={}))
