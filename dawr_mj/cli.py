@@ -531,7 +531,7 @@ def _study(args) -> int:
 
 
 def _suite(args) -> int:
-    from dawr_mj.suite import run_suite
+    from dawr_mj.suite_run import run_suite
 
     def say(stage: str) -> None:
         if not args.quiet:

@@ -2,7 +2,8 @@
 
 `dawr-mj suite` runs the scenarios of `scenarios/suite/` (`SUITE_VERSION`), each once, with every
 law of the registry (the built-ins, registered and installed plugins) as rows of one batch beside
-the unsaturated twin, and writes into DIR (`suite_table` formats them):
+the unsaturated twin, and writes into DIR (`suite_run.run_suite` runs it, `suite_table` formats the
+files):
 
     DIR/league.md, league.csv   one row per law, one column group per scenario (`TABLE_METRICS`)
     DIR/suite_heatmap.png       laws x scenarios: tracking_deviation from the twin, per scenario
@@ -338,49 +339,3 @@ class SuiteResult:
 
     def value(self, result: ScenarioResult, label: str, metric: str) -> float:
         return result.values[label][metric]
-
-
-def run_suite(out: Path, *, laws: Sequence[str] | None = None, scenarios: Sequence[str] | None = None,
-              short: bool = False, folder: Path = SUITE_DIR, progress: Callable[[str], None] | None = None,
-              readme: Path | None = None) -> list[Path]:
-    """Run the suite (see the module doc) and write its files into `out`; returns their paths.
-    With `readme`, also publish it there (`suite_publish`: the README's markers are checked first).
-
-    Every name is checked and every scenario built before anything runs; `out` is held from then
-    on (`RunFolder`: a second suite into it is refused at once, and so is a file at one of the
-    suite's names that dawr-mj did not write), and the files are written together at the end
-    (staged, then renamed in), so an interrupted or failed suite leaves `out` as it was.
-    """
-    from dawr_mj.artifacts import require_output_folder, write_error
-    from dawr_mj.run_folder import RunFolder
-    from dawr_mj.suite_publish import publish, read_readme
-    from dawr_mj.suite_table import planned_files, write_tables
-
-    known = suite_scenarios(folder)
-    chosen = choose(scenarios, list(known), "--scenarios")
-    chosen_laws = choose(laws, suite_laws(), "--laws")
-    if readme is not None:
-        read_readme(readme)
-    require_output_folder(out)
-    start = time.perf_counter()
-    plans = [plan_scenario(known[name], chosen_laws, short=short) for name in chosen]  # all refusals first
-    with RunFolder(out) as held:
-        held.refuse_foreign(planned_files(chosen))
-        results = []
-        for k, plan in enumerate(plans, 1):
-            if progress is not None:
-                progress(f"{k} of {len(plans)}: {plan.entry.name}")
-            results.append(run_plan(plan))
-        suite = SuiteResult(results, chosen_laws, short, time.perf_counter() - start)
-        try:
-            with held.staged() as stage:
-                names = write_tables(suite, stage)
-        except OSError as exc:
-            raise write_error(out, exc) from None
-    written = [Path(out) / name for name in names]
-    if readme is None:
-        return written
-    try:
-        return written + publish(suite, Path(out), readme)
-    except OSError as exc:
-        raise write_error(Path(readme).parent, exc) from None

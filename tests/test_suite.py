@@ -223,7 +223,7 @@ def _header_refusal(folder, source: list[str]) -> str:
 
 
 def test_a_suite_joint_that_is_no_output_is_refused_before_anything_runs(tmp_path):
-    from dawr_mj.suite import run_suite
+    from dawr_mj.suite_run import run_suite
 
     folder = tmp_path / "suite"
     folder.mkdir()
@@ -336,7 +336,7 @@ def test_a_variant_whose_override_is_invalid_is_refused_before_anything_runs(tmp
     text = (SUITE_DIR / "paper_position.yaml").read_text().replace(
         "controller.friction_estimate.shape=tanh", "controller.friction_estimate.shape=tan")
     (folder / "paper_position.yaml").write_text(text)
-    from dawr_mj.suite import run_suite
+    from dawr_mj.suite_run import run_suite
 
     with pytest.raises(ScenarioError, match=r"controller.friction_estimate.shape': got 'tan'"):
         run_suite(tmp_path / "out", laws=["none"], short=True, folder=folder)

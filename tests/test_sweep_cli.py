@@ -115,6 +115,8 @@ def test_set_on_an_axis_is_refused(tmp_path, override, section, dry):
 @pytest.mark.parametrize(("args", "message"), [
     (["--limit", "0"], "dawr-mj sweep: error: argument --limit: got '0'; a positive whole number"),
     (["--limit", "x"], "dawr-mj sweep: error: argument --limit: got 'x'; a positive whole number"),
+    (["--batch", "0"], "dawr-mj sweep: error: argument --batch: got '0'; a positive whole number"),
+    (["--batch", "2.5"], "dawr-mj sweep: error: argument --batch: got '2.5'; a positive whole number"),
     (["--set", "nokey"], "field '--set': got 'nokey'; use the form key.path=value"),
 ])
 def test_bad_option_values_are_one_line_and_exit_2(tmp_path, args, message):
