@@ -202,7 +202,7 @@ GridValues = Annotated[
     Annotated[list[Any], Tag("values"), Field(min_length=1)] | Annotated[Linspace, Tag("linspace")],
     Discriminator(lambda v: "linspace" if isinstance(v, dict) else "values"),
 ]
-_TAG_PARTS = re.compile(r"\.(values|linspace)(?=\.|$)")
+_TAG_PARTS = re.compile(r"\.(values|linspace)(?=\.|$)|(?<=^plot)\.(lines|map)(?=\.|$)")
 
 
 class SweepSpec(_Strict):

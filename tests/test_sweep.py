@@ -355,7 +355,7 @@ def test_two_outputs_give_a_column_per_metric_and_output(tmp_path):
     report = run_sweep(load_sweep(spec_path), out=tmp_path / "out", workers=2, progress=False)
     table = pq.read_table(tmp_path / "out" / "results.parquet")
     assert [c for c in table.schema.names if c.startswith("overshoot")] == ["overshoot.x", "overshoot.y"]
-    assert len(table.schema.names) == 5 + 2 * len(METRICS)  # id, the axis, compensator, status, error
+    assert len(table.schema.names) == 6 + 2 * len(METRICS)  # id, the axis, compensator, status, error, (11)
     assert report.statuses == {"ok": 6}
 
     direct = run_scenario(load_scenario(tmp_path / "xy.yaml", ["disturbances.0.value=98.0"]))

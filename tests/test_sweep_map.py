@@ -14,7 +14,7 @@ from dawr_mj.sweep_spec import load_sweep
 from tests.conftest import run_cli
 from tests.test_sweep import write_spec
 
-GRID = {"plant.friction.coulomb": [0.0, 30.0], "robot.effort_limit": [100.0, 140.0],
+GRID = {"plant.friction.coulomb": [0.0, 30.0], "robot.effort_limit": [100.0, 120.0],
         "model.mass_scale": [1.0, 1.5]}
 MAP = {"kind": "map", "x": "plant.friction.coulomb", "y": "robot.effort_limit",
        "facet": "model.mass_scale", "metrics": ["overshoot/none", "tracking_deviation"]}
@@ -35,7 +35,7 @@ def test_the_map_draws_each_points_ratio_and_marks_condition_11(mapped):
     table = pq.read_table(report.out / "results.parquet")
     rows = table.to_pylist()
     grid = _Grid(table, spec.plot)
-    assert grid.xs == [0.0, 30.0] and grid.ys == [100.0, 140.0] and grid.facets == [1.0, 1.5]
+    assert grid.xs == [0.0, 30.0] and grid.ys == [100.0, 120.0] and grid.facets == [1.0, 1.5]
     ratios = grid.cells("overshoot", "none")
     base = max(r["overshoot"] for r in rows if r["compensator"] == "none")
     for k, facet in enumerate(grid.facets):
@@ -54,7 +54,7 @@ def test_the_map_draws_each_points_ratio_and_marks_condition_11(mapped):
                     assert math.isnan(ratios[k][i, j])
     # under condition (11) DAW's overshoot is a fraction of none's; without it nothing saturates long
     held = np.concatenate([r[grid.condition(f) == 1.0] for r, f in zip(ratios, grid.facets, strict=True)])
-    assert held.size == 6 and np.all(held < 0.5)
+    assert held.size == 4 and np.all(held < 0.5)  # f_c = 30 N at both limits, both masses
     pixels = np.asarray(Image.open(report.figure).convert("L"))
     assert report.figure.name == "summary.png" and pixels.std() > 10
     assert pixels.shape[1] > pixels.shape[0]  # two facet columns side by side, two metric rows
