@@ -26,6 +26,10 @@ TINY = bench.Sizes(
     mujoco_steps=20,
     end_to_end_repeats=1,
     overrides=("duration=0.02", "disturbances=[]"),
+    sweep_workers=(1,),
+    sweep_rounds=1,
+    sweep_limit=2,
+    sweep_set=("duration=4.5",),
 )
 WORKLOAD_KEYS = {
     "scenario", "overrides", "robot_dof", "timestep", "steps", "simulated_s", "repeats", "batch", "floor",
@@ -89,9 +93,8 @@ def test_interleaved_medians_pool_a_repeated_name(monkeypatch):
 
 def test_bench_report_has_every_key():
     report = json.loads(json.dumps(bench.report(TINY)))  # as `--json` prints it
-    assert {"machine", "workloads", "scaling", "mujoco_batch", "recording", "end_to_end", "elapsed_s"} <= set(
-        report
-    )
+    assert {"machine", "workloads", "scaling", "mujoco_batch", "recording", "sweeps", "end_to_end",
+            "elapsed_s"} <= set(report)
     assert set(report["workloads"]) == {"joint", "wall_force", "task_force"}
     for entry in report["workloads"].values():
         _check_workload(entry, steps=TINY.steps, batch=TINY.batch)
@@ -130,10 +133,20 @@ def test_bench_report_has_every_key():
         "file_bytes": {"max": 10e6, "met": r["file_bytes"] <= 10e6},
     }
 
+    sweeps = report["sweeps"]["sweeps"]
+    assert set(sweeps) == {"uncertainty_position", "uncertainty_lugre"}
+    for name, entry in sweeps.items():
+        assert entry["points"] == 2 and entry["identical"] is True  # the same table either way
+        assert [(row["workers"], row["batch"]) for row in entry["table"]] == [
+            (1, "one point per simulation"), (1, "points as rows")]
+        assert all(row["points_per_s"] > 0 and row["cpu_s_per_point"] > 0 for row in entry["table"])
+        target = {"uncertainty_position": 5.0, "uncertainty_lugre": 10.0}[name]
+        assert entry["targets"] == {"speedup": {"min": target, "met": entry["speedup"] >= target}}
+
     assert all(math.isfinite(x) for x in _numbers(report))
     assert {"mujoco", "pinocchio", "numpy", "cpu", "load_average"} <= set(report["machine"])
     text = bench.format_report(report)
-    for name in ("joint", "wall_force", "task_force", "MuJoCo stepping", "compare"):
+    for name in ("joint", "wall_force", "task_force", "MuJoCo stepping", "compare", "uncertainty_lugre"):
         assert name in text
 
 
@@ -146,7 +159,7 @@ def test_bench_json_quick_has_the_contract_keys():
     assert report["robot_dof"] == 7 and report["batch"] == 4 and report["steps"] == 20
     for entry in report["workloads"].values():
         _check_workload(entry, steps=20, batch=4)
-    assert not {"scaling", "mujoco_batch", "recording", "end_to_end"} & set(report)
+    assert not {"scaling", "mujoco_batch", "recording", "sweeps", "end_to_end"} & set(report)
 
 
 def test_bench_refuses_bad_sizes():
