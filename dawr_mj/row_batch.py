@@ -56,6 +56,18 @@ STACKABLE = PLANT_FRICTION + ESTIMATE + GAINS + LIMITS + MODEL + DISTURBANCES
 """Scenario fields whose values may differ between the points of one batch, each carried per row."""
 
 
+def stackable(key: str) -> bool:
+    """Whether a dotted scenario key is (or lies inside) a `STACKABLE` field: points that differ
+    only there may share a batch (where the experiment allows: `batch_key` decides)."""
+    parts = key.split(".")
+    for field in STACKABLE:
+        pattern = field.split(".")
+        if len(parts) >= len(pattern) and all(p == "*" and q.isdigit() or p == q
+                                              for p, q in zip(pattern, parts, strict=False)):
+            return True
+    return False
+
+
 def _loop_saturates(experiment: Experiment) -> bool:
     """Whether the loop applies the effort limits itself (the scale policy, drive dynamics) rather
     than leaving the clamp to each row's MuJoCo model."""

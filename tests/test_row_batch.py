@@ -9,7 +9,7 @@ import pytest
 
 from dawr_mj.build import build
 from dawr_mj.loop import simulate, simulate_points
-from dawr_mj.row_batch import STACKABLE, batch_key, stack_points
+from dawr_mj.row_batch import STACKABLE, batch_key, stack_points, stackable
 from dawr_mj.scenario import load_scenario, validate_scenario
 from dawr_mj.sweep import run_points
 from dawr_mj.sweep_spec import load_sweep, prepare_job
@@ -144,6 +144,15 @@ def _schema_has(schema: dict, node: dict, path: list[str]) -> bool:
     return head in node.get("properties", {}) and _schema_has(schema, node["properties"][head], rest)
 
 
+def test_a_key_is_stackable_when_it_is_or_lies_inside_a_stackable_field():
+    for key in ("plant.friction.coulomb", "controller.gains", "controller.gains.kd", "disturbances.0.value",
+                "robot.payload.mass", "model.mass_scale"):
+        assert stackable(key), key
+    for key in ("plant.friction", "plant.friction.law", "disturbances.0.end", "disturbances.x.value",
+                "robot.payload", "sensing.delay", "duration", "controller"):
+        assert not stackable(key), key
+
+
 def test_every_stackable_field_is_a_field_of_the_scenario_schema():
     from dawr_mj.scenario import Scenario
 
@@ -166,16 +175,17 @@ SWEEPS = sorted((SCENARIOS / "sweeps").glob("*.yaml"))
 @pytest.mark.parametrize("path", SWEEPS, ids=[p.stem for p in SWEEPS])
 def test_every_shipped_sweep_gives_the_same_rows_batched_as_point_by_point(path: Path):
     """Three points of each shipped sweep (first, middle, last): their rows from one batch equal
-    their rows run one by one; the uncertainty sweeps (friction, masses) do batch."""
+    their rows run one by one; the sweeps over stackable fields (friction, masses, limits) do batch,
+    the robustness sweeps (sensors, drives) do not."""
     spec = load_sweep(path)
     job = prepare_job(spec)
     points = spec.points()
     chosen = [points[0], points[len(points) // 2], points[-1]]
     keys = [batch_key(build(job.scenario(point))) for point in chosen]
-    if path.stem.startswith("uncertainty"):  # friction and masses: rows of one simulation
+    if all(stackable(key) for key in spec.axis_keys):  # friction, masses, limits: one simulation
         assert len(set(keys)) == 1
     else:  # sensing and drives differ per point: each its own simulation (two points show it)
-        assert len(set(keys)) == 3
+        assert path.stem.startswith("robustness") and len(set(keys)) == 3
         chosen = chosen[::2]
     together = run_points(job, chosen)
     alone = [run_points(job, [point])[0] for point in chosen]
