@@ -199,9 +199,14 @@ def test_a_signalled_sweep_ends_its_workers_and_resumes_to_the_uninterrupted_tab
     # Ctrl-C reaches the workers too: once they run chunks they ignore it (a worker still starting
     # up would print its KeyboardInterrupt), so SIGINT comes once a chunk is done, SIGTERM at once
     parts = out / PARTS if how == "SIGINT" else None
-    # after that first chunk the rest must still take a while, or an idle machine finishes the
-    # sweep before the signal: SIGINT's points run 4 times longer (its folder is not resumed)
-    longer = ["--set", "duration=8.0"] if how == "SIGINT" else []
+    # after that first chunk the rest must still take seconds, or an idle machine finishes the sweep
+    # before the signal: SIGINT's sweep (its folder is not resumed) has 48 points of 8 s, each its
+    # own simulation (--batch 1: batched, they would take a second or two in all)
+    longer = []
+    if how == "SIGINT":
+        long_grid = {**GRID, "plant.friction.coulomb": {"start": 12.0, "stop": 35.0, "num": 24}}
+        spec = write_spec(tmp_path, {**BODY, "grid": long_grid}, name="long.yaml")
+        longer = ["--set", "duration=8.0", "--batch", "1"]
     proc, processes = _start("sweep", str(spec), "--out", str(out), "--workers", str(WORKERS), *longer,
                              parts=parts)
     if how == "SIGTERM":
@@ -213,9 +218,11 @@ def test_a_signalled_sweep_ends_its_workers_and_resumes_to_the_uninterrupted_tab
     assert stderr.splitlines()[-1] == f"{said}: the finished runs are kept in {out}; continue with --resume"
     assert "Traceback" not in stderr and stdout == "" and seconds < GONE_WITHIN
     kept = len(list((out / PARTS).glob("[!.]*.parquet"))) if (out / PARTS).exists() else 0
-    assert kept < 8 and not (out / RESULTS).exists()
+    assert not (out / RESULTS).exists()
     if how == "SIGINT":
+        assert 0 < kept < 4  # 4 chunks of 12 points: the first done, not all
         return  # the same stop as SIGTERM's: one resume is proof enough
+    assert kept < 8
     report = run_sweep(load_sweep(spec), out=out, workers=WORKERS, resume=True, progress=False)
     assert (report.resumed, report.ran) == (kept, 8 - kept)
     assert (out / RESULTS).read_bytes() == (done / RESULTS).read_bytes()
