@@ -1,20 +1,23 @@
 """The closed loop, written once: every compensator's saturated run and the unsaturated twin are
-rows of one batch, stepped together.
+rows of one batch, stepped together, and in a sweep those of several points (`RowBatch`:
+`dawr_mj.row_batch` says which law and which point each row runs, and what differs per row).
 
-Row i runs compensator i on the saturating actuators; twin rows run the same controller on
-actuators that do not clamp (their x_aw stays zero since u = sat(u)). Every per-step array has
-a leading row axis. Per step k (NOTES.md sec. 3 fixes the order), for all rows at once:
+Saturated rows run their compensator on the saturating actuators; twin rows run the same
+controller on actuators that do not clamp (their x_aw stays zero since u = sat(u)). Every
+per-step array has a leading row axis. Per step k (NOTES.md sec. 3 fixes the order), for all rows at once:
 
 1. sense (every `control_every` plant steps, held in between): the controller's measurements
    of q_k, qd_k and the wall force (`dawr_mj.sensing`);
 2. control (at the same steps; u is held in between, a zero-order hold):
    y_k, y'_k from the output (`dawr_mj.outputs.Output`), e_k, e'_k against the shared reference
    samples, a_y (with the correction of a law that changes the plant input,
-   `Compensator.correct_accel`) and u_k of eq. (9), one inverse-dynamics call for every row;
+   `Compensator.correct_accel`) and u_k of eq. (9), with each row's gains, one inverse-dynamics
+   call for the rows of each distinct controller model;
 3. actuate: the held u_k through the drives to MuJoCo's ctrl, every plant step
    (`dawr_mj.actuation`: unchanged, or lagged and rate-limited; with the `scale` saturation
    policy the saturated rows' u_k is scaled into the limits first, `dawr_mj.saturation`);
-4. plant forces: -F(qd_k) of the friction law and -d(t_k) of eq. (1) (`dawr_mj.plant_forces`);
+4. plant forces: -F(qd_k) of the friction law and -d(t_k) of eq. (1), each row's parameters
+   (`dawr_mj.plant_forces`);
 5. MuJoCo steps each row (semi-implicit Euler) and applies sat(ctrl) (sat(u_k) without drive
    dynamics; its clamp finds nothing to clamp in a scaled ctrl);
 6. compensate: at the end of a hold, each law advances x_c and its own state with the values of

@@ -163,7 +163,7 @@ class RowBatch:
         return cls._make(exp, [exp], labels, saturated, np.zeros(len(labels), dtype=int), plant_models)
 
     @classmethod
-    def _make(cls, base, points, labels, saturated, row_point, plant_models) -> RowBatch:
+    def _make(cls, base, points, labels, saturated, row_point, plant_models, *, signatures=None) -> RowBatch:
         n_sat = sum(saturated)
         if saturated != [True] * n_sat + [False] * (len(labels) - n_sat):
             raise ValueError("saturated rows come before the twin rows (the plant orders them so)")
@@ -172,7 +172,8 @@ class RowBatch:
         gains = np.stack([np.stack([e.gains.kp, e.gains.kd, e.gains.ki]) for e in row_exps])
         return cls(
             base=base, points=points, labels=labels, saturated=saturated, row_point=np.asarray(row_point),
-            laws=_laws(points, labels, saturated, row_point), gains=gains, controller=controller,
+            laws=_laws(points, labels, saturated, row_point, signatures if signatures is not None else {}),
+            gains=gains, controller=controller,
             model=model, plant_friction=stack_rows([e.plant_friction for e in row_exps]),
             plant_models=plant_models,
         )
@@ -201,10 +202,11 @@ def stack_points(points: list[Experiment], compensators: list[str]) -> RowBatch:
     if len(keys) > 1:
         raise ValueError("the points differ in more than the fields a batch carries per row (batch_key)")
     labels, saturated, row_point = [], [], []
+    signatures: dict[tuple, object] = {}
     for name, is_saturated in [*((name, True) for name in compensators), ("none", False)]:
         by_law: dict[object, list[int]] = {}
-        for p, exp in enumerate(points):
-            by_law.setdefault(_law_signature(_law(exp, name, is_saturated)), []).append(p)
+        for p in range(len(points)):
+            by_law.setdefault(_signature(signatures, points, p, name, is_saturated), []).append(p)
         for group in by_law.values():
             labels += [name if is_saturated else TWIN] * len(group)
             saturated += [is_saturated] * len(group)
@@ -213,7 +215,8 @@ def stack_points(points: list[Experiment], compensators: list[str]) -> RowBatch:
                     for p, is_saturated in zip(row_point, saturated, strict=True)]
     if len(points) == 1:
         plant_models = None  # the experiment's own two models
-    return RowBatch._make(points[0], points, labels, saturated, np.asarray(row_point), plant_models)
+    return RowBatch._make(points[0], points, labels, saturated, np.asarray(row_point), plant_models,
+                          signatures=signatures)
 
 
 def _law(exp: Experiment, name: str, is_saturated: bool, rows: int = 1) -> Compensator:
@@ -224,18 +227,22 @@ def _law(exp: Experiment, name: str, is_saturated: bool, rows: int = 1) -> Compe
     return COMPENSATORS["none"](exp.gains, rows)
 
 
-def _laws(points, labels, saturated, row_point) -> list[tuple[Compensator, slice]]:
+def _signature(signatures: dict, points, p: int, name: str, is_saturated: bool) -> object:
+    """`_law_signature` of law `name` for point p, computed once per (point, law) into `signatures`."""
+    probe = (p, name, is_saturated)
+    if probe not in signatures:
+        signatures[probe] = _law_signature(_law(points[p], name, is_saturated))
+    return signatures[probe]
+
+
+def _laws(points, labels, saturated, row_point, signatures: dict) -> list[tuple[Compensator, slice]]:
     """One law object per run of adjacent rows with the same law and equal parameters (twin rows
     run `none`), each working on a slice of the rows (views, no copies). A law's rows must be
-    adjacent."""
+    adjacent. `signatures`: those already computed (`_signature`)."""
     runs: list[tuple[object, list[int]]] = []
-    signatures: dict[tuple, object] = {}
     for r, (label, is_saturated) in enumerate(zip(labels, saturated, strict=True)):
         name = label if is_saturated else "none"
-        probe = (int(row_point[r]), name, is_saturated)
-        if probe not in signatures:
-            signatures[probe] = _law_signature(_law(points[probe[0]], name, is_saturated))
-        key = (name, is_saturated, signatures[probe])
+        key = (name, is_saturated, _signature(signatures, points, int(row_point[r]), name, is_saturated))
         if runs and runs[-1][0] == key:
             runs[-1][1].append(r)
         elif any(k == key for k, _ in runs):

@@ -10,7 +10,7 @@
 The README holds the generated part between `BEGIN` and `END`, each alone on its line, once;
 everything outside them is the authors' and stays byte for byte. A README without the markers,
 with one of them twice, or with the end before the begin is refused before the suite runs
-(`readme_problem`), and checked again when it is written (it may have changed in between). Each
+(`readme_span`), and checked again when it is written (it may have changed in between). Each
 file is written atomically (`artifacts.write_atomic`), the README last.
 """
 

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dawr_mj import sweep_plot
 from dawr_mj.sweep_plot import NO_VALUE, _pyplot, _save, _with_unit, metric_series
 from dawr_mj.sweep_spec import MapSpec
 from dawr_mj.sweep_table import CONDITION_11
@@ -35,7 +36,8 @@ ratio says nothing."""
 
 
 def _levels(rows: list[dict], key: str) -> list[float]:
-    return sorted({float(row[key]) for row in rows})
+    """A numeric axis's distinct values, ascending (the table is sorted by its axes)."""
+    return [float(value) for value in sweep_plot._levels(rows, key)]
 
 
 def _edges(levels: list[float]) -> np.ndarray:
@@ -48,9 +50,17 @@ def _edges(levels: list[float]) -> np.ndarray:
 
 
 def _value(row: dict | None, column: str) -> float:
-    if row is None or row["status"] != "ok" or row.get(column) is None:
-        return math.nan
-    return float(row[column])
+    """The row's metric (`sweep_plot._value`), NaN where the point has no such row."""
+    return math.nan if row is None else sweep_plot._value(row, column)
+
+
+def _hatch(panel, cells: np.ndarray, xe: np.ndarray, ye: np.ndarray, *, hatch: str, colour: str) -> None:
+    """Hatch the cells where `cells` (len(ye) - 1, len(xe) - 1) is true, without a border."""
+    from matplotlib.patches import Rectangle
+
+    for i, j in zip(*np.nonzero(cells), strict=True):
+        panel.add_patch(Rectangle((xe[j], ye[i]), xe[j + 1] - xe[j], ye[i + 1] - ye[i], fill=False,
+                                  linewidth=0, hatch=hatch, edgecolor=colour))
 
 
 def _nearest(levels: list[float], value: float) -> float:
@@ -118,7 +128,7 @@ def _panels(plot: MapSpec, table) -> list[tuple[str, str | None, str]]:
 def map_figure(table, plot: MapSpec, *, units: Mapping[str, str] | None = None, title: str = ""):
     """The map as a matplotlib Figure (the caller closes it)."""
     from matplotlib.colors import LogNorm, Normalize, TwoSlopeNorm
-    from matplotlib.patches import Patch, Rectangle
+    from matplotlib.patches import Patch
     from matplotlib.ticker import FuncFormatter
 
     plt = _pyplot()
@@ -161,14 +171,9 @@ def map_figure(table, plot: MapSpec, *, units: Mapping[str, str] | None = None, 
             with np.errstate(invalid="ignore", divide="ignore"):
                 image = panel.pcolormesh(xe, ye, np.ma.masked_invalid(values), cmap=cmap, norm=norm,
                                          shading="flat")
-            for i, j in zip(*np.nonzero(np.isnan(values)), strict=True):
-                missing = True
-                panel.add_patch(Rectangle((xe[j], ye[i]), xe[j + 1] - xe[j], ye[i + 1] - ye[i], fill=False,
-                                          linewidth=0, hatch=NO_VALUE["hatch"],
-                                          edgecolor=NO_VALUE["edgecolor"]))
-            for i, j in zip(*np.nonzero(grid.condition(facet) == 1.0), strict=True):
-                panel.add_patch(Rectangle((xe[j], ye[i]), xe[j + 1] - xe[j], ye[i + 1] - ye[i], fill=False,
-                                          linewidth=0, hatch=CONDITION_HATCH, edgecolor="0.15"))
+            missing |= bool(np.isnan(values).any())
+            _hatch(panel, np.isnan(values), xe, ye, hatch=NO_VALUE["hatch"], colour=NO_VALUE["edgecolor"])
+            _hatch(panel, grid.condition(facet) == 1.0, xe, ye, hatch=CONDITION_HATCH, colour="0.15")
             if r == 0 and plot.facet:
                 panel.set_title(f"{plot.facet_label or plot.facet} = {facet:g}", fontsize=8)
             if r == len(panels) - 1:
