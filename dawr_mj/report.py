@@ -26,6 +26,7 @@ import yaml
 from dawr_mj.artifacts import write_atomic
 from dawr_mj.builders.output import joint_units
 from dawr_mj.conventions import METRICS, TWIN
+from dawr_mj.locked_versions import describe
 from dawr_mj.metrics import metric_unit
 from dawr_mj.outcome import ScenarioOutcome
 
@@ -227,6 +228,8 @@ def _provenance(info: dict | None) -> str:
         ("platform", info.get("platform", "")),
     ]
     rows += [(name, version or "not installed") for name, version in info.get("versions", {}).items()]
+    if "lock" in info:
+        rows.append(("against the lock", describe(info["lock"])))
     return (_dl(rows) + "\n<p>The start and end times are in <code>run_info.json</code> (kept off this page, "
             "which depends on the run alone).</p>")
 

@@ -15,6 +15,7 @@ from dawr_mj.artifacts import write_atomic, write_json
 from dawr_mj.build import Experiment, build
 from dawr_mj.conventions import TWIN
 from dawr_mj.figure_options import DEFAULT_FIGURES, FigureOptions
+from dawr_mj.locked_versions import lock_status
 from dawr_mj.loop import simulate_points
 from dawr_mj.metrics import Judging, compute_metrics, default_band, overshoot_sides, release_index_of
 from dawr_mj.outcome import ScenarioOutcome
@@ -109,7 +110,8 @@ def run_info(scenario: Scenario, *, command: list[str], started: str, overrides:
     """What `run_info.json` holds: how a run came about, to reproduce it.
 
     The command line, the scenario file and its SHA-256, the `--set` overrides applied to it, the
-    start and end times, the Python, platform and package versions. Kept apart from metrics.json,
+    start and end times, the Python, platform and package versions, and whether those are the
+    lock's (`locked_versions.lock_status`: which packages differ). Kept apart from metrics.json,
     which must depend on the scenario alone (two runs of one scenario give the same bytes).
     """
     source = Path(scenario.source) if scenario.source else None
@@ -131,6 +133,7 @@ def run_info(scenario: Scenario, *, command: list[str], started: str, overrides:
         "python": platform.python_version(),
         "platform": platform.platform(),
         "versions": versions,
+        "lock": lock_status().as_json(),
     }
 
 

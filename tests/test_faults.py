@@ -7,6 +7,7 @@ import pytest
 
 from dawr_mj.artifacts import json_ready
 from dawr_mj.build import build
+from dawr_mj.locked_versions import lock_status
 from dawr_mj.loop import simulate
 from dawr_mj.run import run_scenario, write_outputs
 from dawr_mj.scenario import validate_scenario
@@ -127,6 +128,7 @@ def test_an_arm_scenario_gives_byte_identical_metrics_and_a_separate_run_info(tm
         info = json.loads((tmp_path / name / "run_info.json").read_text())
         assert info["command"] == ["dawr-mj", *args]
         assert info["versions"]["mujoco"] and info["versions"]["pin"] and info["started"] <= info["finished"]
+        assert info["lock"] == lock_status().as_json()  # the same Python as this one
         assert len(info["source_sha256"]) == 64
     assert outs[0] == outs[1]
     assert max(json.loads(outs[0])["compensators"]["daw"]["saturated_fraction"].values()) > 0  # it saturated

@@ -1,12 +1,14 @@
 """report.html: written with the other outputs by `run` and `compare`, well-formed, self-contained,
 escaped, deterministic, and showing the numbers of metrics.json."""
 
+import html
 import json
 from html.parser import HTMLParser
 
 import pytest
 
 from dawr_mj.conventions import METRICS
+from dawr_mj.locked_versions import describe, lock_status
 from dawr_mj.report import REPORT_FILE
 from tests.conftest import SCENARIOS, SHORT, paper_document, run_cli
 
@@ -193,3 +195,11 @@ def test_a_multi_output_run_has_a_row_per_compensator_and_output(tmp_path):
     value = doc["compensators"]["none"]["overshoot"][joints[0]]
     number, unit = first[4].split(" ", 1)
     assert float(number) == pytest.approx(value, rel=1e-5, abs=1e-300) and unit == "rad"
+
+
+def test_the_report_says_whether_the_run_used_the_locked_versions(folders):
+    base, _, _ = folders
+    text, _ = _page(base / "run")
+    info = json.loads((base / "run" / "run_info.json").read_text())
+    assert info["lock"] == lock_status().as_json()  # the CLI ran on this Python
+    assert f"<dt>against the lock</dt><dd>{html.escape(describe(info['lock']))}</dd>" in text
