@@ -150,9 +150,19 @@ def _first_line(proc: subprocess.Popen, timeout: float) -> str:
     return proc.stdout.readline()
 
 
-def _listening(procs: list[psutil.Process]) -> list:
-    """The addresses every process of the tree listens on (TCP, IPv4 and IPv6)."""
-    return [c.laddr for p in procs for c in p.net_connections(kind="inet") if c.status == psutil.CONN_LISTEN]
+def _listening(pid: int) -> list:
+    """The addresses the process `pid` and its descendants listen on now (TCP, IPv4 and IPv6).
+    The tree is read at the call; a process that exits while it is read listens on nothing (the
+    viewer starts short-lived helpers)."""
+    parent = psutil.Process(pid)
+    addresses = []
+    for process in [parent, *parent.children(recursive=True)]:
+        try:
+            connections = process.net_connections(kind="inet")
+        except psutil.NoSuchProcess:
+            continue
+        addresses += [c.laddr for c in connections if c.status == psutil.CONN_LISTEN]
+    return addresses
 
 
 def _streamed(grpc_url: str, into) -> list[tuple[str, int]]:
@@ -218,7 +228,7 @@ def test_replay_web_serves_the_recording_on_localhost_only_until_ctrl_c(run_fold
         assert _streamed(grpc[0], tmp_path / "streamed.rrd") == _chunks(rrd)
 
         assert len(tree) >= 2  # dawr-mj and the viewer
-        listening = _listening(tree)
+        listening = _listening(proc.pid)
         assert {a.port for a in listening} == {port, int(grpc[1])}
         assert {a.ip for a in listening} == {"127.0.0.1"}, listening
 
