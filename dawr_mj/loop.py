@@ -89,11 +89,12 @@ class Record:
     are also the loop's working buffers (no copies per step). Shapes below: n steps, rows, nv
     joints, m outputs.
 
-    q, qd: (n + 1, rows, nv): MuJoCo writes step k's result into sample k + 1, which step k + 1
-    reads. y, dy: (n, rows, m), or None for a joint-position output (y = q). x_c (n, rows, m),
-    x_aw (n, rows, 2, m), u and sat_u (n, rows, nv), d (n, rows, nv) (filled by the plant
-    forces), f_wall (n, rows) or None without a wall. With `measured`, the controller's held
-    measurements too: q_measured, qd_measured (n, rows, nv) and f_wall_measured (n, rows).
+    q0: (rows, nv) or (nv,), each row's initial q (sample 0). q, qd: (n + 1, rows, nv): MuJoCo
+    writes step k's result into sample k + 1, which step k + 1 reads. y, dy: (n, rows, m), or
+    None for a joint-position output (y = q). x_c (n, rows, m), x_aw (n, rows, 2, m), u and sat_u
+    (n, rows, nv), d (n, rows, nv) (filled by the plant forces), f_wall (n, rows) or None without
+    a wall. With `measured`, the controller's held measurements too: q_measured, qd_measured
+    (n, rows, nv) and f_wall_measured (n, rows).
     """
 
     def __init__(self, *, n: int, rows: int, nv: int, m: int, q0: np.ndarray, joint_output: bool,
@@ -188,7 +189,7 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
         stepping="rows" if exp.wrenches else "auto",
         row_models=batch.plant_models,
     )
-    plant.reset(exp.q0)
+    plant.reset(batch.q0)
     laws = batch.laws
     needs_excess = any(law.needs_excess_accel for law, _ in laws)
     command_laws = [(law, rows_of) for law, rows_of in laws if law.corrects_command]
@@ -204,7 +205,7 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
 
     joint_output = output.is_joint_position
     wall = exp.plant.wall is not None
-    rec = Record(n=n, rows=rows, nv=nv, m=m, q0=exp.q0, joint_output=joint_output, wall=wall, d=forces.d,
+    rec = Record(n=n, rows=rows, nv=nv, m=m, q0=batch.q0, joint_output=joint_output, wall=wall, d=forces.d,
                  measured=sensing.records)
     q, qd = rec.q, rec.qd
 

@@ -166,15 +166,20 @@ class Plant:
         return len(self.models)
 
     def reset(self, q0: np.ndarray) -> None:
-        """Every row at rest at q0, with its forward dynamics computed (contacts, sensors)."""
+        """Every row at rest at its q0, with its forward dynamics computed (contacts, sensors).
+        q0: (nv,) one pose for every row, or (rows, nv) a pose per row [rad or m]."""
+        q0 = np.asarray(q0, dtype=float)
+        if q0.shape not in ((self.nv,), (self.rows, self.nv)):
+            raise ValueError(f"q0 must be ({self.nv},) or ({self.rows}, {self.nv}), got shape {q0.shape}")
         if self.batched:
             self._batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
             self._bound["qpos"][:] = q0
             self._batch.forward()
             return
-        for m, d in zip(self.models, self.datas, strict=True):
+        poses = np.broadcast_to(q0, (self.rows, self.nv))
+        for m, d, pose in zip(self.models, self.datas, poses, strict=True):
             mujoco.mj_resetData(m, d)
-            d.qpos[:] = q0
+            d.qpos[:] = pose
             mujoco.mj_forward(m, d)
 
     def wall_force(self, row: int) -> float:

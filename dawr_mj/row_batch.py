@@ -137,6 +137,9 @@ class RowBatch:
     """The plant's friction law, each row's parameters."""
     plant_models: list[mujoco.MjModel] | None
     """Each row's MuJoCo model; None: the base experiment's (saturated rows, twin rows)."""
+    q0: np.ndarray
+    """(rows, nv): each row's initial joint positions [rad or m], its point's `q0` (the plant
+    starts there at rest; a perturbed copy of a point starts elsewhere, `dawr_mj.sensitivity`)."""
 
     @property
     def row_disturbances(self) -> list[list[JointForce]]:
@@ -176,6 +179,7 @@ class RowBatch:
             gains=gains, controller=controller,
             model=model, plant_friction=stack_rows([e.plant_friction for e in row_exps]),
             plant_models=plant_models,
+            q0=np.stack([np.asarray(e.q0, dtype=float) for e in row_exps]),
         )
 
     def results(self, traces: list[Trace]) -> list[RunResult]:
