@@ -96,14 +96,21 @@ def _parser() -> argparse.ArgumentParser:
             help="override a scenario field (value parsed as YAML); repeatable",
         )
         run.add_argument("--no-rerun", action="store_true", help="do not write recording.rrd")
+        run.add_argument(
+            "--no-sensitivity", action="store_true",
+            help="do not run every row again from a perturbed initial state (which marks the rows whose "
+            "numbers are chaotic, ~ in the table, and costs about a third more simulation)",
+        )
         _add_figure_arguments(run)
         _add_quiet(run)
 
     check = sub.add_parser(
         "check", help="run scenarios, evaluate their expect: blocks; exit 1 if any fails",
         description="Run scenarios and evaluate their expect: blocks, one row per bound (PASS or\n"
-        "FAIL). Exit 0 if every bound holds, 1 if one fails, 2 on bad input (then nothing\n"
-        "runs).",
+        "FAIL). Every row also runs from an initial state moved by 1e-9 of each joint's\n"
+        "range; a bound on a metric that this moves by more than 1 % is REFUSED (it fails):\n"
+        "such a number changes with a MuJoCo release. Exit 0 if every bound holds, 1 if one\n"
+        "fails, 2 on bad input (then nothing runs).",
         epilog=_examples(
             "dawr-mj check", "dawr-mj check scenarios/paper_position.yaml scenarios/paper_force.yaml"
         ),
@@ -424,7 +431,8 @@ def _run(args) -> int:
             experiment = build(scenario)
             # the robot's joints are known once its URDF is read: refuse --joints before the simulation
             check_joints(args.joints, experiment.model.joint_names, file=str(args.scenario))
-            outcome = run_experiment(experiment, compensators=compensators, progress=progress)
+            outcome = run_experiment(experiment, compensators=compensators, progress=progress,
+                                     sensitivity=not args.no_sensitivity)
         _print_outcome(scenario, outcome)
         info = run_info(scenario, command=args.command_line, started=started, overrides=args.overrides)
         try:
@@ -552,20 +560,24 @@ def _check(args) -> int:
     experiments = prepare(scenario_files(args.paths))
     for name, path in unchecked_scenarios(args.paths):
         print(f"{name} ({path}): no expect: block, not checked")
-    total = failed = 0
+    total = failed = refused = 0
     for k, experiment in enumerate(experiments, 1):
         scenario = experiment.scenario
         heading = f"{k} of {len(experiments)}: {scenario.name}"
         shown = terminal_progress(scenario.name, scenario.duration, quiet=args.quiet, heading=heading)
         with shown as progress:
-            outcome = run_experiment(experiment, progress=progress)
+            # always measured here: a gate on a number that a hair's change moves is refused
+            outcome = run_experiment(experiment, progress=progress, sensitivity=True)
         checks = evaluate(outcome)
         bad = sum(not c.passed for c in checks)
+        refused += sum(bool(c.refused) for c in checks)
         print(f"{scenario.name} ({scenario.source}): {len(checks) - bad} of {len(checks)} hold")
         print(checks_table(checks))
         print()
         total, failed = total + len(checks), failed + bad
-    print(f"{total - failed} of {total} expectations hold" + (f"; {failed} FAILED" if failed else ""))
+    refusals = f" ({refused} refused: they read a sensitive metric)" if refused else ""
+    failures = f"; {failed} FAILED{refusals}" if failed else ""
+    print(f"{total - failed} of {total} expectations hold" + failures)
     return EXIT_FAILED if failed else EXIT_OK
 
 

@@ -16,6 +16,20 @@ every output and the check reports the worst one; under `joints` for the named o
 A `settling_time` of "never" counts as +infinity (shown "inf"). A check on a run that diverged fails,
 and so does one on a metric that is undefined (a metric against the twin when the twin diverged),
 saying why.
+
+With the rows' sensitivity measured (`dawr_mj.sensitivity`; `dawr-mj check` always measures
+it), a check on a sensitive metric is refused: it fails (REFUSED), saying which metric moved, from
+what to what and by how much, and what to gate instead, whatever the numbers. Sensitive means
+that the metric, on an output the check reads (one for a `joints:` bound, all without), moves by
+more than `SENSITIVE_CHANGE` (1 %) when the initial state moves by a hair: such a number changes
+with a MuJoCo release, and a gate on it passes or fails by luck. Refused are
+
+- a ratio bound whose row's metric, or whose `relative_to` row's metric, is sensitive: a ratio
+  to a chaotic number is itself chaotic;
+- a `max`/`min` bound on a sensitive metric, unless it clears both the run's value and the
+  perturbed run's by at least `ROBUST_MARGIN` of the larger: `none: overshoot: {min: 100}` when
+  none overshoots by 435 N in one run and 344 N in the other is a physical statement ("it winds
+  up") that no release will break; `{min: 400}` is not.
 """
 
 from __future__ import annotations
@@ -38,8 +52,12 @@ from dawr_mj.scenario import (
     load_scenario,
     read_yaml,
 )
+from dawr_mj.sensitivity import PERTURBATION, SENSITIVE_CHANGE, Sensitivity
 
 KINDS = ("max", "min", "max_ratio", "min_ratio")
+ROBUST_MARGIN = 0.5
+"""A `max`/`min` bound on a sensitive metric stands when it clears both the run's and the
+perturbed run's value by at least this fraction of the larger of their magnitudes."""
 _SYMBOL = {"max": "<=", "min": ">=", "max_ratio": "<=", "min_ratio": ">="}
 
 
@@ -66,6 +84,8 @@ class Check:
     passed: bool
     note: str = ""
     """Why a check failed regardless of the numbers (a diverged run)."""
+    refused: str = ""
+    """Why the check was refused (it reads a sensitive metric), which fails it: "" if it was not."""
 
     def bound_text(self) -> str:
         text = f"{_SYMBOL[self.kind]} {_fmt(self.bound)}"
@@ -104,6 +124,8 @@ class Measured:
     output_names: list[str]
     failures: dict[str, str]
     undefined: dict[str, dict[str, str]] = field(default_factory=dict)
+    sensitivity: Sensitivity | None = None
+    """The rows' sensitivity (`ScenarioOutcome.sensitivity`); None: not measured, nothing refused."""
 
 
 def measured(outcome: ScenarioOutcome) -> Measured:
@@ -117,7 +139,8 @@ def measured(outcome: ScenarioOutcome) -> Measured:
     }
     undefined = {label: outcome.undefined(label) for label in runs}
     return Measured(outcome.experiment.scenario.name, outcome.metrics, outcome.output_names, failures,
-                    {label: reasons for label, reasons in undefined.items() if reasons})
+                    {label: reasons for label, reasons in undefined.items() if reasons},
+                    sensitivity=outcome.sensitivity)
 
 
 def evaluate(outcome: ScenarioOutcome) -> list[Check]:
@@ -161,15 +184,64 @@ def _evaluate_bound(data: Measured, comp: str, metric: str, bound: JointBound,
         pick = _worst(compared, upper=upper)
         value = float(compared[pick])
         holds = value <= limit if upper else value >= limit  # False for NaN: undefined fails
+        refused = _refusal(data, comp, metric, kind, float(limit), ref if relative else None, selected)
         checks.append(Check(
             scenario=data.scenario, compensator=comp, metric=metric, kind=kind,
             bound=float(limit), output=names[selected[pick]],
             every_output=index is None and len(names) > 1,
             value=float(values[pick]), relative_to=ref if relative else None,
             reference_value=float(ref_values[pick]) if relative else None,
-            measured=value, passed=bool(holds and not note), note=note,
+            measured=value, passed=bool(holds and not note and not refused), note=note, refused=refused,
         ))
     return checks
+
+
+def _refusal(data: Measured, comp: str, metric: str, kind: str, limit: float, ref: str | None,
+             selected: list[int]) -> str:
+    """Why a check of `kind` at `limit` on `metric` of `comp` (relative to `ref` for a ratio),
+    reading outputs `selected`, is refused (the module's docstring gives the rule); "" if not."""
+    sensitivity = data.sensitivity
+    if sensitivity is None:
+        return ""
+    moved = []
+    for label in [comp, *([ref] if ref else [])]:
+        for j in selected:
+            change = float(sensitivity.change[label][metric][j])
+            if change <= SENSITIVE_CHANGE:
+                continue
+            value = float(data.metrics[label][metric][j])
+            perturbed = float(sensitivity.perturbed[label][metric][j])
+            if ref is None and _clears(kind, limit, value, perturbed):
+                continue
+            moved.append((change, label, j, value, perturbed))
+            break  # the first output that moves names the row's metric; one per row is enough
+    if not moved:
+        return ""
+    parts = [
+        f"{metric} of '{label}' ({data.output_names[j]}) is sensitive: {_fmt(value)} here, "
+        f"{_fmt(perturbed)} from an initial state {PERTURBATION:g} of each joint's range away "
+        f"({_percent(change)} change)"
+        for change, label, j, value, perturbed in moved
+    ]
+    if ref is not None:
+        instead = (f"a ratio to a sensitive number is not reproducible: bound it by a physical value, or "
+                   f"relative to a row whose {metric} is not sensitive (e.g. unsaturated)")
+    else:
+        instead = (f"a bound on it must clear both values by {100 * ROBUST_MARGIN:g} % of the larger: gate a "
+                   "physical bound with that margin, or a row that is not sensitive")
+    return "; ".join(parts) + "; " + instead
+
+
+def _clears(kind: str, limit: float, value: float, perturbed: float) -> bool:
+    """Whether a `max` or `min` bound clears both values by `ROBUST_MARGIN` of the larger magnitude."""
+    margin = ROBUST_MARGIN * max(abs(value), abs(perturbed))
+    if kind == "max":
+        return limit >= max(value, perturbed) + margin
+    return limit <= min(value, perturbed) - margin  # False for NaN or infinite values
+
+
+def _percent(change: float) -> str:
+    return "infinite" if math.isinf(change) else f"{100 * change:.3g} %"
 
 
 def _worst(measured: np.ndarray, *, upper: bool) -> int:
@@ -201,7 +273,10 @@ def checks_table(checks: list[Check]) -> str:
     rows = []
     for c in checks:
         output = f"{c.output} (worst)" if c.every_output else c.output
-        result = "PASS" if c.passed else "FAIL" + (f" ({c.note})" if c.note else "")
+        if c.refused:
+            result = f"REFUSED ({c.refused})"
+        else:
+            result = "PASS" if c.passed else "FAIL" + (f" ({c.note})" if c.note else "")
         rows.append([c.compensator, c.metric, output, c.measured_text(), c.bound_text(), result])
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
     lines = [

@@ -13,6 +13,7 @@ from dawr_mj.artifacts import json_ready
 from dawr_mj.build import Experiment
 from dawr_mj.conventions import TWIN
 from dawr_mj.metrics import METRICS, Judging, undefined_metrics
+from dawr_mj.sensitivity import HEADLINE, PERTURBATION, SENSITIVE_CHANGE, Sensitivity
 from dawr_mj.trace import RunResult, Trace
 
 
@@ -32,6 +33,9 @@ class ScenarioOutcome:
     metrics: dict[str, dict[str, np.ndarray]]
     judging: Judging
     """The release, overshoot side, settling band and effort limits every row was judged by."""
+    sensitivity: Sensitivity | None = None
+    """How far each row's metrics move under a tiny perturbation of the initial state
+    (`dawr_mj.sensitivity`); None when not measured."""
 
     @property
     def output_names(self) -> list[str]:
@@ -57,7 +61,15 @@ class ScenarioOutcome:
     def metrics_document(self) -> dict:
         """The `metrics.json` contract: {"scenario", "compensators": {COMP: {METRIC: VALUE}}}; a row
         whose metrics are undefined because a run diverged has them null and says why under
-        "undefined": {METRIC: REASON}."""
+        "undefined": {METRIC: REASON}.
+
+        With the sensitivity measured (`dawr_mj.sensitivity`), every row also carries
+        "sensitivity": {METRIC: CHANGE} (the relative change of each metric under the perturbed
+        initial state, per output as the metrics are; null for an infinite change: a time that
+        is "never" in one run only) and "sensitive": true when a headline metric moves by more
+        than 1 %; and the document carries "sensitivity": {"perturbation" (of each joint's
+        range), "delta" (q0' - q0 per joint [rad or m]), "sensitive_change", "headline",
+        "sensitive_rows"}. Without it, none of these keys."""
         names = self.output_names
 
         def shape(values: np.ndarray):
@@ -76,9 +88,13 @@ class ScenarioOutcome:
             undefined = self.undefined(comp)
             if undefined:
                 entry["undefined"] = undefined
+            if self.sensitivity is not None:
+                change = self.sensitivity.change[comp]
+                entry["sensitivity"] = {metric: shape(change[metric]) for metric in METRICS}
+                entry["sensitive"] = self.sensitivity.sensitive(comp)
             compensators[comp] = entry
         unsat = compensators.pop(TWIN)
-        return {
+        document = {
             "scenario": self.experiment.scenario.name,
             "outputs": names,
             "units": dict(zip(names, self.experiment.output.units, strict=True)),
@@ -88,6 +104,21 @@ class ScenarioOutcome:
             "compensators": compensators,
             "unsaturated": unsat,
         }
+        if self.sensitivity is not None:
+            joints = self.experiment.model.joint_names
+            document["sensitivity"] = {
+                "perturbation": PERTURBATION,
+                "delta": {name: float(v) for name, v in zip(joints, self.sensitivity.delta, strict=True)},
+                "sensitive_change": SENSITIVE_CHANGE,
+                "headline": list(HEADLINE),
+                "sensitive_rows": self.sensitivity.sensitive_rows(),
+            }
+        return document
+
+    def sensitive_rows(self) -> list[str]:
+        """The labels of the rows whose headline metrics move by more than 1 % under the
+        perturbation (`dawr_mj.sensitivity`); empty when it was not measured."""
+        return [] if self.sensitivity is None else self.sensitivity.sensitive_rows()
 
     def metrics_dict(self) -> dict:
         """`metrics_document()` as plain JSON values (NaN and infinities as None): equal to

@@ -28,6 +28,7 @@ from dawr_mj.builders.output import joint_units
 from dawr_mj.conventions import METRICS, TWIN
 from dawr_mj.metrics import metric_unit
 from dawr_mj.outcome import ScenarioOutcome
+from dawr_mj.table import SENSITIVE, SENSITIVE_NOTE
 
 REPORT_FILE = "report.html"
 _NEVER = ("settling_time", "unwinding_time")
@@ -129,6 +130,7 @@ def _metrics_table(outcome: ScenarioOutcome) -> str:
     any_force = " or ".join(sorted(set(forces)))
     several = len(names) > 1
     runs = {**outcome.result.traces, TWIN: outcome.result.twin}
+    sensitive = set(outcome.sensitive_rows())
     head = ['<th class="name">compensator</th>', '<th class="name">status</th>']
     head += ['<th class="name">output</th>'] if several else []
     head += [f"<th>{_e(metric)}</th>" for metric in METRICS]
@@ -144,7 +146,8 @@ def _metrics_table(outcome: ScenarioOutcome) -> str:
             cells = []
             if j == 0:
                 span = f' rowspan="{len(names)}"' if several else ""
-                cells.append(f'<td class="name"{span}>{_e(comp)}</td>')
+                mark = SENSITIVE if comp in sensitive else ""
+                cells.append(f'<td class="name"{span}>{_e(comp + mark)}</td>')
                 kind = "" if ok else " bad"
                 cells.append(f'<td class="name{kind}"{span}>{_e(status)}</td>')
             if several:
@@ -165,6 +168,8 @@ def _metrics_table(outcome: ScenarioOutcome) -> str:
         "-: undefined (e.g. an L2 gain without a disturbance); <em>undefined</em>: measured against "
         "the unsaturated twin, which (or the row itself) diverged (the cell's tooltip says when).</p>"
     )
+    if sensitive:
+        note += f"\n<p>{_e(SENSITIVE_NOTE)}</p>"
     return f'<table class="metrics">\n<thead><tr>{"".join(head)}</tr></thead>\n' + "\n".join(bodies) + (
         "\n</table>\n" + note
     )

@@ -21,17 +21,22 @@ from dawr_mj.outcome import ScenarioOutcome
 from dawr_mj.progress import Progress, announce
 from dawr_mj.run_folder import RunFolder
 from dawr_mj.scenario import Scenario
+from dawr_mj.sensitivity import measure_sensitivity, perturbed_point
 from dawr_mj.trace import RunResult
 
 
 def run_scenario(
-    scenario: Scenario, *, compensators: list[str] | None = None, progress: Progress | None = None
+    scenario: Scenario, *, compensators: list[str] | None = None, progress: Progress | None = None,
+    sensitivity: bool = False,
 ) -> ScenarioOutcome:
     """Build a validated scenario, simulate it and compute its metrics; nothing is written.
 
     compensators: the laws to run as saturated rows (names of `COMPENSATORS`, e.g. all five as
     `dawr-mj compare` does); default the scenario's own `compensators:` list. The unsaturated twin
     always runs beside them. progress: told the stages and the simulated time (`dawr_mj.progress`).
+    sensitivity: also run every row from a perturbed initial state, in the same batch, and
+    measure how far each metric moves (`dawr_mj.sensitivity`; `dawr-mj run`, `compare` and
+    `check` do, unless told `--no-sensitivity`): `.sensitivity`, else None.
     Returns a `ScenarioOutcome`: `.result.traces[law]` and `.result.twin` (`Trace` arrays over
     time), `.metrics[law][metric]` ((m,) per output, the twin under "unsaturated"). Raises
     `ScenarioError` for what only the URDF can reveal (unknown joints, gains breaking Assumption
@@ -39,34 +44,55 @@ def run_scenario(
     that diverges raises nothing: its Trace ends early with `status == "diverged"`.
     """
     announce(progress, "build")
-    return run_experiment(build(scenario), compensators=compensators, progress=progress)
+    return run_experiment(build(scenario), compensators=compensators, progress=progress,
+                          sensitivity=sensitivity)
 
 
 def run_experiment(
-    experiment: Experiment, *, compensators: list[str] | None = None, progress: Progress | None = None
+    experiment: Experiment, *, compensators: list[str] | None = None, progress: Progress | None = None,
+    sensitivity: bool = False,
 ) -> ScenarioOutcome:
     """Simulate a built scenario (its compensators, or `compensators`) and compute the metrics;
-    `progress` is told the simulated time, then the metrics' stage."""
-    return run_experiments([experiment], compensators=compensators, progress=progress)[0]
+    `progress` is told the simulated time, then the metrics' stage; `sensitivity` as for
+    `run_scenario`."""
+    return run_experiments([experiment], compensators=compensators, progress=progress,
+                           sensitivity=sensitivity)[0]
 
 
 def run_experiments(
     experiments: Sequence[Experiment], *, compensators: list[str] | None = None,
-    progress: Progress | None = None,
+    progress: Progress | None = None, sensitivity: bool = False,
 ) -> list[ScenarioOutcome]:
     """`run_experiment` for several points at once: experiments with equal `row_batch.batch_key`s
-    simulated as rows of one batch (`loop.simulate_points`), each then judged on its own."""
-    results = simulate_points(list(experiments), compensators, progress=progress)
+    simulated as rows of one batch (`loop.simulate_points`), each then judged on its own. With
+    `sensitivity`, each point's perturbed copy (`sensitivity.perturbed_point`) is one more point
+    of the batch, judged as its point is."""
+    points = list(experiments)
+    if sensitivity:
+        points += [perturbed_point(experiment) for experiment in experiments]
+    results = simulate_points(points, compensators, progress=progress)
     announce(progress, "metrics")
     outcomes = []
-    for experiment, result in zip(experiments, results, strict=True):
+    for p, experiment in enumerate(experiments):
+        result = results[p]
         judging = judge(experiment, result)
-        metrics = {
-            label: compute_metrics(trace, result.twin, judging)
-            for label, trace in [*result.traces.items(), (TWIN, result.twin)]
-        }
-        outcomes.append(ScenarioOutcome(experiment, result, metrics, judging))
+        metrics = row_metrics(result, judging)
+        measured = None
+        if sensitivity:
+            moved = len(experiments) + p  # the perturbed copy of point p
+            perturbed = row_metrics(results[moved], judging)
+            measured = measure_sensitivity(metrics, perturbed, points[moved].q0 - experiment.q0)
+        outcomes.append(ScenarioOutcome(experiment, result, metrics, judging, sensitivity=measured))
     return outcomes
+
+
+def row_metrics(result: RunResult, judging: Judging) -> dict[str, dict[str, np.ndarray]]:
+    """Every row's metrics ((m,) per metric), each saturated row's and the twin's (under
+    "unsaturated"), each against the result's own twin."""
+    return {
+        label: compute_metrics(trace, result.twin, judging)
+        for label, trace in [*result.traces.items(), (TWIN, result.twin)]
+    }
 
 
 def judge(experiment: Experiment, result: RunResult) -> Judging:

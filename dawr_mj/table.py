@@ -8,6 +8,9 @@ nothing to settle) reads `in band`, explained in a note under the table; `never`
 run. A row whose run diverged reads `NAME (diverged)`, and a metric that is undefined because
 a run diverged (a metric against the twin, `metrics.undefined_metrics`) reads `undefined`: the
 numbers of what ran before a divergence must not pass for results; notes under the table say so.
+A sensitive row (`dawr_mj.sensitivity`: a headline metric moves by more than 1 % when the initial
+state moves by a hair, so its numbers are not reproducible across MuJoCo releases) reads
+`NAME ~`, with a legend under the table.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from dawr_mj.metrics import METRIC_UNITS
+from dawr_mj.sensitivity import PERTURBATION, SENSITIVE_CHANGE
 
 if TYPE_CHECKING:
     from dawr_mj.outcome import ScenarioOutcome
@@ -60,6 +64,12 @@ DIVERGED_NOTE = (
     "(diverged): the run stopped early (see below); its numbers cover only what it ran; "
     f"{UNDEFINED}: a metric against the twin, with the twin or the row diverged"
 )
+SENSITIVE = " ~"
+"""After the name of a sensitive row."""
+SENSITIVE_NOTE = (
+    f"~: sensitive: a headline metric moves by more than {SENSITIVE_CHANGE:.0%} when the initial state "
+    f"moves by {PERTURBATION:g} of each joint's range (chaotic: its numbers change with a MuJoCo release)"
+)
 
 
 def table_columns(metrics: dict[str, dict[str, np.ndarray]]) -> tuple[tuple[str, str, str], ...]:
@@ -95,6 +105,7 @@ def outcome_table(outcome: ScenarioOutcome) -> str:
         outcome.metrics, outcome.output_names, outcome.experiment.output.units,
         diverged=set(outcome.diverged()),
         undefined={label: outcome.undefined(label) for label in outcome.metrics},
+        sensitive=set(outcome.sensitive_rows()),
     )
 
 
@@ -105,11 +116,13 @@ def metrics_table(
     *,
     diverged: set[str] = frozenset(),
     undefined: dict[str, dict[str, str]] | None = None,
+    sensitive: set[str] = frozenset(),
 ) -> str:
     """One row per compensator (per output when there are several), the units in the headers.
 
     diverged: the labels of the rows whose run diverged, marked `(diverged)`; undefined: {label:
-    {metric: why}} for the metrics shown as `undefined` (`ScenarioOutcome.undefined`).
+    {metric: why}} for the metrics shown as `undefined` (`ScenarioOutcome.undefined`); sensitive:
+    the labels of the sensitive rows, marked ` ~` (`ScenarioOutcome.sensitive_rows`).
 
     With several outputs each compensator is a block of rows, one per output (names left-aligned),
     and a rule separates the blocks, so a 7-joint arm reads as one block per compensator. The
@@ -126,7 +139,8 @@ def metrics_table(
     undefined = undefined or {}
     blocks, in_band = [], False
     for comp, values in metrics.items():
-        block, label = [], comp + (DIVERGED if comp in diverged else "")
+        block = []
+        label = comp + (SENSITIVE if comp in sensitive else "") + (DIVERGED if comp in diverged else "")
         lacking = undefined.get(comp, {})
         for j, name in enumerate(output_names):
             row = [label if j == 0 else ""] + ([name] if several else []) + ([units[j]] if mixed else [])
@@ -155,4 +169,6 @@ def metrics_table(
         lines.append(IN_BAND_NOTE)
     if diverged or any(undefined.values()):
         lines.append(DIVERGED_NOTE)
+    if sensitive & set(metrics):
+        lines.append(SENSITIVE_NOTE)
     return "\n".join(lines)
