@@ -40,23 +40,30 @@ compensators: [none, daw, conditional, backcalc]
 metrics:
   settling_band: 0.5           # 0.5 N on f_e (and the same number for the pose outputs)
 # The claim, checked by `dawr-mj check`. Measured at 1 ms, force overshoot after the release:
-# none 642 N (its six wound-up integrators drive six or seven joints into saturation and the hand
-# crashes into the wall again and again), daw 4.60 N, conditional 7.71 N, backcalc 0.15 N; peak
-# |x_c| of f_e none 16.7, daw 0.31 N s. Without compensation the run is chaotic: pulls of 31 and
-# 33 N or k_e = 4990 N/m give 602, 1017 and 504 N (daw 4.45, 4.77, 4.59 N; conditional 5.0,
-# 179, 7.1 N; backcalc 4.0, 2.7, 0.14 N), and at a 20 N pull anything from 0 to 455 N, which is
-# why the pull is 32 N. J(daw) / J(none) of f_e is 2.2e-5, not round-off: the pull is a
-# disturbance with M(q) varying (Remark 1), the hand leaves the wall, the force is measured one
-# step late, and the continuous task-space form keeps Theorem 1 only to O(h) (dawr_mj.task_space).
+# daw 4.60 N (the unsaturated twin 4.25 N), conditional 7.71 N, backcalc 0.15 N; peak |x_c| of
+# f_e daw 0.31 N s (the twin 0.16 N s). These rows are robust: an initial state 1e-9 of each
+# joint's range away moves their metrics by less than 1e-4 (`dawr_mj.sensitivity`). Without
+# compensation the run is chaotic: its six wound-up integrators drive six or seven joints into
+# saturation and the hand crashes into the wall again and again, and a hair's change of the
+# initial state (or a MuJoCo release) gives another crash: the overshoot is 435 N here and 344 N
+# from the perturbed initial state (642 N under older MuJoCo releases), peak |x_c| of f_e 9.8 and
+# 11.4 N s, J of f_e 94 and 112. What is robust is its size, hundreds of newtons, and so no bound
+# below is relative to it. Pulls of 31 and 33 N or k_e = 4990 N/m crash as hard (daw 4.45, 4.77,
+# 4.59 N; conditional 5.0, 179, 7.1 N; backcalc 4.0, 2.7, 0.14 N), and at a 20 N pull the arm
+# may or may not crash (0 to 455 N), which is why the pull is 32 N. J of f_e with DAW, 5.7e-3
+# N^2 s^3, is not round-off: the pull is a disturbance with M(q) varying (Remark 1), the hand
+# leaves the wall, the force is measured one step late, and the continuous task-space form keeps
+# Theorem 1 only to O(h) (dawr_mj.task_space).
 expect:
   none:
+    # a physical floor: 100 N is below both crashes (435 and 344 N) by more than a factor of 1.5
     overshoot: {joints: {f_e: {min: 100.0}}}        # without AW: the hand crashes back
   daw:
-    overshoot: {joints: {f_e: {max: 10.0, relative_to: none, max_ratio: 0.5}}}
+    overshoot: {joints: {f_e: {max: 10.0, relative_to: unsaturated, max_ratio: 1.25}}}   # 4.60 N: 1.08 x the twin's
     peak_error_after_release: {joints: {f_e: {max: 10.0}}}   # two-sided: the force never strays
-    peak_abs_xc: {joints: {f_e: {relative_to: none, max_ratio: 0.1}}}
-    J: {joints: {f_e: {relative_to: none, max_ratio: 1.0e-3}}}
+    peak_abs_xc: {joints: {f_e: {max: 1.0}}}       # 0.31 N s [N s]; none's 9.8-11.4
+    J: {joints: {f_e: {max: 0.02}}}                # 5.7e-3 [N^2 s^3]; none's 94-112
   conditional:
-    overshoot: {joints: {f_e: {relative_to: none, max_ratio: 0.5}}}
+    overshoot: {joints: {f_e: {max: 20.0}}}        # 7.71 N
   backcalc:
-    overshoot: {joints: {f_e: {max: 10.0, relative_to: none, max_ratio: 0.5}}}
+    overshoot: {joints: {f_e: {max: 10.0}}}        # 0.15 N

@@ -3,13 +3,17 @@
 # measurement delay, drives with the Franka Panda's 1000 N m/s rate limit and a 300 Hz lag, and
 # the URDF's joint ranges as hard stops. Every effect is seeded, so the run is deterministic.
 # What it tests: the anti-windup laws survive the effects together. Without compensation joint 6
-# swings 2.0 rad past the pose and every joint spends 0.19-0.85 s on a stop; with DAW no joint
-# reaches a stop. Over 10 noise seeds (sensing.seed 0-9) joint 6's two-sided peak error is
+# swings about 2 rad past the pose and every joint spends a tenth of a second or more on a stop;
+# with DAW no joint reaches a stop. Over 10 noise seeds (sensing.seed 0-9) joint 6's two-sided peak error is
 # 0.27-0.34 rad with DAW, 0.25-0.30 with conditional integration, 0.29-0.34 with back-calculation
 # and 0.35-0.44 with the clamp: DAW and conditional tie here, and DAW keeps the smallest J
 # (6e-4 against 1.3e-3). The rate limit makes this loop fragile: the unsaturated twin itself
-# swings 0.45-0.58 rad, a 50 Hz velocity filter makes it diverge, and round-off differences (the
-# batched M^-1 solve from 4 rows) move a law's peak error by up to 20 %.
+# swings 0.45-0.58 rad and a 50 Hz velocity filter makes it diverge. Every row here, the twin's
+# too, is sensitive (`dawr_mj.sensitivity`): the encoders' quantisation turns a hair's change of
+# the state into a different reading, so an initial state 1e-9 of each joint's range away moves
+# DAW's peak errors by up to 11 % (joint 6: 0.329 and 0.294 rad), none's time on a stop by up to
+# a factor of 2 (joint 5: 0.33 and 0.66 s), and so would a MuJoCo release. Every bound below is
+# therefore physical and clears both runs' values by a factor of 1.5 or more.
 name: panda_push_real_arm
 description: "Panda push with encoders, noise, filtered velocities, 1 ms delay, 1000 N m/s drives and stops"
 duration: 7.0
@@ -43,9 +47,9 @@ metrics:
   settling_band: 0.01
 expect:
   none:
-    peak_error_after_release: {joints: {panda_joint6: {min: 1.0}}}   # joint 6 winds up and swings
-    time_at_joint_limit: {min: 0.1}                       # every joint strikes a stop
+    peak_error_after_release: {joints: {panda_joint6: {min: 1.0}}}   # joint 6 winds up and swings (2.03, 2.17 rad)
+    time_at_joint_limit: {min: 0.1}                       # every joint strikes a stop (0.19-0.80 s; least 0.19)
   daw:
     time_at_joint_limit: {max: 0.0}                       # no joint reaches a stop
-    peak_error_after_release: {relative_to: none, max_ratio: 0.2}    # every joint
-    J: {relative_to: none, max_ratio: 0.005}               # every joint (joint 6: 1.4e-3)
+    peak_error_after_release: {max: 0.5}                  # every joint [rad]: at most 0.33 (joint 6); none 2.0-4.2
+    J: {max: 1.0e-3}                                      # every joint [rad^2 s^3]: at most 5.1e-4 (joint 6); none 0.28-9.9

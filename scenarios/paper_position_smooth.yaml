@@ -39,21 +39,24 @@ metrics:
 # Measured at 1 ms (sign -> tanh, paper_position.yaml with the same laws): overshoot none 0.239 ->
 # 0.234 m, daw 0.0305 -> 0.0312, conditional 0.0451 -> 0.0379, backcalc (T_t 1 ms) 0.0367 ->
 # 0.0298, clamp 0.0461 -> 0.0458; peak_torque_rate of the applied force 50 000 N/s (every law) ->
-# 13 300-21 200 N/s (the largest steps now fall at the push's onset, not while stuck).
+# 13 300-22 200 N/s (the largest steps now fall at the push's onset, not while stuck). Which step
+# is the largest is sensitive to a hair's change of the initial state (1e-9 of the range moves
+# DAW's from 21 200 to 13 300 N/s: `dawr_mj.sensitivity`), so its bound clears both by 1.5x; the
+# overshoots move by less than 0.03 %.
 expect:
   none:
     overshoot: {min: 0.2}                                      # the integrator still winds up
-    peak_torque_rate: {max: 25000.0}                           # with sgn 50 000 N/s, every row
+    peak_torque_rate: {max: 35000.0}                           # with sgn 49 600 N/s, every row
   daw:
     overshoot: {max: 0.035, relative_to: none, max_ratio: 0.2}
-    peak_torque_rate: {max: 25000.0}
+    peak_torque_rate: {max: 35000.0}
   conditional:
     overshoot: {max: 0.04, relative_to: daw, max_ratio: 1.25}  # 1.21; with sgn 1.48
-    peak_torque_rate: {max: 25000.0}
+    peak_torque_rate: {max: 35000.0}
   backcalc:
     overshoot: {relative_to: daw, max_ratio: 0.98}             # 0.953: beats DAW; with sgn 1.20
-    peak_torque_rate: {max: 25000.0}
+    peak_torque_rate: {max: 35000.0}
   clamp:
-    peak_torque_rate: {max: 25000.0}
+    peak_torque_rate: {max: 35000.0}
   unsaturated:
-    peak_torque_rate: {max: 25000.0}
+    peak_torque_rate: {max: 35000.0}

@@ -53,16 +53,19 @@ compensators:
 metrics:
   settling_band: 0.5           # 0.5 N on f_e (and the same number for the pose outputs)
 # The suite's conclusions on the task-space force, kept by `dawr-mj check` (full length, f_e):
-# overshoot none 642 N, daw 4.60 N (0.007 x none); backcalc at its default 0.149 N (0.032 x daw),
+# overshoot daw 4.60 N, against hundreds of newtons without compensation, whose crash is chaotic
+# (435 N here, 344 N from an initial state 1e-9 of each joint's range away, 642 N under older
+# MuJoCo releases: `dawr_mj.sensitivity`), so both are bounded physically, not one relative to
+# the other; backcalc at its default 0.149 N (0.032 x daw),
 # though its two-sided peak error after the release is 17.9 N (3.9 x daw's 4.60): it undershoots
 # instead; backcalc at T_t = 26 ms is closer to the twin, tracking_deviation 10.3 against 11.6 N s^0.5
 # (0.89 x daw). Near T_t = 26 ms the numbers move with T_t (0.0261 s: 9.97; 0.02599 s: 9.52): the
 # bound keeps the conclusion (closer than DAW), not the digits.
 expect:
   none:
-    overshoot: {joints: {f_e: {min: 300.0}}}                 # the scenario winds up
+    overshoot: {joints: {f_e: {min: 100.0}}}   # the scenario winds up: 100 N is below both crashes by 1.5x
   daw:
-    overshoot: {joints: {f_e: {relative_to: none, max_ratio: 0.05}}}
+    overshoot: {joints: {f_e: {max: 10.0}}}    # 4.60 N: a tenth of none's floor
   backcalc:
     overshoot: {joints: {f_e: {relative_to: daw, max_ratio: 0.2}}}   # where DAW loses: overshoot
     peak_error_after_release: {joints: {f_e: {relative_to: daw, min_ratio: 2.0}}}   # ...one-sided only
