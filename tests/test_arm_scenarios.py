@@ -24,6 +24,9 @@ RELEASED = ["panda_push", "panda_push_real_arm", "panda_push_stops", "panda_push
             "ur5_payload"]
 PUSHED = ["panda_push", "panda_push_real_arm", "panda_push_stops", "panda_push_uncertain",
           "ur5_payload"]  # a push or a payload
+SENSITIVE = ["panda_push_real_arm"]
+"""Scenarios whose every row is sensitive (`dawr_mj.sensitivity`): no bound there is relative to
+a row; `test_on_the_real_arm_...` bounds them physically instead."""
 
 
 def test_the_arm_scenarios_are_shipped():
@@ -39,7 +42,7 @@ def test_every_shipped_scenario_runs_without_a_mujoco_warning(name):
         assert trace.t.size == outcome.experiment.steps
 
 
-@pytest.mark.parametrize("name", RELEASED)
+@pytest.mark.parametrize("name", [name for name in RELEASED if name not in SENSITIVE])
 def test_daw_at_least_halves_the_post_release_overshoot_of_every_joint(name):
     outcome = shipped_outcome(name)
     none, daw = outcome.metrics["none"], outcome.metrics["daw"]
@@ -56,12 +59,32 @@ def test_without_a_release_daw_still_lowers_the_step_overshoot_of_every_joint():
     assert np.all(outcome.metrics["daw"]["overshoot"] < outcome.metrics["none"]["overshoot"])
 
 
-@pytest.mark.parametrize("name", PUSHED)
+@pytest.mark.parametrize("name", [name for name in PUSHED if name not in SENSITIVE])
 def test_daw_keeps_j_bounded_and_much_smaller(name):
     outcome = shipped_outcome(name)
     none, daw = outcome.metrics["none"]["J"], outcome.metrics["daw"]["J"]
     assert np.all(np.isfinite(daw))
     assert daw.sum() < 0.01 * none.sum(), (daw, none)
+
+
+def test_on_the_real_arm_daw_keeps_every_joint_near_the_pose_and_its_integrators_small():
+    """The two tests above on panda_push_real_arm, whose rows are all sensitive: its quantised
+    encoders make an initial state 1e-9 of each joint's range away a different run (none's J sums
+    to 16.1 in one, 11.9 in the other). Each bound is physical and clears both runs' values by a
+    factor of 1.5 or more; the values below are (run, perturbed run)."""
+    outcome = shipped_outcome("panda_push_real_arm")
+    none, daw = outcome.metrics["none"], outcome.metrics["daw"]
+    assert outcome.result.release_time is not None
+    assert none["saturated_fraction"].max() > 0.1  # the scenario does saturate
+    # [rad]: none swings every joint 2.0 rad or more past the pose (least: joint 6, 2.03 and 2.17)
+    assert np.all(none["peak_error_after_release"] > 1.0), none["peak_error_after_release"]
+    # [rad]: DAW at most 0.33 and 0.29 (joint 6), for the overshoot and the two-sided peak alike
+    assert np.all(daw["overshoot"] < 0.5) and np.all(daw["peak_error_after_release"] < 0.5)
+    # [rad s]: peak |x_c| of the worst joint: none 3.75 and 2.28, DAW 0.035 and 0.036
+    assert none["peak_abs_xc"].max() > 1.0 and daw["peak_abs_xc"].max() < 0.1
+    # [rad^2 s^3]: J over the joints: none 16.1 and 11.9, DAW 6.0e-4 and 6.1e-4
+    assert np.all(np.isfinite(daw["J"]))
+    assert none["J"].sum() > 5.0 and daw["J"].sum() < 1e-3
 
 
 def test_the_push_scenario_saturates_the_wrist_for_the_whole_push():

@@ -78,10 +78,15 @@ def _variant(name, duration, **changes):
 
 
 def test_theorem_1_does_not_depend_on_the_reference_a_saturating_sinusoid():
+    """The uncompensated row is sensitive here (`dawr_mj.sensitivity`: an initial state 1e-9 of
+    each joint's range away moves its J by up to 2.6 %), so the bounds are physical, not a ratio
+    to it: J of DAW is round-off (at most 3.7e-32 rad^2 s^3 per joint), none's at least 0.077."""
     sinusoid = {"kind": "sinusoid", "amplitude": [0.5, 0.4, 0.0, 0.5, 0.0, 0.4, 0.0], "frequency": 1.5}
     outcome = _variant("panda_step", 1.5, reference=sinusoid)
     assert outcome.metrics["none"]["saturated_fraction"].max() > 0.05
-    assert np.all(_ratio(outcome) < 1e-12), _ratio(outcome)
+    daw, none = outcome.metrics["daw"]["J"], outcome.metrics["none"]["J"]
+    assert np.all(daw < 1e-20), daw  # [rad^2 s^3]
+    assert np.all(none > 0.01), none
 
 
 @pytest.mark.parametrize(
@@ -100,12 +105,17 @@ def test_theorem_1_does_not_depend_on_the_reference_a_saturating_sinusoid():
     ids=["mujoco", "lugre"],
 )
 def test_friction_the_controller_cancels_only_approximately_breaks_the_identity_but_not_the_benefit(friction):
+    """Both rows are sensitive with these friction laws (`dawr_mj.sensitivity`: an initial state
+    1e-9 of each joint's range away moves a joint's J by up to 6.5 % for none, 36 % for DAW), so
+    the bounds are physical, each clearing both runs by 1.5x, not a ratio of one to the other.
+    Measured (mujoco, lugre): J of DAW over the joints 3.5e-4, 5.3e-4 rad^2 s^3 (its largest joint
+    2.2e-4, 4.6e-4); none's 0.25, 0.24."""
     outcome = _variant("panda_push", 5.0, **{"plant.friction": friction})
     for trace in [*outcome.result.traces.values(), outcome.result.twin]:
         assert trace.status == "ok" and not trace.mujoco_warnings
-    assert _ratio(outcome).max() > 1e-12  # no longer exact ...
-    total = outcome.metrics["daw"]["J"].sum() / outcome.metrics["none"]["J"].sum()
-    assert total < 1e-2, total  # ... but J stays far below the uncompensated one
+    daw, none = outcome.metrics["daw"]["J"], outcome.metrics["none"]["J"]
+    assert daw.max() > 1e-6  # no longer exact (round-off is 1e-30) ...
+    assert daw.sum() < 1e-3 and none.sum() > 0.1, (daw, none)  # ... but 100 x below the uncompensated
 
 
 def test_an_unknown_payload_is_a_disturbance_that_leaves_j_bounded():

@@ -116,6 +116,19 @@ def test_the_uncompensated_arm_crashing_into_the_wall_is_sensitive_and_daw_is_no
     assert lines[-1] == SENSITIVE_NOTE
 
 
+def test_on_the_arm_in_contact_the_rows_traces_and_metrics_are_those_of_a_run_without_it():
+    outcome = _outcome("panda_force_wall", ("none", "daw"))
+    plain = run_scenario(load_scenario(SCENARIOS / "panda_force_wall.yaml"), compensators=["none", "daw"])
+    for label in ("none", "daw", TWIN):
+        measured, alone = outcome.trace(label), plain.trace(label)
+        for name in TRACE_ARRAYS:
+            assert np.array_equal(getattr(measured, name), getattr(alone, name)), (label, name)
+        for metric in METRICS:
+            values = outcome.metrics[label][metric], plain.metrics[label][metric]
+            assert np.array_equal(*values, equal_nan=True), (label, metric)
+    np.testing.assert_allclose(outcome.sensitivity.delta, PERTURBATION * _joint_span(outcome.experiment))
+
+
 def test_metrics_json_carries_each_rows_sensitivity_and_omits_it_when_not_measured():
     outcome = _outcome("panda_force_wall", ("none", "daw"))
     document = json.loads(json.dumps(outcome.metrics_dict(), allow_nan=False))
@@ -141,7 +154,7 @@ def test_check_refuses_gates_on_a_sensitive_metric_and_says_what_moved(write_sce
     doc = shipped_document("panda_force_wall")
     doc["compensators"] = ["none", "daw"]
     doc["expect"] = {
-        # 435 N here, 344 N perturbed: a min of 100 N clears both by half the larger, one of 400 does not
+        # 435 N here, 344 N perturbed: a min of 100 N clears both by a factor of 1.5, one of 300 N would not
         "none": {"overshoot": {"joints": {"f_e": {"min": 100.0}}}},
         "daw": {
             "overshoot": {"joints": {"f_e": {"relative_to": "none", "max_ratio": 0.5}}},
@@ -164,5 +177,5 @@ def test_check_refuses_gates_on_a_sensitive_metric_and_says_what_moved(write_sce
             "to a row whose overshoot is not sensitive (e.g. unsaturated))") in ratio
     near = rows[("none", "peak_abs_xc")]
     assert "REFUSED (peak_abs_xc of 'none' (f_e) is sensitive: 9.768 here, " in near
-    assert "a bound on it must clear both values by 50 % of the larger" in near
+    assert "a bound on it must clear both values by a factor of 1.5: gate a physical bound" in near
     assert lines[-1] == "3 of 5 expectations hold; 2 FAILED (2 refused: they read a sensitive metric)"

@@ -183,10 +183,16 @@ def test_every_suite_scenario_validates_and_says_its_version_output_and_purpose(
         load_scenario(path, list(overrides))
         load_scenario(path, [*entry.short, *overrides])
     assert scenario.name == name
-    # every file gates the suite's first conclusion: DAW's overshoot is below none's
+    # every file gates the suite's first conclusion: DAW's overshoot is below none's; where none is
+    # chaotic (panda_force_wall: `dawr_mj.sensitivity`) by a ceiling on DAW's under a floor on none's
     daw = scenario.expect["daw"]["overshoot"]
     bound = daw.joints[entry.joint] if daw.joints else daw
-    assert bound.relative_to == "none" and bound.max_ratio < 1.0
+    if bound.relative_to is None:
+        none = scenario.expect["none"]["overshoot"]
+        floor = none.joints[entry.joint] if none.joints else none
+        assert bound.max is not None and floor.min is not None and bound.max < floor.min
+    else:
+        assert bound.relative_to == "none" and bound.max_ratio < 1.0
 
 
 def test_the_suite_covers_the_issue_s_scenarios():

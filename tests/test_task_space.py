@@ -427,14 +427,24 @@ def test_theorem1_holds_to_first_order_in_h_in_the_continuous_form():
     assert fine["xc_none"] == pytest.approx(coarse["xc_none"], rel=0.1)  # the windup itself does not shrink
 
 
-def test_force_overshoot_after_release_daw_at_most_half_of_none():
-    """Measured: none 642 N, daw 4.60 N (the scenario file lists the neighbouring pulls)."""
+# The uncompensated arm's crash is chaotic (`dawr_mj.sensitivity`): its f_e overshoot is 435 N,
+# 344 N from an initial state 1e-9 of each joint's range away, 642 N under older MuJoCo releases;
+# its peak |x_c| of f_e 9.8 and 11.4 N s. Bounds on it are physical floors below every one of
+# these, never ratios; the compensated rows and the twin move by less than 1e-6.
+NONE_OVERSHOOT_FLOOR = 100.0  # [N]
+NONE_PEAK_XC_FLOOR = 5.0  # [N s]
+
+
+def test_force_overshoot_after_release_daw_near_the_twin_far_below_the_crash():
+    """Measured: daw 4.60 N, the unsaturated twin 4.25 N; none hundreds of newtons (chaotic: see
+    above; the scenario file lists the neighbouring pulls)."""
     outcome = shipped_outcome("panda_force_wall")
     f = outcome.output_names.index("f_e")
     over = {name: outcome.metrics[name]["overshoot"][f] for name in outcome.result.traces}
-    assert over["none"] > 100.0  # N: the uncompensated arm does wind up
-    assert over["daw"] <= 0.5 * over["none"]
-    assert over["daw"] < 10.0
+    twin_over = outcome.metrics["unsaturated"]["overshoot"][f]
+    assert over["none"] > NONE_OVERSHOOT_FLOOR  # the uncompensated arm does wind up
+    assert over["daw"] <= 1.25 * twin_over  # DAW recovers the unsaturated response (1.08 x)
+    assert over["daw"] < 0.1 * NONE_OVERSHOOT_FLOOR
     window = slice(1600, 4500)  # 0.1 s into the pull until its end
     twin = outcome.result.twin
     assert twin.y[window, 0].min() > 10.0  # the unsaturated arm holds the wall through the pull
@@ -442,26 +452,29 @@ def test_force_overshoot_after_release_daw_at_most_half_of_none():
         clamped = np.abs(trace.u - trace.sat_u)[window, 5] > 1e-6
         assert clamped.mean() > 0.8, name  # joint 6 saturates in every compensated run
     peak = {name: outcome.metrics[name]["peak_abs_xc"][f] for name in ("none", "daw")}
-    assert peak["daw"] < 0.1 * peak["none"]
+    assert peak["none"] > NONE_PEAK_XC_FLOOR  # its integrator winds up
+    assert peak["daw"] < 0.2 * NONE_PEAK_XC_FLOOR  # 0.31 N s (the twin's 0.16)
 
 
 def test_baselines_work_through_the_task_space_excess():
-    """Conditional integration and back-calculation read J_y M^-1 (u - sat u) as DAW does."""
+    """Conditional integration and back-calculation read J_y M^-1 (u - sat u) as DAW does: their
+    overshoots (7.71 N, 0.15 N) and integrators (peak |x_c| 0.57, 0.46 N s; DAW's 0.31) stay far
+    below the uncompensated arm's floors (see above)."""
     outcome = shipped_outcome("panda_force_wall")
     f = outcome.output_names.index("f_e")
-    none_peak = outcome.metrics["none"]["peak_abs_xc"][f]
     for name in ("conditional", "backcalc"):
         assert outcome.result.traces[name].status == "ok"
-        assert outcome.metrics[name]["overshoot"][f] <= 0.5 * outcome.metrics["none"]["overshoot"][f]
-        assert outcome.metrics[name]["peak_abs_xc"][f] < 0.05 * none_peak
+        assert outcome.metrics[name]["overshoot"][f] <= 0.2 * NONE_OVERSHOOT_FLOOR
+        assert outcome.metrics[name]["peak_abs_xc"][f] < 0.2 * NONE_PEAK_XC_FLOOR
 
 
 def test_the_contact_force_output_keeps_theorem1_only_approximately():
-    """Measured: J(daw) / J(none) of f_e = 2.2e-5 (Remark 1: d with varying M; the hand leaves the
-    wall; the force is measured one step late; O(h) of the continuous form)."""
+    """Measured: J of f_e with DAW 5.7e-3 N^2 s^3, not round-off (Remark 1: d with varying M; the
+    hand leaves the wall; the force is measured one step late; O(h) of the continuous form), yet
+    far below the uncompensated arm's (94 and 112 N^2 s^3 in two runs 1e-9 of the range apart)."""
     outcome = shipped_outcome("panda_force_wall")
-    ratio = outcome.metrics["daw"]["J"][0] / outcome.metrics["none"]["J"][0]
-    assert 1e-12 < ratio < 1e-3
+    j_daw = outcome.metrics["daw"]["J"][0]
+    assert 1e-4 < j_daw < 0.02
 
 
 def test_run_writes_metrics_figures_and_a_recording_for_the_task_output(tmp_path):
