@@ -42,18 +42,20 @@ metrics:
 # The claim, checked by `dawr-mj check`. Measured at 1 ms, force overshoot after the release:
 # daw 4.60 N (the unsaturated twin 4.25 N), conditional 7.71 N, backcalc 0.15 N; peak |x_c| of
 # f_e daw 0.31 N s (the twin 0.16 N s). These rows are robust: an initial state 1e-9 of each
-# joint's range away moves their metrics by less than 1e-4 (`dawr_mj.sensitivity`). Without
+# joint's range away moves their metrics by less than 1e-5, relative (`dawr_mj.sensitivity`). Without
 # compensation the run is chaotic: its six wound-up integrators drive six or seven joints into
 # saturation and the hand crashes into the wall again and again, and a hair's change of the
 # initial state (or a MuJoCo release) gives another crash: the overshoot is 435 N here and 344 N
 # from the perturbed initial state (642 N under older MuJoCo releases), peak |x_c| of f_e 9.8 and
 # 11.4 N s, J of f_e 94 and 112. What is robust is its size, hundreds of newtons, and so no bound
-# below is relative to it. Pulls of 31 and 33 N or k_e = 4990 N/m crash as hard (daw 4.45, 4.77,
-# 4.59 N; conditional 5.0, 179, 7.1 N; backcalc 4.0, 2.7, 0.14 N), and at a 20 N pull the arm
-# may or may not crash (0 to 455 N), which is why the pull is 32 N. J of f_e with DAW, 5.7e-3
-# N^2 s^3, is not round-off: the pull is a disturbance with M(q) varying (Remark 1), the hand
-# leaves the wall, the force is measured one step late, and the continuous task-space form keeps
-# Theorem 1 only to O(h) (dawr_mj.task_space).
+# below is relative to it. Pulls of 31 and 33 N or k_e = 4990 N/m crash as hard (none 343-669 N
+# over the three and their perturbed runs; daw 4.45, 4.77, 4.59 N; backcalc 3.9, 2.6, 0.14 N;
+# conditional 5.0 and 7.1 N, but at 33 N it crashes too, 56 N and 118 N in the two runs), and so
+# does a 20 N pull (399 and 434 N; earlier MuJoCo releases gave anything from 0 to 455 N there,
+# which is why the pull is 32 N). J of f_e with DAW, 5.7e-3 N^2 s^3, is not round-off: the pull
+# is a disturbance with M(q) varying (Remark 1), the hand leaves the wall, the force is measured
+# one step late, and the continuous task-space form keeps Theorem 1 only to O(h)
+# (dawr_mj.task_space).
 expect:
   none:
     # a physical floor: 100 N is below both crashes (435 and 344 N) by more than a factor of 1.5

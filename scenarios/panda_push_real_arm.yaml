@@ -48,7 +48,7 @@ metrics:
 expect:
   none:
     peak_error_after_release: {joints: {panda_joint6: {min: 1.0}}}   # joint 6 winds up and swings (2.03, 2.17 rad)
-    time_at_joint_limit: {min: 0.1}                       # every joint strikes a stop (0.19-0.80 s; least 0.19)
+    time_at_joint_limit: {min: 0.1}                       # every joint strikes a stop (0.19-0.85 s; perturbed 0.27-0.80)
   daw:
     time_at_joint_limit: {max: 0.0}                       # no joint reaches a stop
     peak_error_after_release: {max: 0.5}                  # every joint [rad]: at most 0.33 (joint 6); none 2.0-4.2
