@@ -27,9 +27,10 @@ with a MuJoCo release, and a gate on it passes or fails by luck. Refused are
 - a ratio bound whose row's metric, or whose `relative_to` row's metric, is sensitive: a ratio
   to a chaotic number is itself chaotic;
 - a `max`/`min` bound on a sensitive metric, unless it clears both the run's value and the
-  perturbed run's by at least `ROBUST_MARGIN` of the larger: `none: overshoot: {min: 100}` when
-  none overshoots by 435 N in one run and 344 N in the other is a physical statement ("it winds
-  up") that no release will break; `{min: 400}` is not.
+  perturbed run's by a factor of `ROBUST_FACTOR` (1.5): a `min` at most the smaller value / 1.5,
+  a `max` at least the larger x 1.5 (for negative values the other way round).
+  `none: overshoot: {min: 100}` when none overshoots by 435 N in one run and 344 N in the other
+  is a physical statement ("it winds up") that no release will break; `{min: 300}` is not.
 """
 
 from __future__ import annotations
@@ -55,9 +56,9 @@ from dawr_mj.scenario import (
 from dawr_mj.sensitivity import PERTURBATION, SENSITIVE_CHANGE, Sensitivity
 
 KINDS = ("max", "min", "max_ratio", "min_ratio")
-ROBUST_MARGIN = 0.5
+ROBUST_FACTOR = 1.5
 """A `max`/`min` bound on a sensitive metric stands when it clears both the run's and the
-perturbed run's value by at least this fraction of the larger of their magnitudes."""
+perturbed run's value by this factor (`_clears`)."""
 _SYMBOL = {"max": "<=", "min": ">=", "max_ratio": "<=", "min_ratio": ">="}
 
 
@@ -227,17 +228,19 @@ def _refusal(data: Measured, comp: str, metric: str, kind: str, limit: float, re
         instead = (f"a ratio to a sensitive number is not reproducible: bound it by a physical value, or "
                    f"relative to a row whose {metric} is not sensitive (e.g. unsaturated)")
     else:
-        instead = (f"a bound on it must clear both values by {100 * ROBUST_MARGIN:g} % of the larger: gate a "
-                   "physical bound with that margin, or a row that is not sensitive")
+        instead = (f"a bound on it must clear both values by a factor of {ROBUST_FACTOR:g}: gate a physical "
+                   "bound with that margin, or a row that is not sensitive")
     return "; ".join(parts) + "; " + instead
 
 
 def _clears(kind: str, limit: float, value: float, perturbed: float) -> bool:
-    """Whether a `max` or `min` bound clears both values by `ROBUST_MARGIN` of the larger magnitude."""
-    margin = ROBUST_MARGIN * max(abs(value), abs(perturbed))
+    """Whether a `max` bound lies at least `ROBUST_FACTOR` beyond the larger of both values, or a
+    `min` bound that far below the smaller (False for NaN or infinite values)."""
     if kind == "max":
-        return limit >= max(value, perturbed) + margin
-    return limit <= min(value, perturbed) - margin  # False for NaN or infinite values
+        high = max(value, perturbed)
+        return limit >= (high * ROBUST_FACTOR if high > 0 else high / ROBUST_FACTOR)
+    low = min(value, perturbed)
+    return limit <= (low / ROBUST_FACTOR if low > 0 else low * ROBUST_FACTOR)
 
 
 def _percent(change: float) -> str:

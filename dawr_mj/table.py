@@ -67,7 +67,7 @@ DIVERGED_NOTE = (
 SENSITIVE = " ~"
 """After the name of a sensitive row."""
 SENSITIVE_NOTE = (
-    f"~: sensitive: a headline metric moves by more than {SENSITIVE_CHANGE:.0%} when the initial state "
+    f"~: sensitive: a headline metric moves by more than {100 * SENSITIVE_CHANGE:g} % when the initial state "
     f"moves by {PERTURBATION:g} of each joint's range (chaotic: its numbers change with a MuJoCo release)"
 )
 

@@ -12,6 +12,7 @@ from dawr_mj.build import build
 from dawr_mj.conventions import METRICS, TWIN
 from dawr_mj.loop import simulate, simulate_points
 from dawr_mj.plant import Plant
+from dawr_mj.report import render_report
 from dawr_mj.run import run_scenario
 from dawr_mj.scenario import load_scenario
 from dawr_mj.sensitivity import (
@@ -114,6 +115,10 @@ def test_the_uncompensated_arm_crashing_into_the_wall_is_sensitive_and_daw_is_no
     assert any(line.startswith("none ~ ") for line in lines)
     assert not any(line.startswith(("daw ~", "unsaturated ~")) for line in lines)
     assert lines[-1] == SENSITIVE_NOTE
+    page = render_report(outcome, files=[], info=None, out_dir=SCENARIOS)
+    assert '<td class="name" rowspan="6">none ~</td>' in page
+    assert '<td class="name" rowspan="6">daw</td>' in page
+    assert "~: sensitive: a headline metric moves by more than 1 % when the initial state" in page
 
 
 def test_on_the_arm_in_contact_the_rows_traces_and_metrics_are_those_of_a_run_without_it():
