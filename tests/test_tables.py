@@ -45,9 +45,9 @@ def _cli_run(out: str, scenario: str, *options: str) -> Path:
 
 
 @functools.cache
-def _outcome(scenario: str, *options: str):
+def _outcome(scenario: str, *options: str, sensitivity: bool = False):
     overrides = [value for flag, value in zip(options[::2], options[1::2], strict=True) if flag == "--set"]
-    return run_scenario(load_scenario(SCENARIOS / scenario, overrides))
+    return run_scenario(load_scenario(SCENARIOS / scenario, overrides), sensitivity=sensitivity)
 
 
 @pytest.fixture(scope="module")
@@ -222,7 +222,7 @@ def test_to_pandas_is_the_long_form_with_categoricals():
 def test_metrics_frame_and_metrics_dict_match_metrics_json(runs):
     out = runs("force_wall", "panda_force_wall.yaml", *FORCE_WALL)
     document = json.loads((out / "metrics.json").read_text())
-    outcome = _outcome("panda_force_wall.yaml", *FORCE_WALL)
+    outcome = _outcome("panda_force_wall.yaml", *FORCE_WALL, sensitivity=True)  # as `run` measures it
     assert outcome.metrics_dict() == document
     frame = outcome.metrics_frame()
     assert list(frame.columns) == ["row", "output", "status", *METRICS]
