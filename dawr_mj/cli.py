@@ -98,8 +98,9 @@ def _parser() -> argparse.ArgumentParser:
         run.add_argument("--no-rerun", action="store_true", help="do not write recording.rrd")
         run.add_argument(
             "--no-sensitivity", action="store_true",
-            help="do not run every row again from a perturbed initial state (which marks the rows whose "
-            "numbers are chaotic, ~ in the table, and costs about a third more simulation)",
+            help="do not run every row again from an initial state 1e-9 of each joint's range away "
+            "(it marks the rows whose numbers are chaotic, ~ in the table, for 1.2-1.8 x the simulation "
+            "time: a few %% of a whole run with its figures)",
         )
         _add_figure_arguments(run)
         _add_quiet(run)

@@ -35,8 +35,9 @@ def run_scenario(
     `dawr-mj compare` does); default the scenario's own `compensators:` list. The unsaturated twin
     always runs beside them. progress: told the stages and the simulated time (`dawr_mj.progress`).
     sensitivity: also run every row from a perturbed initial state, in the same batch, and
-    measure how far each metric moves (`dawr_mj.sensitivity`; `dawr-mj run`, `compare` and
-    `check` do, unless told `--no-sensitivity`): `.sensitivity`, else None.
+    measure how far each metric moves (`dawr_mj.sensitivity`): `.sensitivity`, else None. Off
+    here by default (sweeps and the bench call this); `dawr-mj run` and `compare` measure it
+    unless told `--no-sensitivity`, `dawr-mj check` always.
     Returns a `ScenarioOutcome`: `.result.traces[law]` and `.result.twin` (`Trace` arrays over
     time), `.metrics[law][metric]` ((m,) per output, the twin under "unsaturated"). Raises
     `ScenarioError` for what only the URDF can reveal (unknown joints, gains breaking Assumption
