@@ -10,16 +10,18 @@ import pytest
 
 from dawr_mj.build import build
 from dawr_mj.conventions import METRICS, TWIN
+from dawr_mj.expectations import Measured, evaluate_expect
 from dawr_mj.loop import simulate, simulate_points
 from dawr_mj.plant import Plant
 from dawr_mj.report import render_report
 from dawr_mj.run import run_scenario
-from dawr_mj.scenario import load_scenario
+from dawr_mj.scenario import Bound, load_scenario
 from dawr_mj.sensitivity import (
     HEADLINE,
     PERTURBATION,
     SENSITIVE_CHANGE,
     UNBOUNDED_RANGE,
+    measure_sensitivity,
     perturbation,
     perturbed_point,
     relative_change,
@@ -184,3 +186,28 @@ def test_check_refuses_gates_on_a_sensitive_metric_and_says_what_moved(write_sce
     assert "REFUSED (peak_abs_xc of 'none' (f_e) is sensitive: 9.768 here, " in near
     assert "a bound on it must clear both values by a factor of 1.5: gate a physical bound" in near
     assert lines[-1] == "3 of 5 expectations hold; 2 FAILED (2 refused: they read a sensitive metric)"
+
+
+def test_a_gate_reads_only_its_outputs_and_a_bound_must_clear_both_values_by_1_5x():
+    """Hand-made numbers: output a of none moves from 100 to 80 (20 %), output b not at all."""
+    def metrics(a_none):
+        rows = {"none": [a_none, 1.0], "daw": [2.0, 0.5], TWIN: [1.0, 0.25]}
+        return {label: {m: np.array(v) for m in METRICS} for label, v in rows.items()}
+    data = Measured("hand", metrics(100.0), ["a", "b"], {},
+                    sensitivity=measure_sensitivity(metrics(100.0), metrics(80.0), np.zeros(2)))
+    expect = {
+        "none": {"overshoot": Bound(joints={"b": {"min": 0.9}}), "iae": Bound(joints={"a": {"min": 50.0}}),
+                 "J": Bound(joints={"a": {"min": 60.0}})},
+        "daw": {"overshoot": Bound(relative_to="none", max_ratio=0.1),
+                "iae": Bound(joints={"b": {"relative_to": "none", "max_ratio": 0.6}}),
+                "J": Bound(relative_to=TWIN, max_ratio=2.0)},
+    }
+    got = {(c.compensator, c.metric): c for c in evaluate_expect(expect, data)}
+    assert got["none", "overshoot"].passed  # b does not move: the gate does not read a
+    assert got["none", "iae"].passed  # 50 <= 80 / 1.5: a physical floor under both values
+    assert got["none", "J"].refused.startswith("J of 'none' (a) is sensitive: 100 here, 80 from an ")
+    assert "a bound on it must clear both values by a factor of 1.5" in got["none", "J"].refused
+    assert got["daw", "overshoot"].refused.startswith("overshoot of 'none' (a) is sensitive: ")
+    assert "a ratio to a sensitive number is not reproducible" in got["daw", "overshoot"].refused
+    assert got["daw", "iae"].passed and got["daw", "J"].passed  # b of none; the twin is robust
+    assert all(not c.passed for c in got.values() if c.refused)
