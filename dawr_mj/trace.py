@@ -181,7 +181,8 @@ def require_memory(scenario, steps: float, *, rows: int, nv: int, m: int) -> Non
                 f"({steps:.3g} steps x {rows} rows x {nv} joints), "
                 f"above the memory budget of {budget / GIB:.3g} GiB (min(8 GiB, 60 % of physical memory)); "
                 f"shorten the duration (at most {longest:.4g} s at plant.timestep {timestep:g} s), "
-                "lengthen plant.timestep or run fewer compensators",
+                "lengthen plant.timestep, run fewer compensators, or give run and compare "
+                "--no-sensitivity (the sensitivity measure runs every row twice)",
             )
         ]
     )
