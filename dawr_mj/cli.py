@@ -34,10 +34,11 @@ scenarios/ of a source checkout, the sweep specs in scenarios/sweeps/;
 EPILOG = """\
 examples:
   dawr-mj run scenarios/paper_position.yaml    # the paper's sec. 5.1
-  dawr-mj compare scenarios/panda_push.yaml    # all five compensators
+  dawr-mj compare scenarios/panda_push.yaml    # all six built-in compensators
   dawr-mj check                                # every expect: block (as CI)
   dawr-mj sweep scenarios/sweeps/uncertainty_position.yaml
   dawr-mj study scenarios/sweeps/robustness_position_*.yaml --figure study.png
+  dawr-mj numbers README.md --check            # README's numbers against the code
 
 exit codes:
   0    success
@@ -76,9 +77,9 @@ def _parser() -> argparse.ArgumentParser:
          _examples("dawr-mj run scenarios/paper_position.yaml",
                    "dawr-mj run scenarios/paper_position.yaml --set disturbances.0.value=80 --no-rerun")),
         ("compare", "run every compensator on a scenario: table, metrics.json, overlay figure",
-         "Run all five compensators (none, daw, conditional, backcalc, clamp), the\n"
-         "scenario's own laws (plugins it lists) and the twin on the scenario, with its\n"
-         "parameters for the laws it lists; print and write what `run` does.",
+         "Run all six built-in compensators (none, daw, conditional, backcalc, clamp,\n"
+         "mraw), the scenario's own laws (plugins it lists) and the twin on the scenario,\n"
+         "with its parameters for the laws it lists; print and write what `run` does.",
          _examples("dawr-mj compare scenarios/paper_force.yaml",
                    "dawr-mj compare scenarios/panda_push.yaml --out runs/push --no-rerun")),
     ):
@@ -232,6 +233,7 @@ def _parser() -> argparse.ArgumentParser:
         "--dry-run", action="store_true", help="list the points and an estimated time; run and write nothing"
     )
     _add_suite(sub)
+    _add_numbers(sub)
     return parser
 
 
@@ -260,6 +262,32 @@ def _add_suite(sub) -> None:
                        help="also publish the suite: docs/suite/league.md and docs/figures/suite_heatmap.png "
                        "beside FILE, and FILE's part between <!-- suite:begin --> and <!-- suite:end -->")
     _add_quiet(suite)
+
+
+def _add_numbers(sub) -> None:
+    numbers = sub.add_parser(
+        "numbers", help="regenerate the numbers README and docs quote from runs (or --check them)",
+        description="Rewrite, in each FILE, the part between every <!-- numbers:NAME:begin --> and\n"
+        "<!-- numbers:NAME:end --> line with block NAME, made from runs of the shipped scenarios;\n"
+        "the rest of the file stays as it is. Study blocks (sweeps of up to 10,000 points) are\n"
+        "made only with --with-studies, which runs or resumes their sweeps into RUNS/NAME;\n"
+        "otherwise their stamp (the SHA-256 of their specs and scenarios, the MuJoCo version)\n"
+        "is checked against today's files and uv.lock. With --check nothing is written: exit 1\n"
+        "and a diff for each stale block.",
+        epilog=_examples("dawr-mj numbers README.md",
+                         "dawr-mj numbers README.md --check",
+                         "dawr-mj numbers README.md --with-studies --workers 2"),
+    )
+    numbers.add_argument("files", type=Path, nargs="*", default=[Path("README.md")], metavar="FILE",
+                         help="Markdown files with numbers: markers (default: README.md)")
+    numbers.add_argument("--check", action="store_true",
+                         help="write nothing; exit 1 naming each stale block, with a diff")
+    numbers.add_argument("--with-studies", action="store_true",
+                         help="also make the study blocks, running or resuming their sweeps (minutes)")
+    numbers.add_argument("--runs", type=_folder, default=Path("runs"), metavar="DIR",
+                         help="with --with-studies: each sweep runs into DIR/NAME (default: runs)")
+    numbers.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                         help="with --with-studies: worker processes (default: CPUs)")
 
 
 def _add_figure_arguments(parser: argparse.ArgumentParser) -> None:
@@ -336,6 +364,8 @@ def main(argv: list[str] | None = None) -> int:
             return _study(args)
         if args.command == "suite":
             return _suite(args)
+        if args.command == "numbers":
+            return _numbers(args)
     except DawrError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -541,6 +571,30 @@ def _suite(args) -> int:
                         readme=args.readme)
     for path in written:
         print(f"wrote {path}")
+    return EXIT_OK
+
+
+def _numbers(args) -> int:
+    from dawr_mj.numbers import COMMAND, Context, regenerate
+
+    context = Context(runs=args.runs, workers=args.workers)
+    stale, written = regenerate(args.files, check=args.check, with_studies=args.with_studies, context=context)
+    if args.check:
+        for block in stale:
+            print(block)
+        if stale:
+            files = " ".join(str(path) for path in args.files)
+            print(f"{len(stale)} block(s) stale; regenerate with `{COMMAND} {files}`")
+            return EXIT_FAILED
+        print("every block is up to date")
+        return EXIT_OK
+    for path in written:
+        print(f"wrote {path}")
+    for block in stale:
+        if not block.diff:  # a study block that was not made: its stamp is out of date
+            print(block)
+    if not written:
+        print("every block was up to date: nothing written")
     return EXIT_OK
 
 

@@ -35,19 +35,11 @@ README_METRICS = (("overshoot", "overshoot"),
 def readme_span(path: Path, text: str) -> tuple[int, int]:
     """(the index just after the BEGIN line, the index of the END line's start) in `text`; a
     `ScenarioError` naming the file when the markers are not there exactly once each, in order."""
-    lines = text.splitlines(keepends=True)
-    begins = [k for k, line in enumerate(lines) if line.strip() == BEGIN]
-    ends = [k for k, line in enumerate(lines) if line.strip() == END]
-    if len(begins) != 1 or len(ends) != 1 or begins[0] > ends[0]:
-        found = f"{len(begins)} '{BEGIN}' and {len(ends)} '{END}'" + (
-            ", the end first" if len(begins) == len(ends) == 1 else "")
-        raise ScenarioError([Problem(str(path), "--readme", found,
-                                     f"one '{BEGIN}' line and, after it, one '{END}' line around the "
-                                     "generated part of the README's suite section")])
-    offsets = [0]
-    for line in lines:
-        offsets.append(offsets[-1] + len(line))
-    return offsets[begins[0] + 1], offsets[ends[0]]
+    from dawr_mj.markers import span
+
+    return span(path, text, BEGIN, END, field="--readme",
+                allowed=f"one '{BEGIN}' line and, after it, one '{END}' line around the "
+                "generated part of the README's suite section")
 
 
 def read_readme(path: Path) -> str:

@@ -1,0 +1,186 @@
+"""The numbers README quotes from single runs of the shipped scenarios, as Markdown tables.
+
+Each function takes `outcome(name, compensators)`, which returns the `ScenarioOutcome` of
+`scenarios/NAME.yaml` with those compensators (None: the scenario's own list), and returns the
+text of one generated block (`dawr_mj.numbers`). Runs are deterministic, so the text is too.
+Every function here is cheap: seconds of simulation, nothing written to disk.
+
+Rows whose numbers are fragile (`sensitive_rows`) get a footnote mark after their label and a
+footnote under the table.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+Outcomes = Callable[[str, "tuple[str, ...] | None"], object]
+"""`outcome(scenario_name, compensators)` -> ScenarioOutcome (None: the scenario's own list)."""
+
+SENSITIVE_MARK = "†"
+SENSITIVE_NOTE = (f"{SENSITIVE_MARK} sensitive: a 1e-9 change of the initial state moves this row's "
+                  "headline numbers by more than 1 %; do not read more than their size into them.")
+
+
+def number(value: float, digits: int = 3, *, never: str = "never") -> str:
+    """`value` to `digits` significant digits, exponents without padding (7.03e4, 1.7e-32), and
+    below 1e-3 always as an exponent (4.3e-4, not 0.00043); `never` for NaN (a time metric that
+    never happened), 0 as 0."""
+    if not math.isfinite(value):
+        return never
+    text = f"{value:.{digits - 1}e}" if 0 < abs(value) < 1e-3 else f"{value:.{digits}g}"
+    if "e" in text:
+        mantissa, exponent = text.split("e")
+        text = (mantissa.rstrip("0").rstrip(".") if "." in mantissa else mantissa) + "e" + exponent
+    return re.sub(r"e([+-])0*(\d+)", lambda m: "e" + ("-" if m[1] == "-" else "") + m[2], text)
+
+
+def sensitive_rows(outcome) -> set[str]:
+    """The labels of `outcome`'s rows marked sensitive (metrics that move under a tiny
+    perturbation of the initial state), where the metrics carry such a flag; none otherwise."""
+    return {label for label, metrics in outcome.metrics.items()
+            if np.any(np.asarray(metrics.get("sensitive", False), dtype=bool))}
+
+
+def _label(label: str, marked: set[str], twin: str = "unsaturated twin") -> str:
+    shown = twin if label == "unsaturated" else label
+    return shown + (f" {SENSITIVE_MARK}" if label in marked else "")
+
+
+def _footnote(marked: set[str]) -> list[str]:
+    return ["", SENSITIVE_NOTE] if marked else []
+
+
+def _table(header: Sequence[str], rows: list[list[str]]) -> list[str]:
+    return (["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+            + ["| " + " | ".join(row) + " |" for row in rows])
+
+
+PAPER_COLUMNS = (("overshoot", "overshoot"), ("peak_error_after_release", "peak \\|e\\| after release"),
+                 ("peak_abs_xc", "peak \\|x_c\\|"), ("J", "J (eq. 12)"), ("settling_time", "settling [s]"),
+                 ("unwinding_time", "unwinding [s]"), ("tracking_deviation", "\\|\\|y - y_twin\\|\\|_2"))
+
+
+def paper_table(outcome: Outcomes, name: str) -> str:
+    """`dawr-mj compare scenarios/NAME.yaml`'s metrics (every built-in law, then the twin), one
+    row each, 4 significant digits; times `never` when they did not happen."""
+    from dawr_mj.compensators import COMPENSATORS
+
+    run = outcome(name, tuple(COMPENSATORS))
+    marked = sensitive_rows(run)
+    rows = [[_label(label, marked)]
+            + [number(float(run.metrics[label][metric][0]), 4) for metric, _ in PAPER_COLUMNS]
+            for label in [*COMPENSATORS, "unsaturated"]]
+    header = ["compensator", *(title for _, title in PAPER_COLUMNS)]
+    return "\n".join(_table(header, rows) + _footnote(marked))
+
+
+ARM_SCENARIOS = (
+    ("panda_push", "120 N down on the hand for 3 s; joint 6 saturates"),
+    ("panda_push_stops", "same, the URDF's joint ranges enforced (hard stops)"),
+    ("panda_push_real_arm", "same, with 19-bit encoders, noise, 200 Hz filtered velocities, 1 ms delay, "
+                            "1000 N m/s 300 Hz drives and stops"),
+    ("panda_push_uncertain", "same, model 20 % heavier, LuGre plant friction"),
+    ("panda_wall", "hand driven 5 cm into a 5000 N/m wall, retracted at 3 s"),
+    ("ur5_payload", "5 kg payload, fast shoulder move saturates (eq. 10)"),
+    ("panda_step", "saturating 7-joint step, no disturbance (Theorem 1)"),
+)
+"""The arm table's scenarios and what happens in each (their inputs, not results)."""
+
+
+def joint_label(name: str) -> str:
+    """A joint's name as the tables show it: `panda_joint6` -> `joint 6`, `elbow_joint` -> `elbow`."""
+    match = re.fullmatch(r"(?:panda_)?joint(\d+)", name)
+    if match:
+        return f"joint {match[1]}"
+    return name.removesuffix("_joint")
+
+
+def _worst(none: np.ndarray, daw: np.ndarray, names: list[str]) -> tuple[str, str]:
+    """(`joint: none -> daw` at the joint where none is largest, the largest daw/none over the
+    joints where none is not 0)."""
+    k = int(np.argmax(none))
+    moved = none > 0
+    ratio = float(np.max(daw[moved] / none[moved])) if moved.any() else math.nan
+    return f"{joint_label(names[k])}: {number(none[k])} -> {number(daw[k])}", number(ratio, never="-")
+
+
+def arm_table(outcome: Outcomes) -> str:
+    """The shipped arm scenarios, none -> daw: the worst joint's overshoot and two-sided peak
+    error after release with the largest daw/none ratio over the joints, J summed over the
+    joints, and the largest peak |x_c| over the joints."""
+    header = ["scenario", "what happens", "overshoot (worst joint)", "worst ratio",
+              "peak \\|e\\| after release", "worst ratio", "J", "peak \\|x_c\\|"]
+    rows, marked_any = [], set()
+    for name, what in ARM_SCENARIOS:
+        run = outcome(name, None)
+        names = run.output_names
+        none, daw = run.metrics["none"], run.metrics["daw"]
+        marked = sensitive_rows(run) & {"none", "daw"}
+        marked_any |= marked
+        cells = [name + (f" {SENSITIVE_MARK}" if marked else ""), what]
+        for metric in ("overshoot", "peak_error_after_release"):
+            cells += _worst(np.asarray(none[metric]), np.asarray(daw[metric]), names)
+        cells.append(f"{number(float(np.sum(none['J'])), 2)} -> {number(float(np.sum(daw['J'])), 2)}")
+        peaks = [number(float(np.max(row["peak_abs_xc"]))) for row in (none, daw)]
+        cells.append(" -> ".join(peaks))
+        rows.append(cells)
+    return "\n".join(_table(header, rows) + _footnote(marked_any))
+
+
+def task_space_table(outcome: Outcomes, name: str = "panda_force_wall") -> str:
+    """The task-space force scenario's rows (its own compensators) on the output f_e [N]."""
+    run = outcome(name, None)
+    k = run.output_names.index("f_e")
+    marked = sensitive_rows(run)
+    header = ["compensator", "force overshoot after release", "peak \\|e\\| of f_e after release",
+              "peak \\|x_c\\| of f_e", "J of f_e (eq. 12)"]
+    rows = [[_label(label, marked),
+             f"{number(float(run.metrics[label]['overshoot'][k]))} N",
+             f"{number(float(run.metrics[label]['peak_error_after_release'][k]))} N",
+             number(float(run.metrics[label]["peak_abs_xc"][k])),
+             number(float(run.metrics[label]["J"][k]), 2)]
+            for label in run.result.traces]
+    return "\n".join(_table(header, rows) + _footnote(marked))
+
+
+SIZED_RUNS = (
+    ("traces.parquet", "panda_push", False, "`dawr-mj run scenarios/panda_push.yaml`: 7 s at 1 ms, 7 joints"),
+    ("traces.parquet", "panda_push", True, "`dawr-mj compare scenarios/panda_push.yaml`"),
+    ("traces.parquet", "paper_position", False, "`dawr-mj run scenarios/paper_position.yaml`: 10 s at 1 ms"),
+    ("recording.rrd", "panda_push", False, "`dawr-mj run scenarios/panda_push.yaml`, meshes included"),
+)
+"""(file, scenario, compare?, the command that writes it) for each size the sizes table gives."""
+
+
+def file_size(outcome, file: str) -> int:
+    """The size [bytes] of the file `file` a run of `outcome` writes (traces.parquet or
+    recording.rrd), made in memory or in a temporary folder."""
+    if file == "traces.parquet":
+        from dawr_mj.tables import traces_parquet
+
+        return len(traces_parquet(outcome.result))
+    import tempfile
+    from pathlib import Path
+
+    from dawr_mj.recording import write_recording
+
+    with tempfile.TemporaryDirectory() as folder:
+        return write_recording(outcome, Path(folder) / file).stat().st_size
+
+
+def sizes_table(outcome: Outcomes) -> str:
+    """The sizes of the files a run writes (`SIZED_RUNS`), in MB (10^6 bytes) to 0.1 MB: a
+    recording's bytes vary by a few kB from run to run (rerun's ids), its size to 0.1 MB does not."""
+    from dawr_mj.compensators import COMPENSATORS
+
+    rows = []
+    for file, name, compare, command in SIZED_RUNS:
+        run = outcome(name, tuple(COMPENSATORS) if compare else None)
+        rows_in = len(run.result.traces) + 1
+        count = f"{rows_in} rows" if file == "traces.parquet" else f"{rows_in} runs"
+        rows.append([f"`{file}`", command, count, f"{file_size(run, file) / 1e6:.1f} MB"])
+    return "\n".join(_table(["file", "written by", "rows", "size"], rows))

@@ -1,0 +1,138 @@
+"""The numbers README quotes from runs are what the code gives today (`dawr-mj numbers`).
+
+The run blocks are made again here from the session's shared runs (`shipped_outcome`, which
+other tests fill too); the study blocks are checked by their stamps, which hash their specs and
+scenarios and name the MuJoCo version (against `uv.lock`).
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from tests.conftest import ROOT, run_cli, shipped_outcome
+
+README = ROOT / "README.md"
+
+
+@pytest.fixture(scope="module")
+def context():
+    from dawr_mj.numbers import Context
+
+    return Context(outcome=shipped_outcome)
+
+
+def test_every_block_of_readme_is_current(context):
+    from dawr_mj.numbers import regenerate
+
+    stale, written = regenerate([README], check=True, context=context)
+    assert written == []
+    assert stale == [], "\n".join(map(str, stale)) + "\nregenerate with `dawr-mj numbers README.md`"
+
+
+def test_readme_holds_every_block():
+    from dawr_mj.markers import named_spans
+    from dawr_mj.numbers import PREFIX, blocks
+
+    spans = named_spans(README, README.read_text(encoding="utf-8"), PREFIX)
+    assert set(spans) == set(blocks())
+
+
+def _edited(text: str, name: str) -> str:
+    """`text` with the first number of block `name`'s first table row changed."""
+    begin = text.index(f"<!-- numbers:{name}:begin -->")
+    row = text.index("\n| ", text.index("|---", begin))
+    cell = re.compile(r"\d+\.\d+").search(text, row)
+    changed = str(float(cell[0]) + 1.0)
+    return text[:cell.start()] + changed + text[cell.end():]
+
+
+def test_check_fails_naming_the_block_whose_number_was_edited(context, tmp_path):
+    from dawr_mj.numbers import regenerate
+
+    readme = tmp_path / "README.md"
+    readme.write_text(_edited(README.read_text(encoding="utf-8"), "task_space"), encoding="utf-8")
+    before = readme.read_bytes()
+    stale, written = regenerate([readme], check=True, context=context)
+    assert [block.name for block in stale] == ["task_space"]
+    assert written == [] and readme.read_bytes() == before
+    message = str(stale[0])
+    assert message.startswith(f"{readme}:") and "block 'task_space' is stale" in message
+    assert any(line.startswith("-") for line in stale[0].diff)
+    assert any(line.startswith("+") for line in stale[0].diff)
+    # without --check the block is written back as the code makes it, the rest untouched
+    stale, written = regenerate([readme], context=context)
+    assert written == [readme] and readme.read_text(encoding="utf-8") == README.read_text(encoding="utf-8")
+
+
+def test_a_changed_spec_makes_its_study_block_stale(tmp_path, monkeypatch):
+    import dawr_mj.numbers as numbers
+
+    block = next(b for b in numbers.blocks().values() if not b.cheap)
+    root = tmp_path / "checkout"
+    for path in [*block.inputs, "uv.lock"]:
+        (root / path).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(ROOT / path, root / path)
+    monkeypatch.setattr(numbers, "ROOT", root)
+    monkeypatch.setattr(numbers, "LOCK", root / "uv.lock")
+    text = README.read_text(encoding="utf-8")
+    begin, end = f"<!-- numbers:{block.name}:begin -->", f"<!-- numbers:{block.name}:end -->"
+    doc = tmp_path / "doc.md"
+    doc.write_text(text[text.index(begin):text.index(end) + len(end)] + "\n", encoding="utf-8")
+    context = numbers.Context(outcome=_no_runs)
+    assert numbers.regenerate([doc], check=True, context=context)[0] == []
+    with (root / block.inputs[0]).open("a", encoding="utf-8") as spec:
+        spec.write("# one more comment\n")
+    stale, _ = numbers.regenerate([doc], check=True, context=context)
+    assert [s.name for s in stale] == [block.name]
+    assert "today's would be" in str(stale[0]) and "--with-studies" in str(stale[0])
+    (root / "uv.lock").write_text((root / "uv.lock").read_text().replace(
+        'name = "mujoco"\nversion = "', 'name = "mujoco"\nversion = "0.'), encoding="utf-8")
+    shutil.copy(ROOT / block.inputs[0], root / block.inputs[0])
+    stale, _ = numbers.regenerate([doc], check=True, context=context)
+    assert [s.name for s in stale] == [block.name] and "under mujoco 0." in str(stale[0])
+
+
+def _no_runs(name, compensators=None):
+    raise AssertionError(f"a stamp check ran {name}")
+
+
+def test_a_sensitive_row_gets_a_footnote_mark():
+    from dawr_mj.numbers_runs import SENSITIVE_MARK, SENSITIVE_NOTE, task_space_table
+
+    metrics = {label: {"overshoot": np.array([1.0, 0.0]), "peak_error_after_release": np.array([2.0, 0.0]),
+                       "peak_abs_xc": np.array([0.5, 0.0]), "J": np.array([1e-4, 0.0])}
+               for label in ("none", "daw", "unsaturated")}
+    metrics["none"]["sensitive"] = np.array([True, False])
+    run = SimpleNamespace(metrics=metrics, output_names=["f_e", "t1"],
+                          result=SimpleNamespace(traces={"none": None, "daw": None}))
+    text = task_space_table(lambda name, compensators: run)
+    assert f"| none {SENSITIVE_MARK} | 1 N | 2 N | 0.5 | 1e-4 |" in text
+    assert "| daw | 1 N |" in text and text.endswith(SENSITIVE_NOTE)
+
+
+@pytest.mark.parametrize(("text", "says"), [
+    ("<!-- numbers:task_space:begin -->\n", "0 '<!-- numbers:task_space:end -->'"),
+    ("<!-- numbers:nope:begin -->\n<!-- numbers:nope:end -->\n",
+     "got 'nope'; a block name: one of paper_5_1"),
+    ("<!-- numbers:task_space:end -->\n<!-- numbers:task_space:begin -->\n", "the end first"),
+    ("<!-- numbers: task_space begin -->\n", "alone on its line"),
+])
+def test_bad_markers_are_refused_naming_the_file_and_marker(tmp_path, text, says):
+    doc = tmp_path / "doc.md"
+    doc.write_text("# doc\n" + text, encoding="utf-8")
+    before = doc.read_bytes()
+    proc = run_cli("numbers", str(doc))
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.startswith(f"error: {doc}: field ") and says in proc.stderr, proc.stderr
+    assert doc.read_bytes() == before
+
+
+def test_a_missing_file_is_refused_before_anything_runs(tmp_path):
+    proc = run_cli("numbers", str(tmp_path / "nowhere.md"), "--check")
+    assert proc.returncode == 2
+    assert proc.stderr.startswith(f"error: {tmp_path / 'nowhere.md'}: a readable UTF-8 Markdown file")
