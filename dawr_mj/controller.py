@@ -18,7 +18,8 @@ class NormalFormController:
                                   -J^# Jdot_y qd and a null-space posture, dawr_mj.task_space)
 
     The first three terms are one inverse-dynamics call, rnea(q, qd, qdd_cmd). F_hat is the
-    controller's friction estimate (eq. 4; the `+sigma_2 qd` sign, NOTES.md sec. 1) and `ff` the
+    controller's friction estimate (eq. 4 with `+sigma_2 qd`: eq. 9 cancels the friction of eq. 1,
+    as eq. 41 has it; eq. 34 as printed has `-`, with which the loop is not linearised) and `ff` the
     output's feedforward (the wall force for section 5.2, eq. 41).
     """
 

@@ -11,7 +11,7 @@ import numpy as np
 class PidGains:
     """Per-output gains at acceleration level: kp [1/s^2], kd [1/s], ki [1/s^3], each (m,).
 
-    In the paper's matrices (NOTES.md sec. 1), per output j:
+    In the paper's matrices (eqs. 7-9, the PID of section 5 at acceleration level), per output j:
     A_c = 0, B_c = [1 0], C_c = -ki_j, D_c = [-kp_j, -kd_j].
     """
 

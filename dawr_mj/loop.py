@@ -4,7 +4,8 @@ rows of one batch, stepped together, and in a sweep those of several points (`Ro
 
 Saturated rows run their compensator on the saturating actuators; twin rows run the same
 controller on actuators that do not clamp (their x_aw stays zero since u = sat(u)). Every
-per-step array has a leading row axis. Per step k (NOTES.md sec. 3 fixes the order), for all rows at once:
+per-step array has a leading row axis. Per step k, for all rows at once, in this order (with the plant's
+semi-implicit Euler step, it keeps Theorem 1 exact in discrete time):
 
 1. sense (every `control_every` plant steps, held in between): the controller's measurements
    of q_k, qd_k and the wall force (`dawr_mj.sensing`);

@@ -8,8 +8,8 @@ compensators and the twin are compared on the same terms. Definitions (e = y - y
 - `overshoot` [output unit]: with the release time t_r (the scenario's `metrics.release_time`,
   else the end of the last disturbance, else the end of the last reference move) and s the side
   the output was pushed to (`overshoot_sides`): max(0, max over t >= t_r of -s e(t)), how far the
-  output swings past the reference on the other side (NOTES.md sec. 4). Without a release time,
-  the classical step overshoot: s = -sign(y_d(end) - y_d(0)), the same formula on
+  output swings past the reference on the other side (the overshoot the paper's figures judge).
+  Without a release time, the classical step overshoot: s = -sign(y_d(end) - y_d(0)), the same formula on
   y - y_d(end) over the whole run (0 for a zero step: see `peak_error_after_release`).
 - `peak_error_after_release` [output unit]: max over t >= t_r (or t >= 0) of |e(t)|: two-sided,
   so an output that keeps running away on the side it was pushed to is not scored zero.

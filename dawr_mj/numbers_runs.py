@@ -21,17 +21,21 @@ Outcomes = Callable[[str, "tuple[str, ...] | None"], object]
 """`outcome(scenario_name, compensators)` -> ScenarioOutcome (None: the scenario's own list)."""
 
 SENSITIVE_MARK = "†"
-SENSITIVE_NOTE = (f"{SENSITIVE_MARK} sensitive: a 1e-9 change of the initial state moves this row's "
-                  "headline numbers by more than 1 %; do not read more than their size into them.")
+SENSITIVE_NOTE = (
+    f"{SENSITIVE_MARK} sensitive: a 1e-9 change of the initial state moves this row's "
+    "headline numbers by more than 1 %; do not read more than their size into them."
+)
 
 
 def number(value: float, digits: int = 3, *, never: str = "never") -> str:
-    """`value` to `digits` significant digits, exponents without padding (7.03e4, 1.7e-32), and
-    below 1e-3 always as an exponent (4.3e-4, not 0.00043); `never` for NaN (a time metric that
-    never happened), 0 as 0."""
+    """`value` to `digits` significant digits: from 1e4 up and below 1e-3 with an exponent
+    without padding (7.03e4, 4.3e-4, not 0.00043), between 1 and 1e4 without one (630, not
+    6.3e2); `never` for NaN (a time metric that never happened), 0 as 0."""
     if not math.isfinite(value):
         return never
     text = f"{value:.{digits - 1}e}" if 0 < abs(value) < 1e-3 else f"{value:.{digits}g}"
+    if "e" in text and 1 <= abs(value) < 1e4:  # 630, not 6.3e2
+        text = f"{float(text):.0f}"
     if "e" in text:
         mantissa, exponent = text.split("e")
         text = (mantissa.rstrip("0").rstrip(".") if "." in mantissa else mantissa) + "e" + exponent
@@ -41,8 +45,11 @@ def number(value: float, digits: int = 3, *, never: str = "never") -> str:
 def sensitive_rows(outcome) -> set[str]:
     """The labels of `outcome`'s rows marked sensitive (metrics that move under a tiny
     perturbation of the initial state), where the metrics carry such a flag; none otherwise."""
-    return {label for label, metrics in outcome.metrics.items()
-            if np.any(np.asarray(metrics.get("sensitive", False), dtype=bool))}
+    return {
+        label
+        for label, metrics in outcome.metrics.items()
+        if np.any(np.asarray(metrics.get("sensitive", False), dtype=bool))
+    }
 
 
 def _label(label: str, marked: set[str], twin: str = "unsaturated twin") -> str:
@@ -55,13 +62,20 @@ def _footnote(marked: set[str]) -> list[str]:
 
 
 def _table(header: Sequence[str], rows: list[list[str]]) -> list[str]:
-    return (["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-            + ["| " + " | ".join(row) + " |" for row in rows])
+    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] + [
+        "| " + " | ".join(row) + " |" for row in rows
+    ]
 
 
-PAPER_COLUMNS = (("overshoot", "overshoot"), ("peak_error_after_release", "peak \\|e\\| after release"),
-                 ("peak_abs_xc", "peak \\|x_c\\|"), ("J", "J (eq. 12)"), ("settling_time", "settling [s]"),
-                 ("unwinding_time", "unwinding [s]"), ("tracking_deviation", "\\|\\|y - y_twin\\|\\|_2"))
+PAPER_COLUMNS = (
+    ("overshoot", "overshoot"),
+    ("peak_error_after_release", "peak \\|e\\| after release"),
+    ("peak_abs_xc", "peak \\|x_c\\|"),
+    ("J", "J (eq. 12)"),
+    ("settling_time", "settling [s]"),
+    ("unwinding_time", "unwinding [s]"),
+    ("tracking_deviation", "\\|\\|y - y_twin\\|\\|_2"),
+)
 
 
 def paper_table(outcome: Outcomes, name: str) -> str:
@@ -71,9 +85,11 @@ def paper_table(outcome: Outcomes, name: str) -> str:
 
     run = outcome(name, tuple(COMPENSATORS))
     marked = sensitive_rows(run)
-    rows = [[_label(label, marked)]
-            + [number(float(run.metrics[label][metric][0]), 4) for metric, _ in PAPER_COLUMNS]
-            for label in [*COMPENSATORS, "unsaturated"]]
+    rows = [
+        [_label(label, marked)]
+        + [number(float(run.metrics[label][metric][0]), 4) for metric, _ in PAPER_COLUMNS]
+        for label in [*COMPENSATORS, "unsaturated"]
+    ]
     header = ["compensator", *(title for _, title in PAPER_COLUMNS)]
     return "\n".join(_table(header, rows) + _footnote(marked))
 
@@ -81,8 +97,11 @@ def paper_table(outcome: Outcomes, name: str) -> str:
 ARM_SCENARIOS = (
     ("panda_push", "120 N down on the hand for 3 s; joint 6 saturates"),
     ("panda_push_stops", "same, the URDF's joint ranges enforced (hard stops)"),
-    ("panda_push_real_arm", "same, with 19-bit encoders, noise, 200 Hz filtered velocities, 1 ms delay, "
-                            "1000 N m/s 300 Hz drives and stops"),
+    (
+        "panda_push_real_arm",
+        "same, with 19-bit encoders, noise, 200 Hz filtered velocities, 1 ms delay, "
+        "1000 N m/s 300 Hz drives and stops",
+    ),
     ("panda_push_uncertain", "same, model 20 % heavier, LuGre plant friction"),
     ("panda_wall", "hand driven 5 cm into a 5000 N/m wall, retracted at 3 s"),
     ("ur5_payload", "5 kg payload, fast shoulder move saturates (eq. 10)"),
@@ -112,8 +131,16 @@ def arm_table(outcome: Outcomes) -> str:
     """The shipped arm scenarios, none -> daw: the worst joint's overshoot and two-sided peak
     error after release with the largest daw/none ratio over the joints, J summed over the
     joints, and the largest peak |x_c| over the joints."""
-    header = ["scenario", "what happens", "overshoot (worst joint)", "worst ratio",
-              "peak \\|e\\| after release", "worst ratio", "J", "peak \\|x_c\\|"]
+    header = [
+        "scenario",
+        "what happens",
+        "overshoot (worst joint)",
+        "worst ratio",
+        "peak \\|e\\| after release",
+        "worst ratio",
+        "J",
+        "peak \\|x_c\\|",
+    ]
     rows, marked_any = [], set()
     for name, what in ARM_SCENARIOS:
         run = outcome(name, None)
@@ -131,19 +158,67 @@ def arm_table(outcome: Outcomes) -> str:
     return "\n".join(_table(header, rows) + _footnote(marked_any))
 
 
+def arm_remarks(outcome: Outcomes) -> str:
+    """The numbers README's arm section quotes beside its table: panda_push's swing past the
+    Panda's range, where DAW's two-sided peak error is larger than none's (ur5_payload,
+    panda_step), and J(daw)/J(none) summed over the joints."""
+    push = outcome("panda_push", None)
+    k = push.output_names.index("panda_joint6")
+    upper = float(push.judging.joint_range[k, 1])
+    peak = float(np.max(push.result.traces["none"].q[:, k]))
+    lines = [
+        f"- panda_push without stops: the uncompensated swing carries joint 6 to {number(peak)} rad, past "
+        "the "
+        f"real Panda's upper limit of {upper:g} rad for "
+        f"{number(float(push.metrics['none']['time_at_joint_limit'][k]), 2)} s (`time_at_joint_limit`)."
+    ]
+    for name in ("ur5_payload", "panda_step"):
+        run = outcome(name, None)
+        none, daw = (np.asarray(run.metrics[law]["peak_error_after_release"]) for law in ("none", "daw"))
+        worse = [
+            f"{joint_label(j)} {number(float(daw[i]))} against {number(float(none[i]))} rad "
+            f"(+{100 * (daw[i] / none[i] - 1):.2g} %)"
+            for i, j in enumerate(run.output_names)
+            if daw[i] > none[i]
+        ]
+        over = np.asarray(run.metrics["daw"]["overshoot"]), np.asarray(run.metrics["none"]["overshoot"])
+        lines.append(
+            f"- {name}: DAW's two-sided peak error after release is larger than none's on "
+            + ("; ".join(worse) if worse else "no joint")
+            + f"; its largest overshoot is {number(float(over[0].max()))} rad against none's "
+            f"{number(float(over[1].max()))}."
+        )
+    ratios = []
+    for name in ("panda_step", "ur5_payload", "panda_push", "panda_wall"):
+        run = outcome(name, None)
+        ratio = float(np.sum(run.metrics["daw"]["J"]) / np.sum(run.metrics["none"]["J"]))
+        ratios.append(f"{name} {number(ratio, 2)}")
+    lines.append("- `J(daw)/J(none)`, J summed over the joints: " + ", ".join(ratios) + ".")
+    return "\n".join(lines)
+
+
 def task_space_table(outcome: Outcomes, name: str = "panda_force_wall") -> str:
     """The task-space force scenario's rows (its own compensators) on the output f_e [N]."""
     run = outcome(name, None)
     k = run.output_names.index("f_e")
     marked = sensitive_rows(run)
-    header = ["compensator", "force overshoot after release", "peak \\|e\\| of f_e after release",
-              "peak \\|x_c\\| of f_e", "J of f_e (eq. 12)"]
-    rows = [[_label(label, marked),
-             f"{number(float(run.metrics[label]['overshoot'][k]))} N",
-             f"{number(float(run.metrics[label]['peak_error_after_release'][k]))} N",
-             number(float(run.metrics[label]["peak_abs_xc"][k])),
-             number(float(run.metrics[label]["J"][k]), 2)]
-            for label in run.result.traces]
+    header = [
+        "compensator",
+        "force overshoot after release",
+        "peak \\|e\\| of f_e after release",
+        "peak \\|x_c\\| of f_e",
+        "J of f_e (eq. 12)",
+    ]
+    rows = [
+        [
+            _label(label, marked),
+            f"{number(float(run.metrics[label]['overshoot'][k]))} N",
+            f"{number(float(run.metrics[label]['peak_error_after_release'][k]))} N",
+            number(float(run.metrics[label]["peak_abs_xc"][k])),
+            number(float(run.metrics[label]["J"][k]), 2),
+        ]
+        for label in run.result.traces
+    ]
     return "\n".join(_table(header, rows) + _footnote(marked))
 
 

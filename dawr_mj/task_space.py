@@ -42,7 +42,7 @@ outputs and x_c follow the twin. `output_accel(q, qdd) = J_y(q) qdd` is that map
 applies it to M^-1 (u - sat(u)).
 
 **In discrete time the continuous form keeps the identity to O(h), not to round-off.** The
-plant advances q by semi-implicit Euler (NOTES.md sec. 3), which is linear in q; the output is a
+plant advances q by semi-implicit Euler (`dawr_mj.loop`), which is linear in q; the output is a
 nonlinear function of q. Over one step, y'_(k+1) - y'_k = h a_y + r_k with r_k = (J_y(q_k+1) -
 J_y(q_k)) qd_k+1 - h b_y(q_k, qd_k) = O(h^2), and y_k+1 - y_k - h y'_k+1 = O(h^2) likewise.
 These residuals depend on the state, which differs between the saturated run and its twin, so
@@ -51,7 +51,8 @@ of the states, over a run of fixed length by O(h). For y = q (eq. 6) they vanish
 
 **The exact discrete form** (`timestep` given; the pose output only) makes the output obey
 under semi-implicit Euler what y = q obeys, y_k+1 = y_k + h y'_k+1 and y'_k+1 = y'_k + h
-(a_y - excess), so that NOTES.md sec. 3 applies word for word:
+(a_y - excess), so that the argument that keeps Theorem 1 exact for y = q (`dawr_mj.loop`'s
+order) applies word for word:
 
     y'_k = (y_k - y_k-1) / h,          y_k-1 = y(q_k - h qd_k)                          (iii)
     y(q_k + h qd_k + h^2 qdd_cmd) = 2 y_k - y_k-1 + h^2 a_y        (6 equations, Newton   (iv)

@@ -3,13 +3,13 @@
 # measurement delay, drives with the Franka Panda's 1000 N m/s rate limit and a 300 Hz lag, and
 # the URDF's joint ranges as hard stops. Every effect is seeded, so the run is deterministic.
 # What it tests: the anti-windup laws survive the effects together. Without compensation joint 6
-# swings 2.0 rad past the pose and every joint spends 0.19-0.85 s on a stop; with DAW no joint
-# reaches a stop. Over 10 noise seeds (sensing.seed 0-9) joint 6's two-sided peak error is
-# 0.27-0.34 rad with DAW, 0.25-0.30 with conditional integration, 0.29-0.34 with back-calculation
-# and 0.35-0.44 with the clamp: DAW and conditional tie here, and DAW keeps the smallest J
-# (6e-4 against 1.3e-3). The rate limit makes this loop fragile: the unsaturated twin itself
-# swings 0.45-0.58 rad, a 50 Hz velocity filter makes it diverge, and round-off differences (the
-# batched M^-1 solve from 4 rows) move a law's peak error by up to 20 %.
+# winds up and swings far past the pose and every joint strikes a stop; with DAW no joint
+# reaches a stop. DAW and conditional integration tie on joint 6's peak error over noise seeds,
+# and DAW keeps the smallest J. The rate limit makes this loop fragile: the unsaturated twin
+# itself swings, and a 50 Hz velocity filter makes it diverge. A row's numbers do not depend on
+# the other rows of its batch (DAW's are the same to the bit beside any compensator list); they
+# do depend on the noise's realisation. The numbers over 10 seeds: README's "Effects together"
+# block, made by `dawr-mj numbers README.md --with-studies`.
 name: panda_push_real_arm
 description: "Panda push with encoders, noise, filtered velocities, 1 ms delay, 1000 N m/s drives and stops"
 duration: 7.0
@@ -48,4 +48,4 @@ expect:
   daw:
     time_at_joint_limit: {max: 0.0}                       # no joint reaches a stop
     peak_error_after_release: {relative_to: none, max_ratio: 0.2}    # every joint
-    J: {relative_to: none, max_ratio: 0.005}               # every joint (joint 6: 1.4e-3)
+    J: {relative_to: none, max_ratio: 0.005}               # every joint

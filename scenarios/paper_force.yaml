@@ -7,7 +7,7 @@ robot:
   name: slider
   effort_limit: 100.0
 plant:
-  timestep: 0.0001             # the loop has a pole near -750 1/s: 0.1 ms (NOTES.md sec. 4)
+  timestep: 0.0001             # the loop has a pole near -750 1/s: 0.1 ms
   integrator: euler
   friction: {law: eq4, coulomb: 25.0, viscous: 48.54}
   wall:
@@ -30,8 +30,8 @@ metrics:
   settling_band: 1.0           # 1 N
 # The paper's claims (sec. 5.2), checked by `dawr-mj check`. Measured at 0.1 ms: overshoot none
 # 38.9 N, daw 2.75 N (ratio 0.071); peak |x_c| none 160, daw 10.2 (ratio 0.064). J(daw) / J(none)
-# is 5e-11, not round-off: the wall force is measured one step late and contact acts (NOTES.md
-# sec. 3), so J is small but not zero.
+# is 5e-11, not round-off: the wall force is measured one step late and contact acts, so
+# Theorem 1's identity does not hold exactly and J is small but not zero.
 expect:
   none:
     overshoot: {min: 30.0}                 # without AW: big overshoot after the release at 6 s

@@ -8,7 +8,7 @@ robot:
   name: slider
   effort_limit: 100.0          # u in [-100, 100] N
 plant:
-  timestep: 0.001              # 1 ms is faithful for this loop (NOTES.md sec. 4)
+  timestep: 0.001              # 1 ms is faithful for this slow loop
   integrator: euler
   friction: {law: eq4, coulomb: 25.0, viscous: 48.54}
 controller:
@@ -25,7 +25,8 @@ metrics:
   settling_band: 0.002         # 2 mm
 # The paper's claims (sec. 5.1, Theorem 1), checked by `dawr-mj check`. Measured at 1 ms:
 # overshoot none 0.239 m, daw 0.0305 m (ratio 0.128); peak |x_c| none 0.130, daw 0.0324
-# (ratio 0.25); J(daw) / J(none) ~ 1e-30, round-off (NOTES.md sec. 3).
+# (ratio 0.25); J(daw) / J(none) ~ 1e-30, round-off (Theorem 1, exact: README's "Discretised so that
+# Theorem 1 stays exact").
 expect:
   none:
     overshoot: {min: 0.2}                  # without AW the integrator winds up: big overshoot

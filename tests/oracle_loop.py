@@ -3,7 +3,7 @@
 It is not a production path. The batched loop (`dawr_mj.loop`) is compared against it on every
 kind of scenario, the way MuJoCo tests `rollout` against a Python loop. Rows: row i < n runs
 compensator i with the saturating actuators; the last row is the twin. Per step k, for every row
-(NOTES.md sec. 3 fixes the order):
+(the order that keeps Theorem 1 exact, as `dawr_mj/loop.py`'s):
 
 1. sense q_k, qd_k and the wall force with the row's own copy of the sensors (a fresh copy per
    row, so the rows see the same realisation of the noise because they share the seed); measure

@@ -1,4 +1,4 @@
-"""Theorem 1 on arms (NOTES.md sec. 3): with d = 0 and the model equal to the plant, the saturated
+"""Theorem 1 on arms: with d = 0 and the model equal to the plant, the saturated
 loop with DAW keeps the unsaturated twin's controller state exactly, although M(q) varies; with a
 disturbance, friction the controller does not cancel exactly, or an unknown payload, J is bounded
 and small but no longer zero (Remark 1)."""

@@ -35,7 +35,7 @@ def _simulate(*, force: bool, daw: bool, h: float, t_end: float, limit: float = 
         fric = FC * _sgn(v) + SIGMA2 * v
         if force:
             y, dy = k_e * q, k_e * v
-            # eq. (41), with the +sigma_2 sign of NOTES.md sec. 1
+            # eq. (41), with its +sigma_2 sign (eq. 34 as printed has -)
             u = fric + y + (M / k_e) * (ddyd - kp * (y - yd) - kd * (dy - dyd) - ki * xc)
         else:
             y, dy = q, v
@@ -61,7 +61,7 @@ def _simulate(*, force: bool, daw: bool, h: float, t_end: float, limit: float = 
 
 
 def _overshoot(t, y, yd, release):
-    """NOTES.md sec. 4: max(0, max over t >= t_r of -s e), s = sign(e(t_r))."""
+    """The overshoot after release: max(0, max over t >= t_r of -s e), s = sign(e(t_r))."""
     i = next(k for k, tk in enumerate(t) if tk >= release - 1e-12)
     s = math.copysign(1.0, y[i] - yd[i])
     return max(0.0, max(-s * (yk - ydk) for yk, ydk in zip(y[i:], yd[i:], strict=True)))

@@ -169,7 +169,7 @@ def test_the_batched_loop_equals_the_oracle_with_scale(case):
 
 def test_theorem_1_holds_with_scale_and_daw():
     """panda_step (d = 0, model = plant, M(q) varying): DAW needs only u - sat(u), so with the
-    vector scaled x_c still equals the twin's to round-off (NOTES.md sec. 3)."""
+    vector scaled x_c still equals the twin's to round-off (Theorem 1)."""
     exp = _experiment("panda_step", "duration=1.0", SCALE)
     result = simulate(exp)
     daw, none, twin = result.traces["daw"], result.traces["none"], result.twin

@@ -1,4 +1,5 @@
-"""Theorem 1 is an exact identity (NOTES.md sec. 3): with DAW, x_c equals the twin's x_c."""
+"""Theorem 1 is an exact identity (README: "Discretised so that Theorem 1 stays exact"): with DAW,
+x_c equals the twin's x_c."""
 
 import numpy as np
 

@@ -8,8 +8,9 @@ and a compensator chooses the correction `xi` (and may keep a state of its own);
 correct the plant input, through the output acceleration the controller turns into u
 (`Compensator.correct_accel`). All arrays carry
 a leading batch axis: `(rows, m)` for `rows` runs of one robot with `m` outputs. States are
-advanced with the plant's semi-implicit Euler rule (NOTES.md sec. 3): `x_c` with the values of
-step k, any velocity-like state before the position-like state that integrates it.
+advanced with the plant's semi-implicit Euler rule, the order that keeps Theorem 1 exact in
+discrete time (`dawr_mj.loop`): `x_c` with the values of step k, any velocity-like state before
+the position-like state that integrates it.
 """
 
 from __future__ import annotations

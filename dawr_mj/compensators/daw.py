@@ -28,7 +28,7 @@ class DynamicAntiWindup(Compensator):
         i.e.  p' = w,   w' = -kp p - kd w + excess_accel,   x_c' = e + p
 
     x_aw observes psi_bar - psi (eqs. 28, 29), so the integrator sees the error of the unsaturated
-    loop. Discretised as the plant is (NOTES.md sec. 3): x_c uses p_k; w is advanced first and
+    loop. Discretised as the plant is (semi-implicit Euler): x_c uses p_k; w is advanced first and
     p then integrates the new w, which keeps Theorem 1's identity exact in discrete time.
     """
 

@@ -49,7 +49,7 @@ k1 = kp and k2 = kd: MRAW with the controller's PD gains *is* DAW in these coord
 gains MRAW reshapes how fast (omega) and how damped (zeta) the run returns to the unconstrained
 response once the actuators leave saturation, independently of the controller's tuning.
 
-Exactness (as Theorem 1, NOTES.md sec. 3): with model = plant, d = 0 and no contact,
+Exactness (as Theorem 1 for DAW): with model = plant, d = 0 and no contact,
 y - q_aw = y + p equals the twin's output at every step, to round-off, in discrete time too,
 and ||y - y_twin|| = |p| decays like exp(-zeta omega t) once nothing is withheld.
 The form is local in the sense of the book: the stabiliser's v itself saturates, so nothing
@@ -58,7 +58,7 @@ here guarantees recovery from every state (the book's global results use a bound
 Defaults: omega = sqrt(kp) (the controller's own PD frequency: recovery as fast as its
 transient) and zeta = 1 (critically damped: the recovery does not overshoot).
 
-Discretised as DAW (NOTES.md sec. 3): the correction at step k and x_c+ = x_c + h (e_k + p_k)
+Discretised as DAW (`daw.py`): the correction at step k and x_c+ = x_c + h (e_k + p_k)
 use p_k, w_k; w is advanced first, then p integrates the new w. The discrete copy's matrix on
 (w, p) is [[1 - h k2, -h k1], [h (1 - h k2), 1 - h^2 k1]] (trace 2 - h k2 - h^2 k1, determinant
 1 - h k2); by Jury's test it is stable iff h k2 < 2 and 2 h k2 + h^2 k1 < 4, which

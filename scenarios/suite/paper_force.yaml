@@ -15,7 +15,7 @@ robot:
   name: slider
   effort_limit: 100.0
 plant:
-  timestep: 0.0001             # the loop has a pole near -750 1/s: 0.1 ms (NOTES.md sec. 4)
+  timestep: 0.0001             # the loop has a pole near -750 1/s: 0.1 ms
   integrator: euler
   friction: {law: eq4, coulomb: 25.0, viscous: 48.54}
   wall:

@@ -16,7 +16,7 @@ robot:
   name: slider
   effort_limit: 100.0          # u in [-100, 100] N
 plant:
-  timestep: 0.001              # 1 ms is faithful for this loop (NOTES.md sec. 4)
+  timestep: 0.001              # 1 ms is faithful for this slow loop
   integrator: euler
   friction: {law: eq4, coulomb: 25.0, viscous: 48.54}
 controller:
