@@ -24,7 +24,7 @@
 # state x_c beside the unsaturated twin's (the loop run without a limit, which DAW reproduces:
 # Theorem 1), and the commanded u with the applied sat(u) (u is a band where the slider sticks:
 # the controller's Coulomb term f_c sgn(qd) flips with the sign of a velocity near zero). The
-# last table compares the five compensators of the harness on both experiments.
+# last table compares the six compensators of the harness on both experiments.
 #
 # Both scenarios run at their full length and step (5.2 at 0.1 ms: 100 000 plant steps, 6 rows
 # in one batch); nothing is shortened, and the notebook takes about 25 s end to end here, the
@@ -52,7 +52,7 @@ def repository_root(start: Path) -> Path:
 
 
 SCENARIOS = repository_root(Path.cwd()) / "scenarios"
-LAWS = list(COMPENSATORS)  # none, daw, conditional, backcalc, clamp
+LAWS = list(COMPENSATORS)  # none, daw, conditional, backcalc, clamp, mraw
 print(f"dawr_mj {dawr_mj.__version__}; compensators: {', '.join(LAWS)}")
 
 # %% [markdown]
@@ -149,7 +149,7 @@ paper_figure(force, "daw", "Fig. 5: force control with the proposed compensation
 print(overshoot_line(force, "daw"))
 
 # %% [markdown]
-# ## The five compensators
+# ## The six compensators
 #
 # Every law of the harness on both experiments, with the unsaturated twin as the last row of
 # each. Overshoot is measured after the disturbance ends, on the side opposite to where it
