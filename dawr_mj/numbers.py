@@ -120,6 +120,7 @@ def _blocks() -> dict[str, Block]:
         Block("paper_5_2", lambda c: runs.paper_table(c.outcome, "paper_force")),
         Block("arm_scenarios", lambda c: runs.arm_table(c.outcome)),
         Block("arm_remarks", lambda c: runs.arm_remarks(c.outcome)),
+        Block("stops_and_scale", lambda c: runs.stops_and_scale(c.outcome)),
         Block("task_space", lambda c: runs.task_space_table(c.outcome)),
         Block("file_sizes", lambda c: runs.sizes_table(c.outcome)),
     ]

@@ -197,6 +197,49 @@ def arm_remarks(outcome: Outcomes) -> str:
     return "\n".join(lines)
 
 
+def _largest(run, law: str, metric: str, digits: int = 2) -> str:
+    """The largest value of `metric` over `run`'s outputs for row `law`, as the tables show it."""
+    return number(float(np.max(run.metrics[law][metric])), digits)
+
+
+def stops_and_scale(outcome: Outcomes) -> str:
+    """What the joint stops and the `scale` policy do on the Panda push: joint 6 striking its stop
+    (panda_push_stops against panda_push), and the scaled push (panda_push_scale) against clip."""
+    free, stops, scale = (outcome(name, None) for name in ("panda_push", "panda_push_stops",
+                                                           "panda_push_scale"))
+    k = stops.output_names.index("panda_joint6")
+    trace, upper = stops.result.traces["none"], float(stops.judging.joint_range[k, 1])
+    beyond = np.flatnonzero((trace.t >= stops.result.release_time) & (trace.q[:, k] > upper))
+    strike = "(never after the release)"
+    if beyond.size:
+        strike = f"at {number(float(trace.qd[beyond[0], k]))} rad/s"
+    same = np.array_equal(stops.result.traces["daw"].q, free.result.traces["daw"].q)
+    none_stops, none_free = stops.metrics["none"], free.metrics["none"]
+    lines = [f"- panda_push_stops: joint 6 of the uncompensated run strikes its stop after the release "
+             f"{strike}, goes {number(float(trace.q[:, k].max() - upper), 2)} rad past it and spends "
+             f"{number(float(none_stops['time_at_joint_limit'][k]), 2)} s beyond it; its overshoot is "
+             f"{number(float(none_stops['overshoot'][k]))} rad instead of "
+             f"{number(float(none_free['overshoot'][k]))} without stops. DAW's run is " + ("the same to the bit as without stops." if same else
+                                              "not the same as without stops.")]
+    names = scale.output_names
+    peaks = np.asarray(scale.metrics["none"]["peak_error_after_release"])
+    first, second = np.argsort(peaks)[::-1][:2]
+    clip_over = np.asarray(none_free["overshoot"])
+    others = max(float(v) for i, v in enumerate(clip_over) if i != k)
+    daw = scale.result.traces["daw"]
+    swing = float(np.ptp(daw.q[(daw.t >= 1.0) & (daw.t < scale.result.release_time), k]))
+    lines.append(
+        f"- panda_push_scale (5 s): without compensation {joint_label(names[first])} and "
+        f"{joint_label(names[second])} swing {number(float(peaks[first]))} and "
+        f"{number(float(peaks[second]))} rad after the release (with clip, over 7 s, joint 6 overshoots "
+        f"{number(float(clip_over[k]))} rad and the others at most {number(others, 2)}). DAW keeps every joint within "
+        f"{_largest(scale, 'daw', 'peak_error_after_release')} rad after the release "
+        f"({_largest(free, 'daw', 'peak_error_after_release')} with clip), overshoot at most "
+        f"{_largest(scale, 'daw', 'overshoot')} rad ({_largest(free, 'daw', 'overshoot')} with clip); "
+        f"during the push its joint 6 swings over a range of {number(swing, 2)} rad (peak to peak).")
+    return "\n".join(lines)
+
+
 def task_space_table(outcome: Outcomes, name: str = "panda_force_wall") -> str:
     """The task-space force scenario's rows (its own compensators) on the output f_e [N]."""
     run = outcome(name, None)
