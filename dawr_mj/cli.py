@@ -49,6 +49,17 @@ exit codes:
   143  terminated (SIGTERM) during a sweep or study: stopped as on Ctrl-C"""
 
 
+NUMBERS_DESCRIPTION = (
+    "Rewrite, in each FILE, the part between every <!-- numbers:NAME:begin --> and\n"
+    "<!-- numbers:NAME:end --> line with block NAME, made from runs of the shipped scenarios;\n"
+    "the rest of the file stays as it is. Study blocks (sweeps of up to 10,000 points) are\n"
+    "made only with --with-studies, which runs or resumes their sweeps into RUNS/NAME;\n"
+    "otherwise their stamp (the SHA-256 of their specs and scenarios, the MuJoCo version)\n"
+    "is checked against today's files and uv.lock. With --check nothing is written: exit 1\n"
+    "and a diff for each stale block."
+)
+
+
 class _Parser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs):  # the examples keep their lines: argparse would refill them
         kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
@@ -267,13 +278,7 @@ def _add_suite(sub) -> None:
 def _add_numbers(sub) -> None:
     numbers = sub.add_parser(
         "numbers", help="regenerate the numbers README and docs quote from runs (or --check them)",
-        description="Rewrite, in each FILE, the part between every <!-- numbers:NAME:begin --> and\n"
-        "<!-- numbers:NAME:end --> line with block NAME, made from runs of the shipped scenarios;\n"
-        "the rest of the file stays as it is. Study blocks (sweeps of up to 10,000 points) are\n"
-        "made only with --with-studies, which runs or resumes their sweeps into RUNS/NAME;\n"
-        "otherwise their stamp (the SHA-256 of their specs and scenarios, the MuJoCo version)\n"
-        "is checked against today's files and uv.lock. With --check nothing is written: exit 1\n"
-        "and a diff for each stale block.",
+        description=NUMBERS_DESCRIPTION,
         epilog=_examples("dawr-mj numbers README.md",
                          "dawr-mj numbers README.md --check",
                          "dawr-mj numbers README.md --with-studies --workers 2"),

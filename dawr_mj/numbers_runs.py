@@ -219,8 +219,8 @@ def stops_and_scale(outcome: Outcomes) -> str:
              f"{strike}, goes {number(float(trace.q[:, k].max() - upper), 2)} rad past it and spends "
              f"{number(float(none_stops['time_at_joint_limit'][k]), 2)} s beyond it; its overshoot is "
              f"{number(float(none_stops['overshoot'][k]))} rad instead of "
-             f"{number(float(none_free['overshoot'][k]))} without stops. DAW's run is " + ("the same to the bit as without stops." if same else
-                                              "not the same as without stops.")]
+             f"{number(float(none_free['overshoot'][k]))} without stops. DAW's run is "
+             + ("the same to the bit as without stops." if same else "not the same as without stops.")]
     names = scale.output_names
     peaks = np.asarray(scale.metrics["none"]["peak_error_after_release"])
     first, second = np.argsort(peaks)[::-1][:2]
@@ -232,8 +232,8 @@ def stops_and_scale(outcome: Outcomes) -> str:
         f"- panda_push_scale (5 s): without compensation {joint_label(names[first])} and "
         f"{joint_label(names[second])} swing {number(float(peaks[first]))} and "
         f"{number(float(peaks[second]))} rad after the release (with clip, over 7 s, joint 6 overshoots "
-        f"{number(float(clip_over[k]))} rad and the others at most {number(others, 2)}). DAW keeps every joint within "
-        f"{_largest(scale, 'daw', 'peak_error_after_release')} rad after the release "
+        f"{number(float(clip_over[k]))} rad and the others at most {number(others, 2)}). DAW keeps every "
+        f"joint within {_largest(scale, 'daw', 'peak_error_after_release')} rad after the release "
         f"({_largest(free, 'daw', 'peak_error_after_release')} with clip), overshoot at most "
         f"{_largest(scale, 'daw', 'overshoot')} rad ({_largest(free, 'daw', 'overshoot')} with clip); "
         f"during the push its joint 6 swings over a range of {number(swing, 2)} rad (peak to peak).")

@@ -55,6 +55,14 @@ def _quantiles(values: np.ndarray) -> str:
     return f"{number(float(np.percentile(values, 10)), 2)}-{number(float(np.percentile(values, 90)), 2)}"
 
 
+def _points(rows: list[dict]) -> list[dict[str, dict]]:
+    """The table's rows grouped by point, in the table's order: one {compensator: row} each."""
+    by_point: dict[str, dict[str, dict]] = {}
+    for row in rows:
+        by_point.setdefault(row["point_id"], {})[row["compensator"]] = row
+    return list(by_point.values())
+
+
 def _pct(fraction: float) -> str:
     return f"{100 * fraction:.3g} %"
 
@@ -144,30 +152,29 @@ def friction_table(context) -> str:
     return "\n".join(lines)
 
 
+def _with_and_without(rows: list[dict]) -> str:
+    """"Overshoot A-B m with DAW against C-D m without" over every point of a 5.1 sweep."""
+    spans = [_span(r["overshoot"] for r in _law(rows, law)) for law in ("daw", "none")]
+    return f"Overshoot {spans[0]} m with DAW against {spans[1]} m without compensation"
+
+
 def mass_findings(context) -> str:
     """The model's mass scaled 2.0 .. 0.667 (`uncertainty_mass`)."""
     rows = _rows(context, "uncertainty_mass")
-    none, daw = _law(rows, "none"), _law(rows, "daw")
     baselines = [r["overshoot"] for law in ("conditional", "backcalc", "clamp") for r in _law(rows, law)]
-    return (
-        f"Overshoot {_span(r['overshoot'] for r in daw)} m with DAW against "
-        f"{_span(r['overshoot'] for r in none)} m without compensation; `J(daw)` at most "
-        f"{number(max(r['J'] for r in daw), 2)} (against {_span(r['J'] for r in none)}); the three "
-        f"baselines' overshoot {_span(baselines)} m."
-    )
+    largest = max(r["J"] for r in _law(rows, "daw"))
+    return (f"{_with_and_without(rows)}; `J(daw)` at most {number(largest, 2)} "
+            f"(against {_span(r['J'] for r in _law(rows, 'none'))}); the three baselines' overshoot "
+            f"{_span(baselines)} m.")
 
 
 def lugre_findings(context) -> str:
     """The LuGre plant, its Coulomb level -50 .. +50 % (`uncertainty_lugre`)."""
     rows = _rows(context, "uncertainty_lugre")
-    none, daw = _law(rows, "none"), _law(rows, "daw")
-    matched = _at(rows, "daw", plant__friction__coulomb=25.0)
-    return (
-        f"Overshoot {_span(r['overshoot'] for r in daw)} m with DAW against "
-        f"{_span(r['overshoot'] for r in none)} m without; `J(daw)` {number(matched['J'], 2)} at the matched "
-        f"Coulomb level and at most {number(max(r['J'] for r in daw), 2)}, against "
-        f"{_span(r['J'] for r in none)} without."
-    )
+    matched = _at(rows, "daw", plant__friction__coulomb=25.0)["J"]
+    largest = max(r["J"] for r in _law(rows, "daw"))
+    return (f"{_with_and_without(rows)}; `J(daw)` {number(matched, 2)} at the matched Coulomb level and at "
+            f"most {number(largest, 2)}, against {_span(r['J'] for r in _law(rows, 'none'))} for `none`.")
 
 
 def panda_uncertainty_findings(context) -> str:
@@ -202,10 +209,7 @@ def panda_uncertainty_findings(context) -> str:
 def study_position_findings(context) -> str:
     """Condition (11) on the 10,000 points of `study_position`."""
     rows = _rows(context, "study_position")
-    by_point = {}
-    for row in rows:
-        by_point.setdefault(row["point_id"], {})[row["compensator"]] = row
-    points = list(by_point.values())
+    points = _points(rows)
     ok = sum(all(r["status"] == "ok" for r in p.values()) for p in points)
     held = [p for p in points if p["none"]["condition_11"]]
     free = [p for p in points if not p["none"]["condition_11"]]
@@ -258,10 +262,7 @@ def study_position_findings(context) -> str:
 def study_panda_findings(context) -> str:
     """Condition (11) on the Panda push (`study_panda_push`)."""
     rows = _rows(context, "study_panda_push")
-    by_point = {}
-    for row in rows:
-        by_point.setdefault(row["point_id"], {})[row["compensator"]] = row
-    points = list(by_point.values())
+    points = _points(rows)
     held = [p for p in points if p["none"]["condition_11"]]
     top = max(p["none"]["robot.effort_scale"] for p in held)
     key = "overshoot.panda_joint6"
