@@ -289,6 +289,8 @@ def _add_numbers(sub) -> None:
                          help="write nothing; exit 1 naming each stale block, with a diff")
     numbers.add_argument("--with-studies", action="store_true",
                          help="also make the study blocks, running or resuming their sweeps (minutes)")
+    numbers.add_argument("--only", type=_names_of("block names"), default=None, metavar="NAME[,NAME...]",
+                         help="make or check only these blocks (default: every block of FILE)")
     numbers.add_argument("--runs", type=_folder, default=Path("runs"), metavar="DIR",
                          help="with --with-studies: each sweep runs into DIR/NAME (default: runs)")
     numbers.add_argument("--workers", type=_positive_int, default=None, metavar="N",
@@ -583,7 +585,8 @@ def _numbers(args) -> int:
     from dawr_mj.numbers import COMMAND, Context, regenerate
 
     context = Context(runs=args.runs, workers=args.workers)
-    stale, written = regenerate(args.files, check=args.check, with_studies=args.with_studies, context=context)
+    stale, written = regenerate(args.files, check=args.check, with_studies=args.with_studies, only=args.only,
+                                context=context)
     if args.check:
         for block in stale:
             print(block)

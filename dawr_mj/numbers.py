@@ -224,22 +224,30 @@ def _diff(old: str, new: str) -> list[str]:
 
 
 def regenerate(paths: Sequence[Path], *, check: bool = False, with_studies: bool = False,
+               only: Sequence[str] | None = None,
                context: Context | None = None) -> tuple[list[Stale], list[Path]]:
     """Make every block of every file in `paths` and compare it with the file's text.
 
     Returns (the stale blocks, the files written). With `check` nothing is written; otherwise
     each file whose blocks changed is rewritten atomically, after every block of every file was
     made. Study blocks are made only `with_studies`; else they are checked by their stamp.
+    `only`: the names of the blocks to make or check (None: all); the others are left as they are.
     """
     from dawr_mj.artifacts import write_atomic
     from dawr_mj.markers import replaced
 
+    unknown = sorted(set(only or ()) - set(blocks()))
+    if unknown:
+        raise ScenarioError([Problem("", "--only", name, f"a block name: one of {', '.join(blocks())}")
+                             for name in unknown])
     files = _read(paths)
     context = context or Context()
     known, stale = blocks(), []
     for path, (text, spans) in files.items():
         new_blocks = {}
         for name, (start, end) in spans.items():
+            if only is not None and name not in only:
+                continue
             block, old = known[name], text[start:end]
             if block.cheap or with_studies:
                 new_blocks[name] = made = _body(block, context)
