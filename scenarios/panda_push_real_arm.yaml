@@ -6,7 +6,8 @@
 # winds up and swings far past the pose and every joint strikes a stop; with DAW no joint
 # reaches a stop. DAW and conditional integration tie on joint 6's peak error over noise seeds,
 # and DAW keeps the smallest J. The rate limit makes this loop fragile: the unsaturated twin
-# itself swings, and a 50 Hz velocity filter makes it diverge. A row's numbers do not depend on
+# itself swings, and on panda_push with the rate limit alone a 50 Hz velocity filter makes the
+# twin diverge. A row's numbers do not depend on
 # the other rows of its batch (DAW's are the same to the bit beside any compensator list); they
 # do depend on the noise's realisation. The numbers over 10 seeds: README's "Effects together"
 # block, made by `dawr-mj numbers README.md --with-studies`.
