@@ -136,3 +136,9 @@ def test_a_missing_file_is_refused_before_anything_runs(tmp_path):
     proc = run_cli("numbers", str(tmp_path / "nowhere.md"), "--check")
     assert proc.returncode == 2
     assert proc.stderr.startswith(f"error: {tmp_path / 'nowhere.md'}: a readable UTF-8 Markdown file")
+
+
+def test_an_unknown_block_in_only_is_refused(tmp_path):
+    proc = run_cli("numbers", str(README), "--check", "--only", "task_space,nope")
+    assert proc.returncode == 2
+    assert proc.stderr.startswith("error: field '--only': got 'nope'; a block name: one of paper_5_1, ")
