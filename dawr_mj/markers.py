@@ -73,7 +73,7 @@ def named_spans(path: Path, text: str, prefix: str) -> dict[str, tuple[int, int]
             problems += error.problems
     ordered = sorted(spans.items(), key=lambda item: item[1])
     for (first, (_, first_end)), (second, (second_start, _)) in zip(ordered, ordered[1:], strict=False):
-        if second_start < first_end:
+        if second_start <= first_end:  # a begin line at or before the previous end line
             problems.append(Problem(str(path), f"{prefix}:{second}", "inside the block "
                                     f"'{prefix}:{first}'", "blocks one after the other, never nested"))
     if problems:
