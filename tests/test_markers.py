@@ -30,7 +30,7 @@ def test_named_spans_finds_each_pair_and_replaced_keeps_everything_else():
 
 @pytest.mark.parametrize(("text", "says"), [
     ("<!-- numbers:a:begin -->\n<!-- numbers:b:begin -->\n<!-- numbers:a:end -->\n<!-- numbers:b:end -->\n",
-     "field 'numbers:b': got 'inside the block 'numbers:a''; blocks one after the other, never nested"),
+     "field 'numbers:b': got \"inside the block 'numbers:a'\"; blocks one after the other, never nested"),
     ("<!-- numbers:a:begin -->\n<!-- numbers:a:end -->\n<!-- numbers:a:end -->\n",
      "got \"1 '<!-- numbers:a:begin -->' and 2 '<!-- numbers:a:end -->'\""),
     ("<!--numbers:a:begin-->\n", "field 'line 1': got '<!--numbers:a:begin-->'"),
