@@ -241,6 +241,10 @@ def regenerate(paths: Sequence[Path], *, check: bool = False, with_studies: bool
         raise ScenarioError([Problem("", "--only", name, f"a block name: one of {', '.join(blocks())}")
                              for name in unknown])
     files = _read(paths)
+    if not SCENARIOS.is_dir():  # a wheel install ships no scenarios: the blocks cannot be made
+        raise ScenarioError([Problem(str(SCENARIOS), "", str(SCENARIOS),
+                                     f"{COMMAND} makes its blocks from the scenarios of a source checkout "
+                                     "(scenarios/ beside dawr_mj/); run it from a checkout")])
     context = context or Context()
     known, stale = blocks(), []
     for path, (text, spans) in files.items():
