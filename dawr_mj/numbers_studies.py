@@ -86,7 +86,8 @@ def friction_table(context) -> str:
             f"{number(none[m], 2 if m == 'J' else 3)} / {number(daw[m], 2 if m == 'J' else 3)}"
             for m in ("overshoot", "iae", "J")
         ]
-        lines.append(f"| {pct:+d} %".replace("+0 %", "0 %") + " | " + " | ".join(cells) + " |")
+        level = f"{pct:+d} %" if pct else "0 %"
+        lines.append(f"| {level} | " + " | ".join(cells) + " |")
     narrow = _rows(context, "uncertainty_position") + _rows(context, "uncertainty_position_random")
     pairs = [
         (n, d) for n in _law(narrow, "none") for d in _law(narrow, "daw") if n["point_id"] == d["point_id"]
@@ -136,7 +137,7 @@ def friction_table(context) -> str:
         f"overshoot from {pct(over_fc) if over_fc else 'no level'} "
         f"(DAW stops helping at about {over_fc / 25.0:.2g} times the compensated Coulomb friction)"
         if over_fc
-        else "- DAW's overshoot stays below the plain loop's at every level up to +200 %."
+        else "- DAW's overshoot stays below the plain loop's at every level up to +200 %"
     )
     lines[-1] += (
         "; `J` of the plain loop is below DAW's at "
