@@ -244,7 +244,7 @@ def study_position_findings(context) -> str:
         f"against {number(paper['none']['overshoot'])} m.",
     ]
     if worse:
-        shown = ", ".join(f"f_c = {fc:g} N, u_max = {u:g} N" for fc, u in where[:3])
+        shown = "; ".join(f"f_c = {fc:g} N and u_max = {u:g} N" for fc, u in where[:3])
         lines.append(
             f"- Where (11) holds DAW overshoots at least as much as none at {len(worse)} points ({shown}"
             f"{', ...' if len(where) > 3 else ''}): none {_span(p['none']['overshoot'] for p in worse)} m, "
@@ -252,7 +252,7 @@ def study_position_findings(context) -> str:
         )
     lines.append(
         f"- Where (11) fails ({len(free):,} points) DAW's overshoot is a median "
-        f"{number(float(np.median(r_free)), 3)} of none's (at most {number(float(r_free.max()), 3)}, "
+        f"{np.median(r_free):.2f} of none's (at most {r_free.max():.2f}, "
         f"above 1.05 at {_pct(float(np.mean(r_free > 1.05)))}); at the {len(saturating):,} of them where the "
         f"plain loop still saturates, DAW's deviation from the twin is smaller at "
         f"{_pct(smaller(saturating, 'tracking_deviation'))}."
