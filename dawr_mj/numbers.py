@@ -142,10 +142,10 @@ def sha256(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def locked_version(package: str, lock: Path = LOCK) -> str | None:
-    """`package`'s version in the lock (`uv.lock`), None without a lock or the package."""
+def locked_version(package: str, lock: Path | None = None) -> str | None:
+    """`package`'s version in the lock (default `LOCK`, uv.lock), None without a lock or the package."""
     try:
-        text = lock.read_text(encoding="utf-8")
+        text = (lock or LOCK).read_text(encoding="utf-8")
     except OSError:
         return None
     pattern = rf'^\[\[package\]\]\nname = "{re.escape(package)}"\nversion = "([^"]+)"'
