@@ -19,11 +19,17 @@ from tests.conftest import ROOT, run_cli, shipped_outcome
 README = ROOT / "README.md"
 
 
+def _shared(name: str, compensators: tuple[str, ...] | None = None):
+    """`shipped_outcome` called as the other tests call it: functools.cache keys on the arguments
+    as given, so `(name,)` and `(name, None)` would be two runs."""
+    return shipped_outcome(name) if compensators is None else shipped_outcome(name, compensators)
+
+
 @pytest.fixture(scope="module")
 def context():
     from dawr_mj.numbers import Context
 
-    return Context(outcome=shipped_outcome)
+    return Context(outcome=_shared)
 
 
 def test_every_block_of_readme_is_current(context):
