@@ -3,17 +3,19 @@
 # measurement delay, drives with the Franka Panda's 1000 N m/s rate limit and a 300 Hz lag, and
 # the URDF's joint ranges as hard stops. Every effect is seeded, so the run is deterministic.
 # What it tests: the anti-windup laws survive the effects together. Without compensation joint 6
-# swings about 2 rad past the pose and every joint spends a tenth of a second or more on a stop;
-# with DAW no joint reaches a stop. Over 10 noise seeds (sensing.seed 0-9) joint 6's two-sided peak error is
-# 0.27-0.34 rad with DAW, 0.25-0.30 with conditional integration, 0.29-0.34 with back-calculation
-# and 0.35-0.44 with the clamp: DAW and conditional tie here, and DAW keeps the smallest J
-# (6e-4 against 1.3e-3). The rate limit makes this loop fragile: the unsaturated twin itself
-# swings 0.45-0.58 rad and a 50 Hz velocity filter makes it diverge. Every row here, the twin's
-# too, is sensitive (`dawr_mj.sensitivity`): the encoders' quantisation turns a hair's change of
-# the state into a different reading, so an initial state 1e-9 of each joint's range away moves
-# DAW's peak errors by up to 11 % (joint 6: 0.329 and 0.294 rad), none's time on a stop by up to
-# a factor of 2 (joint 5: 0.33 and 0.66 s), and so would a MuJoCo release. Every bound below is
-# therefore physical and clears both runs' values by a factor of 1.5 or more.
+# winds up and swings far past the pose and every joint strikes a stop; with DAW no joint
+# reaches a stop. DAW and conditional integration tie on joint 6's peak error over noise seeds,
+# and DAW keeps the smallest J. The rate limit makes this loop fragile: the unsaturated twin
+# itself swings, and on panda_push with the rate limit alone a 50 Hz velocity filter makes the
+# twin diverge. A row's numbers do not depend on
+# the other rows of its batch (DAW's are the same to the bit beside any compensator list); they
+# do depend on the noise's realisation. The numbers over 10 seeds: README's "Effects together"
+# block, made by `dawr-mj numbers README.md --with-studies`.
+# Every row here, the twin's too, is sensitive (`dawr_mj.sensitivity`): the encoders'
+# quantisation turns a hair's change of the state into a different reading, so an initial state
+# 1e-9 of each joint's range away moves DAW's peak errors by about a tenth and none's time on a
+# stop by up to a factor of 2, and so would a MuJoCo release. Every bound below is therefore
+# physical and clears both runs' values by a factor of 1.5 or more.
 name: panda_push_real_arm
 description: "Panda push with encoders, noise, filtered velocities, 1 ms delay, 1000 N m/s drives and stops"
 duration: 7.0
