@@ -13,10 +13,10 @@ Two kinds of block:
 - **study blocks**: findings of sweeps of hundreds to 10,000 points (`dawr_mj.numbers_studies`),
   regenerated only with `--with-studies`, which runs (or resumes) each sweep into
   `RUNS/NAME/` and reads its `results.parquet`. Each study block opens with a stamp: the
-  SHA-256 of every file it was made from (the sweep specs and their base scenarios) and the
-  MuJoCo version it ran under. Without `--with-studies` a study block is checked by its stamp
-  alone: a changed spec or scenario, or a MuJoCo other than the locked one (`uv.lock`), makes
-  it stale until it is regenerated.
+  SHA-256 of the content of every file it was made from (the sweep specs and their base
+  scenarios; a comment does not count) and the MuJoCo version it ran under. Without
+  `--with-studies` a study block is checked by its stamp alone: a changed spec or scenario, or
+  a MuJoCo other than the locked one (`uv.lock`), makes it stale until it is regenerated.
 
 Bad input (a missing file, a marker that is unpaired, repeated or names no block) is refused
 with one `ScenarioError` for all files before anything runs; every file is written atomically,
@@ -105,7 +105,7 @@ def _cached_outcomes() -> Callable:
 
             chosen = list(compensators) if compensators is not None else None
             scenario = load_scenario(SCENARIOS / f"{name}.yaml", list(overrides))
-            cache[key] = run_scenario(scenario, compensators=chosen)
+            cache[key] = run_scenario(scenario, compensators=chosen, sensitivity=True)  # as `run` does
         return cache[key]
 
     return outcome
@@ -139,7 +139,17 @@ def blocks() -> dict[str, Block]:
 
 
 def sha256(path: Path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    """The SHA-256 of what a study's input says: of a YAML file's content (parsed, as canonical
+    JSON), so that a comment or a reflow leaves its blocks current; of any other file's bytes."""
+    data = Path(path).read_bytes()
+    if Path(path).suffix in (".yaml", ".yml"):
+        import json
+
+        import yaml
+
+        content = yaml.safe_load(data.decode("utf-8"))
+        data = json.dumps(content, sort_keys=True, separators=(",", ":"), default=str).encode("utf-8")
+    return hashlib.sha256(data).hexdigest()
 
 
 def locked_version(package: str, lock: Path | None = None) -> str | None:
@@ -154,7 +164,8 @@ def locked_version(package: str, lock: Path | None = None) -> str | None:
 
 
 def stamp(block: Block, mujoco_version: str) -> str:
-    """The line a study block opens with: the SHA-256 of each input and the MuJoCo it ran under."""
+    """The line a study block opens with: the SHA-256 of each input's content (`sha256`) and the
+    MuJoCo it ran under."""
     files = ", ".join(f"{path} sha256:{sha256(ROOT / path)}" for path in block.inputs)
     return f"<!-- made by `{COMMAND} --with-studies` under mujoco {mujoco_version} from {files} -->"
 

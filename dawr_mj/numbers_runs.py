@@ -17,14 +17,17 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from dawr_mj.sensitivity import PERTURBATION, SENSITIVE_CHANGE
+
 Outcomes = Callable[[str, "tuple[str, ...] | None"], object]
 """`outcome(scenario_name, compensators)` -> ScenarioOutcome (None: the scenario's own list)."""
 
 SENSITIVE_MARK = "†"
 SENSITIVE_NOTE = (
-    f"{SENSITIVE_MARK} sensitive: a 1e-9 change of the initial state moves this row's "
-    "headline numbers by more than 1 %; do not read more than their size into them."
-)
+    f"{SENSITIVE_MARK} sensitive: a change of the initial state by {PERTURBATION:.0e} of each joint's "
+    f"range moves this row's headline numbers by more than {SENSITIVE_CHANGE * 100:g} %; do not read "
+    "more than their size into them (another MuJoCo release gives others)."
+).replace("e-0", "e-")
 
 
 def number(value: float, digits: int = 3, *, never: str = "never") -> str:
@@ -43,13 +46,9 @@ def number(value: float, digits: int = 3, *, never: str = "never") -> str:
 
 
 def sensitive_rows(outcome) -> set[str]:
-    """The labels of `outcome`'s rows marked sensitive (metrics that move under a tiny
-    perturbation of the initial state), where the metrics carry such a flag; none otherwise."""
-    return {
-        label
-        for label, metrics in outcome.metrics.items()
-        if np.any(np.asarray(metrics.get("sensitive", False), dtype=bool))
-    }
+    """The labels of `outcome`'s sensitive rows (`dawr_mj.sensitivity`: headline metrics that move
+    under a tiny perturbation of the initial state); none where it was not measured."""
+    return set() if outcome.sensitivity is None else set(outcome.sensitivity.sensitive_rows())
 
 
 def _label(label: str, marked: set[str], twin: str = "unsaturated twin") -> str:

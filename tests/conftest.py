@@ -23,12 +23,12 @@ def _mesh_cache(tmp_path_factory):
 @functools.cache
 def paper_outcome(name: str, compensators: tuple[str, ...] | None = None):
     """The shipped paper scenario (its compensators, or `compensators`), run once per test
-    session (it takes seconds)."""
+    session (it takes seconds), with its sensitivity measured as `dawr-mj run` measures it."""
     from dawr_mj.run import run_scenario
     from dawr_mj.scenario import load_scenario
 
     chosen = list(compensators) if compensators is not None else None
-    return run_scenario(load_scenario(SCENARIOS / f"{name}.yaml"), compensators=chosen)
+    return run_scenario(load_scenario(SCENARIOS / f"{name}.yaml"), compensators=chosen, sensitivity=True)
 
 
 def run_cli(*args: str, cwd: Path | None = None, timeout: float = 600) -> subprocess.CompletedProcess:

@@ -9,9 +9,7 @@ from __future__ import annotations
 
 import re
 import shutil
-from types import SimpleNamespace
 
-import numpy as np
 import pytest
 
 from tests.conftest import ROOT, run_cli, shipped_outcome
@@ -92,7 +90,10 @@ def test_a_changed_spec_makes_its_study_block_stale(tmp_path, monkeypatch):
     context = numbers.Context(outcome=_no_runs)
     assert numbers.regenerate([doc], check=True, context=context)[0] == []
     with (root / block.inputs[0]).open("a", encoding="utf-8") as spec:
-        spec.write("# one more comment\n")
+        spec.write("# one more comment\n")  # a comment: the content, and so the block, stay
+    assert numbers.regenerate([doc], check=True, context=context)[0] == []
+    with (root / block.inputs[0]).open("a", encoding="utf-8") as spec:
+        spec.write("one_more_key: 1\n")
     stale, _ = numbers.regenerate([doc], check=True, context=context)
     assert [s.name for s in stale] == [block.name]
     assert "today's would be" in str(stale[0]) and "--with-studies" in str(stale[0])
@@ -108,17 +109,14 @@ def _no_runs(name, compensators=None):
 
 
 def test_a_sensitive_row_gets_a_footnote_mark():
+    """panda_force_wall's uncompensated arm crashes into the wall: its row is sensitive, DAW's not."""
     from dawr_mj.numbers_runs import SENSITIVE_MARK, SENSITIVE_NOTE, task_space_table
 
-    metrics = {label: {"overshoot": np.array([1.0, 0.0]), "peak_error_after_release": np.array([2.0, 0.0]),
-                       "peak_abs_xc": np.array([0.5, 0.0]), "J": np.array([1e-4, 0.0])}
-               for label in ("none", "daw", "unsaturated")}
-    metrics["none"]["sensitive"] = np.array([True, False])
-    run = SimpleNamespace(metrics=metrics, output_names=["f_e", "t1"],
-                          result=SimpleNamespace(traces={"none": None, "daw": None}))
-    text = task_space_table(lambda name, compensators: run)
-    assert f"| none {SENSITIVE_MARK} | 1 N | 2 N | 0.5 | 1e-4 |" in text
-    assert "| daw | 1 N |" in text and text.endswith(SENSITIVE_NOTE)
+    outcome = _shared("panda_force_wall")
+    assert outcome.sensitivity.sensitive_rows() == ["none"]
+    text = task_space_table(_shared)
+    assert re.search(rf"^\| none {SENSITIVE_MARK} \| ", text, re.MULTILINE)
+    assert re.search(r"^\| daw \| ", text, re.MULTILINE) and text.endswith(SENSITIVE_NOTE)
 
 
 @pytest.mark.parametrize(("text", "says"), [
