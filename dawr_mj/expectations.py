@@ -53,7 +53,7 @@ from dawr_mj.scenario import (
     load_scenario,
     read_yaml,
 )
-from dawr_mj.sensitivity import PERTURBATION, SENSITIVE_CHANGE, Sensitivity
+from dawr_mj.sensitivity import PERTURBATION_TEXT, SENSITIVE_CHANGE, Sensitivity
 
 KINDS = ("max", "min", "max_ratio", "min_ratio")
 ROBUST_FACTOR = 1.5
@@ -220,7 +220,7 @@ def _refusal(data: Measured, comp: str, metric: str, kind: str, limit: float, re
         return ""
     parts = [
         f"{metric} of '{label}' ({data.output_names[j]}) is sensitive: {_fmt(value)} here, "
-        f"{_fmt(perturbed)} from an initial state {PERTURBATION:g} of each joint's range away "
+        f"{_fmt(perturbed)} from an initial state {PERTURBATION_TEXT} of each joint's range away "
         f"({_percent(change)} change)"
         for change, label, j, value, perturbed in moved
     ]

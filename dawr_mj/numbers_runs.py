@@ -17,17 +17,17 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from dawr_mj.sensitivity import PERTURBATION, SENSITIVE_CHANGE
+from dawr_mj.sensitivity import PERTURBATION_TEXT, SENSITIVE_CHANGE
 
 Outcomes = Callable[[str, "tuple[str, ...] | None"], object]
 """`outcome(scenario_name, compensators)` -> ScenarioOutcome (None: the scenario's own list)."""
 
 SENSITIVE_MARK = "†"
 SENSITIVE_NOTE = (
-    f"{SENSITIVE_MARK} sensitive: a change of the initial state by {PERTURBATION:.0e} of each joint's "
+    f"{SENSITIVE_MARK} sensitive: a change of the initial state by {PERTURBATION_TEXT} of each joint's "
     f"range moves this row's headline numbers by more than {SENSITIVE_CHANGE * 100:g} %; do not read "
     "more than their size into them (another MuJoCo release gives others)."
-).replace("e-0", "e-")
+)
 
 
 def number(value: float, digits: int = 3, *, never: str = "never") -> str:

@@ -55,6 +55,8 @@ from dawr_mj.conventions import METRICS
 
 PERTURBATION = 1e-9
 """The initial state's perturbation, as a fraction of each joint's position range."""
+PERTURBATION_TEXT = f"{PERTURBATION:.0e}".replace("e-0", "e-")
+"""`PERTURBATION` as messages and tables write it: "1e-9"."""
 UNBOUNDED_RANGE = {"rad": 2.0 * math.pi, "m": 1.0}
 """The range [rad or m] a joint without a finite one is perturbed by a fraction of, by unit."""
 FLOOR_FRACTION = 1e-3

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from dawr_mj.metrics import METRIC_UNITS
-from dawr_mj.sensitivity import PERTURBATION, SENSITIVE_CHANGE
+from dawr_mj.sensitivity import PERTURBATION_TEXT, SENSITIVE_CHANGE
 
 if TYPE_CHECKING:
     from dawr_mj.outcome import ScenarioOutcome
@@ -68,7 +68,7 @@ SENSITIVE = " ~"
 """After the name of a sensitive row."""
 SENSITIVE_NOTE = (
     f"~: sensitive: a headline metric moves by more than {100 * SENSITIVE_CHANGE:g} % when the initial state "
-    f"moves by {PERTURBATION:g} of each joint's range (chaotic: its numbers change with a MuJoCo release)"
+    f"moves by {PERTURBATION_TEXT} of each joint's range (chaotic: its numbers change with a MuJoCo release)"
 )
 
 

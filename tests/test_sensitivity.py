@@ -179,7 +179,7 @@ def test_check_refuses_gates_on_a_sensitive_metric_and_says_what_moved(write_sce
     assert rows[("unsaturated", "overshoot")].endswith("PASS")
     ratio = rows[("daw", "overshoot")]
     assert "REFUSED (overshoot of 'none' (f_e) is sensitive: 435.3 here, " in ratio
-    assert "from an initial state 1e-09 of each joint's range away" in ratio
+    assert "from an initial state 1e-9 of each joint's range away" in ratio
     assert ("a ratio to a sensitive number is not reproducible: bound it by a physical value, or relative "
             "to a row whose overshoot is not sensitive (e.g. unsaturated))") in ratio
     near = rows[("none", "peak_abs_xc")]
