@@ -33,13 +33,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from dawr_mj.errors import Problem, ScenarioError
+from dawr_mj.locked_versions import LOCKED_FILE, locked_here
 
 PREFIX = "numbers"
 ROOT = Path(__file__).resolve().parent.parent
-"""The checkout's root: `scenarios/`, `uv.lock` (a wheel install has neither)."""
+"""The checkout's root: `scenarios/` (a wheel install has none)."""
 SCENARIOS = ROOT / "scenarios"
 SWEEPS = SCENARIOS / "sweeps"
-LOCK = ROOT / "uv.lock"
+LOCK = LOCKED_FILE
 COMMAND = "dawr-mj numbers"
 NOTE = f"<!-- written by `{COMMAND}`: change the code or the scenario, then run it; not this part -->"
 STAMP = re.compile(r"^<!-- made by `dawr-mj numbers --with-studies`.*-->$", re.MULTILINE)
@@ -153,14 +154,13 @@ def sha256(path: Path) -> str:
 
 
 def locked_version(package: str, lock: Path | None = None) -> str | None:
-    """`package`'s version in the lock (default `LOCK`, uv.lock), None without a lock or the package."""
+    """`package`'s locked version for this Python (default `LOCK`, the runtime pins exported from
+    uv.lock: `locked_versions.LOCKED_FILE`), None without a lock or the package."""
     try:
         text = (lock or LOCK).read_text(encoding="utf-8")
     except OSError:
         return None
-    pattern = rf'^\[\[package\]\]\nname = "{re.escape(package)}"\nversion = "([^"]+)"'
-    match = re.search(pattern, text, re.MULTILINE)
-    return match[1] if match else None
+    return locked_here(text).get(package)
 
 
 def stamp(block: Block, mujoco_version: str) -> str:

@@ -5,7 +5,7 @@ Each function takes `outcome(name, compensators)`, which returns the `ScenarioOu
 text of one generated block (`dawr_mj.numbers`). Runs are deterministic, so the text is too.
 Every function here is cheap: seconds of simulation, nothing written to disk.
 
-Rows whose numbers are fragile (`sensitive_rows`) get a footnote mark after their label and a
+Rows whose numbers are fragile (`ScenarioOutcome.sensitive_rows`) get a footnote mark after their label and a
 footnote under the table.
 """
 
@@ -45,12 +45,6 @@ def number(value: float, digits: int = 3, *, never: str = "never") -> str:
     return re.sub(r"e([+-])0*(\d+)", lambda m: "e" + ("-" if m[1] == "-" else "") + m[2], text)
 
 
-def sensitive_rows(outcome) -> set[str]:
-    """The labels of `outcome`'s sensitive rows (`dawr_mj.sensitivity`: headline metrics that move
-    under a tiny perturbation of the initial state); none where it was not measured."""
-    return set() if outcome.sensitivity is None else set(outcome.sensitivity.sensitive_rows())
-
-
 def _label(label: str, marked: set[str], twin: str = "unsaturated twin") -> str:
     shown = twin if label == "unsaturated" else label
     return shown + (f" {SENSITIVE_MARK}" if label in marked else "")
@@ -83,7 +77,7 @@ def paper_table(outcome: Outcomes, name: str) -> str:
     from dawr_mj.compensators import COMPENSATORS
 
     run = outcome(name, tuple(COMPENSATORS))
-    marked = sensitive_rows(run)
+    marked = set(run.sensitive_rows())
     rows = [
         [_label(label, marked)]
         + [number(float(run.metrics[label][metric][0]), 4) for metric, _ in PAPER_COLUMNS]
@@ -145,7 +139,7 @@ def arm_table(outcome: Outcomes) -> str:
         run = outcome(name, None)
         names = run.output_names
         none, daw = run.metrics["none"], run.metrics["daw"]
-        marked = sensitive_rows(run) & {"none", "daw"}
+        marked = set(run.sensitive_rows()) & {"none", "daw"}
         marked_any |= marked
         cells = [name + (f" {SENSITIVE_MARK}" if marked else ""), what]
         for metric in ("overshoot", "peak_error_after_release"):
@@ -243,7 +237,7 @@ def task_space_table(outcome: Outcomes, name: str = "panda_force_wall") -> str:
     """The task-space force scenario's rows (its own compensators) on the output f_e [N]."""
     run = outcome(name, None)
     k = run.output_names.index("f_e")
-    marked = sensitive_rows(run)
+    marked = set(run.sensitive_rows())
     header = [
         "compensator",
         "force overshoot after release",

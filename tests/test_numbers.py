@@ -78,11 +78,11 @@ def test_a_changed_spec_makes_its_study_block_stale(tmp_path, monkeypatch):
 
     block = next(b for b in numbers.blocks().values() if not b.cheap)
     root = tmp_path / "checkout"
-    for path in [*block.inputs, "uv.lock"]:
+    for path in [*block.inputs, "dawr_mj/locked.txt"]:
         (root / path).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(ROOT / path, root / path)
     monkeypatch.setattr(numbers, "ROOT", root)
-    monkeypatch.setattr(numbers, "LOCK", root / "uv.lock")
+    monkeypatch.setattr(numbers, "LOCK", root / "dawr_mj/locked.txt")
     text = README.read_text(encoding="utf-8")
     begin, end = f"<!-- numbers:{block.name}:begin -->", f"<!-- numbers:{block.name}:end -->"
     doc = tmp_path / "doc.md"
@@ -97,8 +97,8 @@ def test_a_changed_spec_makes_its_study_block_stale(tmp_path, monkeypatch):
     stale, _ = numbers.regenerate([doc], check=True, context=context)
     assert [s.name for s in stale] == [block.name]
     assert "today's would be" in str(stale[0]) and "--with-studies" in str(stale[0])
-    (root / "uv.lock").write_text((root / "uv.lock").read_text().replace(
-        'name = "mujoco"\nversion = "', 'name = "mujoco"\nversion = "0.'), encoding="utf-8")
+    locked = root / "dawr_mj/locked.txt"
+    locked.write_text(locked.read_text().replace("mujoco==", "mujoco==0."), encoding="utf-8")
     shutil.copy(ROOT / block.inputs[0], root / block.inputs[0])
     stale, _ = numbers.regenerate([doc], check=True, context=context)
     assert [s.name for s in stale] == [block.name] and "under mujoco 0." in str(stale[0])
