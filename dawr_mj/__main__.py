@@ -1,5 +1,5 @@
 import sys
 
-from dawr_mj.cli import main
+from dawr_mj.runners.cli import main
 
 sys.exit(main())

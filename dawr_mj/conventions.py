@@ -65,5 +65,5 @@ METRICS = (
     "peak_torque_rate",
     "time_at_joint_limit",
 )
-"""Every metric of a row, in the order of metrics.json (definitions: `dawr_mj.metrics`); the
+"""Every metric of a row, in the order of metrics.json (definitions: `dawr_mj.analysis.metrics`); the
 names `expect:` gates may bound and the sweep table's columns."""

@@ -42,7 +42,7 @@ metrics:
 # The claim, checked by `dawr-mj check`. Measured at 1 ms, force overshoot after the release:
 # daw 4.60 N (the unsaturated twin 4.25 N), conditional 7.71 N, backcalc 0.15 N; peak |x_c| of
 # f_e daw 0.31 N s (the twin 0.16 N s). These rows are robust: an initial state 1e-9 of each
-# joint's range away moves their metrics by less than 1e-5, relative (`dawr_mj.sensitivity`). Without
+# joint's range away moves their metrics by less than 1e-5, relative (`dawr_mj.analysis.sensitivity`). Without
 # compensation the run is chaotic: its six wound-up integrators drive six or seven joints into
 # saturation and the hand crashes into the wall again and again, and a hair's change of the
 # initial state (or a MuJoCo release) gives another crash: the overshoot is 435 N here and 344 N
@@ -55,7 +55,7 @@ metrics:
 # which is why the pull is 32 N). J of f_e with DAW, 5.7e-3 N^2 s^3, is not round-off: the pull
 # is a disturbance with M(q) varying (Remark 1), the hand leaves the wall, the force is measured
 # one step late, and the continuous task-space form keeps Theorem 1 only to O(h)
-# (dawr_mj.task_space).
+# (dawr_mj.control.task_space).
 expect:
   none:
     # a physical floor: 100 N is below both crashes (435 and 344 N) by more than a factor of 1.5

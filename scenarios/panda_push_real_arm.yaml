@@ -11,7 +11,7 @@
 # the other rows of its batch (DAW's are the same to the bit beside any compensator list); they
 # do depend on the noise's realisation. The numbers over 10 seeds: README's "Effects together"
 # block, made by `dawr-mj numbers README.md --with-studies`.
-# Every row here, the twin's too, is sensitive (`dawr_mj.sensitivity`): the encoders'
+# Every row here, the twin's too, is sensitive (`dawr_mj.analysis.sensitivity`): the encoders'
 # quantisation turns a hair's change of the state into a different reading, so an initial state
 # 1e-9 of each joint's range away moves DAW's peak errors by about a tenth and none's time on a
 # stop by up to a factor of 2, and so would a MuJoCo release. Every bound below is therefore

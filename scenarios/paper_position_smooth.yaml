@@ -41,7 +41,7 @@ metrics:
 # 0.0298, clamp 0.0461 -> 0.0458; peak_torque_rate of the applied force 50 000 N/s (every law) ->
 # 13 300-22 200 N/s (the largest steps now fall at the push's onset, not while stuck). Which step
 # is the largest is sensitive to a hair's change of the initial state (1e-9 of the range moves
-# DAW's from 21 200 to 13 300 N/s: `dawr_mj.sensitivity`), so its bound clears both by 1.5x; the
+# DAW's from 21 200 to 13 300 N/s: `dawr_mj.analysis.sensitivity`), so its bound clears both by 1.5x; the
 # overshoots move by less than 0.03 %.
 expect:
   none:

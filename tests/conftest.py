@@ -24,8 +24,8 @@ def _mesh_cache(tmp_path_factory):
 def paper_outcome(name: str, compensators: tuple[str, ...] | None = None):
     """The shipped paper scenario (its compensators, or `compensators`), run once per test
     session (it takes seconds), with its sensitivity measured as `dawr-mj run` measures it."""
-    from dawr_mj.run import run_scenario
-    from dawr_mj.scenario import load_scenario
+    from dawr_mj.runners.run import run_scenario
+    from dawr_mj.spec.scenario import load_scenario
 
     chosen = list(compensators) if compensators is not None else None
     return run_scenario(load_scenario(SCENARIOS / f"{name}.yaml"), compensators=chosen, sensitivity=True)
@@ -107,7 +107,7 @@ def paper_document(name: str = "paper_position") -> dict:
     so that every test built on it also loads a URDF by path."""
     import yaml
 
-    from dawr_mj.robots import known_robots
+    from dawr_mj.robot.registry import known_robots
 
     doc = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
     doc["robot"] = {

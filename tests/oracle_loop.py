@@ -1,9 +1,9 @@
 """The test oracle: a deliberately plain closed loop, one row at a time, every step spelled out.
 
-It is not a production path. The batched loop (`dawr_mj.loop`) is compared against it on every
+It is not a production path. The batched loop (`dawr_mj.sim.loop`) is compared against it on every
 kind of scenario, the way MuJoCo tests `rollout` against a Python loop. Rows: row i < n runs
 compensator i with the saturating actuators; the last row is the twin. Per step k, for every row
-(the order that keeps Theorem 1 exact, as `dawr_mj/loop.py`'s):
+(the order that keeps Theorem 1 exact, as `dawr_mj/sim/loop.py`'s):
 
 1. sense q_k, qd_k and the wall force with the row's own copy of the sensors (a fresh copy per
    row, so the rows see the same realisation of the noise because they share the seed); measure
@@ -30,14 +30,14 @@ import copy
 import mujoco
 import numpy as np
 
-from dawr_mj.actuation import ActuatorDynamics
-from dawr_mj.build import Experiment
+from dawr_mj.builders.laws import make_compensator
 from dawr_mj.compensators import COMPENSATORS, Compensator, StepSignals
-from dawr_mj.compensators.factory import make_compensator
+from dawr_mj.control.actuation import ActuatorDynamics
 from dawr_mj.conventions import DIVERGED_CONTROL, HUGE, TWIN
-from dawr_mj.disturbance import sample_all
-from dawr_mj.plant import Plant, warning_counts
-from dawr_mj.trace import RunResult, Trace
+from dawr_mj.plant.disturbances import sample_all
+from dawr_mj.plant.mujoco_plant import Plant, warning_counts
+from dawr_mj.sim.experiment import Experiment
+from dawr_mj.sim.trace import RunResult, Trace
 
 _WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQACC,
@@ -89,7 +89,7 @@ def _drive_step(drive: ActuatorDynamics, tau: np.ndarray, u: np.ndarray, *, satu
 
 
 def simulate_oracle(exp: Experiment, compensators: list[str] | None = None) -> RunResult:
-    """The plain loop, called as `dawr_mj.loop.simulate`: one row at a time, every step as the
+    """The plain loop, called as `dawr_mj.sim.loop.simulate`: one row at a time, every step as the
     module docstring lists it; with a control period longer than the plant's step
     (`Experiment.control_every` > 1) steps 1, 2 and 4 run every `control_every` plant steps and u
     is held in between."""

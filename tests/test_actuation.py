@@ -1,4 +1,4 @@
-"""The drives between u and the joint (dawr_mj.actuation, the scenario's `actuation:` section).
+"""The drives between u and the joint (dawr_mj.control.actuation, the scenario's `actuation:` section).
 
 First the model alone on hand-made commands (exact numbers), then in the real loop (MuJoCo plant,
 Pinocchio controller) on the paper's slider (100 N limit) and the pushed Panda. Runs are cut
@@ -11,15 +11,15 @@ import math
 import numpy as np
 import pytest
 
-from dawr_mj.actuation import ActuatorDynamics, DirectActuation
-from dawr_mj.build import build
+from dawr_mj.analysis.metrics import clamped_steps
+from dawr_mj.builders.experiment import build
+from dawr_mj.builders.rows import simulate
 from dawr_mj.compensators import COMPENSATORS, StepSignals
+from dawr_mj.control.actuation import ActuatorDynamics, DirectActuation
 from dawr_mj.conventions import TWIN
 from dawr_mj.errors import ScenarioError
-from dawr_mj.loop import simulate
-from dawr_mj.metrics import clamped_steps
-from dawr_mj.run import run_experiment
-from dawr_mj.scenario import load_scenario, validate_scenario
+from dawr_mj.runners.run import run_experiment
+from dawr_mj.spec.scenario import load_scenario, validate_scenario
 from tests.conftest import SCENARIOS, shipped_document
 
 SHORT = {

@@ -57,7 +57,7 @@ def test_importing_the_package_loads_nothing_heavy_until_a_name_is_used():
 def test_the_function_build_stays_the_function_when_its_module_was_imported_first():
     """The import system sets each submodule on its package; `dawr_mj.build` names the function."""
     out = _python(
-        "import dawr_mj.build, sys\n"
+        "import dawr_mj.builders.experiment, sys\n"
         "from dawr_mj import build\n"
         "print(build is sys.modules['dawr_mj.build'].build, dawr_mj.build is build)\n"
     )

@@ -5,15 +5,15 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from dawr_mj.build import build
-from dawr_mj.disturbance import EndEffectorWrench
-from dawr_mj.loop import simulate
-from dawr_mj.model import RobotModel, parity
-from dawr_mj.payload import Payload
-from dawr_mj.plant import Plant, PlantDescription, compile_plant
-from dawr_mj.robots import known_robots
-from dawr_mj.scenario import validate_scenario
-from dawr_mj.urdf import load_description
+from dawr_mj.builders.experiment import build
+from dawr_mj.builders.rows import simulate
+from dawr_mj.plant.disturbances import EndEffectorWrench
+from dawr_mj.plant.mujoco_plant import Plant, PlantDescription, compile_plant
+from dawr_mj.robot.model import RobotModel, parity
+from dawr_mj.robot.payload import Payload
+from dawr_mj.robot.registry import known_robots
+from dawr_mj.robot.urdf import load_description
+from dawr_mj.spec.scenario import validate_scenario
 from tests.conftest import shipped_document
 
 PANDA = known_robots()["panda"]

@@ -8,14 +8,14 @@ import re
 import numpy as np
 import pytest
 
-from dawr_mj.build import build
+from dawr_mj.analysis.metrics import METRICS
+from dawr_mj.builders.experiment import build
 from dawr_mj.errors import ScenarioError
-from dawr_mj.friction import CoulombViscous, LuGre
-from dawr_mj.metrics import METRICS
-from dawr_mj.model import RobotModel
-from dawr_mj.robots import MODELS_DIR
-from dawr_mj.scenario import validate_scenario
-from dawr_mj.table import IN_BAND_NOTE, metrics_table, table_columns
+from dawr_mj.io.terminal_table import IN_BAND_NOTE, metrics_table, table_columns
+from dawr_mj.plant.friction import CoulombViscous, LuGre
+from dawr_mj.robot.model import RobotModel
+from dawr_mj.robot.registry import MODELS_DIR
+from dawr_mj.spec.scenario import validate_scenario
 from tests.conftest import SCENARIOS, run_cli, shipped_document, shipped_outcome
 
 ALL = sorted(p.stem for p in SCENARIOS.glob("*.yaml"))
@@ -25,7 +25,7 @@ RELEASED = ["panda_push", "panda_push_real_arm", "panda_push_stops", "panda_push
 PUSHED = ["panda_push", "panda_push_real_arm", "panda_push_stops", "panda_push_uncertain",
           "ur5_payload"]  # a push or a payload
 SENSITIVE = ["panda_push_real_arm"]
-"""Scenarios whose every row is sensitive (`dawr_mj.sensitivity`): no bound there is relative to
+"""Scenarios whose every row is sensitive (`dawr_mj.analysis.sensitivity`): no bound there is relative to
 a row; `test_on_the_real_arm_...` bounds them physically instead."""
 
 

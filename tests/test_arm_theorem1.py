@@ -6,8 +6,8 @@ and small but no longer zero (Remark 1)."""
 import numpy as np
 import pytest
 
-from dawr_mj.run import run_scenario
-from dawr_mj.scenario import validate_scenario
+from dawr_mj.runners.run import run_scenario
+from dawr_mj.spec.scenario import validate_scenario
 from tests.conftest import shipped_document, shipped_outcome
 
 
@@ -78,7 +78,7 @@ def _variant(name, duration, **changes):
 
 
 def test_theorem_1_does_not_depend_on_the_reference_a_saturating_sinusoid():
-    """The uncompensated row is sensitive here (`dawr_mj.sensitivity`: an initial state 1e-9 of
+    """The uncompensated row is sensitive here (`dawr_mj.analysis.sensitivity`: an initial state 1e-9 of
     each joint's range away moves its J by up to 2.6 %), so the bounds are physical, not a ratio
     to it: J of DAW is round-off (at most 3.7e-32 rad^2 s^3 per joint), none's at least 0.077."""
     sinusoid = {"kind": "sinusoid", "amplitude": [0.5, 0.4, 0.0, 0.5, 0.0, 0.4, 0.0], "frequency": 1.5}
@@ -105,7 +105,7 @@ def test_theorem_1_does_not_depend_on_the_reference_a_saturating_sinusoid():
     ids=["mujoco", "lugre"],
 )
 def test_friction_the_controller_cancels_only_approximately_breaks_the_identity_but_not_the_benefit(friction):
-    """Both rows are sensitive with these friction laws (`dawr_mj.sensitivity`: an initial state
+    """Both rows are sensitive with these friction laws (`dawr_mj.analysis.sensitivity`: an initial state
     1e-9 of each joint's range away moves a joint's J by up to 6.5 % for none, 36 % for DAW), so
     the bounds are physical, each clearing both runs by 1.5x, not a ratio of one to the other.
     Measured (mujoco, lugre): J of DAW over the joints 3.5e-4, 5.3e-4 rad^2 s^3 (its largest joint

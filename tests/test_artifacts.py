@@ -8,12 +8,13 @@ import os
 
 import pytest
 
-from dawr_mj import artifacts, recording
+from dawr_mj import artifacts
 from dawr_mj.artifacts import staged, write_atomic, write_json
-from dawr_mj.cli import main
-from dawr_mj.recording import writer
-from dawr_mj.run import planned_files, write_outputs
-from dawr_mj.run_folder import LOCK_FILE, RECORD_FILE
+from dawr_mj.io import recording
+from dawr_mj.io.recording import writer
+from dawr_mj.io.run_folder import LOCK_FILE, RECORD_FILE
+from dawr_mj.runners.cli import main
+from dawr_mj.runners.run import planned_files, write_outputs
 from tests.conftest import paper_outcome
 
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 import yaml
 
-from dawr_mj.build import build
+from dawr_mj.builders.experiment import build
 from dawr_mj.errors import ModelParityError, ScenarioError
-from dawr_mj.scenario import validate_scenario
+from dawr_mj.spec.scenario import validate_scenario
 from tests.conftest import pendulum_urdf, run_cli
 
 # A pendulum about y whose rod has the principal moments 1, 1, 5 kg m^2: 1 + 1 < 5.

@@ -9,10 +9,10 @@ import math
 
 import pytest
 
-from dawr_mj import bench
-from dawr_mj.bench import DEFAULT_SCENARIO, _panda_with
-from dawr_mj.build import build
-from dawr_mj.scenario import load_scenario
+from dawr_mj.builders.experiment import build
+from dawr_mj.runners import bench
+from dawr_mj.runners.bench import DEFAULT_SCENARIO, _panda_with
+from dawr_mj.spec.scenario import load_scenario
 from tests.conftest import run_cli
 
 TINY = bench.Sizes(
@@ -180,7 +180,7 @@ def test_the_floor_of_a_wall_workload_presses_the_wall():
 
 
 def test_bench_without_a_checkout_says_which_scenario_is_missing(tmp_path, monkeypatch, capsys):
-    from dawr_mj import bench, cli
+    from dawr_mj.runners import bench, cli
 
     monkeypatch.setattr(bench, "DEFAULT_SCENARIO", tmp_path / "scenarios" / "bench_panda.yaml")
     assert cli.main(["bench", "--quick"]) == cli.EXIT_BAD_INPUT

@@ -7,10 +7,10 @@ from typing import get_args
 import numpy as np
 import pytest
 
-from dawr_mj.build import build
+from dawr_mj.builders.experiment import build
+from dawr_mj.builders.laws import loop_facts, make_compensator
 from dawr_mj.builders.output import OUTPUTS
-from dawr_mj.compensators.factory import loop_facts, make_compensator
-from dawr_mj.scenario import ControllerSpec, validate_scenario
+from dawr_mj.spec.scenario import ControllerSpec, validate_scenario
 from tests.conftest import ROOT, paper_document, shipped_document
 
 
@@ -72,7 +72,7 @@ def _imports(path):
 def test_a_lower_layer_imports_nothing_that_runs_a_loop(lower):
     """Data flows one way: compensators and build sit below the loop and never import it, and the
     compensators never import build (the loop hands them what they read)."""
-    above = {"dawr_mj.loop", "dawr_mj.run", "dawr_mj.cli"}
+    above = {"dawr_mj.sim.loop", "dawr_mj.runners.run", "dawr_mj.runners.cli"}
     if lower == "compensators":
         above.add("dawr_mj.build")
     for path in sorted((ROOT / "dawr_mj" / lower).glob("*.py")):

@@ -92,8 +92,8 @@ def test_bad_set_override_exits_2():
 
 def test_an_interrupted_run_exits_130_without_a_traceback(tmp_path, monkeypatch, capsys):
     """Ctrl-C during the simulation: a short message, no traceback, nothing written."""
-    from dawr_mj import run
-    from dawr_mj.cli import main
+    from dawr_mj.runners import run
+    from dawr_mj.runners.cli import main
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt

@@ -7,7 +7,7 @@ import shlex
 import subprocess
 import sys
 
-from dawr_mj.cli import _parser
+from dawr_mj.runners.cli import _parser
 from tests.conftest import ROOT, run_cli
 
 HEAVY = ("mujoco", "pinocchio", "numba", "rerun", "matplotlib", "numpy", "pydantic", "yaml")
@@ -24,7 +24,7 @@ def test_help_imports_nothing_heavy():
     commands = ["--help"] + [f"{c} --help" for c in _commands()]
     code = (
         "import sys\n"
-        "from dawr_mj.cli import main\n"
+        "from dawr_mj.runners.cli import main\n"
         f"for args in {commands!r}:\n"
         "    try:\n"
         "        main(args.split())\n"

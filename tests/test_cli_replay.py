@@ -19,7 +19,7 @@ import psutil
 import pytest
 from rerun.chunk import RrdReader
 
-from dawr_mj.replay import bundled_viewer, free_port, viewer_command
+from dawr_mj.runners.replay import bundled_viewer, free_port, viewer_command
 from tests.conftest import ROOT, SCENARIOS, SHORT, run_cli
 
 

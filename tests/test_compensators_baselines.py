@@ -9,7 +9,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from dawr_mj.build import build
+from dawr_mj.builders.experiment import build
+from dawr_mj.builders.laws import loop_facts, make_compensator
 from dawr_mj.compensators import (
     COMPENSATORS,
     BackCalculation,
@@ -19,11 +20,10 @@ from dawr_mj.compensators import (
     StepSignals,
 )
 from dawr_mj.compensators.clamp import default_limit
-from dawr_mj.compensators.factory import loop_facts, make_compensator
 from dawr_mj.compensators.none import NoCompensator
+from dawr_mj.control.gains import PidGains
 from dawr_mj.errors import ScenarioError
-from dawr_mj.gains import PidGains
-from dawr_mj.scenario import CompensatorName, validate_scenario
+from dawr_mj.spec.scenario import CompensatorName, validate_scenario
 from tests.conftest import paper_document, paper_outcome
 
 # kd kp > ki (Assumption 2); powers of two keep every expected number exact

@@ -7,9 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
-from dawr_mj.conventions import TWIN
-from dawr_mj.errors import ScenarioError
-from dawr_mj.expectations import (
+from dawr_mj.analysis.expectations import (
     Measured,
     checks_table,
     evaluate,
@@ -18,9 +16,11 @@ from dawr_mj.expectations import (
     prepare,
     scenario_files,
 )
-from dawr_mj.metrics import METRICS
-from dawr_mj.outcome import ScenarioOutcome
-from dawr_mj.scenario import TWIN_NAME, MetricName, validate_scenario
+from dawr_mj.analysis.metrics import METRICS
+from dawr_mj.analysis.outcome import ScenarioOutcome
+from dawr_mj.conventions import TWIN
+from dawr_mj.errors import ScenarioError
+from dawr_mj.spec.scenario import TWIN_NAME, MetricName, validate_scenario
 from tests.conftest import paper_document, paper_outcome
 
 

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from dawr_mj.artifacts import json_ready
-from dawr_mj.build import build
-from dawr_mj.locked_versions import lock_status
-from dawr_mj.loop import simulate
-from dawr_mj.run import run_scenario, write_outputs
-from dawr_mj.scenario import validate_scenario
+from dawr_mj.builders.experiment import build
+from dawr_mj.builders.rows import simulate
+from dawr_mj.io.locked_versions import lock_status
+from dawr_mj.runners.run import run_scenario, write_outputs
+from dawr_mj.spec.scenario import validate_scenario
 from tests.conftest import paper_document, run_cli, shipped_document
 from tests.oracle_loop import simulate_oracle
 

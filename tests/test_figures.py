@@ -8,10 +8,10 @@ import struct
 import numpy as np
 import pytest
 
-from dawr_mj.figure_options import PRESETS
-from dawr_mj.figures import BUCKETS, _envelope, write_figures
-from dawr_mj.scenario import validate_scenario
-from dawr_mj.trace import RunResult, Trace
+from dawr_mj.io.figures.options import PRESETS
+from dawr_mj.io.figures.overlay import BUCKETS, _envelope, write_figures
+from dawr_mj.sim.trace import RunResult, Trace
+from dawr_mj.spec.scenario import validate_scenario
 from tests.conftest import SCENARIOS, paper_document, paper_outcome, run_cli
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -115,7 +115,7 @@ def _with_units(trace):
 
 
 def test_every_axis_has_its_unit_and_the_effort_panel_says_what_its_lines_are():
-    from dawr_mj.figures import _draw
+    from dawr_mj.io.figures.overlay import _draw
 
     t = np.linspace(0.0, 5.0, 200)
     result = _result({"none": _with_units(_trace("none", t, True, 1.0))},
@@ -133,7 +133,7 @@ def test_every_axis_has_its_unit_and_the_effort_panel_says_what_its_lines_are():
 
 
 def test_a_scenarios_figures_share_the_overlays_y_limits_and_name_the_laws_drawn():
-    from dawr_mj.figures import draw_figures
+    from dawr_mj.io.figures.overlay import draw_figures
 
     t = np.linspace(0.0, 5.0, 200)
     result = _result({"none": _trace("none", t, True, 3.0), "daw": _trace("daw", t, True, 0.2)},
@@ -150,7 +150,7 @@ def test_a_scenarios_figures_share_the_overlays_y_limits_and_name_the_laws_drawn
 
 
 def test_a_law_whose_x_c_is_the_twins_says_so_where_the_lines_coincide():
-    from dawr_mj.figures import _draw
+    from dawr_mj.io.figures.overlay import _draw
 
     t = np.linspace(0.0, 5.0, 200)
     twin = _trace("unsaturated", t, False, 0.5)

@@ -8,7 +8,7 @@ from __future__ import annotations
 import struct
 import xml.etree.ElementTree as ElementTree
 
-from dawr_mj.run_folder import LOCK_FILE, RECORD_FILE
+from dawr_mj.io.run_folder import LOCK_FILE, RECORD_FILE
 from tests.conftest import SCENARIOS, run_cli
 
 PUSH = [str(SCENARIOS / "panda_push.yaml"), "--no-rerun", "--quiet", "--set", "duration=2",

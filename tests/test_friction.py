@@ -2,9 +2,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from dawr_mj.friction import CoulombViscous, LuGre, MujocoJointFriction, NoFriction
-from dawr_mj.plant import PlantDescription, compile_plant
-from dawr_mj.robots import known_robots
+from dawr_mj.plant.friction import CoulombViscous, LuGre, MujocoJointFriction, NoFriction
+from dawr_mj.plant.mujoco_plant import PlantDescription, compile_plant
+from dawr_mj.robot.registry import known_robots
 
 
 def _lugre(n=1, **kw):

@@ -12,10 +12,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dawr_mj.build import build
-from dawr_mj.friction import CoulombViscous
-from dawr_mj.run import run_scenario
-from dawr_mj.scenario import DEFAULT_SMOOTHING_VELOCITY, validate_scenario
+from dawr_mj.builders.experiment import build
+from dawr_mj.plant.friction import CoulombViscous
+from dawr_mj.runners.run import run_scenario
+from dawr_mj.spec.scenario import DEFAULT_SMOOTHING_VELOCITY, validate_scenario
 from tests.conftest import SCENARIOS, paper_document, run_cli
 
 CHEAP = settings(max_examples=60, deadline=None, derandomize=True, database=None)

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from dawr_mj.gains import PidGains, check_assumptions
+from dawr_mj.control.gains import PidGains, check_assumptions
 
 
 def test_force_level_conversion_matches_eq_36():

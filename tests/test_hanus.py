@@ -6,12 +6,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dawr_mj.build import build
+from dawr_mj.builders.experiment import build
 from dawr_mj.compensators import BackCalculation, StepSignals
 from dawr_mj.compensators.hanus import CLASS_PATH, ConditioningTechnique
-from dawr_mj.gains import PidGains
-from dawr_mj.run import run_experiment
-from dawr_mj.scenario import load_scenario
+from dawr_mj.control.gains import PidGains
+from dawr_mj.runners.run import run_experiment
+from dawr_mj.spec.scenario import load_scenario
 from tests.conftest import SCENARIOS, run_cli
 
 HANUS = {"name": "hanus", "class": CLASS_PATH}

@@ -3,7 +3,7 @@
 
 - A run owns its `--out`: a later run replaces the earlier one's files whole, a user's own file is
   never touched (one at a name the run writes is refused), a concurrent run is refused, and stale
-  staging folders of killed runs are removed (`dawr_mj.run_folder`).
+  staging folders of killed runs are removed (`dawr_mj.io.run_folder`).
 - `--out ""`, a symlinked `--out` and links planted at the names a run writes.
 - A metric against an unsaturated twin that diverged is undefined: null with its reason, marked in
   the table, and a gate on it fails saying why.
@@ -27,8 +27,8 @@ from hypothesis import strategies as st
 
 from dawr_mj.artifacts import write_atomic
 from dawr_mj.errors import OutputError
-from dawr_mj.replay import resolve_recording
-from dawr_mj.run_folder import LOCK_FILE, RECORD_FILE, RunFolder
+from dawr_mj.io.run_folder import LOCK_FILE, RECORD_FILE, RunFolder
+from dawr_mj.runners.replay import resolve_recording
 from tests.conftest import ROOT, SCENARIOS, paper_document, run_cli
 
 PAPER = str(SCENARIOS / "paper_position.yaml")

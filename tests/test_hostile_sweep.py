@@ -21,10 +21,10 @@ import pyarrow.parquet as pq
 import pytest
 
 from dawr_mj.errors import OutputError
-from dawr_mj.run_folder import LOCK_FILE, RunFolder, folder_held
-from dawr_mj.sweep import run_sweep
-from dawr_mj.sweep_spec import load_sweep
-from dawr_mj.sweep_table import PARTS, RESULTS
+from dawr_mj.io.run_folder import LOCK_FILE, RunFolder, folder_held
+from dawr_mj.runners.sweep.runner import run_sweep
+from dawr_mj.runners.sweep.spec import load_sweep
+from dawr_mj.runners.sweep.table import PARTS, RESULTS
 from tests.conftest import ROOT, run_cli
 from tests.test_sweep import write_spec
 

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 import yaml
 
-from dawr_mj.model import RobotModel
-from dawr_mj.urdf import RobotDescription, UrdfError, load_description
-from dawr_mj.urdf_checks import MAX_LINKS, MAX_URDF_BYTES
-from dawr_mj.viewer_meshes import light_glb
+from dawr_mj.io.viewer_meshes import light_glb
+from dawr_mj.robot.model import RobotModel
+from dawr_mj.robot.urdf import RobotDescription, UrdfError, load_description
+from dawr_mj.robot.urdf_checks import MAX_LINKS, MAX_URDF_BYTES
 from tests.conftest import run_cli, two_link_urdf
 from tests.test_recording import read_entities
 

@@ -20,7 +20,8 @@ from hypothesis import strategies as st
 
 from dawr_mj.compensators import registry
 from dawr_mj.errors import Problem, ScenarioError, _show
-from dawr_mj.scenario import (
+from dawr_mj.runners.sweep.spec import load_sweep, prepare_job, yaml_value
+from dawr_mj.spec.scenario import (
     MAX_ALIASES,
     MAX_NODES,
     _parse_yaml,
@@ -28,7 +29,6 @@ from dawr_mj.scenario import (
     read_yaml,
     validate_scenario,
 )
-from dawr_mj.sweep_spec import load_sweep, prepare_job, yaml_value
 from tests.conftest import ROOT, SCENARIOS, run_cli
 
 BASE = SCENARIOS / "paper_position.yaml"

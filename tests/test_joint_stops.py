@@ -11,15 +11,15 @@ import mujoco
 import numpy as np
 import pytest
 
-from dawr_mj.expectations import evaluate_expect, measured
-from dawr_mj.metrics import outside_range
-from dawr_mj.plant import PlantDescription, compile_plant
-from dawr_mj.robots import known_robots
-from dawr_mj.run import run_scenario
-from dawr_mj.scenario import validate_scenario
-from dawr_mj.sweep_table import metric_columns
-from dawr_mj.table import metrics_table
-from dawr_mj.urdf import load_description
+from dawr_mj.analysis.expectations import evaluate_expect, measured
+from dawr_mj.analysis.metrics import outside_range
+from dawr_mj.io.terminal_table import metrics_table
+from dawr_mj.plant.mujoco_plant import PlantDescription, compile_plant
+from dawr_mj.robot.registry import known_robots
+from dawr_mj.robot.urdf import load_description
+from dawr_mj.runners.run import run_scenario
+from dawr_mj.runners.sweep.table import metric_columns
+from dawr_mj.spec.scenario import validate_scenario
 from tests.conftest import run_cli, shipped_document, shipped_outcome
 
 WRIST = 5

@@ -11,7 +11,7 @@ from packaging.requirements import Requirement
 from packaging.utils import canonicalize_name
 from uv import find_uv_bin
 
-from dawr_mj.locked_versions import LOCKED_FILE, describe, lock_status, locked_here
+from dawr_mj.io.locked_versions import LOCKED_FILE, describe, lock_status, locked_here
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -10,11 +10,11 @@ over the run.
 import numpy as np
 import pytest
 
-from dawr_mj.build import build
-from dawr_mj.loop import run_rows, simulate
-from dawr_mj.model import BATCH_SOLVE_ROWS
-from dawr_mj.row_batch import RowBatch
-from dawr_mj.scenario import load_scenario, validate_scenario
+from dawr_mj.builders.experiment import build
+from dawr_mj.builders.rows import rows_of, simulate
+from dawr_mj.robot.model import BATCH_SOLVE_ROWS
+from dawr_mj.sim.loop import run_rows
+from dawr_mj.spec.scenario import load_scenario, validate_scenario
 from tests.conftest import SCENARIOS, paper_document
 from tests.oracle_loop import simulate_oracle
 
@@ -117,7 +117,7 @@ def test_all_laws_on_the_pushed_arm_equal_the_oracle_through_the_batched_solve()
 def test_mujoco_warnings_end_a_row_as_in_the_oracle(batch_from, monkeypatch):
     # A start beyond MuJoCo's bound on positions (1e10): MuJoCo warns and resets at the first
     # step, while gentle gains keep the control itself below the bound.
-    import dawr_mj.plant as plant_module
+    import dawr_mj.plant.mujoco_plant as plant_module
 
     if batch_from is not None:
         monkeypatch.setattr(plant_module, "BATCH_STEP_ROWS", batch_from)
@@ -139,8 +139,8 @@ def test_batched_rows_equal_single_rows():
     # 5 DAW rows solve M^-1 (u - sat(u)) in one batched call, one DAW row alone one by one: both
     # with the world-frame ABA, so to the bit
     exp = build(load_scenario(SCENARIOS / "bench_panda.yaml", ["duration=0.8"]))
-    batch = run_rows(RowBatch.of(exp, ["daw"] * 5 + ["unsaturated"], [True] * 5 + [False]))
-    single = run_rows(RowBatch.of(exp, ["daw", "unsaturated"], [True, False]))
+    batch = run_rows(rows_of(exp, ["daw"] * 5 + ["unsaturated"], [True] * 5 + [False]))
+    single = run_rows(rows_of(exp, ["daw", "unsaturated"], [True, False]))
     assert np.any(single[0].u != single[0].sat_u)  # it saturates
     for row in batch[:5]:
         for field in FIELDS:
@@ -151,23 +151,23 @@ def test_batched_rows_equal_single_rows():
 def test_rows_must_put_the_saturated_ones_first():
     exp = build(load_scenario(SCENARIOS / "paper_position.yaml", ["duration=0.1", "disturbances=[]"]))
     with pytest.raises(ValueError, match="saturated rows come before"):
-        run_rows(RowBatch.of(exp, ["unsaturated", "daw"], [False, True]))
+        run_rows(rows_of(exp, ["unsaturated", "daw"], [False, True]))
 
 
 @pytest.mark.parametrize("name", ["bench_panda", "paper_force"])
 def test_a_batch_of_simulations_steps_like_one_mjdata_per_row(name, monkeypatch):
     """From `BATCH_STEP_ROWS` rows on the plant steps with `mujoco.batch.Batch`: the same numbers,
     the wall's force included (read from the contact sensor either way)."""
-    import dawr_mj.plant as plant_module
+    import dawr_mj.plant.mujoco_plant as plant_module
 
     overrides = ["duration=0.8"]
     if name == "paper_force":
         overrides = ["duration=1.6", "disturbances.0.start=0.5", "disturbances.0.end=1.2"]
     exp = build(load_scenario(SCENARIOS / f"{name}.yaml", overrides))
     labels, saturated = ["none", "daw", "daw", "unsaturated"], [True, True, True, False]
-    per_row = run_rows(RowBatch.of(exp, labels, saturated))
+    per_row = run_rows(rows_of(exp, labels, saturated))
     monkeypatch.setattr(plant_module, "BATCH_STEP_ROWS", 2)
-    batched = run_rows(RowBatch.of(exp, labels, saturated))
+    batched = run_rows(rows_of(exp, labels, saturated))
     for a, b in zip(batched, per_row, strict=True):
         assert a.status == b.status == "ok" and a.mujoco_warnings == b.mujoco_warnings
         for field in FIELDS:
@@ -180,7 +180,7 @@ def test_rows_may_carry_plants_of_their_own():
     heavier than the model) give what each plant gives in a run of its own."""
     import mujoco
 
-    from dawr_mj.plant import compile_plant
+    from dawr_mj.plant.mujoco_plant import compile_plant
 
     doc = paper_document()
     doc["duration"] = 5.0
@@ -188,11 +188,11 @@ def test_rows_may_carry_plants_of_their_own():
     nominal, heavier, twin = (compile_plant(exp.plant, saturated=s) for s in (True, True, False))
     heavier.body_mass[heavier.body("carriage").id] *= 1.5
     mujoco.mj_setConst(heavier, mujoco.MjData(heavier))  # MuJoCo 4 keeps derived inertias
-    mixed = run_rows(RowBatch.of(
+    mixed = run_rows(rows_of(
         exp, ["daw", "daw", "unsaturated"], [True, True, False], plant_models=[nominal, heavier, twin]
     ))
-    alone = run_rows(RowBatch.of(exp, ["daw", "unsaturated"], [True, False]))
-    alone_heavier = run_rows(RowBatch.of(exp, ["daw", "unsaturated"], [True, False],
+    alone = run_rows(rows_of(exp, ["daw", "unsaturated"], [True, False]))
+    alone_heavier = run_rows(rows_of(exp, ["daw", "unsaturated"], [True, False],
                                          plant_models=[heavier, twin]))
     for field in FIELDS:
         assert np.array_equal(getattr(mixed[0], field), getattr(alone[0], field)), field

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from dawr_mj.build import build
-from dawr_mj.loop import simulate
-from dawr_mj.margins import disturbance_peak, gravity_extremes, margins
-from dawr_mj.scenario import load_scenario, validate_scenario
+from dawr_mj.analysis.margins import disturbance_peak, gravity_extremes, margins
+from dawr_mj.builders.experiment import build
+from dawr_mj.builders.rows import simulate
+from dawr_mj.spec.scenario import load_scenario, validate_scenario
 from tests.conftest import SCENARIOS, paper_document
 
 

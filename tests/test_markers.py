@@ -1,11 +1,11 @@
-"""Generated parts of Markdown files (`dawr_mj.markers`): found exactly, replaced alone."""
+"""Generated parts of Markdown files (`dawr_mj.io.markers`): found exactly, replaced alone."""
 
 from pathlib import Path
 
 import pytest
 
 from dawr_mj.errors import ScenarioError
-from dawr_mj.markers import named_spans, replaced
+from dawr_mj.io.markers import named_spans, replaced
 
 DOC = """# title
 <!-- numbers:a:begin -->

@@ -1,5 +1,12 @@
-from dawr_mj.meshes import BELOW_DEPTH, link_meshes, mesh_files, missing_meshes, package_roots, resolve_uri
-from dawr_mj.robots import example_robot_data_dir, known_robots
+from dawr_mj.robot.meshes import (
+    BELOW_DEPTH,
+    link_meshes,
+    mesh_files,
+    missing_meshes,
+    package_roots,
+    resolve_uri,
+)
+from dawr_mj.robot.registry import example_robot_data_dir, known_robots
 
 
 def test_package_uris_resolve_inside_the_example_robot_data_share_folder():

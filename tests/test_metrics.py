@@ -1,4 +1,4 @@
-"""The metrics of one trace (dawr_mj.metrics) on hand-made traces: each expected number is derived
+"""The metrics of one trace (dawr_mj.analysis.metrics) on hand-made traces: each expected number is derived
 by hand in the test. h = 0.25 s and errors in powers of two keep every expected number exact."""
 
 import numpy as np
@@ -7,7 +7,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from dawr_mj.metrics import (
+from dawr_mj.analysis.metrics import (
     METRIC_UNITS,
     METRICS,
     Judging,
@@ -19,7 +19,7 @@ from dawr_mj.metrics import (
     release_index_of,
     settling_time,
 )
-from dawr_mj.trace import Trace
+from dawr_mj.sim.trace import Trace
 
 H = 0.25
 """[s] t = 0, 0.25, ..., 1.75 for the usual 8 samples."""
@@ -565,9 +565,9 @@ def test_on_a_real_arm_the_saturated_fraction_is_the_steps_the_applied_force_dif
     the applied force is exactly sat(u) of the policy, so the metric (computed from u and the
     limits) counts exactly the steps in which MuJoCo applied something else than u; under
     scale, joints within their own limits are counted too."""
-    from dawr_mj.build import build
-    from dawr_mj.run import run_experiment
-    from dawr_mj.scenario import load_scenario
+    from dawr_mj.builders.experiment import build
+    from dawr_mj.runners.run import run_experiment
+    from dawr_mj.spec.scenario import load_scenario
     from tests.conftest import SCENARIOS
 
     sets = ["duration=1.5", "disturbances.0.start=0.3", "disturbances.0.end=1.2", "compensators=[none]",

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from dawr_mj.build import build
+from dawr_mj.builders.experiment import build
 from dawr_mj.errors import ModelParityError
-from dawr_mj.model import ParityReport, RobotModel, parity, require_parity
-from dawr_mj.plant import compile_plant
-from dawr_mj.robots import MODELS_DIR
-from dawr_mj.scenario import validate_scenario
+from dawr_mj.plant.mujoco_plant import compile_plant
+from dawr_mj.robot.model import ParityReport, RobotModel, parity, require_parity
+from dawr_mj.robot.registry import MODELS_DIR
+from dawr_mj.spec.scenario import validate_scenario
 from tests.conftest import paper_document
 
 

@@ -9,13 +9,13 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from dawr_mj.build import build
+from dawr_mj.builders.experiment import build
+from dawr_mj.builders.laws import make_compensator
+from dawr_mj.builders.rows import simulate
 from dawr_mj.compensators import COMPENSATORS, LoopFacts, ModelRecoveryAntiWindup, StepSignals
-from dawr_mj.compensators.factory import make_compensator
 from dawr_mj.compensators.registry import compensator_class
-from dawr_mj.gains import PidGains
-from dawr_mj.loop import simulate
-from dawr_mj.scenario import load_scenario
+from dawr_mj.control.gains import PidGains
+from dawr_mj.spec.scenario import load_scenario
 from tests.conftest import SCENARIOS, run_cli
 from tests.oracle_loop import simulate_oracle
 from tests.test_loop import _assert_equal

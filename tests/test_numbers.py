@@ -25,13 +25,13 @@ def _shared(name: str, compensators: tuple[str, ...] | None = None):
 
 @pytest.fixture(scope="module")
 def context():
-    from dawr_mj.numbers import Context
+    from dawr_mj.runners.numbers.blocks import Context
 
     return Context(outcome=_shared)
 
 
 def test_every_block_of_readme_is_current(context):
-    from dawr_mj.numbers import regenerate
+    from dawr_mj.runners.numbers.blocks import regenerate
 
     stale, written = regenerate([README], check=True, context=context)
     assert written == []
@@ -39,8 +39,8 @@ def test_every_block_of_readme_is_current(context):
 
 
 def test_readme_holds_every_block():
-    from dawr_mj.markers import named_spans
-    from dawr_mj.numbers import PREFIX, blocks
+    from dawr_mj.io.markers import named_spans
+    from dawr_mj.runners.numbers.blocks import PREFIX, blocks
 
     spans = named_spans(README, README.read_text(encoding="utf-8"), PREFIX)
     assert set(spans) == set(blocks())
@@ -56,7 +56,7 @@ def _edited(text: str, name: str) -> str:
 
 
 def test_check_fails_naming_the_block_whose_number_was_edited(context, tmp_path):
-    from dawr_mj.numbers import regenerate
+    from dawr_mj.runners.numbers.blocks import regenerate
 
     readme = tmp_path / "README.md"
     readme.write_text(_edited(README.read_text(encoding="utf-8"), "task_space"), encoding="utf-8")
@@ -74,7 +74,7 @@ def test_check_fails_naming_the_block_whose_number_was_edited(context, tmp_path)
 
 
 def test_a_changed_spec_makes_its_study_block_stale(tmp_path, monkeypatch):
-    import dawr_mj.numbers as numbers
+    import dawr_mj.runners.numbers.blocks as numbers
 
     block = next(b for b in numbers.blocks().values() if not b.cheap)
     root = tmp_path / "checkout"
@@ -110,7 +110,7 @@ def _no_runs(name, compensators=None):
 
 def test_a_sensitive_row_gets_a_footnote_mark():
     """panda_force_wall's uncompensated arm crashes into the wall: its row is sensitive, DAW's not."""
-    from dawr_mj.numbers_runs import SENSITIVE_MARK, SENSITIVE_NOTE, task_space_table
+    from dawr_mj.runners.numbers.runs import SENSITIVE_MARK, SENSITIVE_NOTE, task_space_table
 
     outcome = _shared("panda_force_wall")
     assert outcome.sensitivity.sensitive_rows() == ["none"]

@@ -1,5 +1,5 @@
 """One colour per compensator: the run figures, the sweep plots and the recording take theirs
-from `dawr_mj.palette`, so a law is the same colour in all three."""
+from `dawr_mj.io.figures.palette`, so a law is the same colour in all three."""
 
 from __future__ import annotations
 
@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 
 from dawr_mj.conventions import TWIN
-from dawr_mj.figures import _draw
-from dawr_mj.palette import EXTRA, FIXED, REFERENCE_ON_DARK, colours, matplotlib_colour
-from dawr_mj.recording import RecordingLayout
-from dawr_mj.scenario import validate_scenario
-from dawr_mj.sweep_plot import _draw_panel
-from dawr_mj.sweep_spec import PlotSpec
-from dawr_mj.trace import RunResult
+from dawr_mj.io.figures.overlay import _draw
+from dawr_mj.io.figures.palette import EXTRA, FIXED, REFERENCE_ON_DARK, colours, matplotlib_colour
+from dawr_mj.io.recording import RecordingLayout
+from dawr_mj.runners.sweep.plot import _draw_panel
+from dawr_mj.runners.sweep.spec import PlotSpec
+from dawr_mj.sim.trace import RunResult
+from dawr_mj.spec.scenario import validate_scenario
 from tests.conftest import paper_document
 from tests.test_figures import _trace
 

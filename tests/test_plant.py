@@ -4,9 +4,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from dawr_mj.build import build
-from dawr_mj.plant import Plant
-from dawr_mj.scenario import validate_scenario
+from dawr_mj.builders.experiment import build
+from dawr_mj.plant.mujoco_plant import Plant
+from dawr_mj.spec.scenario import validate_scenario
 from tests.conftest import paper_document
 
 

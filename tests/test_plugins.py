@@ -13,12 +13,12 @@ import pytest
 import yaml
 
 import dawr_mj
-from dawr_mj.build import build
+from dawr_mj.builders.experiment import build
+from dawr_mj.builders.laws import make_compensator
 from dawr_mj.compensators import COMPENSATORS, NoCompensator, registry
-from dawr_mj.compensators.factory import make_compensator
 from dawr_mj.compensators.registry import register_compensator
 from dawr_mj.errors import ScenarioError
-from dawr_mj.scenario import validate_scenario
+from dawr_mj.spec.scenario import validate_scenario
 from tests.conftest import ROOT
 
 LAW = '''

@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 import yaml
 
-from dawr_mj.build import build
-from dawr_mj.loop import PROGRESS_UPDATES, simulate
-from dawr_mj.scenario import validate_scenario
+from dawr_mj.builders.experiment import build
+from dawr_mj.builders.rows import simulate
+from dawr_mj.sim.loop import PROGRESS_UPDATES
+from dawr_mj.spec.scenario import validate_scenario
 from tests.conftest import SCENARIOS, SHORT, paper_document, run_cli, run_cli_on_terminal, screen_lines
 
 BAR_MARKS = ("\r", "█", " s sim ")
@@ -62,7 +63,7 @@ def test_the_last_time_told_is_where_a_batch_that_ended_early_stopped():
 
 
 def test_run_experiment_names_the_stage_after_the_simulation():
-    from dawr_mj.run import run_scenario
+    from dawr_mj.runners.run import run_scenario
 
     recorder = Recorder()
     run_scenario(_short_scenario(), progress=recorder)

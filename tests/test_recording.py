@@ -16,7 +16,7 @@ import rerun as rr
 from rerun.chunk import RrdReader
 
 from dawr_mj.conventions import TWIN
-from dawr_mj.recording import (
+from dawr_mj.io.recording import (
     RECORDING_FILE,
     SERIES_TOLERANCE,
     TIMELINE,
@@ -26,10 +26,10 @@ from dawr_mj.recording import (
     measure_overhead,
     write_recording,
 )
-from dawr_mj.recording.scene import JOINT_TOLERANCE
-from dawr_mj.robots import MODELS_DIR
-from dawr_mj.run import run_scenario
-from dawr_mj.scenario import load_scenario, validate_scenario
+from dawr_mj.io.recording.scene import JOINT_TOLERANCE
+from dawr_mj.robot.registry import MODELS_DIR
+from dawr_mj.runners.run import run_scenario
+from dawr_mj.spec.scenario import load_scenario, validate_scenario
 from tests.conftest import SCENARIOS, paper_outcome, two_link_urdf
 
 SIGNALS = ("q", "q_d", "e", "x_c", "x_aw/pos", "x_aw/vel", "u", "sat_u", "d")
@@ -270,7 +270,7 @@ def _views(outcome) -> list:
     """Every view of the outcome's blueprint, depth first."""
     import rerun.blueprint as rrb
 
-    from dawr_mj.recording import build_blueprint
+    from dawr_mj.io.recording import build_blueprint
 
     blueprint = build_blueprint(RecordingLayout.of(outcome))
     views, pending = [], list(blueprint.root_container.contents)
@@ -425,10 +425,10 @@ FOREARM_STL = _stl(_TIP[[[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]]])
 
 
 def _light(stl: bytes) -> bytes:
-    """The light glTF copy `dawr_mj.viewer_meshes` makes of an STL file's bytes."""
+    """The light glTF copy `dawr_mj.io.viewer_meshes` makes of an STL file's bytes."""
     import tempfile
 
-    from dawr_mj.viewer_meshes import light_glb
+    from dawr_mj.io.viewer_meshes import light_glb
 
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "mesh.stl"
@@ -502,7 +502,7 @@ def test_arm_signals_per_joint_and_end_effector(arm):
 
 
 def test_arm_mesh_is_found_through_its_package(arm):
-    """The package:// mesh reaches rerun's URDF loader by the path `dawr_mj.meshes` resolved it to
+    """The package:// mesh reaches rerun's URDF loader by the path `dawr_mj.robot.meshes` resolved it to
     (a copy of the URDF names it), without touching the environment (ROS_PACKAGE_PATH)."""
     _, entities = arm
     meshes = [e for e in entities if "Asset3D:blob" in entities[e]["static"]]
@@ -515,9 +515,9 @@ def test_arm_mesh_is_found_through_its_package(arm):
 
 
 def test_the_viewer_gets_each_meshs_light_copy(arm, tmp_path):
-    """The embedded mesh is the light glTF copy of the URDF's STL (`dawr_mj.viewer_meshes`), the
+    """The embedded mesh is the light glTF copy of the URDF's STL (`dawr_mj.io.viewer_meshes`), the
     same bytes for every arm; without `light`, the URDF copy names the file itself."""
-    from dawr_mj.recording.viewer_urdf import viewer_urdf
+    from dawr_mj.io.recording.viewer_urdf import viewer_urdf
 
     outcome, entities = arm
     meshes = [entities[e]["static"] for e in entities if "Asset3D:blob" in entities[e]["static"]]
@@ -533,7 +533,7 @@ def test_the_viewer_gets_each_meshs_light_copy(arm, tmp_path):
 def test_arm_blueprint_has_a_tab_per_joint(arm):
     import rerun.blueprint as rrb
 
-    from dawr_mj.recording import build_blueprint
+    from dawr_mj.io.recording import build_blueprint
 
     outcome, _ = arm
     blueprint = build_blueprint(RecordingLayout.of(outcome))
@@ -573,8 +573,8 @@ def test_end_effector_falls_back_to_the_deepest_body():
 def test_a_multi_joint_recording_opens_on_the_joint_that_saturates_longest():
     import rerun.blueprint as rrb
 
-    from dawr_mj.recording import build_blueprint
-    from dawr_mj.recording.layout import most_saturated
+    from dawr_mj.io.recording import build_blueprint
+    from dawr_mj.io.recording.layout import most_saturated
     from tests.test_figures import _trace
 
     t = np.linspace(0.0, 5.0, 200)
@@ -639,7 +639,7 @@ def test_each_arm_is_tinted_with_its_runs_colour(position, arm):
 @pytest.mark.parametrize("case", ["position", "arm"])
 def test_the_camera_sees_every_arm_whole(case, request):
     """Every frame of every arm, at every view sample, lies inside the eye's field of view."""
-    from dawr_mj.recording.scene import FIELD_OF_VIEW, SceneGeometry
+    from dawr_mj.io.recording.scene import FIELD_OF_VIEW, SceneGeometry
 
     outcome = request.getfixturevalue(case)[0]
     traces = {**outcome.result.traces, TWIN: outcome.result.twin}

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from dawr_mj.reference import MinimumJerk, PrefilteredStep, Sinusoid
+from dawr_mj.control.reference import MinimumJerk, PrefilteredStep, Sinusoid
 
 
 @pytest.mark.parametrize(("a1", "a0"), [(11.4, 130.0), (20.0, 100.0), (30.0, 100.0)])

@@ -8,8 +8,8 @@ from html.parser import HTMLParser
 import pytest
 
 from dawr_mj.conventions import METRICS
-from dawr_mj.locked_versions import describe, lock_status
-from dawr_mj.report import REPORT_FILE
+from dawr_mj.io.locked_versions import describe, lock_status
+from dawr_mj.io.report import REPORT_FILE
 from tests.conftest import SCENARIOS, SHORT, paper_document, run_cli
 
 VOID = {"meta", "img", "br", "hr", "link", "input", "col", "area", "base", "wbr", "source"}

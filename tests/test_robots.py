@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 import dawr_mj
-from dawr_mj.build import load_check
-from dawr_mj.model import RobotModel, parity
-from dawr_mj.plant import PlantDescription, compile_plant
-from dawr_mj.robots import MODELS_DIR, example_robot_data_dir, known_robots
-from dawr_mj.urdf import load_description
+from dawr_mj.builders.experiment import load_check
+from dawr_mj.plant.mujoco_plant import PlantDescription, compile_plant
+from dawr_mj.robot.model import RobotModel, parity
+from dawr_mj.robot.registry import MODELS_DIR, example_robot_data_dir, known_robots
+from dawr_mj.robot.urdf import load_description
 from tests.conftest import ROOT, SCENARIOS, run_cli
 
 ROBOTS = known_robots()

@@ -1,4 +1,4 @@
-"""Points as rows of one simulation (`dawr_mj.row_batch`): a batch of points that differ in the
+"""Points as rows of one simulation (`dawr_mj.sim.row_batch`): a batch of points that differ in the
 fields a batch carries per row gives every point the numbers it gets alone, to the bit."""
 
 import math
@@ -7,12 +7,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dawr_mj.build import build
-from dawr_mj.loop import simulate, simulate_points
-from dawr_mj.row_batch import STACKABLE, batch_key, stack_points, stackable
-from dawr_mj.scenario import load_scenario, validate_scenario
-from dawr_mj.sweep import run_points
-from dawr_mj.sweep_spec import load_sweep, prepare_job
+from dawr_mj.builders.experiment import build
+from dawr_mj.builders.rows import STACKABLE, batch_key, simulate, simulate_points, stack_points, stackable
+from dawr_mj.runners.sweep.runner import run_points
+from dawr_mj.runners.sweep.spec import load_sweep, prepare_job
+from dawr_mj.spec.scenario import load_scenario, validate_scenario
 from tests.conftest import SCENARIOS, paper_document
 
 FIELDS = ("q", "qd", "y", "dy", "u", "sat_u", "x_c", "x_aw", "d", "f_wall")
@@ -154,7 +153,7 @@ def test_a_key_is_stackable_when_it_is_or_lies_inside_a_stackable_field():
 
 
 def test_every_stackable_field_is_a_field_of_the_scenario_schema():
-    from dawr_mj.scenario import Scenario
+    from dawr_mj.spec.scenario import Scenario
 
     schema = Scenario.model_json_schema()
     for key in STACKABLE:

@@ -1,4 +1,4 @@
-"""Direction-preserving saturation, `plant.saturation.policy: scale` (dawr_mj.saturation).
+"""Direction-preserving saturation, `plant.saturation.policy: scale` (dawr_mj.control.saturation).
 
 First the function alone (hypothesis over commands and limits), then the actuation objects, then
 the real loop (MuJoCo plant, Pinocchio controller): a scalar scale is a clip, the batched loop
@@ -11,11 +11,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dawr_mj.actuation import ActuatorDynamics, DirectActuation
-from dawr_mj.build import build
-from dawr_mj.loop import simulate
-from dawr_mj.saturation import saturate
-from dawr_mj.scenario import load_scenario
+from dawr_mj.builders.experiment import build
+from dawr_mj.builders.rows import simulate
+from dawr_mj.control.actuation import ActuatorDynamics, DirectActuation
+from dawr_mj.control.saturation import saturate
+from dawr_mj.spec.scenario import load_scenario
 from tests.conftest import SCENARIOS, run_cli, shipped_outcome
 from tests.oracle_loop import simulate_oracle
 
@@ -184,7 +184,7 @@ def test_on_the_pushed_panda_scale_drags_every_joint_and_daw_still_holds_the_pos
     7 s run): the twin is the same to the bit; without compensation the scaled arm runs away."""
     scale = shipped_outcome("panda_push_scale")
     clip = build(load_scenario(SCENARIOS / "panda_push.yaml", ["duration=5.0"]))
-    from dawr_mj.run import run_experiment
+    from dawr_mj.runners.run import run_experiment
 
     clip = run_experiment(clip)
     for field in FIELDS:

@@ -16,10 +16,10 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from dawr_mj.build import build
+from dawr_mj.builders.experiment import build
+from dawr_mj.builders.rows import simulate
 from dawr_mj.errors import DawrError, ScenarioError
-from dawr_mj.loop import simulate
-from dawr_mj.scenario import _KIND_MODELS, _SPEC_MODELS, Scenario, load_scenario, validate_scenario
+from dawr_mj.spec.scenario import _KIND_MODELS, _SPEC_MODELS, Scenario, load_scenario, validate_scenario
 from tests.conftest import SCENARIOS
 
 SHIPPED = {path: yaml.safe_load(path.read_text()) for path in sorted(SCENARIOS.glob("*.yaml"))}

@@ -9,7 +9,7 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from dawr_mj.palette import FIXED
+from dawr_mj.io.figures.palette import FIXED
 from tests.conftest import SCENARIOS, run_cli
 
 

@@ -1,15 +1,15 @@
-"""The controller's sensors (dawr_mj.sensing), each effect checked against its definition on a
+"""The controller's sensors (dawr_mj.control.sensing), each effect checked against its definition on a
 recorded trace; the loop's use of them is compared with the oracle in tests/test_loop.py."""
 
 import numpy as np
 import pytest
 
-from dawr_mj.build import build
+from dawr_mj.builders.experiment import build
+from dawr_mj.builders.rows import simulate
+from dawr_mj.control.sensing import JointSensors, PerfectSensing
 from dawr_mj.errors import ScenarioError
-from dawr_mj.loop import simulate
-from dawr_mj.scenario import load_scenario
-from dawr_mj.sensing import JointSensors, PerfectSensing
-from dawr_mj.trace import trace_bytes
+from dawr_mj.sim.trace import trace_bytes
+from dawr_mj.spec.scenario import load_scenario
 from tests.conftest import SCENARIOS
 
 

@@ -1,4 +1,4 @@
-"""The sensitivity measure (`dawr_mj.sensitivity`) on real MuJoCo runs: where the perturbed rows
+"""The sensitivity measure (`dawr_mj.analysis.sensitivity`) on real MuJoCo runs: where the perturbed rows
 start, that they leave the other rows' traces alone, which rows it calls sensitive, and what
 metrics.json, the table and `check` make of it."""
 
@@ -8,15 +8,8 @@ import json
 import numpy as np
 import pytest
 
-from dawr_mj.build import build
-from dawr_mj.conventions import METRICS, TWIN
-from dawr_mj.expectations import Measured, evaluate_expect
-from dawr_mj.loop import simulate, simulate_points
-from dawr_mj.plant import Plant
-from dawr_mj.report import render_report
-from dawr_mj.run import run_scenario
-from dawr_mj.scenario import Bound, load_scenario
-from dawr_mj.sensitivity import (
+from dawr_mj.analysis.expectations import Measured, evaluate_expect
+from dawr_mj.analysis.sensitivity import (
     HEADLINE,
     PERTURBATION,
     SENSITIVE_CHANGE,
@@ -26,7 +19,14 @@ from dawr_mj.sensitivity import (
     perturbed_point,
     relative_change,
 )
-from dawr_mj.table import SENSITIVE_NOTE, outcome_table
+from dawr_mj.builders.experiment import build
+from dawr_mj.builders.rows import simulate, simulate_points
+from dawr_mj.conventions import METRICS, TWIN
+from dawr_mj.io.report import render_report
+from dawr_mj.io.terminal_table import SENSITIVE_NOTE, outcome_table
+from dawr_mj.plant.mujoco_plant import Plant
+from dawr_mj.runners.run import run_scenario
+from dawr_mj.spec.scenario import Bound, load_scenario
 from tests.conftest import SCENARIOS, run_cli, shipped_document
 
 TRACE_ARRAYS = ("q", "qd", "y", "dy", "x_c", "x_aw", "u", "sat_u", "f_wall", "d")

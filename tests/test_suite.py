@@ -20,8 +20,7 @@ from hypothesis import strategies as st
 from dawr_mj.compensators import COMPENSATORS
 from dawr_mj.conventions import TWIN
 from dawr_mj.errors import ScenarioError
-from dawr_mj.scenario import load_scenario
-from dawr_mj.suite import (
+from dawr_mj.runners.suite.definition import (
     SUITE_DIR,
     SUITE_VERSION,
     TABLE_METRICS,
@@ -34,7 +33,8 @@ from dawr_mj.suite import (
     suite_laws,
     suite_scenarios,
 )
-from dawr_mj.suite_table import heatmap_matrix
+from dawr_mj.runners.suite.table import heatmap_matrix
+from dawr_mj.spec.scenario import load_scenario
 from tests.conftest import run_cli
 
 FILES = sorted(p.stem for p in SUITE_DIR.glob("*.yaml"))
@@ -184,7 +184,7 @@ def test_every_suite_scenario_validates_and_says_its_version_output_and_purpose(
         load_scenario(path, [*entry.short, *overrides])
     assert scenario.name == name
     # every file gates the suite's first conclusion: DAW's overshoot is below none's; where none is
-    # chaotic (panda_force_wall: `dawr_mj.sensitivity`) by a ceiling on DAW's under a floor on none's
+    # chaotic (panda_force_wall: `dawr_mj.analysis.sensitivity`) by a ceiling on DAW's under a floor on none's
     daw = scenario.expect["daw"]["overshoot"]
     bound = daw.joints[entry.joint] if daw.joints else daw
     if bound.relative_to is None:
@@ -229,7 +229,7 @@ def _header_refusal(folder, source: list[str]) -> str:
 
 
 def test_a_suite_joint_that_is_no_output_is_refused_before_anything_runs(tmp_path):
-    from dawr_mj.suite_run import run_suite
+    from dawr_mj.runners.suite.runner import run_suite
 
     folder = tmp_path / "suite"
     folder.mkdir()
@@ -342,7 +342,7 @@ def test_a_variant_whose_override_is_invalid_is_refused_before_anything_runs(tmp
     text = (SUITE_DIR / "paper_position.yaml").read_text().replace(
         "controller.friction_estimate.shape=tanh", "controller.friction_estimate.shape=tan")
     (folder / "paper_position.yaml").write_text(text)
-    from dawr_mj.suite_run import run_suite
+    from dawr_mj.runners.suite.runner import run_suite
 
     with pytest.raises(ScenarioError, match=r"controller.friction_estimate.shape': got 'tan'"):
         run_suite(tmp_path / "out", laws=["none"], short=True, folder=folder)
@@ -365,7 +365,7 @@ def test_a_file_at_one_of_the_suite_s_names_that_dawr_mj_did_not_write_is_refuse
 
 
 def test_a_second_suite_into_a_held_folder_is_refused_at_once(tmp_path):
-    from dawr_mj.run_folder import RunFolder
+    from dawr_mj.io.run_folder import RunFolder
 
     out = tmp_path / "out"
     with RunFolder(out):  # another suite (or run) holds it
@@ -445,7 +445,7 @@ def test_a_missing_readme_is_one_line_and_nothing_runs(tmp_path):
 
 
 def test_the_project_readme_has_the_markers_once():
-    from dawr_mj.suite_publish import read_readme
+    from dawr_mj.runners.suite.publish import read_readme
 
     read_readme(README)
 

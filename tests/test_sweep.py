@@ -14,12 +14,12 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
+from dawr_mj.analysis.metrics import METRICS
 from dawr_mj.artifacts import parquet_bytes
 from dawr_mj.errors import ScenarioError
-from dawr_mj.metrics import METRICS
-from dawr_mj.sweep import run_sweep
-from dawr_mj.sweep_spec import load_sweep, point_id, prepare_job
-from dawr_mj.sweep_table import metric_columns
+from dawr_mj.runners.sweep.runner import run_sweep
+from dawr_mj.runners.sweep.spec import load_sweep, point_id, prepare_job
+from dawr_mj.runners.sweep.table import metric_columns
 from tests.conftest import ROOT, SCENARIOS, run_cli
 
 BASE = str(SCENARIOS / "paper_position.yaml")
@@ -337,8 +337,8 @@ XY_URDF = """<?xml version="1.0"?>
 
 
 def test_two_outputs_give_a_column_per_metric_and_output(tmp_path):
-    from dawr_mj.run import run_scenario
-    from dawr_mj.scenario import load_scenario
+    from dawr_mj.runners.run import run_scenario
+    from dawr_mj.spec.scenario import load_scenario
 
     (tmp_path / "xy.urdf").write_text(XY_URDF, encoding="utf-8")
     scenario = {

@@ -6,8 +6,8 @@ import re
 import pyarrow.parquet as pq
 import pytest
 
-from dawr_mj.sweep import plan_sweep, run_sweep
-from dawr_mj.sweep_spec import load_sweep
+from dawr_mj.runners.sweep.runner import plan_sweep, run_sweep
+from dawr_mj.runners.sweep.spec import load_sweep
 from tests.conftest import run_cli
 from tests.test_sweep import write_spec
 
@@ -191,9 +191,9 @@ def test_a_two_axis_grid_with_a_plot_is_drawn_as_heatmaps(full, tmp_path):
 
     from PIL import Image
 
-    from dawr_mj.sweep import SUMMARY
-    from dawr_mj.sweep_plot import plot_summary
-    from dawr_mj.sweep_spec import PlotSpec
+    from dawr_mj.runners.sweep.plot import plot_summary
+    from dawr_mj.runners.sweep.runner import SUMMARY
+    from dawr_mj.runners.sweep.spec import PlotSpec
 
     _, reference = full
     out = tmp_path / "out"

@@ -21,13 +21,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from dawr_mj import cli
 from dawr_mj.artifacts import parquet_bytes
 from dawr_mj.conventions import TWIN
-from dawr_mj.run_folder import LOCK_FILE
-from dawr_mj.sweep import run_sweep
-from dawr_mj.sweep_spec import load_sweep, prepare_job
-from dawr_mj.sweep_table import PARTS, RESULTS
+from dawr_mj.io.run_folder import LOCK_FILE
+from dawr_mj.runners import cli
+from dawr_mj.runners.sweep.runner import run_sweep
+from dawr_mj.runners.sweep.spec import load_sweep, prepare_job
+from dawr_mj.runners.sweep.table import PARTS, RESULTS
 from tests.conftest import run_cli
 from tests.test_sweep import write_spec
 
@@ -41,7 +41,7 @@ MANIFEST = "sweep.json"
 def sweep(tmp_path_factory):
     """The spec, the uninterrupted table's bytes, an interrupted folder of the same sweep, and
     files to plant in it: another sweep's part and a part without a fingerprint."""
-    from dawr_mj.sweep import result_store
+    from dawr_mj.runners.sweep.runner import result_store
 
     folder = tmp_path_factory.mktemp("fuzz")
     path = write_spec(folder, BODY)

@@ -8,9 +8,9 @@ import pyarrow.parquet as pq
 import pytest
 from PIL import Image
 
-from dawr_mj.sweep import run_sweep
-from dawr_mj.sweep_map import RATIO_FLOOR, _Grid
-from dawr_mj.sweep_spec import load_sweep
+from dawr_mj.runners.sweep.maps import RATIO_FLOOR, _Grid
+from dawr_mj.runners.sweep.runner import run_sweep
+from dawr_mj.runners.sweep.spec import load_sweep
 from tests.conftest import run_cli
 from tests.test_sweep import write_spec
 

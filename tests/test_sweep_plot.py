@@ -13,11 +13,10 @@ from matplotlib.colors import to_rgb
 from matplotlib.patches import Rectangle
 from PIL import Image
 
-from dawr_mj.build import build
+from dawr_mj.builders.experiment import build
 from dawr_mj.conventions import TWIN
-from dawr_mj.palette import FIXED, colours, matplotlib_colour
-from dawr_mj.scenario import load_scenario
-from dawr_mj.sweep_plot import (
+from dawr_mj.io.figures.palette import FIXED, colours, matplotlib_colour
+from dawr_mj.runners.sweep.plot import (
     MAX_ANNOTATED_CELLS,
     NO_VALUE_LABEL,
     column_units,
@@ -25,7 +24,8 @@ from dawr_mj.sweep_plot import (
     plot_summary,
     summary_figure,
 )
-from dawr_mj.sweep_spec import PlotSpec
+from dawr_mj.runners.sweep.spec import PlotSpec
+from dawr_mj.spec.scenario import load_scenario
 from tests.conftest import SCENARIOS
 
 matplotlib.use("Agg")

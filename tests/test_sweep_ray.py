@@ -10,8 +10,8 @@ import pytest
 os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # before Ray's import: loopback only
 import ray  # noqa: E402
 
-from dawr_mj.sweep import run_sweep
-from dawr_mj.sweep_spec import load_sweep
+from dawr_mj.runners.sweep.runner import run_sweep
+from dawr_mj.runners.sweep.spec import load_sweep
 from tests.conftest import ROOT, run_cli
 from tests.test_sweep import write_spec
 
@@ -77,7 +77,7 @@ def test_without_ray_the_ray_executor_is_bad_input_naming_the_extra(tmp_path):
     spec = write_spec(tmp_path, {"grid": {"controller.gains.kd": [500.0]}})
     # None in sys.modules makes `import ray` raise ImportError, exactly as when it is not installed
     argv = ["sweep", str(spec), "--executor", "ray", "--out", str(tmp_path / "out")]
-    code = f"import sys; sys.modules['ray'] = None; from dawr_mj.cli import main; sys.exit(main({argv!r}))"
+    code = f"import sys; sys.modules['ray'] = None; from dawr_mj.runners.cli import main; sys.exit(main({argv!r}))"
     proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
                           timeout=300, env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert proc.returncode == 2, proc.stderr

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from dawr_mj.table import IN_BAND_NOTE, metrics_table
+from dawr_mj.io.terminal_table import IN_BAND_NOTE, metrics_table
 
 NOTE = ("in band: a time of 0, within the settling band from t_r to the end (settle: |e|; unwind: "
         "|x_c - the twin's x_c|)")

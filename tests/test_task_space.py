@@ -1,4 +1,4 @@
-"""Task-space outputs (dawr_mj.task_space): the kinematics against finite differences, the
+"""Task-space outputs (dawr_mj.control.task_space): the kinematics against finite differences, the
 controller's linearisation, the batched forms against a plain copy of the one-row formulas (bit for
 bit), Theorem 1 to O(h) on the pose output, and section 5.2 on a Panda."""
 
@@ -8,15 +8,15 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from dawr_mj import task_space
-from dawr_mj.build import build
+from dawr_mj.builders.experiment import build
+from dawr_mj.control import task_space
+from dawr_mj.control.task_space import TaskSpacePose, TaskSpaceWallForce, rotation_error, task_axes
 from dawr_mj.errors import ScenarioError
-from dawr_mj.model import RobotModel
-from dawr_mj.robots import known_robots
-from dawr_mj.run import run_scenario
-from dawr_mj.scenario import validate_scenario
-from dawr_mj.task_space import TaskSpacePose, TaskSpaceWallForce, rotation_error, task_axes
-from dawr_mj.urdf import load_description
+from dawr_mj.robot.model import RobotModel
+from dawr_mj.robot.registry import known_robots
+from dawr_mj.robot.urdf import load_description
+from dawr_mj.runners.run import run_scenario
+from dawr_mj.spec.scenario import validate_scenario
 from tests.conftest import paper_document, run_cli, shipped_document, shipped_outcome
 
 PANDA = known_robots()["panda"]
@@ -339,7 +339,7 @@ def _special(shape, seed):
 
 @pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning", "ignore:overflow:RuntimeWarning")
 def test_each_kernel_does_what_its_numpy_expression_does_bit_for_bit():
-    """The numba steps between the products (dawr_mj.task_space) against the numpy expressions
+    """The numba steps between the products (dawr_mj.control.task_space) against the numpy expressions
     of the one-row formulas, on random and special numbers."""
     for seed in range(50):
         A, w = _special((5, 3, 3), seed), _special((5, 3), seed + 100)
@@ -427,7 +427,7 @@ def test_theorem1_holds_to_first_order_in_h_in_the_continuous_form():
     assert fine["xc_none"] == pytest.approx(coarse["xc_none"], rel=0.1)  # the windup itself does not shrink
 
 
-# The uncompensated arm's crash is chaotic (`dawr_mj.sensitivity`): its f_e overshoot is 435 N,
+# The uncompensated arm's crash is chaotic (`dawr_mj.analysis.sensitivity`): its f_e overshoot is 435 N,
 # 344 N from an initial state 1e-9 of each joint's range away, 642 N under older MuJoCo releases;
 # its peak |x_c| of f_e 9.8 and 11.4 N s. Bounds on it are physical floors below every one of
 # these, never ratios; the compensated rows and the twin move by less than 1e-6.
@@ -492,7 +492,7 @@ def test_run_writes_metrics_figures_and_a_recording_for_the_task_output(tmp_path
 def test_recording_holds_the_force_its_reference_and_the_saturation(tmp_path):
     import rerun.blueprint as rrb
 
-    from dawr_mj.recording import RecordingLayout, build_blueprint, write_recording
+    from dawr_mj.io.recording import RecordingLayout, build_blueprint, write_recording
     from tests.test_recording import assert_follows, read_entities
 
     doc = shipped_document("panda_force_wall")  # 2.5 s of it: the recording of 7 s takes 15 s

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dawr_mj.thinning import extremes, keep_held, keep_linear, relative_tolerance
+from dawr_mj.io.thinning import extremes, keep_held, keep_linear, relative_tolerance
 
 
 def drawn_linear(t, v, keep):

@@ -2,8 +2,8 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-from dawr_mj.robots import known_robots
-from dawr_mj.urdf import UNBOUNDED, UrdfError, load_description
+from dawr_mj.robot.registry import known_robots
+from dawr_mj.robot.urdf import UNBOUNDED, UrdfError, load_description
 
 
 def test_geometry_is_dropped_and_continuous_joints_become_revolute():

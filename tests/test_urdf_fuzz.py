@@ -19,11 +19,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from rerun.urdf import UrdfTree
 
-from dawr_mj.build import build
+from dawr_mj.builders.experiment import build
 from dawr_mj.errors import DawrError
-from dawr_mj.recording.viewer_urdf import viewer_urdf
-from dawr_mj.robots import known_robots
-from dawr_mj.scenario import validate_scenario
+from dawr_mj.io.recording.viewer_urdf import viewer_urdf
+from dawr_mj.robot.registry import known_robots
+from dawr_mj.spec.scenario import validate_scenario
 from tests.conftest import paper_document
 
 TOOL = """

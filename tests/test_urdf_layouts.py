@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from dawr_mj.viewer_meshes import light_glb
+from dawr_mj.io.viewer_meshes import light_glb
 from tests.conftest import run_cli, two_link_urdf
 from tests.test_recording import read_entities, series
 

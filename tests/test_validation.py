@@ -5,10 +5,10 @@ import math
 
 import pytest
 
-from dawr_mj.build import build
+from dawr_mj.builders.experiment import build
 from dawr_mj.errors import ScenarioError
-from dawr_mj.scenario import MAX_DEPTH, MAX_FILE_BYTES, load_scenario, validate_scenario
-from dawr_mj.trace import GIB, memory_budget, trace_bytes
+from dawr_mj.sim.trace import GIB, memory_budget, trace_bytes
+from dawr_mj.spec.scenario import MAX_DEPTH, MAX_FILE_BYTES, load_scenario, validate_scenario
 from tests.conftest import paper_document, pendulum_urdf, run_cli, shipped_document
 
 
@@ -363,7 +363,7 @@ def test_the_task_force_point_is_the_contact_sphere(task, refused):
 
 def test_build_checks_a_scenario_that_was_not_validated():
     """A `Scenario` made without `validate_scenario` gets the same Problems from `build`."""
-    from dawr_mj.scenario import Scenario
+    from dawr_mj.spec.scenario import Scenario
 
     doc = force_document()
     del doc["plant"]["wall"]
@@ -410,8 +410,8 @@ def test_a_step_count_beyond_floating_point_is_refused_as_memory():
 
 def test_more_compensators_than_the_scenario_lists_are_checked_too():
     """`compare` runs every law: the budget holds for the rows simulated, not only those listed."""
+    from dawr_mj.builders.rows import simulate
     from dawr_mj.compensators import COMPENSATORS
-    from dawr_mj.loop import simulate
 
     doc = paper_document()
     per_step = trace_bytes(1, 1, 1, 1)

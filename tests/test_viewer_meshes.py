@@ -16,10 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from rerun.chunk import RrdReader
 
-from dawr_mj.mesh_formats import mesh_problem
-from dawr_mj.meshes import mesh_files
-from dawr_mj.robots import known_robots
-from dawr_mj.viewer_meshes import (
+from dawr_mj.io.viewer_meshes import (
     CREASE_ANGLE,
     DEFAULT_MAX_FACES,
     MeshConversionError,
@@ -29,6 +26,9 @@ from dawr_mj.viewer_meshes import (
     shading_normals,
     viewer_mesh,
 )
+from dawr_mj.robot.mesh_formats import mesh_problem
+from dawr_mj.robot.meshes import mesh_files
+from dawr_mj.robot.registry import known_robots
 from tests.conftest import ROOT
 
 PANDA = known_robots()["panda"].urdf
@@ -132,7 +132,7 @@ def test_any_file_of_coloured_parts_keeps_its_colours_under_any_budget(spheres, 
 
 
 CONVERT = (
-    "import sys; from pathlib import Path; from dawr_mj.viewer_meshes import viewer_mesh\n"
+    "import sys; from pathlib import Path; from dawr_mj.io.viewer_meshes import viewer_mesh\n"
     "print(viewer_mesh(Path(sys.argv[1]), cache_dir=Path(sys.argv[2])).path)\n"
 )
 """A process that converts the mesh argv[1] into the cache argv[2] and prints the copy's path."""

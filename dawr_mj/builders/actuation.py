@@ -3,9 +3,9 @@ either saturates by `plant.saturation.policy`."""
 
 from __future__ import annotations
 
-from dawr_mj.actuation import Actuation, ActuatorDynamics, DirectActuation
 from dawr_mj.builders.robot import Robot
-from dawr_mj.scenario import Scenario
+from dawr_mj.control.actuation import Actuation, ActuatorDynamics, DirectActuation
+from dawr_mj.spec.scenario import Scenario
 
 
 def build_actuation(scenario: Scenario, robot: Robot) -> Actuation:

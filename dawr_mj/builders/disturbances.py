@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from dawr_mj.builders.robot import Robot
-from dawr_mj.disturbance import EndEffectorWrench, JointForce
 from dawr_mj.errors import Problem, ScenarioError, did_you_mean
-from dawr_mj.scenario import EndEffectorWrenchSpec, Scenario
+from dawr_mj.plant.disturbances import EndEffectorWrench, JointForce
+from dawr_mj.spec.scenario import EndEffectorWrenchSpec, Scenario
 
 
 def build_disturbances(scenario: Scenario, robot: Robot) -> tuple[list[JointForce], list[EndEffectorWrench]]:

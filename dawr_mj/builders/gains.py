@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from dawr_mj.control.gains import PidGains, check_assumptions
 from dawr_mj.errors import Problem, ScenarioError
-from dawr_mj.gains import PidGains, check_assumptions
-from dawr_mj.model import RobotModel
-from dawr_mj.scenario import GainsSpec, Scenario
-from dawr_mj.sizes import per_joint
+from dawr_mj.robot.model import RobotModel
+from dawr_mj.spec.scenario import GainsSpec, Scenario
+from dawr_mj.spec.sizes import per_joint
 
 
 def build_gains(scenario: Scenario, output, model: RobotModel, q0: np.ndarray) -> PidGains:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-from dawr_mj.scenario import Scenario, control_steps
-from dawr_mj.trace import require_memory
+from dawr_mj.sim.trace import require_memory
+from dawr_mj.spec.scenario import Scenario, control_steps
 
 
 class LoopSize(NamedTuple):

@@ -1,6 +1,6 @@
 """The controlled output y of `controller.output` (eqs. 5, 6), chosen by name from `OUTPUTS`.
 
-Each builder makes one output class (dawr_mj.outputs, dawr_mj.task_space) from the scenario and
+Each builder makes one output class (dawr_mj.control.outputs, dawr_mj.control.task_space) from the scenario and
 says where y starts: `y0`, the value the reference starts from. A constructor's refusal
 (a `ValueError`) is a ScenarioError naming `controller.output`.
 """
@@ -14,11 +14,11 @@ from typing import NamedTuple
 import numpy as np
 
 from dawr_mj.builders.robot import Robot
+from dawr_mj.control.outputs import JointPositions, Output, WallForce
+from dawr_mj.control.task_space import TaskSpacePose, TaskSpaceWallForce, task_axes
 from dawr_mj.errors import Problem, ScenarioError
-from dawr_mj.model import RobotModel
-from dawr_mj.outputs import JointPositions, Output, WallForce
-from dawr_mj.scenario import Scenario, TaskSpec
-from dawr_mj.task_space import TaskSpacePose, TaskSpaceWallForce, task_axes
+from dawr_mj.robot.model import RobotModel
+from dawr_mj.spec.scenario import Scenario, TaskSpec
 
 
 class BuiltOutput(NamedTuple):

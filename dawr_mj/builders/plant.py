@@ -22,10 +22,10 @@ from dawr_mj.builders.friction import (
 )
 from dawr_mj.builders.robot import Robot
 from dawr_mj.errors import ModelParityError, Problem, ScenarioError
-from dawr_mj.friction import FrictionLaw, LuGre, MujocoJointFriction
-from dawr_mj.model import ParityReport, RobotModel, parity, require_parity
-from dawr_mj.plant import PlantDescription, WallContact, compile_plant
-from dawr_mj.scenario import Scenario
+from dawr_mj.plant.friction import FrictionLaw, LuGre, MujocoJointFriction
+from dawr_mj.plant.mujoco_plant import PlantDescription, WallContact, compile_plant
+from dawr_mj.robot.model import ParityReport, RobotModel, parity, require_parity
+from dawr_mj.spec.scenario import Scenario
 
 
 class PlantAndModel(NamedTuple):

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from dawr_mj.control.reference import MinimumJerk, PrefilteredStep, Sinusoid
 from dawr_mj.errors import Problem, ScenarioError
-from dawr_mj.reference import MinimumJerk, PrefilteredStep, Sinusoid
-from dawr_mj.scenario import MinimumJerkSpec, Scenario, SinusoidSpec
-from dawr_mj.sizes import per_joint
+from dawr_mj.spec.scenario import MinimumJerkSpec, Scenario, SinusoidSpec
+from dawr_mj.spec.sizes import per_joint
 
 Reference = PrefilteredStep | MinimumJerk | Sinusoid
 

@@ -10,12 +10,12 @@ from pathlib import Path
 import numpy as np
 
 from dawr_mj.errors import Problem, ScenarioError, did_you_mean
-from dawr_mj.meshes import MeshFile, mesh_files
-from dawr_mj.payload import Payload
-from dawr_mj.robots import known_robots, resolve_urdf
-from dawr_mj.scenario import PayloadSpec, RobotSpec, Scenario
-from dawr_mj.sizes import per_joint
-from dawr_mj.urdf import RobotDescription, UrdfError, load_description
+from dawr_mj.robot.meshes import MeshFile, mesh_files
+from dawr_mj.robot.payload import Payload
+from dawr_mj.robot.registry import known_robots, resolve_urdf
+from dawr_mj.robot.urdf import RobotDescription, UrdfError, load_description
+from dawr_mj.spec.scenario import PayloadSpec, RobotSpec, Scenario
+from dawr_mj.spec.sizes import per_joint
 
 
 @dataclass(frozen=True)
@@ -135,7 +135,7 @@ same robot once per run, and one line per mesh is enough."""
 def _warn_missing(urdf: Path, meshes: tuple[MeshFile, ...]) -> None:
     """One line on stderr per mesh that cannot be found or is left out (not a mesh file, out of
     its package folder: `MeshFile.skipped`). Not an error: the plant reads no meshes
-    (`dawr_mj.urdf` drops geometry), so the run is the same; the recording shows the link without
+    (`dawr_mj.robot.urdf` drops geometry), so the run is the same; the recording shows the link without
     that geometry (its frame, the joints' motion and the end-effector path stay)."""
     for mesh in meshes:
         key = (str(urdf), mesh.link, mesh.uri)

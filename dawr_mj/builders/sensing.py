@@ -1,4 +1,4 @@
-"""The controller's sensors from `sensing:` (dawr_mj.sensing), sized to the robot's joints."""
+"""The controller's sensors from `sensing:` (dawr_mj.control.sensing), sized to the robot's joints."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import numpy as np
 
 from dawr_mj.builders.output import joint_units
 from dawr_mj.builders.robot import Robot
-from dawr_mj.model import RobotModel
-from dawr_mj.scenario import Scenario
-from dawr_mj.sensing import JointSensors, PerfectSensing, Sensing
+from dawr_mj.control.sensing import JointSensors, PerfectSensing, Sensing
+from dawr_mj.robot.model import RobotModel
+from dawr_mj.spec.scenario import Scenario
 
 
 def build_sensing(scenario: Scenario, robot: Robot, model: RobotModel) -> Sensing:

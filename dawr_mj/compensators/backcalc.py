@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from dawr_mj.compensators.base import Compensator, LoopFacts, StepSignals, per_output
-from dawr_mj.gains import PidGains
+from dawr_mj.control.gains import PidGains
 
 
 class BackCalculation(Compensator):

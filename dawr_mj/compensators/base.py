@@ -9,7 +9,7 @@ correct the plant input, through the output acceleration the controller turns in
 (`Compensator.correct_accel`). All arrays carry
 a leading batch axis: `(rows, m)` for `rows` runs of one robot with `m` outputs. States are
 advanced with the plant's semi-implicit Euler rule, the order that keeps Theorem 1 exact in
-discrete time (`dawr_mj.loop`): `x_c` with the values of step k, any velocity-like state before
+discrete time (`dawr_mj.sim.loop`): `x_c` with the values of step k, any velocity-like state before
 the position-like state that integrates it.
 """
 
@@ -21,7 +21,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from dawr_mj.gains import PidGains
+from dawr_mj.control.gains import PidGains
 
 
 @dataclass(frozen=True)

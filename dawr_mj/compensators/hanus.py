@@ -41,7 +41,7 @@ import numpy as np
 
 from dawr_mj.compensators.backcalc import BackCalculation
 from dawr_mj.compensators.base import LoopFacts
-from dawr_mj.gains import PidGains
+from dawr_mj.control.gains import PidGains
 
 CLASS_PATH = "dawr_mj.compensators.hanus:ConditioningTechnique"
 """How a scenario names the law (`class:` of a compensator entry)."""

@@ -71,7 +71,7 @@ import numpy as np
 
 from dawr_mj.compensators.base import Compensator, LoopFacts, StepSignals, per_output
 from dawr_mj.compensators.daw import eq18_step
-from dawr_mj.gains import PidGains
+from dawr_mj.control.gains import PidGains
 
 
 class ModelRecoveryAntiWindup(Compensator):

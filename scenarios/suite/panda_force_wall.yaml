@@ -55,7 +55,7 @@ metrics:
 # The suite's conclusions on the task-space force, kept by `dawr-mj check` (full length, f_e):
 # overshoot daw 4.60 N, against hundreds of newtons without compensation, whose crash is chaotic
 # (435 N here, 344 N from an initial state 1e-9 of each joint's range away, 642 N under older
-# MuJoCo releases: `dawr_mj.sensitivity`), so both are bounded physically, not one relative to
+# MuJoCo releases: `dawr_mj.analysis.sensitivity`), so both are bounded physically, not one relative to
 # the other; backcalc at its default 0.149 N (0.032 x daw),
 # though its two-sided peak error after the release is 17.9 N (3.9 x daw's 4.60): it undershoots
 # instead; backcalc at T_t = 26 ms is closer to the twin, tracking_deviation 10.3 against 11.6 N s^0.5

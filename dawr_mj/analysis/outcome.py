@@ -1,0 +1,148 @@
+"""A finished scenario: its experiment, its traces and its metrics, and the `metrics.json` it makes.
+
+Below both `run` (which makes outcomes) and `recording`, `expectations` (which read them).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from dawr_mj.analysis.metrics import METRICS, Judging, undefined_metrics
+from dawr_mj.analysis.sensitivity import HEADLINE, PERTURBATION, SENSITIVE_CHANGE, Sensitivity
+from dawr_mj.artifacts import json_ready
+from dawr_mj.conventions import TWIN
+from dawr_mj.sim.experiment import Experiment
+from dawr_mj.sim.trace import RunResult, Trace
+
+
+@dataclass
+class ScenarioOutcome:
+    """A finished scenario (`run_scenario`): its traces and its metrics per compensator.
+
+    `result`: the `RunResult` (`.traces[law]`, `.twin`: `Trace` arrays over time).
+    `metrics[label][metric]`: an array (m,), one value per output in `output_names` order, for
+    every saturated row's label and for the twin under "unsaturated"; metric names are `METRICS`,
+    units per output in `experiment.output.units` and `metrics.METRIC_UNITS`; time metrics are
+    NaN for "never". `metrics_document()` is the same as the `metrics.json` dict.
+    """
+
+    experiment: Experiment
+    result: RunResult
+    metrics: dict[str, dict[str, np.ndarray]]
+    judging: Judging
+    """The release, overshoot side, settling band and effort limits every row was judged by."""
+    sensitivity: Sensitivity | None = None
+    """How far each row's metrics move under a tiny perturbation of the initial state
+    (`dawr_mj.analysis.sensitivity`); None when not measured."""
+
+    @property
+    def output_names(self) -> list[str]:
+        return list(self.experiment.output.names)
+
+    def trace(self, label: str) -> Trace:
+        """The row `label`'s trace: a compensator's, or the twin's under "unsaturated"."""
+        return self.result.twin if label == TWIN else self.result.traces[label]
+
+    def undefined(self, label: str) -> dict[str, str]:
+        """{metric: why} for the row's metrics that are undefined because a run diverged
+        (`metrics.undefined_metrics`); NaN in `metrics`, null in metrics.json."""
+        return undefined_metrics(self.trace(label), self.result.twin)
+
+    def diverged(self) -> dict[str, str]:
+        """{label: "diverged at t = T s: REASON"} for every row (the twin too) that diverged."""
+        return {
+            label: f"diverged at t = {trace.diverged_at:.6g} s: {trace.reason}"
+            for label in self.metrics
+            if (trace := self.trace(label)).status != "ok"
+        }
+
+    def metrics_document(self) -> dict:
+        """The `metrics.json` contract: {"scenario", "compensators": {COMP: {METRIC: VALUE}}}; a row
+        whose metrics are undefined because a run diverged has them null and says why under
+        "undefined": {METRIC: REASON}.
+
+        With the sensitivity measured (`dawr_mj.analysis.sensitivity`), every row also carries
+        "sensitivity": {METRIC: CHANGE} (the relative change of each metric under the perturbed
+        initial state, per output as the metrics are; null for an infinite change: a time that
+        is "never" in one run only) and "sensitive": true when a headline metric moves by more
+        than 1 %; and the document carries "sensitivity": {"perturbation" (of each joint's
+        range), "delta" (q0' - q0 per joint [rad or m]), "sensitive_change", "headline",
+        "sensitive_rows"}. Without it, none of these keys."""
+        names = self.output_names
+
+        def shape(values: np.ndarray):
+            if len(names) == 1:
+                return float(values[0])
+            return {name: float(v) for name, v in zip(names, values, strict=True)}
+
+        compensators = {}
+        for comp, metrics in self.metrics.items():
+            entry = {metric: shape(metrics[metric]) for metric in METRICS}
+            trace = self.trace(comp)
+            entry["status"] = trace.status
+            if trace.status != "ok":
+                entry["diverged_at"] = trace.diverged_at
+                entry["reason"] = trace.reason
+            undefined = self.undefined(comp)
+            if undefined:
+                entry["undefined"] = undefined
+            if self.sensitivity is not None:
+                change = self.sensitivity.change[comp]
+                entry["sensitivity"] = {metric: shape(change[metric]) for metric in METRICS}
+                entry["sensitive"] = self.sensitivity.sensitive(comp)
+            compensators[comp] = entry
+        unsat = compensators.pop(TWIN)
+        document = {
+            "scenario": self.experiment.scenario.name,
+            "outputs": names,
+            "units": dict(zip(names, self.experiment.output.units, strict=True)),
+            "overshoot_side": {name: int(s) for name, s in zip(names, self.judging.side, strict=True)},
+            "settling_band": {name: float(b) for name, b in zip(names, self.judging.band, strict=True)},
+            "release_time": self.result.release_time,
+            "compensators": compensators,
+            "unsaturated": unsat,
+        }
+        if self.sensitivity is not None:
+            joints = self.experiment.model.joint_names
+            document["sensitivity"] = {
+                "perturbation": PERTURBATION,
+                "delta": {name: float(v) for name, v in zip(joints, self.sensitivity.delta, strict=True)},
+                "sensitive_change": SENSITIVE_CHANGE,
+                "headline": list(HEADLINE),
+                "sensitive_rows": self.sensitivity.sensitive_rows(),
+            }
+        return document
+
+    def sensitive_rows(self) -> list[str]:
+        """The labels of the rows whose headline metrics move by more than 1 % under the
+        perturbation (`dawr_mj.analysis.sensitivity`); empty when it was not measured."""
+        return [] if self.sensitivity is None else self.sensitivity.sensitive_rows()
+
+    def metrics_dict(self) -> dict:
+        """`metrics_document()` as plain JSON values (NaN and infinities as None): equal to
+        `json.load` of the run's metrics.json."""
+        return json_ready(self.metrics_document())
+
+    def metrics_frame(self):
+        """The metrics as a pandas DataFrame: one row per (row label, output), in run order (the
+        compensators, then "unsaturated"), columns `row`, `output`, `status` ("ok" or "diverged")
+        and one float64 column per metric of `metrics.METRICS` (NaN where undefined; units as in
+        metrics.json). Needs pandas (`pip install 'dawr_mj[pandas]'`)."""
+        from dawr_mj.sim.tables import require_pandas
+
+        pd = require_pandas()
+        names = self.output_names
+        runs = {**self.result.traces, TWIN: self.result.twin}
+        records = [
+            {"row": label, "output": name, "status": runs[label].status,
+             **{metric: float(values[metric][j]) for metric in METRICS}}
+            for label, values in self.metrics.items()
+            for j, name in enumerate(names)
+        ]
+        return pd.DataFrame.from_records(records, columns=["row", "output", "status", *METRICS])
+
+    def to_pandas(self):
+        """The traces in long form as a pandas DataFrame (`RunResult.to_pandas`)."""
+        return self.result.to_pandas()

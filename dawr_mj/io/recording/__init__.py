@@ -1,0 +1,76 @@
+"""Rerun recordings of a finished scenario, for replay in the rerun viewer.
+
+`write_recording(outcome, path)` writes one `.rrd` file holding every compensator's saturated run
+and the unsaturated twin, a 3D scene per run (the URDF arm driven by the run's joint values,
+tinted with the run's colour, the wall, the end-effector path and the contact force) and a
+blueprint, embedded in the file, that opens the 3D view (framed on every arm) beside time-series
+panels overlaying the runs.
+
+Every time-varying value is on the timeline `sim_time` (a duration: the simulation time t_k of
+sample k, rounded to whole nanoseconds). Entity paths, with RUN a compensator (`none`, `daw`, ...)
+or `unsaturated` (the twin), JOINT a joint of the URDF and OUTPUT a controlled output:
+
+    RUN/JOINT/q            joint position q [m or rad]
+    RUN/JOINT/u            commanded force u of eq. (9) [N or N m]
+    RUN/JOINT/sat_u        applied force sat(u) [N or N m]
+    RUN/JOINT/d            disturbance force d [N or N m]
+    unsaturated/OUTPUT/q_d reference of a joint-position output (OUTPUT = JOINT), the same for
+                           every run and so recorded once, with the twin; or
+    RUN/wall/f_e           the wall-force output [N] (force control, sec. 5.2), and
+                           unsaturated/wall/f_d its reference
+    RUN/OUTPUT/y           a task-space output (OUTPUT = f_e [N], t1, t2, n, x, y, z [m], rx, ry,
+                           rz; dawr_mj.control.task_space), and unsaturated/OUTPUT/y_d its reference
+    RUN/OUTPUT/e           tracking error y - y_d
+    RUN/OUTPUT/x_c         controller state x_c (the PID's integral of e + x_aw,pos, eq. 8)
+    RUN/OUTPUT/x_aw/pos    compensator state, position part (eq. 18); not for the twin, which
+    RUN/OUTPUT/x_aw/vel    runs no compensator (x_aw = 0); velocity part
+    RUN/wall/f_wall        normal force the wall exerts on the robot [N] (scenarios with a wall)
+    limits/JOINT/upper, lower   the actuator's effort limit +-u_max [N or N m], one for all runs
+    events                 disturbance windows opening and closing, runs diverging (a text log)
+
+    RUN/ROBOT/...          the URDF's visual geometry, as rerun's URDF loader logs it (ROBOT is
+                           the URDF's robot name; a mesh that cannot be found is left out);
+                           its frames are named RUN/LINK
+    RUN/scene              the run's place in the 3D view (runs stand side by side along y);
+                           RUN/scene/mount hangs the URDF's root link there, and
+                           RUN/scene/urdf_transforms holds the URDF's fixed joint transforms
+    RUN/scene/joints/JOINT joint transform over time (from the run's q)
+    RUN/scene/end_effector the end-effector point over time
+    RUN/scene/path         the end effector's whole path
+    RUN/scene/name         the run's name, under its robot
+    RUN/scene/wall         the wall plane (point and normal of the scenario)
+    RUN/scene/contact_force  the wall's force on the robot, an arrow at the contact point
+    info                   the scenario, the metrics table and the run order, as markdown
+
+So for the paper's slider, `daw/slider/x_c` is DAW's integrator state and `unsaturated/slider/q`
+the twin's position. What is sent is thinned for the viewer, never altered: a time series keeps
+the samples that its drawn line needs to stay within a stated tolerance of every sample
+(`signals`), the 3D scene is sampled every `VIEW_PERIOD` and a joint is sent again only once it
+has moved (`scene`); every value sent is the trace's own, at its own time. Contact-force arrows
+are scaled so that the largest contact force of the recording is drawn half as long as the scene
+is large; `info` states the scale.
+
+Modules: `layout` (entity names, colours), `signals` (time series, limits, events), `scene` (the
+3D arms), `viewer_urdf` (the URDF copy the viewer reads), `blueprint`, `info`, `writer`.
+"""
+
+from dawr_mj.io.recording.blueprint import build_blueprint
+from dawr_mj.io.recording.layout import APPLICATION_ID, RECORDING_FILE, TIMELINE, RecordingLayout
+from dawr_mj.io.recording.scene import VIEW_PERIOD, end_effector_frame
+from dawr_mj.io.recording.signals import SERIES_TOLERANCE
+from dawr_mj.io.recording.writer import RecordingOverhead, log_outcome, measure_overhead, write_recording
+
+__all__ = [
+    "APPLICATION_ID",
+    "RECORDING_FILE",
+    "SERIES_TOLERANCE",
+    "TIMELINE",
+    "VIEW_PERIOD",
+    "RecordingLayout",
+    "RecordingOverhead",
+    "build_blueprint",
+    "end_effector_frame",
+    "log_outcome",
+    "measure_overhead",
+    "write_recording",
+]

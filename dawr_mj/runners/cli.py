@@ -1,0 +1,715 @@
+"""The `dawr-mj` command line. Exit codes: 0 success, 1 a failed check, 2 bad input, 130 interrupted,
+143 terminated (SIGTERM: sweep and study).
+
+Parsing and `--help` import nothing heavy: each command imports what it needs when it runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+import signal
+import sys
+from pathlib import Path
+
+from dawr_mj.errors import DawrError
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_INTERRUPTED = 130  # the shell's code for SIGINT
+EXIT_TERMINATED = 143  # the shell's code for SIGTERM
+
+
+DESCRIPTION = """\
+Anti-windup experiments on robot arms: MuJoCo simulates the arm, Pinocchio is
+the controller's model, and the paper's compensator (daw) runs beside the usual
+fixes (conditional integration, back-calculation, clamping); every run is
+measured against its unsaturated twin.
+
+An experiment is a YAML scenario: robot, plant, controller, reference,
+disturbances, compensators and expect: bounds. The shipped scenarios are in
+scenarios/ of a source checkout, the sweep specs in scenarios/sweeps/;
+`dawr-mj models` lists the robots a scenario may name."""
+
+EPILOG = """\
+examples:
+  dawr-mj run scenarios/paper_position.yaml    # the paper's sec. 5.1
+  dawr-mj compare scenarios/panda_push.yaml    # all six built-in compensators
+  dawr-mj check                                # every expect: block (as CI)
+  dawr-mj sweep scenarios/sweeps/uncertainty_position.yaml
+  dawr-mj study scenarios/sweeps/robustness_position_*.yaml --figure study.png
+  dawr-mj numbers README.md --check            # README's numbers against the code
+
+exit codes:
+  0    success
+  1    a check failed: an expect: bound does not hold (dawr-mj check)
+  2    bad input: one line per problem, naming the file, the field, the value
+       and what is allowed
+  130  interrupted (Ctrl-C): files are written whole or not at all
+  143  terminated (SIGTERM) during a sweep or study: stopped as on Ctrl-C"""
+
+
+NUMBERS_DESCRIPTION = (
+    "Rewrite, in each FILE, the part between every <!-- numbers:NAME:begin --> and\n"
+    "<!-- numbers:NAME:end --> line with block NAME, made from runs of the shipped scenarios;\n"
+    "the rest of the file stays as it is. Study blocks (sweeps of up to 10,000 points) are\n"
+    "made only with --with-studies, which runs or resumes their sweeps into RUNS/NAME;\n"
+    "otherwise their stamp (the SHA-256 of their specs and scenarios, the MuJoCo version)\n"
+    "is checked against today's files and uv.lock. With --check nothing is written: exit 1\n"
+    "and a diff for each stale block."
+)
+
+
+class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):  # the examples keep their lines: argparse would refill them
+        kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message: str):  # argparse's own exit code 2 is ours too; keep its message short
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def _examples(*lines: str) -> str:
+    return "examples:\n" + "\n".join(f"  {line}" for line in lines)
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="dawr-mj", description=DESCRIPTION, epilog=EPILOG)
+    sub = parser.add_subparsers(
+        dest="command", required=True, parser_class=_Parser, title="commands", metavar="COMMAND",
+        help="`dawr-mj COMMAND --help` shows its arguments and examples",
+    )
+
+    for command, text, description, example in (
+        ("run", "run a scenario: table, metrics.json, recording, figures",
+         "Run the scenario's compensators and the unsaturated twin; print the metrics\n"
+         "table; write metrics.json, recording.rrd (rerun) and the figures to --out.",
+         _examples("dawr-mj run scenarios/paper_position.yaml",
+                   "dawr-mj run scenarios/paper_position.yaml --set disturbances.0.value=80 --no-rerun")),
+        ("compare", "run every compensator on a scenario: table, metrics.json, overlay figure",
+         "Run all six built-in compensators (none, daw, conditional, backcalc, clamp,\n"
+         "mraw), the scenario's own laws (plugins it lists) and the twin on the scenario,\n"
+         "with its parameters for the laws it lists; print and write what `run` does.",
+         _examples("dawr-mj compare scenarios/paper_force.yaml",
+                   "dawr-mj compare scenarios/panda_push.yaml --out runs/push --no-rerun")),
+    ):
+        run = sub.add_parser(command, help=text, description=description, epilog=example)
+        run.add_argument("scenario", type=Path, metavar="SCENARIO", help="the scenario file (YAML)")
+        run.add_argument(
+            "--out", type=_folder, default=None, metavar="DIR", help="output folder (default: runs/NAME)"
+        )
+        run.add_argument(
+            "--set",
+            dest="overrides",
+            action="append",
+            default=[],
+            metavar="KEY.PATH=VALUE",
+            help="override a scenario field (value parsed as YAML); repeatable",
+        )
+        run.add_argument("--no-rerun", action="store_true", help="do not write recording.rrd")
+        run.add_argument(
+            "--no-sensitivity", action="store_true",
+            help="do not run every row again from an initial state 1e-9 of each joint's range away "
+            "(it marks the rows whose numbers are chaotic, ~ in the table, for 1.2-1.8 x the simulation "
+            "time: a few %% of a whole run with its figures)",
+        )
+        _add_figure_arguments(run)
+        _add_quiet(run)
+
+    check = sub.add_parser(
+        "check", help="run scenarios, evaluate their expect: blocks; exit 1 if any fails",
+        description="Run scenarios and evaluate their expect: blocks, one row per bound (PASS or\n"
+        "FAIL). Every row also runs from an initial state moved by 1e-9 of each joint's\n"
+        "range; a bound on a metric that this moves by more than 1 % is REFUSED (it fails):\n"
+        "such a number changes with a MuJoCo release. Exit 0 if every bound holds, 1 if one\n"
+        "fails, 2 on bad input (then nothing runs).",
+        epilog=_examples(
+            "dawr-mj check", "dawr-mj check scenarios/paper_position.yaml scenarios/paper_force.yaml"
+        ),
+    )
+    check.add_argument(
+        "paths",
+        type=Path,
+        nargs="*",
+        default=[Path("scenarios")],
+        metavar="PATH",
+        help="scenario files or folders (default: scenarios/); in a folder, every scenario with an "
+        "expect: block",
+    )
+    _add_quiet(check)
+
+    sub.add_parser(
+        "models", help="list the robots that load, and the installed plugin laws",
+        description="List the robots a scenario may name (robot.name): DOF, effort limits and\n"
+        "the model parity (Pinocchio against MuJoCo); then the compensators a scenario may\n"
+        "name, with the laws installed in the entry point group dawr_mj.compensators.",
+    )
+
+    study = sub.add_parser(
+        "study", help="run one-axis sweep specs (resumed) and draw them side by side",
+        description="Run one-axis sweep specs, each into ROOT/NAME and resumed there, and draw them\n"
+        "side by side in one figure.",
+        epilog=_examples("dawr-mj study scenarios/sweeps/robustness_position_*.yaml --figure robust.png"),
+    )
+    study.add_argument(
+        "specs", type=Path, nargs="+", metavar="SPEC", help="sweep spec files (YAML), one axis each"
+    )
+    study.add_argument("--figure", type=Path, required=True, metavar="PNG", help="the PNG to write")
+    study.add_argument(
+        "--root", type=_folder, default=Path("runs"), help="each sweep's folder is ROOT/NAME (default: runs)"
+    )
+    study.add_argument(
+        "--workers", type=_positive_int, default=None, metavar="N", help="worker processes (default: CPUs)"
+    )
+    study.add_argument("--title", default="", help="the figure's title")
+
+    bench = sub.add_parser(
+        "bench", help="time the closed loop against the compiled floor",
+        description="Time the closed loop against the compiled floor (a bare mj_step loop plus one\n"
+        "Pinocchio rnea, same process, same 7-DOF model). Needs a checkout's scenarios/.",
+        epilog=_examples("dawr-mj bench --quick", "dawr-mj bench --json > bench.json"),
+    )
+    bench.add_argument("--json", action="store_true", help="print one JSON document instead of a report")
+    bench.add_argument(
+        "--steps", type=int, default=None, help="plant steps per timed run (default 2000; 500 with --quick)"
+    )
+    bench.add_argument(
+        "--repeats", type=int, default=None, help="interleaved rounds, medians (default 5; 3 with --quick)"
+    )
+    bench.add_argument("--batch", type=int, default=16, help="rows of the batched run (default 16)")
+    bench.add_argument(
+        "--quick",
+        action="store_true",
+        help="fewer steps and repeats; only the workloads (no scaling, MuJoCo batch, recording, end to end)",
+    )
+    _add_quiet(bench)
+
+    replay = sub.add_parser(
+        "replay", help="open a recording (run folder or .rrd file) in the rerun viewer",
+        description="Open a recording in the rerun viewer (its server on 127.0.0.1); without a display,\n"
+        "say so and give the command to run where there is one. With --screenshot T --out FILE.png,\n"
+        "render the viewer headless at sim time T instead (software Vulkan is enough). With --web,\n"
+        "serve rerun's web viewer on 127.0.0.1 and print the URL to open; Ctrl-C stops it.",
+        epilog=_examples("dawr-mj replay runs/paper_position",
+                         "dawr-mj replay runs/paper_position --screenshot 4.0 --out release.png",
+                         "dawr-mj replay runs/paper_position --web --port 9090"),
+    )
+    replay.add_argument("path", type=Path, metavar="PATH", help="a run folder or an .rrd file")
+    replay.add_argument("--screenshot", type=float, default=None, metavar="T",
+                        help="sim time [s] to render the viewer at, headless (needs --out)")
+    replay.add_argument("--out", type=Path, default=None, metavar="FILE.png",
+                        help="where --screenshot writes its PNG")
+    replay.add_argument("--web", action="store_true",
+                        help="serve the web viewer on 127.0.0.1 until Ctrl-C, print the URL to open")
+    replay.add_argument("--port", type=_port, default=None, metavar="N",
+                        help="with --web: the web viewer's HTTP port (default: a free one)")
+
+    sweep = sub.add_parser(
+        "sweep", help="run a sweep spec: DIR/results.parquet and DIR/summary.png",
+        description="Run every point of a sweep spec (a base scenario and a grid or random samples)\n"
+        "into DIR/results.parquet, a row per point and compensator; draw DIR/summary.png.",
+        epilog=_examples(
+            "dawr-mj sweep scenarios/sweeps/uncertainty_position.yaml",
+            "dawr-mj sweep scenarios/sweeps/uncertainty_position.yaml --workers 4 --resume",
+        ),
+    )
+    sweep.add_argument("spec", type=Path, metavar="SPEC", help="the sweep spec file (YAML)")
+    sweep.add_argument(
+        "--executor",
+        choices=("local", "ray"),
+        default="local",
+        help="local: a process pool here (default); ray: Ray tasks",
+    )
+    sweep.add_argument(
+        "--workers", type=_positive_int, default=None, metavar="N", help="worker processes (default: CPUs)"
+    )
+    sweep.add_argument("--address", default=None, help="with --executor ray: the cluster to join")
+    sweep.add_argument(
+        "--out", type=_folder, default=None, metavar="DIR", help="output folder (default: runs/NAME)"
+    )
+    sweep.add_argument("--resume", action="store_true", help="run only the points not yet in --out")
+    sweep.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY.PATH=VALUE",
+        help="override a field of the base scenario for every point, as run --set does (after the "
+        "spec's set:, before the axes, which it may not name); repeatable",
+    )
+    sweep.add_argument(
+        "--limit", type=_positive_int, default=None, metavar="N",
+        help="run only the first N points (grid order); --resume later runs the rest",
+    )
+    sweep.add_argument(
+        "--batch", type=_positive_int, default=None, metavar="N",
+        help="at most N points per batched simulation (default: a chunk's; points that differ only in "
+        "friction, limits, masses, gains or disturbance values run as rows of one); 1 runs every point "
+        "on its own. The table is the same either way",
+    )
+    sweep.add_argument(
+        "--dry-run", action="store_true", help="list the points and an estimated time; run and write nothing"
+    )
+    _add_suite(sub)
+    _add_numbers(sub)
+    return parser
+
+
+def _add_suite(sub) -> None:
+    suite = sub.add_parser(
+        "suite", help="the benchmark suite: every law on every suite scenario, a league table",
+        description="Run every law (built-ins and plugins) on every scenario of scenarios/suite/,\n"
+        "and each file's variants (NAME+VARIANT), the baselines also at their best setting per\n"
+        "scenario, and write DIR/league.md, league.csv, suite_heatmap.png, suite.json,\n"
+        "timing.json and each scenario's NAME.metrics.json.",
+        epilog=_examples("dawr-mj suite --out runs/suite",
+                         "dawr-mj suite --short --laws none,daw,backcalc "
+                         "--scenarios paper_position,paper_position+tanh",
+                         "dawr-mj suite --out /tmp/suite --readme README.md   # README's suite tables"),
+    )
+    suite.add_argument("--out", type=_folder, default=Path("runs") / "suite", metavar="DIR",
+                       help="output folder (default: runs/suite)")
+    suite.add_argument("--laws", type=_names_of("law names"), default=None, metavar="LAW[,LAW...]",
+                       help="only these laws (default: every built-in and plugin law)")
+    suite.add_argument("--scenarios", type=_names_of("scenario names"), default=None,
+                       metavar="NAME[,NAME...]",
+                       help="only these suite scenarios, FILE or FILE+VARIANT (default: all of them)")
+    suite.add_argument("--short", action="store_true",
+                       help="the short form for CI: each scenario's suite-short: overrides (shorter runs)")
+    suite.add_argument("--readme", type=Path, default=None, metavar="FILE",
+                       help="also publish the suite: docs/suite/league.md and docs/figures/suite_heatmap.png "
+                       "beside FILE, and FILE's part between <!-- suite:begin --> and <!-- suite:end -->")
+    _add_quiet(suite)
+
+
+def _add_numbers(sub) -> None:
+    numbers = sub.add_parser(
+        "numbers", help="regenerate the numbers README and docs quote from runs (or --check them)",
+        description=NUMBERS_DESCRIPTION,
+        epilog=_examples("dawr-mj numbers README.md",
+                         "dawr-mj numbers README.md --check",
+                         "dawr-mj numbers README.md --with-studies --workers 2"),
+    )
+    numbers.add_argument("files", type=Path, nargs="*", default=[Path("README.md")], metavar="FILE",
+                         help="Markdown files with numbers: markers (default: README.md)")
+    numbers.add_argument("--check", action="store_true",
+                         help="write nothing; exit 1 naming each stale block, with a diff")
+    numbers.add_argument("--with-studies", action="store_true",
+                         help="also make the study blocks, running or resuming their sweeps (minutes)")
+    numbers.add_argument("--only", type=_names_of("block names"), default=None, metavar="NAME[,NAME...]",
+                         help="make or check only these blocks (default: every block of FILE)")
+    numbers.add_argument("--runs", type=_folder, default=Path("runs"), metavar="DIR",
+                         help="with --with-studies: each sweep runs into DIR/NAME (default: runs)")
+    numbers.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                         help="with --with-studies: worker processes (default: CPUs)")
+
+
+def _add_figure_arguments(parser: argparse.ArgumentParser) -> None:
+    from dawr_mj.io.figures.options import DEFAULT_JOINT_CAP, FORMATS, PRESETS
+
+    parser.add_argument(
+        "--joints", type=_names, default=None, metavar="NAME[,NAME...]",
+        help="the joints the figures show, in this order (default: all, those held at the effort "
+        f"limit longest first, at most {DEFAULT_JOINT_CAP})",
+    )
+    parser.add_argument("--figure-format", choices=FORMATS, default="png",
+                        help="the figures' file format (default: png; pdf and svg are vector)")
+    parser.add_argument(
+        "--figure-preset", choices=tuple(PRESETS), default="screen",
+        help="screen (default); paper-1col or paper-2col: an IEEE column's width (3.5 or 7.16 in), "
+        "7-8 pt text, 300 dpi",
+    )
+
+
+def _names_of(what: str):
+    """The argument type of a comma-separated list of `what` (e.g. "joint names"), none empty."""
+    def names(text: str) -> tuple[str, ...]:
+        found = tuple(name.strip() for name in text.split(","))
+        if not all(found):
+            raise argparse.ArgumentTypeError(f"got {text!r}; {what} separated by commas, none empty")
+        return found
+
+    return names
+
+
+_names = _names_of("joint names")
+
+
+def _add_quiet(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--quiet", "-q", action="store_true", help="no progress on stderr (shown only on a terminal)"
+    )
+
+
+def _folder(text: str) -> Path:
+    """A folder argument: an empty one would be the working folder, which nobody means to fill."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"got {text!r}; a folder path (use . for the working folder)")
+    return Path(text)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"got {text!r}; a positive whole number")
+    return value
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    args.command_line = ["dawr-mj", *(sys.argv[1:] if argv is None else argv)]
+    try:
+        if args.command in ("run", "compare"):
+            return _run(args)
+        if args.command == "check":
+            return _check(args)
+        if args.command == "models":
+            return _models()
+        if args.command == "bench":
+            return _bench(args)
+        if args.command == "replay":
+            return _replay(args)
+        if args.command == "sweep":
+            return _sweep(args)
+        if args.command == "study":
+            return _study(args)
+        if args.command == "suite":
+            return _suite(args)
+        if args.command == "numbers":
+            return _numbers(args)
+    except DawrError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:  # a file the harness may not read or write: the system's reason, no traceback
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:  # every file is written atomically: nothing is left half-written
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return EXIT_BAD_INPUT
+
+
+def _port(text: str) -> int:
+    """A TCP port to listen on: 1 to 65535."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"got {text!r}; a TCP port, 1 to 65535")
+    return value
+
+
+def _replay(args) -> int:
+    if args.web and (args.screenshot is not None or args.out is not None):
+        print("error: replay: --web serves the viewer, --screenshot T --out FILE.png renders it: give one",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.port is not None and not args.web:
+        print(f"error: replay: --port {args.port} is the web viewer's port: give it with --web",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.web:
+        from dawr_mj.runners.replay import serve_web
+
+        try:
+            with _terminate_as_interrupt():
+                serve_web(args.path, args.port)  # serves until stopped, or raises why it cannot
+        except KeyboardInterrupt as stop:  # the viewer is stopped by now
+            what, code = _stopped(stop)
+            print(f"{what}: the web viewer is stopped", file=sys.stderr)
+            return code
+    if (args.screenshot is None) != (args.out is None):
+        print("error: replay: --screenshot T and --out FILE.png go together", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.screenshot is None:
+        from dawr_mj.runners.replay import replay
+
+        return replay(args.path)
+    if args.out.suffix.lower() != ".png" or not math.isfinite(args.screenshot):
+        print(f"error: replay: --out {args.out} --screenshot {args.screenshot}: a .png file and a finite "
+              f"time [s]", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from dawr_mj.runners.screenshot import screenshot
+
+    print(f"wrote {screenshot(args.path, args.screenshot, args.out)}")
+    return 0
+
+
+def _run(args) -> int:
+    from dawr_mj.artifacts import require_output_folder, write_error
+    from dawr_mj.builders.experiment import build
+    from dawr_mj.compensators import COMPENSATORS
+    from dawr_mj.io.figures.options import FigureOptions, check_joints
+    from dawr_mj.io.report import REPORT_FILE
+    from dawr_mj.io.run_folder import RunFolder
+    from dawr_mj.runners.run import planned_files, run_experiment, run_info, utc_now, write_outputs
+    from dawr_mj.sim.progress import announce, terminal_progress
+    from dawr_mj.spec.scenario import load_scenario
+
+    started = utc_now()
+    scenario = load_scenario(args.scenario, args.overrides)
+    out = args.out or Path("runs") / scenario.name
+    require_output_folder(out)  # before the run: a long simulation must not end in an unusable folder
+    # compare: every built-in law side by side, and the scenario's own laws, with the scenario's
+    # parameters where it lists them (an installed law it does not list is not run)
+    own = [name for name in scenario.compensator_names if name not in COMPENSATORS]
+    compensators = [*COMPENSATORS, *own] if args.command == "compare" else None
+    figures = FigureOptions(joints=args.joints, fmt=args.figure_format, preset=args.figure_preset)
+    with RunFolder(out) as folder:  # held from here: a second run into `out` is refused at once
+        folder.refuse_foreign(planned_files(compensators or scenario.compensator_names,
+                                            recording=not args.no_rerun, figures=figures))
+        with terminal_progress(scenario.name, scenario.duration, quiet=args.quiet) as progress:
+            announce(progress, "build")
+            experiment = build(scenario)
+            # the robot's joints are known once its URDF is read: refuse --joints before the simulation
+            check_joints(args.joints, experiment.model.joint_names, file=str(args.scenario))
+            outcome = run_experiment(experiment, compensators=compensators, progress=progress,
+                                     sensitivity=not args.no_sensitivity)
+        _print_outcome(scenario, outcome)
+        info = run_info(scenario, command=args.command_line, started=started, overrides=args.overrides)
+        try:
+            with terminal_progress(scenario.name, quiet=args.quiet) as progress:
+                written = write_outputs(outcome, folder, recording=not args.no_rerun, info=info,
+                                        progress=progress, figures=figures)
+        except OSError as exc:
+            raise write_error(out, exc) from None
+    for path in written:
+        print(f"wrote {path}")
+    print(f"report: {(out / REPORT_FILE).absolute()}")
+    return EXIT_OK
+
+
+def _print_outcome(scenario, outcome) -> None:
+    """The run's heading, model parity, metrics table and the rows that diverged, on stdout."""
+    from dawr_mj.io.terminal_table import outcome_table
+
+    print(f"{scenario.name}: {scenario.description}")
+    report = outcome.experiment.parity
+    if report is not None:
+        print(
+            f"model parity (Pinocchio vs MuJoCo, {report.samples} random states): max |dM| = "
+            f"{report.inertia:.1e}, max |d(C qd)| = {report.coriolis:.1e}, max |dG| = {report.gravity:.1e}"
+        )
+    print(outcome_table(outcome))
+    for label, why in outcome.diverged().items():
+        print(f"{label}: {why}")
+
+
+def _sweep(args) -> int:
+    from dawr_mj.runners.sweep.runner import plan_sweep, run_sweep
+    from dawr_mj.runners.sweep.spec import load_sweep
+
+    spec = load_sweep(args.spec)
+    if args.dry_run:
+        print(plan_sweep(spec, overrides=args.overrides, limit=args.limit, workers=args.workers).summary())
+        return EXIT_OK
+    out = args.out or Path("runs") / spec.label
+    try:
+        with _terminate_as_interrupt():
+            report = run_sweep(
+                spec,
+                out=out,
+                executor=args.executor,
+                workers=args.workers,
+                address=args.address,
+                resume=args.resume,
+                overrides=args.overrides,
+                limit=args.limit,
+                batch=args.batch,
+            )
+    except KeyboardInterrupt as stop:
+        what, code = _stopped(stop)
+        print(f"{what}: the finished runs are kept in {out}; continue with --resume", file=sys.stderr)
+        return code
+    print(report.summary())
+    return EXIT_OK
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM during a sweep: raised where the sweep is, so that it stops as on Ctrl-C (workers
+    ended, finished runs kept) rather than dying with its workers still running."""
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt():
+    def stop(signum, frame):
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # once: a second one must not cut the clean-up short
+        raise _Terminated
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _stopped(stop: KeyboardInterrupt) -> tuple[str, int]:
+    """What stopped a sweep, as its message begins, and the exit code."""
+    if isinstance(stop, _Terminated):
+        return "terminated (SIGTERM)", EXIT_TERMINATED
+    return "interrupted", EXIT_INTERRUPTED
+
+
+def _study(args) -> int:
+    from dawr_mj.runners.sweep.runner import run_study
+    from dawr_mj.runners.sweep.spec import load_sweep
+
+    specs = [load_sweep(path) for path in args.specs]
+    try:
+        with _terminate_as_interrupt():
+            reports = run_study(specs, root=args.root, figure=args.figure, workers=args.workers,
+                                title=args.title)
+    except KeyboardInterrupt as stop:
+        what, code = _stopped(stop)
+        print(f"{what}: the finished runs are kept under {args.root}; run the same command again",
+              file=sys.stderr)
+        return code
+    for report in reports:
+        print(report.summary())
+    print(f"wrote {args.figure}")
+    return EXIT_OK
+
+
+def _suite(args) -> int:
+    from dawr_mj.runners.suite.runner import run_suite
+
+    def say(stage: str) -> None:
+        if not args.quiet:
+            print(stage, file=sys.stderr, flush=True)
+
+    written = run_suite(args.out, laws=args.laws, scenarios=args.scenarios, short=args.short, progress=say,
+                        readme=args.readme)
+    for path in written:
+        print(f"wrote {path}")
+    return EXIT_OK
+
+
+def _numbers(args) -> int:
+    from dawr_mj.runners.numbers.blocks import COMMAND, Context, regenerate
+
+    context = Context(runs=args.runs, workers=args.workers)
+    stale, written = regenerate(args.files, check=args.check, with_studies=args.with_studies, only=args.only,
+                                context=context)
+    if args.check:
+        for block in stale:
+            print(block)
+        if stale:
+            files = " ".join(str(path) for path in args.files)
+            print(f"{len(stale)} block(s) stale; regenerate with `{COMMAND} {files}`")
+            return EXIT_FAILED
+        print("every block is up to date")
+        return EXIT_OK
+    for path in written:
+        print(f"wrote {path}")
+    for block in stale:
+        if not block.diff:  # a study block that was not made: its stamp is out of date
+            print(block)
+    if not written:
+        print("every block was up to date: nothing written")
+    return EXIT_OK
+
+
+def _check(args) -> int:
+    from dawr_mj.analysis.expectations import (
+        checks_table,
+        evaluate,
+        prepare,
+        scenario_files,
+        unchecked_scenarios,
+    )
+    from dawr_mj.runners.run import run_experiment
+    from dawr_mj.sim.progress import terminal_progress
+
+    experiments = prepare(scenario_files(args.paths))
+    for name, path in unchecked_scenarios(args.paths):
+        print(f"{name} ({path}): no expect: block, not checked")
+    total = failed = refused = 0
+    for k, experiment in enumerate(experiments, 1):
+        scenario = experiment.scenario
+        heading = f"{k} of {len(experiments)}: {scenario.name}"
+        shown = terminal_progress(scenario.name, scenario.duration, quiet=args.quiet, heading=heading)
+        with shown as progress:
+            # always measured here: a gate on a number that a hair's change moves is refused
+            outcome = run_experiment(experiment, progress=progress, sensitivity=True)
+        checks = evaluate(outcome)
+        bad = sum(not c.passed for c in checks)
+        refused += sum(bool(c.refused) for c in checks)
+        print(f"{scenario.name} ({scenario.source}): {len(checks) - bad} of {len(checks)} hold")
+        print(checks_table(checks))
+        print()
+        total, failed = total + len(checks), failed + bad
+    refusals = f" ({refused} refused: they read a sensitive metric)" if refused else ""
+    failures = f"; {failed} FAILED{refusals}" if failed else ""
+    print(f"{total - failed} of {total} expectations hold" + failures)
+    return EXIT_FAILED if failed else EXIT_OK
+
+
+def _models() -> int:
+    from dawr_mj.builders.experiment import load_check
+    from dawr_mj.compensators import COMPENSATORS
+    from dawr_mj.compensators.registry import ENTRY_POINT_GROUP, installed_laws
+    from dawr_mj.robot.registry import known_robots
+
+    rows = [("name", "DOF", "effort limits [N or N m]", "parity", "description")]
+    for name, entry in known_robots().items():
+        check = load_check(entry)
+        summary = entry.description.split(". ")[0].split(" (")[0]  # first clause: one line per robot
+        if check.ok:
+            limits = " ".join(f"{v:g}" for v in check.effort)
+            rows.append((name, str(check.dof), limits, f"{check.parity:.1e}", summary))
+        else:
+            rows.append((name, "-", "-", "-", f"{summary}: does not load: {check.error}"))
+    widths = [max(len(r[i]) for r in rows) for i in range(4)]
+    for row in rows:
+        print("  ".join(cell.ljust(w) for cell, w in zip(row[:4], widths, strict=True)) + "  " + row[4])
+    print(f"\ncompensators: {', '.join(COMPENSATORS)}")
+    installed = installed_laws()
+    for name, path in installed.items():
+        print(f"  {name} = {path}  (entry point group {ENTRY_POINT_GROUP})")
+    if not installed:
+        print(f"  (no laws installed in the entry point group {ENTRY_POINT_GROUP})")
+    return EXIT_OK
+
+
+def _bench(args) -> int:
+    import dataclasses
+    import json
+
+    from dawr_mj.runners import bench
+    from dawr_mj.sim.progress import terminal_progress
+
+    steps, repeats = args.steps, args.repeats
+    if (steps is not None and steps < 10) or (repeats is not None and repeats < 1) or args.batch < 2:
+        print("error: bench needs --steps >= 10, --repeats >= 1 and --batch >= 2", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    scenarios = [bench.DEFAULT_SCENARIO, *bench.WORKLOADS.values()]
+    if not args.quick:
+        scenarios += [bench.SCENARIOS / f"{name}.yaml" for name in ("panda_push", "paper_position")]
+    missing = [str(path) for path in dict.fromkeys(scenarios) if not path.is_file()]
+    if missing:
+        print(
+            "error: bench times the scenarios of a source checkout (scenarios/ beside dawr_mj/); "
+            f"not found: {', '.join(missing)}. Run it from a checkout of the repository.",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
+    sizes = bench.QUICK if args.quick else bench.FULL
+    given = {"steps": args.steps, "repeats": args.repeats, "batch": args.batch}
+    sizes = dataclasses.replace(sizes, **{key: value for key, value in given.items() if value is not None})
+    with terminal_progress("bench", quiet=args.quiet) as progress:
+        report = bench.report(sizes, quick=args.quick, progress=progress)
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(bench.format_report(report))
+    return EXIT_OK
+
+
+if __name__ == "__main__":
+    sys.exit(main())

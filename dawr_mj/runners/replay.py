@@ -1,0 +1,251 @@
+"""`dawr-mj replay PATH`: open a recording in the rerun viewer, or say why it cannot open here.
+
+PATH is a run folder holding `recording.rrd` (what `dawr-mj run` writes) or an `.rrd` file. The
+viewer is a desktop window. Where it cannot open (Linux or BSD without DISPLAY or WAYLAND_DISPLAY,
+e.g. over ssh or in CI; no viewer binary; a viewer that exits with an error) the command fails
+with one line saying why and giving the command to run on a machine that can (exit 2).
+
+`dawr-mj replay PATH --web [--port N]` (`serve_web`) needs no display: rerun serves its web viewer
+over HTTP and the recording over gRPC, and the command prints the URL to open in a browser and
+serves until Ctrl-C.
+
+The viewer also serves its recordings to other viewers over gRPC, by default on every network
+interface of the machine: replay binds it, and the web viewer's HTTP server, to 127.0.0.1
+(`VIEWER_BIND`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import os
+import re
+import shlex
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.error
+import urllib.parse
+import urllib.request
+from pathlib import Path
+from typing import NoReturn
+
+from dawr_mj.errors import DawrError
+from dawr_mj.io.recording import RECORDING_FILE
+
+RRD_MAGIC = b"RRF"  # every .rrd starts with it (then a format digit)
+
+
+class RecordingNotFound(DawrError):
+    """The path given to replay is not a recording, nor a folder holding one."""
+
+
+def resolve_recording(path: Path) -> Path:
+    """The `.rrd` file that `path` names: the file itself or `path/recording.rrd`."""
+    path = Path(path)
+    if path.is_dir():
+        candidate = path / RECORDING_FILE
+        if not candidate.is_file():
+            raise RecordingNotFound(
+                f"{path}: no {RECORDING_FILE} in this folder (was the run made with --no-rerun?); "
+                f"give a run folder written by `dawr-mj run` or an .rrd file"
+            )
+        path = candidate
+    elif not path.exists():
+        raise RecordingNotFound(f"{path}: no such file or folder; give a run folder or an .rrd file")
+    elif not path.is_file():  # reading a pipe or a device for the magic bytes could block forever
+        raise RecordingNotFound(f"{path}: not a regular file; give a run folder or an .rrd file")
+    with path.open("rb") as fh:
+        if fh.read(len(RRD_MAGIC)) != RRD_MAGIC:
+            raise RecordingNotFound(f"{path}: not a rerun recording (an .rrd file starts with {RRD_MAGIC!r})")
+    return path
+
+
+class ViewerUnavailable(DawrError):
+    """The viewer cannot open here: no display, no viewer binary, or the viewer failed."""
+
+
+VIEWER_BIND = ("--bind", "127.0.0.1")
+"""rerun's option for the address its server listens on: this machine only."""
+ANSI_COLOURS = re.compile(r"\x1b\[[0-9;]*m")  # the colours of rerun's log lines
+
+
+def display_problem() -> str | None:
+    """Why no viewer window can open here, or None if it can."""
+    has_display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    # macOS and Windows always have a window server; other systems show windows through X11/Wayland
+    if sys.platform not in ("darwin", "win32") and not has_display:
+        return "no display (DISPLAY and WAYLAND_DISPLAY are not set)"
+    if viewer_command() is None:
+        return "no rerun viewer found (pip install rerun-sdk provides it)"
+    return None
+
+
+def viewer_command() -> list[str] | None:
+    """The command that starts the viewer: `rerun` on PATH (what a user would type), else the
+    binary bundled with rerun-sdk. The binary itself, not `python -m rerun_cli`, whose exit code is
+    always 0 (rerun-sdk 0.41), so that a viewer that fails is seen to."""
+    found = shutil.which("rerun")
+    if found:
+        return [found]
+    bundled = bundled_viewer()
+    return [str(bundled)] if bundled else None
+
+
+def bundled_viewer() -> Path | None:
+    """The viewer binary rerun-sdk ships (`rerun_cli/rerun`), or None. `rerun` on PATH is often a
+    wrapper (a pip console script, a pyenv shim) that runs it as a child: stopping the wrapper
+    would leave the viewer running."""
+    spec = importlib.util.find_spec("rerun_cli")
+    if spec is not None and spec.origin and (Path(spec.origin).parent / "rerun").is_file():
+        return Path(spec.origin).parent / "rerun"
+    return None
+
+
+def replay(path: Path) -> int:
+    """Open `path` in the viewer (listening on 127.0.0.1 only) and wait for it to close. Raises
+    `RecordingNotFound` for a path that holds no recording and `ViewerUnavailable`, with the
+    command to run elsewhere, when no viewer can open here or it exits with an error."""
+    rrd = resolve_recording(path).resolve()
+    elsewhere = f"open it where there is one: rerun {shlex.quote(str(rrd))}"
+    problem = display_problem()
+    if problem is not None:
+        raise ViewerUnavailable(f"cannot open the viewer here: {problem}; {elsewhere}")
+    command = [*viewer_command(), *VIEWER_BIND, str(rrd)]
+    print(f"opening {rrd} in the rerun viewer")
+    with tempfile.TemporaryFile() as log:  # a file, not a pipe: a long session never fills it up
+        try:
+            code = subprocess.call(command, stdin=subprocess.DEVNULL, stderr=log)
+        except OSError as exc:
+            raise ViewerUnavailable(
+                f"cannot start the rerun viewer {command[0]}: {exc.strerror or exc}; {elsewhere}"
+            ) from None
+        if code != 0:
+            raise ViewerUnavailable(
+                f"the rerun viewer ({command[0]}) failed with exit code {code}: {last_line(log)}; {elsewhere}"
+            )
+    return 0
+
+
+class PortUnavailable(DawrError):
+    """The port asked for cannot be listened on here (taken, or not allowed)."""
+
+
+WEB_START_TIMEOUT = 60.0
+"""[s] for the web viewer's HTTP server to answer after it is started."""
+
+
+def serve_web(path: Path, port: int | None = None) -> NoReturn:
+    """Serve `path`'s recording to a browser until Ctrl-C: rerun's web viewer over HTTP on
+    127.0.0.1:`port` (a free port if None), the recording over gRPC on another free port of
+    127.0.0.1. Prints one line on stdout, `open URL`, once the page answers. Ctrl-C
+    (KeyboardInterrupt) stops the viewer, then propagates. Raises `RecordingNotFound`,
+    `PortUnavailable` for a `port` taken or not allowed, `ViewerUnavailable` when the viewer cannot
+    start or exits."""
+    rrd = resolve_recording(path).resolve()
+    binary = bundled_viewer()  # the binary itself, so that stopping it stops the servers
+    command = [str(binary)] if binary else viewer_command()
+    if command is None:
+        raise ViewerUnavailable("no rerun viewer found (pip install rerun-sdk provides it)")
+    if port is not None:
+        require_free_port(port)
+    web_port = port if port is not None else free_port()
+    grpc_port = free_port(other_than=web_port)
+    argv = [*command, "--web-viewer", *VIEWER_BIND, "--web-viewer-port", str(web_port),
+            "--port", str(grpc_port), str(rrd)]
+    with tempfile.TemporaryFile() as log:  # a file, not a pipe: a long session never fills it up
+        viewer = start_viewer(argv, log)
+        try:
+            _wait_for_page(viewer, web_port, log)
+            proxy = urllib.parse.quote(f"rerun+http://127.0.0.1:{grpc_port}/proxy", safe="")
+            print(f"open http://127.0.0.1:{web_port}/?url={proxy}", flush=True)
+            print(f"serving {rrd} on 127.0.0.1 only; Ctrl-C stops", file=sys.stderr, flush=True)
+            code = viewer.wait()
+            raise ViewerUnavailable(f"the rerun web viewer exited with code {code}: {last_line(log)}")
+        finally:
+            stop_viewer(viewer)
+
+
+def _wait_for_page(viewer: subprocess.Popen, port: int, log) -> None:
+    """Return once the web viewer's page answers on 127.0.0.1:`port`; a viewer that exits says why."""
+    deadline = time.monotonic() + WEB_START_TIMEOUT
+    while time.monotonic() < deadline:
+        code = viewer.poll()
+        if code is not None:
+            raise ViewerUnavailable(f"the rerun web viewer exited with code {code}: {last_line(log)}")
+        try:
+            with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=2.0) as page:
+                if page.status == 200:
+                    return
+        except (urllib.error.URLError, OSError):  # not listening yet
+            pass
+        time.sleep(0.2)
+    raise ViewerUnavailable(f"the rerun web viewer did not answer on 127.0.0.1:{port} within "
+                            f"{WEB_START_TIMEOUT:g} s")
+
+
+def require_free_port(port: int) -> None:
+    """Raise `PortUnavailable` if nothing may listen on 127.0.0.1:`port` now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        # a closed connection's TIME_WAIT does not own the port; a listener does
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            probe.bind(("127.0.0.1", port))
+        except OSError as exc:
+            raise PortUnavailable(f"--port {port}: cannot listen on 127.0.0.1:{port} "
+                                  f"({exc.strerror or exc}); give a free port, or leave --port out "
+                                  "for a free one") from None
+
+
+def free_port(other_than: int | None = None) -> int:
+    """A port nothing listens on now, on 127.0.0.1 (the viewer binds it a moment later)."""
+    while True:
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+            probe.bind(("127.0.0.1", 0))
+            port = probe.getsockname()[1]
+        if port != other_than:
+            return port
+
+
+def start_viewer(argv: list[str], log) -> subprocess.Popen:
+    """Start the viewer in its own session (stopped with whatever it starts: `stop_viewer`), its
+    output into `log`."""
+    try:
+        return subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=log, stderr=log,
+                                start_new_session=True)
+    except OSError as exc:
+        raise ViewerUnavailable(f"cannot start the rerun viewer {argv[0]}: {exc.strerror or exc}") from None
+
+
+def stop_viewer(viewer: subprocess.Popen) -> None:
+    """Stop the viewer's whole process group: SIGTERM, then SIGKILL after 10 s. Ctrl-C and SIGTERM
+    wait until it is done (a second Ctrl-C must not leave the viewer running), then take effect."""
+    blocked = {signal.SIGINT, signal.SIGTERM}
+    masking = hasattr(signal, "pthread_sigmask")
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, blocked) if masking else None
+    try:
+        for sig, wait in ((signal.SIGTERM, 10.0), (signal.SIGKILL, None)):
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(viewer.pid, sig)
+            try:
+                viewer.wait(timeout=wait)
+            except subprocess.TimeoutExpired:
+                continue
+            with contextlib.suppress(ProcessLookupError):  # whatever it started and left behind
+                os.killpg(viewer.pid, signal.SIGKILL)
+            return
+    finally:
+        if masking:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+def last_line(log) -> str:
+    """The last line the viewer wrote to `log` (a binary file), without its colours."""
+    log.seek(0)
+    text = ANSI_COLOURS.sub("", log.read().decode(errors="replace"))
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    return lines[-1] if lines else "no message"

@@ -1,0 +1,95 @@
+"""Publishing a suite into the project's README: one command regenerates the README's suite tables.
+
+`dawr-mj suite --readme README.md` runs the suite as usual and then writes, beside that README:
+
+    docs/suite/league.md             the full league table (the suite's league.md)
+    docs/figures/suite_heatmap.png   the heatmap (the suite's suite_heatmap.png)
+    README.md                        between its markers only: the overshoot and deviation tables,
+                                     the link to the full table and the heatmap
+
+The README holds the generated part between `BEGIN` and `END`, each alone on its line, once;
+everything outside them is the authors' and stays byte for byte. A README without the markers,
+with one of them twice, or with the end before the begin is refused before the suite runs
+(`readme_span`), and checked again when it is written (it may have changed in between). Each
+file is written atomically (`artifacts.write_atomic`), the README last.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from dawr_mj.errors import Problem, ScenarioError
+from dawr_mj.runners.suite.definition import SUITE_VERSION
+
+BEGIN = "<!-- suite:begin -->"
+END = "<!-- suite:end -->"
+GENERATED_NOTE = "<!-- written by `dawr-mj suite --readme README.md`: change the suite, not this part -->"
+LEAGUE_DOC = Path("docs") / "suite" / "league.md"
+"""Where the full league table goes, relative to the README's folder (the block links to it)."""
+HEATMAP_DOC = Path("docs") / "figures" / "suite_heatmap.png"
+README_METRICS = (("overshoot", "overshoot"),
+                  ("tracking_deviation", "deviation from the twin, ||y - y_twin||_2"))
+"""The metrics the README shows, one table each (the full table has them all)."""
+
+
+def readme_span(path: Path, text: str) -> tuple[int, int]:
+    """(the index just after the BEGIN line, the index of the END line's start) in `text`; a
+    `ScenarioError` naming the file when the markers are not there exactly once each, in order."""
+    from dawr_mj.io.markers import span
+
+    return span(path, text, BEGIN, END, field="--readme",
+                allowed=f"one '{BEGIN}' line and, after it, one '{END}' line around the "
+                "generated part of the README's suite section")
+
+
+def read_readme(path: Path) -> str:
+    """The README's text, its markers checked (`readme_span`); a missing or unreadable file is a
+    `ScenarioError` naming it."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = getattr(exc, "strerror", None) or str(exc)
+        raise ScenarioError([Problem(str(path), "", str(path),
+                                     f"--readme needs a readable UTF-8 README ({reason})")]) from None
+    readme_span(Path(path), text)
+    return text
+
+
+def readme_block(suite) -> str:
+    """What goes between the markers: per `README_METRICS` a table (one row per scenario, its
+    output in brackets; one column per law), then the links to the full table and the heatmap."""
+    from dawr_mj.runners.suite.table import cell_text
+
+    labels = suite.row_labels()
+    form = "short form" if suite.short else "full form"
+    lines = [GENERATED_NOTE, ""]
+    for metric, title in README_METRICS:
+        lines += [f"**{title}** (suite version {SUITE_VERSION}, {form}; `NAME+tanh`: NAME with the "
+                  "smoothed friction estimate)", "",
+                  "| scenario (output) | " + " | ".join(labels) + " |",
+                  "|---|" + "---:|" * len(labels)]
+        for result in suite.scenarios:
+            cells = [cell_text(suite.value(result, label, metric)) for label in labels]
+            lines.append(f"| {result.scenario.name} ({result.scenario.joint}) | " + " | ".join(cells) + " |")
+        lines.append("")
+    lines += [f"Every number of the full table: [{LEAGUE_DOC.as_posix()}]({LEAGUE_DOC.as_posix()}).", "",
+              f"![benchmark suite: distance from the twin]({HEATMAP_DOC.as_posix()})", ""]
+    return "\n".join(lines)
+
+
+def publish(suite, written: Path, readme: Path) -> list[Path]:
+    """Copy the suite's league.md and heatmap from the folder `written` to the README's docs and
+    replace the README's generated part; returns the paths written (the README last)."""
+    from dawr_mj.artifacts import write_atomic
+    from dawr_mj.runners.suite.table import HEATMAP, LEAGUE_MD
+
+    readme = Path(readme)
+    text = read_readme(readme)  # again: the README may have changed while the suite ran
+    root = readme.parent
+    targets = [(written / LEAGUE_MD, root / LEAGUE_DOC), (written / HEATMAP, root / HEATMAP_DOC)]
+    for source, target in targets:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        write_atomic(target, source.read_bytes())
+    start, end = readme_span(readme, text)
+    write_atomic(readme, (text[:start] + "\n" + readme_block(suite) + text[end:]).encode("utf-8"))
+    return [target for _, target in targets] + [readme]
