@@ -10,8 +10,11 @@ from dawr_mj.analysis.expectations import evaluate as evaluate
 from dawr_mj.analysis.metrics import METRICS as METRICS
 from dawr_mj.analysis.metrics import compute_metrics as compute_metrics
 from dawr_mj.analysis.outcome import ScenarioOutcome as ScenarioOutcome
-from dawr_mj.builders.experiment import Experiment as Experiment
 from dawr_mj.builders.experiment import build as build
+from dawr_mj.builders.rows import batch_key as batch_key
+from dawr_mj.builders.rows import rows_of as rows_of
+from dawr_mj.builders.rows import simulate as simulate
+from dawr_mj.builders.rows import simulate_points as simulate_points
 from dawr_mj.compensators import COMPENSATORS as COMPENSATORS
 from dawr_mj.compensators import BackCalculation as BackCalculation
 from dawr_mj.compensators import Compensator as Compensator
@@ -46,11 +49,9 @@ from dawr_mj.runners.sweep.runner import plan_sweep as plan_sweep
 from dawr_mj.runners.sweep.runner import run_sweep as run_sweep
 from dawr_mj.runners.sweep.spec import SweepSpec as SweepSpec
 from dawr_mj.runners.sweep.spec import load_sweep as load_sweep
+from dawr_mj.sim.experiment import Experiment as Experiment
 from dawr_mj.sim.loop import run_rows as run_rows
-from dawr_mj.sim.loop import simulate as simulate
-from dawr_mj.sim.loop import simulate_points as simulate_points
 from dawr_mj.sim.row_batch import RowBatch as RowBatch
-from dawr_mj.sim.row_batch import batch_key as batch_key
 from dawr_mj.sim.tables import traces_long as traces_long
 from dawr_mj.sim.tables import traces_table as traces_table
 from dawr_mj.sim.trace import RunResult as RunResult

@@ -28,11 +28,16 @@ def test_every_public_name_is_its_home_modules_object():
         dawr_mj.run_scenarioo  # noqa: B018
 
 
-def test_what_type_checkers_see_is_what_loads():
-    """The `if TYPE_CHECKING:` imports (for editors and type checkers) name the same homes."""
-    tree = ast.parse(Path(dawr_mj.__file__).read_text(encoding="utf-8"))
-    (block,) = [n for n in tree.body if isinstance(n, ast.If) and ast.unparse(n.test) == "TYPE_CHECKING"]
-    assert {alias.name: node.module for node in block.body for alias in node.names} == dawr_mj._HOME
+def test_the_stub_declares_each_public_name_once_as_a_re_export():
+    """`__init__.pyi` is the one list: each name once, as `from HOME import NAME as NAME` (how a stub
+    re-exports), and `_HOME` is read from it."""
+    tree = ast.parse(Path(dawr_mj.__file__).with_name("__init__.pyi").read_text(encoding="utf-8"))
+    aliases = [(alias.name, alias.asname, node.module) for node in tree.body
+               if isinstance(node, ast.ImportFrom) for alias in node.names]
+    assert all(name == asname for name, asname, _ in aliases)
+    names = [name for name, _, _ in aliases]
+    assert len(names) == len(set(names))
+    assert {name: module for name, _, module in aliases} == dawr_mj._HOME
 
 
 def _python(code: str) -> str:
@@ -54,11 +59,15 @@ def test_importing_the_package_loads_nothing_heavy_until_a_name_is_used():
     assert "'mujoco'" in after and "'pinocchio'" in after  # run_scenario resolved, with what it needs
 
 
-def test_the_function_build_stays_the_function_when_its_module_was_imported_first():
-    """The import system sets each submodule on its package; `dawr_mj.build` names the function."""
+def test_no_module_shares_a_public_name():
+    """The import system sets each submodule on its package: a module named like a public name
+    would replace it once imported. No module or package of dawr_mj is named like one."""
+    package = Path(dawr_mj.__file__).parent
+    modules = {p.stem for p in package.glob("*.py")} | {p.name for p in package.iterdir() if p.is_dir()}
+    assert not modules & set(dawr_mj.__all__)
     out = _python(
-        "import dawr_mj.builders.experiment, sys\n"
+        "import dawr_mj.builders.experiment\n"
         "from dawr_mj import build\n"
-        "print(build is sys.modules['dawr_mj.build'].build, dawr_mj.build is build)\n"
+        "print(build is dawr_mj.builders.experiment.build, dawr_mj.build is build)\n"
     )
     assert out == "True True\n"

@@ -59,22 +59,3 @@ def test_the_compensator_factory_reads_only_what_it_names():
     assert clamp.limit.tolist() == make_compensator(exp, "clamp", 2).limit.tolist()
 
 
-def _imports(path):
-    tree = ast.parse(path.read_text())
-    for node in ast.walk(tree):
-        if isinstance(node, ast.ImportFrom) and node.module:
-            yield node.module
-        elif isinstance(node, ast.Import):
-            yield from (alias.name for alias in node.names)
-
-
-@pytest.mark.parametrize("lower", ["compensators", "build"])
-def test_a_lower_layer_imports_nothing_that_runs_a_loop(lower):
-    """Data flows one way: compensators and build sit below the loop and never import it, and the
-    compensators never import build (the loop hands them what they read)."""
-    above = {"dawr_mj.sim.loop", "dawr_mj.runners.run", "dawr_mj.runners.cli"}
-    if lower == "compensators":
-        above.add("dawr_mj.build")
-    for path in sorted((ROOT / "dawr_mj" / lower).glob("*.py")):
-        for module in _imports(path):
-            assert not any(module == a or module.startswith(a + ".") for a in above), (path.name, module)

@@ -3,7 +3,7 @@ Pinocchio model, parity: what `dawr-mj run` does before simulating) either succe
 project's own errors, as one line, with nothing else on stderr; and a URDF that builds is one
 rerun's URDF loader takes too (the recording, written after the simulation, cannot fail on it).
 
-The shipped slider (dawr_mj/models/slider) is the seed, with the optional elements it lacks added
+The shipped slider (dawr_mj/robot/models/slider) is the seed, with the optional elements it lacks added
 (joint dynamics, safety controller, calibration, a fixed tool link with a mesh and a material), so
 that the mutations reach every kind of attribute: values made non-numeric, NaN, infinite,
 negative, huge, empty or of the wrong count, attributes deleted, elements duplicated or deleted.

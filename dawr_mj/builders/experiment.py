@@ -10,13 +10,13 @@ registered robot the same way, for `dawr-mj models`.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from dawr_mj.builders.actuation import build_actuation
 from dawr_mj.builders.disturbances import build_disturbances
 from dawr_mj.builders.gains import build_gains
-from dawr_mj.builders.loop import loop_size
 from dawr_mj.builders.output import build_output
 from dawr_mj.builders.plant import build_plant
 from dawr_mj.builders.reference import build_reference
@@ -29,9 +29,26 @@ from dawr_mj.robot.model import RobotModel, parity
 from dawr_mj.robot.registry import RobotEntry
 from dawr_mj.robot.urdf import load_description
 from dawr_mj.sim.experiment import Experiment
-from dawr_mj.spec.scenario import Scenario, consistency_problems
+from dawr_mj.sim.trace import require_memory
+from dawr_mj.spec.scenario import Scenario, consistency_problems, control_steps
 
 __all__ = ["LoadCheck", "build", "load_check"]
+
+
+class LoopSize(NamedTuple):
+    steps: int
+    """Plant steps of the run: duration / plant.timestep, rounded."""
+    control_every: int
+    """Plant steps per control step: controller.period / plant.timestep."""
+
+
+def loop_size(scenario: Scenario, *, nv: int, m: int) -> LoopSize:
+    """The run's steps, once its traces (every compensator's row and the twin's) are known to fit
+    in memory; `consistency_problems` has checked that there are >= 2 and the period is whole."""
+    steps = scenario.duration / scenario.plant.timestep
+    # before int(): a duration of 1e300 steps is refused here, not by an OverflowError or by numpy
+    require_memory(scenario, steps, rows=len(scenario.compensators) + 1, nv=nv, m=m)
+    return LoopSize(int(round(steps)), control_steps(scenario.control_period, scenario.plant.timestep))
 
 
 def build(scenario: Scenario) -> Experiment:

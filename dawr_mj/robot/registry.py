@@ -1,4 +1,4 @@
-"""Where robot descriptions come from: the URDFs shipped in `dawr_mj/models/`, the arms of
+"""Where robot descriptions come from: the URDFs shipped in `dawr_mj/robot/models/`, the arms of
 example-robot-data (by name) and any URDF a scenario names by path."""
 
 from __future__ import annotations
@@ -98,7 +98,7 @@ def known_robots() -> dict[str, RobotEntry]:
 
 
 def shipped_robots() -> dict[str, RobotEntry]:
-    """Robots whose URDF lives in `dawr_mj/models/NAME/NAME.urdf`."""
+    """Robots whose URDF lives in `dawr_mj/robot/models/NAME/NAME.urdf`."""
     robots = {}
     for folder in sorted(p for p in MODELS_DIR.iterdir() if p.is_dir()) if MODELS_DIR.is_dir() else []:
         urdf = folder / f"{folder.name}.urdf"

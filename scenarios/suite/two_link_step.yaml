@@ -2,7 +2,7 @@
 # suite-joint: shoulder
 # suite-short: duration=2.0
 # suite-variant: tanh controller.friction_estimate.shape=tanh controller.friction_estimate.smoothing_velocity=0.01
-# Benchmark suite: a 2-link planar arm (dawr_mj/models/two_link) steps both joints by 1 rad in a
+# Benchmark suite: a 2-link planar arm (dawr_mj/robot/models/two_link) steps both joints by 1 rad in a
 # vertical plane. The step alone saturates both actuators (the PID asks about 3 wn^2 M = 70 N m
 # of the shoulder's 30 N m), with no disturbance: the classical windup of a large set-point
 # change, with gravity and coupled inertia M(q) that change along the move.
@@ -10,7 +10,7 @@ name: two_link_step
 description: "2-link planar arm, 1 rad step on both joints: both actuators saturate on the step"
 duration: 4.0
 robot:
-  name: two_link              # dawr_mj/models/two_link: shoulder 30 N m, elbow 10 N m
+  name: two_link              # dawr_mj/robot/models/two_link: shoulder 30 N m, elbow 10 N m
 plant:
   timestep: 0.001
   integrator: euler
