@@ -1,6 +1,5 @@
 """dawr_mj.build: the output registry, each output's start y0, and the layers around build."""
 
-import ast
 from types import SimpleNamespace
 from typing import get_args
 
@@ -11,7 +10,7 @@ from dawr_mj.builders.experiment import build
 from dawr_mj.builders.laws import loop_facts, make_compensator
 from dawr_mj.builders.output import OUTPUTS
 from dawr_mj.spec.scenario import ControllerSpec, validate_scenario
-from tests.conftest import ROOT, paper_document, shipped_document
+from tests.conftest import paper_document, shipped_document
 
 
 def test_every_output_the_schema_allows_has_a_builder():
