@@ -1,5 +1,6 @@
-"""The `dawr-mj` command line. Exit codes: 0 success, 1 a failed check, 2 bad input, 130 interrupted,
-143 terminated (SIGTERM: sweep and study).
+"""The `dawr-mj` command line: the parser, a function per command that adds its arguments and its
+implementation (`dawr_mj.runners.commands`), and `main`, which runs the command. Exit codes: 0
+success, 1 a failed check, 2 bad input, 130 interrupted, 143 terminated (SIGTERM: sweep and study).
 
 Parsing and `--help` import nothing heavy: each command imports what it needs when it runs.
 """
@@ -7,18 +8,20 @@ Parsing and `--help` import nothing heavy: each command imports what it needs wh
 from __future__ import annotations
 
 import argparse
-import contextlib
-import math
-import signal
 import sys
 from pathlib import Path
 
 from dawr_mj.errors import DawrError
-
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
-EXIT_INTERRUPTED = 130  # the shell's code for SIGINT
-EXIT_TERMINATED = 143  # the shell's code for SIGTERM
-
+from dawr_mj.runners.commands.bench import bench as _bench
+from dawr_mj.runners.commands.check import check as _check
+from dawr_mj.runners.commands.exits import EXIT_BAD_INPUT, EXIT_INTERRUPTED
+from dawr_mj.runners.commands.models import models as _models
+from dawr_mj.runners.commands.numbers import numbers as _numbers
+from dawr_mj.runners.commands.replay import replay as _replay
+from dawr_mj.runners.commands.run import run as _run
+from dawr_mj.runners.commands.suite import suite as _suite
+from dawr_mj.runners.commands.sweep import study as _study
+from dawr_mj.runners.commands.sweep import sweep as _sweep
 
 DESCRIPTION = """\
 Anti-windup experiments on robot arms: MuJoCo simulates the arm, Pinocchio is
@@ -80,43 +83,61 @@ def _parser() -> argparse.ArgumentParser:
         dest="command", required=True, parser_class=_Parser, title="commands", metavar="COMMAND",
         help="`dawr-mj COMMAND --help` shows its arguments and examples",
     )
+    for add_command in (_add_run, _add_compare, _add_check, _add_models, _add_study, _add_bench, _add_replay,
+                        _add_sweep, _add_suite, _add_numbers):
+        add_command(sub)  # each sets its parser's `handler`, which `main` calls with the arguments
+    return parser
 
-    for command, text, description, example in (
-        ("run", "run a scenario: table, metrics.json, recording, figures",
-         "Run the scenario's compensators and the unsaturated twin; print the metrics\n"
-         "table; write metrics.json, recording.rrd (rerun) and the figures to --out.",
-         _examples("dawr-mj run scenarios/paper_position.yaml",
-                   "dawr-mj run scenarios/paper_position.yaml --set disturbances.0.value=80 --no-rerun")),
-        ("compare", "run every compensator on a scenario: table, metrics.json, overlay figure",
-         "Run all six built-in compensators (none, daw, conditional, backcalc, clamp,\n"
-         "mraw), the scenario's own laws (plugins it lists) and the twin on the scenario,\n"
-         "with its parameters for the laws it lists; print and write what `run` does.",
-         _examples("dawr-mj compare scenarios/paper_force.yaml",
-                   "dawr-mj compare scenarios/panda_push.yaml --out runs/push --no-rerun")),
-    ):
-        run = sub.add_parser(command, help=text, description=description, epilog=example)
-        run.add_argument("scenario", type=Path, metavar="SCENARIO", help="the scenario file (YAML)")
-        run.add_argument(
-            "--out", type=_folder, default=None, metavar="DIR", help="output folder (default: runs/NAME)"
-        )
-        run.add_argument(
-            "--set",
-            dest="overrides",
-            action="append",
-            default=[],
-            metavar="KEY.PATH=VALUE",
-            help="override a scenario field (value parsed as YAML); repeatable",
-        )
-        run.add_argument("--no-rerun", action="store_true", help="do not write recording.rrd")
-        run.add_argument(
-            "--no-sensitivity", action="store_true",
-            help="do not run every row again from an initial state 1e-9 of each joint's range away "
-            "(it marks the rows whose numbers are chaotic, ~ in the table, for 1.2-1.8 x the simulation "
-            "time: a few %% of a whole run with its figures)",
-        )
-        _add_figure_arguments(run)
-        _add_quiet(run)
 
+def _add_run(sub) -> None:
+    _add_scenario_command(
+        sub, "run", help="run a scenario: table, metrics.json, recording, figures",
+        description="Run the scenario's compensators and the unsaturated twin; print the metrics\n"
+        "table; write metrics.json, recording.rrd (rerun) and the figures to --out.",
+        examples=("dawr-mj run scenarios/paper_position.yaml",
+                  "dawr-mj run scenarios/paper_position.yaml --set disturbances.0.value=80 --no-rerun"),
+    )
+
+
+def _add_compare(sub) -> None:
+    _add_scenario_command(
+        sub, "compare", help="run every compensator on a scenario: table, metrics.json, overlay figure",
+        description="Run all six built-in compensators (none, daw, conditional, backcalc, clamp,\n"
+        "mraw), the scenario's own laws (plugins it lists) and the twin on the scenario,\n"
+        "with its parameters for the laws it lists; print and write what `run` does.",
+        examples=("dawr-mj compare scenarios/paper_force.yaml",
+                  "dawr-mj compare scenarios/panda_push.yaml --out runs/push --no-rerun"),
+    )
+
+
+def _add_scenario_command(sub, name: str, *, help: str, description: str, examples: tuple[str, ...]) -> None:
+    """`run` or `compare`: they take the same arguments and differ only in the laws they run."""
+    run = sub.add_parser(name, help=help, description=description, epilog=_examples(*examples))
+    run.set_defaults(handler=_run)
+    run.add_argument("scenario", type=Path, metavar="SCENARIO", help="the scenario file (YAML)")
+    run.add_argument(
+        "--out", type=_folder, default=None, metavar="DIR", help="output folder (default: runs/NAME)"
+    )
+    run.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY.PATH=VALUE",
+        help="override a scenario field (value parsed as YAML); repeatable",
+    )
+    run.add_argument("--no-rerun", action="store_true", help="do not write recording.rrd")
+    run.add_argument(
+        "--no-sensitivity", action="store_true",
+        help="do not run every row again from an initial state 1e-9 of each joint's range away "
+        "(it marks the rows whose numbers are chaotic, ~ in the table, for 1.2-1.8 x the simulation "
+        "time: a few %% of a whole run with its figures)",
+    )
+    _add_figure_arguments(run)
+    _add_quiet(run)
+
+
+def _add_check(sub) -> None:
     check = sub.add_parser(
         "check", help="run scenarios, evaluate their expect: blocks; exit 1 if any fails",
         description="Run scenarios and evaluate their expect: blocks, one row per bound (PASS or\n"
@@ -128,6 +149,7 @@ def _parser() -> argparse.ArgumentParser:
             "dawr-mj check", "dawr-mj check scenarios/paper_position.yaml scenarios/paper_force.yaml"
         ),
     )
+    check.set_defaults(handler=_check)
     check.add_argument(
         "paths",
         type=Path,
@@ -139,19 +161,25 @@ def _parser() -> argparse.ArgumentParser:
     )
     _add_quiet(check)
 
-    sub.add_parser(
+
+def _add_models(sub) -> None:
+    models = sub.add_parser(
         "models", help="list the robots that load, and the installed plugin laws",
         description="List the robots a scenario may name (robot.name): DOF, effort limits and\n"
         "the model parity (Pinocchio against MuJoCo); then the compensators a scenario may\n"
         "name, with the laws installed in the entry point group dawr_mj.compensators.",
     )
+    models.set_defaults(handler=_models)
 
+
+def _add_study(sub) -> None:
     study = sub.add_parser(
         "study", help="run one-axis sweep specs (resumed) and draw them side by side",
         description="Run one-axis sweep specs, each into ROOT/NAME and resumed there, and draw them\n"
         "side by side in one figure.",
         epilog=_examples("dawr-mj study scenarios/sweeps/robustness_position_*.yaml --figure robust.png"),
     )
+    study.set_defaults(handler=_study)
     study.add_argument(
         "specs", type=Path, nargs="+", metavar="SPEC", help="sweep spec files (YAML), one axis each"
     )
@@ -164,12 +192,15 @@ def _parser() -> argparse.ArgumentParser:
     )
     study.add_argument("--title", default="", help="the figure's title")
 
+
+def _add_bench(sub) -> None:
     bench = sub.add_parser(
         "bench", help="time the closed loop against the compiled floor",
         description="Time the closed loop against the compiled floor (a bare mj_step loop plus one\n"
         "Pinocchio rnea, same process, same 7-DOF model). Needs a checkout's scenarios/.",
         epilog=_examples("dawr-mj bench --quick", "dawr-mj bench --json > bench.json"),
     )
+    bench.set_defaults(handler=_bench)
     bench.add_argument("--json", action="store_true", help="print one JSON document instead of a report")
     bench.add_argument(
         "--steps", type=int, default=None, help="plant steps per timed run (default 2000; 500 with --quick)"
@@ -185,6 +216,8 @@ def _parser() -> argparse.ArgumentParser:
     )
     _add_quiet(bench)
 
+
+def _add_replay(sub) -> None:
     replay = sub.add_parser(
         "replay", help="open a recording (run folder or .rrd file) in the rerun viewer",
         description="Open a recording in the rerun viewer (its server on 127.0.0.1); without a display,\n"
@@ -195,6 +228,7 @@ def _parser() -> argparse.ArgumentParser:
                          "dawr-mj replay runs/paper_position --screenshot 4.0 --out release.png",
                          "dawr-mj replay runs/paper_position --web --port 9090"),
     )
+    replay.set_defaults(handler=_replay)
     replay.add_argument("path", type=Path, metavar="PATH", help="a run folder or an .rrd file")
     replay.add_argument("--screenshot", type=float, default=None, metavar="T",
                         help="sim time [s] to render the viewer at, headless (needs --out)")
@@ -205,6 +239,8 @@ def _parser() -> argparse.ArgumentParser:
     replay.add_argument("--port", type=_port, default=None, metavar="N",
                         help="with --web: the web viewer's HTTP port (default: a free one)")
 
+
+def _add_sweep(sub) -> None:
     sweep = sub.add_parser(
         "sweep", help="run a sweep spec: DIR/results.parquet and DIR/summary.png",
         description="Run every point of a sweep spec (a base scenario and a grid or random samples)\n"
@@ -214,6 +250,7 @@ def _parser() -> argparse.ArgumentParser:
             "dawr-mj sweep scenarios/sweeps/uncertainty_position.yaml --workers 4 --resume",
         ),
     )
+    sweep.set_defaults(handler=_sweep)
     sweep.add_argument("spec", type=Path, metavar="SPEC", help="the sweep spec file (YAML)")
     sweep.add_argument(
         "--executor",
@@ -251,9 +288,6 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument(
         "--dry-run", action="store_true", help="list the points and an estimated time; run and write nothing"
     )
-    _add_suite(sub)
-    _add_numbers(sub)
-    return parser
 
 
 def _add_suite(sub) -> None:
@@ -268,6 +302,7 @@ def _add_suite(sub) -> None:
                          "--scenarios paper_position,paper_position+tanh",
                          "dawr-mj suite --out /tmp/suite --readme README.md   # README's suite tables"),
     )
+    suite.set_defaults(handler=_suite)
     suite.add_argument("--out", type=_folder, default=Path("runs") / "suite", metavar="DIR",
                        help="output folder (default: runs/suite)")
     suite.add_argument("--laws", type=_names_of("law names"), default=None, metavar="LAW[,LAW...]",
@@ -291,6 +326,7 @@ def _add_numbers(sub) -> None:
                          "dawr-mj numbers README.md --check",
                          "dawr-mj numbers README.md --with-studies --workers 2"),
     )
+    numbers.set_defaults(handler=_numbers)
     numbers.add_argument("files", type=Path, nargs="*", default=[Path("README.md")], metavar="FILE",
                          help="Markdown files with numbers: markers (default: README.md)")
     numbers.add_argument("--check", action="store_true",
@@ -359,41 +395,6 @@ def _positive_int(text: str) -> int:
     return value
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
-    args.command_line = ["dawr-mj", *(sys.argv[1:] if argv is None else argv)]
-    try:
-        if args.command in ("run", "compare"):
-            return _run(args)
-        if args.command == "check":
-            return _check(args)
-        if args.command == "models":
-            return _models()
-        if args.command == "bench":
-            return _bench(args)
-        if args.command == "replay":
-            return _replay(args)
-        if args.command == "sweep":
-            return _sweep(args)
-        if args.command == "study":
-            return _study(args)
-        if args.command == "suite":
-            return _suite(args)
-        if args.command == "numbers":
-            return _numbers(args)
-    except DawrError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except OSError as exc:  # a file the harness may not read or write: the system's reason, no traceback
-        where = f"{exc.filename}: " if exc.filename else ""
-        print(f"error: {where}{exc.strerror or exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:  # every file is written atomically: nothing is left half-written
-        print("interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    return EXIT_BAD_INPUT
-
-
 def _port(text: str) -> int:
     """A TCP port to listen on: 1 to 65535."""
     try:
@@ -405,310 +406,21 @@ def _port(text: str) -> int:
     return value
 
 
-def _replay(args) -> int:
-    if args.web and (args.screenshot is not None or args.out is not None):
-        print("error: replay: --web serves the viewer, --screenshot T --out FILE.png renders it: give one",
-              file=sys.stderr)
-        return EXIT_BAD_INPUT
-    if args.port is not None and not args.web:
-        print(f"error: replay: --port {args.port} is the web viewer's port: give it with --web",
-              file=sys.stderr)
-        return EXIT_BAD_INPUT
-    if args.web:
-        from dawr_mj.runners.replay import serve_web
-
-        try:
-            with _terminate_as_interrupt():
-                serve_web(args.path, args.port)  # serves until stopped, or raises why it cannot
-        except KeyboardInterrupt as stop:  # the viewer is stopped by now
-            what, code = _stopped(stop)
-            print(f"{what}: the web viewer is stopped", file=sys.stderr)
-            return code
-    if (args.screenshot is None) != (args.out is None):
-        print("error: replay: --screenshot T and --out FILE.png go together", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    if args.screenshot is None:
-        from dawr_mj.runners.replay import replay
-
-        return replay(args.path)
-    if args.out.suffix.lower() != ".png" or not math.isfinite(args.screenshot):
-        print(f"error: replay: --out {args.out} --screenshot {args.screenshot}: a .png file and a finite "
-              f"time [s]", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    from dawr_mj.runners.screenshot import screenshot
-
-    print(f"wrote {screenshot(args.path, args.screenshot, args.out)}")
-    return 0
-
-
-def _run(args) -> int:
-    from dawr_mj.artifacts import require_output_folder, write_error
-    from dawr_mj.builders.experiment import build
-    from dawr_mj.compensators import COMPENSATORS
-    from dawr_mj.io.figures.options import FigureOptions, check_joints
-    from dawr_mj.io.report import REPORT_FILE
-    from dawr_mj.io.run_folder import RunFolder
-    from dawr_mj.runners.run import planned_files, run_experiment, run_info, utc_now, write_outputs
-    from dawr_mj.sim.progress import announce, terminal_progress
-    from dawr_mj.spec.scenario import load_scenario
-
-    started = utc_now()
-    scenario = load_scenario(args.scenario, args.overrides)
-    out = args.out or Path("runs") / scenario.name
-    require_output_folder(out)  # before the run: a long simulation must not end in an unusable folder
-    # compare: every built-in law side by side, and the scenario's own laws, with the scenario's
-    # parameters where it lists them (an installed law it does not list is not run)
-    own = [name for name in scenario.compensator_names if name not in COMPENSATORS]
-    compensators = [*COMPENSATORS, *own] if args.command == "compare" else None
-    figures = FigureOptions(joints=args.joints, fmt=args.figure_format, preset=args.figure_preset)
-    with RunFolder(out) as folder:  # held from here: a second run into `out` is refused at once
-        folder.refuse_foreign(planned_files(compensators or scenario.compensator_names,
-                                            recording=not args.no_rerun, figures=figures))
-        with terminal_progress(scenario.name, scenario.duration, quiet=args.quiet) as progress:
-            announce(progress, "build")
-            experiment = build(scenario)
-            # the robot's joints are known once its URDF is read: refuse --joints before the simulation
-            check_joints(args.joints, experiment.model.joint_names, file=str(args.scenario))
-            outcome = run_experiment(experiment, compensators=compensators, progress=progress,
-                                     sensitivity=not args.no_sensitivity)
-        _print_outcome(scenario, outcome)
-        info = run_info(scenario, command=args.command_line, started=started, overrides=args.overrides)
-        try:
-            with terminal_progress(scenario.name, quiet=args.quiet) as progress:
-                written = write_outputs(outcome, folder, recording=not args.no_rerun, info=info,
-                                        progress=progress, figures=figures)
-        except OSError as exc:
-            raise write_error(out, exc) from None
-    for path in written:
-        print(f"wrote {path}")
-    print(f"report: {(out / REPORT_FILE).absolute()}")
-    return EXIT_OK
-
-
-def _print_outcome(scenario, outcome) -> None:
-    """The run's heading, model parity, metrics table and the rows that diverged, on stdout."""
-    from dawr_mj.io.terminal_table import outcome_table
-
-    print(f"{scenario.name}: {scenario.description}")
-    report = outcome.experiment.parity
-    if report is not None:
-        print(
-            f"model parity (Pinocchio vs MuJoCo, {report.samples} random states): max |dM| = "
-            f"{report.inertia:.1e}, max |d(C qd)| = {report.coriolis:.1e}, max |dG| = {report.gravity:.1e}"
-        )
-    print(outcome_table(outcome))
-    for label, why in outcome.diverged().items():
-        print(f"{label}: {why}")
-
-
-def _sweep(args) -> int:
-    from dawr_mj.runners.sweep.runner import plan_sweep, run_sweep
-    from dawr_mj.runners.sweep.spec import load_sweep
-
-    spec = load_sweep(args.spec)
-    if args.dry_run:
-        print(plan_sweep(spec, overrides=args.overrides, limit=args.limit, workers=args.workers).summary())
-        return EXIT_OK
-    out = args.out or Path("runs") / spec.label
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    args.command_line = ["dawr-mj", *(sys.argv[1:] if argv is None else argv)]
     try:
-        with _terminate_as_interrupt():
-            report = run_sweep(
-                spec,
-                out=out,
-                executor=args.executor,
-                workers=args.workers,
-                address=args.address,
-                resume=args.resume,
-                overrides=args.overrides,
-                limit=args.limit,
-                batch=args.batch,
-            )
-    except KeyboardInterrupt as stop:
-        what, code = _stopped(stop)
-        print(f"{what}: the finished runs are kept in {out}; continue with --resume", file=sys.stderr)
-        return code
-    print(report.summary())
-    return EXIT_OK
-
-
-class _Terminated(KeyboardInterrupt):
-    """SIGTERM during a sweep: raised where the sweep is, so that it stops as on Ctrl-C (workers
-    ended, finished runs kept) rather than dying with its workers still running."""
-
-
-@contextlib.contextmanager
-def _terminate_as_interrupt():
-    def stop(signum, frame):
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # once: a second one must not cut the clean-up short
-        raise _Terminated
-
-    previous = signal.signal(signal.SIGTERM, stop)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
-def _stopped(stop: KeyboardInterrupt) -> tuple[str, int]:
-    """What stopped a sweep, as its message begins, and the exit code."""
-    if isinstance(stop, _Terminated):
-        return "terminated (SIGTERM)", EXIT_TERMINATED
-    return "interrupted", EXIT_INTERRUPTED
-
-
-def _study(args) -> int:
-    from dawr_mj.runners.sweep.runner import run_study
-    from dawr_mj.runners.sweep.spec import load_sweep
-
-    specs = [load_sweep(path) for path in args.specs]
-    try:
-        with _terminate_as_interrupt():
-            reports = run_study(specs, root=args.root, figure=args.figure, workers=args.workers,
-                                title=args.title)
-    except KeyboardInterrupt as stop:
-        what, code = _stopped(stop)
-        print(f"{what}: the finished runs are kept under {args.root}; run the same command again",
-              file=sys.stderr)
-        return code
-    for report in reports:
-        print(report.summary())
-    print(f"wrote {args.figure}")
-    return EXIT_OK
-
-
-def _suite(args) -> int:
-    from dawr_mj.runners.suite.runner import run_suite
-
-    def say(stage: str) -> None:
-        if not args.quiet:
-            print(stage, file=sys.stderr, flush=True)
-
-    written = run_suite(args.out, laws=args.laws, scenarios=args.scenarios, short=args.short, progress=say,
-                        readme=args.readme)
-    for path in written:
-        print(f"wrote {path}")
-    return EXIT_OK
-
-
-def _numbers(args) -> int:
-    from dawr_mj.runners.numbers.blocks import COMMAND, Context, regenerate
-
-    context = Context(runs=args.runs, workers=args.workers)
-    stale, written = regenerate(args.files, check=args.check, with_studies=args.with_studies, only=args.only,
-                                context=context)
-    if args.check:
-        for block in stale:
-            print(block)
-        if stale:
-            files = " ".join(str(path) for path in args.files)
-            print(f"{len(stale)} block(s) stale; regenerate with `{COMMAND} {files}`")
-            return EXIT_FAILED
-        print("every block is up to date")
-        return EXIT_OK
-    for path in written:
-        print(f"wrote {path}")
-    for block in stale:
-        if not block.diff:  # a study block that was not made: its stamp is out of date
-            print(block)
-    if not written:
-        print("every block was up to date: nothing written")
-    return EXIT_OK
-
-
-def _check(args) -> int:
-    from dawr_mj.analysis.expectations import (
-        checks_table,
-        evaluate,
-        prepare,
-        scenario_files,
-        unchecked_scenarios,
-    )
-    from dawr_mj.runners.run import run_experiment
-    from dawr_mj.sim.progress import terminal_progress
-
-    experiments = prepare(scenario_files(args.paths))
-    for name, path in unchecked_scenarios(args.paths):
-        print(f"{name} ({path}): no expect: block, not checked")
-    total = failed = refused = 0
-    for k, experiment in enumerate(experiments, 1):
-        scenario = experiment.scenario
-        heading = f"{k} of {len(experiments)}: {scenario.name}"
-        shown = terminal_progress(scenario.name, scenario.duration, quiet=args.quiet, heading=heading)
-        with shown as progress:
-            # always measured here: a gate on a number that a hair's change moves is refused
-            outcome = run_experiment(experiment, progress=progress, sensitivity=True)
-        checks = evaluate(outcome)
-        bad = sum(not c.passed for c in checks)
-        refused += sum(bool(c.refused) for c in checks)
-        print(f"{scenario.name} ({scenario.source}): {len(checks) - bad} of {len(checks)} hold")
-        print(checks_table(checks))
-        print()
-        total, failed = total + len(checks), failed + bad
-    refusals = f" ({refused} refused: they read a sensitive metric)" if refused else ""
-    failures = f"; {failed} FAILED{refusals}" if failed else ""
-    print(f"{total - failed} of {total} expectations hold" + failures)
-    return EXIT_FAILED if failed else EXIT_OK
-
-
-def _models() -> int:
-    from dawr_mj.builders.experiment import load_check
-    from dawr_mj.compensators import COMPENSATORS
-    from dawr_mj.compensators.registry import ENTRY_POINT_GROUP, installed_laws
-    from dawr_mj.robot.registry import known_robots
-
-    rows = [("name", "DOF", "effort limits [N or N m]", "parity", "description")]
-    for name, entry in known_robots().items():
-        check = load_check(entry)
-        summary = entry.description.split(". ")[0].split(" (")[0]  # first clause: one line per robot
-        if check.ok:
-            limits = " ".join(f"{v:g}" for v in check.effort)
-            rows.append((name, str(check.dof), limits, f"{check.parity:.1e}", summary))
-        else:
-            rows.append((name, "-", "-", "-", f"{summary}: does not load: {check.error}"))
-    widths = [max(len(r[i]) for r in rows) for i in range(4)]
-    for row in rows:
-        print("  ".join(cell.ljust(w) for cell, w in zip(row[:4], widths, strict=True)) + "  " + row[4])
-    print(f"\ncompensators: {', '.join(COMPENSATORS)}")
-    installed = installed_laws()
-    for name, path in installed.items():
-        print(f"  {name} = {path}  (entry point group {ENTRY_POINT_GROUP})")
-    if not installed:
-        print(f"  (no laws installed in the entry point group {ENTRY_POINT_GROUP})")
-    return EXIT_OK
-
-
-def _bench(args) -> int:
-    import dataclasses
-    import json
-
-    from dawr_mj.runners import bench
-    from dawr_mj.sim.progress import terminal_progress
-
-    steps, repeats = args.steps, args.repeats
-    if (steps is not None and steps < 10) or (repeats is not None and repeats < 1) or args.batch < 2:
-        print("error: bench needs --steps >= 10, --repeats >= 1 and --batch >= 2", file=sys.stderr)
+        return args.handler(args)
+    except DawrError as exc:
+        print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    scenarios = [bench.DEFAULT_SCENARIO, *bench.WORKLOADS.values()]
-    if not args.quick:
-        scenarios += [bench.SCENARIOS / f"{name}.yaml" for name in ("panda_push", "paper_position")]
-    missing = [str(path) for path in dict.fromkeys(scenarios) if not path.is_file()]
-    if missing:
-        print(
-            "error: bench times the scenarios of a source checkout (scenarios/ beside dawr_mj/); "
-            f"not found: {', '.join(missing)}. Run it from a checkout of the repository.",
-            file=sys.stderr,
-        )
+    except OSError as exc:  # a file the harness may not read or write: the system's reason, no traceback
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"error: {where}{exc.strerror or exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    sizes = bench.QUICK if args.quick else bench.FULL
-    given = {"steps": args.steps, "repeats": args.repeats, "batch": args.batch}
-    sizes = dataclasses.replace(sizes, **{key: value for key, value in given.items() if value is not None})
-    with terminal_progress("bench", quiet=args.quiet) as progress:
-        report = bench.report(sizes, quick=args.quick, progress=progress)
-    if args.json:
-        print(json.dumps(report, indent=2))
-    else:
-        print(bench.format_report(report))
-    return EXIT_OK
+    except KeyboardInterrupt:  # every file is written atomically: nothing is left half-written
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

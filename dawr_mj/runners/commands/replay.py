@@ -1,0 +1,44 @@
+"""`dawr-mj replay`: a recording in the rerun viewer, its web viewer, or a headless screenshot."""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from dawr_mj.runners.commands.exits import EXIT_BAD_INPUT, stopped, terminate_as_interrupt
+
+
+def replay(args) -> int:
+    if args.web and (args.screenshot is not None or args.out is not None):
+        print("error: replay: --web serves the viewer, --screenshot T --out FILE.png renders it: give one",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.port is not None and not args.web:
+        print(f"error: replay: --port {args.port} is the web viewer's port: give it with --web",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.web:
+        from dawr_mj.runners.replay import serve_web
+
+        try:
+            with terminate_as_interrupt():
+                serve_web(args.path, args.port)  # serves until stopped, or raises why it cannot
+        except KeyboardInterrupt as stop:  # the viewer is stopped by now
+            what, code = stopped(stop)
+            print(f"{what}: the web viewer is stopped", file=sys.stderr)
+            return code
+    if (args.screenshot is None) != (args.out is None):
+        print("error: replay: --screenshot T and --out FILE.png go together", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.screenshot is None:
+        from dawr_mj.runners.replay import replay as open_viewer
+
+        return open_viewer(args.path)
+    if args.out.suffix.lower() != ".png" or not math.isfinite(args.screenshot):
+        print(f"error: replay: --out {args.out} --screenshot {args.screenshot}: a .png file and a finite "
+              f"time [s]", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from dawr_mj.runners.screenshot import screenshot
+
+    print(f"wrote {screenshot(args.path, args.screenshot, args.out)}")
+    return 0

@@ -1,0 +1,67 @@
+"""`dawr-mj run` and `dawr-mj compare`: a scenario's runs, their table, metrics.json, recording, figures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from dawr_mj.runners.commands.exits import EXIT_OK
+
+
+def run(args) -> int:
+    from dawr_mj.artifacts import require_output_folder, write_error
+    from dawr_mj.builders.experiment import build
+    from dawr_mj.compensators import COMPENSATORS
+    from dawr_mj.io.figures.options import FigureOptions, check_joints
+    from dawr_mj.io.report import REPORT_FILE
+    from dawr_mj.io.run_folder import RunFolder
+    from dawr_mj.runners.run import planned_files, run_experiment, run_info, utc_now, write_outputs
+    from dawr_mj.sim.progress import announce, terminal_progress
+    from dawr_mj.spec.scenario import load_scenario
+
+    started = utc_now()
+    scenario = load_scenario(args.scenario, args.overrides)
+    out = args.out or Path("runs") / scenario.name
+    require_output_folder(out)  # before the run: a long simulation must not end in an unusable folder
+    # compare: every built-in law side by side, and the scenario's own laws, with the scenario's
+    # parameters where it lists them (an installed law it does not list is not run)
+    own = [name for name in scenario.compensator_names if name not in COMPENSATORS]
+    compensators = [*COMPENSATORS, *own] if args.command == "compare" else None
+    figures = FigureOptions(joints=args.joints, fmt=args.figure_format, preset=args.figure_preset)
+    with RunFolder(out) as folder:  # held from here: a second run into `out` is refused at once
+        folder.refuse_foreign(planned_files(compensators or scenario.compensator_names,
+                                            recording=not args.no_rerun, figures=figures))
+        with terminal_progress(scenario.name, scenario.duration, quiet=args.quiet) as progress:
+            announce(progress, "build")
+            experiment = build(scenario)
+            # the robot's joints are known once its URDF is read: refuse --joints before the simulation
+            check_joints(args.joints, experiment.model.joint_names, file=str(args.scenario))
+            outcome = run_experiment(experiment, compensators=compensators, progress=progress,
+                                     sensitivity=not args.no_sensitivity)
+        print_outcome(scenario, outcome)
+        info = run_info(scenario, command=args.command_line, started=started, overrides=args.overrides)
+        try:
+            with terminal_progress(scenario.name, quiet=args.quiet) as progress:
+                written = write_outputs(outcome, folder, recording=not args.no_rerun, info=info,
+                                        progress=progress, figures=figures)
+        except OSError as exc:
+            raise write_error(out, exc) from None
+    for path in written:
+        print(f"wrote {path}")
+    print(f"report: {(out / REPORT_FILE).absolute()}")
+    return EXIT_OK
+
+
+def print_outcome(scenario, outcome) -> None:
+    """The run's heading, model parity, metrics table and the rows that diverged, on stdout."""
+    from dawr_mj.io.terminal_table import outcome_table
+
+    print(f"{scenario.name}: {scenario.description}")
+    report = outcome.experiment.parity
+    if report is not None:
+        print(
+            f"model parity (Pinocchio vs MuJoCo, {report.samples} random states): max |dM| = "
+            f"{report.inertia:.1e}, max |d(C qd)| = {report.coriolis:.1e}, max |dG| = {report.gravity:.1e}"
+        )
+    print(outcome_table(outcome))
+    for label, why in outcome.diverged().items():
+        print(f"{label}: {why}")
