@@ -10,12 +10,15 @@ import math
 import pytest
 
 from dawr_mj.builders.experiment import build
-from dawr_mj.runners import bench
-from dawr_mj.runners.bench import DEFAULT_SCENARIO, _panda_with
+from dawr_mj.runners.bench import common
+from dawr_mj.runners.bench import report as bench_report
+from dawr_mj.runners.bench.common import DEFAULT_SCENARIO, WORKLOADS, Sizes, interleaved_medians
+from dawr_mj.runners.bench.floor import Floor
+from dawr_mj.runners.bench.scaling import panda_with
 from dawr_mj.spec.scenario import load_scenario
 from tests.conftest import run_cli
 
-TINY = bench.Sizes(
+TINY = Sizes(
     steps=20,
     repeats=1,
     batch=3,
@@ -71,28 +74,28 @@ def test_interleaved_medians_alternate_the_floor_and_the_loops():
 
     floor, single, batch = fake("floor"), fake("single"), fake("batch")
     schedule = [("floor", floor), ("single", single), ("floor", floor), ("batch", batch)]
-    medians = bench.interleaved_medians(schedule, 3)
+    medians = interleaved_medians(schedule, 3)
     warmup = ["floor", "single", "batch"]
     assert calls == warmup + ["floor", "single", "floor", "batch"] * 3
     assert set(medians) == {"floor", "single", "batch"}
     assert all(m >= 0 and math.isfinite(m) for m in medians.values())
 
     calls.clear()
-    bench.interleaved_medians([("a", fake("a")), ("b", fake("b"))], 2, warmup=False)
+    interleaved_medians([("a", fake("a")), ("b", fake("b"))], 2, warmup=False)
     assert calls == ["a", "b", "a", "b"]
 
 
 def test_interleaved_medians_pool_a_repeated_name(monkeypatch):
     # a clock read before and after each slot: the floor's slots take 1 s and 3 s, the loop's 10 s
     ticks = iter([0, 1, 1, 11, 11, 14, 14, 24])
-    monkeypatch.setattr(bench.time, "perf_counter", lambda: next(ticks))
+    monkeypatch.setattr(common.time, "perf_counter", lambda: next(ticks))
     idle = lambda: None  # noqa: E731
     schedule = [("floor", idle), ("loop", idle), ("floor", idle), ("loop", idle)]
-    assert bench.interleaved_medians(schedule, 1, warmup=False) == {"floor": 2, "loop": 10}
+    assert interleaved_medians(schedule, 1, warmup=False) == {"floor": 2, "loop": 10}
 
 
 def test_bench_report_has_every_key():
-    report = json.loads(json.dumps(bench.report(TINY)))  # as `--json` prints it
+    report = json.loads(json.dumps(bench_report.report(TINY)))  # as `--json` prints it
     assert {"machine", "workloads", "scaling", "mujoco_batch", "recording", "sweeps", "end_to_end",
             "elapsed_s"} <= set(report)
     assert set(report["workloads"]) == {"joint", "wall_force", "task_force"}
@@ -145,7 +148,7 @@ def test_bench_report_has_every_key():
 
     assert all(math.isfinite(x) for x in _numbers(report))
     assert {"mujoco", "pinocchio", "numpy", "cpu", "load_average"} <= set(report["machine"])
-    text = bench.format_report(report)
+    text = bench_report.format_report(report)
     for name in ("joint", "wall_force", "task_force", "MuJoCo stepping", "compare", "uncertainty_lugre"):
         assert name in text
 
@@ -170,19 +173,19 @@ def test_bench_refuses_bad_sizes():
 
 
 def test_the_floor_of_a_wall_workload_presses_the_wall():
-    exp = dataclasses.replace(build(load_scenario(bench.WORKLOADS["wall_force"])), steps=50)
-    floor = bench.Floor(exp, 50)
+    exp = dataclasses.replace(build(load_scenario(WORKLOADS["wall_force"])), steps=50)
+    floor = Floor(exp, 50)
     assert floor.model.npair == 1  # the experiment's own plant, its wall contact included
     floor()
     assert floor.data.ncon == 1 and floor.data.time == pytest.approx(50 * exp.timestep)
-    joint = bench.Floor(build(load_scenario(DEFAULT_SCENARIO)), 10)
+    joint = Floor(build(load_scenario(DEFAULT_SCENARIO)), 10)
     assert joint.model.npair == 0 and not joint.push.any()
 
 
 def test_bench_without_a_checkout_says_which_scenario_is_missing(tmp_path, monkeypatch, capsys):
-    from dawr_mj.runners import bench, cli
+    from dawr_mj.runners import cli
 
-    monkeypatch.setattr(bench, "DEFAULT_SCENARIO", tmp_path / "scenarios" / "bench_panda.yaml")
+    monkeypatch.setattr(common, "DEFAULT_SCENARIO", tmp_path / "scenarios" / "bench_panda.yaml")
     assert cli.main(["bench", "--quick"]) == cli.EXIT_BAD_INPUT
     err = capsys.readouterr().err
     assert "source checkout" in err and str(tmp_path / "scenarios" / "bench_panda.yaml") in err
@@ -190,6 +193,6 @@ def test_bench_without_a_checkout_says_which_scenario_is_missing(tmp_path, monke
 
 def test_scaling_arms_differ_only_in_joint_count():
     for dof in (1, 2, 6):
-        exp = _panda_with(dof, DEFAULT_SCENARIO)
+        exp = panda_with(dof, DEFAULT_SCENARIO)
         assert exp.model.nv == dof
         assert exp.model.joint_names == [f"panda_joint{j + 1}" for j in range(dof)]

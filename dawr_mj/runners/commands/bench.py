@@ -11,16 +11,17 @@ def bench(args) -> int:
     import dataclasses
     import json
 
-    from dawr_mj.runners import bench as benchmarks
+    from dawr_mj.runners.bench import common
+    from dawr_mj.runners.bench.report import format_report, report
     from dawr_mj.sim.progress import terminal_progress
 
     steps, repeats = args.steps, args.repeats
     if (steps is not None and steps < 10) or (repeats is not None and repeats < 1) or args.batch < 2:
         print("error: bench needs --steps >= 10, --repeats >= 1 and --batch >= 2", file=sys.stderr)
         return EXIT_BAD_INPUT
-    scenarios = [benchmarks.DEFAULT_SCENARIO, *benchmarks.WORKLOADS.values()]
+    scenarios = [common.DEFAULT_SCENARIO, *common.WORKLOADS.values()]
     if not args.quick:
-        scenarios += [benchmarks.SCENARIOS / f"{name}.yaml" for name in ("panda_push", "paper_position")]
+        scenarios += [common.SCENARIOS / f"{name}.yaml" for name in ("panda_push", "paper_position")]
     missing = [str(path) for path in dict.fromkeys(scenarios) if not path.is_file()]
     if missing:
         print(
@@ -29,13 +30,13 @@ def bench(args) -> int:
             file=sys.stderr,
         )
         return EXIT_BAD_INPUT
-    sizes = benchmarks.QUICK if args.quick else benchmarks.FULL
+    sizes = common.QUICK if args.quick else common.FULL
     given = {"steps": args.steps, "repeats": args.repeats, "batch": args.batch}
     sizes = dataclasses.replace(sizes, **{key: value for key, value in given.items() if value is not None})
     with terminal_progress("bench", quiet=args.quiet) as progress:
-        report = benchmarks.report(sizes, quick=args.quick, progress=progress)
+        document = report(sizes, quick=args.quick, progress=progress)
     if args.json:
-        print(json.dumps(report, indent=2))
+        print(json.dumps(document, indent=2))
     else:
-        print(benchmarks.format_report(report))
+        print(format_report(document))
     return EXIT_OK
