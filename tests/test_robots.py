@@ -115,7 +115,7 @@ def test_models_command_lists_every_arm_with_dof_and_effort_limits():
 
 def test_the_shipped_models_are_package_data():
     package = Path(dawr_mj.__file__).resolve().parent
-    assert MODELS_DIR == package / "models"
+    assert MODELS_DIR == package / "robot" / "models"
     assert ROBOTS["slider"].urdf == MODELS_DIR / "slider" / "slider.urdf"
     pyproject = tomllib.loads((ROOT / "pyproject.toml").read_text())
     patterns = pyproject["tool"]["setuptools"]["package-data"]["dawr_mj"]
