@@ -120,7 +120,7 @@ def test_the_shipped_models_are_package_data():
     pyproject = tomllib.loads((ROOT / "pyproject.toml").read_text())
     patterns = pyproject["tool"]["setuptools"]["package-data"]["dawr_mj"]
     shipped = [f.relative_to(package).as_posix() for f in MODELS_DIR.rglob("*") if f.is_file()]
-    assert {"models/slider/slider.urdf", "models/slider/README.md", "models/slider/LICENSE"} <= set(shipped)
+    assert {f"robot/models/slider/{name}" for name in ("slider.urdf", "README.md", "LICENSE")} <= set(shipped)
     for name in shipped:
         assert any(PurePosixPath(name).match(p) for p in patterns), f"{name} is not in package-data"
 
