@@ -203,7 +203,7 @@ def test_the_long_form_has_n_times_signals_rows_and_pivots_back_to_the_arrays():
 
 def test_to_pandas_is_the_long_form_with_categoricals():
     outcome = _outcome("paper_position.yaml", *POSITION)
-    frame = outcome.result.to_pandas()
+    frame = outcome.to_pandas()
     assert list(frame.columns) == ["time", "row", "output", "signal", "value"]
     assert frame["time"].dtype == np.float64 and frame["value"].dtype == np.float64
     for column in ("row", "output", "signal"):

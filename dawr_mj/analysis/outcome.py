@@ -144,5 +144,9 @@ class ScenarioOutcome:
         return pd.DataFrame.from_records(records, columns=["row", "output", "status", *METRICS])
 
     def to_pandas(self):
-        """The traces in long form as a pandas DataFrame (`RunResult.to_pandas`)."""
-        return self.result.to_pandas()
+        """The traces in long form (`dawr_mj.sim.tables.traces_long`) as a pandas DataFrame: columns
+        time [s], row, output, signal (categoricals) and value. Needs pandas
+        (`pip install 'dawr_mj[pandas]'`)."""
+        from dawr_mj.sim.tables import long_frame
+
+        return long_frame(self.result)

@@ -24,7 +24,7 @@ in pandas). Ordered by row, then by the wide form's column order, then time: a t
 has n x (signals) rows.
 
 Both depend on the run alone, so the same scenario gives the same Parquet bytes
-(`traces_parquet`). pandas is optional: `RunResult.to_pandas` imports it when called.
+(`traces_parquet`). pandas is optional: `long_frame` (`ScenarioOutcome.to_pandas`) imports it when called.
 """
 
 from __future__ import annotations
@@ -32,16 +32,13 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 import pyarrow as pa
 
 from dawr_mj.artifacts import parquet_bytes
 from dawr_mj.conventions import TWIN, effort_unit
-
-if TYPE_CHECKING:  # annotations only: the traces import these tables (`RunResult.to_pandas`)
-    from dawr_mj.sim.trace import RunResult, Trace
+from dawr_mj.sim.trace import RunResult, Trace
 
 TRACES_FILE = "traces.parquet"
 PANDAS_HINT = "pip install 'dawr_mj[pandas]'"

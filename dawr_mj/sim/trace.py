@@ -114,14 +114,6 @@ class RunResult:
     release_time: float | None
     timestep: float
 
-    def to_pandas(self):
-        """The traces in long form (`dawr_mj.sim.tables.traces_long`) as a pandas DataFrame: columns
-        time [s], row, output, signal (categoricals) and value. Needs pandas
-        (`pip install 'dawr_mj[pandas]'`)."""
-        from dawr_mj.sim.tables import long_frame  # the tables sit above the traces they read
-
-        return long_frame(self)
-
 
 GIB = 1024**3
 MEMORY_BUDGET_CAP = 8 * GIB
