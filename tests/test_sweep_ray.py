@@ -77,7 +77,8 @@ def test_without_ray_the_ray_executor_is_bad_input_naming_the_extra(tmp_path):
     spec = write_spec(tmp_path, {"grid": {"controller.gains.kd": [500.0]}})
     # None in sys.modules makes `import ray` raise ImportError, exactly as when it is not installed
     argv = ["sweep", str(spec), "--executor", "ray", "--out", str(tmp_path / "out")]
-    code = f"import sys; sys.modules['ray'] = None; from dawr_mj.runners.cli import main; sys.exit(main({argv!r}))"
+    code = (f"import sys; sys.modules['ray'] = None; from dawr_mj.runners.cli import main; "
+            f"sys.exit(main({argv!r}))")
     proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
                           timeout=300, env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert proc.returncode == 2, proc.stderr

@@ -1,7 +1,7 @@
 """The controlled output y of `controller.output` (eqs. 5, 6), chosen by name from `OUTPUTS`.
 
-Each builder makes one output class (dawr_mj.control.outputs, dawr_mj.control.task_space) from the scenario and
-says where y starts: `y0`, the value the reference starts from. A constructor's refusal
+Each builder makes one output class (dawr_mj.control.outputs, dawr_mj.control.task_space) from the
+scenario and says where y starts: `y0`, the value the reference starts from. A constructor's refusal
 (a `ValueError`) is a ScenarioError naming `controller.output`.
 """
 

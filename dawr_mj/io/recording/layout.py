@@ -90,7 +90,8 @@ class RecordingLayout:
 
     @property
     def task_space(self) -> bool:
-        """Several outputs that are not joints (dawr_mj.control.task_space): the joints get a tab of their own."""
+        """Several outputs that are not joints (dawr_mj.control.task_space): the joints get a tab of
+        their own."""
         return not self.outputs_are_joints and len(self.outputs) > 1
 
     @property

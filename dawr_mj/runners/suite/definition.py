@@ -175,7 +175,7 @@ def read_header(path: Path) -> SuiteScenario:
     version = fields.get("version")
     if version != str(SUITE_VERSION):
         raise ScenarioError([Problem(str(path), "# suite-version", version,
-                                     f"{SUITE_VERSION}, the suite's version (dawr_mj.runners.suite.definition.SUITE_VERSION)")])
+                                     f"{SUITE_VERSION}, the suite's version (SUITE_VERSION of {__name__})")])
     if not fields.get("joint"):
         raise ScenarioError([Problem(str(path), "# suite-joint", fields.get("joint"),
                                      "the output the league table reads (a joint or task output name)")])

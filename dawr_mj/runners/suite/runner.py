@@ -1,8 +1,7 @@
 """`dawr-mj suite` end to end: choose, plan, run, write the tables, publish into a README.
 
-The parts live below: the suite's scenarios, plans and results (`dawr_mj.runners.suite.definition`), its tables and
-heatmap (`dawr_mj.runners.suite.table`), its README section (`dawr_mj.runners.suite.publish`); this module runs
-them in order.
+The parts live beside it: the suite's scenarios, plans and results (`definition`), its tables and
+heatmap (`table`), its README section (`publish`); this module runs them in order.
 """
 
 from __future__ import annotations

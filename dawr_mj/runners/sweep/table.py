@@ -65,7 +65,7 @@ def axis_cell(value: Any, kind: pa.DataType) -> Any:
 
 
 CONDITION_11 = "condition_11"
-"""The column saying whether a point meets condition (11) (`dawr_mj.analysis.margins.Margins.condition_11`)."""
+"""The column saying whether a point meets condition (11) (`analysis.margins.Margins.condition_11`)."""
 
 
 class TableLayout:
