@@ -55,8 +55,8 @@ from dawr_mj.sim.tables import traces_long as traces_long
 from dawr_mj.sim.tables import traces_table as traces_table
 from dawr_mj.sim.trace import RunResult as RunResult
 from dawr_mj.sim.trace import Trace as Trace
-from dawr_mj.spec.scenario import Scenario as Scenario
-from dawr_mj.spec.scenario import load_scenario as load_scenario
-from dawr_mj.spec.scenario import validate_scenario as validate_scenario
+from dawr_mj.spec.loading import load_scenario as load_scenario
+from dawr_mj.spec.loading import validate_scenario as validate_scenario
+from dawr_mj.spec.schema import Scenario as Scenario
 
 __version__: str

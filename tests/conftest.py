@@ -25,7 +25,7 @@ def paper_outcome(name: str, compensators: tuple[str, ...] | None = None):
     """The shipped paper scenario (its compensators, or `compensators`), run once per test
     session (it takes seconds), with its sensitivity measured as `dawr-mj run` measures it."""
     from dawr_mj.runners.run import run_scenario
-    from dawr_mj.spec.scenario import load_scenario
+    from dawr_mj.spec.loading import load_scenario
 
     chosen = list(compensators) if compensators is not None else None
     return run_scenario(load_scenario(SCENARIOS / f"{name}.yaml"), compensators=chosen, sensitivity=True)

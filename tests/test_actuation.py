@@ -19,7 +19,7 @@ from dawr_mj.control.actuation import ActuatorDynamics, DirectActuation
 from dawr_mj.conventions import TWIN
 from dawr_mj.errors import ScenarioError
 from dawr_mj.runners.run import run_experiment
-from dawr_mj.spec.scenario import load_scenario, validate_scenario
+from dawr_mj.spec.loading import load_scenario, validate_scenario
 from tests.conftest import SCENARIOS, shipped_document
 
 SHORT = {

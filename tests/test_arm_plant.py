@@ -13,7 +13,7 @@ from dawr_mj.robot.model import RobotModel, parity
 from dawr_mj.robot.payload import Payload
 from dawr_mj.robot.registry import known_robots
 from dawr_mj.robot.urdf import load_description
-from dawr_mj.spec.scenario import validate_scenario
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import shipped_document
 
 PANDA = known_robots()["panda"]

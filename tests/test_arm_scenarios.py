@@ -15,7 +15,7 @@ from dawr_mj.io.terminal_table import IN_BAND_NOTE, metrics_table, table_columns
 from dawr_mj.plant.friction import CoulombViscous, LuGre
 from dawr_mj.robot.model import RobotModel
 from dawr_mj.robot.registry import MODELS_DIR
-from dawr_mj.spec.scenario import validate_scenario
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import SCENARIOS, run_cli, shipped_document, shipped_outcome
 
 ALL = sorted(p.stem for p in SCENARIOS.glob("*.yaml"))

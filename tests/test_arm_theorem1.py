@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from dawr_mj.runners.run import run_scenario
-from dawr_mj.spec.scenario import validate_scenario
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import shipped_document, shipped_outcome
 
 

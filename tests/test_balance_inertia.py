@@ -10,7 +10,7 @@ import yaml
 
 from dawr_mj.builders.experiment import build
 from dawr_mj.errors import ModelParityError, ScenarioError
-from dawr_mj.spec.scenario import validate_scenario
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import pendulum_urdf, run_cli
 
 # A pendulum about y whose rod has the principal moments 1, 1, 5 kg m^2: 1 + 1 < 5.

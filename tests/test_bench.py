@@ -12,7 +12,7 @@ import pytest
 from dawr_mj.builders.experiment import build
 from dawr_mj.runners import bench
 from dawr_mj.runners.bench import DEFAULT_SCENARIO, _panda_with
-from dawr_mj.spec.scenario import load_scenario
+from dawr_mj.spec.loading import load_scenario
 from tests.conftest import run_cli
 
 TINY = bench.Sizes(

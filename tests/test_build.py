@@ -10,7 +10,8 @@ import pytest
 from dawr_mj.builders.experiment import build
 from dawr_mj.builders.laws import loop_facts, make_compensator
 from dawr_mj.builders.output import OUTPUTS
-from dawr_mj.spec.scenario import ControllerSpec, validate_scenario
+from dawr_mj.spec.loading import validate_scenario
+from dawr_mj.spec.schema import ControllerSpec
 from tests.conftest import ROOT, paper_document, shipped_document
 
 

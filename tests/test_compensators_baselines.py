@@ -23,7 +23,8 @@ from dawr_mj.compensators.clamp import default_limit
 from dawr_mj.compensators.none import NoCompensator
 from dawr_mj.control.gains import PidGains
 from dawr_mj.errors import ScenarioError
-from dawr_mj.spec.scenario import CompensatorName, validate_scenario
+from dawr_mj.spec.laws import CompensatorName
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import paper_document, paper_outcome
 
 # kd kp > ki (Assumption 2); powers of two keep every expected number exact

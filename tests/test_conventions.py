@@ -3,7 +3,7 @@
 import numpy as np
 
 from dawr_mj.conventions import HUGE, TWIN, control_is_huge, in_window
-from dawr_mj.spec.scenario import TWIN_NAME
+from dawr_mj.spec.rules import TWIN_NAME
 
 
 def test_a_window_edge_on_a_step_instant_falls_on_the_step_it_names():

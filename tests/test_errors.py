@@ -5,7 +5,7 @@ import pytest
 from dawr_mj.analysis.expectations import joint_problems
 from dawr_mj.builders.experiment import build
 from dawr_mj.errors import Problem, ScenarioError, did_you_mean, did_you_mean_file
-from dawr_mj.spec.scenario import validate_scenario
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import paper_document, shipped_document
 
 

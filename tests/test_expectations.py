@@ -20,7 +20,9 @@ from dawr_mj.analysis.metrics import METRICS
 from dawr_mj.analysis.outcome import ScenarioOutcome
 from dawr_mj.conventions import TWIN
 from dawr_mj.errors import ScenarioError
-from dawr_mj.spec.scenario import TWIN_NAME, MetricName, validate_scenario
+from dawr_mj.spec.bounds import MetricName
+from dawr_mj.spec.loading import validate_scenario
+from dawr_mj.spec.rules import TWIN_NAME
 from tests.conftest import paper_document, paper_outcome
 
 

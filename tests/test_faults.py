@@ -10,7 +10,7 @@ from dawr_mj.builders.experiment import build
 from dawr_mj.builders.rows import simulate
 from dawr_mj.io.locked_versions import lock_status
 from dawr_mj.runners.run import run_scenario, write_outputs
-from dawr_mj.spec.scenario import validate_scenario
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import paper_document, run_cli, shipped_document
 from tests.oracle_loop import simulate_oracle
 

@@ -11,7 +11,7 @@ import pytest
 from dawr_mj.io.figures.options import PRESETS
 from dawr_mj.io.figures.overlay import BUCKETS, _envelope, write_figures
 from dawr_mj.sim.trace import RunResult, Trace
-from dawr_mj.spec.scenario import validate_scenario
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import SCENARIOS, paper_document, paper_outcome, run_cli
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"

@@ -18,7 +18,7 @@ from dawr_mj.io.figures.layout import cells, joint_order, rows_of
 from dawr_mj.io.figures.options import DEFAULT_JOINT_CAP, PRESETS, FigureOptions, check_joints
 from dawr_mj.io.figures.overlay import _draw, draw_figures, write_figures
 from dawr_mj.sim.trace import RunResult, Trace
-from dawr_mj.spec.scenario import validate_scenario
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import paper_document
 
 LIMIT = 1.0

@@ -15,7 +15,8 @@ from hypothesis import strategies as st
 from dawr_mj.builders.experiment import build
 from dawr_mj.plant.friction import CoulombViscous
 from dawr_mj.runners.run import run_scenario
-from dawr_mj.spec.scenario import DEFAULT_SMOOTHING_VELOCITY, validate_scenario
+from dawr_mj.spec.loading import validate_scenario
+from dawr_mj.spec.schema import DEFAULT_SMOOTHING_VELOCITY
 from tests.conftest import SCENARIOS, paper_document, run_cli
 
 CHEAP = settings(max_examples=60, deadline=None, derandomize=True, database=None)

@@ -11,7 +11,7 @@ from dawr_mj.compensators import BackCalculation, StepSignals
 from dawr_mj.compensators.hanus import CLASS_PATH, ConditioningTechnique
 from dawr_mj.control.gains import PidGains
 from dawr_mj.runners.run import run_experiment
-from dawr_mj.spec.scenario import load_scenario
+from dawr_mj.spec.loading import load_scenario
 from tests.conftest import SCENARIOS, run_cli
 
 HANUS = {"name": "hanus", "class": CLASS_PATH}

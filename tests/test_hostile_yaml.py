@@ -21,14 +21,8 @@ from hypothesis import strategies as st
 from dawr_mj.compensators import registry
 from dawr_mj.errors import Problem, ScenarioError, _show
 from dawr_mj.runners.sweep.spec import load_sweep, prepare_job, yaml_value
-from dawr_mj.spec.scenario import (
-    MAX_ALIASES,
-    MAX_NODES,
-    _parse_yaml,
-    load_scenario,
-    read_yaml,
-    validate_scenario,
-)
+from dawr_mj.spec.documents import MAX_ALIASES, MAX_NODES, parse_yaml, read_yaml
+from dawr_mj.spec.loading import load_scenario, validate_scenario
 from tests.conftest import ROOT, SCENARIOS, run_cli
 
 BASE = SCENARIOS / "paper_position.yaml"
@@ -150,7 +144,7 @@ def test_random_expansions_parse_or_are_refused_by_the_limit_quickly(levels, fan
 
 def test_a_recursive_anchor_is_refused():
     with pytest.raises(yaml.MarkedYAMLError, match=r"the alias \*a is inside its own anchor"):
-        _parse_yaml("a: &a [1, *a]")
+        parse_yaml("a: &a [1, *a]")
 
 
 def test_messages_do_not_walk_a_shared_value_whole():
@@ -267,12 +261,12 @@ def test_an_integer_is_a_number():
     ("~", None), ("null", None), ("", None),
 ])
 def test_plain_scalars_read_as_yaml_1_2_core(text, value):
-    assert _parse_yaml(f"a: {text}") == {"a": value}
+    assert parse_yaml(f"a: {text}") == {"a": value}
 
 
 def test_yaml_1_1_booleans_tagged_explicitly_are_refused():
     with pytest.raises(yaml.YAMLError, match="'yes' is not a YAML 1.2 boolean"):
-        _parse_yaml("a: !!bool yes")
+        parse_yaml("a: !!bool yes")
 
 
 yaml_like = st.recursive(
@@ -289,7 +283,7 @@ yaml_like = st.recursive(
 def test_yaml_values_read_back_equal(value):
     """What the sweep writes as `--set` lines reads back as it was, strings that look like YAML
     1.2 numbers included (PyYAML's dumper alone would leave `1e3` unquoted)."""
-    assert _parse_yaml(yaml_value(value)) == value
+    assert parse_yaml(yaml_value(value)) == value
 
 
 def test_a_huge_integer_is_a_problem_not_a_value_error(tmp_path):
@@ -410,7 +404,7 @@ def test_merge_keys_are_refused_with_their_place(tmp_path):
     proc = run_cli("run", str(path), "--out", str(tmp_path / "out"))
     line = refused(proc, str(path), "merge keys (<<) are not supported: write the keys out")
     assert "line 12, column 3" in line, line
-    assert _parse_yaml("'<<': 1") == {"<<": 1}  # a quoted << is an ordinary key
+    assert parse_yaml("'<<': 1") == {"<<": 1}  # a quoted << is an ordinary key
 
 
 def test_numpy_values_and_tuples_from_python_are_numbers_and_lists():

@@ -19,7 +19,7 @@ from dawr_mj.robot.registry import known_robots
 from dawr_mj.robot.urdf import load_description
 from dawr_mj.runners.run import run_scenario
 from dawr_mj.runners.sweep.table import metric_columns
-from dawr_mj.spec.scenario import validate_scenario
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import run_cli, shipped_document, shipped_outcome
 
 WRIST = 5

@@ -14,7 +14,7 @@ from dawr_mj.builders.experiment import build
 from dawr_mj.builders.rows import rows_of, simulate
 from dawr_mj.robot.model import BATCH_SOLVE_ROWS
 from dawr_mj.sim.loop import run_rows
-from dawr_mj.spec.scenario import load_scenario, validate_scenario
+from dawr_mj.spec.loading import load_scenario, validate_scenario
 from tests.conftest import SCENARIOS, paper_document
 from tests.oracle_loop import simulate_oracle
 

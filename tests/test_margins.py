@@ -6,7 +6,7 @@ import pytest
 from dawr_mj.analysis.margins import disturbance_peak, gravity_extremes, margins
 from dawr_mj.builders.experiment import build
 from dawr_mj.builders.rows import simulate
-from dawr_mj.spec.scenario import load_scenario, validate_scenario
+from dawr_mj.spec.loading import load_scenario, validate_scenario
 from tests.conftest import SCENARIOS, paper_document
 
 

@@ -567,7 +567,7 @@ def test_on_a_real_arm_the_saturated_fraction_is_the_steps_the_applied_force_dif
     scale, joints within their own limits are counted too."""
     from dawr_mj.builders.experiment import build
     from dawr_mj.runners.run import run_experiment
-    from dawr_mj.spec.scenario import load_scenario
+    from dawr_mj.spec.loading import load_scenario
     from tests.conftest import SCENARIOS
 
     sets = ["duration=1.5", "disturbances.0.start=0.3", "disturbances.0.end=1.2", "compensators=[none]",

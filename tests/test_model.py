@@ -8,7 +8,7 @@ from dawr_mj.errors import ModelParityError
 from dawr_mj.plant.mujoco_plant import compile_plant
 from dawr_mj.robot.model import ParityReport, RobotModel, parity, require_parity
 from dawr_mj.robot.registry import MODELS_DIR
-from dawr_mj.spec.scenario import validate_scenario
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import paper_document
 
 

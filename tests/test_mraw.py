@@ -15,7 +15,7 @@ from dawr_mj.builders.rows import simulate
 from dawr_mj.compensators import COMPENSATORS, LoopFacts, ModelRecoveryAntiWindup, StepSignals
 from dawr_mj.compensators.registry import compensator_class
 from dawr_mj.control.gains import PidGains
-from dawr_mj.spec.scenario import load_scenario
+from dawr_mj.spec.loading import load_scenario
 from tests.conftest import SCENARIOS, run_cli
 from tests.oracle_loop import simulate_oracle
 from tests.test_loop import _assert_equal

@@ -15,7 +15,7 @@ from dawr_mj.io.recording import RecordingLayout
 from dawr_mj.runners.sweep.plot import _draw_panel
 from dawr_mj.runners.sweep.spec import PlotSpec
 from dawr_mj.sim.trace import RunResult
-from dawr_mj.spec.scenario import validate_scenario
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import paper_document
 from tests.test_figures import _trace
 

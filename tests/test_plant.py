@@ -6,7 +6,7 @@ import pytest
 
 from dawr_mj.builders.experiment import build
 from dawr_mj.plant.mujoco_plant import Plant
-from dawr_mj.spec.scenario import validate_scenario
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import paper_document
 
 

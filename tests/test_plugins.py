@@ -18,7 +18,7 @@ from dawr_mj.builders.laws import make_compensator
 from dawr_mj.compensators import COMPENSATORS, NoCompensator, registry
 from dawr_mj.compensators.registry import register_compensator
 from dawr_mj.errors import ScenarioError
-from dawr_mj.spec.scenario import validate_scenario
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import ROOT
 
 LAW = '''

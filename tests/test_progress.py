@@ -10,7 +10,7 @@ import yaml
 from dawr_mj.builders.experiment import build
 from dawr_mj.builders.rows import simulate
 from dawr_mj.sim.loop import PROGRESS_UPDATES
-from dawr_mj.spec.scenario import validate_scenario
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import SCENARIOS, SHORT, paper_document, run_cli, run_cli_on_terminal, screen_lines
 
 BAR_MARKS = ("\r", "█", " s sim ")

@@ -29,7 +29,7 @@ from dawr_mj.io.recording import (
 from dawr_mj.io.recording.scene import JOINT_TOLERANCE
 from dawr_mj.robot.registry import MODELS_DIR
 from dawr_mj.runners.run import run_scenario
-from dawr_mj.spec.scenario import load_scenario, validate_scenario
+from dawr_mj.spec.loading import load_scenario, validate_scenario
 from tests.conftest import SCENARIOS, paper_outcome, two_link_urdf
 
 SIGNALS = ("q", "q_d", "e", "x_c", "x_aw/pos", "x_aw/vel", "u", "sat_u", "d")

@@ -11,7 +11,7 @@ from dawr_mj.builders.experiment import build
 from dawr_mj.builders.rows import STACKABLE, batch_key, simulate, simulate_points, stack_points, stackable
 from dawr_mj.runners.sweep.runner import run_points
 from dawr_mj.runners.sweep.spec import load_sweep, prepare_job
-from dawr_mj.spec.scenario import load_scenario, validate_scenario
+from dawr_mj.spec.loading import load_scenario, validate_scenario
 from tests.conftest import SCENARIOS, paper_document
 
 FIELDS = ("q", "qd", "y", "dy", "u", "sat_u", "x_c", "x_aw", "d", "f_wall")
@@ -153,7 +153,7 @@ def test_a_key_is_stackable_when_it_is_or_lies_inside_a_stackable_field():
 
 
 def test_every_stackable_field_is_a_field_of_the_scenario_schema():
-    from dawr_mj.spec.scenario import Scenario
+    from dawr_mj.spec.schema import Scenario
 
     schema = Scenario.model_json_schema()
     for key in STACKABLE:

@@ -15,7 +15,7 @@ from dawr_mj.builders.experiment import build
 from dawr_mj.builders.rows import simulate
 from dawr_mj.control.actuation import ActuatorDynamics, DirectActuation
 from dawr_mj.control.saturation import saturate
-from dawr_mj.spec.scenario import load_scenario
+from dawr_mj.spec.loading import load_scenario
 from tests.conftest import SCENARIOS, run_cli, shipped_outcome
 from tests.oracle_loop import simulate_oracle
 

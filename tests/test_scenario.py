@@ -4,7 +4,8 @@ import pytest
 
 from dawr_mj.builders.experiment import build
 from dawr_mj.errors import ScenarioError
-from dawr_mj.spec.scenario import apply_overrides, load_scenario, validate_scenario
+from dawr_mj.spec.documents import apply_overrides
+from dawr_mj.spec.loading import load_scenario, validate_scenario
 from tests.conftest import SCENARIOS, paper_document
 
 

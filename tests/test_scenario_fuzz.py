@@ -19,12 +19,15 @@ from hypothesis import strategies as st
 from dawr_mj.builders.experiment import build
 from dawr_mj.builders.rows import simulate
 from dawr_mj.errors import DawrError, ScenarioError
-from dawr_mj.spec.scenario import _KIND_MODELS, _SPEC_MODELS, Scenario, load_scenario, validate_scenario
+from dawr_mj.spec.laws import SPEC_MODELS
+from dawr_mj.spec.loading import load_scenario, validate_scenario
+from dawr_mj.spec.schema import Scenario
+from dawr_mj.spec.signals import KIND_MODELS
 from tests.conftest import SCENARIOS
 
 SHIPPED = {path: yaml.safe_load(path.read_text()) for path in sorted(SCENARIOS.glob("*.yaml"))}
 FIELD_NAMES = sorted({
-    name for model in (Scenario, *_KIND_MODELS.values(), *_SPEC_MODELS.values())
+    name for model in (Scenario, *KIND_MODELS.values(), *SPEC_MODELS.values())
     for name in model.model_fields
 } | {"timestep", "gains", "kp", "kd", "ki", "wn", "level", "law", "wall", "urdf", "joint", "moves"}
   # names pydantic gives union members in error locations: a key may be called so too

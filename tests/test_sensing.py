@@ -9,7 +9,7 @@ from dawr_mj.builders.rows import simulate
 from dawr_mj.control.sensing import JointSensors, PerfectSensing
 from dawr_mj.errors import ScenarioError
 from dawr_mj.sim.trace import trace_bytes
-from dawr_mj.spec.scenario import load_scenario
+from dawr_mj.spec.loading import load_scenario
 from tests.conftest import SCENARIOS
 
 

@@ -26,7 +26,8 @@ from dawr_mj.io.report import render_report
 from dawr_mj.io.terminal_table import SENSITIVE_NOTE, outcome_table
 from dawr_mj.plant.mujoco_plant import Plant
 from dawr_mj.runners.run import run_scenario
-from dawr_mj.spec.scenario import Bound, load_scenario
+from dawr_mj.spec.bounds import Bound
+from dawr_mj.spec.loading import load_scenario
 from tests.conftest import SCENARIOS, run_cli, shipped_document
 
 TRACE_ARRAYS = ("q", "qd", "y", "dy", "x_c", "x_aw", "u", "sat_u", "f_wall", "d")

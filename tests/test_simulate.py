@@ -6,7 +6,7 @@ import pytest
 from dawr_mj.builders.experiment import build
 from dawr_mj.builders.rows import simulate
 from dawr_mj.errors import ScenarioError
-from dawr_mj.spec.scenario import validate_scenario
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import paper_document
 from tests.oracle_loop import simulate_oracle
 

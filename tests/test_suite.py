@@ -34,7 +34,7 @@ from dawr_mj.runners.suite.definition import (
     suite_scenarios,
 )
 from dawr_mj.runners.suite.table import heatmap_matrix
-from dawr_mj.spec.scenario import load_scenario
+from dawr_mj.spec.loading import load_scenario
 from tests.conftest import run_cli
 
 FILES = sorted(p.stem for p in SUITE_DIR.glob("*.yaml"))

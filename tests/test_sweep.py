@@ -338,7 +338,7 @@ XY_URDF = """<?xml version="1.0"?>
 
 def test_two_outputs_give_a_column_per_metric_and_output(tmp_path):
     from dawr_mj.runners.run import run_scenario
-    from dawr_mj.spec.scenario import load_scenario
+    from dawr_mj.spec.loading import load_scenario
 
     (tmp_path / "xy.urdf").write_text(XY_URDF, encoding="utf-8")
     scenario = {

@@ -25,7 +25,7 @@ from dawr_mj.runners.sweep.plot import (
     summary_figure,
 )
 from dawr_mj.runners.sweep.spec import PlotSpec
-from dawr_mj.spec.scenario import load_scenario
+from dawr_mj.spec.loading import load_scenario
 from tests.conftest import SCENARIOS
 
 matplotlib.use("Agg")

@@ -18,7 +18,7 @@ from dawr_mj.conventions import METRICS
 from dawr_mj.runners.run import run_scenario
 from dawr_mj.sim.tables import traces_long, traces_table
 from dawr_mj.sim.trace import TRACE_AXES
-from dawr_mj.spec.scenario import load_scenario
+from dawr_mj.spec.loading import load_scenario
 from tests.conftest import ROOT, SCENARIOS, run_cli
 
 POSITION = ["--set", "duration=5.0"]
@@ -270,7 +270,7 @@ def test_the_tables_need_no_pandas_until_a_frame_is_asked_for():
         "            raise ModuleNotFoundError(f'No module named {name!r}', name=name)\n"
         "sys.meta_path.insert(0, NoPandas())\n"
         "from dawr_mj.runners.run import run_scenario\n"
-        "from dawr_mj.spec.scenario import load_scenario\n"
+        "from dawr_mj.spec.loading import load_scenario\n"
         "from dawr_mj.sim.tables import traces_long, traces_parquet\n"
         f"path = {str(SCENARIOS / 'paper_position.yaml')!r}\n"
         "o = run_scenario(load_scenario(path, ['duration=2', 'disturbances.0.end=1.5']))\n"

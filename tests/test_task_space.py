@@ -16,7 +16,7 @@ from dawr_mj.robot.model import RobotModel
 from dawr_mj.robot.registry import known_robots
 from dawr_mj.robot.urdf import load_description
 from dawr_mj.runners.run import run_scenario
-from dawr_mj.spec.scenario import validate_scenario
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import paper_document, run_cli, shipped_document, shipped_outcome
 
 PANDA = known_robots()["panda"]

@@ -23,7 +23,7 @@ from dawr_mj.builders.experiment import build
 from dawr_mj.errors import DawrError
 from dawr_mj.io.recording.viewer_urdf import viewer_urdf
 from dawr_mj.robot.registry import known_robots
-from dawr_mj.spec.scenario import validate_scenario
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import paper_document
 
 TOOL = """

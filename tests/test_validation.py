@@ -8,7 +8,8 @@ import pytest
 from dawr_mj.builders.experiment import build
 from dawr_mj.errors import ScenarioError
 from dawr_mj.sim.trace import GIB, memory_budget, trace_bytes
-from dawr_mj.spec.scenario import MAX_DEPTH, MAX_FILE_BYTES, load_scenario, validate_scenario
+from dawr_mj.spec.documents import MAX_DEPTH, MAX_FILE_BYTES
+from dawr_mj.spec.loading import load_scenario, validate_scenario
 from tests.conftest import paper_document, pendulum_urdf, run_cli, shipped_document
 
 
@@ -363,7 +364,7 @@ def test_the_task_force_point_is_the_contact_sphere(task, refused):
 
 def test_build_checks_a_scenario_that_was_not_validated():
     """A `Scenario` made without `validate_scenario` gets the same Problems from `build`."""
-    from dawr_mj.spec.scenario import Scenario
+    from dawr_mj.spec.schema import Scenario
 
     doc = force_document()
     del doc["plant"]["wall"]

@@ -46,15 +46,11 @@ from dawr_mj.analysis.sensitivity import PERTURBATION_TEXT, SENSITIVE_CHANGE, Se
 from dawr_mj.builders.experiment import build
 from dawr_mj.errors import Problem, ScenarioError, did_you_mean, did_you_mean_file
 from dawr_mj.sim.experiment import Experiment
-from dawr_mj.spec.scenario import (
-    TWIN_NAME,
-    Bound,
-    JointBound,
-    Scenario,
-    expectation_problems,
-    load_scenario,
-    read_yaml,
-)
+from dawr_mj.spec.bounds import Bound, JointBound
+from dawr_mj.spec.documents import read_yaml
+from dawr_mj.spec.loading import load_scenario
+from dawr_mj.spec.rules import TWIN_NAME, expectation_problems
+from dawr_mj.spec.schema import Scenario
 
 KINDS = ("max", "min", "max_ratio", "min_ratio")
 ROBUST_FACTOR = 1.5

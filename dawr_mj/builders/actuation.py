@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dawr_mj.builders.robot import Robot
 from dawr_mj.control.actuation import Actuation, ActuatorDynamics, DirectActuation
-from dawr_mj.spec.scenario import Scenario
+from dawr_mj.spec.schema import Scenario
 
 
 def build_actuation(scenario: Scenario, robot: Robot) -> Actuation:

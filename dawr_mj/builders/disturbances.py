@@ -7,7 +7,8 @@ import numpy as np
 from dawr_mj.builders.robot import Robot
 from dawr_mj.errors import Problem, ScenarioError, did_you_mean
 from dawr_mj.plant.disturbances import EndEffectorWrench, JointForce
-from dawr_mj.spec.scenario import EndEffectorWrenchSpec, Scenario
+from dawr_mj.spec.schema import Scenario
+from dawr_mj.spec.signals import EndEffectorWrenchSpec
 
 
 def build_disturbances(scenario: Scenario, robot: Robot) -> tuple[list[JointForce], list[EndEffectorWrench]]:

@@ -3,7 +3,7 @@
 `build` calls one builder per part (dawr_mj.builders), in the order their fields depend on:
 the robot, the plant and the controller's model, the drives, the output, the gains, the
 reference, the disturbances, the loop's size and the controller's sensors. The rules that need
-no URDF come first, from `dawr_mj.spec.scenario.consistency_problems`. `load_check` loads a
+no URDF come first, from `dawr_mj.spec.rules.consistency_problems`. `load_check` loads a
 registered robot the same way, for `dawr-mj models`.
 """
 
@@ -29,7 +29,8 @@ from dawr_mj.robot.model import RobotModel, parity
 from dawr_mj.robot.registry import RobotEntry
 from dawr_mj.robot.urdf import load_description
 from dawr_mj.sim.experiment import Experiment
-from dawr_mj.spec.scenario import Scenario, consistency_problems
+from dawr_mj.spec.rules import consistency_problems
+from dawr_mj.spec.schema import Scenario
 
 __all__ = ["LoadCheck", "build", "load_check"]
 

@@ -9,7 +9,7 @@ import numpy as np
 from dawr_mj.builders.robot import Robot
 from dawr_mj.errors import Problem, ScenarioError
 from dawr_mj.plant.friction import CoulombViscous, FrictionLaw, LuGre, MujocoJointFriction, NoFriction
-from dawr_mj.spec.scenario import DEFAULT_SMOOTHING_VELOCITY, FrictionEstimate, Scenario
+from dawr_mj.spec.schema import DEFAULT_SMOOTHING_VELOCITY, FrictionEstimate, Scenario
 
 
 class JointFriction(NamedTuple):

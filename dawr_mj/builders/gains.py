@@ -7,7 +7,7 @@ import numpy as np
 from dawr_mj.control.gains import PidGains, check_assumptions
 from dawr_mj.errors import Problem, ScenarioError
 from dawr_mj.robot.model import RobotModel
-from dawr_mj.spec.scenario import GainsSpec, Scenario
+from dawr_mj.spec.schema import GainsSpec, Scenario
 from dawr_mj.spec.sizes import per_joint
 
 

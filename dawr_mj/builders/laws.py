@@ -11,7 +11,7 @@ from dawr_mj.compensators.registry import resolve_law
 from dawr_mj.control.gains import PidGains
 from dawr_mj.errors import Problem, ScenarioError
 from dawr_mj.robot.model import RobotModel
-from dawr_mj.spec.scenario import Scenario
+from dawr_mj.spec.schema import Scenario
 from dawr_mj.spec.sizes import per_joint
 
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from dawr_mj.sim.trace import require_memory
-from dawr_mj.spec.scenario import Scenario, control_steps
+from dawr_mj.spec.rules import control_steps
+from dawr_mj.spec.schema import Scenario
 
 
 class LoopSize(NamedTuple):

@@ -18,7 +18,7 @@ from dawr_mj.control.outputs import JointPositions, Output, WallForce
 from dawr_mj.control.task_space import TaskSpacePose, TaskSpaceWallForce, task_axes
 from dawr_mj.errors import Problem, ScenarioError
 from dawr_mj.robot.model import RobotModel
-from dawr_mj.spec.scenario import Scenario, TaskSpec
+from dawr_mj.spec.schema import Scenario, TaskSpec
 
 
 class BuiltOutput(NamedTuple):

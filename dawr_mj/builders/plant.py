@@ -25,7 +25,7 @@ from dawr_mj.errors import ModelParityError, Problem, ScenarioError
 from dawr_mj.plant.friction import FrictionLaw, LuGre, MujocoJointFriction
 from dawr_mj.plant.mujoco_plant import PlantDescription, WallContact, compile_plant
 from dawr_mj.robot.model import ParityReport, RobotModel, parity, require_parity
-from dawr_mj.spec.scenario import Scenario
+from dawr_mj.spec.schema import Scenario
 
 
 class PlantAndModel(NamedTuple):

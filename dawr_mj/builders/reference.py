@@ -6,7 +6,8 @@ import numpy as np
 
 from dawr_mj.control.reference import MinimumJerk, PrefilteredStep, Sinusoid
 from dawr_mj.errors import Problem, ScenarioError
-from dawr_mj.spec.scenario import MinimumJerkSpec, Scenario, SinusoidSpec
+from dawr_mj.spec.schema import Scenario
+from dawr_mj.spec.signals import MinimumJerkSpec, SinusoidSpec
 from dawr_mj.spec.sizes import per_joint
 
 Reference = PrefilteredStep | MinimumJerk | Sinusoid

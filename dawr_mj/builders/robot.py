@@ -14,7 +14,7 @@ from dawr_mj.robot.meshes import MeshFile, mesh_files
 from dawr_mj.robot.payload import Payload
 from dawr_mj.robot.registry import known_robots, resolve_urdf
 from dawr_mj.robot.urdf import RobotDescription, UrdfError, load_description
-from dawr_mj.spec.scenario import PayloadSpec, RobotSpec, Scenario
+from dawr_mj.spec.schema import PayloadSpec, RobotSpec, Scenario
 from dawr_mj.spec.sizes import per_joint
 
 

@@ -8,7 +8,7 @@ from dawr_mj.builders.output import joint_units
 from dawr_mj.builders.robot import Robot
 from dawr_mj.control.sensing import JointSensors, PerfectSensing, Sensing
 from dawr_mj.robot.model import RobotModel
-from dawr_mj.spec.scenario import Scenario
+from dawr_mj.spec.schema import Scenario
 
 
 def build_sensing(scenario: Scenario, robot: Robot, model: RobotModel) -> Sensing:

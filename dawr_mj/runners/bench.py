@@ -64,7 +64,8 @@ from dawr_mj.sim.experiment import Experiment
 from dawr_mj.sim.loop import run_rows
 from dawr_mj.sim.progress import Progress, announce
 from dawr_mj.sim.trace import Trace
-from dawr_mj.spec.scenario import load_scenario, read_yaml, validate_scenario
+from dawr_mj.spec.documents import read_yaml
+from dawr_mj.spec.loading import load_scenario, validate_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = ROOT / "scenarios"
@@ -495,7 +496,8 @@ def end_to_end(scenario: Path = SCENARIOS / "paper_position.yaml", sizes: Sizes 
     `--no-rerun` run split into imports, simulation and the rest (build, metrics, figures), and
     `dawr-mj compare --no-rerun` of the paper's force and position scenarios, and their ratio.
     """
-    imports = "import dawr_mj.runners.cli, dawr_mj.runners.run, dawr_mj.spec.scenario, dawr_mj.io.terminal_table"
+    imports = ("import dawr_mj.runners.cli, dawr_mj.runners.run, dawr_mj.spec.loading, "
+               "dawr_mj.io.terminal_table")
     sets = [arg for o in sizes.overrides for arg in ("--set", o)]
     cli = [sys.executable, "-m", "dawr_mj"]
     with tempfile.TemporaryDirectory() as out:

@@ -450,7 +450,7 @@ def _run(args) -> int:
     from dawr_mj.io.run_folder import RunFolder
     from dawr_mj.runners.run import planned_files, run_experiment, run_info, utc_now, write_outputs
     from dawr_mj.sim.progress import announce, terminal_progress
-    from dawr_mj.spec.scenario import load_scenario
+    from dawr_mj.spec.loading import load_scenario
 
     started = utc_now()
     scenario = load_scenario(args.scenario, args.overrides)

@@ -24,7 +24,7 @@ from dawr_mj.io.run_folder import RunFolder
 from dawr_mj.sim.experiment import Experiment
 from dawr_mj.sim.progress import Progress, announce
 from dawr_mj.sim.trace import RunResult
-from dawr_mj.spec.scenario import Scenario
+from dawr_mj.spec.schema import Scenario
 
 
 def run_scenario(

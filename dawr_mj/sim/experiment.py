@@ -21,7 +21,7 @@ from dawr_mj.plant.mujoco_plant import PlantDescription, compile_plant
 from dawr_mj.robot.meshes import MeshFile
 from dawr_mj.robot.model import ParityReport, RobotModel
 from dawr_mj.robot.urdf import RobotDescription
-from dawr_mj.spec.scenario import Scenario
+from dawr_mj.spec.schema import Scenario
 
 
 @dataclass

@@ -1,6 +1,6 @@
 """Per-joint and per-output values of a scenario: one number for all, or one number each.
 
-A scenario field typed `PerJoint` (dawr_mj.spec.scenario) holds either a scalar, meaning the same value
+A scenario field typed `PerJoint` (dawr_mj.spec.fields) holds either a scalar, meaning the same value
 for every joint (or output), or a list with exactly one entry per joint (or output). How many that
 is depends on the robot (its URDF) or on the output, so the size is checked where it is known.
 """

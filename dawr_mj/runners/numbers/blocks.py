@@ -102,7 +102,7 @@ def _cached_outcomes() -> Callable:
         key = (name, compensators, overrides)
         if key not in cache:
             from dawr_mj.runners.run import run_scenario
-            from dawr_mj.spec.scenario import load_scenario
+            from dawr_mj.spec.loading import load_scenario
 
             chosen = list(compensators) if compensators is not None else None
             scenario = load_scenario(SCENARIOS / f"{name}.yaml", list(overrides))

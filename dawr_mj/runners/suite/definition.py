@@ -261,7 +261,7 @@ def plan_scenario(entry: SuiteScenario, laws: Sequence[str], *, short: bool) -> 
     (the scan values need the built loop: the clamp's default limit, the control period)."""
     from dawr_mj.builders.experiment import build
     from dawr_mj.compensators.registry import compensator_class
-    from dawr_mj.spec.scenario import load_scenario
+    from dawr_mj.spec.loading import load_scenario
 
     start = time.perf_counter()
     # the file's expect: gates are `dawr-mj check`'s, on its own compensators, not the suite's laws

@@ -56,7 +56,7 @@ from dawr_mj.runners.sweep.table import (
     metric_columns,
 )
 from dawr_mj.sim.trace import trace_bytes
-from dawr_mj.spec.scenario import Scenario
+from dawr_mj.spec.schema import Scenario
 
 MANIFEST = "sweep.json"
 TIMING = "timing.json"

@@ -47,18 +47,11 @@ from pydantic import (
 
 from dawr_mj.analysis.metrics import METRICS
 from dawr_mj.errors import Problem, ScenarioError, did_you_mean, did_you_mean_file
-from dawr_mj.spec.scenario import (
-    RunName,
-    Scenario,
-    apply_overrides,
-    dump_yaml,
-    field_models,
-    is_folder_name,
-    read_yaml,
-    validate_document,
-    validate_scenario,
-    wrong_type_problems,
-)
+from dawr_mj.spec.documents import apply_overrides, dump_yaml, read_yaml
+from dawr_mj.spec.fields import RunName, is_folder_name
+from dawr_mj.spec.loading import validate_document, validate_scenario
+from dawr_mj.spec.messages import field_models, wrong_type_problems
+from dawr_mj.spec.schema import Scenario
 
 MAX_POINTS = 100_000
 DottedKey = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)*$")]
