@@ -52,7 +52,7 @@ def repository_root(start: Path) -> Path:
 
 
 SCENARIOS = repository_root(Path.cwd()) / "scenarios"
-LAWS = list(COMPENSATORS)  # none, daw, conditional, backcalc, clamp, mraw
+LAWS = list(COMPENSATORS)  # every built-in law, in rank order: none, daw, conditional, ...
 print(f"dawr_mj {dawr_mj.__version__}; compensators: {', '.join(LAWS)}")
 
 # %% [markdown]

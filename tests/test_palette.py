@@ -1,5 +1,6 @@
 """One colour per compensator: the run figures, the sweep plots and the recording take theirs
-from `dawr_mj.io.figures.palette`, so a law is the same colour in all three."""
+from `dawr_mj.io.figures.palette`, so a law is the same colour in all three; a built-in's colour,
+line style and marker are those its module declares (`dawr_mj.compensators.declaration`)."""
 
 from __future__ import annotations
 
@@ -8,9 +9,20 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
+from dawr_mj.compensators.declaration import builtin_laws
 from dawr_mj.conventions import TWIN
 from dawr_mj.io.figures.overlay import _draw
-from dawr_mj.io.figures.palette import EXTRA, FIXED, REFERENCE_ON_DARK, colours, matplotlib_colour
+from dawr_mj.io.figures.palette import (
+    EXTRA,
+    FIXED,
+    OTHER_LINE_STYLE,
+    OTHER_MARKER,
+    REFERENCE_ON_DARK,
+    colours,
+    line_style,
+    marker,
+    matplotlib_colour,
+)
 from dawr_mj.io.recording import RecordingLayout
 from dawr_mj.runners.sweep.plot import _draw_panel
 from dawr_mj.runners.sweep.spec import PlotSpec
@@ -29,6 +41,7 @@ def test_built_in_laws_have_fixed_distinct_colours_and_others_take_the_extras_in
     assert len(set(FIXED.values())) == len(FIXED)
     assert not set(FIXED.values()) & set(EXTRA)  # a plugin law never looks like a built-in one
     assert colours(["none"]) == {"none": FIXED["none"]}  # a law's colour does not hang on who else ran
+    assert all(FIXED[name] == law.colour for name, law in builtin_laws().items())
 
 
 def _expected(label: str) -> tuple[float, float, float]:
@@ -69,3 +82,29 @@ def test_the_recording_colours_each_run_as_the_figures_do():
     for label in (*LAWS, TWIN):
         assert matplotlib_colour(layout.color(label)) == pytest.approx(_expected(label)), label
     assert sum(REFERENCE_ON_DARK) / 3 > 200  # the reference stays visible on the viewer's dark theme
+
+
+def test_the_figures_draw_each_law_in_its_declared_line_style_and_the_sweep_plot_with_its_marker():
+    laws = (*LAWS, *(name for name in builtin_laws() if name not in LAWS))  # every built-in, and a plugin
+    t = np.linspace(0.0, 5.0, 200)
+    result = RunResult(
+        scenario=validate_scenario(paper_document()),
+        traces={law: _trace(law, t, True, 1.0 + i) for i, law in enumerate(laws)},
+        twin=_trace(TWIN, t, False, 0.5), release_time=None, timestep=t[1] - t[0],
+    )
+    lines = [line for ax in _draw(result, list(result.traces.values()), "all", None).axes
+             for line in ax.get_lines() if line.get_label() in laws]
+    assert {line.get_label() for line in lines} == set(laws)
+    for line in lines:
+        assert line.get_linestyle() == line_style(line.get_label()), line.get_label()
+    rows = [{"compensator": law, "status": "ok", "x": x, "overshoot": x * (i + 1)}
+            for i, law in enumerate((*laws, TWIN)) for x in (1.0, 2.0)]
+    fig, panel = plt.subplots()
+    _draw_panel(panel, rows, "overshoot", PlotSpec(x="x"), single_axis=True)
+    drawn = {line.get_label(): (line.get_marker(), line.get_linestyle()) for line in panel.get_lines()}
+    plt.close(fig)
+    for name, law in builtin_laws().items():
+        assert drawn[name] == (law.marker, law.line_style), name
+    assert drawn["mine"] == (OTHER_MARKER, OTHER_LINE_STYLE) and (marker("mine"), line_style("mine")) == (
+        OTHER_MARKER, OTHER_LINE_STYLE)
+    assert drawn[TWIN] == ("", "--")

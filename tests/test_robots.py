@@ -8,6 +8,7 @@ import pytest
 
 import dawr_mj
 from dawr_mj.builders.experiment import load_check
+from dawr_mj.compensators.declaration import builtin_laws
 from dawr_mj.plant.mujoco_plant import PlantDescription, compile_plant
 from dawr_mj.robot.model import RobotModel, parity
 from dawr_mj.robot.registry import MODELS_DIR, example_robot_data_dir, known_robots
@@ -107,7 +108,10 @@ def test_models_command_lists_every_arm_with_dof_and_effort_limits():
     table, _, laws = result.stdout.partition("\n\n")  # the robots, then the compensators
     lines = {line.split()[0]: line for line in table.splitlines()[1:]}
     assert set(lines) == set(ROBOTS)
-    assert laws.startswith("compensators: none, daw, conditional, backcalc, clamp, mraw\n")
+    listed = laws.splitlines()
+    assert listed[0] == f"compensators: {', '.join(builtin_laws())}"
+    assert [line.split(maxsplit=1) for line in listed[1:1 + len(builtin_laws())]] == [
+        [name, law.description] for name, law in builtin_laws().items()]
     assert re.match(r"panda\s+7\s+87 87 87 87 12 12 12\s+\d\.\de-1[4-6]", lines["panda"])
     assert re.match(r"ur10\s+6\s+330 330 150 54 54 54\s", lines["ur10"])
     assert "does not load" not in result.stdout

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from dawr_mj.compensators.base import Compensator, LoopFacts, StepSignals, per_output
+from dawr_mj.compensators.declaration import BuiltIn, LawParams, PerOutputPositive
 from dawr_mj.control.gains import PidGains
 
 
@@ -49,3 +50,15 @@ class BackCalculation(Compensator):
 
     def advance(self, s: StepSignals) -> np.ndarray:
         return s.x_c + s.h * (s.e + s.excess_accel / (self.gains.ki * self.tracking_time))
+
+
+class BackcalcParams(LawParams):
+    tracking_time: PerOutputPositive | None = None
+    """T_t [s] per output; default sqrt(kd / ki) (= sqrt(T_i T_d))."""
+
+
+LAW = BuiltIn(
+    BackCalculation, rank=40, description="Back-calculation (tracking) anti-windup.", params=BackcalcParams,
+    colour=(148, 103, 189),  # purple
+    marker="v",
+)

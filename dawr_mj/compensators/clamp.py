@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from dawr_mj.compensators.base import Compensator, LoopFacts, StepSignals, per_output
+from dawr_mj.compensators.declaration import BuiltIn, LawParams, PerOutputPositive
 from dawr_mj.control.gains import PidGains
 
 
@@ -33,6 +34,19 @@ class IntegratorClamp(Compensator):
 
     def advance(self, s: StepSignals) -> np.ndarray:
         return np.clip(s.x_c + s.h * s.e, -self.limit, self.limit)
+
+
+class ClampParams(LawParams):
+    limit: PerOutputPositive | None = None
+    """[output units x s]; default: the x_c whose integral term alone demands the actuator limit."""
+
+
+LAW = BuiltIn(
+    IntegratorClamp, rank=50, description="The integrator state clamped to [-limit, limit] per output.",
+    params=ClampParams,
+    colour=(255, 127, 14),  # orange
+    marker="D",
+)
 
 
 def default_limit(facts: LoopFacts) -> np.ndarray:

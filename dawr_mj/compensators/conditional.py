@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from dawr_mj.compensators.base import Compensator, StepSignals
+from dawr_mj.compensators.declaration import BuiltIn
 
 
 class ConditionalIntegration(Compensator):
@@ -30,3 +31,11 @@ class ConditionalIntegration(Compensator):
     def advance(self, s: StepSignals) -> np.ndarray:
         integrate = s.excess_accel * s.e >= 0.0
         return s.x_c + s.h * np.where(integrate, s.e, 0.0)
+
+
+LAW = BuiltIn(
+    ConditionalIntegration, rank=30,
+    description="Conditional integration: hold x_c while integrating e would deepen the saturation.",
+    colour=(44, 160, 44),  # green
+    marker="^",
+)

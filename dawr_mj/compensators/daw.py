@@ -6,6 +6,7 @@ import numba
 import numpy as np
 
 from dawr_mj.compensators.base import Compensator, StepSignals
+from dawr_mj.compensators.declaration import BuiltIn
 
 
 @numba.njit(cache=True)
@@ -44,3 +45,10 @@ class DynamicAntiWindup(Compensator):
     def advance_in_place(self, s: StepSignals) -> None:
         """`advance` writing x_c+ over s.x_c (each entry reads only its own x_c first)."""
         eq18_step(s.x_c, self.x_aw, s.e, s.excess_accel, self.gains.kp, self.gains.kd, s.h, s.x_c)
+
+
+LAW = BuiltIn(
+    DynamicAntiWindup, rank=20, description="The paper's compensator, eq. (18).",
+    colour=(31, 119, 180),  # blue
+    marker="s",
+)

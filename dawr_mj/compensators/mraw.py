@@ -71,6 +71,7 @@ import numpy as np
 
 from dawr_mj.compensators.base import Compensator, LoopFacts, StepSignals, per_output
 from dawr_mj.compensators.daw import eq18_step
+from dawr_mj.compensators.declaration import BuiltIn, LawParams, PerOutputPositive
 from dawr_mj.control.gains import PidGains
 
 
@@ -132,3 +133,23 @@ class ModelRecoveryAntiWindup(Compensator):
         """`advance` writing x_c+ over s.x_c, as DAW's: no array per control step (each entry of
         the compiled step reads only its own x_c before writing it)."""
         eq18_step(s.x_c, self.x_aw, s.e, s.excess_accel, self.k1, self.k2, s.h, s.x_c)
+
+
+class MrawParams(LawParams):
+    """Model-recovery anti-windup: a copy of the arm driven by the withheld force, with a PD
+    stabiliser of its own (compensators.mraw)."""
+
+    natural_frequency: PerOutputPositive | None = None
+    """The stabiliser's omega [rad/s] per output; default sqrt(kp) (the controller's own)."""
+    damping: PerOutputPositive | None = None
+    """The stabiliser's zeta per output; default 1 (critically damped)."""
+
+
+LAW = BuiltIn(
+    ModelRecoveryAntiWindup, rank=60,
+    description="Model-recovery anti-windup: a copy of the arm driven by the withheld force, with a PD "
+                "stabiliser of its own.",
+    params=MrawParams,
+    colour=(23, 190, 207),  # cyan
+    marker="P",
+)

@@ -6,6 +6,7 @@ import numba
 import numpy as np
 
 from dawr_mj.compensators.base import Compensator, StepSignals
+from dawr_mj.compensators.declaration import BuiltIn
 
 
 class NoCompensator(Compensator):
@@ -19,6 +20,13 @@ class NoCompensator(Compensator):
     def advance_in_place(self, s: StepSignals) -> None:
         """x_c += h e: the same numbers as `advance`, without a temporary array."""
         _integrate(s.x_c, s.e, s.h)
+
+
+LAW = BuiltIn(
+    NoCompensator, rank=10, description="No anti-windup: the integrator runs on.",
+    colour=(214, 39, 40),  # red: the windup every other law is measured against
+    marker="o",
+)
 
 
 @numba.njit(cache=True)

@@ -18,15 +18,12 @@ import inspect
 import re
 from importlib.metadata import entry_points
 
-from dawr_mj.compensators import COMPENSATORS
 from dawr_mj.compensators.base import Compensator
+from dawr_mj.compensators.declaration import NAME_PATTERN, builtin_laws
 from dawr_mj.conventions import TWIN
 
 ENTRY_POINT_GROUP = "dawr_mj.compensators"
 """The entry point group an installed package registers its laws in."""
-
-NAME_PATTERN = r"^[A-Za-z][A-Za-z0-9_]*$"
-"""A law's name: it labels rows, metrics.json keys and `expect:` entries."""
 
 CLASS_PATH = "MODULE:ATTRIBUTE naming a Compensator subclass, the module dotted and importable from sys.path"
 """What a `class:` value may be (the end of every message about one)."""
@@ -61,8 +58,9 @@ def register_compensator(name: str, cls: type[Compensator]) -> type[Compensator]
 def compensator_class(name: str) -> type[Compensator]:
     """The law `name`: a built-in, a registered law, or an installed entry point (loaded and
     registered now). KeyError if there is none; ValueError if the entry point does not load."""
-    if name in COMPENSATORS:
-        return COMPENSATORS[name]
+    built_in = builtin_laws().get(name)
+    if built_in is not None:
+        return built_in.law
     if name in _USER:
         return _USER[name]
     found = [ep for ep in entry_points(group=ENTRY_POINT_GROUP) if ep.name == name]
@@ -73,12 +71,16 @@ def compensator_class(name: str) -> type[Compensator]:
 
 def resolve_law(name: str, path: str | None = None) -> type[Compensator]:
     """The law a scenario entry names: `compensator_class(name)` without a path; with one, the
-    class at `path`, registered as `name`. ValueError saying why not (the scenario's Problem)."""
+    class at `path`, registered as `name` (a built-in's name with the built-in's own class is
+    that built-in). ValueError saying why not (the scenario's Problem)."""
     if path is None:
         try:
             return compensator_class(name)
         except KeyError:
             raise ValueError(f"no law named {name!r}; one of: {', '.join(known_names())}") from None
+    built_in = builtin_laws().get(name) if isinstance(name, str) else None
+    if built_in is not None and load_class(path) is built_in.law:
+        return built_in.law
     _check_name(name)
     return register_compensator(name, load_class(path))
 
@@ -114,15 +116,15 @@ def installed_laws() -> dict[str, str]:
 
 def known_names() -> list[str]:
     """Every name a scenario may list without `class:`: built-ins, registered, installed."""
-    names = [*COMPENSATORS, *_USER]
+    names = [*builtin_laws(), *_USER]
     return names + [n for n in installed_laws() if n not in names]
 
 
 def _check_name(name: str) -> None:
     if not isinstance(name, str) or not re.match(NAME_PATTERN, name):
         raise ValueError(f"a law's name is a letter then letters, digits or '_', got {name!r}")
-    if name in COMPENSATORS or name == TWIN:
-        taken = ", ".join([*COMPENSATORS, TWIN])
+    if name in builtin_laws() or name == TWIN:
+        taken = ", ".join([*builtin_laws(), TWIN])
         raise ValueError(f"the name {name!r} is taken by a built-in ({taken}); give your law another name")
 
 

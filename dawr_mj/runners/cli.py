@@ -34,7 +34,7 @@ scenarios/ of a source checkout, the sweep specs in scenarios/sweeps/;
 EPILOG = """\
 examples:
   dawr-mj run scenarios/paper_position.yaml    # the paper's sec. 5.1
-  dawr-mj compare scenarios/panda_push.yaml    # all six built-in compensators
+  dawr-mj compare scenarios/panda_push.yaml    # every built-in compensator
   dawr-mj check                                # every expect: block (as CI)
   dawr-mj sweep scenarios/sweeps/uncertainty_position.yaml
   dawr-mj study scenarios/sweeps/robustness_position_*.yaml --figure study.png
@@ -88,9 +88,9 @@ def _parser() -> argparse.ArgumentParser:
          _examples("dawr-mj run scenarios/paper_position.yaml",
                    "dawr-mj run scenarios/paper_position.yaml --set disturbances.0.value=80 --no-rerun")),
         ("compare", "run every compensator on a scenario: table, metrics.json, overlay figure",
-         "Run all six built-in compensators (none, daw, conditional, backcalc, clamp,\n"
-         "mraw), the scenario's own laws (plugins it lists) and the twin on the scenario,\n"
-         "with its parameters for the laws it lists; print and write what `run` does.",
+         "Run every built-in compensator (`dawr-mj models` lists them), the scenario's own\n"
+         "laws (plugins it lists) and the twin on the scenario, with its parameters for the\n"
+         "laws it lists; print and write what `run` does.",
          _examples("dawr-mj compare scenarios/paper_force.yaml",
                    "dawr-mj compare scenarios/panda_push.yaml --out runs/push --no-rerun")),
     ):
@@ -140,10 +140,11 @@ def _parser() -> argparse.ArgumentParser:
     _add_quiet(check)
 
     sub.add_parser(
-        "models", help="list the robots that load, and the installed plugin laws",
+        "models", help="list the robots that load, the built-in laws and the installed plugin laws",
         description="List the robots a scenario may name (robot.name): DOF, effort limits and\n"
         "the model parity (Pinocchio against MuJoCo); then the compensators a scenario may\n"
-        "name, with the laws installed in the entry point group dawr_mj.compensators.",
+        "name, each built-in with what it does, and the laws installed in the entry point\n"
+        "group dawr_mj.compensators.",
     )
 
     study = sub.add_parser(
@@ -652,7 +653,7 @@ def _check(args) -> int:
 
 def _models() -> int:
     from dawr_mj.builders.experiment import load_check
-    from dawr_mj.compensators import COMPENSATORS
+    from dawr_mj.compensators.declaration import builtin_laws
     from dawr_mj.compensators.registry import ENTRY_POINT_GROUP, installed_laws
     from dawr_mj.robot.registry import known_robots
 
@@ -668,7 +669,11 @@ def _models() -> int:
     widths = [max(len(r[i]) for r in rows) for i in range(4)]
     for row in rows:
         print("  ".join(cell.ljust(w) for cell, w in zip(row[:4], widths, strict=True)) + "  " + row[4])
-    print(f"\ncompensators: {', '.join(COMPENSATORS)}")
+    laws = builtin_laws()
+    print(f"\ncompensators: {', '.join(laws)}")
+    width = max(map(len, laws))
+    for name, law in laws.items():
+        print(f"  {name.ljust(width)}  {law.description}")
     installed = installed_laws()
     for name, path in installed.items():
         print(f"  {name} = {path}  (entry point group {ENTRY_POINT_GROUP})")

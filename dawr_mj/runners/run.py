@@ -33,7 +33,7 @@ def run_scenario(
 ) -> ScenarioOutcome:
     """Build a validated scenario, simulate it and compute its metrics; nothing is written.
 
-    compensators: the laws to run as saturated rows (names of `COMPENSATORS`, e.g. the six built-ins as
+    compensators: the laws to run as saturated rows (names of `COMPENSATORS`, e.g. every built-in as
     `dawr-mj compare` does); default the scenario's own `compensators:` list. The unsaturated twin
     always runs beside them. progress: told the stages and the simulated time (`dawr_mj.sim.progress`).
     sensitivity: also run every row from a perturbed initial state, in the same batch, and

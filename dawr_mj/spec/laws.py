@@ -1,8 +1,15 @@
-"""A scenario's `compensators:` entries: a built-in law by name with its parameters, or a plugin."""
+"""A scenario's `compensators:` entries: a built-in law by name with its parameters, or a plugin.
+
+Each built-in's entry model is made from the law's own declaration (`dawr_mj.compensators.
+declaration`): its `name` first, then the parameters it declares, so that a law added to the
+compensators package is a scenario entry with nothing here edited.
+"""
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal, get_args
+import functools
+import operator
+from typing import Annotated, Any, Literal
 
 from pydantic import (
     BaseModel,
@@ -13,14 +20,20 @@ from pydantic import (
     Tag,
     TypeAdapter,
     ValidationInfo,
+    create_model,
     field_validator,
     model_validator,
 )
 
+from dawr_mj.compensators.declaration import BuiltIn, LawParams, builtin_laws
+from dawr_mj.compensators.registry import known_names, resolve_law
 from dawr_mj.errors import _show
-from dawr_mj.spec.fields import PerJoint, PerJointPositive, Strict
+from dawr_mj.spec.fields import PerJoint, Strict
 
-CompensatorName = Literal["none", "daw", "conditional", "backcalc", "clamp", "mraw"]
+BUILTIN_LAWS = builtin_laws()
+"""The built-in laws' declarations, by name in their rank order."""
+BUILTIN_NAMES = tuple(BUILTIN_LAWS)
+CompensatorName = Literal[*BUILTIN_NAMES]
 
 
 def _named(value: Any) -> Any:
@@ -34,49 +47,26 @@ def _named(value: Any) -> Any:
     )
 
 
-class NoneSpec(Strict):
-    """No anti-windup: the integrator runs on."""
+class _Entry(Strict):
+    """What every built-in's entry holds first: the law's name."""
 
-    name: Literal["none"]
-
-
-class DawSpec(Strict):
-    """The paper's compensator, eq. (18)."""
-
-    name: Literal["daw"]
+    name: str
 
 
-class ConditionalSpec(Strict):
-    """Conditional integration: hold x_c while integrating e would deepen the saturation."""
-
-    name: Literal["conditional"]
-
-
-class BackcalcSpec(Strict):
-    """Back-calculation (tracking) anti-windup."""
-
-    name: Literal["backcalc"]
-    tracking_time: PerJointPositive | None = None
-    """T_t [s] per output; default sqrt(kd / ki) (= sqrt(T_i T_d))."""
+def entry_model(law: BuiltIn) -> type[BaseModel]:
+    """The model of `law`'s entry, `NameSpec`: `name` (the law's, as a literal), then the law's
+    parameters (its `params` model is a base, so its validators hold too). Described by the
+    params model's own docstring if it has one, else by the law's description."""
+    own = law.params is not LawParams and vars(law.params).get("__doc__")
+    return create_model(
+        f"{law.name[:1].upper()}{law.name[1:]}Spec", __base__=(law.params, _Entry), __module__=__name__,
+        __doc__=own or law.description, name=(Literal[law.name], ...),
+    )
 
 
-class ClampSpec(Strict):
-    """The integrator state clamped to [-limit, limit] per output."""
-
-    name: Literal["clamp"]
-    limit: PerJointPositive | None = None
-    """[output units x s]; default: the x_c whose integral term alone demands the actuator limit."""
-
-
-class MrawSpec(Strict):
-    """Model-recovery anti-windup: a copy of the arm driven by the withheld force, with a PD
-    stabiliser of its own (compensators.mraw)."""
-
-    name: Literal["mraw"]
-    natural_frequency: PerJointPositive | None = None
-    """The stabiliser's omega [rad/s] per output; default sqrt(kp) (the controller's own)."""
-    damping: PerJointPositive | None = None
-    """The stabiliser's zeta per output; default 1 (critically damped)."""
+SPEC_MODELS: dict[str, type[BaseModel]] = {name: entry_model(law) for name, law in BUILTIN_LAWS.items()}
+"""Each built-in's entry model, by name."""
+globals().update({model.__name__: model for model in SPEC_MODELS.values()})  # importable, picklable
 
 
 class PluginSpec(BaseModel):
@@ -99,21 +89,16 @@ class PluginSpec(BaseModel):
     def _importable(cls, path: str | None, info: ValidationInfo) -> str | None:
         name = info.data.get("name")
         if path is not None and name is not None:
-            from dawr_mj.compensators.registry import resolve_law
-
             resolve_law(name, path)
         return path
 
     @model_validator(mode="after")
     def _installed(self) -> PluginSpec:
         if self.law_class is None:
-            from dawr_mj.compensators.registry import resolve_law
-
             resolve_law(self.name)
         return self
 
 
-BUILTIN_NAMES = get_args(CompensatorName)
 PLUGIN = "plugin"
 """The tag of `PluginSpec` among the compensators' specs."""
 
@@ -129,32 +114,15 @@ def _law_tag(value: Any) -> str | None:
         return name
     if not isinstance(name, str):
         return _show(name)
-    return PLUGIN if name in law_names() else name
+    return PLUGIN if name in known_names() else name
 
 
-def law_names() -> list[str]:
-    """Built-in, registered and installed names; compensators.registry is imported only when a
-    scenario names a law that is not built in."""
-    from dawr_mj.compensators.registry import known_names
-
-    return known_names()
-
-
+_MEMBERS = [Annotated[model, Tag(name)] for name, model in SPEC_MODELS.items()]
 CompensatorSpec = Annotated[
     Annotated[
-        Annotated[NoneSpec, Tag("none")]
-        | Annotated[DawSpec, Tag("daw")]
-        | Annotated[ConditionalSpec, Tag("conditional")]
-        | Annotated[BackcalcSpec, Tag("backcalc")]
-        | Annotated[ClampSpec, Tag("clamp")]
-        | Annotated[MrawSpec, Tag("mraw")]
-        | Annotated[PluginSpec, Tag(PLUGIN)],
+        functools.reduce(operator.or_, [*_MEMBERS, Annotated[PluginSpec, Tag(PLUGIN)]]),
         Discriminator(_law_tag),
     ],
     BeforeValidator(_named),
 ]
 SPEC_ADAPTER: TypeAdapter = TypeAdapter(CompensatorSpec)
-SPEC_MODELS = {
-    cls.model_fields["name"].annotation.__args__[0]: cls
-    for cls in (NoneSpec, DawSpec, ConditionalSpec, BackcalcSpec, ClampSpec, MrawSpec)
-}

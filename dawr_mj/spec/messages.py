@@ -8,8 +8,9 @@ from typing import Any, get_args, get_origin
 
 from pydantic import BaseModel, ValidationError
 
+from dawr_mj.compensators.registry import known_names
 from dawr_mj.errors import Problem, _show, did_you_mean
-from dawr_mj.spec.laws import PLUGIN, SPEC_MODELS, PluginSpec, law_names
+from dawr_mj.spec.laws import PLUGIN, SPEC_MODELS, PluginSpec
 from dawr_mj.spec.schema import Scenario
 from dawr_mj.spec.signals import KIND_MODELS
 
@@ -46,7 +47,7 @@ def classified_problems(exc: ValidationError, file: str, root: type[BaseModel]) 
             ctx = err.get("ctx", {})
             value = ctx.get("tag", value)
             if loc and loc[0] == "compensators":
-                names = law_names()
+                names = known_names()
                 hint = did_you_mean(value, names)
                 message = (f"a compensator name, one of: {', '.join(names)}{hint}, or a mapping "
                            "{name: NAME, class: MODULE:ATTRIBUTE} for a law of your own")

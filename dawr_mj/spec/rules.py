@@ -5,9 +5,10 @@ from __future__ import annotations
 
 import math
 
+from dawr_mj.compensators.registry import known_names
 from dawr_mj.conventions import TWIN
 from dawr_mj.errors import Problem, did_you_mean
-from dawr_mj.spec.laws import BUILTIN_NAMES, law_names
+from dawr_mj.spec.laws import BUILTIN_NAMES
 from dawr_mj.spec.schema import ForceSensingSpec, Scenario, TaskSpec
 
 
@@ -119,7 +120,7 @@ def expectation_problems(scenario: Scenario, runs: list[str] | None = None) -> l
     known = runs is None
     names = [*BUILTIN_NAMES, *(n for n in scenario.compensator_names if n not in BUILTIN_NAMES)]
     if known and not set(scenario.expect) <= {*names, TWIN_NAME}:
-        names += [n for n in law_names() if n not in names]
+        names += [n for n in known_names() if n not in names]
     names = names if known else runs
     whose = "known" if known else "scenario's"
     allowed = f"one of the {whose} compensators ({', '.join(names)}) or '{TWIN_NAME}' (the twin)"

@@ -31,7 +31,14 @@ from dawr_mj.artifacts import write_atomic
 from dawr_mj.conventions import TWIN, effort_unit
 from dawr_mj.io.figures.layout import Cell, cells, rows_of
 from dawr_mj.io.figures.options import DEFAULT_FIGURES, FigureOptions, FigurePreset
-from dawr_mj.io.figures.palette import DISTURBANCE, FIXED, REFERENCE_ON_LIGHT, colours, matplotlib_colour
+from dawr_mj.io.figures.palette import (
+    DISTURBANCE,
+    FIXED,
+    REFERENCE_ON_LIGHT,
+    colours,
+    line_style,
+    matplotlib_colour,
+)
 from dawr_mj.sim.trace import RunResult, Trace
 
 TWIN_STYLE = {"color": matplotlib_colour(FIXED[TWIN]), "linestyle": ":", "linewidth": 1.6}
@@ -196,7 +203,8 @@ def _output_unit(canvas: _Canvas, k: int) -> str:
 def _law_style(trace: Trace, canvas: _Canvas) -> dict:
     if trace is canvas.result.twin:
         return {**TWIN_STYLE, "linewidth": canvas.width(TWIN_STYLE["linewidth"])}
-    return {"color": canvas.colours[trace.label], "linewidth": canvas.width(LAW_WIDTH)}
+    return {"color": canvas.colours[trace.label], "linestyle": line_style(trace.label),
+            "linewidth": canvas.width(LAW_WIDTH)}
 
 
 def _draw_output(ax, k: int, canvas: _Canvas) -> None:

@@ -1,10 +1,11 @@
 """One colour per compensator, the same in every figure, sweep plot and recording.
 
 People compare a run's PNGs, a sweep's summary and the rerun viewer side by side; if `none` were
-blue in one and red in another they would read one law for the other. So the colours live here
-and nowhere else: the built-in laws and the twin have fixed colours, and any other label (a
-plugin law) takes the next free colour of `EXTRA`, in the order the labels come (a run's rows
-always come in the scenario's order, so a run's figures and its recording agree).
+blue in one and red in another they would read one law for the other. So the colours are read
+here and nowhere else: each built-in law has the colour its declaration gives
+(`dawr_mj.compensators.declaration`), the twin its fixed grey, and any other label (a plugin
+law) takes the next free colour of `EXTRA`, in the order the labels come (a run's rows always
+come in the scenario's order, so a run's figures and its recording agree).
 
 Colours are 0-255 RGB triples; `matplotlib_colour` turns one into what matplotlib takes.
 """
@@ -13,20 +14,23 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
+from dawr_mj.compensators.declaration import RGB, builtin_laws
 from dawr_mj.conventions import TWIN
 
-RGB = tuple[int, int, int]
+TWIN_COLOUR: RGB = (110, 110, 110)
+"""The unsaturated twin's grey, drawn dotted or dashed: a reference, not a competitor."""
 
-FIXED: dict[str, RGB] = {
-    "none": (214, 39, 40),  # red: the windup every other law is measured against
-    "daw": (31, 119, 180),  # blue
-    "conditional": (44, 160, 44),  # green
-    "backcalc": (148, 103, 189),  # purple
-    "clamp": (255, 127, 14),  # orange
-    "mraw": (23, 190, 207),  # cyan
-    TWIN: (110, 110, 110),  # grey, drawn dotted or dashed: a reference, not a competitor
-}
-"""The built-in laws' colours (matplotlib's tab10 hues) and the unsaturated twin's."""
+FIXED: dict[str, RGB] = {**{name: law.colour for name, law in builtin_laws().items()}, TWIN: TWIN_COLOUR}
+"""The built-in laws' colours (their declarations', in rank order) and the unsaturated twin's."""
+
+LINE_STYLES: dict[str, str] = {name: law.line_style for name, law in builtin_laws().items()}
+"""Each built-in law's line style in figures and sweep plots (its declaration's)."""
+MARKERS: dict[str, str] = {name: law.marker for name, law in builtin_laws().items()}
+"""Each built-in law's marker in sweep plots (its declaration's)."""
+OTHER_LINE_STYLE = "-"
+"""The line style of any other law (a plugin)."""
+OTHER_MARKER = "^"
+"""The marker of any other law (a plugin)."""
 
 EXTRA: tuple[RGB, ...] = ((140, 86, 75), (227, 119, 194), (188, 189, 34), (127, 127, 127))
 """Colours for other labels (plugin laws), in turn; they repeat past four."""
@@ -53,6 +57,16 @@ def colours(labels: Iterable[str]) -> dict[str, RGB]:
             result[label] = EXTRA[extra % len(EXTRA)]
             extra += 1
     return result
+
+
+def line_style(label: str) -> str:
+    """The line style a law's curves are drawn with: its declaration's, or `OTHER_LINE_STYLE`."""
+    return LINE_STYLES.get(label, OTHER_LINE_STYLE)
+
+
+def marker(label: str) -> str:
+    """The marker a law's points are drawn with in sweep plots: its declaration's, or `OTHER_MARKER`."""
+    return MARKERS.get(label, OTHER_MARKER)
 
 
 def matplotlib_colour(rgb: RGB) -> tuple[float, float, float]:

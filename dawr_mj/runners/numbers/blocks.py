@@ -9,7 +9,8 @@ diff. Bench numbers (times, ratios) are not here: they are measured, and README 
 Two kinds of block:
 
 - **run blocks** (`cheap`): tables from single runs of the shipped scenarios
-  (`dawr_mj.runners.numbers.runs`), seconds each; always regenerated, and checked by a test.
+  (`dawr_mj.runners.numbers.runs`), seconds each, and the table of the built-in laws from their
+  declarations (`dawr_mj.runners.numbers.laws`); always regenerated, and checked by a test.
 - **study blocks**: findings of sweeps of hundreds to 10,000 points (`dawr_mj.runners.numbers.studies`),
   regenerated only with `--with-studies`, which runs (or resumes) each sweep into
   `RUNS/NAME/` and reads its `results.parquet`. Each study block opens with a stamp: the
@@ -113,9 +114,10 @@ def _cached_outcomes() -> Callable:
 
 
 def _blocks() -> dict[str, Block]:
-    from dawr_mj.runners.numbers import runs, studies
+    from dawr_mj.runners.numbers import laws, runs, studies
 
     made = [
+        Block("laws", lambda c: laws.laws_table()),
         Block("paper_5_1", lambda c: runs.paper_table(c.outcome, "paper_position")),
         Block("paper_5_2", lambda c: runs.paper_table(c.outcome, "paper_force")),
         Block("arm_scenarios", lambda c: runs.arm_table(c.outcome)),

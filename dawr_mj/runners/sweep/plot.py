@@ -26,11 +26,9 @@ import pyarrow as pa
 from dawr_mj.analysis.metrics import METRICS, NEEDS_TWIN, metric_unit
 from dawr_mj.artifacts import write_atomic
 from dawr_mj.conventions import TWIN, effort_unit
-from dawr_mj.io.figures.palette import FIXED, colours, matplotlib_colour
+from dawr_mj.io.figures.palette import FIXED, colours, line_style, marker, matplotlib_colour
 from dawr_mj.runners.sweep.spec import PlotSpec, SweepSpec
 
-_MARKERS = {"none": "o", "daw": "s", "conditional": "^", "backcalc": "v", "clamp": "D", "mraw": "P", TWIN: ""}
-"""Each built-in law's marker (colours: `dawr_mj.io.figures.palette`); other laws take "^"."""
 MAX_ANNOTATED_CELLS = 12
 """A heatmap writes each cell's value when it has at most this many cells each way."""
 LOG_SPAN = 1e9
@@ -43,8 +41,8 @@ NO_VALUE_LABEL = "hatched grey: no value (the run diverged or failed)"
 
 def legend_order(labels: Iterable[str]) -> list[str]:
     """The compensators in the order every legend lists them: the built-in laws as the palette
-    lists them (none, daw, conditional, backcalc, clamp), then other laws as they come, the twin
-    last."""
+    lists them (their rank order: none, daw, conditional, ...), then other laws as they come, the
+    twin last."""
     labels = list(dict.fromkeys(labels))
     fixed = [label for label in FIXED if label in labels and label != TWIN]
     others = [label for label in labels if label not in FIXED]
@@ -153,9 +151,9 @@ def _draw_panel(panel, rows: list[dict], column: str, plot: PlotSpec, *, single_
                     if r["compensator"] == comp and not math.isnan(v := _value(r, column)))
         if not ok:
             continue
-        style = {"color": matplotlib_colour(palette[comp]), "marker": _MARKERS.get(comp, "^")}
-        if comp == TWIN:
-            style["linestyle"] = "--"
+        twin = comp == TWIN  # the twin: a dashed line, no markers
+        style = {"color": matplotlib_colour(palette[comp]), "marker": "" if twin else marker(comp),
+                 "linestyle": "--" if twin else line_style(comp)}
         if not single_axis:
             style["linestyle"] = "none"  # other axes vary too: points, not a curve
             style["marker"] = style["marker"] or "x"
