@@ -190,9 +190,8 @@ def test_list_items_may_be_names_or_mappings_with_parameters():
 
 
 @pytest.mark.parametrize(("entry", "message"), [
-    ("pid", "field 'compensators.1': got 'pid'; a compensator name, one of: none, daw, conditional, "
-            "backcalc, clamp, mraw, or a mapping {name: NAME, class: MODULE:ATTRIBUTE} for a law of your "
-            "own"),
+    ("pid", f"field 'compensators.1': got 'pid'; a compensator name, one of: {', '.join(COMPENSATORS)}, "
+            "or a mapping {name: NAME, class: MODULE:ATTRIBUTE} for a law of your own"),
     ({"name": "backcalc", "tracking_tim": 0.1},
      "field 'compensators.1.tracking_tim': got 0.1; unknown field (did you mean 'tracking_time'?); "
      "allowed: name, tracking_time"),

@@ -4,6 +4,7 @@ import pytest
 
 from dawr_mj.analysis.expectations import joint_problems
 from dawr_mj.builders.experiment import build
+from dawr_mj.compensators.declaration import builtin_laws
 from dawr_mj.errors import Problem, ScenarioError, did_you_mean, did_you_mean_file
 from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import paper_document, shipped_document
@@ -54,7 +55,7 @@ def _set(doc: dict, path: str, value) -> dict:
 
 
 WRENCH = {"kind": "ee_wrench", "body": "carriag", "force": [1.0, 0.0, 0.0], "start": 1.0, "end": 2.0}
-COMPENSATORS = "none, daw, conditional, backcalc, clamp, mraw"
+COMPENSATORS = ", ".join(builtin_laws())  # none, daw, conditional, ...: the built-ins in rank order
 KNOWN = f"one of the known compensators ({COMPENSATORS}) or 'unsaturated' (the twin)"
 
 

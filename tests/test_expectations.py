@@ -18,12 +18,16 @@ from dawr_mj.analysis.expectations import (
 )
 from dawr_mj.analysis.metrics import METRICS
 from dawr_mj.analysis.outcome import ScenarioOutcome
+from dawr_mj.compensators import COMPENSATORS
 from dawr_mj.conventions import TWIN
 from dawr_mj.errors import ScenarioError
 from dawr_mj.spec.bounds import MetricName
 from dawr_mj.spec.loading import validate_scenario
 from dawr_mj.spec.rules import TWIN_NAME
 from tests.conftest import paper_document, paper_outcome
+
+BUILT_INS = ", ".join(COMPENSATORS)
+"""The built-in laws as the messages list them: none, daw, conditional, ..."""
 
 
 def _expect(block: dict) -> dict:
@@ -57,8 +61,8 @@ def test_schema_names_agree_with_metrics_and_simulate():
 
 @pytest.mark.parametrize(("block", "message"), [
     ({"pid": {"J": {"max": 1.0}}},
-     "field 'expect.pid': got 'pid'; one of the known compensators (none, daw, conditional, backcalc, "
-     "clamp, mraw) or 'unsaturated' (the twin)"),
+     f"field 'expect.pid': got 'pid'; one of the known compensators ({BUILT_INS}) or 'unsaturated' "
+     "(the twin)"),
     ({"daw": {"overshot": {"max": 1.0}}},
      "field 'expect.daw.overshot': got 'overshot'; input should be 'overshoot', "
      "'peak_error_after_release', 'peak_abs_xc', 'xc_at_release', 'error_at_release', 'iae', "
@@ -75,11 +79,11 @@ def test_schema_names_agree_with_metrics_and_simulate():
     ({"daw": {"J": {"min": 2.0, "max": 1.0}}},
      "field 'expect.daw.J': got {'min': 2.0, 'max': 1.0}; min (2.0) must not exceed max (1.0)"),
     ({"daw": {"J": {"relative_to": "daw", "max_ratio": 1.0}}},
-     "field 'expect.daw.J.relative_to': got 'daw'; another of the known compensators (none, daw, "
-     "conditional, backcalc, clamp, mraw) or 'unsaturated' (the twin)"),
+     f"field 'expect.daw.J.relative_to': got 'daw'; another of the known compensators ({BUILT_INS}) or "
+     "'unsaturated' (the twin)"),
     ({"daw": {"J": {"joints": {"slider": {"relative_to": "nne", "max_ratio": 1.0}}}}},
      "field 'expect.daw.J.joints.slider.relative_to': got 'nne'; another of the known compensators "
-     "(none, daw, conditional, backcalc, clamp, mraw) or 'unsaturated' (the twin) (did you mean 'none'?)"),
+     f"({BUILT_INS}) or 'unsaturated' (the twin) (did you mean 'none'?)"),
     ({"daw": {"J": {"joints": {"slider": {"mx": 1.0}}}}},
      "field 'expect.daw.J.joints.slider.mx': got 1.0; unknown field (did you mean 'max'?); allowed: "
      "max, max_ratio, min, min_ratio, relative_to"),

@@ -8,6 +8,7 @@ import struct
 import numpy as np
 import pytest
 
+from dawr_mj.compensators import COMPENSATORS
 from dawr_mj.io.figures.options import PRESETS
 from dawr_mj.io.figures.overlay import BUCKETS, _envelope, write_figures
 from dawr_mj.sim.trace import RunResult, Trace
@@ -86,15 +87,15 @@ def test_compare_runs_every_compensator_with_the_scenarios_parameters(tmp_path):
     assert result.returncode == 0, result.stderr
     table = result.stdout.splitlines()
     header = next(i for i, line in enumerate(table) if line.startswith("compensator"))
-    assert [line.split()[0] for line in table[header + 2:header + 9]] == [
-        "none", "daw", "conditional", "backcalc", "clamp", "mraw", "unsaturated",
-    ]
+    laws = list(COMPENSATORS)  # every built-in: none, daw, conditional, backcalc, clamp, ...
+    assert [line.split()[0] for line in table[header + 2:header + 3 + len(laws)]] == [*laws, "unsaturated"]
     doc = json.loads((tmp_path / "metrics.json").read_text())
-    assert list(doc["compensators"]) == ["none", "daw", "conditional", "backcalc", "clamp", "mraw"]
+    assert list(doc["compensators"]) == laws
     assert doc["compensators"]["clamp"]["peak_abs_xc"] == pytest.approx(0.01, rel=1e-12)  # --set's limit
-    for name in ("none", "daw", "conditional", "backcalc", "clamp", "mraw"):
+    for name in laws:
         assert _png_size(tmp_path / f"{name}.png") == (800, 900)
-    assert _png_size(tmp_path / "overlay.png") == (800, 2400)  # y, x_c and six effort panels of 300 px
+    # y, x_c and one effort panel per law (small multiples), each 300 px
+    assert _png_size(tmp_path / "overlay.png") == (800, 300 * (2 + len(laws)))
 
 
 def test_compare_bad_set_is_bad_input(tmp_path):

@@ -221,8 +221,8 @@ ALLOWED = "MODULE:ATTRIBUTE naming a Compensator subclass, the module dotted and
      "not a Compensator "
      f"subclass; {ALLOWED}"),
     ({"name": "daw", "class": CLASS},
-     f"field 'compensators.1.class': got '{CLASS}'; the name 'daw' is taken by a built-in (none, daw, "
-     "conditional, backcalc, clamp, mraw, unsaturated); give your law another name"),
+     f"field 'compensators.1.class': got '{CLASS}'; the name 'daw' is taken by a built-in "
+     f"({', '.join(COMPENSATORS)}, unsaturated); give your law another name"),
     ({"name": "mine", "class": CLASS, "leak": -1.0},
      f"field 'compensators.1': got {{'name': 'mine', 'class': '{CLASS}', 'leak': -1.0}}; leak must be finite "
      "and >= 0 [1/s], got [-1.0]"),
@@ -332,8 +332,8 @@ def test_an_unknown_name_lists_the_registered_ones():
     with pytest.raises(ScenarioError) as info:
         validate_scenario(_doc(["none", "halved_rge"]), file="s.yaml")
     assert str(info.value) == (
-        "s.yaml: field 'compensators.1': got 'halved_rge'; a compensator name, one of: none, daw, "
-        f"conditional, backcalc, clamp, mraw, halved_reg{_installed()} (did you mean 'halved_reg'?), or a "
+        f"s.yaml: field 'compensators.1': got 'halved_rge'; a compensator name, one of: "
+        f"{', '.join(COMPENSATORS)}, halved_reg{_installed()} (did you mean 'halved_reg'?), or a "
         "mapping {name: NAME, class: MODULE:ATTRIBUTE} for a law of your own"
     )
 
