@@ -117,7 +117,6 @@ def _blocks() -> dict[str, Block]:
     from dawr_mj.runners.numbers import laws, runs, studies
 
     made = [
-        Block("laws", lambda c: laws.laws_table()),
         Block("paper_5_1", lambda c: runs.paper_table(c.outcome, "paper_position")),
         Block("paper_5_2", lambda c: runs.paper_table(c.outcome, "paper_force")),
         Block("arm_scenarios", lambda c: runs.arm_table(c.outcome)),
@@ -125,6 +124,7 @@ def _blocks() -> dict[str, Block]:
         Block("stops_and_scale", lambda c: runs.stops_and_scale(c.outcome)),
         Block("task_space", lambda c: runs.task_space_table(c.outcome)),
         Block("file_sizes", lambda c: runs.sizes_table(c.outcome)),
+        Block("laws", lambda c: laws.laws_table()),
     ]
     made += [Block(name, make, cheap=False, inputs=inputs) for name, make, inputs in studies.STUDIES]
     return {block.name: block for block in made}
