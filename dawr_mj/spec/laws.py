@@ -1,8 +1,8 @@
 """A scenario's `compensators:` entries: a built-in law by name with its parameters, or a plugin.
 
-Each built-in's entry model is made from the law's own declaration (`dawr_mj.compensators.
-declaration`): its `name` first, then the parameters it declares, so that a law added to the
-compensators package is a scenario entry with nothing here edited.
+Each built-in's entry model is made from the law's own declaration (`LAW` of its module,
+`dawr_mj.compensators.declaration`): its `name` first, then the parameters it declares, so that
+a law added to the compensators package is a scenario entry with nothing here edited.
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ class _Entry(Strict):
 
 
 def entry_model(law: BuiltIn) -> type[BaseModel]:
-    """The model of `law`'s entry, `NameSpec`: `name` (the law's, as a literal), then the law's
+    """The model of `law`'s entry (`BackcalcSpec` for `backcalc`): `name` (a literal), then the law's
     parameters (its `params` model is a base, so its validators hold too). Described by the
     params model's own docstring if it has one, else by the law's description."""
     own = law.params is not LawParams and vars(law.params).get("__doc__")
