@@ -39,7 +39,7 @@ def _signals(*, e, x_c, excess_accel, h=0.25):
 
 def test_registry_matches_the_scenario_schema():
     assert list(COMPENSATORS) == list(get_args(CompensatorName))
-    assert list(COMPENSATORS) == ["none", "daw", "conditional", "backcalc", "clamp", "mraw"]
+    assert list(COMPENSATORS)[:7] == ["none", "daw", "conditional", "backcalc", "clamp", "mraw", "hanus"]
     assert all(COMPENSATORS[name].name == name for name in COMPENSATORS)
 
 

@@ -1,5 +1,6 @@
-"""Hanus's conditioning technique (`compensators/hanus.py`): the realisable error by hand, the
-law as back-calculation at T_t = T_i on a real run, and its refusals through the real CLI."""
+"""Hanus's conditioning technique (`compensators/hanus.py`): a built-in declared in its own module
+alone, the realisable error by hand, the law as back-calculation at T_t = T_i on a real run, and
+its refusals through the real CLI."""
 
 import numpy as np
 import pytest
@@ -7,14 +8,33 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dawr_mj.builders.experiment import build
-from dawr_mj.compensators import BackCalculation, StepSignals
-from dawr_mj.compensators.hanus import CLASS_PATH, ConditioningTechnique
+from dawr_mj.compensators import COMPENSATORS, BackCalculation, StepSignals
+from dawr_mj.compensators.declaration import builtin_laws
+from dawr_mj.compensators.hanus import CLASS_PATH, LAW, ConditioningTechnique
+from dawr_mj.compensators.registry import known_names
 from dawr_mj.control.gains import PidGains
+from dawr_mj.io.figures.palette import EXTRA, FIXED
 from dawr_mj.runners.run import run_experiment
 from dawr_mj.spec.loading import load_scenario
 from tests.conftest import SCENARIOS, run_cli
 
 HANUS = {"name": "hanus", "class": CLASS_PATH}
+"""The law named by its class, as scenarios did before it was built in."""
+
+
+def test_it_is_a_built_in_from_its_own_module_alone():
+    assert builtin_laws()["hanus"] is LAW and COMPENSATORS["hanus"] is ConditioningTechnique
+    assert list(COMPENSATORS)[-1] == "hanus" and "hanus" in known_names()  # ranked after mraw
+    assert LAW.parameters == [] and FIXED["hanus"] == LAW.colour
+    others = [colour for name, colour in FIXED.items() if name != "hanus"]
+    assert LAW.colour not in [*others, *EXTRA]
+
+
+def test_its_class_path_names_the_built_in():
+    doc = {"compensators": [HANUS]}
+    scenario = load_scenario(SCENARIOS / "paper_position.yaml", [f"compensators={doc['compensators']}"])
+    assert scenario.compensator_names == ["hanus"]
+    assert build(scenario).scenario.compensator_spec("hanus").law_class == CLASS_PATH
 
 
 def _signals(e, x_c, excess, h):
@@ -48,7 +68,7 @@ def test_on_the_paper_s_5_1_it_is_back_calculation_at_the_integral_time_bit_for_
     """The real loop (MuJoCo, Pinocchio): hanus and backcalc with T_t = kp / ki = 0.25 s give the
     same trace to the bit; the conditioning does unwind the integrator (overshoot far below none's)."""
     t_i = 1000.0 / 4000.0
-    entries = ["none", HANUS, {"name": "backcalc", "tracking_time": t_i}]
+    entries = ["none", "hanus", {"name": "backcalc", "tracking_time": t_i}]
     scenario = load_scenario(SCENARIOS / "paper_position.yaml", ["duration=6.0", f"compensators={entries}"])
     outcome = run_experiment(build(scenario))
     hanus, backcalc = outcome.result.traces["hanus"], outcome.result.traces["backcalc"]
@@ -58,17 +78,20 @@ def test_on_the_paper_s_5_1_it_is_back_calculation_at_the_integral_time_bit_for_
     assert overshoot < 0.5 * outcome.metrics["none"]["overshoot"][0]
 
 
-def test_a_parameter_is_refused_in_one_line_naming_the_entry(write_scenario, tmp_path):
+@pytest.mark.parametrize(("entry", "field", "said"), [
+    ({"name": "hanus"}, "compensators.1.tracking_time", "unknown field; allowed: name"),
+    (HANUS, "compensators.1", "hanus has no parameters (T_t is kp / ki), got tracking_time"),
+])
+def test_a_parameter_is_refused_in_one_line_naming_the_entry(write_scenario, tmp_path, entry, field, said):
     from tests.conftest import paper_document
 
     doc = paper_document()
-    doc["compensators"] = ["none", {**HANUS, "tracking_time": 0.1}]
+    doc["compensators"] = ["none", {**entry, "tracking_time": 0.1}]
     path = write_scenario(doc, "hanus.yaml")
-    said = "hanus has no parameters (T_t is kp / ki), got tracking_time"
     result = run_cli("run", str(path), "--out", str(tmp_path / "out"))
     assert result.returncode == 2 and "Traceback" not in result.stderr
     lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and "field 'compensators.1'" in lines[0] and said in lines[0]
+    assert len(lines) == 1 and f"field '{field}'" in lines[0] and said in lines[0], lines
     assert not (tmp_path / "out").exists()
 
 

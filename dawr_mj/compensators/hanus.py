@@ -31,8 +31,8 @@ On the paper's 5.1 gains T_i = 1000 / 4000 = 0.25 s (backcalc's default sqrt(kd 
 Discretised as back-calculation, with the step-k values: x_c+ = x_c + h (e_k + excess_k / kp);
 its tracking multiplier per step is 1 - h / T_i, so `from_params` requires T_i > h / 2.
 
-Not a built-in law (the scenario schema, the palette and the figures name six): a scenario names
-it as `{name: hanus, class: "dawr_mj.compensators.hanus:ConditioningTechnique"}`.
+A built-in law, declared below (`LAW`): a scenario names it `hanus` (the older
+`{name: hanus, class: "dawr_mj.compensators.hanus:ConditioningTechnique"}` names the same law).
 """
 
 from __future__ import annotations
@@ -41,10 +41,11 @@ import numpy as np
 
 from dawr_mj.compensators.backcalc import BackCalculation
 from dawr_mj.compensators.base import LoopFacts
+from dawr_mj.compensators.declaration import BuiltIn
 from dawr_mj.control.gains import PidGains
 
 CLASS_PATH = "dawr_mj.compensators.hanus:ConditioningTechnique"
-"""How a scenario names the law (`class:` of a compensator entry)."""
+"""The law's class as a `class:` of a compensator entry names it (its name alone does too)."""
 
 
 class ConditioningTechnique(BackCalculation):
@@ -63,3 +64,11 @@ class ConditioningTechnique(BackCalculation):
         if params:
             raise ValueError(f"hanus has no parameters (T_t is kp / ki), got {', '.join(sorted(params))}")
         return super().from_params(facts, rows)
+
+
+LAW = BuiltIn(
+    ConditioningTechnique, rank=70,
+    description="Hanus's conditioning technique: back-calculation at T_t = T_i = kp / ki, nothing to tune.",
+    colour=(200, 0, 200),  # magenta: far from every other law's colour and from the plugins' extras
+    marker="X",
+)
