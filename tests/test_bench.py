@@ -15,7 +15,7 @@ from dawr_mj.runners.bench import report as bench_report
 from dawr_mj.runners.bench.common import DEFAULT_SCENARIO, WORKLOADS, Sizes, interleaved_medians
 from dawr_mj.runners.bench.floor import Floor
 from dawr_mj.runners.bench.scaling import panda_with
-from dawr_mj.spec.scenario import load_scenario
+from dawr_mj.spec.loading import load_scenario
 from tests.conftest import run_cli
 
 TINY = Sizes(

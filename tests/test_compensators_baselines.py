@@ -23,7 +23,8 @@ from dawr_mj.compensators.clamp import default_limit
 from dawr_mj.compensators.none import NoCompensator
 from dawr_mj.control.gains import PidGains
 from dawr_mj.errors import ScenarioError
-from dawr_mj.spec.scenario import CompensatorName, validate_scenario
+from dawr_mj.spec.laws import CompensatorName
+from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import paper_document, paper_outcome
 
 # kd kp > ki (Assumption 2); powers of two keep every expected number exact
@@ -38,7 +39,7 @@ def _signals(*, e, x_c, excess_accel, h=0.25):
 
 def test_registry_matches_the_scenario_schema():
     assert list(COMPENSATORS) == list(get_args(CompensatorName))
-    assert list(COMPENSATORS) == ["none", "daw", "conditional", "backcalc", "clamp", "mraw"]
+    assert list(COMPENSATORS)[:7] == ["none", "daw", "conditional", "backcalc", "clamp", "mraw", "hanus"]
     assert all(COMPENSATORS[name].name == name for name in COMPENSATORS)
 
 
@@ -189,9 +190,8 @@ def test_list_items_may_be_names_or_mappings_with_parameters():
 
 
 @pytest.mark.parametrize(("entry", "message"), [
-    ("pid", "field 'compensators.1': got 'pid'; a compensator name, one of: none, daw, conditional, "
-            "backcalc, clamp, mraw, or a mapping {name: NAME, class: MODULE:ATTRIBUTE} for a law of your "
-            "own"),
+    ("pid", f"field 'compensators.1': got 'pid'; a compensator name, one of: {', '.join(COMPENSATORS)}, "
+            "or a mapping {name: NAME, class: MODULE:ATTRIBUTE} for a law of your own"),
     ({"name": "backcalc", "tracking_tim": 0.1},
      "field 'compensators.1.tracking_tim': got 0.1; unknown field (did you mean 'tracking_time'?); "
      "allowed: name, tracking_time"),

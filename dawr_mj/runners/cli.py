@@ -37,7 +37,7 @@ scenarios/ of a source checkout, the sweep specs in scenarios/sweeps/;
 EPILOG = """\
 examples:
   dawr-mj run scenarios/paper_position.yaml    # the paper's sec. 5.1
-  dawr-mj compare scenarios/panda_push.yaml    # all six built-in compensators
+  dawr-mj compare scenarios/panda_push.yaml    # every built-in compensator
   dawr-mj check                                # every expect: block (as CI)
   dawr-mj sweep scenarios/sweeps/uncertainty_position.yaml
   dawr-mj study scenarios/sweeps/robustness_position_*.yaml --figure study.png
@@ -102,9 +102,9 @@ def _add_run(sub) -> None:
 def _add_compare(sub) -> None:
     _add_scenario_command(
         sub, "compare", help="run every compensator on a scenario: table, metrics.json, overlay figure",
-        description="Run all six built-in compensators (none, daw, conditional, backcalc, clamp,\n"
-        "mraw), the scenario's own laws (plugins it lists) and the twin on the scenario,\n"
-        "with its parameters for the laws it lists; print and write what `run` does.",
+        description="Run every built-in compensator (`dawr-mj models` lists them), the scenario's own\n"
+        "laws (plugins it lists) and the twin on the scenario, with its parameters for the\n"
+        "laws it lists; print and write what `run` does.",
         examples=("dawr-mj compare scenarios/paper_force.yaml",
                   "dawr-mj compare scenarios/panda_push.yaml --out runs/push --no-rerun"),
     )
@@ -164,10 +164,11 @@ def _add_check(sub) -> None:
 
 def _add_models(sub) -> None:
     models = sub.add_parser(
-        "models", help="list the robots that load, and the installed plugin laws",
+        "models", help="list the robots that load, the built-in laws and the installed plugin laws",
         description="List the robots a scenario may name (robot.name): DOF, effort limits and\n"
         "the model parity (Pinocchio against MuJoCo); then the compensators a scenario may\n"
-        "name, with the laws installed in the entry point group dawr_mj.compensators.",
+        "name, each built-in with what it does, and the laws installed in the entry point\n"
+        "group dawr_mj.compensators.",
     )
     models.set_defaults(handler=_models)
 

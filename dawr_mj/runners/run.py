@@ -24,7 +24,7 @@ from dawr_mj.io.run_folder import RunFolder
 from dawr_mj.sim.experiment import Experiment
 from dawr_mj.sim.progress import Progress, announce
 from dawr_mj.sim.trace import RunResult
-from dawr_mj.spec.scenario import Scenario
+from dawr_mj.spec.schema import Scenario
 
 
 def run_scenario(
@@ -33,7 +33,7 @@ def run_scenario(
 ) -> ScenarioOutcome:
     """Build a validated scenario, simulate it and compute its metrics; nothing is written.
 
-    compensators: the laws to run as saturated rows (names of `COMPENSATORS`, e.g. the six built-ins as
+    compensators: the laws to run as saturated rows (names of `COMPENSATORS`, e.g. every built-in as
     `dawr-mj compare` does); default the scenario's own `compensators:` list. The unsaturated twin
     always runs beside them. progress: told the stages and the simulated time (`dawr_mj.sim.progress`).
     sensitivity: also run every row from a perturbed initial state, in the same batch, and

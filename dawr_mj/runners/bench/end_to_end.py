@@ -15,7 +15,7 @@ from dawr_mj.builders.rows import rows_of
 from dawr_mj.conventions import TWIN
 from dawr_mj.runners.bench.common import FULL, ROOT, SCENARIOS, Sizes, interleaved_medians, targets_met
 from dawr_mj.sim.loop import run_rows
-from dawr_mj.spec.scenario import load_scenario
+from dawr_mj.spec.loading import load_scenario
 
 COMPARE_TARGET = 3.0  # `compare paper_force` / `compare paper_position`, wall time
 
@@ -31,7 +31,7 @@ def end_to_end(scenario: Path = SCENARIOS / "paper_position.yaml", sizes: Sizes 
     `--no-rerun` run split into imports, simulation and the rest (build, metrics, figures), and
     `dawr-mj compare --no-rerun` of the paper's force and position scenarios, and their ratio.
     """
-    imports = ("import dawr_mj.runners.cli, dawr_mj.runners.run, dawr_mj.spec.scenario, "
+    imports = ("import dawr_mj.runners.cli, dawr_mj.runners.run, dawr_mj.spec.loading, "
                "dawr_mj.io.terminal_table")
     sets = [arg for o in sizes.overrides for arg in ("--set", o)]
     cli = [sys.executable, "-m", "dawr_mj"]

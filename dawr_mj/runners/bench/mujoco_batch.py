@@ -16,7 +16,7 @@ from dawr_mj.plant.mujoco_plant import Plant
 from dawr_mj.runners.bench.common import FULL, WORKLOADS, Sizes, interleaved_medians
 from dawr_mj.runners.bench.floor import hold
 from dawr_mj.sim.experiment import Experiment
-from dawr_mj.spec.scenario import load_scenario
+from dawr_mj.spec.loading import load_scenario
 
 
 def mujoco_stepping(exp: Experiment, rows: int, *, steps: int, repeats: int) -> dict:

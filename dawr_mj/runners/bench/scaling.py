@@ -19,7 +19,8 @@ from dawr_mj.runners.bench.floor import Floor
 from dawr_mj.sim.experiment import Experiment
 from dawr_mj.sim.loop import run_rows
 from dawr_mj.sim.progress import Progress, announce
-from dawr_mj.spec.scenario import read_yaml, validate_scenario
+from dawr_mj.spec.documents import read_yaml
+from dawr_mj.spec.loading import validate_scenario
 
 
 def panda_with(dof: int, scenario: Path) -> Experiment:

@@ -23,7 +23,7 @@ from dawr_mj.runners.bench.floor import FLOOR, Floor
 from dawr_mj.sim.loop import run_rows
 from dawr_mj.sim.progress import Progress, announce
 from dawr_mj.sim.trace import Trace
-from dawr_mj.spec.scenario import load_scenario
+from dawr_mj.spec.loading import load_scenario
 
 WORKLOAD_OVERRIDES = {"wall_force": ("disturbances.0.start=0.05",)}
 """Moves a workload's saturation into the timed window: the slider's 98 N push starts at 1 s, after

@@ -7,7 +7,7 @@ from dawr_mj.runners.commands.exits import EXIT_OK
 
 def models(args) -> int:
     from dawr_mj.builders.experiment import load_check
-    from dawr_mj.compensators import COMPENSATORS
+    from dawr_mj.compensators.declaration import builtin_laws
     from dawr_mj.compensators.registry import ENTRY_POINT_GROUP, installed_laws
     from dawr_mj.robot.registry import known_robots
 
@@ -23,7 +23,11 @@ def models(args) -> int:
     widths = [max(len(r[i]) for r in rows) for i in range(4)]
     for row in rows:
         print("  ".join(cell.ljust(w) for cell, w in zip(row[:4], widths, strict=True)) + "  " + row[4])
-    print(f"\ncompensators: {', '.join(COMPENSATORS)}")
+    laws = builtin_laws()
+    print(f"\ncompensators: {', '.join(laws)}")
+    width = max(map(len, laws))
+    for name, law in laws.items():
+        print(f"  {name.ljust(width)}  {law.description}")
     installed = installed_laws()
     for name, path in installed.items():
         print(f"  {name} = {path}  (entry point group {ENTRY_POINT_GROUP})")

@@ -9,7 +9,8 @@ diff. Bench numbers (times, ratios) are not here: they are measured, and README 
 Two kinds of block:
 
 - **run blocks** (`cheap`): tables from single runs of the shipped scenarios
-  (`dawr_mj.runners.numbers.runs`), seconds each; always regenerated, and checked by a test.
+  (`dawr_mj.runners.numbers.runs`), seconds each, and the table of the built-in laws from their
+  declarations (`dawr_mj.runners.numbers.laws`); always regenerated, and checked by a test.
 - **study blocks**: findings of sweeps of hundreds to 10,000 points (`dawr_mj.runners.numbers.studies`),
   regenerated only with `--with-studies`, which runs (or resumes) each sweep into
   `RUNS/NAME/` and reads its `results.parquet`. Each study block opens with a stamp: the
@@ -102,7 +103,7 @@ def _cached_outcomes() -> Callable:
         key = (name, compensators, overrides)
         if key not in cache:
             from dawr_mj.runners.run import run_scenario
-            from dawr_mj.spec.scenario import load_scenario
+            from dawr_mj.spec.loading import load_scenario
 
             chosen = list(compensators) if compensators is not None else None
             scenario = load_scenario(SCENARIOS / f"{name}.yaml", list(overrides))
@@ -113,7 +114,7 @@ def _cached_outcomes() -> Callable:
 
 
 def _blocks() -> dict[str, Block]:
-    from dawr_mj.runners.numbers import runs, studies
+    from dawr_mj.runners.numbers import laws, runs, studies
 
     made = [
         Block("paper_5_1", lambda c: runs.paper_table(c.outcome, "paper_position")),
@@ -123,6 +124,7 @@ def _blocks() -> dict[str, Block]:
         Block("stops_and_scale", lambda c: runs.stops_and_scale(c.outcome)),
         Block("task_space", lambda c: runs.task_space_table(c.outcome)),
         Block("file_sizes", lambda c: runs.sizes_table(c.outcome)),
+        Block("laws", lambda c: laws.laws_table()),
     ]
     made += [Block(name, make, cheap=False, inputs=inputs) for name, make, inputs in studies.STUDIES]
     return {block.name: block for block in made}
