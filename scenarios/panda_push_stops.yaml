@@ -12,7 +12,7 @@
 # release, while the controller pulls joint 6 back (-10.0 <= u_6 <= -0.1 N m, nothing clamps), so
 # it is a consequence of the windup, not a cause. An integrator that winds up against a stop
 # holding the joint short of its reference is invisible to DAW until the actuator clamps; with an
-# actuator that never clamps DAW's run is the uncompensated one (tests/test_joint_stops.py, on
+# actuator that never clamps DAW's run is the uncompensated one (tests/plant/test_joint_stops.py, on
 # the slider).
 name: panda_push_stops
 description: "panda_push with the URDF's joint ranges enforced: joint 6 strikes its stop without AW"

@@ -80,7 +80,7 @@ joint placements also place the point frame), one for b_y (`forwardKinematics` w
 one `crba`; the rest is arithmetic on (rows, ...) stacks. numpy's stacked matmul and its LAPACK
 solvers work slice by slice with the BLAS and LAPACK calls of the one-row products, and small
 numba kernels do the elementwise steps between them in numpy's order of operations, so every row
-gets, bit for bit, the numbers of the formulas above evaluated for it alone (tests/test_task_space.py
+gets, bit for bit, the numbers of the formulas above evaluated for it alone (tests/control/test_task_space.py
 keeps a plain one-row copy of them as the reference: the chaotic closed loop would amplify any
 rounding change). One step asks for the kinematics of each q several times (measure, controller,
 compensator input): they are remembered by q's exact values.

@@ -64,7 +64,7 @@ class WallContact:
     N/m into MuJoCo's parameters; likewise the damping. MuJoCo computes A from `body_invweight0`
     (an average over configurations at qpos0), and so does the calibration: the two cancel
     whatever the arm's actual effective mass at the contact, so on an arm too the static force is
-    stiffness x penetration (measured on the Panda: within 0.2 %, tests/test_arm_plant.py).
+    stiffness x penetration (measured on the Panda: within 0.2 %, tests/arm/test_plant.py).
     """
 
     point: np.ndarray

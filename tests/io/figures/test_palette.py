@@ -1,0 +1,71 @@
+"""One colour per compensator: the run figures, the sweep plots and the recording take theirs
+from `dawr_mj.io.figures.palette`, so a law is the same colour in all three."""
+
+from __future__ import annotations
+
+import matplotlib.colors as mcolors
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+
+from dawr_mj.conventions import TWIN
+from dawr_mj.io.figures.overlay import _draw
+from dawr_mj.io.figures.palette import EXTRA, FIXED, REFERENCE_ON_DARK, colours, matplotlib_colour
+from dawr_mj.io.recording import RecordingLayout
+from dawr_mj.runners.sweep.plot import _draw_panel
+from dawr_mj.runners.sweep.spec import PlotSpec
+from dawr_mj.sim.trace import RunResult
+from dawr_mj.spec.scenario import validate_scenario
+from tests.conftest import paper_document
+from tests.io.figures.test_overlay import _trace
+
+LAWS = ("backcalc", "none", "mine", "daw")  # not the palette's order, and a plugin law among them
+
+
+def test_built_in_laws_have_fixed_distinct_colours_and_others_take_the_extras_in_order():
+    got = colours(["daw", "mine", "none", "theirs", TWIN, "mine"])
+    assert got["daw"] == FIXED["daw"] and got["none"] == FIXED["none"] and got[TWIN] == FIXED[TWIN]
+    assert (got["mine"], got["theirs"]) == EXTRA[:2]
+    assert len(set(FIXED.values())) == len(FIXED)
+    assert not set(FIXED.values()) & set(EXTRA)  # a plugin law never looks like a built-in one
+    assert colours(["none"]) == {"none": FIXED["none"]}  # a law's colour does not hang on who else ran
+
+
+def _expected(label: str) -> tuple[float, float, float]:
+    return matplotlib_colour(colours([*LAWS, TWIN])[label])
+
+
+def _drawn(axes) -> dict[str, tuple]:
+    return {line.get_label(): mcolors.to_rgb(line.get_color())
+            for ax in axes for line in ax.get_lines() if not line.get_label().startswith("_")}
+
+
+def test_the_run_figure_draws_each_law_in_its_palette_colour():
+    t = np.linspace(0.0, 5.0, 200)
+    result = RunResult(
+        scenario=validate_scenario(paper_document()),
+        traces={law: _trace(law, t, True, 1.0 + i) for i, law in enumerate(LAWS)},
+        twin=_trace(TWIN, t, False, 0.5), release_time=None, timestep=t[1] - t[0],
+    )
+    drawn = _drawn(_draw(result, list(result.traces.values()), "all", None).axes)
+    for label in (*LAWS, TWIN):
+        assert drawn[label] == pytest.approx(_expected(label)), label
+
+
+def test_the_sweep_plot_draws_each_law_in_its_palette_colour():
+    rows = [{"compensator": law, "status": "ok", "x": x, "overshoot": x * (i + 1)}
+            for i, law in enumerate((*LAWS, TWIN)) for x in (1.0, 2.0)]
+    fig, panel = plt.subplots()
+    _draw_panel(panel, rows, "overshoot", PlotSpec(x="x"), single_axis=True)
+    drawn = _drawn([panel])
+    plt.close(fig)
+    for label in (*LAWS, TWIN):
+        assert drawn[label] == pytest.approx(_expected(label)), label
+
+
+def test_the_recording_colours_each_run_as_the_figures_do():
+    layout = RecordingLayout(runs=(*LAWS, TWIN), joints=("slider",), outputs=("slider",), y_name="q",
+                             yd_name="q_d", has_wall=False, robot="r")
+    for label in (*LAWS, TWIN):
+        assert matplotlib_colour(layout.color(label)) == pytest.approx(_expected(label)), label
+    assert sum(REFERENCE_ON_DARK) / 3 > 200  # the reference stays visible on the viewer's dark theme
