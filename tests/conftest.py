@@ -1,4 +1,7 @@
+import fcntl
 import functools
+import hashlib
+import json
 import os
 import subprocess
 import sys
@@ -10,6 +13,11 @@ ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
 SHORT = ["--set", "duration=2", "--set", "disturbances.0.end=1.5"]
 """`--set` options that cut `paper_position.yaml` to 2 s of sec. 5.1 (2000 steps of 1 ms)."""
+ARM_RUN = ("run", str(SCENARIOS / "bench_panda.yaml"), "--no-rerun", "--set", "duration=0.4")
+"""`cli_run`'s arguments of a short run of a 7-joint arm that saturates."""
+FORCE_WALL_RUN = ("run", str(SCENARIOS / "panda_force_wall.yaml"), "--set", "duration=2.0",
+                  "--set", "disturbances.0.end=1.8")
+"""`cli_run`'s arguments of 2 s of the Panda pressing on a wall (a task-space force output)."""
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -18,6 +26,15 @@ def _mesh_cache(tmp_path_factory):
     own: tests never read, nor fill, the user's cache."""
     os.environ["DAWR_MJ_CACHE"] = str(tmp_path_factory.mktemp("dawr_mj_cache"))
     yield
+
+
+@pytest.fixture(autouse=True)
+def _builtin_laws_only(monkeypatch):
+    """Each test starts with the laws a new process has: a scenario with a `class:` entry registers
+    its law for the rest of the process, and a worker runs many test files one after another."""
+    from dawr_mj.compensators import registry
+
+    monkeypatch.setattr(registry, "_USER", {})
 
 
 @functools.cache
@@ -38,6 +55,35 @@ def run_cli(*args: str, cwd: Path | None = None, timeout: float = 600) -> subpro
         [sys.executable, "-m", "dawr_mj", *args],
         cwd=cwd or ROOT, env=env, capture_output=True, text=True, timeout=timeout,
     )
+
+
+def shared_folder(tmp_path_factory) -> Path:
+    """A folder of this test run that all its processes share: with pytest-xdist each worker has a
+    basetemp of its own inside the run's; alone, the process's basetemp is the run's."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+
+@pytest.fixture(scope="session")
+def cli_run(tmp_path_factory):
+    """`cli_run(*ARGS)`: `dawr-mj ARGS --out FOLDER` run once per test run for every test (on every
+    worker) that asks for the same ARGS; returns FOLDER and the finished process. For tests that
+    read what a run wrote or printed; one that writes into FOLDER makes its own run. `again=k`: the
+    k-th other run of the same ARGS, for tests that compare two runs."""
+    root = shared_folder(tmp_path_factory) / "cli_runs"
+    root.mkdir(exist_ok=True)
+
+    def run(*args: str, again: int = 0) -> tuple[Path, subprocess.CompletedProcess]:
+        key = hashlib.sha256(json.dumps([args, again]).encode()).hexdigest()[:16]
+        out, done = root / key, root / f"{key}.json"
+        with open(root / f"{key}.lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)  # a worker asking meanwhile waits for this run
+            if not done.exists():
+                proc = run_cli(*args, "--out", str(out))
+                done.write_text(json.dumps([proc.args, proc.returncode, proc.stdout, proc.stderr]))
+        return out, subprocess.CompletedProcess(*json.loads(done.read_text()))
+
+    return run
 
 
 def run_cli_on_terminal(

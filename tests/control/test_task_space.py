@@ -17,7 +17,7 @@ from dawr_mj.robot.registry import known_robots
 from dawr_mj.robot.urdf import load_description
 from dawr_mj.runners.run import run_scenario
 from dawr_mj.spec.scenario import validate_scenario
-from tests.conftest import paper_document, run_cli, shipped_document, shipped_outcome
+from tests.conftest import FORCE_WALL_RUN, paper_document, shipped_document, shipped_outcome
 
 PANDA = known_robots()["panda"]
 Q0 = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8])
@@ -477,16 +477,14 @@ def test_the_contact_force_output_keeps_theorem1_only_approximately():
     assert 1e-4 < j_daw < 0.02
 
 
-def test_run_writes_metrics_figures_and_a_recording_for_the_task_output(tmp_path):
-    result = run_cli("run", "scenarios/panda_force_wall.yaml", "--out", str(tmp_path),
-                     "--set", "duration=2.0", "--set", "disturbances.0.end=1.8",
-                     "--set", "compensators=[none, daw]")
+def test_run_writes_metrics_figures_and_a_recording_for_the_task_output(cli_run):
+    out, result = cli_run(*FORCE_WALL_RUN)  # shared: tests/sim/test_tables.py reads its tables
     assert result.returncode == 0, result.stderr
-    doc = json.loads((tmp_path / "metrics.json").read_text())
+    doc = json.loads((out / "metrics.json").read_text())
     assert doc["outputs"] == ["f_e", "t1", "t2", "rx", "ry", "rz"]
-    assert set(doc["compensators"]) == {"none", "daw"}
+    assert list(doc["compensators"]) == ["none", "daw", "conditional", "backcalc"]
     for name in ("metrics.json", "overlay.png", "daw.png", "recording.rrd"):
-        assert (tmp_path / name).stat().st_size > 0
+        assert (out / name).stat().st_size > 0
 
 
 def test_recording_holds_the_force_its_reference_and_the_saturation(tmp_path):

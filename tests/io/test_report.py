@@ -10,7 +10,7 @@ import pytest
 from dawr_mj.conventions import METRICS
 from dawr_mj.io.locked_versions import describe, lock_status
 from dawr_mj.io.report import REPORT_FILE
-from tests.conftest import SCENARIOS, SHORT, paper_document, run_cli
+from tests.conftest import ARM_RUN, SCENARIOS, SHORT, paper_document, run_cli
 
 VOID = {"meta", "img", "br", "hr", "link", "input", "col", "area", "base", "wbr", "source"}
 
@@ -77,18 +77,19 @@ def _page(folder) -> tuple[str, Page]:
 
 
 @pytest.fixture(scope="module")
-def folders(tmp_path_factory):
-    base = tmp_path_factory.mktemp("reports")
+def folders(cli_run, tmp_path_factory):
+    """{"run": the shared short run's folder, "compare": a compare's of this module}, their processes."""
     scenario = str(SCENARIOS / "paper_position.yaml")
-    run = run_cli("run", scenario, "--out", str(base / "run"), *SHORT)
-    compare = run_cli("compare", scenario, "--out", str(base / "compare"), "--no-rerun", *SHORT)
-    return base, run, compare
+    shared, run = cli_run("run", scenario, *SHORT)
+    compare_folder = tmp_path_factory.mktemp("reports") / "compare"
+    compare = run_cli("compare", scenario, "--out", str(compare_folder), "--no-rerun", *SHORT)
+    return {"run": shared, "compare": compare_folder}, run, compare
 
 
 def test_run_writes_a_well_formed_self_contained_report_and_links_it_last(folders):
     base, run, _ = folders
     assert run.returncode == 0, run.stderr
-    out = base / "run"
+    out = base["run"]
     assert run.stdout.splitlines()[-1] == f"report: {(out / REPORT_FILE).absolute()}"
     assert f"wrote {out / REPORT_FILE}" in run.stdout
     text, page = _page(out)
@@ -106,7 +107,7 @@ def test_run_writes_a_well_formed_self_contained_report_and_links_it_last(folder
 
 def test_the_table_shows_every_metric_of_metrics_json_with_its_unit(folders):
     base, _, _ = folders
-    out = base / "run"
+    out = base["run"]
     _, page = _page(out)
     doc = json.loads((out / "metrics.json").read_text())
     rows = {**doc["compensators"], "unsaturated": doc["unsaturated"]}
@@ -130,7 +131,7 @@ def test_the_table_shows_every_metric_of_metrics_json_with_its_unit(folders):
 def test_compare_writes_a_report_with_a_row_per_compensator_and_the_twin(folders):
     base, _, compare = folders
     assert compare.returncode == 0, compare.stderr
-    out = base / "compare"
+    out = base["compare"]
     text, page = _page(out)
     doc = json.loads((out / "metrics.json").read_text())
     assert [row[0] for row in page.rows] == [*doc["compensators"], "unsaturated"]
@@ -142,18 +143,18 @@ def test_compare_writes_a_report_with_a_row_per_compensator_and_the_twin(folders
 
 def test_the_same_run_gives_the_same_report(folders):
     base, _, compare = folders
-    first = (base / "compare" / REPORT_FILE).read_bytes()
-    again = run_cli("compare", str(SCENARIOS / "paper_position.yaml"), "--out", str(base / "compare"),
+    first = (base["compare"] / REPORT_FILE).read_bytes()
+    again = run_cli("compare", str(SCENARIOS / "paper_position.yaml"), "--out", str(base["compare"]),
                     "--no-rerun", *SHORT)
     assert again.returncode == 0, again.stderr
-    assert (base / "compare" / REPORT_FILE).read_bytes() == first
-    info = json.loads((base / "compare" / "run_info.json").read_text())
+    assert (base["compare"] / REPORT_FILE).read_bytes() == first
+    info = json.loads((base["compare"] / "run_info.json").read_text())
     assert info["started"].encode() not in first  # the times stay in run_info.json
 
 
 def test_the_scenario_as_run_shows_the_file_and_the_overrides(folders):
     base, _, _ = folders
-    text, _ = _page(base / "run")
+    text, _ = _page(base["run"])
     assert "<code>--set duration=2</code>" in text and "<code>--set disturbances.0.end=1.5</code>" in text
     source = (SCENARIOS / "paper_position.yaml").read_text()
     first_line = source.splitlines()[0]
@@ -178,10 +179,8 @@ def test_every_string_from_the_scenario_is_escaped(tmp_path, write_scenario):
     assert not {tag for tag, _ in page.tags} & {"script", "b", "i"}
 
 
-def test_a_multi_output_run_has_a_row_per_compensator_and_output(tmp_path):
-    out = tmp_path / "arm"
-    proc = run_cli("run", str(SCENARIOS / "bench_panda.yaml"), "--out", str(out), "--no-rerun",
-                   "--set", "duration=0.4")
+def test_a_multi_output_run_has_a_row_per_compensator_and_output(cli_run):
+    out, proc = cli_run(*ARM_RUN)
     assert proc.returncode == 0, proc.stderr
     _, page = _page(out)
     doc = json.loads((out / "metrics.json").read_text())
@@ -199,7 +198,7 @@ def test_a_multi_output_run_has_a_row_per_compensator_and_output(tmp_path):
 
 def test_the_report_says_whether_the_run_used_the_locked_versions(folders):
     base, _, _ = folders
-    text, _ = _page(base / "run")
-    info = json.loads((base / "run" / "run_info.json").read_text())
+    text, _ = _page(base["run"])
+    info = json.loads((base["run"] / "run_info.json").read_text())
     assert info["lock"] == lock_status().as_json()  # the CLI ran on this Python
     assert f"<dt>against the lock</dt><dd>{html.escape(describe(info['lock']))}</dd>" in text

@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from dawr_mj.builders.experiment import build
-from dawr_mj.errors import ModelParityError, ScenarioError
+from dawr_mj.errors import ModelParityError, ScenarioError, _show
 from dawr_mj.spec.scenario import validate_scenario
 from tests.conftest import pendulum_urdf, run_cli
 
@@ -38,8 +38,9 @@ def test_mujoco_refuses_the_inertia_and_the_message_points_to_balance_inertia(tm
     path, _ = _scenario(tmp_path)
     proc = run_cli("run", str(path), "--out", str(tmp_path / "out"), "--no-rerun")
     assert proc.returncode == 2 and proc.stdout == "" and not (tmp_path / "out").exists()
+    urdf = _show(str(tmp_path / "pendulum.urdf"))  # cut at 80 characters, as the error line cuts it
     assert proc.stderr == (
-        f"error: {path}: field 'robot.urdf': got '{tmp_path / 'pendulum.urdf'}'; link 'rod' (principal "
+        f"error: {path}: field 'robot.urdf': got {urdf}; link 'rod' (principal "
         "moments 1, 1, 5 kg m^2) breaks the triangle inequality of inertia (A + B >= C), which MuJoCo "
         "refuses; set robot.balance_inertia: true to let MuJoCo adjust it (the parity check will then "
         "report the difference from Pinocchio's model, which keeps the URDF's inertia)\n"

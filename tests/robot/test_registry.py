@@ -115,12 +115,13 @@ def test_models_command_lists_every_arm_with_dof_and_effort_limits():
 
 def test_the_shipped_models_are_package_data():
     package = Path(dawr_mj.__file__).resolve().parent
-    assert MODELS_DIR == package / "models"
+    assert MODELS_DIR == package / "robot" / "models"
     assert ROBOTS["slider"].urdf == MODELS_DIR / "slider" / "slider.urdf"
     pyproject = tomllib.loads((ROOT / "pyproject.toml").read_text())
     patterns = pyproject["tool"]["setuptools"]["package-data"]["dawr_mj"]
     shipped = [f.relative_to(package).as_posix() for f in MODELS_DIR.rglob("*") if f.is_file()]
-    assert {"models/slider/slider.urdf", "models/slider/README.md", "models/slider/LICENSE"} <= set(shipped)
+    assert {"robot/models/slider/slider.urdf", "robot/models/slider/README.md",
+            "robot/models/slider/LICENSE"} <= set(shipped)
     for name in shipped:
         assert any(PurePosixPath(name).match(p) for p in patterns), f"{name} is not in package-data"
 

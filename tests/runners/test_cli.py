@@ -7,10 +7,8 @@ import pytest
 from tests.conftest import SCENARIOS, paper_document, run_cli
 
 
-def test_run_prints_a_table_and_writes_metrics(tmp_path):
-    out = tmp_path / "run"
-    proc = run_cli("run", "scenarios/paper_position.yaml", "--out", str(out), "--no-rerun",
-                   "--set", "duration=6.0")
+def test_run_prints_a_table_and_writes_metrics(cli_run):
+    out, proc = cli_run("run", str(SCENARIOS / "paper_position.yaml"), "--no-rerun")  # shared: test_overlay
     assert proc.returncode == 0, proc.stderr
     assert "compensator" in proc.stdout and "daw" in proc.stdout and "none" in proc.stdout
     doc = json.loads((out / "metrics.json").read_text())

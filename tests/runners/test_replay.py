@@ -24,13 +24,13 @@ from tests.conftest import ROOT, SCENARIOS, SHORT, run_cli
 
 
 @pytest.fixture(scope="module")
-def run_folders(tmp_path_factory):
-    """One run with the recording and one without, through the real command line."""
-    base = tmp_path_factory.mktemp("runs")
+def run_folders(cli_run):
+    """One run with the recording and one without, through the real command line (shared: the
+    tests here only read them): {"with": folder, "without": folder} and the two processes."""
     scenario = str(SCENARIOS / "paper_position.yaml")
-    with_rrd = run_cli("run", scenario, "--out", str(base / "with"), *SHORT)
-    without = run_cli("run", scenario, "--out", str(base / "without"), "--no-rerun", *SHORT)
-    return base, with_rrd, without
+    with_folder, with_rrd = cli_run("run", scenario, *SHORT)
+    without_folder, without = cli_run("run", scenario, "--no-rerun", *SHORT)
+    return {"with": with_folder, "without": without_folder}, with_rrd, without
 
 
 @pytest.fixture
@@ -43,14 +43,14 @@ def no_display(monkeypatch):
 def test_run_writes_the_recording(run_folders):
     base, proc, _ = run_folders
     assert proc.returncode == 0, proc.stderr
-    rrd = base / "with" / "recording.rrd"
+    rrd = base["with"] / "recording.rrd"
     assert f"wrote {rrd}" in proc.stdout
-    assert {"metrics.json", "recording.rrd"} <= {p.name for p in (base / "with").iterdir()}
+    assert {"metrics.json", "recording.rrd"} <= {p.name for p in base["with"].iterdir()}
     # 2 s at 1 ms: DAW's x_c thinned from 2000 samples (its peak is one of those kept, exactly)
     rows = [c for c in RrdReader(rrd).stream() if c.entity_path == "/daw/slider/x_c" and not c.is_static]
     values = np.concatenate([c.to_record_batch().column("Scalars:scalars").flatten() for c in rows])
     assert 10 < values.shape[0] < 2000
-    peak = json.loads((base / "with" / "metrics.json").read_text())["compensators"]["daw"]["peak_abs_xc"]
+    peak = json.loads((base["with"] / "metrics.json").read_text())["compensators"]["daw"]["peak_abs_xc"]
     assert np.abs(values).max() == pytest.approx(peak, rel=1e-12)
 
 
@@ -58,7 +58,7 @@ def test_rerun_verifies_the_recording(run_folders):
     """The rerun CLI's own check: every chunk decodes and is interpreted (blueprint included)."""
     base, _, _ = run_folders
     proc = subprocess.run(
-        [*viewer_command(), "rrd", "verify", str(base / "with" / "recording.rrd")],
+        [*viewer_command(), "rrd", "verify", str(base["with"] / "recording.rrd")],
         capture_output=True, text=True, timeout=120,
     )
     assert proc.returncode == 0, proc.stderr
@@ -68,24 +68,24 @@ def test_rerun_verifies_the_recording(run_folders):
 def test_no_rerun_writes_no_recording(run_folders):
     base, _, proc = run_folders
     assert proc.returncode == 0, proc.stderr
-    names = {p.name for p in (base / "without").iterdir()}
+    names = {p.name for p in base["without"].iterdir()}
     assert "metrics.json" in names and "recording.rrd" not in names
     assert "recording.rrd" not in proc.stdout
 
 
 def test_replay_without_display_fails_with_the_command_to_run_elsewhere(run_folders, no_display):
     base, _, _ = run_folders
-    proc = run_cli("replay", str(base / "with"))
+    proc = run_cli("replay", str(base["with"]))
     assert proc.returncode == 2, proc.stderr
     assert proc.stderr == (
         "error: cannot open the viewer here: no display (DISPLAY and WAYLAND_DISPLAY are not set); "
-        f"open it where there is one: rerun {base / 'with' / 'recording.rrd'}\n"
+        f"open it where there is one: rerun {base['with'] / 'recording.rrd'}\n"
     )
 
 
 def test_replay_accepts_the_rrd_file_itself(run_folders, no_display):
     base, _, _ = run_folders
-    rrd = base / "with" / "recording.rrd"
+    rrd = base["with"] / "recording.rrd"
     proc = run_cli("replay", str(rrd))
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert proc.stderr.rstrip().endswith(f"open it where there is one: rerun {rrd}")
@@ -102,9 +102,9 @@ def test_replay_missing_path_is_bad_input(tmp_path):
 
 def test_replay_folder_without_recording_is_bad_input(run_folders):
     base, _, _ = run_folders
-    proc = run_cli("replay", str(base / "without"))
+    proc = run_cli("replay", str(base["without"]))
     assert proc.returncode == 2
-    folder = base / "without"
+    folder = base["without"]
     assert f"error: {folder}: no recording.rrd in this folder (was the run made with --no-rerun?)" in (
         proc.stderr
     )
@@ -112,7 +112,7 @@ def test_replay_folder_without_recording_is_bad_input(run_folders):
 
 def test_replay_of_a_file_that_is_no_recording_is_bad_input(run_folders):
     base, _, _ = run_folders
-    metrics = base / "with" / "metrics.json"
+    metrics = base["with"] / "metrics.json"
     proc = run_cli("replay", str(metrics))
     assert proc.returncode == 2
     assert f"error: {metrics}: not a rerun recording" in proc.stderr
@@ -212,9 +212,9 @@ def _web_replay(*args: str):
 
 def test_replay_web_serves_the_recording_on_localhost_only_until_ctrl_c(run_folders, tmp_path, no_display):
     base, _, _ = run_folders
-    rrd = base / "with" / "recording.rrd"
+    rrd = base["with"] / "recording.rrd"
     port = free_port()
-    with _web_replay(str(base / "with"), "--port", str(port)) as (proc, line, tree):
+    with _web_replay(str(base["with"]), "--port", str(port)) as (proc, line, tree):
         match = URL_LINE.fullmatch(line)
         assert match and int(match[2]) == port, line
         grpc = re.fullmatch(r"rerun\+http://127\.0\.0\.1:(\d+)/proxy", urllib.parse.unquote(match[3]))
@@ -248,7 +248,7 @@ def test_replay_web_serves_the_recording_on_localhost_only_until_ctrl_c(run_fold
 def test_replay_web_sigterm_stops_the_viewer_too(run_folders, no_display):
     """The viewer runs in its own session: dawr-mj must stop it when it is itself stopped."""
     base, _, _ = run_folders
-    with _web_replay(str(base / "with")) as (proc, line, tree):
+    with _web_replay(str(base["with"])) as (proc, line, tree):
         assert URL_LINE.fullmatch(line) and len(tree) >= 2
         proc.terminate()
         _, err = proc.communicate(timeout=60)
@@ -265,14 +265,14 @@ def test_replay_web_sigterm_stops_the_viewer_too(run_folders, no_display):
 ])
 def test_replay_web_refuses_conflicting_options(run_folders, args, message):
     base, _, _ = run_folders
-    proc = run_cli("replay", str(base / "with"), *args)
+    proc = run_cli("replay", str(base["with"]), *args)
     assert (proc.returncode, proc.stdout, proc.stderr) == (2, "", message)
 
 
 @pytest.mark.parametrize("port", ["0", "65536", "-1", "http", "80.5"])
 def test_replay_web_refuses_a_port_out_of_range(run_folders, port):
     base, _, _ = run_folders
-    proc = run_cli("replay", str(base / "with"), "--web", "--port", port)
+    proc = run_cli("replay", str(base["with"]), "--web", "--port", port)
     assert proc.returncode == 2 and proc.stdout == ""
     assert proc.stderr.splitlines()[-1] == (
         f"dawr-mj replay: error: argument --port: got {port!r}; a TCP port, 1 to 65535")
@@ -285,7 +285,7 @@ def test_replay_web_refuses_a_port_already_taken(run_folders):
         taken.bind(("127.0.0.1", 0))
         taken.listen()
         port = taken.getsockname()[1]
-        proc = run_cli("replay", str(base / "with"), "--web", "--port", str(port), timeout=60)
+        proc = run_cli("replay", str(base["with"]), "--web", "--port", str(port), timeout=60)
     assert proc.returncode == 2 and proc.stdout == ""
     assert proc.stderr == (f"error: --port {port}: cannot listen on 127.0.0.1:{port} (Address already in "
                            "use); give a free port, or leave --port out for a free one\n")
@@ -293,6 +293,6 @@ def test_replay_web_refuses_a_port_already_taken(run_folders):
 
 def test_replay_web_of_a_folder_without_recording_is_bad_input(run_folders):
     base, _, _ = run_folders
-    proc = run_cli("replay", str(base / "without"), "--web", timeout=60)
+    proc = run_cli("replay", str(base["without"]), "--web", timeout=60)
     assert proc.returncode == 2 and "no recording.rrd in this folder" in proc.stderr
     assert "Traceback" not in proc.stderr and proc.stdout == ""

@@ -3,6 +3,7 @@ renders a real recording; the picture is written, is not blank, and shows the ru
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import matplotlib.image
@@ -10,15 +11,16 @@ import numpy as np
 import pytest
 
 from dawr_mj.io.figures.palette import FIXED
-from tests.conftest import SCENARIOS, run_cli
+from tests.conftest import SCENARIOS, SHORT, run_cli
 
 
 @pytest.fixture(scope="module")
-def recording(tmp_path_factory):
-    out = tmp_path_factory.mktemp("shot") / "run"
-    proc = run_cli("run", str(SCENARIOS / "paper_position.yaml"), "--out", str(out), "--quiet",
-                   "--set", "duration=2.0", "--set", "disturbances.0.end=1.5")
+def recording(cli_run, tmp_path_factory):
+    """A copy of the shared short run's folder: no other test's viewer names a file in it."""
+    shared, proc = cli_run("run", str(SCENARIOS / "paper_position.yaml"), *SHORT)
     assert proc.returncode == 0, proc.stderr
+    out = tmp_path_factory.mktemp("shot") / "run"
+    shutil.copytree(shared, out)
     return out
 
 

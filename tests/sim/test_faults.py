@@ -11,7 +11,7 @@ from dawr_mj.builders.rows import simulate
 from dawr_mj.io.locked_versions import lock_status
 from dawr_mj.runners.run import run_scenario, write_outputs
 from dawr_mj.spec.scenario import validate_scenario
-from tests.conftest import paper_document, run_cli, shipped_document
+from tests.conftest import ARM_RUN, SCENARIOS, paper_document, run_cli, shipped_document
 from tests.oracle_loop import simulate_oracle
 
 
@@ -48,20 +48,13 @@ def test_divergence_is_reported_in_metrics_json(tmp_path, write_scenario):
     assert metrics["compensators"]["none"]["status"] == "ok"
 
 
-def test_same_scenario_gives_byte_identical_metrics(tmp_path):
+def test_same_scenario_gives_byte_identical_metrics(cli_run):
     outs = []
-    for name in ("a", "b"):
-        proc = run_cli(
-            "run",
-            "scenarios/paper_position.yaml",
-            "--out",
-            str(tmp_path / name),
-            "--no-rerun",
-            "--set",
-            "duration=5.0",
-        )
+    for again in (0, 1):  # two runs (tests/sim/test_tables.py compares their traces.parquet)
+        out, proc = cli_run("run", str(SCENARIOS / "paper_position.yaml"), "--no-rerun",
+                            "--set", "duration=5.0", again=again)
         assert proc.returncode == 0, proc.stderr
-        outs.append((tmp_path / name / "metrics.json").read_bytes())
+        outs.append((out / "metrics.json").read_bytes())
     assert outs[0] == outs[1]
 
 
@@ -117,16 +110,14 @@ def test_a_diverged_arm_run_writes_metrics_figures_and_a_recording_up_to_the_div
         assert_follows(entities, f"{run}/panda_joint4/q", trace.t, trace.q[:, 3])  # up to its end
 
 
-def test_an_arm_scenario_gives_byte_identical_metrics_and_a_separate_run_info(tmp_path):
+def test_an_arm_scenario_gives_byte_identical_metrics_and_a_separate_run_info(cli_run):
     outs = []
-    for name in ("a", "b"):
-        args = ["run", "scenarios/bench_panda.yaml", "--out", str(tmp_path / name), "--no-rerun",
-                "--set", "duration=0.4"]
-        proc = run_cli(*args)
+    for again in (0, 1):
+        out, proc = cli_run(*ARM_RUN, again=again)
         assert proc.returncode == 0, proc.stderr
-        outs.append((tmp_path / name / "metrics.json").read_bytes())
-        info = json.loads((tmp_path / name / "run_info.json").read_text())
-        assert info["command"] == ["dawr-mj", *args]
+        outs.append((out / "metrics.json").read_bytes())
+        info = json.loads((out / "run_info.json").read_text())
+        assert info["command"] == ["dawr-mj", *ARM_RUN, "--out", str(out)]
         assert info["versions"]["mujoco"] and info["versions"]["pin"] and info["started"] <= info["finished"]
         assert info["lock"] == lock_status().as_json()  # the same Python as this one
         assert len(info["source_sha256"]) == 64

@@ -71,14 +71,15 @@ def test_run_experiment_names_the_stage_after_the_simulation():
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory):
-    """The same short run with stderr on a pipe, on a terminal, and on a terminal with --quiet."""
+def runs(cli_run, tmp_path_factory):
+    """The same short run with stderr on a pipe (`cli_run`'s, shared), on a terminal, and on a
+    terminal with --quiet: their folders by name, and the three processes."""
     base = tmp_path_factory.mktemp("progress")
     scenario = str(SCENARIOS / "paper_position.yaml")
-    piped = run_cli("run", scenario, "--out", str(base / "piped"), "--no-rerun", *SHORT)
+    piped_folder, piped = cli_run("run", scenario, "--no-rerun", *SHORT)
     shown = run_cli_on_terminal("run", scenario, "--out", str(base / "shown"), "--no-rerun", *SHORT)
     quiet = run_cli_on_terminal("run", scenario, "--out", str(base / "quiet"), "--no-rerun", "-q", *SHORT)
-    return base, piped, shown, quiet
+    return {"piped": piped_folder, "shown": base / "shown", "quiet": base / "quiet"}, piped, shown, quiet
 
 
 def test_a_run_on_a_terminal_shows_the_simulated_time_then_each_stage(runs):
@@ -99,18 +100,18 @@ def test_progress_changes_neither_stdout_nor_a_byte_of_the_results(runs):
     assert piped.returncode == 0, piped.stderr
     assert piped.stderr == ""  # not a terminal: no progress at all
     assert not any(mark in piped.stdout for mark in BAR_MARKS)
-    assert shown.stdout == piped.stdout.replace(str(base / "piped"), str(base / "shown"))
-    names = sorted(p.name for p in (base / "piped").iterdir())
-    assert names == sorted(p.name for p in (base / "shown").iterdir())
+    assert shown.stdout == piped.stdout.replace(str(base["piped"]), str(base["shown"]))
+    names = sorted(p.name for p in base["piped"].iterdir())
+    assert names == sorted(p.name for p in base["shown"].iterdir())
     for name in ("metrics.json", "overlay.png", "none.png", "daw.png"):
-        assert (base / "piped" / name).read_bytes() == (base / "shown" / name).read_bytes(), name
+        assert (base["piped"] / name).read_bytes() == (base["shown"] / name).read_bytes(), name
 
 
 def test_quiet_silences_the_progress_on_a_terminal(runs):
     base, piped, _, quiet = runs
     assert quiet.returncode == 0, quiet.stderr
     assert quiet.stderr == ""
-    assert quiet.stdout == piped.stdout.replace(str(base / "piped"), str(base / "quiet"))
+    assert quiet.stdout == piped.stdout.replace(str(base["piped"]), str(base["quiet"]))
 
 
 def test_compare_shows_its_progress_too(tmp_path):

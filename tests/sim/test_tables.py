@@ -19,7 +19,7 @@ from dawr_mj.runners.run import run_scenario
 from dawr_mj.sim.tables import traces_long, traces_table
 from dawr_mj.sim.trace import TRACE_AXES
 from dawr_mj.spec.scenario import load_scenario
-from tests.conftest import ROOT, SCENARIOS, run_cli
+from tests.conftest import FORCE_WALL_RUN, ROOT, SCENARIOS, run_cli
 
 POSITION = ["--set", "duration=5.0"]
 FORCE_WALL = ["--set", "duration=2.0", "--set", "disturbances.0.end=1.8"]
@@ -38,23 +38,22 @@ MEASURED_SIGNALS = {"q_measured": lambda tr: tr.measured[0], "qd_measured": lamb
 
 
 @functools.cache
-def _cli_run(out: str, scenario: str, *options: str) -> Path:
-    proc = run_cli("run", str(SCENARIOS / scenario), "--out", out, "--no-rerun", *options)
-    assert proc.returncode == 0, proc.stderr
-    return Path(out)
-
-
-@functools.cache
 def _outcome(scenario: str, *options: str, sensitivity: bool = False):
+    """The scenario run in this process (once per worker); sensitivity: as `dawr-mj run` measures it."""
     overrides = [value for flag, value in zip(options[::2], options[1::2], strict=True) if flag == "--set"]
     return run_scenario(load_scenario(SCENARIOS / scenario, overrides), sensitivity=sensitivity)
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory):
-    """Run folders made by the real `dawr-mj run`, by name, made when first asked for."""
-    root = tmp_path_factory.mktemp("runs")
-    return lambda name, scenario, *options: _cli_run(str(root / name), scenario, *options)
+def runs(cli_run):
+    """`runs(SCENARIO, *OPTIONS)`: the folder of the real `dawr-mj run SCENARIO --no-rerun OPTIONS`
+    (`cli_run`'s, shared); again=1: a second run of the same."""
+    def run(scenario: str, *options: str, again: int = 0) -> Path:
+        out, proc = cli_run("run", str(SCENARIOS / scenario), "--no-rerun", *options, again=again)
+        assert proc.returncode == 0, proc.stderr
+        return out
+
+    return run
 
 
 def _expected_columns(trace, *, measured: bool) -> list[str]:
@@ -98,7 +97,7 @@ def _assert_wide_equals_traces(table, outcome, *, measured: bool = False) -> Non
 
 
 def test_traces_parquet_of_a_run_equals_the_trace_arrays_sample_for_sample(runs):
-    out = runs("position", "paper_position.yaml", *POSITION)
+    out = runs("paper_position.yaml", *POSITION)
     table = pq.read_table(out / "traces.parquet")
     outcome = _outcome("paper_position.yaml", *POSITION)
     assert outcome.result.twin.t.size == 5000
@@ -115,30 +114,31 @@ def test_traces_parquet_of_a_run_equals_the_trace_arrays_sample_for_sample(runs)
     assert [row["row"] for row in json.loads(meta[b"rows"])] == ["none", "daw", "unsaturated"]
 
 
-def test_the_run_says_it_wrote_traces_parquet_and_the_report_lists_it(runs):
-    out = runs("position", "paper_position.yaml", *POSITION)
+def test_the_run_says_it_wrote_traces_parquet_and_the_report_lists_it(runs, tmp_path):
+    out = runs("paper_position.yaml", *POSITION)
     page = (out / "report.html").read_text(encoding="utf-8")
     assert '<a href="traces.parquet">traces.parquet</a>' in page
-    proc = run_cli("compare", str(SCENARIOS / "paper_position.yaml"), "--out", str(out.parent / "compare"),
+    proc = run_cli("compare", str(SCENARIOS / "paper_position.yaml"), "--out", str(tmp_path / "compare"),
                    "--no-rerun", *POSITION)
     assert proc.returncode == 0, proc.stderr
-    assert f"wrote {out.parent / 'compare' / 'traces.parquet'}" in proc.stdout.splitlines()
-    rows = pq.read_table(out.parent / "compare" / "traces.parquet", columns=["row"]).column("row")
+    assert f"wrote {tmp_path / 'compare' / 'traces.parquet'}" in proc.stdout.splitlines()
+    rows = pq.read_table(tmp_path / "compare" / "traces.parquet", columns=["row"]).column("row")
     assert list(dict.fromkeys(rows.to_pylist())) == [*dawr_mj.COMPENSATORS, "unsaturated"]
 
 
 def test_the_same_scenario_gives_byte_identical_traces(runs):
-    a = runs("position", "paper_position.yaml", *POSITION) / "traces.parquet"
-    b = runs("position_again", "paper_position.yaml", *POSITION) / "traces.parquet"
+    a = runs("paper_position.yaml", *POSITION) / "traces.parquet"
+    b = runs("paper_position.yaml", *POSITION, again=1) / "traces.parquet"
     assert a.read_bytes() == b.read_bytes()
-    other = runs("position_sensed", "paper_position.yaml", *POSITION, *SENSING) / "traces.parquet"
+    other = runs("paper_position.yaml", *POSITION, *SENSING) / "traces.parquet"
     assert a.read_bytes() != other.read_bytes()  # the comparison can tell two runs apart
 
 
-def test_a_task_space_run_has_output_named_and_joint_named_columns(runs):
-    out = runs("force_wall", "panda_force_wall.yaml", *FORCE_WALL)
+def test_a_task_space_run_has_output_named_and_joint_named_columns(cli_run):
+    out, proc = cli_run(*FORCE_WALL_RUN)  # with its recording: tests/control/test_task_space.py reads it
+    assert proc.returncode == 0, proc.stderr
     table = pq.read_table(out / "traces.parquet")
-    outcome = _outcome("panda_force_wall.yaml", *FORCE_WALL)
+    outcome = _outcome("panda_force_wall.yaml", *FORCE_WALL, sensitivity=True)
     twin = outcome.result.twin
     assert twin.output_names == ["f_e", "t1", "t2", "rx", "ry", "rz"]
     assert twin.joint_names == [f"panda_joint{k}" for k in range(1, 8)]
@@ -151,7 +151,7 @@ def test_a_task_space_run_has_output_named_and_joint_named_columns(runs):
 
 
 def test_imperfect_sensing_adds_the_measured_columns(runs):
-    out = runs("position_sensed", "paper_position.yaml", *POSITION, *SENSING)
+    out = runs("paper_position.yaml", *POSITION, *SENSING)
     table = pq.read_table(out / "traces.parquet")
     outcome = _outcome("paper_position.yaml", *POSITION, *SENSING)
     assert outcome.result.twin.measured is not None
@@ -162,7 +162,7 @@ def test_imperfect_sensing_adds_the_measured_columns(runs):
 
 
 def test_a_diverged_row_holds_only_the_samples_it_recorded(runs):
-    out = runs("unstable", "paper_position.yaml", *UNSTABLE)
+    out = runs("paper_position.yaml", *UNSTABLE)
     table = pq.read_table(out / "traces.parquet")
     outcome = _outcome("paper_position.yaml", *UNSTABLE)
     daw, none = outcome.result.traces["daw"], outcome.result.traces["none"]
@@ -178,7 +178,7 @@ def test_a_diverged_row_holds_only_the_samples_it_recorded(runs):
 
 
 def test_the_long_form_has_n_times_signals_rows_and_pivots_back_to_the_arrays():
-    outcome = _outcome("panda_force_wall.yaml", *FORCE_WALL)
+    outcome = _outcome("panda_force_wall.yaml", *FORCE_WALL, sensitivity=True)
     result = outcome.result
     long = traces_long(result)
     assert long.column_names == ["time", "row", "output", "signal", "value"]
@@ -219,8 +219,8 @@ def test_to_pandas_is_the_long_form_with_categoricals():
     assert np.array_equal(y, outcome.result.traces["daw"].x_aw[:, 0, 0])
 
 
-def test_metrics_frame_and_metrics_dict_match_metrics_json(runs):
-    out = runs("force_wall", "panda_force_wall.yaml", *FORCE_WALL)
+def test_metrics_frame_and_metrics_dict_match_metrics_json(cli_run):
+    out, _ = cli_run(*FORCE_WALL_RUN)
     document = json.loads((out / "metrics.json").read_text())
     outcome = _outcome("panda_force_wall.yaml", *FORCE_WALL, sensitivity=True)  # as `run` measures it
     assert outcome.metrics_dict() == document
@@ -246,7 +246,7 @@ def test_metrics_frame_and_metrics_dict_match_metrics_json(runs):
 
 
 def test_every_trace_array_has_named_axes_with_labels_of_its_shape():
-    trace = _outcome("panda_force_wall.yaml", *FORCE_WALL).result.traces["daw"]
+    trace = _outcome("panda_force_wall.yaml", *FORCE_WALL, sensitivity=True).result.traces["daw"]
     assert set(TRACE_AXES) == {"t", "q", "qd", "y", "dy", "y_d", "e", "x_c", "x_aw", "u", "sat_u",
                                "f_wall", "d"}
     for name, axes in TRACE_AXES.items():

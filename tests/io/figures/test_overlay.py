@@ -70,12 +70,12 @@ def test_long_lines_keep_their_extremes_when_thinned():
     assert _envelope(short, short)[1] is short
 
 
-def test_run_writes_the_figures_beside_metrics_json(tmp_path):
-    result = run_cli("run", str(SCENARIOS / "paper_position.yaml"), "--out", str(tmp_path), "--no-rerun")
+def test_run_writes_the_figures_beside_metrics_json(cli_run):
+    out, result = cli_run("run", str(SCENARIOS / "paper_position.yaml"), "--no-rerun")  # shared: test_cli
     assert result.returncode == 0, result.stderr
     for name in ("metrics.json", "overlay.png", "none.png", "daw.png"):
-        assert f"wrote {tmp_path / name}" in result.stdout
-    assert _png_size(tmp_path / "overlay.png") == (800, 900)
+        assert f"wrote {out / name}" in result.stdout
+    assert _png_size(out / "overlay.png") == (800, 900)
 
 
 def test_compare_runs_every_compensator_with_the_scenarios_parameters(tmp_path):
