@@ -149,13 +149,6 @@ def test_tanh_takes_the_stuck_sliders_command_chatter_from_2_f_c_to_a_fifth():
         assert smooth.metrics[label]["saturated_fraction"][0] > 0.3
 
 
-def test_the_smooth_scenarios_gates_hold():
-    """scenarios/paper_position_smooth.yaml's expect: block, through the real `dawr-mj check`."""
-    proc = run_cli("check", str(SCENARIOS / "paper_position_smooth.yaml"))
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert "12 of 12 expectations hold" in proc.stdout and "Traceback" not in proc.stderr
-
-
 # ---------------------------------------------------------------------------------------------
 # Refused before anything runs
 

@@ -1,4 +1,9 @@
-"""`dawr-mj check` as CI runs it: a real subprocess, its rows and its exit codes 0, 1, 2."""
+"""`dawr-mj check` as CI runs it: a real subprocess, its rows and its exit codes 1 and 2 (CI's own
+`dawr-mj check scenarios/` is the shipped scenarios' exit 0)."""
+
+from pathlib import Path
+
+import yaml
 
 from tests.conftest import paper_document, run_cli
 
@@ -9,15 +14,17 @@ def _scenario(write_scenario, expect, name="scenario.yaml"):
     return write_scenario(doc, name)
 
 
-def test_the_shipped_scenarios_hold():
-    result = run_cli("check")  # default: scenarios/
+def test_without_a_path_check_runs_the_scenarios_folder_of_the_working_folder_and_exits_0(tmp_path):
+    doc = paper_document()
+    doc.update(duration=2.0, expect={"daw": {"overshoot": {"max": 0.04}}})
+    doc["disturbances"][0]["end"] = 1.5
+    (tmp_path / "scenarios").mkdir()
+    (tmp_path / "scenarios" / "short.yaml").write_text(yaml.safe_dump(doc), encoding="utf-8")
+    result = run_cli("check", cwd=tmp_path)
     assert result.returncode == 0, result.stdout + result.stderr
-    out = result.stdout
-    assert "paper_position (" in out and "paper_force (" in out
-    assert "FAIL" not in out
-    rows = [line for line in out.splitlines() if line.endswith("PASS")]
-    assert len(rows) >= 10
-    assert out.rstrip().splitlines()[-1] == f"{len(rows)} of {len(rows)} expectations hold"
+    lines = result.stdout.splitlines()
+    assert lines[0] == f"paper_position ({Path('scenarios') / 'short.yaml'}): 1 of 1 hold"
+    assert lines[-1] == "1 of 1 expectations hold" and result.stderr == ""
 
 
 def test_a_false_expectation_exits_1_and_shows_the_measured_value(write_scenario):
