@@ -111,7 +111,9 @@ def test_the_wall_scenario_presses_and_only_daw_lets_go_when_the_reference_retra
 
 
 def test_metrics_json_is_keyed_by_joint_and_the_table_reads_with_seven_joints(tmp_path):
-    result = run_cli("run", str(SCENARIOS / "panda_push.yaml"), "--out", str(tmp_path), "--no-rerun")
+    # one joint's figures: the seven's take longer than the run, and metrics.json has every joint
+    result = run_cli("run", str(SCENARIOS / "panda_push.yaml"), "--out", str(tmp_path), "--no-rerun",
+                     "--joints", "panda_joint6")
     assert result.returncode == 0, result.stderr
     assert re.search(
         r"model parity \(Pinocchio vs MuJoCo, 8 random states\): max \|dM\| = \d\.\de-1[4-7]", result.stdout

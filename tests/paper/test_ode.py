@@ -4,6 +4,7 @@ The reference solution below uses nothing from the project and no MuJoCo: the pa
 written out, integrated with RK4 at 0.05 ms (the prefilter integrated alongside).
 """
 
+import functools
 import math
 
 import pytest
@@ -17,9 +18,10 @@ def _sgn(x):
     return (x > 0) - (x < 0)
 
 
+@functools.cache  # the clamped loop without AW serves both tests below
 def _simulate(*, force: bool, daw: bool, h: float, t_end: float, limit: float = ULIM):
     """Eqs. (32)-(37) (position) or (38)-(44) (force), the actuator clamped at +-limit (infinite:
-    the unsaturated loop); returns (t, y, y_d) lists."""
+    the unsaturated loop); returns (t, y, y_d) lists (not to be changed: they are cached)."""
     if force:
         k_e, KP, KD, KI, r, d_on = 1000.0, 10.0, 5.0, 10.0, 50.0, (1.0, 6.0)
         g = k_e / M  # eq. (42)

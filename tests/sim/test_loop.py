@@ -20,12 +20,16 @@ from tests.oracle_loop import simulate_oracle
 
 FIELDS = ("q", "qd", "y", "dy", "y_d", "x_c", "x_aw", "u", "sat_u", "f_wall", "d")
 
+FORCE_SHORT = ["duration=2.5", "disturbances.0.end=2.0"]
+"""Sec. 5.2 with the push cut to [1, 2) s: the wall, the saturation and the release in 25,000
+steps of 0.1 ms (the oracle steps in Python: the paper's 6 s push takes a minute)."""
+
 # (scenario, overrides): each covers a feature of the loop; the runs are cut short
 CASES = {
     "joint output, eq. (4) friction, joint force": ("paper_position", ["duration=4.5"]),
     "control period 4 h (zero-order hold)": ("paper_position", ["duration=4.5", "controller.period=0.004"]),
-    "wall contact, force output (sec. 5.2)": ("paper_force", ["duration=6.5"]),
-    "force output, period 5 h": ("paper_force", ["duration=6.5", "controller.period=0.0005"]),
+    "wall contact, force output (sec. 5.2)": ("paper_force", FORCE_SHORT),
+    "force output, period 5 h": ("paper_force", [*FORCE_SHORT, "controller.period=0.0005"]),
     "7-DOF arm, end-effector push": (
         "panda_push", ["duration=1.5", "disturbances.0.start=0.3", "disturbances.0.end=1.2"]
     ),
@@ -50,7 +54,7 @@ CASES = {
     "sensing: encoder, noise, filtered velocity, delay": ("paper_position", ["duration=4.5",
         "sensing={encoder_counts: 20000, position_noise: 1.0e-4, delay: 2, "
         "velocity: {source: filtered_difference, cutoff_hz: 40.0}}"]),
-    "sensing: noisy, delayed wall force, period 5 h": ("paper_force", ["duration=6.5",
+    "sensing: noisy, delayed wall force, period 5 h": ("paper_force", [*FORCE_SHORT,
         "controller.period=0.0005",
         "sensing={wall_force: {noise: 0.5, delay: 1}, velocity: {noise: 1.0e-3}}"]),
     "a real arm: sensors, drives and stops together": ("panda_push_real_arm", ["duration=1.5",

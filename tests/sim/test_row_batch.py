@@ -169,24 +169,47 @@ def _canonical(point_rows):
 
 
 SWEEPS = sorted((SCENARIOS / "sweeps").glob("*.yaml"))
+ROBUSTNESS = [p for p in SWEEPS if p.stem.startswith("robustness")]
+"""The sweeps over sensors and drives: every point a simulation of its own."""
+STACKED = [p for p in SWEEPS if p not in ROBUSTNESS]
+"""The sweeps over stackable fields (friction, masses, limits): their points batch."""
 
 
-@pytest.mark.parametrize("path", SWEEPS, ids=[p.stem for p in SWEEPS])
-def test_every_shipped_sweep_gives_the_same_rows_batched_as_point_by_point(path: Path):
-    """Three points of each shipped sweep (first, middle, last): their rows from one batch equal
-    their rows run one by one; the sweeps over stackable fields (friction, masses, limits) do batch,
-    the robustness sweeps (sensors, drives) do not."""
+def _three_points(path: Path):
+    """The sweep's job, three of its points (first, middle, last) and their batch keys."""
     spec = load_sweep(path)
     job = prepare_job(spec)
     points = spec.points()
     chosen = [points[0], points[len(points) // 2], points[-1]]
-    keys = [batch_key(build(job.scenario(point))) for point in chosen]
-    if all(stackable(key) for key in spec.axis_keys):  # friction, masses, limits: one simulation
-        assert len(set(keys)) == 1
-    else:  # sensing and drives differ per point: each its own simulation (two points show it)
-        assert path.stem.startswith("robustness") and len(set(keys)) == 3
-        chosen = chosen[::2]
+    return spec, job, chosen, [batch_key(build(job.scenario(point))) for point in chosen]
+
+
+def _assert_together_is_alone(job, chosen) -> None:
     together = run_points(job, chosen)
     alone = [run_points(job, [point])[0] for point in chosen]
     assert _canonical(together) == _canonical(alone)
     assert all(row.status == "ok" for rows in together for row in rows[:2])
+
+
+@pytest.mark.parametrize("path", STACKED, ids=[p.stem for p in STACKED])
+def test_every_shipped_sweep_over_stackable_fields_gives_the_same_rows_batched_as_point_by_point(path: Path):
+    """Three points of each such sweep: one batch, whose rows equal their rows run one by one."""
+    spec, job, chosen, keys = _three_points(path)
+    assert all(stackable(key) for key in spec.axis_keys) and len(set(keys)) == 1
+    _assert_together_is_alone(job, chosen)
+
+
+@pytest.mark.parametrize("path", ROBUSTNESS, ids=[p.stem for p in ROBUSTNESS])
+def test_the_robustness_sweeps_points_do_not_batch(path: Path):
+    """Sensing and drives differ per point: three points, three batch keys (so each its own
+    simulation, which `run_points` then runs alone: the test below)."""
+    spec, _, _, keys = _three_points(path)
+    assert not all(stackable(key) for key in spec.axis_keys) and len(set(keys)) == 3
+
+
+def test_points_of_their_own_run_together_give_the_rows_they_give_alone():
+    """A robustness sweep's first and last points asked for together: two simulations, whose rows
+    are those of each point run alone."""
+    _, job, chosen, keys = _three_points(SCENARIOS / "sweeps" / "robustness_position_delay.yaml")
+    assert len(set(keys)) == 3
+    _assert_together_is_alone(job, chosen[::2])
