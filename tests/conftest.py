@@ -8,16 +8,24 @@ import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
 SHORT = ["--set", "duration=2", "--set", "disturbances.0.end=1.5"]
 """`--set` options that cut `paper_position.yaml` to 2 s of sec. 5.1 (2000 steps of 1 ms)."""
-ARM_RUN = ("run", str(SCENARIOS / "bench_panda.yaml"), "--no-rerun", "--set", "duration=0.4")
-"""`cli_run`'s arguments of a short run of a 7-joint arm that saturates."""
+ARM_RUN = ("run", str(SCENARIOS / "bench_panda.yaml"), "--no-rerun", "--joints", "panda_joint4",
+           "--set", "duration=0.4")
+"""`cli_run`'s arguments of a short run of a 7-joint arm that saturates (every joint in metrics.json
+and report.html; one in the figures, whose seven panels take longer than the run)."""
 FORCE_WALL_RUN = ("run", str(SCENARIOS / "panda_force_wall.yaml"), "--set", "duration=2.0",
                   "--set", "disturbances.0.end=1.8")
 """`cli_run`'s arguments of 2 s of the Panda pressing on a wall (a task-space force output)."""
+
+# no test is judged by how long it takes: on a loaded machine (the suite runs on every CPU) a first
+# example can take seconds (imports, compilation), which Hypothesis would report as a failure
+settings.register_profile("no_timing", deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("no_timing")
 
 
 @pytest.fixture(scope="session", autouse=True)
