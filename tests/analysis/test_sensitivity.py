@@ -106,6 +106,7 @@ def test_every_row_of_paper_position_moves_below_1e6():
     assert "~" not in outcome_table(outcome)
 
 
+@pytest.mark.slow
 def test_the_uncompensated_arm_crashing_into_the_wall_is_sensitive_and_daw_is_not():
     outcome = _outcome("panda_force_wall", ("none", "daw"))
     sensitivity = outcome.sensitivity
@@ -123,6 +124,7 @@ def test_the_uncompensated_arm_crashing_into_the_wall_is_sensitive_and_daw_is_no
     assert "~: sensitive: a headline metric moves by more than 1 % when the initial state" in page
 
 
+@pytest.mark.slow
 def test_on_the_arm_in_contact_the_rows_traces_and_metrics_are_those_of_a_run_without_it():
     outcome = _outcome("panda_force_wall", ("none", "daw"))
     plain = run_scenario(load_scenario(SCENARIOS / "panda_force_wall.yaml"), compensators=["none", "daw"])
@@ -136,6 +138,7 @@ def test_on_the_arm_in_contact_the_rows_traces_and_metrics_are_those_of_a_run_wi
     np.testing.assert_allclose(outcome.sensitivity.delta, PERTURBATION * _joint_span(outcome.experiment))
 
 
+@pytest.mark.slow
 def test_metrics_json_carries_each_rows_sensitivity_and_omits_it_when_not_measured():
     outcome = _outcome("panda_force_wall", ("none", "daw"))
     document = json.loads(json.dumps(outcome.metrics_dict(), allow_nan=False))
@@ -157,6 +160,7 @@ def test_metrics_json_carries_each_rows_sensitivity_and_omits_it_when_not_measur
     assert "sensitivity" not in plain and "sensitive" not in plain["compensators"]["daw"]
 
 
+@pytest.mark.slow
 def test_check_refuses_gates_on_a_sensitive_metric_and_says_what_moved(write_scenario):
     doc = shipped_document("panda_force_wall")
     doc["compensators"] = ["none", "daw"]

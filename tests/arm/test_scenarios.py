@@ -33,7 +33,12 @@ def test_the_arm_scenarios_are_shipped():
     assert {"panda_step", *RELEASED} <= set(ARM)
 
 
-@pytest.mark.parametrize("name", ALL)
+SLOW = {"paper_force", "panda_force_wall", "panda_push_real_arm", "panda_push_mraw", "panda_push_uncertain",
+        "panda_push_scale", "panda_push", "panda_push_stops"}
+"""The shipped scenarios that take 2 s or more to run (the fast lane runs the others)."""
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW else n for n in ALL])
 def test_every_shipped_scenario_runs_without_a_mujoco_warning(name):
     outcome = shipped_outcome(name)
     for label, trace in [*outcome.result.traces.items(), ("twin", outcome.result.twin)]:
@@ -67,6 +72,7 @@ def test_daw_keeps_j_bounded_and_much_smaller(name):
     assert daw.sum() < 0.01 * none.sum(), (daw, none)
 
 
+@pytest.mark.slow
 def test_on_the_real_arm_daw_keeps_every_joint_near_the_pose_and_its_integrators_small():
     """The two tests above on panda_push_real_arm, whose rows are all sensitive: its quantised
     encoders make an initial state 1e-9 of each joint's range away a different run (none's J sums
@@ -110,6 +116,7 @@ def test_the_wall_scenario_presses_and_only_daw_lets_go_when_the_reference_retra
     assert outcome.metrics["daw"]["J"].sum() < 0.5 * outcome.metrics["none"]["J"].sum()
 
 
+@pytest.mark.slow
 def test_metrics_json_is_keyed_by_joint_and_the_table_reads_with_seven_joints(tmp_path):
     # one joint's figures: the seven's take longer than the run, and metrics.json has every joint
     result = run_cli("run", str(SCENARIOS / "panda_push.yaml"), "--out", str(tmp_path), "--no-rerun",
@@ -316,6 +323,7 @@ def test_kind_defaults_keep_older_documents_valid():
     assert scenario.disturbances[0].kind == "joint_force"
 
 
+@pytest.mark.slow
 def test_the_cli_reports_a_bad_arm_scenario_in_one_line_with_exit_code_2(write_scenario):
     path = write_scenario({**shipped_document("panda_push"), "robot": {"name": "panda", "locked": {"x": 0}}})
     result = run_cli("run", str(path), "--no-rerun")

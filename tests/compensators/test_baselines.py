@@ -227,6 +227,7 @@ def test_parameter_the_law_refuses_is_a_scenario_error_at_build():
 ALL = ("none", "daw", "conditional", "backcalc", "clamp")
 
 
+@pytest.mark.slow
 def test_every_baseline_cuts_the_overshoot_and_only_daw_matches_the_twin():
     outcome = paper_outcome("paper_position", ALL)
     overshoot = {c: outcome.metrics[c]["overshoot"][0] for c in ALL}

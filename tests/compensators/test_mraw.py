@@ -148,6 +148,7 @@ def test_the_batched_loop_equals_the_oracle_bit_for_bit(name, overrides):
     _assert_equal(batched, simulate_oracle(exp))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("entry, field, said", [
     ("{name: mraw, natural_frequency: -1.0}", "compensators.1.natural_frequency", "greater than 0"),
     ("{name: mraw, damping: 0.0}", "compensators.1.damping", "greater than 0"),

@@ -153,6 +153,7 @@ def _metrics(folder):
     return json.loads((folder / "metrics.json").read_text())["compensators"]
 
 
+@pytest.mark.slow
 def test_an_installed_law_runs_by_name_and_with_leak_zero_is_none_bit_for_bit(site, tmp_path):
     """`leaky` by its entry point; `leaky0` by `class:` with leak 0: x_c+ = x_c + h (e - 0 x_c) is
     none's update exactly, so every metric must equal none's; a plugin whose x_c were ignored
@@ -169,6 +170,7 @@ def test_an_installed_law_runs_by_name_and_with_leak_zero_is_none_bit_for_bit(si
     assert metrics["leaky"]["overshoot"] != metrics["daw"]["overshoot"]
 
 
+@pytest.mark.slow
 def test_check_evaluates_a_gate_that_names_the_plugin(site, tmp_path):
     holds = {"leaky": {"overshoot": {"relative_to": "none", "max_ratio": 0.5}}}
     path = _scenario(tmp_path, ["none", {"name": "leaky", "leak": 2.0}], holds)
@@ -181,6 +183,7 @@ def test_check_evaluates_a_gate_that_names_the_plugin(site, tmp_path):
     assert proc.returncode == 1 and "FAIL" in proc.stdout, proc.stdout + proc.stderr
 
 
+@pytest.mark.slow
 def test_compare_runs_the_built_ins_and_the_scenarios_own_law(site, tmp_path):
     path = _scenario(tmp_path, ["none", {"name": "leaky", "leak": 2.0}])
     proc = _run("compare", path, site, tmp_path)
@@ -194,6 +197,7 @@ def test_models_lists_the_installed_law(site, tmp_path):
     assert f"  leaky = {CLASS}  (entry point group dawr_mj.compensators)" in proc.stdout
 
 
+@pytest.mark.slow
 def test_a_class_path_works_without_installing(tmp_path):
     source = _package(tmp_path / "src")
     path = _scenario(tmp_path, ["none", {"name": "leaky", "class": CLASS, "leak": 0.0}])
@@ -238,6 +242,7 @@ def test_a_bad_class_entry_is_one_problem_naming_the_field(site, monkeypatch, en
     assert str(info.value) == f"s.yaml: {message}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("entry", [{"name": "mine", "class": "leaky_laws.laws:Leaky"},
                                    {"name": "mine", "class": CLASS, "leak": -1.0}])
 def test_the_cli_answers_a_bad_class_entry_with_one_line_and_exit_2(site, tmp_path, entry):
@@ -249,6 +254,7 @@ def test_the_cli_answers_a_bad_class_entry_with_one_line_and_exit_2(site, tmp_pa
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 def test_a_sweep_imports_the_law_in_its_workers(site, tmp_path):
     base = _scenario(tmp_path, ["none"])
     spec = tmp_path / "spec.yaml"
@@ -345,6 +351,7 @@ def _installed():
     return "".join(f", {n}" for n in names)
 
 
+@pytest.mark.slow
 def test_the_example_races_its_law_against_daw():
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.run([sys.executable, str(ROOT / "examples" / "race_a_law.py")], cwd=ROOT, env=env,

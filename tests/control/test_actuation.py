@@ -146,6 +146,7 @@ def test_the_section_is_checked_like_every_per_joint_field(actuation, field, mes
 # ---- in the loop ------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper_position", "panda_push"])
 def test_without_rate_limit_or_lag_the_drives_are_the_plain_clamp_and_nothing_changes(name):
     absent = _experiment(name, short=name != "paper_position")
@@ -247,6 +248,7 @@ def _replay_daw(exp, trace, excess):
     return x_aw
 
 
+@pytest.mark.slow
 def test_the_laws_are_fed_the_clamps_excess_or_the_applied_forces_shortfall():
     for mode in ("clamp", "applied"):
         exp = _experiment("paper_position", LAG, f"actuation.compensator_input={mode}")
@@ -259,6 +261,7 @@ def test_the_laws_are_fed_the_clamps_excess_or_the_applied_forces_shortfall():
         assert np.max(np.abs(_replay_daw(exp, daw, other) - daw.x_aw)) > 1e-5  # they do differ
 
 
+@pytest.mark.slow
 def test_clamp_and_applied_give_daw_a_different_J_and_overshoot():
     """The 5.1 experiment (full length) with a 30 Hz drive lag: both inputs keep DAW's J orders of
     magnitude below none's; `applied` also feeds the lag's shortfall, and J grows."""

@@ -153,6 +153,7 @@ def test_tanh_takes_the_stuck_sliders_command_chatter_from_2_f_c_to_a_fifth():
 # Refused before anything runs
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "setting, value, allowed",
     [

@@ -179,6 +179,7 @@ def test_theorem_1_holds_with_scale_and_daw():
     np.testing.assert_allclose(daw.x_aw[:, 0], twin.q - daw.q, atol=1e-12)  # x_aw = psi_bar - psi
 
 
+@pytest.mark.slow
 def test_on_the_pushed_panda_scale_drags_every_joint_and_daw_still_holds_the_pose():
     """panda_push_scale against panda_push cut to the same 5 s (clip's metrics are those of the full
     7 s run): the twin is the same to the bit; without compensation the scaled arm runs away."""
@@ -205,6 +206,7 @@ def test_on_the_pushed_panda_scale_drags_every_joint_and_daw_still_holds_the_pos
     assert not np.array_equal(scale_daw["overshoot"], clip_daw["overshoot"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("how", ["file", "--set"])
 def test_an_unknown_policy_is_one_clear_error_and_runs_nothing(how, write_scenario, tmp_path):
     out = tmp_path / "out"

@@ -122,6 +122,7 @@ def test_a_filtered_difference_follows_its_recursion_and_time_constant():
     np.testing.assert_allclose(response, c * (1.0 - np.exp(-t / tau)), rtol=1e-9, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_the_wall_force_sensor_adds_its_noise_and_delay():
     result = _run("paper_force", "duration=6.5", "sensing.wall_force={noise: 0.8, delay: 2}")
     trace = result.traces["daw"]
@@ -133,6 +134,7 @@ def test_the_wall_force_sensor_adds_its_noise_and_delay():
     assert np.array_equal(trace.measured[0], trace.q)  # the joints' sensors stay exact
 
 
+@pytest.mark.slow
 def test_the_recorded_output_is_the_true_one():
     # the force output's y is what the wall applied, not the noisy reading the controller used
     result = _run("paper_force", "duration=6.5", "sensing.wall_force.noise=2.0")

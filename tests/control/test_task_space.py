@@ -435,6 +435,7 @@ NONE_OVERSHOOT_FLOOR = 100.0  # [N]
 NONE_PEAK_XC_FLOOR = 5.0  # [N s]
 
 
+@pytest.mark.slow
 def test_force_overshoot_after_release_daw_near_the_twin_far_below_the_crash():
     """Measured: daw 4.60 N, the unsaturated twin 4.25 N; none hundreds of newtons (chaotic: see
     above; the scenario file lists the neighbouring pulls)."""
@@ -456,6 +457,7 @@ def test_force_overshoot_after_release_daw_near_the_twin_far_below_the_crash():
     assert peak["daw"] < 0.2 * NONE_PEAK_XC_FLOOR  # 0.31 N s (the twin's 0.16)
 
 
+@pytest.mark.slow
 def test_baselines_work_through_the_task_space_excess():
     """Conditional integration and back-calculation read J_y M^-1 (u - sat u) as DAW does: their
     overshoots (7.71 N, 0.15 N) and integrators (peak |x_c| 0.57, 0.46 N s; DAW's 0.31) stay far
@@ -468,6 +470,7 @@ def test_baselines_work_through_the_task_space_excess():
         assert outcome.metrics[name]["peak_abs_xc"][f] < 0.2 * NONE_PEAK_XC_FLOOR
 
 
+@pytest.mark.slow
 def test_the_contact_force_output_keeps_theorem1_only_approximately():
     """Measured: J of f_e with DAW 5.7e-3 N^2 s^3, not round-off (Remark 1: d with varying M; the
     hand leaves the wall; the force is measured one step late; O(h) of the continuous form), yet
@@ -477,6 +480,7 @@ def test_the_contact_force_output_keeps_theorem1_only_approximately():
     assert 1e-4 < j_daw < 0.02
 
 
+@pytest.mark.slow
 def test_run_writes_metrics_figures_and_a_recording_for_the_task_output(cli_run):
     out, result = cli_run(*FORCE_WALL_RUN)  # shared: tests/sim/test_tables.py reads its tables
     assert result.returncode == 0, result.stderr
@@ -487,6 +491,7 @@ def test_run_writes_metrics_figures_and_a_recording_for_the_task_output(cli_run)
         assert (out / name).stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_recording_holds_the_force_its_reference_and_the_saturation(tmp_path):
     import rerun.blueprint as rrb
 

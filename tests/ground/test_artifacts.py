@@ -85,6 +85,7 @@ def test_a_staged_set_moves_in_whole_or_not_at_all(tmp_path):
     assert snapshot(tmp_path) == {"a.txt": b"new a", "b.txt": b"new b"}
 
 
+@pytest.mark.slow
 def test_a_crash_while_writing_the_recording_keeps_every_old_output(tmp_path, monkeypatch):
     """metrics.json and the figures are complete by then; none of them replaces the old ones."""
     outcome = paper_outcome("paper_position")

@@ -67,6 +67,7 @@ def assert_refused(proc: subprocess.CompletedProcess, *fragments: str) -> None:
 # 9: a run owns its folder
 
 
+@pytest.mark.slow
 def test_runs_into_one_folder_replace_each_other_whole_and_keep_the_users_files(tmp_path):
     """run, then compare, then run again (with one law) into one folder: each time the folder holds
     exactly the last run's files, and replay opens the last run's recording, beside the user's own
@@ -105,6 +106,7 @@ def test_runs_into_one_folder_replace_each_other_whole_and_keep_the_users_files(
     assert json.loads((out / RECORD_FILE).read_text())["files"] == sorted(written(third))
 
 
+@pytest.mark.slow
 def test_a_file_the_harness_did_not_write_at_a_name_it_writes_is_refused_before_the_run(tmp_path):
     (tmp_path / "metrics.json").write_text("my own metrics")
     (tmp_path / "daw.png").write_text("my own figure")
@@ -115,6 +117,7 @@ def test_a_file_the_harness_did_not_write_at_a_name_it_writes_is_refused_before_
     assert visible(tmp_path) == {"metrics.json", "daw.png"}
 
 
+@pytest.mark.slow
 def test_two_concurrent_runs_into_one_folder_never_mix(tmp_path):
     """A run holds the folder; a compare started meanwhile is refused (or, had the run finished
     first, replaces it whole): the folder holds one run's files, never some of each."""
@@ -210,6 +213,7 @@ def test_an_empty_out_is_refused(command, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_a_symlinked_out_folder_is_refused(tmp_path):
     target = tmp_path / "elsewhere"
     target.mkdir()
@@ -220,6 +224,7 @@ def test_a_symlinked_out_folder_is_refused(tmp_path):
     assert list(target.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_a_link_planted_at_a_name_the_run_writes_never_writes_through(tmp_path):
     """In a fresh folder the link is the user's and is refused; in a run's folder (the name is in
     its record) the new file replaces the link itself: its target is untouched either way."""
@@ -273,6 +278,7 @@ def diverging(tmp_path_factory):
     return path
 
 
+@pytest.mark.slow
 def test_metrics_against_a_diverged_twin_are_null_with_the_reason_and_marked(diverging, tmp_path):
     proc = run_cli("run", str(diverging), "--out", str(tmp_path / "o"), "--no-rerun", "--quiet")
     assert proc.returncode == 0, proc.stderr
@@ -350,6 +356,7 @@ def test_replay_binds_the_viewer_to_loopback(recording, tmp_path):
     assert (tmp_path / "argv").read_text().splitlines() == ["--bind", "127.0.0.1", str(recording)]
 
 
+@pytest.mark.slow
 def test_a_viewer_that_exits_at_once_with_an_error_fails_replay(recording, tmp_path):
     env = _viewer(tmp_path, "#!/bin/sh\necho 'starting' >&2\necho 'Error: no GPU adapter' >&2\nexit 1\n")
     proc = _replay(recording, env)
@@ -368,6 +375,7 @@ def test_replay_without_a_display_fails_with_the_command_to_run_elsewhere(record
                    f"open it where there is one: rerun {recording}")
 
 
+@pytest.mark.slow
 def test_the_real_viewer_listens_on_loopback_and_its_failure_is_seen(recording, tmp_path):
     """The real rerun binary behind a wrapper that keeps its log: it binds its gRPC server to
     127.0.0.1, then, with no X server at DISPLAY, exits 1, which replay reports."""

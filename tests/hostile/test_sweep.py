@@ -49,6 +49,7 @@ def reference(tmp_path_factory):
 # What a resume may use
 
 
+@pytest.mark.slow
 def test_a_changed_spec_without_its_manifest_uses_none_of_the_old_results(reference, tmp_path):
     spec, done = reference
     out = tmp_path / "out"
@@ -188,6 +189,7 @@ def _signal_and_drain(proc: subprocess.Popen, processes: list[Proc], send) -> tu
     return stdout.decode(), stderr.decode(), seconds
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("how", "code", "said"), [
     ("SIGTERM", 143, "terminated (SIGTERM)"),
     ("SIGINT", 130, "interrupted"),  # Ctrl-C: the terminal signals the whole process group
@@ -228,6 +230,7 @@ def test_a_signalled_sweep_ends_its_workers_and_resumes_to_the_uninterrupted_tab
     assert (out / RESULTS).read_bytes() == (done / RESULTS).read_bytes()
 
 
+@pytest.mark.slow
 def test_a_killed_sweeps_workers_end_with_it_and_its_output_ends(reference, tmp_path):
     spec, _ = reference
     proc, processes = _start("sweep", str(spec), "--out", str(tmp_path / "out"), "--workers", str(WORKERS))
@@ -235,6 +238,7 @@ def test_a_killed_sweeps_workers_end_with_it_and_its_output_ends(reference, tmp_
     assert proc.returncode == -signal.SIGKILL and seconds < GONE_WITHIN
 
 
+@pytest.mark.slow
 def test_a_study_stops_on_sigterm_as_a_sweep_does(tmp_path):
     spec = write_spec(tmp_path, {"name": "coulomb", "compensators": ["daw", "none"],
                                  "grid": {"plant.friction.coulomb": [10.0, 15.0, 20.0, 25.0, 30.0, 35.0]},

@@ -203,6 +203,7 @@ def damage(sweep, folder: Path, steps) -> tuple[set[str], set[str]]:
     return must, may - must
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(steps=st.lists(damages, min_size=1, max_size=3))
 def test_a_damaged_folder_resumes_to_the_full_table_or_is_refused_file_by_file(sweep, steps):
@@ -249,6 +250,7 @@ def test_the_undamaged_folder_resumes_to_the_uninterrupted_table(sweep, tmp_path
     assert (folder / RESULTS).read_bytes() == sweep.reference and not (folder / PARTS).exists()
 
 
+@pytest.mark.slow
 def test_the_real_command_refuses_a_damaged_folder_with_one_line_per_file(sweep, tmp_path):
     folder = tmp_path / "out"
     shutil.copytree(sweep.base, folder)

@@ -55,6 +55,7 @@ def _visual(uri: str) -> str:
     return f'<visual><geometry><mesh filename="{uri}"/></geometry></visual>'
 
 
+@pytest.mark.slow
 def test_files_that_are_no_mesh_or_lie_outside_their_package_are_left_out_of_the_recording(tmp_path):
     """Four decoys on the forearm (a text file named .stl, an OBJ-named system-like file given by
     file://, a valid STL reached by package:// with a '..' out of the package, and a valid STL
@@ -112,6 +113,7 @@ def test_files_that_are_no_mesh_or_lie_outside_their_package_are_left_out_of_the
 FORE_MESH = '<visual><geometry><mesh filename="fore.stl" scale="0.001 0.001 0.001"/></geometry></visual>'
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("old", "new", "element", "value"),
     [

@@ -78,6 +78,7 @@ def test_the_bomb_is_small_and_under_the_alias_limit():
     assert 3 ** len(BOMB) > 1e10
 
 
+@pytest.mark.slow
 def test_expansion_bomb_in_a_scenario_file(tmp_path):
     path = tmp_path / "bomb.yaml"
     path.write_text("".join(f"a{i}: {item}\n" for i, item in enumerate(BOMB)), encoding="utf-8")
@@ -89,6 +90,7 @@ def test_expansion_bomb_in_a_scenario_file(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_expansion_bomb_in_a_set_value(tmp_path):
     value = f"[{', '.join(BOMB)}]"  # one flow sequence: the anchors and their aliases in one line
     proc = run_cli("run", str(BASE), "--set", f"description={value}", "--out", str(tmp_path / "out"),
@@ -97,6 +99,7 @@ def test_expansion_bomb_in_a_set_value(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_expansion_bomb_in_a_sweep_set(tmp_path):
     """A `set:` value is any YAML (the scenario's schema checks it when the base is prepared)."""
     spec = tmp_path / "spec.yaml"
@@ -176,6 +179,7 @@ json_like = st.recursive(
 )
 
 
+@pytest.mark.slow
 @CHEAP
 @given(json_like, st.integers(4, 120))
 def test_shown_values_are_the_start_of_their_repr(value, limit):
@@ -194,6 +198,7 @@ def test_shown_values_survive_cycles_and_huge_integers():
 # 2. Wrong types are refused, YAML 1.2 booleans
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("setting", "field", "words"), [
     ("robot.effort_limit=true", "robot.effort_limit", "got True; a number (a boolean is not a number)"),
     ("plant.joint_limits=off", "plant.joint_limits", "got 'off'; a boolean: true or false"),
@@ -307,6 +312,7 @@ def write_spec(folder: Path, body: str, fixed: str = "{duration: 2.0, disturbanc
     return path
 
 
+@pytest.mark.slow
 def test_sweep_axis_values_of_the_wrong_type_are_refused_before_running(tmp_path):
     spec = write_spec(tmp_path, "grid:\n  plant.friction.coulomb: [25.0, true]\n"
                                 "  controller.gains.kd: [500.0, -1.0]\n")
@@ -361,6 +367,7 @@ def test_every_shipped_yaml_loads_and_validates():
 # 11. Loader left-overs: names, indices, merge keys
 
 
+@pytest.mark.slow
 def test_a_name_that_leaves_runs_is_refused_and_nothing_is_written(tmp_path):
     """runs/.. is the working folder itself: the run would have written its files there."""
     proc = run_cli("run", str(BASE), "--set", "name=..", cwd=tmp_path)
@@ -402,6 +409,7 @@ def test_set_indices_are_plain_digits_in_range(index):
         f"disturbances.{index}", index, "an index from 0 to 0")
 
 
+@pytest.mark.slow
 def test_merge_keys_are_refused_with_their_place(tmp_path):
     path = tmp_path / "merge.yaml"
     text = BASE.read_text(encoding="utf-8").replace(

@@ -86,6 +86,7 @@ def folders(cli_run, tmp_path_factory):
     return {"run": shared, "compare": compare_folder}, run, compare
 
 
+@pytest.mark.slow
 def test_run_writes_a_well_formed_self_contained_report_and_links_it_last(folders):
     base, run, _ = folders
     assert run.returncode == 0, run.stderr
@@ -105,6 +106,7 @@ def test_run_writes_a_well_formed_self_contained_report_and_links_it_last(folder
     assert len(text) < 40_000  # the figures are linked, not embedded
 
 
+@pytest.mark.slow
 def test_the_table_shows_every_metric_of_metrics_json_with_its_unit(folders):
     base, _, _ = folders
     out = base["run"]
@@ -128,6 +130,7 @@ def test_the_table_shows_every_metric_of_metrics_json_with_its_unit(folders):
                 assert unit == units[metric], (comp, metric, cell)
 
 
+@pytest.mark.slow
 def test_compare_writes_a_report_with_a_row_per_compensator_and_the_twin(folders):
     base, _, compare = folders
     assert compare.returncode == 0, compare.stderr
@@ -141,6 +144,7 @@ def test_compare_writes_a_report_with_a_row_per_compensator_and_the_twin(folders
     assert compare.stdout.splitlines()[-1] == f"report: {(out / REPORT_FILE).absolute()}"
 
 
+@pytest.mark.slow
 def test_the_same_run_gives_the_same_report(folders):
     base, _, compare = folders
     first = (base["compare"] / REPORT_FILE).read_bytes()
@@ -152,6 +156,7 @@ def test_the_same_run_gives_the_same_report(folders):
     assert info["started"].encode() not in first  # the times stay in run_info.json
 
 
+@pytest.mark.slow
 def test_the_scenario_as_run_shows_the_file_and_the_overrides(folders):
     base, _, _ = folders
     text, _ = _page(base["run"])
@@ -162,6 +167,7 @@ def test_the_scenario_as_run_shows_the_file_and_the_overrides(folders):
     assert "duration: 2.0\n" in text  # the validated scenario, overrides applied
 
 
+@pytest.mark.slow
 def test_every_string_from_the_scenario_is_escaped(tmp_path, write_scenario):
     doc = paper_document()
     doc.update(duration=2.0, description='<script>alert("x")</script> & <b>bold</b>')
@@ -179,6 +185,7 @@ def test_every_string_from_the_scenario_is_escaped(tmp_path, write_scenario):
     assert not {tag for tag, _ in page.tags} & {"script", "b", "i"}
 
 
+@pytest.mark.slow
 def test_a_multi_output_run_has_a_row_per_compensator_and_output(cli_run):
     out, proc = cli_run(*ARM_RUN)
     assert proc.returncode == 0, proc.stderr
@@ -196,6 +203,7 @@ def test_a_multi_output_run_has_a_row_per_compensator_and_output(cli_run):
     assert float(number) == pytest.approx(value, rel=1e-5, abs=1e-300) and unit == "rad"
 
 
+@pytest.mark.slow
 def test_the_report_says_whether_the_run_used_the_locked_versions(folders):
     base, _, _ = folders
     text, _ = _page(base["run"])

@@ -6,9 +6,11 @@ import pytest
 from tests.conftest import paper_outcome
 
 WINDOWS = {"paper_position": (1.0, 4.0), "paper_force": (1.0, 6.0)}
+PAPERS = ["paper_position", pytest.param("paper_force", marks=pytest.mark.slow)]
+"""Sec. 5.2 takes seconds to run at 0.1 ms (the fast lane checks the claims on 5.1)."""
 
 
-@pytest.mark.parametrize("name", ["paper_position", "paper_force"])
+@pytest.mark.parametrize("name", PAPERS)
 def test_without_compensator_x_c_grows_about_linearly_while_saturated(name):
     outcome = paper_outcome(name)
     trace = outcome.result.traces["none"]
@@ -25,14 +27,14 @@ def test_without_compensator_x_c_grows_about_linearly_while_saturated(name):
     assert abs(x[-1] - x[0]) > 0.5 * outcome.metrics["none"]["peak_abs_xc"][0]
 
 
-@pytest.mark.parametrize("name", ["paper_position", "paper_force"])
+@pytest.mark.parametrize("name", PAPERS)
 def test_daw_overshoot_is_at_least_five_times_smaller(name):
     m = paper_outcome(name).metrics
     assert m["none"]["overshoot"][0] > 0
     assert m["daw"]["overshoot"][0] * 5 <= m["none"]["overshoot"][0]
 
 
-@pytest.mark.parametrize("name", ["paper_position", "paper_force"])
+@pytest.mark.parametrize("name", PAPERS)
 def test_daw_x_c_stays_near_the_twins(name):
     outcome = paper_outcome(name)
     twin = outcome.result.twin.x_c[:, 0]

@@ -69,6 +69,7 @@ def _overshoot(t, y, yd, release):
     return max(0.0, max(-s * (yk - ydk) for yk, ydk in zip(y[i:], yd[i:], strict=True)))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("scenario", "force", "release", "tolerance"),
     [("paper_position", False, 4.0, 0.03), ("paper_force", True, 6.0, 0.05)],
@@ -83,6 +84,7 @@ def test_overshoot_matches_plain_ode(scenario, force, release, tolerance, compen
     assert measured == pytest.approx(expected, rel=tolerance), (measured, expected)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("scenario", "force", "window"),
     [("paper_position", False, (1.0, 4.0)), ("paper_force", True, (1.0, 6.0))],

@@ -154,6 +154,7 @@ def test_metrics_json_the_sweep_table_and_the_terminal_table_carry_the_time_at_t
     assert "at limit" not in metrics_table(quiet, joints, outcome.experiment.output.units)
 
 
+@pytest.mark.slow
 def test_a_gate_that_forbids_the_stop_fails_when_joint6_strikes_it(write_scenario):
     doc = shipped_document("panda_push_stops")
     doc["expect"] = {"none": {"time_at_joint_limit": {"max": 0.0}},

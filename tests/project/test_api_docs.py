@@ -7,6 +7,8 @@ import re
 import subprocess
 import sys
 
+import pytest
+
 import dawr_mj
 from tests.conftest import ROOT
 
@@ -47,6 +49,7 @@ def test_every_public_name_is_in_the_python_api_section():
     assert "`dawr_mj.__all__`" in section  # it says which names are the stable surface
 
 
+@pytest.mark.slow
 def test_the_python_api_sections_code_runs_as_written(tmp_path):
     """Its blocks, in order, in one interpreter, from a folder whose `scenarios/` is the checkout's
     (so the sweep's run folder lands in the temporary folder)."""

@@ -14,6 +14,7 @@ import time
 
 import jupytext
 import nbformat
+import pytest
 from nbclient import NotebookClient
 
 from tests.conftest import ROOT
@@ -42,6 +43,7 @@ def test_paper_5_1_prints_the_overshoots_and_the_ratio_of_J(tmp_path):
     assert len(lines) == 3 and seconds < 30
 
 
+@pytest.mark.slow
 def test_gain_sweep_prints_a_table_of_every_gain_and_law(tmp_path):
     out, seconds = _run_example("gain_sweep.py", tmp_path)
     lines = out.splitlines()
@@ -72,6 +74,7 @@ def test_the_notebook_is_the_current_conversion_of_its_script():
     assert all(not cell.get("outputs") for cell in committed.cells), "commit the notebook without outputs"
 
 
+@pytest.mark.slow
 def test_the_notebook_runs_end_to_end_in_a_kernel(tmp_path, monkeypatch):
     copy = tmp_path / "paper.ipynb"
     shutil.copy(EXAMPLES / "paper.ipynb", copy)

@@ -34,6 +34,7 @@ def _scenario(tmp_path, **robot):
     return path, doc
 
 
+@pytest.mark.slow
 def test_mujoco_refuses_the_inertia_and_the_message_points_to_balance_inertia(tmp_path):
     path, _ = _scenario(tmp_path)
     proc = run_cli("run", str(path), "--out", str(tmp_path / "out"), "--no-rerun")
@@ -47,6 +48,7 @@ def test_mujoco_refuses_the_inertia_and_the_message_points_to_balance_inertia(tm
     )
 
 
+@pytest.mark.slow
 def test_balanced_the_parity_check_names_the_difference_and_the_tolerance_that_would_pass(tmp_path):
     path, _ = _scenario(tmp_path, balance_inertia=True)
     proc = run_cli("run", str(path), "--out", str(tmp_path / "out"), "--no-rerun")
@@ -65,6 +67,7 @@ def test_balanced_the_parity_check_names_the_difference_and_the_tolerance_that_w
     ), proc.stderr
 
 
+@pytest.mark.slow
 def test_balanced_with_that_tolerance_it_runs_and_reports_the_difference(tmp_path):
     path, _ = _scenario(tmp_path, balance_inertia=True)
     out = tmp_path / "out"

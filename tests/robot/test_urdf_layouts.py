@@ -90,6 +90,7 @@ LAYOUTS = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("layout", list(LAYOUTS))
 def test_meshes_of_other_projects_layouts_reach_the_recording(tmp_path, layout):
     urdf, upper, upper_dir, fore, fore_dir, robot = LAYOUTS[layout]
@@ -112,6 +113,7 @@ def test_meshes_of_other_projects_layouts_reach_the_recording(tmp_path, layout):
     assert blobs == expected
 
 
+@pytest.mark.slow
 def test_a_missing_mesh_warns_once_and_the_run_goes_on_without_it(tmp_path):
     """The fore link's mesh (visual and collision, one URI) is not there: one warning line, the run
     is the one it would be with the mesh (the plant reads no meshes), and the recording has the
@@ -160,6 +162,7 @@ def test_a_missing_mesh_warns_once_and_the_run_goes_on_without_it(tmp_path):
     assert f"Meshes not found, left out of the 3D view: {missing}." in info
 
 
+@pytest.mark.slow
 def test_mesh_dirs_that_do_not_exist_are_refused(tmp_path):
     urdf = _arm(tmp_path / "arm.urdf", upper="meshes/upper.obj", fore="meshes/fore.stl")
     proc = run_cli("run", str(_scenario(tmp_path, urdf, mesh_dirs=["assets"])), "--no-rerun",

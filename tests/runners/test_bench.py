@@ -91,6 +91,7 @@ def test_interleaved_medians_pool_a_repeated_name(monkeypatch):
     assert bench.interleaved_medians(schedule, 1, warmup=False) == {"floor": 2, "loop": 10}
 
 
+@pytest.mark.slow
 def test_bench_report_has_every_key():
     report = json.loads(json.dumps(bench.report(TINY)))  # as `--json` prints it
     assert {"machine", "workloads", "scaling", "mujoco_batch", "recording", "sweeps", "end_to_end",
@@ -150,6 +151,7 @@ def test_bench_report_has_every_key():
         assert name in text
 
 
+@pytest.mark.slow
 def test_bench_json_quick_has_the_contract_keys():
     proc = run_cli("bench", "--json", "--quick", "--steps", "20", "--repeats", "1", "--batch", "4")
     assert proc.returncode == 0, proc.stderr
@@ -162,6 +164,7 @@ def test_bench_json_quick_has_the_contract_keys():
     assert not {"scaling", "mujoco_batch", "recording", "sweeps", "end_to_end"} & set(report)
 
 
+@pytest.mark.slow
 def test_bench_refuses_bad_sizes():
     proc = run_cli("bench", "--steps", "1")
     assert proc.returncode == 2 and "--steps" in proc.stderr

@@ -7,6 +7,7 @@ import pytest
 from tests.conftest import SCENARIOS, paper_document, run_cli
 
 
+@pytest.mark.slow
 def test_run_prints_a_table_and_writes_metrics(cli_run):
     out, proc = cli_run("run", str(SCENARIOS / "paper_position.yaml"), "--no-rerun")  # shared: test_overlay
     assert proc.returncode == 0, proc.stderr
@@ -41,6 +42,7 @@ def test_wrong_type_exits_2(tmp_path, write_scenario):
     assert "field 'duration'" in err and "'long'" in err
 
 
+@pytest.mark.slow
 def test_non_hurwitz_gains_exit_2(tmp_path, write_scenario):
     err = _bad(tmp_path, write_scenario,
                lambda d: d["controller"].update(gains={"level": "acceleration", "kp": 1, "kd": 1, "ki": 9}))

@@ -8,6 +8,8 @@ from __future__ import annotations
 import struct
 import xml.etree.ElementTree as ElementTree
 
+import pytest
+
 from dawr_mj.io.run_folder import LOCK_FILE, RECORD_FILE
 from tests.conftest import SCENARIOS, run_cli
 
@@ -23,6 +25,7 @@ def _visible(folder) -> set[str]:
     return {p.name for p in folder.iterdir()} - {LOCK_FILE, RECORD_FILE} if folder.exists() else set()
 
 
+@pytest.mark.slow
 def test_joints_draws_the_joints_named_in_their_order(tmp_path):
     result = run_cli("run", *PUSH, "--out", str(tmp_path), "--joints", "panda_joint2,panda_joint6")
     assert result.returncode == 0, result.stderr
@@ -30,6 +33,7 @@ def test_joints_draws_the_joints_named_in_their_order(tmp_path):
     assert struct.unpack(">II", data[16:24]) == (1600, 900)  # two cells of 800 x 900 side by side
 
 
+@pytest.mark.slow
 def test_an_unknown_joint_is_one_line_of_bad_input_and_nothing_is_written(tmp_path):
     out = tmp_path / "out"
     result = run_cli("compare", *PUSH, "--out", str(out), "--joints", "panda_joint6,panda_jiont2")
@@ -51,6 +55,7 @@ def test_an_empty_joint_name_is_refused_by_the_parser(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_svg_on_a_paper_column_twice_gives_the_same_bytes_and_a_pdf_run_replaces_them(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     for out in (a, b):

@@ -40,6 +40,7 @@ def no_display(monkeypatch):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
 
 
+@pytest.mark.slow
 def test_run_writes_the_recording(run_folders):
     base, proc, _ = run_folders
     assert proc.returncode == 0, proc.stderr
@@ -83,6 +84,7 @@ def test_replay_without_display_fails_with_the_command_to_run_elsewhere(run_fold
     )
 
 
+@pytest.mark.slow
 def test_replay_accepts_the_rrd_file_itself(run_folders, no_display):
     base, _, _ = run_folders
     rrd = base["with"] / "recording.rrd"
@@ -110,6 +112,7 @@ def test_replay_folder_without_recording_is_bad_input(run_folders):
     )
 
 
+@pytest.mark.slow
 def test_replay_of_a_file_that_is_no_recording_is_bad_input(run_folders):
     base, _, _ = run_folders
     metrics = base["with"] / "metrics.json"
@@ -118,6 +121,7 @@ def test_replay_of_a_file_that_is_no_recording_is_bad_input(run_folders):
     assert f"error: {metrics}: not a rerun recording" in proc.stderr
 
 
+@pytest.mark.slow
 def test_a_pipe_is_refused_without_blocking(tmp_path):
     """Reading a FIFO for the magic bytes would wait for a writer forever."""
     fifo = tmp_path / "recording.rrd"
@@ -210,6 +214,7 @@ def _web_replay(*args: str):
         proc.wait(timeout=30)
 
 
+@pytest.mark.slow
 def test_replay_web_serves_the_recording_on_localhost_only_until_ctrl_c(run_folders, tmp_path, no_display):
     base, _, _ = run_folders
     rrd = base["with"] / "recording.rrd"
@@ -245,6 +250,7 @@ def test_replay_web_serves_the_recording_on_localhost_only_until_ctrl_c(run_fold
                 pass
 
 
+@pytest.mark.slow
 def test_replay_web_sigterm_stops_the_viewer_too(run_folders, no_display):
     """The viewer runs in its own session: dawr-mj must stop it when it is itself stopped."""
     base, _, _ = run_folders
@@ -279,6 +285,7 @@ def test_replay_web_refuses_a_port_out_of_range(run_folders, port):
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 def test_replay_web_refuses_a_port_already_taken(run_folders):
     base, _, _ = run_folders
     with socket.socket() as taken:
@@ -291,6 +298,7 @@ def test_replay_web_refuses_a_port_already_taken(run_folders):
                            "use); give a free port, or leave --port out for a free one\n")
 
 
+@pytest.mark.slow
 def test_replay_web_of_a_folder_without_recording_is_bad_input(run_folders):
     base, _, _ = run_folders
     proc = run_cli("replay", str(base["without"]), "--web", timeout=60)

@@ -29,6 +29,7 @@ def _share_near(image: np.ndarray, rgb: tuple[int, int, int], tolerance: int = 4
     return float((np.abs(pixels - np.array(rgb)).max(axis=2) <= tolerance).mean())
 
 
+@pytest.mark.slow
 def test_a_screenshot_at_a_sim_time_is_a_picture_of_the_runs(recording, tmp_path):
     shot = tmp_path / "release.png"
     proc = run_cli("replay", str(recording), "--screenshot", "1.5", "--out", str(shot), timeout=300)

@@ -35,6 +35,7 @@ def test_diverging_row_is_marked_and_the_others_finish(loop):
     assert none.status == "ok" and none.t.size == 4500
 
 
+@pytest.mark.slow
 def test_divergence_is_reported_in_metrics_json(tmp_path, write_scenario):
     doc = paper_document()
     doc["duration"] = 4.5
@@ -48,6 +49,7 @@ def test_divergence_is_reported_in_metrics_json(tmp_path, write_scenario):
     assert metrics["compensators"]["none"]["status"] == "ok"
 
 
+@pytest.mark.slow
 def test_same_scenario_gives_byte_identical_metrics(cli_run):
     outs = []
     for again in (0, 1):  # two runs (tests/sim/test_tables.py compares their traces.parquet)
@@ -90,6 +92,7 @@ def test_a_diverging_arm_row_is_marked_and_the_others_finish(loop):
     assert none.status == "ok" and none.t.size == 300
 
 
+@pytest.mark.slow
 def test_a_diverged_arm_run_writes_metrics_figures_and_a_recording_up_to_the_divergence(tmp_path):
     from tests.io.recording.test_recording import assert_follows, read_entities
 
@@ -110,6 +113,7 @@ def test_a_diverged_arm_run_writes_metrics_figures_and_a_recording_up_to_the_div
         assert_follows(entities, f"{run}/panda_joint4/q", trace.t, trace.q[:, 3])  # up to its end
 
 
+@pytest.mark.slow
 def test_an_arm_scenario_gives_byte_identical_metrics_and_a_separate_run_info(cli_run):
     outs = []
     for again in (0, 1):

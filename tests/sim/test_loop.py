@@ -88,7 +88,18 @@ def _assert_equal(batched, oracle, tolerance=0.0):
                 assert np.max(np.abs(x - y)) <= tolerance * scale, (a.label, field)
 
 
-@pytest.mark.parametrize("case", list(CASES))
+SLOW_CASES = {
+    "wall contact, force output (sec. 5.2)", "force output, period 5 h", "task-space force output",
+    "task-space pose output, exact discrete form", "sensing: encoder, noise, filtered velocity, delay",
+    "sensing: noisy, delayed wall force, period 5 h", "a real arm: sensors, drives and stops together",
+    "sensing on the arm", "arm against a wall, joint output", "joint output, eq. (4) friction, joint force",
+    "drives with a lag and a rate limit, period 4 h, laws fed the applied force",
+}
+"""The cases of 2 s or more (the fast lane keeps the others)."""
+
+
+@pytest.mark.parametrize("case", [pytest.param(c, marks=pytest.mark.slow) if c in SLOW_CASES else c
+                                  for c in CASES])
 def test_the_batched_loop_equals_the_oracle_bit_for_bit(case):
     name, overrides = CASES[case]
     exp = build(load_scenario(SCENARIOS / f"{name}.yaml", overrides))
@@ -96,6 +107,7 @@ def test_the_batched_loop_equals_the_oracle_bit_for_bit(case):
     _assert_equal(simulate(exp), simulate_oracle(exp))
 
 
+@pytest.mark.slow
 def test_all_five_laws_on_the_paper_position_experiment():
     """Five saturated rows: the batched M^-1 solve runs; on the slider M is a scalar, so the
     numbers stay equal bit for bit."""
@@ -106,6 +118,7 @@ def test_all_five_laws_on_the_paper_position_experiment():
     _assert_equal(simulate(exp), simulate_oracle(exp))
 
 
+@pytest.mark.slow
 def test_all_laws_on_the_pushed_arm_equal_the_oracle_through_the_batched_solve():
     """Five saturated rows on a 7-DOF arm: the batched M^-1 solve runs, and since the oracle's
     one-row solve uses the same (world-frame) ABA, the numbers are equal to the bit."""
@@ -158,7 +171,7 @@ def test_rows_must_put_the_saturated_ones_first():
         run_rows(rows_of(exp, ["unsaturated", "daw"], [False, True]))
 
 
-@pytest.mark.parametrize("name", ["bench_panda", "paper_force"])
+@pytest.mark.parametrize("name", ["bench_panda", pytest.param("paper_force", marks=pytest.mark.slow)])
 def test_a_batch_of_simulations_steps_like_one_mjdata_per_row(name, monkeypatch):
     """From `BATCH_STEP_ROWS` rows on the plant steps with `mujoco.batch.Batch`: the same numbers,
     the wall's force included (read from the contact sensor either way)."""

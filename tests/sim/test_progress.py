@@ -82,6 +82,7 @@ def runs(cli_run, tmp_path_factory):
     return {"piped": piped_folder, "shown": base / "shown", "quiet": base / "quiet"}, piped, shown, quiet
 
 
+@pytest.mark.slow
 def test_a_run_on_a_terminal_shows_the_simulated_time_then_each_stage(runs):
     _, _, shown, _ = runs
     assert shown.returncode == 0, shown.stderr
@@ -95,6 +96,7 @@ def test_a_run_on_a_terminal_shows_the_simulated_time_then_each_stage(runs):
     assert lines.index(bar[0]) == 1  # between the build and the metrics
 
 
+@pytest.mark.slow
 def test_progress_changes_neither_stdout_nor_a_byte_of_the_results(runs):
     base, piped, shown, _ = runs
     assert piped.returncode == 0, piped.stderr
@@ -107,6 +109,7 @@ def test_progress_changes_neither_stdout_nor_a_byte_of_the_results(runs):
         assert (base["piped"] / name).read_bytes() == (base["shown"] / name).read_bytes(), name
 
 
+@pytest.mark.slow
 def test_quiet_silences_the_progress_on_a_terminal(runs):
     base, piped, _, quiet = runs
     assert quiet.returncode == 0, quiet.stderr
@@ -114,6 +117,7 @@ def test_quiet_silences_the_progress_on_a_terminal(runs):
     assert quiet.stdout == piped.stdout.replace(str(base["piped"]), str(base["quiet"]))
 
 
+@pytest.mark.slow
 def test_compare_shows_its_progress_too(tmp_path):
     proc = run_cli_on_terminal("compare", str(SCENARIOS / "paper_position.yaml"), "--out", str(tmp_path),
                                "--no-rerun", *SHORT)
@@ -143,6 +147,7 @@ def check_folder(tmp_path):
     return tmp_path
 
 
+@pytest.mark.slow
 def test_check_numbers_the_scenarios_and_says_which_it_did_not_check(check_folder):
     shown = run_cli_on_terminal("check", str(check_folder))
     assert shown.returncode == 0, shown.stdout + shown.stderr
@@ -159,6 +164,7 @@ def test_check_numbers_the_scenarios_and_says_which_it_did_not_check(check_folde
     assert quiet.stderr == "" and quiet.stdout == shown.stdout
 
 
+@pytest.mark.slow
 def test_bench_shows_its_stages_on_a_terminal_and_keeps_its_json_clean():
     args = ("bench", "--json", "--quick", "--steps", "20", "--repeats", "1", "--batch", "3")
     shown = run_cli_on_terminal(*args)

@@ -49,6 +49,7 @@ def _assert_same(together, alone) -> None:
             assert np.array_equal(getattr(a, field), getattr(b, field)), (label, field)
 
 
+@pytest.mark.slow
 def test_a_batch_of_points_gives_each_the_numbers_it_gets_alone():
     experiments = [_slider(overrides) for overrides in VARIANTS.values()]
     assert len({batch_key(exp) for exp in experiments}) == 1
@@ -62,6 +63,7 @@ def test_a_batch_of_points_gives_each_the_numbers_it_gets_alone():
     assert len(finals) == len(VARIANTS)
 
 
+@pytest.mark.slow
 def test_payloads_of_other_masses_and_knowledge_share_a_batch():
     payloads = ["{mass: 1.0, known: false, body: carriage}", "{mass: 2.0, known: false, body: carriage}",
                 "{mass: 2.0, known: true, body: carriage}",
@@ -88,6 +90,7 @@ def test_equal_laws_share_one_object_and_unequal_ones_do_not():
     assert sorted(batch.row_point[-3:]) == [0, 1, 2]
 
 
+@pytest.mark.slow
 def test_a_point_that_diverges_leaves_the_others_as_they_are_alone():
     wild = _slider(["controller.gains={level: acceleration, kp: 1.0e12, kd: 1.0e9, ki: 1.0e12}",
                     "robot.effort_limit=1.0e9"], duration=4.5)
@@ -191,6 +194,7 @@ def _assert_together_is_alone(job, chosen) -> None:
     assert all(row.status == "ok" for rows in together for row in rows[:2])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", STACKED, ids=[p.stem for p in STACKED])
 def test_every_shipped_sweep_over_stackable_fields_gives_the_same_rows_batched_as_point_by_point(path: Path):
     """Three points of each such sweep: one batch, whose rows equal their rows run one by one."""
@@ -207,6 +211,7 @@ def test_the_robustness_sweeps_points_do_not_batch(path: Path):
     assert not all(stackable(key) for key in spec.axis_keys) and len(set(keys)) == 3
 
 
+@pytest.mark.slow
 def test_points_of_their_own_run_together_give_the_rows_they_give_alone():
     """A robustness sweep's first and last points asked for together: two simulations, whose rows
     are those of each point run alone."""

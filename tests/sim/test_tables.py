@@ -96,6 +96,7 @@ def _assert_wide_equals_traces(table, outcome, *, measured: bool = False) -> Non
     assert start == table.num_rows
 
 
+@pytest.mark.slow
 def test_traces_parquet_of_a_run_equals_the_trace_arrays_sample_for_sample(runs):
     out = runs("paper_position.yaml", *POSITION)
     table = pq.read_table(out / "traces.parquet")
@@ -114,6 +115,7 @@ def test_traces_parquet_of_a_run_equals_the_trace_arrays_sample_for_sample(runs)
     assert [row["row"] for row in json.loads(meta[b"rows"])] == ["none", "daw", "unsaturated"]
 
 
+@pytest.mark.slow
 def test_the_run_says_it_wrote_traces_parquet_and_the_report_lists_it(runs, tmp_path):
     out = runs("paper_position.yaml", *POSITION)
     page = (out / "report.html").read_text(encoding="utf-8")
@@ -126,6 +128,7 @@ def test_the_run_says_it_wrote_traces_parquet_and_the_report_lists_it(runs, tmp_
     assert list(dict.fromkeys(rows.to_pylist())) == [*dawr_mj.COMPENSATORS, "unsaturated"]
 
 
+@pytest.mark.slow
 def test_the_same_scenario_gives_byte_identical_traces(runs):
     a = runs("paper_position.yaml", *POSITION) / "traces.parquet"
     b = runs("paper_position.yaml", *POSITION, again=1) / "traces.parquet"
@@ -134,6 +137,7 @@ def test_the_same_scenario_gives_byte_identical_traces(runs):
     assert a.read_bytes() != other.read_bytes()  # the comparison can tell two runs apart
 
 
+@pytest.mark.slow
 def test_a_task_space_run_has_output_named_and_joint_named_columns(cli_run):
     out, proc = cli_run(*FORCE_WALL_RUN)  # with its recording: tests/control/test_task_space.py reads it
     assert proc.returncode == 0, proc.stderr
@@ -150,6 +154,7 @@ def test_a_task_space_run_has_output_named_and_joint_named_columns(cli_run):
     assert np.any(table.column("f_wall").to_numpy() > 1.0)  # the hand presses on the wall
 
 
+@pytest.mark.slow
 def test_imperfect_sensing_adds_the_measured_columns(runs):
     out = runs("paper_position.yaml", *POSITION, *SENSING)
     table = pq.read_table(out / "traces.parquet")
@@ -161,6 +166,7 @@ def test_imperfect_sensing_adds_the_measured_columns(runs):
     assert json.loads(table.schema.metadata[b"units"])["q_measured.slider"] == "m"
 
 
+@pytest.mark.slow
 def test_a_diverged_row_holds_only_the_samples_it_recorded(runs):
     out = runs("paper_position.yaml", *UNSTABLE)
     table = pq.read_table(out / "traces.parquet")
@@ -177,6 +183,7 @@ def test_a_diverged_row_holds_only_the_samples_it_recorded(runs):
     assert rows["none"] == {"row": "none", "saturated": True, "status": "ok", "samples": 4500}
 
 
+@pytest.mark.slow
 def test_the_long_form_has_n_times_signals_rows_and_pivots_back_to_the_arrays():
     outcome = _outcome("panda_force_wall.yaml", *FORCE_WALL, sensitivity=True)
     result = outcome.result
@@ -201,6 +208,7 @@ def test_the_long_form_has_n_times_signals_rows_and_pivots_back_to_the_arrays():
         assert np.array_equal(f_wall["value"].to_numpy(), trace.f_wall)
 
 
+@pytest.mark.slow
 def test_to_pandas_is_the_long_form_with_categoricals():
     outcome = _outcome("paper_position.yaml", *POSITION)
     frame = outcome.result.to_pandas()
@@ -219,6 +227,7 @@ def test_to_pandas_is_the_long_form_with_categoricals():
     assert np.array_equal(y, outcome.result.traces["daw"].x_aw[:, 0, 0])
 
 
+@pytest.mark.slow
 def test_metrics_frame_and_metrics_dict_match_metrics_json(cli_run):
     out, _ = cli_run(*FORCE_WALL_RUN)
     document = json.loads((out / "metrics.json").read_text())
@@ -245,6 +254,7 @@ def test_metrics_frame_and_metrics_dict_match_metrics_json(cli_run):
     assert checked > len(frame) * len(METRICS) // 2
 
 
+@pytest.mark.slow
 def test_every_trace_array_has_named_axes_with_labels_of_its_shape():
     trace = _outcome("panda_force_wall.yaml", *FORCE_WALL, sensitivity=True).result.traces["daw"]
     assert set(TRACE_AXES) == {"t", "q", "qd", "y", "dy", "y_d", "e", "x_c", "x_aw", "u", "sat_u",
@@ -261,6 +271,7 @@ def test_every_trace_array_has_named_axes_with_labels_of_its_shape():
         trace.axis_labels("qdd")
 
 
+@pytest.mark.slow
 def test_the_tables_need_no_pandas_until_a_frame_is_asked_for():
     code = (
         "import sys\n"

@@ -500,6 +500,7 @@ def test_set_values_are_parsed_as_safely_as_files():
 
 # --- through the real command line -----------------------------------------------------------
 
+@pytest.mark.slow
 def test_each_class_of_bad_input_exits_2_naming_file_and_field(write_scenario, tmp_path):
     """One `dawr-mj check` over many bad files: all are reported together, none is run."""
     cases = {}
@@ -532,6 +533,7 @@ def test_each_class_of_bad_input_exits_2_naming_file_and_field(write_scenario, t
         assert f"field '{field or '(document)'}': got " in line
 
 
+@pytest.mark.slow
 def test_run_refuses_an_output_folder_that_is_a_file_before_running(tmp_path):
     target = tmp_path / "taken"
     target.write_text("not a folder")

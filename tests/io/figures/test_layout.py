@@ -148,6 +148,7 @@ def _write(tmp_path, options, name="a"):
                          effort_limit=np.full(2, LIMIT), options=options)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fmt", ["png", "pdf", "svg"])
 def test_each_format_writes_a_valid_file_with_the_same_bytes_every_time(tmp_path, fmt):
     options = FigureOptions(fmt=fmt, preset="paper-2col")
@@ -165,6 +166,7 @@ def test_each_format_writes_a_valid_file_with_the_same_bytes_every_time(tmp_path
         assert Image.open(io.BytesIO(data)).size[0] == 2148  # 7.16 in at 300 dpi
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("preset, width, dpi", [("screen", 8.0, 100), ("paper-1col", 3.5, 300),
                                                 ("paper-2col", 7.16, 300)])
 def test_a_presets_png_has_its_width_in_inches_and_its_dpi(tmp_path, preset, width, dpi):

@@ -23,6 +23,7 @@ def _png_size(path) -> tuple[int, int]:
     return struct.unpack(">II", data[16:24])
 
 
+@pytest.mark.slow
 def test_paper_figures_are_pngs_of_the_promised_size_and_deterministic(tmp_path):
     outcome = paper_outcome("paper_position")
     limit = outcome.experiment.plant.effort_limit
@@ -70,6 +71,7 @@ def test_long_lines_keep_their_extremes_when_thinned():
     assert _envelope(short, short)[1] is short
 
 
+@pytest.mark.slow
 def test_run_writes_the_figures_beside_metrics_json(cli_run):
     out, result = cli_run("run", str(SCENARIOS / "paper_position.yaml"), "--no-rerun")  # shared: test_cli
     assert result.returncode == 0, result.stderr
@@ -78,6 +80,7 @@ def test_run_writes_the_figures_beside_metrics_json(cli_run):
     assert _png_size(out / "overlay.png") == (800, 900)
 
 
+@pytest.mark.slow
 def test_compare_runs_every_compensator_with_the_scenarios_parameters(tmp_path):
     result = run_cli(
         "compare", str(SCENARIOS / "paper_position.yaml"), "--out", str(tmp_path),

@@ -30,12 +30,20 @@ def context():
     return Context(outcome=_shared)
 
 
+@pytest.mark.slow
 def test_every_block_of_readme_is_current(context):
     from dawr_mj.runners.numbers.blocks import regenerate
 
     stale, written = regenerate([README], check=True, context=context)
     assert written == []
     assert stale == [], "\n".join(map(str, stale)) + "\nregenerate with `dawr-mj numbers README.md`"
+
+
+def test_the_block_of_sec_5_1_is_current(context):
+    """The fast lane's part of the test above: one block, from one run of seconds."""
+    from dawr_mj.runners.numbers.blocks import regenerate
+
+    assert regenerate([README], check=True, context=context, only=["paper_5_1"]) == ([], [])
 
 
 def test_readme_holds_every_block():
@@ -55,6 +63,7 @@ def _edited(text: str, name: str) -> str:
     return text[:cell.start()] + changed + text[cell.end():]
 
 
+@pytest.mark.slow
 def test_check_fails_naming_the_block_whose_number_was_edited(context, tmp_path):
     from dawr_mj.runners.numbers.blocks import regenerate
 
@@ -108,6 +117,7 @@ def _no_runs(name, compensators=None):
     raise AssertionError(f"a stamp check ran {name}")
 
 
+@pytest.mark.slow
 def test_a_sensitive_row_gets_a_footnote_mark():
     """panda_force_wall's uncompensated arm crashes into the wall: its row is sensitive, DAW's not."""
     from dawr_mj.runners.numbers.runs import SENSITIVE_MARK, SENSITIVE_NOTE, task_space_table

@@ -67,6 +67,7 @@ def _metrics_json_value(document: dict, label: str, metric: str, output: str) ->
     return math.nan if value is None else value
 
 
+@pytest.mark.slow
 def test_the_short_suite_writes_every_file_with_a_row_per_law_and_a_group_per_scenario(short_suite):
     out, result = short_suite
     for name in ("league.md", "league.csv", "suite.json", "timing.json", "suite_heatmap.png"):
@@ -88,6 +89,7 @@ def test_the_short_suite_writes_every_file_with_a_row_per_law_and_a_group_per_sc
     assert (out / "suite_heatmap.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
 def test_the_table_holds_the_runs_metrics_json_values(short_suite):
     out, _ = short_suite
     header, rows = _table(out)
@@ -115,6 +117,7 @@ def test_the_table_holds_the_runs_metrics_json_values(short_suite):
     assert checked == len(NAMES) * len(rows) * len(TABLE_METRICS)
 
 
+@pytest.mark.slow
 def test_a_best_baseline_is_never_worse_than_its_default_on_the_criterion(short_suite):
     out, _ = short_suite
     document = json.loads((out / "suite.json").read_text())
@@ -128,6 +131,7 @@ def test_a_best_baseline_is_never_worse_than_its_default_on_the_criterion(short_
     assert position["values"]["daw"]["J"] < 1e-12 * position["values"]["none"]["J"]
 
 
+@pytest.mark.slow
 def test_subsets_run_only_what_they_name_and_the_same_suite_gives_the_same_files(tmp_path):
     args = ["suite", "--short", "--laws", "daw,none", "--scenarios", "ur5_payload,two_link_step", "-q"]
     first, second = tmp_path / "a", tmp_path / "b"
@@ -147,6 +151,7 @@ def test_subsets_run_only_what_they_name_and_the_same_suite_gives_the_same_files
     assert json.loads((first / "timing.json").read_text())["seconds"] > 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("option", "value", "said"), [
     ("--laws", "none,dwa", f"got 'dwa'; one of {', '.join(LAWS)} (did you mean 'daw'?)"),
     ("--scenarios", "paper_positon", "got 'paper_positon'; one of panda_force_wall"),
@@ -309,6 +314,7 @@ def test_every_suite_scenario_with_a_coulomb_estimate_also_runs_with_the_smoothe
     assert chosen.overrides == variants["tanh"] and chosen.path == entry.path and chosen.joint == entry.joint
 
 
+@pytest.mark.slow
 def test_a_variant_is_its_own_column_group_with_its_own_numbers_and_scans(short_suite):
     out, _ = short_suite
     document = json.loads((out / "suite.json").read_text())
@@ -352,6 +358,7 @@ def test_a_variant_whose_override_is_invalid_is_refused_before_anything_runs(tmp
 # ---- the out folder is held as a run's
 
 
+@pytest.mark.slow
 def test_a_file_at_one_of_the_suite_s_names_that_dawr_mj_did_not_write_is_refused_and_kept(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
@@ -364,6 +371,7 @@ def test_a_file_at_one_of_the_suite_s_names_that_dawr_mj_did_not_write_is_refuse
     assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == ["league.md"]
 
 
+@pytest.mark.slow
 def test_a_second_suite_into_a_held_folder_is_refused_at_once(tmp_path):
     from dawr_mj.io.run_folder import RunFolder
 
@@ -384,6 +392,7 @@ README = SUITE_DIR.parent.parent / "README.md"
 PUBLISH = ["suite", "--short", "--laws", "none,daw", "--scenarios", "two_link_step,two_link_step+tanh", "-q"]
 
 
+@pytest.mark.slow
 def test_readme_publishes_the_tables_between_the_markers_and_the_docs_beside_it(tmp_path):
     """A copy of the project's README: only its generated part changes, to the tables of this
     suite; league.md and the heatmap land in its docs/, byte for byte the suite's own."""
@@ -453,6 +462,7 @@ def test_the_project_readme_has_the_markers_once():
 # ---- the expect: gates keep the suite's conclusions
 
 
+@pytest.mark.slow
 def test_a_gate_fails_when_its_conclusion_flips(tmp_path):
     """`dawr-mj check` on a copy of paper_position whose fixed setting no longer carries the
     conclusion (backcalc at its default T_t = 0.354 s, 1.96 x DAW's overshoot, not the tuned 2 ms):

@@ -34,6 +34,7 @@ def full(tmp_path_factory):
     return spec, folder / "out"
 
 
+@pytest.mark.slow
 def test_the_table_follows_the_axes_then_the_compensators(full):
     _, out = full
     rows = _rows(out)
@@ -44,6 +45,7 @@ def test_the_table_follows_the_axes_then_the_compensators(full):
     assert all(r["status"] == "ok" for r in rows)
 
 
+@pytest.mark.slow
 def test_limit_then_resume_gives_the_table_of_the_whole_sweep(full, tmp_path):
     spec, reference = full
     out = tmp_path / "out"
@@ -73,6 +75,7 @@ def with_set(full, tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_set_changes_every_run_as_the_specs_own_set_would(full, with_set, tmp_path):
     _, reference = full
     plain, changed = _rows(reference), _rows(with_set)
@@ -84,6 +87,7 @@ def test_set_changes_every_run_as_the_specs_own_set_would(full, with_set, tmp_pa
     assert json.loads((with_set / "sweep.json").read_text())["set"] == [KI]
 
 
+@pytest.mark.slow
 def test_a_resume_must_repeat_the_set(full, with_set):
     spec, _ = full
     for other in ([], ["--set", "controller.gains.ki=3000"]):  # the fingerprint holds --set
@@ -94,6 +98,7 @@ def test_a_resume_must_repeat_the_set(full, with_set):
     assert proc.returncode == 0 and "(4 already done, 0 run" in proc.stdout, proc.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("override", "section"), [
     ("disturbances.0.value=50", "grid"),
     ("plant.friction.viscous=40", "random.uniform"),
@@ -183,6 +188,7 @@ def test_table_order_sorts_numbers_keeps_listed_order_otherwise_and_samples_by_d
     assert [step for _, _, step in order] == draws * 6  # draw order
 
 
+@pytest.mark.slow
 def test_a_two_axis_grid_with_a_plot_is_drawn_as_heatmaps(full, tmp_path):
     """The CLI's summary.png is `sweep_plot.summary_figure`'s heatmaps with the metrics' units:
     the same bytes as drawing the table here. The plot block is not part of the fingerprint, so

@@ -36,6 +36,7 @@ def spec_and_local_table(tmp_path_factory):
     return spec, (local.out / "results.parquet").read_bytes(), folder
 
 
+@pytest.mark.slow
 def test_ray_and_local_executors_give_the_same_table(local_ray, spec_and_local_table):
     spec, local_bytes, folder = spec_and_local_table
     report = run_sweep(spec, out=folder / "ray", executor="ray", workers=2, progress=False)
@@ -44,6 +45,7 @@ def test_ray_and_local_executors_give_the_same_table(local_ray, spec_and_local_t
     assert ray.is_initialized()  # a Ray the sweep did not start is left running
 
 
+@pytest.mark.slow
 def test_batched_chunks_give_the_same_table_on_ray_locally_and_point_by_point(local_ray, tmp_path):
     """24 points that batch (friction x the push's value): 2 workers take chunks of 6, each one
     simulation of 6 points as rows, on Ray as on local processes; `--batch 1` runs every point on
@@ -63,6 +65,7 @@ def test_batched_chunks_give_the_same_table_on_ray_locally_and_point_by_point(lo
     assert timing["peak_rss_bytes"]["worker"] > 50e6 and timing["peak_rss_bytes"]["driver"] > 50e6
 
 
+@pytest.mark.slow
 def test_cli_joins_a_running_cluster_by_address(local_ray, spec_and_local_table):
     spec, local_bytes, folder = spec_and_local_table
     address = local_ray.address_info["gcs_address"]
@@ -86,6 +89,7 @@ def test_without_ray_the_ray_executor_is_bad_input_naming_the_extra(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_an_address_nothing_listens_on_is_bad_input_at_once(tmp_path):
     spec = write_spec(tmp_path, {"grid": {"controller.gains.kd": [500.0]}})
     proc = run_cli("sweep", str(spec), "--executor", "ray", "--address", "127.0.0.1:1",

@@ -197,6 +197,7 @@ def mixed(tmp_path_factory):
     return spec, report
 
 
+@pytest.mark.slow
 def test_failing_and_diverging_points_are_rows_not_the_end(mixed):
     spec, report = mixed
     rows = {(r["controller.gains.kd"] if r["controller.gains.kd"] == r["controller.gains.kd"] else "nan",
@@ -277,6 +278,7 @@ def test_resume_runs_only_new_points(mixed, tmp_path):
 # Kill and resume: a real `python -m dawr_mj sweep` killed with SIGKILL
 
 
+@pytest.mark.slow
 def test_a_killed_sweep_resumes_to_the_uninterrupted_table(tmp_path):
     """48 points that batch (friction and the push's value): on one worker two chunks of 24 points,
     each one simulation; killed once the first is on disk, resumed on two workers."""
@@ -336,6 +338,7 @@ XY_URDF = """<?xml version="1.0"?>
 """
 
 
+@pytest.mark.slow
 def test_two_outputs_give_a_column_per_metric_and_output(tmp_path):
     from dawr_mj.runners.run import run_scenario
     from dawr_mj.spec.scenario import load_scenario

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pyarrow.parquet as pq
+import pytest
 from PIL import Image
 
 from tests.conftest import run_cli
@@ -13,6 +14,7 @@ def _spec(folder, name: str, grid: dict, plot: dict):
                       name=f"{name}.yaml")
 
 
+@pytest.mark.slow
 def test_a_study_runs_each_sweep_and_draws_them_side_by_side(tmp_path):
     noise = _spec(tmp_path, "noise", {"sensing.position_noise": [1.0e-5, 1.0e-4]},
                   {"x": "sensing.position_noise", "x_scale": "log", "y_scale": "log",
@@ -36,6 +38,7 @@ def test_a_study_runs_each_sweep_and_draws_them_side_by_side(tmp_path):
     assert again.returncode == 0 and again.stdout.count("(2 already done, 0 run") == 2, again.stdout
 
 
+@pytest.mark.slow
 def test_a_study_refuses_a_sweep_without_one_axis_and_a_plot(tmp_path):
     two_axes = _spec(tmp_path, "two", {"sensing.delay": [0, 1], "sensing.position_noise": [0.0, 1.0e-5]},
                      {"x": "sensing.delay"})
