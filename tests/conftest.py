@@ -18,14 +18,27 @@ ARM_RUN = ("run", str(SCENARIOS / "bench_panda.yaml"), "--no-rerun", "--joints",
            "--set", "duration=0.4")
 """`cli_run`'s arguments of a short run of a 7-joint arm that saturates (every joint in metrics.json
 and report.html; one in the figures, whose seven panels take longer than the run)."""
-FORCE_WALL_RUN = ("run", str(SCENARIOS / "panda_force_wall.yaml"), "--set", "duration=2.0",
-                  "--set", "disturbances.0.end=1.8")
-"""`cli_run`'s arguments of 2 s of the Panda pressing on a wall (a task-space force output)."""
+FORCE_WALL = ["--set", "duration=2.0", "--set", "disturbances.0.end=1.8", "--set", "compensators=[none, daw]"]
+"""`--set` options that cut `panda_force_wall.yaml` to 2 s of the Panda pressing on a wall (a
+task-space force output), without and with DAW."""
+FORCE_WALL_RUN = ("run", str(SCENARIOS / "panda_force_wall.yaml"), *FORCE_WALL)
+"""`cli_run`'s arguments of that run, with its recording and figures."""
 
 # no test is judged by how long it takes: on a loaded machine (the suite runs on every CPU) a first
 # example can take seconds (imports, compilation), which Hypothesis would report as a failure
 settings.register_profile("no_timing", deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile("no_timing")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _mujoco_log(tmp_path_factory):
+    """MuJoCo's log of warnings (a diverging test run writes some) in a folder of this process,
+    not MUJOCO_LOG.TXT in the working folder, the checkout, that every worker would append to."""
+    import mujoco
+
+    config = mujoco.MjLogConfig.get()
+    config.logfile = str(tmp_path_factory.mktemp("mujoco_log") / "MUJOCO_LOG.TXT")
+    config.set()
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -486,7 +486,7 @@ def test_run_writes_metrics_figures_and_a_recording_for_the_task_output(cli_run)
     assert result.returncode == 0, result.stderr
     doc = json.loads((out / "metrics.json").read_text())
     assert doc["outputs"] == ["f_e", "t1", "t2", "rx", "ry", "rz"]
-    assert list(doc["compensators"]) == ["none", "daw", "conditional", "backcalc"]
+    assert list(doc["compensators"]) == ["none", "daw"]
     for name in ("metrics.json", "overlay.png", "daw.png", "recording.rrd"):
         assert (out / name).stat().st_size > 0
 

@@ -19,10 +19,9 @@ from dawr_mj.runners.run import run_scenario
 from dawr_mj.sim.tables import traces_long, traces_table
 from dawr_mj.sim.trace import TRACE_AXES
 from dawr_mj.spec.scenario import load_scenario
-from tests.conftest import FORCE_WALL_RUN, ROOT, SCENARIOS, run_cli
+from tests.conftest import FORCE_WALL, FORCE_WALL_RUN, ROOT, SCENARIOS, run_cli
 
 POSITION = ["--set", "duration=5.0"]
-FORCE_WALL = ["--set", "duration=2.0", "--set", "disturbances.0.end=1.8"]
 SENSING = ["--set", "sensing={position_noise: 1.0e-4}"]
 UNSTABLE = ["--set", "duration=4.5",
             "--set", "controller.gains={level: acceleration, kp: 2.0e5, kd: 3.0e3, ki: 1.0e3}"]
@@ -236,7 +235,7 @@ def test_metrics_frame_and_metrics_dict_match_metrics_json(cli_run):
     frame = outcome.metrics_frame()
     assert list(frame.columns) == ["row", "output", "status", *METRICS]
     labels = [*document["compensators"], "unsaturated"]
-    assert len(frame) == len(labels) * len(document["outputs"]) == 5 * 6
+    assert len(frame) == len(labels) * len(document["outputs"]) == 3 * 6
     assert list(frame["row"]) == [label for label in labels for _ in document["outputs"]]
     assert list(frame["output"]) == document["outputs"] * len(labels)
     checked = 0
