@@ -7,6 +7,7 @@ from html.parser import HTMLParser
 
 import pytest
 
+from dawr_mj.compensators import COMPENSATORS
 from dawr_mj.conventions import METRICS
 from dawr_mj.io.locked_versions import describe, lock_status
 from dawr_mj.io.report import REPORT_FILE
@@ -138,8 +139,9 @@ def test_compare_writes_a_report_with_a_row_per_compensator_and_the_twin(folders
     text, page = _page(out)
     doc = json.loads((out / "metrics.json").read_text())
     assert [row[0] for row in page.rows] == [*doc["compensators"], "unsaturated"]
-    assert len(page.rows) == 7  # six laws and the twin
-    assert all((out / src).is_file() for src in page.sources()) and len(page.sources()) == 7
+    assert len(page.rows) == len(COMPENSATORS) + 1  # every built-in law and the twin
+    assert all((out / src).is_file() for src in page.sources())
+    assert len(page.sources()) == len(COMPENSATORS) + 1
     assert "recording.rrd" not in text and "--no-rerun" in text  # no recording to replay, and it says why
     assert compare.stdout.splitlines()[-1] == f"report: {(out / REPORT_FILE).absolute()}"
 

@@ -9,6 +9,7 @@ import yaml
 
 from dawr_mj.builders.experiment import build
 from dawr_mj.builders.rows import simulate
+from dawr_mj.compensators import COMPENSATORS
 from dawr_mj.sim.loop import PROGRESS_UPDATES
 from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import SCENARIOS, SHORT, paper_document, run_cli, run_cli_on_terminal, screen_lines
@@ -124,7 +125,8 @@ def test_compare_shows_its_progress_too(tmp_path):
     assert proc.returncode == 0, proc.stderr
     lines = screen_lines(proc.stderr)
     assert any(line.startswith("paper_position  2.0/2.0 s sim |") for line in lines), lines
-    assert any(line.startswith("paper_position: figures (7 PNG) ... ") for line in lines), lines
+    figures = len(COMPENSATORS) + 1  # one per built-in law and the overlay
+    assert any(line.startswith(f"paper_position: figures ({figures} PNG) ... ") for line in lines), lines
 
 
 @pytest.fixture
