@@ -12,10 +12,7 @@ import subprocess
 import sys
 import time
 
-import jupytext
-import nbformat
 import pytest
-from nbclient import NotebookClient
 
 from tests.conftest import ROOT
 
@@ -65,6 +62,9 @@ def _cells(nb) -> list[tuple]:
 
 
 def test_the_notebook_is_the_current_conversion_of_its_script():
+    import jupytext  # here, not at collection: a third of a second
+    import nbformat
+
     committed = nbformat.read(EXAMPLES / "paper.ipynb", as_version=4)
     # what `jupytext --to ipynb examples/paper.py` writes
     text = jupytext.writes(jupytext.read(EXAMPLES / "paper.py"), fmt="ipynb")
@@ -76,6 +76,9 @@ def test_the_notebook_is_the_current_conversion_of_its_script():
 
 @pytest.mark.slow
 def test_the_notebook_runs_end_to_end_in_a_kernel(tmp_path, monkeypatch):
+    import nbformat
+    from nbclient import NotebookClient
+
     copy = tmp_path / "paper.ipynb"
     shutil.copy(EXAMPLES / "paper.ipynb", copy)
     before = (EXAMPLES / "paper.ipynb").read_bytes()

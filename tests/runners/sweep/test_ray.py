@@ -7,23 +7,29 @@ import sys
 
 import pytest
 
-os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # before Ray's import: loopback only
-import ray  # noqa: E402
-
 from dawr_mj.runners.sweep.runner import run_sweep
 from dawr_mj.runners.sweep.spec import load_sweep
 from tests.conftest import ROOT, run_cli
 from tests.runners.sweep.test_runner import write_spec
+
+os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # before Ray's import: loopback only
+
+
+def _ray():
+    """Ray, imported by the first test that needs it (not at collection: it takes most of a second)."""
+    import ray
+
+    return ray
 
 
 @pytest.fixture(scope="module")
 def local_ray():
     # Ray 2.60 swaps a loopback node address for the machine's own unless told (at import) that
     # this is no cluster: then every Ray process listens on 127.0.0.1 only
-    context = ray.init(num_cpus=2, include_dashboard=False, logging_level="WARNING")
+    context = _ray().init(num_cpus=2, include_dashboard=False, logging_level="WARNING")
     assert context.address_info["node_ip_address"] == "127.0.0.1"
     yield context
-    ray.shutdown()
+    _ray().shutdown()
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +48,7 @@ def test_ray_and_local_executors_give_the_same_table(local_ray, spec_and_local_t
     report = run_sweep(spec, out=folder / "ray", executor="ray", workers=2, progress=False)
     assert report.ran == 4 and report.statuses == {"ok": 9, "error": 3}
     assert (report.out / "results.parquet").read_bytes() == local_bytes
-    assert ray.is_initialized()  # a Ray the sweep did not start is left running
+    assert _ray().is_initialized()  # a Ray the sweep did not start is left running
 
 
 @pytest.mark.slow
@@ -73,7 +79,7 @@ def test_cli_joins_a_running_cluster_by_address(local_ray, spec_and_local_table)
                    "--out", str(folder / "cli"), "--workers", "2")
     assert proc.returncode == 0, proc.stderr
     assert (folder / "cli" / "results.parquet").read_bytes() == local_bytes
-    assert ray.is_initialized() and ray.cluster_resources().get("CPU") == 2  # the CLI only disconnected
+    assert _ray().is_initialized() and _ray().cluster_resources().get("CPU") == 2  # the CLI only disconnected
 
 
 def test_without_ray_the_ray_executor_is_bad_input_naming_the_extra(tmp_path):
