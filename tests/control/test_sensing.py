@@ -1,6 +1,8 @@
 """The controller's sensors (dawr_mj.control.sensing), each effect checked against its definition on a
 recorded trace; the loop's use of them is compared with the oracle in tests/sim/test_loop.py."""
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -122,9 +124,17 @@ def test_a_filtered_difference_follows_its_recursion_and_time_constant():
     np.testing.assert_allclose(response, c * (1.0 - np.exp(-t / tau)), rtol=1e-9, atol=1e-12)
 
 
+@functools.cache
+def _noisy_wall_force():
+    """Sec. 5.2 (a 1 s push) read by a wall-force sensor with noise 0.8 N and a delay of 2 steps:
+    25,000 samples, run once for the two tests below."""
+    return _run("paper_force", "duration=2.5", "disturbances.0.end=2.0",
+                "sensing.wall_force={noise: 0.8, delay: 2}")
+
+
 @pytest.mark.slow
 def test_the_wall_force_sensor_adds_its_noise_and_delay():
-    result = _run("paper_force", "duration=6.5", "sensing.wall_force={noise: 0.8, delay: 2}")
+    result = _noisy_wall_force()
     trace = result.traces["daw"]
     # the force the controller reads at step k is the contact force MuJoCo left after step k - 1
     true_at_start = np.concatenate([[0.0], trace.f_wall[:-1]])
@@ -137,8 +147,7 @@ def test_the_wall_force_sensor_adds_its_noise_and_delay():
 @pytest.mark.slow
 def test_the_recorded_output_is_the_true_one():
     # the force output's y is what the wall applied, not the noisy reading the controller used
-    result = _run("paper_force", "duration=6.5", "sensing.wall_force.noise=2.0")
-    trace = result.traces["none"]
+    trace = _noisy_wall_force().traces["none"]
     true_at_start = np.concatenate([[0.0], trace.f_wall[:-1]])
     np.testing.assert_allclose(trace.y[:, 0], true_at_start, rtol=0, atol=1e-9)
     assert np.max(np.abs(trace.measured[2] - true_at_start)) > 1.0
