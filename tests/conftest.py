@@ -69,9 +69,11 @@ def paper_outcome(name: str, compensators: tuple[str, ...] | None = None):
     return run_scenario(load_scenario(SCENARIOS / f"{name}.yaml"), compensators=chosen, sensitivity=True)
 
 
-def run_cli(*args: str, cwd: Path | None = None, timeout: float = 600) -> subprocess.CompletedProcess:
-    """The real `dawr-mj` in a subprocess, importing this checkout."""
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+def run_cli(*args: str, cwd: Path | None = None, timeout: float = 600,
+            pythonpath: tuple[Path, ...] = ()) -> subprocess.CompletedProcess:
+    """The real `dawr-mj` in a subprocess, importing this checkout (after the folders of
+    `pythonpath`: a plugin's)."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(map(str, [*pythonpath, ROOT]))}
     return subprocess.run(
         [sys.executable, "-m", "dawr_mj", *args],
         cwd=cwd or ROOT, env=env, capture_output=True, text=True, timeout=timeout,

@@ -7,7 +7,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from dawr_mj.compensators.base import Compensator, LoopFacts
-from dawr_mj.compensators.registry import resolve_law
+from dawr_mj.compensators.registry import building, resolve_law
 from dawr_mj.control.gains import PidGains
 from dawr_mj.errors import Problem, ScenarioError
 from dawr_mj.robot.model import RobotModel
@@ -74,7 +74,8 @@ def make_compensator(exp: LoopSource, name: str, rows: int) -> Compensator:
     Per-output parameters (a number, or one per output) become (m,) arrays; a value the law
     refuses (a ValueError, or a TypeError for a parameter it does not take) is a ScenarioError
     naming `compensators.INDEX`. A user law (compensators.registry) is found the same way in
-    every process: by its `class:` path if the entry has one, else by name.
+    every process: by its `class:` path if the entry has one, else by name; anything else its
+    `from_params` or `__init__` raises, `SystemExit` too, is that problem as well (`building`).
     """
     scenario = exp.scenario
     spec = scenario.compensator_spec(name)
@@ -88,7 +89,9 @@ def make_compensator(exp: LoopSource, name: str, rows: int) -> Compensator:
     }
     try:
         law = resolve_law(name, getattr(spec, "law_class", None))
-        return law.from_params(loop_facts(exp), rows, **params)
+        facts = loop_facts(exp)
+        with building(name, law):
+            return law.from_params(facts, rows, **params)
     except (ValueError, TypeError) as exc:
         value = spec.model_dump(by_alias=True)
         raise ScenarioError([Problem(scenario.source, where, value, str(exc))]) from None

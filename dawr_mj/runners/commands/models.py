@@ -8,7 +8,7 @@ from dawr_mj.runners.commands.exits import EXIT_OK
 def models(args) -> int:
     from dawr_mj.builders.experiment import load_check
     from dawr_mj.compensators.declaration import builtin_laws
-    from dawr_mj.compensators.registry import ENTRY_POINT_GROUP, installed_laws
+    from dawr_mj.compensators.registry import ENTRY_POINT_GROUP, loadable_installed_laws
     from dawr_mj.robot.registry import known_robots
 
     rows = [("name", "DOF", "effort limits [N or N m]", "parity", "description")]
@@ -28,7 +28,7 @@ def models(args) -> int:
     width = max(map(len, laws))
     for name, law in laws.items():
         print(f"  {name.ljust(width)}  {law.description}")
-    installed = installed_laws()
+    installed = loadable_installed_laws()  # one that does not load: a warning line, not listed
     for name, path in installed.items():
         print(f"  {name} = {path}  (entry point group {ENTRY_POINT_GROUP})")
     if not installed:

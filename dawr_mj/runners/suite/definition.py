@@ -214,10 +214,12 @@ def choose(given: Sequence[str] | None, known: Sequence[str], option: str) -> li
 
 
 def suite_laws() -> list[str]:
-    """Every law a scenario may name: built-ins, registered and installed plugins, in that order."""
-    from dawr_mj.compensators.registry import known_names
+    """Every law a scenario may name: built-ins, registered and installed plugins, in that order;
+    an installed one that does not load is left out, with a warning (`loadable_installed_laws`)."""
+    from dawr_mj.compensators.registry import installed_laws, known_names, loadable_installed_laws
 
-    return known_names()
+    broken = installed_laws().keys() - loadable_installed_laws().keys()
+    return [name for name in known_names() if name not in broken]
 
 
 @dataclass(frozen=True)
