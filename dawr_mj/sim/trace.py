@@ -154,6 +154,11 @@ def memory_budget() -> int:
     return int(min(MEMORY_BUDGET_CAP, MEMORY_BUDGET_FRACTION * physical))
 
 
+def budget_text(budget: int) -> str:
+    """The memory budget as a refusal names it."""
+    return f"the memory budget of {budget / GIB:.3g} GiB (min(8 GiB, 60 % of physical memory))"
+
+
 def require_memory(scenario, steps: float, *, rows: int, nv: int, m: int) -> None:
     """Refuse a run whose traces (`trace.trace_bytes`) would exceed `trace.memory_budget()`,
     before anything is allocated: a ScenarioError naming `duration`, the estimate and the remedies."""
@@ -171,7 +176,7 @@ def require_memory(scenario, steps: float, *, rows: int, nv: int, m: int) -> Non
                 scenario.duration,
                 f"the traces would need about {need / GIB:.3g} GiB "
                 f"({steps:.3g} steps x {rows} rows x {nv} joints), "
-                f"above the memory budget of {budget / GIB:.3g} GiB (min(8 GiB, 60 % of physical memory)); "
+                f"above {budget_text(budget)}; "
                 f"shorten the duration (at most {longest:.4g} s at plant.timestep {timestep:g} s), "
                 "lengthen plant.timestep, run fewer compensators, or give run and compare "
                 "--no-sensitivity (the sensitivity measure runs every row twice)",

@@ -22,7 +22,7 @@ from dawr_mj.runners.bench.common import (
 from dawr_mj.runners.bench.floor import FLOOR, Floor
 from dawr_mj.sim.loop import run_rows
 from dawr_mj.sim.progress import Progress, announce
-from dawr_mj.sim.trace import Trace
+from dawr_mj.sim.trace import GIB, Trace, budget_text, memory_budget, trace_bytes
 from dawr_mj.spec.loading import load_scenario
 
 WORKLOAD_OVERRIDES = {"wall_force": ("disturbances.0.start=0.05",)}
@@ -79,6 +79,33 @@ def workload(
         "batch_ratio": ratios["batch_ratio"],
         "targets": targets_met(ratios, TARGETS),
     }
+
+
+def too_large(sizes: Sizes) -> str | None:
+    """Why the workloads' timed runs cannot be had, or None: their largest, the batch of
+    `sizes.batch` rows of `sizes.steps` steps, would need more memory for its traces than runs
+    and sweeps may take (`trace.trace_bytes` against `trace.memory_budget`). Checked before any
+    row is made: a huge `--batch` or `--steps` is refused at once, not met by a MemoryError."""
+    budget = memory_budget()
+    for name, path in WORKLOADS.items():
+        exp = build(load_scenario(path, list(WORKLOAD_OVERRIDES.get(name, ()))))
+        nv, m, measured = exp.model.nv, len(exp.output.names), not exp.scenario.sensing.is_exact
+        row_step = trace_bytes(1, 1, nv, m, measured=measured)
+        need = row_step * sizes.steps * sizes.batch
+        if need <= budget:
+            continue
+        most_rows = int(budget // (row_step * sizes.steps))
+        flag, value, allowed = (
+            ("--batch", sizes.batch, f"at --steps {sizes.steps}, --batch from 2 to {most_rows}")
+            if most_rows >= 2
+            else ("--steps", sizes.steps, f"--steps at most {int(budget // (row_step * 2))} (with --batch 2)")
+        )
+        return (
+            f"{flag} {value}: the {name} workload's batch of {sizes.batch} rows x {sizes.steps} steps "
+            f"({path.name}, {nv} joints) would need about {need / GIB:.3g} GiB of traces, above "
+            f"{budget_text(budget)}; {allowed}"
+        )
+    return None
 
 
 def measure(sizes: Sizes = FULL, *, progress: Progress | None = None) -> dict:

@@ -1,4 +1,5 @@
-"""`dawr-mj bench`: checks its sizes and that the scenarios it times are there, then runs the bench."""
+"""`dawr-mj bench`: checks its sizes (within memory too) and that the scenarios it times are there, then
+runs the bench."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ def bench(args) -> int:
     import dataclasses
     import json
 
-    from dawr_mj.runners.bench import common
+    from dawr_mj.runners.bench import common, workloads
     from dawr_mj.runners.bench.report import format_report, report
     from dawr_mj.sim.progress import terminal_progress
 
@@ -33,6 +34,10 @@ def bench(args) -> int:
     sizes = common.QUICK if args.quick else common.FULL
     given = {"steps": args.steps, "repeats": args.repeats, "batch": args.batch}
     sizes = dataclasses.replace(sizes, **{key: value for key, value in given.items() if value is not None})
+    problem = workloads.too_large(sizes)
+    if problem:
+        print(f"error: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     with terminal_progress("bench", quiet=args.quiet) as progress:
         document = report(sizes, quick=args.quick, progress=progress)
     if args.json:
