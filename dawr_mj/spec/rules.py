@@ -49,7 +49,16 @@ def consistency_problems(scenario: Scenario) -> list[Problem]:
             file, "duration", scenario.duration,
             f"at least two plant steps: >= {2 * timestep:g} s at plant.timestep {timestep:g} s",
         ))
-    if period is not None and control_steps(period, timestep) is None:
+    every = None if period is None else control_steps(period, timestep)
+    if every is not None and steps <= every + 1 and 2 <= round(steps) <= every:
+        # all rows start alike: with one control step they differ by one held u's clamp alone
+        problems.append(Problem(
+            file, "controller.period", period,
+            f"shorter than duration ({scenario.duration:g} s): with {period:g} s the controller acts "
+            "once, at t = 0, and holds u to the end (every row's J would be 0); at most "
+            f"{(round(steps) - 1) * timestep:g} s, or a duration of at least {period + timestep:g} s",
+        ))
+    if period is not None and every is None:
         # dm_control's rule and wording: the controller acts on whole physics steps
         problems.append(Problem(
             file, "controller.period", period,

@@ -201,6 +201,31 @@ def test_a_control_period_shorter_than_the_plant_step_is_refused(period):
     assert only(doc, built=False).field == "controller.period"
 
 
+@pytest.mark.parametrize("period", [10.0, 12.0])
+def test_a_control_period_at_or_beyond_the_duration_is_refused(period):
+    """The controller would act once, at t = 0: every row alike but for one held u's clamp, and
+    every J 0, which reads as a result."""
+    doc = paper_document()  # duration 10 s, plant.timestep 1 ms
+    doc["controller"]["period"] = period
+    p = only(doc, built=False)
+    assert (p.field, p.value) == ("controller.period", period)
+    assert p.allowed.startswith(f"shorter than duration (10 s): with {period:g} s the controller acts"), p
+    assert p.allowed.endswith(f"at most 9.999 s, or a duration of at least {period + 0.001:g} s"), p
+    doc["controller"]["period"] = 9.999  # the longest period that fits: it acts twice
+    assert build(validate_scenario(doc, file="s.yaml")).control_every == 9999
+
+
+@pytest.mark.slow
+def test_the_cli_refuses_a_control_period_as_long_as_the_run(tmp_path):
+    proc = run_cli("run", "scenarios/paper_position.yaml", "--set", "controller.period=10.0",
+                   "--out", str(tmp_path / "out"))
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    (line,) = proc.stderr.splitlines()
+    assert line.startswith("error: scenarios/paper_position.yaml: field 'controller.period': got 10.0; "
+                           "shorter than duration (10 s)"), line
+    assert not (tmp_path / "out").exists()
+
+
 def test_whole_multiples_are_accepted_despite_rounding():
     doc = paper_document()
     doc["controller"]["period"] = 0.003  # 0.003 / 0.001 = 2.9999999999999996
