@@ -299,7 +299,11 @@ def test_a_huge_integer_is_a_problem_not_a_value_error(tmp_path):
         read_yaml(path)
 
 
-def write_spec(folder: Path, body: str, fixed: str = "{duration: 2.0, disturbances.0.end: 1.5}") -> Path:
+FIXED = "{duration: 2.0, disturbances.0.end: 1.5}"
+"""A sweep spec's `set:` that shortens paper_position.yaml to 2 s (tests/conftest.py's SHORT)."""
+
+
+def write_spec(folder: Path, body: str, fixed: str = FIXED) -> Path:
     """A sweep spec over paper_position.yaml: `body` (its axes) and `fixed` as its `set:`."""
     path = folder / "spec.yaml"
     path.write_text(f"scenario: {BASE}\nset: {fixed}\n{body}", encoding="utf-8")
@@ -334,6 +338,40 @@ def test_each_kind_of_axis_and_set_value_of_the_wrong_type_is_the_specs(tmp_path
         prepare_job(load_sweep(spec))
     (problem,) = info.value.problems
     assert (problem.file, problem.field, problem.value) == (str(spec), field, value), problem
+
+
+@pytest.mark.slow
+def test_an_axis_that_leads_nowhere_in_the_base_is_refused_before_running(tmp_path):
+    """`--set disturbances=[]` leaves no `disturbances.0` for the axis to set: every point would be
+    an error row of a sweep that exits 0."""
+    spec = write_spec(tmp_path, "grid: {disturbances.0.value: [80.0, 98.0]}\n", "{duration: 2.0}")
+    proc = run_cli("sweep", str(spec), "--set", "disturbances=[]", "--out", str(tmp_path / "out"))
+    line = refused(proc, str(spec), "field 'grid.disturbances.0.value'")
+    assert line.endswith(f"a place in the base scenario ({BASE} with the spec's set and any --set): "
+                         "at 'disturbances.0', no index: the list is empty"), line
+    assert not (tmp_path / "out").exists()
+    # an axis inside a place another axis makes is the points' to judge: the base has one disturbance
+    push = "{kind: joint_force, joint: slider, value: 50.0, start: 0.5, end: 1.5}"
+    axes = f"grid:\n  disturbances: [[{push}, {push}]]\n  disturbances.1.value: [80.0, 98.0]\n"
+    assert prepare_job(load_sweep(write_spec(tmp_path, axes))).compensators == ("none", "daw")
+
+
+@pytest.mark.parametrize(("fixed", "body", "field", "why"), [
+    (FIXED, "random: {seed: 1, n: 2, uniform: {disturbances.3.value: [80.0, 98.0]}}",
+     "random.uniform.disturbances.3.value", "at 'disturbances.3', an index from 0 to 0"),
+    ("{duration: 2.0, disturbances: []}", "grid: {disturbances.0.value: [80.0]}",
+     "grid.disturbances.0.value", "at 'disturbances.0', no index: the list is empty"),
+    (FIXED, "grid: {duration.seconds: [2.0]}",
+     "grid.duration.seconds", "at 'duration', a mapping or list to set 'seconds' in"),
+])
+def test_an_axis_path_missing_from_the_base_is_the_specs_problem(tmp_path, fixed, body, field, why):
+    spec = write_spec(tmp_path, body + "\n", fixed)
+    with pytest.raises(ScenarioError) as info:
+        prepare_job(load_sweep(spec))
+    (problem,) = info.value.problems
+    assert (problem.file, problem.field) == (str(spec), field), problem
+    assert problem.allowed.startswith("a place in the base scenario"), problem
+    assert problem.allowed.endswith(why), problem
 
 
 def test_a_wrong_value_of_the_right_type_stays_a_points_error_row(tmp_path):

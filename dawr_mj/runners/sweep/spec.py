@@ -503,7 +503,11 @@ def _axis_type_problems(spec: SweepSpec, base_doc: dict, base_file: str) -> list
     """Axis values of the wrong type for their field (a `true` for a number), found before any
     point runs: a typo in the spec, not a result. A wrong value of the right type (a negative
     gain) stays the error row of its point. Each listed value is tried on the base alone; a
-    linspace's or a random axis's values are all floats, so one of them stands for the rest."""
+    linspace's or a random axis's values are all floats, so one of them stands for the rest.
+
+    An axis that leads nowhere in the base (`disturbances.0.value` once `--set disturbances=[]`
+    emptied the list) would make every point an error row: it is refused too, unless another
+    axis above it (`disturbances`) makes the place."""
     axes = {**spec.grid_values(), **{key: [float(low)] for key, (low, _) in
                                       (spec.random.uniform.items() if spec.random else [])}}
     sections = {key: "grid" if key in spec.grid else "random.uniform" for key in axes}
@@ -513,11 +517,20 @@ def _axis_type_problems(spec: SweepSpec, base_doc: dict, base_file: str) -> list
         for value in tried:
             try:
                 doc = apply_overrides(copy.deepcopy(base_doc), [f"{key}={yaml_value(value)}"], file=base_file)
-            except ScenarioError:  # a place only another axis makes (disturbances.1): left to the points
-                continue
+            except ScenarioError as exc:
+                if not any(key.startswith(f"{other}.") for other in axes):  # else the points' to judge
+                    problems += [_nowhere(spec, f"{sections[key]}.{key}", p) for p in exc.problems]
+                break
             problems += [Problem(spec.source, f"{sections[key]}.{p.field}", p.value, p.allowed)
                          for p in wrong_type_problems(doc, file=base_file, under=key)]
     return problems
+
+
+def _nowhere(spec: SweepSpec, field: str, problem: Problem) -> Problem:
+    """An axis whose path is not in the base scenario: `problem` says where it stops."""
+    return Problem(spec.source, field, problem.value,
+                   f"a place in the base scenario ({problem.file} with the spec's set and any --set): "
+                   f"at '{problem.field}', {problem.allowed}")
 
 
 def _shadowed(spec: SweepSpec, item: str) -> Problem | None:
