@@ -4,9 +4,10 @@ as the document spells it, what the field takes, and a suggestion for a typo."""
 from __future__ import annotations
 
 import re
-from typing import Any, get_args, get_origin
+from typing import Any, NamedTuple, get_args, get_origin
 
 from pydantic import BaseModel, ValidationError
+from pydantic.fields import FieldInfo
 
 from dawr_mj.compensators.registry import known_names
 from dawr_mj.errors import Problem, _show, did_you_mean
@@ -34,7 +35,8 @@ def classified_problems(exc: ValidationError, file: str, root: type[BaseModel]) 
         # unknown key is the last part whatever it is named (a key may be called `str` too)
         last = raw[-1:] if kind == "extra_forbidden" else []
         parents = [p for p in raw[: len(raw) - len(last)] if not _is_type_tag(p)]
-        loc = _walk(root, parents)[0] + last
+        place = _walk(root, parents)
+        loc = place.path + last
         field = ".".join(loc)
         value = err.get("input")
         if kind == "extra_forbidden":
@@ -58,7 +60,7 @@ def classified_problems(exc: ValidationError, file: str, root: type[BaseModel]) 
             expected = re.findall(r"'([^']*)'", err.get("ctx", {}).get("expected", ""))
             message = _message(err) + did_you_mean(value, expected)
         else:
-            message = _message(err)
+            message = _message(err, place.field)
         problems.append((Problem(file, field, value, message), kind))
     return _dedupe(problems)
 
@@ -86,9 +88,9 @@ def _is_type_tag(part: str) -> bool:
     )
 
 
-def _message(err: dict) -> str:
+def _message(err: dict, field: FieldInfo | None = None) -> str:
     if err["type"] in _EXPECTED_TYPES:
-        return _type_message(err["type"], err.get("input"))
+        return _type_message(err["type"], err.get("input"), field)
     msg = err["msg"]
     msg = msg.replace("Value error, ", "")
     replacements = {
@@ -113,12 +115,26 @@ _YAML_11_BOOLEANS = ("yes", "no", "on", "off", "y", "n")
 """Words YAML 1.1 (PyYAML's SafeLoader) reads as booleans, strings to the loader."""
 
 
-def _type_message(kind: str, value: Any) -> str:
-    """What the field takes, and why the value is not that when YAML makes it look alike."""
+_NUMBER_WITH_UNIT = re.compile(
+    r"\s*(?P<number>[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?)\s*[A-Za-z%\u00b0\u00b5].*"
+)
+"""A number followed by a unit (`200 Nm`, `"0.5 s"`, `90deg`): YAML reads it as a string."""
+_DECLARED_UNIT = re.compile(r"\[(?=[^\]]*[A-Za-z])([A-Za-z0-9][A-Za-z0-9 /^*.,]*)\]")
+"""A unit as a field's docstring declares it: `[N or N m]`, `[1/s^2]`, `[m, rad or N]` (not a
+range such as `[0, 1]`)."""
+
+
+def _type_message(kind: str, value: Any, field: FieldInfo | None = None) -> str:
+    """What the field takes, and why the value is not that when YAML makes it look alike; `field`
+    (the schema's, if known) gives the unit of a number written with one."""
     expected = _EXPECTED_TYPES[kind]
     if kind in ("float_type", "int_type"):
         if isinstance(value, bool):
             return f"{expected} (a boolean is not a number)"
+        if isinstance(value, str) and (written := _NUMBER_WITH_UNIT.fullmatch(value)) is not None:
+            declared = _DECLARED_UNIT.search(getattr(field, "description", None) or "")
+            unit = f" in {declared.group(1)} (the field's unit)" if declared else ""
+            return f"{expected}{unit}, written without its unit: {written.group('number')}"
         if isinstance(value, str):
             return f"{expected} (a string is not a number: write it without quotes)"
         if kind == "int_type" and isinstance(value, float) and value.is_integer():
@@ -144,17 +160,29 @@ def _dedupe(problems: list[tuple[Problem, str]]) -> list[tuple[Problem, str]]:
 
 
 def _allowed_keys(root: type[BaseModel], loc: list[str]) -> list[str]:
-    model = _walk(root, loc)[1]
+    model = _walk(root, loc).model
     keys = list(model.model_fields) if model is not None else []
     return [k for k in keys if k != "source"]
 
 
-def _walk(root: type[BaseModel], loc: list[str]) -> tuple[list[str], Any]:
-    """Follow an error location through the schema: (the path without union-member tags, the
-    model it ends in, or None). Mapping keys (e.g. `expect.daw`) and list indices are skipped."""
+class _Place(NamedTuple):
+    """Where an error location leads in the schema."""
+
+    path: list[str]
+    """The location without union-member tags."""
+    model: Any
+    """The model it ends in, or None."""
+    field: FieldInfo | None
+    """The last field it names (a list index or mapping key inside it aside), or None."""
+
+
+def _walk(root: type[BaseModel], loc: list[str]) -> _Place:
+    """Follow an error location through the schema. Mapping keys (e.g. `expect.daw`) and list
+    indices are skipped."""
     models: list[Any] = [root]
     keys = 0
     clean = []
+    field = None
     for part in loc:
         if keys:
             keys -= 1
@@ -168,7 +196,7 @@ def _walk(root: type[BaseModel], loc: list[str]) -> tuple[list[str], Any]:
             field = next((m.model_fields[part] for m in models if part in m.model_fields), None)
             models, keys = ([], 0) if field is None else field_models(field.annotation)
         clean.append(part)
-    return clean, models[0] if len(models) == 1 else None
+    return _Place(clean, models[0] if len(models) == 1 else None, field)
 
 
 def field_models(annotation: Any) -> tuple[list[Any], int]:

@@ -203,6 +203,28 @@ def test_wrong_types_are_refused_by_the_cli(tmp_path, setting, field, words):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize(("old", "new", "field", "words"), [
+    ("value: 98.0", "value: 200 Nm", "disturbances.0.value",
+     "got '200 Nm'; a number in N or N m (the field's unit), written without its unit: 200"),
+    ("value: 98.0", 'value: "200 N m"', "disturbances.0.value",
+     "got '200 N m'; a number in N or N m (the field's unit), written without its unit: 200"),
+    ("duration: 10.0", "duration: 10 s", "duration",
+     "got '10 s'; a number in s (the field's unit), written without its unit: 10"),
+])
+def test_a_number_written_with_its_unit_is_told_the_fields_unit(tmp_path, old, new, field, words):
+    """YAML reads `200 Nm` as a string, quoted or not: the fix is to drop the unit, which the
+    schema declares, not quotes the file does not have."""
+    text = BASE.read_text(encoding="utf-8")
+    assert text.count(old) == 1
+    path = tmp_path / "units.yaml"
+    path.write_text(text.replace(old, new), encoding="utf-8")
+    proc = run_cli("run", str(path), "--out", str(tmp_path / "out"))
+    line = refused(proc, f"{path}: field '{field}': ")
+    assert line.endswith(words), line
+    assert not (tmp_path / "out").exists()
+
+
 FIELD_KINDS = {
     "number": ["duration", "plant.timestep", "robot.effort_limit", "robot.effort_scale",
                "controller.gains.kp", "disturbances.0.value", "reference.step", "reference.prefilter.a1",
