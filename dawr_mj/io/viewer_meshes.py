@@ -15,10 +15,13 @@ Every file is converted, also one already under the budget (it is then not decim
 merged vertices is smaller than STL or COLLADA, and every arm's mesh goes through one path.
 
 Results are cached under `default_cache_dir()`, keyed by a hash of the source's bytes, the
-parameters, `CONVERSION_VERSION` and the versions of the libraries that make the file, so a second
-run reads them back in milliseconds. The output is a function of these alone (byte for byte), an
-entry is written to a temporary file and renamed into place (processes may share the cache) and
-an entry that is not a whole glTF binary file (a crash, a full disk) is rebuilt.
+parameters (the face budget, the decimator's aggressiveness, the crease angle),
+`CONVERSION_VERSION` and the versions of the libraries that make the file, so a second run reads
+them back in milliseconds. The output is a function of these alone (byte for byte). An entry is
+named `KEY-DIGEST.glb`, DIGEST a hash of its own bytes, and is used only if its bytes still hash
+to it: an entry cut short (a crash, a full disk) or changed since it was written is rebuilt, not
+shown (hashing a light copy takes well under a millisecond). It is written to a temporary file
+and renamed into place: processes may share the cache.
 
 A file that cannot be converted is never an error: the viewer then gets the original file (as
 before this module) and `ViewerMesh.reason` says why, for the caller to warn once.
@@ -38,8 +41,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-
-from dawr_mj.robot.mesh_formats import mesh_problem
 
 CONVERSION_VERSION = 1
 """Bumped whenever the conversion changes what it writes: older cache entries are then not used."""
@@ -124,16 +125,17 @@ def viewer_mesh(
         data = source.read_bytes()
     except OSError as exc:
         return ViewerMesh(source, source, f"not readable ({exc.strerror or exc})")
-    name = f"{_cache_key(data, source.suffix.lower(), max_faces)}.glb"
+    key = _cache_key(data, source.suffix.lower(), max_faces)
     folder = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     for place in (folder, *_fallback):
-        entry = place / name
-        if entry.is_file() and mesh_problem(entry) is None:
+        entry = _verified_entry(place, key)
+        if entry is not None:
             return ViewerMesh(source, entry)
     try:
         glb = light_glb(source, max_faces=max_faces)
     except MeshConversionError as exc:
         return ViewerMesh(source, source, str(exc))
+    name = f"{key}-{_digest(glb)}.glb"
     for place in (folder, _temporary_folder):
         try:
             return ViewerMesh(source, _write_atomically(place() if callable(place) else place, name, glb))
@@ -358,12 +360,35 @@ def _converter_versions() -> str:
 
 
 def _cache_key(data: bytes, suffix: str, max_faces: int) -> str:
-    """The name of the cache entry for a source's bytes: everything the output depends on (but
+    """The key of the cache entry for a source's bytes: everything the output depends on (but
     for the files an OBJ's `mtllib` names: their colours are read, their bytes not hashed)."""
     digest = hashlib.sha256()
-    digest.update(f"v{CONVERSION_VERSION} {suffix} max_faces={max_faces} {_converter_versions()}\n".encode())
+    parameters = f"max_faces={max_faces} agg={AGGRESSIVENESS!r} crease={CREASE_ANGLE!r}"
+    digest.update(f"v{CONVERSION_VERSION} {suffix} {parameters} {_converter_versions()}\n".encode())
     digest.update(data)
     return digest.hexdigest()[:40]
+
+
+def _digest(glb: bytes) -> str:
+    """The hash of an entry's bytes that its name carries."""
+    return hashlib.sha256(glb).hexdigest()[:32]
+
+
+def _verified_entry(folder: Path, key: str) -> Path | None:
+    """The entry of `key` in `folder` whose bytes hash to the digest in its name, or None; one
+    that does not (renames are atomic: it was damaged, not half-written) is removed."""
+    try:
+        candidates = sorted(folder.glob(f"{key}-*.glb"))
+    except OSError:  # a folder that cannot be listed holds no entry we can use
+        return None
+    for entry in candidates:
+        try:
+            if _digest(entry.read_bytes()) == entry.stem.removeprefix(f"{key}-"):
+                return entry
+            entry.unlink()
+        except OSError:  # unreadable, or not ours to remove: not used either way
+            continue
+    return None
 
 
 def _write_atomically(folder: Path, name: str, data: bytes) -> Path:

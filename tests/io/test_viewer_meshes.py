@@ -191,6 +191,24 @@ def test_a_damaged_cache_entry_is_rebuilt(tmp_path, damage):
     assert rebuilt.path.read_bytes() == whole
 
 
+@pytest.mark.parametrize("tamper", ["another mesh", "a flipped byte"])
+def test_a_tampered_cache_entry_is_rebuilt_not_shown(tmp_path, tamper):
+    """An entry that is still a whole glTF binary file but not the bytes the conversion wrote
+    (another mesh's, one changed vertex) is not given to the viewer."""
+    good = viewer_mesh(SMALL_STL, cache_dir=tmp_path)
+    whole = good.path.read_bytes()
+    if tamper == "another mesh":
+        changed = trimesh.creation.icosphere(subdivisions=1).export(file_type="glb")
+    else:
+        middle = len(whole) // 2 + 1  # in the binary chunk: the vertices and faces
+        changed = whole[:middle] + bytes([whole[middle] ^ 0xFF]) + whole[middle + 1:]
+    good.path.write_bytes(changed)
+    assert mesh_problem_of(changed) is None  # it passes for a glTF binary file
+    rebuilt = viewer_mesh(SMALL_STL, cache_dir=tmp_path)
+    assert rebuilt.is_light and rebuilt.path.read_bytes() == whole
+    assert [p.read_bytes() for p in tmp_path.iterdir()] == [whole]  # the tampered entry is gone
+
+
 def test_an_unwritable_cache_falls_back_to_a_temporary_folder(tmp_path):
     blocker = tmp_path / "a file"
     blocker.write_text("not a folder")
