@@ -1,4 +1,11 @@
-"""Writing results: atomically (a crash never leaves half a file) and deterministically."""
+"""The files the harness reads and writes: regular files only, results written atomically (a crash
+never leaves half a file) and deterministically.
+
+Every file the harness opens expecting a regular file (a scenario, a spec, a README, a sweep's or
+a run's own files) goes through `read_regular` or `require_regular`: a FIFO, a socket, a device
+or a folder in its place is refused at once, naming it (`NotRegularFile`), instead of waiting for
+a FIFO's writer for ever or failing after the work.
+"""
 
 from __future__ import annotations
 
@@ -7,25 +14,30 @@ import json
 import math
 import os
 import shutil
+import stat
 import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from dawr_mj.errors import OutputError
+from dawr_mj.errors import NotRegularFile, OutputError
 
 if TYPE_CHECKING:
     import pyarrow as pa
 
 
 @contextlib.contextmanager
-def replacing(path: Path) -> Iterator[str]:
+def replacing(path: Path, *, through_link: bool = False) -> Iterator[str]:
     """Yield a temporary path beside `path`; on success it replaces `path`, on failure it is removed.
 
     The rename is atomic, so readers see the old file or the whole new one, never half of it.
-    The file gets the permissions a plain `open` would give (mkstemp's are owner-only).
+    The file gets the permissions a plain `open` would give (mkstemp's are owner-only). A link
+    at `path` is replaced itself, never what it points to, unless `through_link`: then its target
+    is replaced (in the target's folder), and the link stays a link. Anything but a regular file
+    (or a link) at `path` is refused before anything is written (`NotRegularFile`).
     """
-    path = Path(path)
+    path = _written(path, through_link)
+    require_regular(path, follow_links=False)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(fd)
@@ -39,15 +51,21 @@ def replacing(path: Path) -> Iterator[str]:
         raise
 
 
+def _written(path: Path, through_link: bool) -> Path:
+    """The path a write to `path` replaces: through links to their final target, or `path` itself."""
+    return Path(os.path.realpath(path)) if through_link else Path(path)
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
 
 
-def write_atomic(path: Path, data: bytes) -> None:
-    """Write `data` to a temporary file beside `path`, then rename it over `path`."""
-    with replacing(path) as tmp, open(tmp, "wb") as fh:
+def write_atomic(path: Path, data: bytes, *, through_link: bool = False) -> None:
+    """Write `data` to a temporary file beside `path`, then rename it over `path` (`replacing`:
+    `through_link` replaces a link's target instead of the link)."""
+    with replacing(path, through_link=through_link) as tmp, open(tmp, "wb") as fh:
         fh.write(data)
         fh.flush()
         os.fsync(fh.fileno())
@@ -71,18 +89,88 @@ def write_json(path: Path, document: dict) -> None:
     write_atomic(path, text.encode("utf-8"))
 
 
-def require_output_folder(folder: Path) -> None:
-    """Refuse, before a run, an output folder that cannot be made: an `OutputError` if `folder`
-    (or the nearest folder above it that exists) is a file or is not writable."""
+_KINDS = ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"),
+          (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+          (stat.S_ISLNK, "a symbolic link"))
+
+
+def file_kind(mode: int) -> str:
+    """What a file of `mode` (an `st_mode`) is, in words: "a regular file", "a folder", "a FIFO"..."""
+    if stat.S_ISREG(mode):
+        return "a regular file"
+    return next((kind for test, kind in _KINDS if test(mode)), "a special file")
+
+
+def require_regular(path: Path, *, follow_links: bool = True) -> None:
+    """`NotRegularFile` if `path` exists and is not a regular file; a missing `path` passes (the
+    caller's open says so). Without `follow_links` a link at `path` passes too: it is what a
+    writer replaces, never what it points to."""
+    try:
+        mode = os.stat(path).st_mode if follow_links else os.lstat(path).st_mode
+    except OSError:  # missing, or a folder above it is not one: the open that follows reports it
+        return
+    if not (stat.S_ISREG(mode) or (stat.S_ISLNK(mode) and not follow_links)):
+        raise NotRegularFile(path, file_kind(mode))
+
+
+def read_regular(path: Path, *, limit: int | None = None) -> bytes:
+    """The bytes of the regular file `path` (at most `limit` of them), never waiting: it is
+    checked before it is opened (opening a device may act on it) and again on what was opened,
+    which a FIFO allows without a writer (O_NONBLOCK), so that a file swapped in between is caught
+    too. `NotRegularFile` for a folder, a FIFO, a socket or a device; `OSError` as `open` raises."""
+    require_regular(path)
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+    try:
+        require_regular_fd(fd, path)
+        os.set_blocking(fd, True)
+        with os.fdopen(os.dup(fd), "rb") as fh:
+            return fh.read() if limit is None else fh.read(limit)
+    finally:
+        os.close(fd)
+
+
+def require_regular_fd(fd: int, path: Path) -> None:
+    """`NotRegularFile` naming `path` if the open descriptor `fd` is not a regular file."""
+    mode = os.fstat(fd).st_mode
+    if not stat.S_ISREG(mode):
+        raise NotRegularFile(path, file_kind(mode))
+
+
+def folder_problem(folder: Path) -> str | None:
+    """Why no file can be written into `folder` (made if needed), or None: "is a file", "is not
+    writable", "lies under X, which is a file" (the nearest folder above it that exists). Checked
+    before the work, so that a long run does not end in a folder it cannot write."""
     folder = Path(folder)
     existing = next((p for p in (folder, *folder.absolute().parents) if p.exists()), None)
     if existing is None:
-        return
+        return None
+    what = None
     if not existing.is_dir():
-        what = "is a file" if existing == folder else f"lies under {existing}, which is a file"
-        raise OutputError(f"output folder {folder} {what}; choose another --out")
-    if not os.access(existing, os.W_OK | os.X_OK):
-        raise OutputError(f"output folder {folder}: {existing} is not writable; choose another --out")
+        what = "a file" if existing.is_file() else file_kind(os.stat(existing).st_mode)
+    if what is None and not os.access(existing, os.W_OK | os.X_OK):
+        what = "not writable"
+    if what is None:
+        return None
+    return f"is {what}" if existing == folder else f"lies under {existing}, which is {what}"
+
+
+def require_writable(path: Path, *, through_link: bool = False) -> None:
+    """Refuse, before the work, a file `write_atomic(path, through_link=...)` could not write:
+    `NotRegularFile` for a folder, a FIFO, a socket or a device at `path`, `OutputError` naming
+    `path` when its folder is a file or not writable (`folder_problem`)."""
+    path = _written(path, through_link)
+    require_regular(path, follow_links=False)
+    problem = folder_problem(path.parent)
+    if problem is not None:
+        raise OutputError(f"{path} cannot be written: its folder {path.parent} {problem}")
+
+
+def require_output_folder(folder: Path) -> None:
+    """Refuse, before a run, an output folder that cannot be made: an `OutputError` if `folder`
+    (or the nearest folder above it that exists) is a file or is not writable."""
+    problem = folder_problem(folder)
+    if problem is not None:
+        raise OutputError(f"output folder {folder} {problem}; choose another --out")
 
 
 def write_error(folder: Path, exc: OSError) -> OutputError:

@@ -59,6 +59,18 @@ class OutputError(DawrError):
     """A result cannot be written: the output folder is a file, not writable, or the disk is full."""
 
 
+class NotRegularFile(ScenarioError):
+    """A path the harness reads, or replaces with a file, is something else: a folder, a FIFO, a
+    socket or a device (reading a FIFO waits for a writer for ever, a device may never end). It
+    reads `FILE: a FIFO, not a regular file`; a `ScenarioError`, so that it joins the problems of
+    the other files checked with it."""
+
+    def __init__(self, path: str | Path, kind: str):
+        self.path = str(path)
+        self.kind = kind
+        super().__init__([Problem(self.path, "", self.path, f"{kind}, not a regular file")])
+
+
 class SimulationDiverged(DawrError):
     """A run produced non-finite numbers or MuJoCo reported instability."""
 

@@ -13,6 +13,9 @@ into `--out`. A `RunFolder` makes that set the folder's whole content as far as 
 - Staging folders of runs that were killed (`.staging-PID-*`, their process gone) are removed.
 - The folder itself may not be a symbolic link; files are renamed into place, which replaces a
   link planted at a file's name, never the file it points to.
+- A FIFO, a socket, a device or a folder at the lock's, the record's or a file's name is refused
+  (`NotRegularFile`) when the folder is taken or before the run (`refuse_foreign`): reading a
+  FIFO would wait for a writer for ever, and no file replaces a folder.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ import shutil
 from collections.abc import Iterator
 from pathlib import Path
 
-from dawr_mj.artifacts import STAGING_PREFIX, staged, write_json
+from dawr_mj.artifacts import STAGING_PREFIX, require_regular, require_regular_fd, staged, write_json
 from dawr_mj.errors import OutputError
 
 LOCK_FILE = ".dawr_mj-run.lock"
@@ -77,7 +80,11 @@ class RunFolder:
         return sorted(name for name in names if os.path.lexists(self.path / name) and name not in recorded)
 
     def refuse_foreign(self, names: list[str] | set[str]) -> None:
-        """An `OutputError` if writing `names` would replace files the harness did not write."""
+        """An `OutputError` if writing `names` would replace files the harness did not write; a
+        `NotRegularFile` if one of them is a folder, a FIFO, a socket or a device (no file can
+        replace a folder; a link is replaced itself)."""
+        for name in sorted(names):
+            require_regular(self.path / name, follow_links=False)
         foreign = self.foreign(names)
         if foreign:
             raise OutputError(
@@ -144,15 +151,23 @@ def refuse_link(path: Path) -> None:
 
 
 def _take_lock(folder: Path) -> int:
-    """Open and lock `folder`'s lock file (never through a link); the descriptor holds the lock."""
+    """Open and lock `folder`'s lock file (never through a link, never waiting on a FIFO: it must
+    be a regular file); the descriptor holds the lock."""
     path = folder / LOCK_FILE
+    require_regular(path, follow_links=False)
     try:
-        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC, 0o666)
     except OSError as exc:
         if exc.errno == errno.ELOOP:
             raise OutputError(
                 f"output folder {folder}: its lock file {LOCK_FILE} is a symbolic link; remove it"
             ) from None
+        raise
+    try:
+        require_regular_fd(fd, path)  # swapped in after the check above
+        os.set_blocking(fd, True)
+    except BaseException:
+        os.close(fd)
         raise
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -176,13 +191,19 @@ def _only_the_lock_in(folder: Path) -> bool:
 def read_record(folder: Path) -> set[str]:
     """The file names `RECORD_FILE` in `folder` lists; empty if it is missing, a link, or not a
     record (then no file counts as the harness's: nothing is removed, collisions are refused).
-    Only plain names of visible files count: a record cannot point outside the folder."""
+    Only plain names of visible files count: a record cannot point outside the folder. A FIFO, a
+    folder or a device at its name is a `NotRegularFile` (reading a FIFO would wait for ever, and
+    the record could not be written over a folder)."""
+    path = folder / RECORD_FILE
+    require_regular(path, follow_links=False)
     try:
-        fd = os.open(folder / RECORD_FILE, os.O_RDONLY | os.O_NOFOLLOW | os.O_CLOEXEC)
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC)
     except OSError:
         return set()
     try:
         with os.fdopen(fd, "rb") as fh:
+            require_regular_fd(fh.fileno(), path)
+            os.set_blocking(fh.fileno(), True)
             document = json.loads(fh.read(1 << 20))
     except (OSError, ValueError):
         return set()

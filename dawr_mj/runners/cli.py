@@ -184,7 +184,8 @@ def _add_study(sub) -> None:
     study.add_argument(
         "specs", type=Path, nargs="+", metavar="SPEC", help="sweep spec files (YAML), one axis each"
     )
-    study.add_argument("--figure", type=Path, required=True, metavar="PNG", help="the PNG to write")
+    study.add_argument("--figure", type=Path, required=True, metavar="FILE",
+                       help="the figure to write, in its suffix's format: .png, .pdf or .svg")
     study.add_argument(
         "--root", type=_folder, default=Path("runs"), help="each sweep's folder is ROOT/NAME (default: runs)"
     )

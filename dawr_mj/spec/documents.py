@@ -12,6 +12,7 @@ from typing import Any
 
 import yaml
 
+from dawr_mj.artifacts import read_regular
 from dawr_mj.errors import Problem, ScenarioError, did_you_mean_file
 
 MAX_FILE_BYTES = 1_000_000
@@ -162,15 +163,14 @@ def read_yaml(path: str | Path, *, what: str = "scenario file") -> Any:
 
     if path.is_dir():
         raise refused(name, f"a folder, not a {what}")
-    if path.exists() and not path.is_file():  # a FIFO or a device could block or never end
-        raise refused(name, "not a regular file (a pipe, socket or device)")
-    if not path.is_file():
+    if not path.exists():
         raise refused(name, f"no such {what}{did_you_mean_file(path)}")
     try:
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
+        data = read_regular(path, limit=MAX_FILE_BYTES + 1)  # a FIFO or a device: refused, never read
+        if len(data) > MAX_FILE_BYTES:
+            size = path.stat().st_size
             raise refused(f"{size} bytes", f"a scenario file must be under {MAX_FILE_BYTES} bytes")
-        text = path.read_text(encoding="utf-8")
+        text = data.decode("utf-8")
         if "\0" in text:
             raise refused("binary data", "a UTF-8 YAML text file (this one holds NUL bytes)")
         return parse_yaml(text)

@@ -128,3 +128,86 @@ def test_outputs_name_what_was_written(tmp_path):
     assert snapshot(tmp_path).keys() == {p.name for p in written} | {LOCK_FILE, RECORD_FILE}
     assert planned_files(["none", "daw"], recording=False) == names
     assert json.loads((tmp_path / "run_info.json").read_text()) == {"command": ["x"]}
+
+
+# ---- regular files only
+
+
+def _fifo(path):
+    os.mkfifo(path)
+
+
+def _socket(path):
+    import socket
+
+    server = socket.socket(socket.AF_UNIX)
+    server.bind(str(path))
+    return server  # kept open by the caller for the test
+
+
+@pytest.mark.parametrize(("make", "kind"), [(_fifo, "a FIFO"), (os.mkdir, "a folder"), (_socket, "a socket")])
+def test_read_regular_refuses_what_is_no_regular_file_without_waiting(tmp_path, make, kind):
+    """A FIFO without a writer would block a plain open for ever: refused, named, and left as it was."""
+    from dawr_mj.artifacts import read_regular, require_regular
+    from dawr_mj.errors import NotRegularFile
+
+    odd = tmp_path / "odd"
+    keep = make(odd)
+    for check in (read_regular, require_regular):
+        with pytest.raises(NotRegularFile) as info:
+            check(odd)
+        assert str(info.value) == f"{odd}: {kind}, not a regular file" and info.value.kind == kind
+    assert keep is None or keep.close() is None
+
+
+def test_a_device_is_named_and_a_regular_file_or_a_link_to_one_is_read(tmp_path):
+    from dawr_mj.artifacts import read_regular, require_regular
+    from dawr_mj.errors import NotRegularFile
+
+    with pytest.raises(NotRegularFile, match="^/dev/null: a character device, not a regular file$"):
+        read_regular("/dev/null")
+    (tmp_path / "file").write_bytes(b"a\r\nb")
+    (tmp_path / "link").symlink_to(tmp_path / "file")
+    assert read_regular(tmp_path / "link") == b"a\r\nb"  # bytes as stored: no newline translation
+    require_regular(tmp_path / "missing")  # the open that follows says it is missing
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    (tmp_path / "to_fifo").symlink_to(fifo)
+    require_regular(tmp_path / "to_fifo", follow_links=False)  # a writer replaces the link itself
+    with pytest.raises(NotRegularFile, match="a FIFO"):
+        require_regular(tmp_path / "to_fifo")
+
+
+def test_a_folder_where_a_result_goes_is_refused_before_anything_is_written(tmp_path):
+    from dawr_mj.errors import NotRegularFile
+
+    (tmp_path / "metrics.json").mkdir()
+    with pytest.raises(NotRegularFile, match="metrics.json: a folder, not a regular file"):
+        write_json(tmp_path / "metrics.json", {"a": 1})
+    assert snapshot(tmp_path) == {"metrics.json": None}
+
+
+def test_a_write_through_a_link_replaces_its_target_and_keeps_the_link(tmp_path):
+    (tmp_path / "real").mkdir()
+    target = tmp_path / "real" / "README.md"
+    target.write_text("old")
+    link = tmp_path / "README.md"
+    link.symlink_to(target)
+    write_atomic(link, b"new", through_link=True)
+    assert link.is_symlink() and target.read_text() == "new"
+    assert [p.name for p in (tmp_path / "real").iterdir()] == ["README.md"]  # its temporary was beside it
+    write_atomic(link, b"own")  # by default a link is replaced itself, never written through
+    assert not link.is_symlink() and link.read_text() == "own" and target.read_text() == "new"
+
+
+def test_require_writable_names_the_file_and_the_folder_that_is_a_file(tmp_path):
+    from dawr_mj.artifacts import require_writable
+    from dawr_mj.errors import OutputError
+
+    (tmp_path / "plain").write_text("")
+    figure = tmp_path / "plain" / "sub" / "study.png"
+    with pytest.raises(OutputError) as info:
+        require_writable(figure)
+    assert str(info.value) == (f"{figure} cannot be written: its folder {figure.parent} lies under "
+                               f"{tmp_path / 'plain'}, which is a file")
+    require_writable(tmp_path / "new" / "study.png")  # a folder that will be made

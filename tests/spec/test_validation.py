@@ -487,7 +487,7 @@ def test_a_device_is_not_read():
     """A pipe or a device may block or never end: only regular files are opened."""
     with pytest.raises(ScenarioError) as info:
         load_scenario("/dev/zero")
-    assert str(info.value) == "/dev/zero: not a regular file (a pipe, socket or device)"
+    assert str(info.value) == "/dev/zero: a character device, not a regular file"
 
 
 def test_set_values_are_parsed_as_safely_as_files():

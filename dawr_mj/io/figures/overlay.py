@@ -321,7 +321,13 @@ def _shade_disturbances(ax, result: RunResult) -> None:
 
 
 def _save(fig: Figure, path: Path, options: FigureOptions) -> None:
+    save_figure(fig, path, fmt=options.fmt, dpi=options.style.dpi)
+
+
+def save_figure(fig: Figure, path: Path, *, fmt: str, dpi: float) -> None:
+    """Write `fig` to `path` atomically as `fmt` (one of `FORMATS`), the same bytes for the same
+    figure (no date, no software stamp, fixed SVG ids)."""
     buffer = io.BytesIO()
     with matplotlib.rc_context(rc=_SAVE_RC):
-        fig.savefig(buffer, format=options.fmt, dpi=options.style.dpi, metadata=_METADATA[options.fmt])
+        fig.savefig(buffer, format=fmt, dpi=dpi, metadata=_METADATA[fmt])
     write_atomic(path, buffer.getvalue())

@@ -2,9 +2,11 @@
 
 `dawr-mj numbers README.md docs/X.md` rewrites, in each file, the part between every
 `<!-- numbers:NAME:begin -->` and `<!-- numbers:NAME:end -->` line (`dawr_mj.io.markers`) with
-block NAME of `BLOCKS`; everything outside the markers stays byte for byte. `--check` writes
-nothing and exits 1 naming each block whose text differs from what the code gives now, with a
-diff. Bench numbers (times, ratios) are not here: they are measured, and README dates them.
+block NAME of `BLOCKS`; everything outside the markers stays byte for byte, and the blocks
+are written in the file's line ending (CRLF or LF; markers in fenced code blocks are examples,
+not markers; a link to the file stays a link). `--check` writes nothing and exits 1 naming
+each block whose text differs from what the code gives now, with a diff. Bench numbers (times,
+ratios) are not here: they are measured, and README dates them.
 
 Two kinds of block:
 
@@ -19,9 +21,10 @@ Two kinds of block:
   `--with-studies` a study block is checked by its stamp alone: a changed spec or scenario, or
   a MuJoCo other than the locked one (`uv.lock`), makes it stale until it is regenerated.
 
-Bad input (a missing file, a marker that is unpaired, repeated or names no block) is refused
-with one `ScenarioError` for all files before anything runs; every file is written atomically,
-all of them only after every block has been made.
+Bad input (a missing file, a FIFO or a folder in its place, a marker that is unpaired, repeated
+or names no block, a file whose folder is not writable) is refused with one `ScenarioError` for
+all files before anything runs; every file is written atomically, all of them only after every
+block has been made.
 """
 
 from __future__ import annotations
@@ -44,7 +47,7 @@ SWEEPS = SCENARIOS / "sweeps"
 LOCK = LOCKED_FILE
 COMMAND = "dawr-mj numbers"
 NOTE = f"<!-- written by `{COMMAND}`: change the code or the scenario, then run it; not this part -->"
-STAMP = re.compile(r"^<!-- made by `dawr-mj numbers --with-studies`.*-->$", re.MULTILINE)
+STAMP = re.compile(r"^<!-- made by `dawr-mj numbers --with-studies`.*-->(?=\r?$)", re.MULTILINE)
 
 
 @dataclass(frozen=True)
@@ -143,7 +146,9 @@ def blocks() -> dict[str, Block]:
 def sha256(path: Path) -> str:
     """The SHA-256 of what a study's input says: of a YAML file's content (parsed, as canonical
     JSON), so that a comment or a reflow leaves its blocks current; of any other file's bytes."""
-    data = Path(path).read_bytes()
+    from dawr_mj.artifacts import read_regular
+
+    data = read_regular(Path(path))
     if Path(path).suffix in (".yaml", ".yml"):
         import json
 
@@ -200,13 +205,17 @@ class Stale:
 
 
 def _read(paths: Sequence[Path]) -> dict[Path, tuple[str, dict]]:
-    """{path: (text, spans)} for every file; one ScenarioError for every problem of every file."""
-    from dawr_mj.io.markers import named_spans
+    """{path: (text, spans)} for every file, as stored (its line endings kept); one ScenarioError
+    for every problem of every file."""
+    from dawr_mj.io.markers import named_spans, read_markdown
 
     found, problems, known = {}, [], blocks()
     for path in paths:
         try:
-            text = Path(path).read_text(encoding="utf-8")
+            text = read_markdown(path)
+        except ScenarioError as error:  # a FIFO, a folder, a device: named as such
+            problems += error.problems
+            continue
         except (OSError, UnicodeDecodeError) as exc:
             reason = getattr(exc, "strerror", None) or str(exc)
             problems.append(Problem(str(path), "", str(path), f"a readable UTF-8 Markdown file ({reason})"))
@@ -231,7 +240,7 @@ def _line(text: str, start: int) -> int:
 
 
 def _diff(old: str, new: str) -> list[str]:
-    return [line.rstrip("\n") for line in difflib.unified_diff(
+    return [line.rstrip("\r\n") for line in difflib.unified_diff(
         old.splitlines(keepends=True), new.splitlines(keepends=True), "README now", "generated", n=0)][2:]
 
 
@@ -245,14 +254,17 @@ def regenerate(paths: Sequence[Path], *, check: bool = False, with_studies: bool
     made. Study blocks are made only `with_studies`; else they are checked by their stamp.
     `only`: the names of the blocks to make or check (None: all); the others are left as they are.
     """
-    from dawr_mj.artifacts import write_atomic
-    from dawr_mj.io.markers import replaced
+    from dawr_mj.artifacts import require_writable
+    from dawr_mj.io.markers import as_written, replaced, write_markdown
 
     unknown = sorted(set(only or ()) - set(blocks()))
     if unknown:
         raise ScenarioError([Problem("", "--only", name, f"a block name: one of {', '.join(blocks())}")
                              for name in unknown])
     files = _read(paths)
+    if not check:  # the blocks take seconds to minutes: a file they could not be written to is refused first
+        for path in files:
+            require_writable(path, through_link=True)
     if not SCENARIOS.is_dir():  # a wheel install ships no scenarios: the blocks cannot be made
         raise ScenarioError([Problem(str(SCENARIOS), "", str(SCENARIOS),
                                      f"{COMMAND} makes its blocks from the scenarios of a source checkout "
@@ -267,6 +279,7 @@ def regenerate(paths: Sequence[Path], *, check: bool = False, with_studies: bool
             block, old = known[name], text[start:end]
             if block.cheap or with_studies:
                 new_blocks[name] = made = _body(block, context)
+                made = as_written(text, start, made)  # in the file's line ending
                 if made != old:
                     stale.append(Stale(path, name, _line(text, start), _diff(old, made)))
             else:
@@ -279,7 +292,7 @@ def regenerate(paths: Sequence[Path], *, check: bool = False, with_studies: bool
         for path, (text, spans, new_blocks) in files.items():
             new = replaced(text, spans, new_blocks)
             if new != text:
-                write_atomic(path, new.encode("utf-8"))
+                write_markdown(path, new)
                 written.append(path)
     return stale, written
 

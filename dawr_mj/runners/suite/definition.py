@@ -47,6 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dawr_mj.artifacts import read_regular
 from dawr_mj.errors import Problem, ScenarioError, did_you_mean
 
 SUITE_VERSION = 2
@@ -161,7 +162,7 @@ def read_header(path: Path) -> SuiteScenario:
     fields: dict[str, str] = {}
     variants: dict[str, tuple[str, ...]] = {}
     what: list[str] = []  # from "# Benchmark suite:" to the first line that ends a sentence
-    for line in path.read_text(encoding="utf-8").splitlines():
+    for line in read_regular(path).decode("utf-8").splitlines():  # a FIFO there: refused, not waited on
         match = HEADER.match(line)
         if match and match.group(1) == "variant":
             name, overrides = _variant(path, match.group(2), variants)

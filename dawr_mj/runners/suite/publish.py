@@ -9,9 +9,12 @@
 
 The README holds the generated part between `BEGIN` and `END`, each alone on its line, once;
 everything outside them is the authors' and stays byte for byte. A README without the markers,
-with one of them twice, or with the end before the begin is refused before the suite runs
-(`readme_span`), and checked again when it is written (it may have changed in between). Each
-file is written atomically (`artifacts.write_atomic`), the README last.
+with one of them twice, or with the end before the begin, is refused before the suite runs
+(`readme_span`; markers in fenced code blocks do not count), and checked again when it is
+written (it may have changed in between); so is a README that is no regular file or could not be
+written, with its docs (`check_publishable`). Each file is written atomically
+(`artifacts.write_atomic`), the README last, in its own line endings and through a link to it
+(`dawr_mj.io.markers`).
 """
 
 from __future__ import annotations
@@ -43,16 +46,31 @@ def readme_span(path: Path, text: str) -> tuple[int, int]:
 
 
 def read_readme(path: Path) -> str:
-    """The README's text, its markers checked (`readme_span`); a missing or unreadable file is a
-    `ScenarioError` naming it."""
+    """The README's text as stored (its line endings kept), its markers checked (`readme_span`); a
+    missing or unreadable file is a `ScenarioError` naming it, a FIFO or a folder in its place a
+    `NotRegularFile`."""
+    from dawr_mj.io.markers import read_markdown
+
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        text = read_markdown(path)
     except (OSError, UnicodeDecodeError) as exc:
         reason = getattr(exc, "strerror", None) or str(exc)
         raise ScenarioError([Problem(str(path), "", str(path),
                                      f"--readme needs a readable UTF-8 README ({reason})")]) from None
     readme_span(Path(path), text)
     return text
+
+
+def check_publishable(readme: Path) -> None:
+    """Refuse, before the suite runs, a README `publish` could not write: unreadable, without its
+    markers (`read_readme`), in a folder it cannot be rewritten in, or whose docs/ files cannot be
+    written (a folder at their name, a file where their folder goes): one line naming the file."""
+    from dawr_mj.artifacts import require_writable
+
+    read_readme(readme)
+    require_writable(readme, through_link=True)
+    for target in (LEAGUE_DOC, HEATMAP_DOC):
+        require_writable(Path(readme).parent / target)
 
 
 def readme_block(suite) -> str:
@@ -79,8 +97,10 @@ def readme_block(suite) -> str:
 
 def publish(suite, written: Path, readme: Path) -> list[Path]:
     """Copy the suite's league.md and heatmap from the folder `written` to the README's docs and
-    replace the README's generated part; returns the paths written (the README last)."""
+    replace the README's generated part (`markers.replaced`: the rest of it byte for byte, through
+    a link to it); returns the paths written (the README last)."""
     from dawr_mj.artifacts import write_atomic
+    from dawr_mj.io.markers import replaced, write_markdown
     from dawr_mj.runners.suite.table import HEATMAP, LEAGUE_MD
 
     readme = Path(readme)
@@ -90,6 +110,6 @@ def publish(suite, written: Path, readme: Path) -> list[Path]:
     for source, target in targets:
         target.parent.mkdir(parents=True, exist_ok=True)
         write_atomic(target, source.read_bytes())
-    start, end = readme_span(readme, text)
-    write_atomic(readme, (text[:start] + "\n" + readme_block(suite) + text[end:]).encode("utf-8"))
+    block = "\n" + readme_block(suite)
+    write_markdown(readme, replaced(text, {"suite": readme_span(readme, text)}, {"suite": block}))
     return [target for _, target in targets] + [readme]

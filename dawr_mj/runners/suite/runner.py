@@ -21,7 +21,7 @@ from dawr_mj.runners.suite.definition import (
     suite_laws,
     suite_scenarios,
 )
-from dawr_mj.runners.suite.publish import publish, read_readme
+from dawr_mj.runners.suite.publish import check_publishable, publish
 from dawr_mj.runners.suite.table import planned_files, write_tables
 
 
@@ -29,7 +29,8 @@ def run_suite(out: Path, *, laws: Sequence[str] | None = None, scenarios: Sequen
               short: bool = False, folder: Path = SUITE_DIR, progress: Callable[[str], None] | None = None,
               readme: Path | None = None) -> list[Path]:
     """Run the suite (see the module doc) and write its files into `out`; returns their paths.
-    With `readme`, also publish it there (`suite_publish`: the README's markers are checked first).
+    With `readme`, also publish it there (`publish`: the README, its markers and its folders are
+    checked first).
 
     Every name is checked and every scenario built before anything runs; `out` is held from then
     on (`RunFolder`: a second suite into it is refused at once, and so is a file at one of the
@@ -40,7 +41,7 @@ def run_suite(out: Path, *, laws: Sequence[str] | None = None, scenarios: Sequen
     chosen = choose(scenarios, list(known), "--scenarios")
     chosen_laws = choose(laws, suite_laws(), "--laws")
     if readme is not None:
-        read_readme(readme)
+        check_publishable(readme)
     require_output_folder(out)
     start = time.perf_counter()
     plans = [plan_scenario(known[name], chosen_laws, short=short) for name in chosen]  # all refusals first

@@ -14,7 +14,6 @@ Colours are the palette's (`dawr_mj.io.figures.palette`); legends list the compe
 
 from __future__ import annotations
 
-import io
 import json
 import math
 from collections.abc import Iterable, Mapping
@@ -24,8 +23,8 @@ import numpy as np
 import pyarrow as pa
 
 from dawr_mj.analysis.metrics import METRICS, NEEDS_TWIN, metric_unit
-from dawr_mj.artifacts import write_atomic
 from dawr_mj.conventions import TWIN, effort_unit
+from dawr_mj.errors import Problem, ScenarioError
 from dawr_mj.io.figures.palette import FIXED, colours, line_style, marker, matplotlib_colour
 from dawr_mj.runners.sweep.spec import PlotSpec, SweepSpec
 
@@ -316,10 +315,10 @@ def _heatmap_figure(plt, table, plot: PlotSpec, columns: list[str], units: Mappi
 # The figures
 
 
-def _save(fig, path: Path) -> None:
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=120, metadata={"Software": None})
-    write_atomic(Path(path), buffer.getvalue())
+def _save(fig, path: Path, fmt: str = "png") -> None:
+    from dawr_mj.io.figures.overlay import save_figure
+
+    save_figure(fig, Path(path), fmt=fmt, dpi=120)
 
 
 def _pyplot():
@@ -356,9 +355,9 @@ def plot_summary(table, plot: PlotSpec, path: Path, *, axes: list[str], grid_axe
 
 def plot_study(sweeps: list[tuple[object, PlotSpec]], path: Path, *, title: str = "",
                units: Mapping[str, str] | None = None) -> None:
-    """Write a PNG of several one-axis sweeps side by side: one column per (table, plot) pair,
-    one row per metric (the i-th metric of every plot: they must have as many), one line per
-    compensator, the legend once."""
+    """Write a figure of several one-axis sweeps side by side, in the format `path`'s suffix
+    names (`study_figure_format`): one column per (table, plot) pair, one row per metric (the
+    i-th metric of every plot: they must have as many), one line per compensator, the legend once."""
     plt = _pyplot()
     units = units or {}
     counts = {len(plot.metrics) for _, plot in sweeps}
@@ -381,5 +380,18 @@ def plot_study(sweeps: list[tuple[object, PlotSpec]], path: Path, *, title: str 
     if title:
         fig.suptitle(title, fontsize=11)
     _legend_below(fig, panels.ravel())
-    _save(fig, path)
+    _save(fig, path, study_figure_format(Path(path)))
     plt.close(fig)
+
+
+def study_figure_format(path: Path) -> str:
+    """The format a study figure is written in: its suffix's, one of `FORMATS` (png, pdf, svg); a
+    `ScenarioError` naming --figure for any other."""
+    from dawr_mj.io.figures.options import FORMATS
+
+    fmt = Path(path).suffix.lower().lstrip(".")
+    if fmt not in FORMATS:
+        endings = ", ".join(f".{name}" for name in FORMATS)
+        raise ScenarioError([Problem("", "--figure", str(path),
+                                     f"a file name ending in {endings}: the format it is written in")])
+    return fmt

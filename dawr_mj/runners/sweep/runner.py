@@ -39,7 +39,7 @@ from tqdm import tqdm
 
 from dawr_mj.analysis.margins import margins
 from dawr_mj.analysis.metrics import METRICS
-from dawr_mj.artifacts import write_json
+from dawr_mj.artifacts import read_regular, require_regular, require_writable, write_json
 from dawr_mj.builders.rows import batch_key
 from dawr_mj.conventions import TWIN
 from dawr_mj.errors import DawrError, Problem, ScenarioError, SimulationDiverged
@@ -443,6 +443,8 @@ def _claim(out: Path, spec: SweepSpec, job: SweepJob, points: list[Point], store
     """Refuse to mix sweeps in one folder, or to resume from files that are damaged or another
     sweep's (one problem per file, nothing changed on disk); record what this folder holds."""
     manifest = out / MANIFEST
+    for name in (TIMING, SUMMARY):  # written at the end: a folder or a FIFO there is refused now
+        require_regular(out / name, follow_links=False)
     if store.has_results() and not resume:
         raise ScenarioError([Problem(str(out), "--out", str(out),
                                      "a folder without sweep results (it has some: add --resume to "
@@ -465,7 +467,9 @@ def _manifest_problems(manifest: Path, fingerprint: str) -> list[Problem]:
     if not manifest.exists():
         return []
     try:
-        document = json.loads(manifest.read_text(encoding="utf-8"))
+        document = json.loads(read_regular(manifest).decode("utf-8"))
+    except ScenarioError as error:  # a FIFO, a folder: reading one would wait for ever, or fail
+        return error.problems
     except ValueError as exc:  # empty, truncated, not UTF-8
         return [_damaged_manifest(manifest, f"not JSON: {exc}")]
     previous = document.get("fingerprint") if isinstance(document, dict) else None
@@ -514,8 +518,10 @@ def run_study(specs: list[SweepSpec], *, root: Path, figure: Path, workers: int 
               title: str = "", progress: bool = True) -> list[SweepReport]:
     """Run (or resume) one-axis sweeps into ROOT/NAME each and draw them side by side in `figure`
     (`sweep_plot.plot_study`): a robustness study, one effect per sweep."""
-    from dawr_mj.runners.sweep.plot import plot_study, summary_plot_spec
+    from dawr_mj.runners.sweep.plot import plot_study, study_figure_format, summary_plot_spec
 
+    study_figure_format(figure)  # the figure is checked before the sweeps run: they take minutes
+    require_writable(figure)
     for spec in specs:
         if len(spec.axis_keys) != 1 or spec.plot is None:
             raise ScenarioError([Problem(spec.source, "grid", spec.axis_keys,

@@ -32,8 +32,8 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from dawr_mj.analysis.metrics import METRICS
-from dawr_mj.artifacts import parquet_bytes, write_atomic
-from dawr_mj.errors import Problem, ScenarioError
+from dawr_mj.artifacts import parquet_bytes, require_regular, write_atomic
+from dawr_mj.errors import NotRegularFile, Problem, ScenarioError
 
 RESULTS = "results.parquet"
 PARTS = "parts"
@@ -207,6 +207,10 @@ class ResultStore:
         its rows are those written (`DamagedFile` otherwise)."""
         if path in self._verified:
             return self._verified[path]
+        try:
+            require_regular(path)  # pyarrow would wait on a FIFO for ever, read a folder as a dataset
+        except NotRegularFile as error:
+            raise DamagedFile(f"{error.kind}, not a regular file") from None
         try:
             table = pq.read_table(path)
             digest = rows_digest(table)  # decodes every name and cell: a flipped byte may break either
