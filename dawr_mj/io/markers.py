@@ -92,8 +92,8 @@ def span(path: Path, text: str, begin: str, end: str, *, field: str, allowed: st
     if len(begins) != 1 or len(ends) != 1 or begins[0] > ends[0]:
         found = ("the end first: " if len(begins) == len(ends) == 1 else "") + (
             f"{len(begins)} '{begin}' and {len(ends)} '{end}'")
-        if examples:
-            found += f" ({examples} more in fenced code blocks, which do not count)"
+        if examples:  # said in `allowed`: the value is cut short in a message
+            allowed += f" ({examples} marker lines in fenced code blocks do not count)"
         raise ScenarioError([Problem(str(path), field, found, allowed)])
     offsets = _offsets(lines)
     return offsets[begins[0] + 1], offsets[ends[0]]

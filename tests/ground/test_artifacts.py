@@ -141,8 +141,8 @@ def _socket(path):
     import socket
 
     server = socket.socket(socket.AF_UNIX)
-    server.bind(str(path))
-    return server  # kept open by the caller for the test
+    server.bind(str(path))  # listening or not, the file is a socket
+    server.close()
 
 
 @pytest.mark.parametrize(("make", "kind"), [(_fifo, "a FIFO"), (os.mkdir, "a folder"), (_socket, "a socket")])
@@ -152,16 +152,15 @@ def test_read_regular_refuses_what_is_no_regular_file_without_waiting(tmp_path, 
     from dawr_mj.errors import NotRegularFile
 
     odd = tmp_path / "odd"
-    keep = make(odd)
+    make(odd)
     for check in (read_regular, require_regular):
         with pytest.raises(NotRegularFile) as info:
             check(odd)
         assert str(info.value) == f"{odd}: {kind}, not a regular file" and info.value.kind == kind
-    assert keep is None or keep.close() is None
 
 
 def test_a_device_is_named_and_a_regular_file_or_a_link_to_one_is_read(tmp_path):
-    from dawr_mj.artifacts import read_regular, require_regular
+    from dawr_mj.artifacts import read_regular, require_regular, require_regular_fd
     from dawr_mj.errors import NotRegularFile
 
     with pytest.raises(NotRegularFile, match="^/dev/null: a character device, not a regular file$"):
@@ -176,6 +175,12 @@ def test_a_device_is_named_and_a_regular_file_or_a_link_to_one_is_read(tmp_path)
     require_regular(tmp_path / "to_fifo", follow_links=False)  # a writer replaces the link itself
     with pytest.raises(NotRegularFile, match="a FIFO"):
         require_regular(tmp_path / "to_fifo")
+    fd = os.open(fifo, os.O_RDONLY | os.O_NONBLOCK)  # what read_regular holds if a FIFO is swapped in
+    try:
+        with pytest.raises(NotRegularFile, match=f"^{tmp_path / 'swapped'}: a FIFO, not a regular file$"):
+            require_regular_fd(fd, tmp_path / "swapped")
+    finally:
+        os.close(fd)
 
 
 def test_a_folder_where_a_result_goes_is_refused_before_anything_is_written(tmp_path):

@@ -205,6 +205,7 @@ def _assert_kept_around(data: bytes, head: str, tail: str) -> str:
     return part.decode("utf-8")
 
 
+@pytest.mark.slow
 def test_numbers_keeps_crlf_and_the_fenced_examples_and_writes_crlf(tmp_path):
     doc = tmp_path / "doc.md"
     head, old, tail = _crlf_document(*LAWS_BLOCK)
@@ -217,16 +218,17 @@ def test_numbers_keeps_crlf_and_the_fenced_examples_and_writes_crlf(tmp_path):
     assert (check.returncode, check.stdout) == (0, "every block is up to date\n"), check.stdout + check.stderr
 
 
+@pytest.mark.slow
 def test_numbers_writes_through_a_symlinked_file(tmp_path):
     target = tmp_path / "real" / "doc.md"
     target.parent.mkdir()
-    target.write_text(f"# doc\n{LAWS_BLOCK[0]}\nold\n{LAWS_BLOCK[1]}\n")
+    target.write_text(f"# doc\n{LAWS_BLOCK[0]}\nSTALE\n{LAWS_BLOCK[1]}\n")
     link = tmp_path / "doc.md"
     link.symlink_to(target)
     proc = run_cli("numbers", str(link), timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert link.is_symlink() and link.readlink() == target
-    assert "old" not in target.read_text() and "| `daw` |" in target.read_text()
+    assert "STALE" not in target.read_text() and "| `daw` |" in target.read_text()
     assert sorted(p.name for p in target.parent.iterdir()) == ["doc.md"]  # no temporary left
 
 
@@ -252,6 +254,7 @@ def test_suite_readme_keeps_crlf_fenced_examples_and_its_link(tmp_path):
 # Refused before the work
 
 
+@pytest.mark.slow
 def test_a_readme_whose_docs_cannot_be_written_is_refused_before_the_suite(tmp_path):
     """docs/ is a regular file: league.md's folder cannot be made (for root too)."""
     readme = tmp_path / "README.md"
@@ -263,6 +266,7 @@ def test_a_readme_whose_docs_cannot_be_written_is_refused_before_the_suite(tmp_p
     assert readme.read_text() == "# a project\n<!-- suite:begin -->\n<!-- suite:end -->\n"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("figure", "said"), [
     ("study.jpg", "field '--figure': got '{path}'; a file name ending in .png, .pdf, .svg"),
     ("plain/figures/study.png",

@@ -82,7 +82,7 @@ def test_an_unclosed_fence_hides_the_markers_after_it_and_the_error_says_so():
     with pytest.raises(ScenarioError) as error:
         span(Path("doc.md"), text, "<!-- suite:begin -->", "<!-- suite:end -->", field="--readme",
              allowed="one pair")
-    assert "(2 more in fenced code blocks, which do not count)" in str(error.value)
+    assert str(error.value).endswith("; one pair (2 marker lines in fenced code blocks do not count)")
     inline = "```a`\n<!-- suite:begin -->\n<!-- suite:end -->\n"  # a backtick in the info: inline code
     assert span(Path("doc.md"), inline, "<!-- suite:begin -->", "<!-- suite:end -->", field="f",
                 allowed="a") == (len(inline) - len("<!-- suite:end -->\n"),) * 2

@@ -21,6 +21,7 @@ from dawr_mj.runners.sweep.plot import (
     NO_VALUE_LABEL,
     column_units,
     legend_order,
+    plot_study,
     plot_summary,
     summary_figure,
 )
@@ -249,6 +250,18 @@ def test_plot_summary_writes_a_png_of_the_figure(tmp_path):
     nan_grey = np.all(np.abs(image.astype(int) - round(0.85 * 255)) <= 1, axis=-1)
     assert nan_grey.sum() > 100  # the missing cell's grey is drawn
     assert not list(tmp_path.glob(".*"))  # written atomically: no temporary file left
+
+
+@pytest.mark.parametrize(("suffix", "magic"), [(".png", b"\x89PNG"), (".pdf", b"%PDF"), (".svg", b"<?xml")])
+def test_a_study_figure_is_written_in_the_format_its_suffix_names(tmp_path, suffix, magic):
+    plot = PlotSpec(x="plant.friction.coulomb", metrics=["overshoot"])
+    sweeps = [(_table({"plant.friction.coulomb": [12.5, 25.0]}, ["none", "daw"]), plot)] * 2
+    path = tmp_path / f"study{suffix}"
+    plot_study(sweeps, path, units=UNITS)
+    data = path.read_bytes()
+    assert data.startswith(magic)
+    plot_study(sweeps, path, units=UNITS)
+    assert path.read_bytes() == data  # no date or random id: the same figure, the same bytes
 
 
 def test_column_units_come_from_the_outputs_and_the_joints():
