@@ -1,10 +1,13 @@
+import contextlib
 import fcntl
 import functools
 import hashlib
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -76,6 +79,131 @@ def run_cli(*args: str, cwd: Path | None = None, timeout: float = 600) -> subpro
         [sys.executable, "-m", "dawr_mj", *args],
         cwd=cwd or ROOT, env=env, capture_output=True, text=True, timeout=timeout,
     )
+
+
+def signals_as_on_a_terminal() -> None:
+    """In the child, before it runs dawr-mj: SIGINT and SIGTERM neither ignored nor blocked, as a
+    shell started from a terminal has them. A test process may hold either (an ignored or blocked
+    signal is inherited across exec, and Python then leaves Ctrl-C ignored), which would test the
+    runner's state instead of dawr-mj's handling."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+
+
+def start_cli(*args: str, env: dict | None = None) -> subprocess.Popen:
+    """The real `dawr-mj ARGS` started and left running, as a shell on a terminal starts a job: in a
+    process group of its own (Ctrl-C is `os.killpg(proc.pid, signal.SIGINT)`), SIGINT and SIGTERM
+    at their defaults; stdin empty, stdout and stderr on pipes (text). `env` is added to this
+    process's environment."""
+    full = {**os.environ, "PYTHONPATH": str(ROOT), **(env or {})}
+    return subprocess.Popen(
+        [sys.executable, "-m", "dawr_mj", *args], cwd=ROOT, env=full, stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+        preexec_fn=signals_as_on_a_terminal,
+    )
+
+
+def still_running(processes: list, within: float) -> list:
+    """Those of `processes` (psutil.Process objects, taken while they ran) that have not ended
+    `within` seconds from now. A zombie has ended: the orphans of a killed process may wait for a
+    parent that never reaps them."""
+    import psutil
+
+    def running(process) -> bool:
+        try:
+            return process.is_running() and process.status() != psutil.STATUS_ZOMBIE
+        except psutil.NoSuchProcess:
+            return False
+
+    deadline = time.monotonic() + within
+    while any(running(p) for p in processes) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return [p for p in processes if running(p)]
+
+
+STOPS = [("SIGKILL", -signal.SIGKILL, None), ("SIGTERM", 143, "terminated (SIGTERM)"),
+         ("SIGINT", 130, "interrupted")]
+"""How a command that runs long is stopped: the signal (`stop`), its exit code and how its one
+line on stderr begins (SIGKILL leaves it no word)."""
+
+
+def stop(proc: subprocess.Popen, how: str) -> None:
+    """Send `how` (a name in `STOPS`) to a process `start_cli` started: Ctrl-C as a terminal does,
+    to the whole job (its process group); SIGTERM and SIGKILL as `kill` and `timeout` do."""
+    if how == "SIGINT":
+        os.killpg(proc.pid, signal.SIGINT)
+    else:
+        proc.send_signal(getattr(signal, how))
+
+
+def still_listening(ports, within: float) -> set[int]:
+    """Those of `ports` that still accept a connection on 127.0.0.1 `within` seconds from now. A
+    killed process's sockets close once its last thread has ended, which may be after its main
+    thread shows it as a zombie."""
+    import socket
+
+    def accepts(port: int) -> bool:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=2).close()
+        except OSError:
+            return False
+        return True
+
+    deadline = time.monotonic() + within
+    while (open_ports := {port for port in ports if accepts(port)}) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return open_ports
+
+
+def listening(pid: int) -> list:
+    """The addresses the process `pid` and its descendants listen on now (TCP, IPv4 and IPv6).
+    The tree is read at the call; a process that exits while it is read listens on nothing (the
+    viewer starts short-lived helpers)."""
+    import psutil
+
+    parent = psutil.Process(pid)
+    addresses = []
+    for process in [parent, *parent.children(recursive=True)]:
+        try:
+            connections = process.net_connections(kind="inet")
+        except psutil.NoSuchProcess:
+            continue
+        addresses += [c.laddr for c in connections if c.status == psutil.CONN_LISTEN]
+    return addresses
+
+
+def wait_until(found, proc: subprocess.Popen, within: float, what: str):
+    """What `found()` returns once it is true, asked every 0.05 s while `proc` runs; the test fails
+    if `proc` ends first, or if `what` has not happened within `within` seconds."""
+    deadline = time.monotonic() + within
+    while True:
+        assert proc.poll() is None, proc.communicate()
+        result = found()
+        if result:
+            return result
+        assert time.monotonic() < deadline, f"{what} not within {within:g} s"
+        time.sleep(0.05)
+
+
+def stop_once_started(proc: subprocess.Popen, how: str, started, what: str) -> tuple[str, str, list]:
+    """Once `started()` returns the processes that `proc` (from `start_cli`) has started (a list,
+    empty until then; `what` names them), `stop` it with `how`: its stdout and stderr, and those
+    processes still running 10 s after it ended. Whatever is left then is killed: a failing test
+    leaves nothing behind."""
+    import psutil
+
+    processes: list = []
+    try:
+        processes = wait_until(started, proc, 180, what)
+        stop(proc, how)
+        out, err = proc.communicate(timeout=60)
+        return out, err, still_running(processes, within=10)
+    finally:
+        for process in [*processes, proc]:
+            with contextlib.suppress(psutil.NoSuchProcess, ProcessLookupError):
+                process.kill()
+        proc.wait(timeout=30)
 
 
 def shared_folder(tmp_path_factory) -> Path:

@@ -1,6 +1,6 @@
 """The `dawr-mj` command line: the parser, a function per command that adds its arguments and its
 implementation (`dawr_mj.runners.commands`), and `main`, which runs the command. Exit codes: 0
-success, 1 a failed check, 2 bad input, 130 interrupted, 143 terminated (SIGTERM: sweep and study).
+success, 1 a failed check, 2 bad input, 130 interrupted, 143 terminated (SIGTERM: sweep, study, replay).
 
 Parsing and `--help` import nothing heavy: each command imports what it needs when it runs.
 """
@@ -49,7 +49,7 @@ exit codes:
   2    bad input: one line per problem, naming the file, the field, the value
        and what is allowed
   130  interrupted (Ctrl-C): files are written whole or not at all
-  143  terminated (SIGTERM) during a sweep or study: stopped as on Ctrl-C"""
+  143  terminated (SIGTERM) during a sweep, study or replay: stopped as on Ctrl-C"""
 
 
 NUMBERS_DESCRIPTION = (

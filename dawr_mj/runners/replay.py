@@ -6,12 +6,17 @@ e.g. over ssh or in CI; no viewer binary; a viewer that exits with an error) the
 with one line saying why and giving the command to run on a machine that can (exit 2).
 
 `dawr-mj replay PATH --web [--port N]` (`serve_web`) needs no display: rerun serves its web viewer
-over HTTP and the recording over gRPC, and the command prints the URL to open in a browser and
-serves until Ctrl-C.
+over HTTP and the recording over gRPC, and the command prints the URL to open in a browser (it
+opens none itself) and serves until Ctrl-C.
 
 The viewer also serves its recordings to other viewers over gRPC, by default on every network
 interface of the machine: replay binds it, and the web viewer's HTTP server, to 127.0.0.1
 (`VIEWER_BIND`).
+
+The recording is read whole before any viewer starts (`dawr_mj.io.rrd_file`): a damaged or
+truncated file is refused at once instead of being served, or waited for. The viewer never
+outlives replay: it is stopped on the way out (Ctrl-C, SIGTERM turned into Ctrl-C by the command,
+an error) and killed by the kernel if replay itself is killed (`start_viewer`).
 """
 
 from __future__ import annotations
@@ -35,34 +40,8 @@ from pathlib import Path
 from typing import NoReturn
 
 from dawr_mj.errors import DawrError
-from dawr_mj.io.recording import RECORDING_FILE
-
-RRD_MAGIC = b"RRF"  # every .rrd starts with it (then a format digit)
-
-
-class RecordingNotFound(DawrError):
-    """The path given to replay is not a recording, nor a folder holding one."""
-
-
-def resolve_recording(path: Path) -> Path:
-    """The `.rrd` file that `path` names: the file itself or `path/recording.rrd`."""
-    path = Path(path)
-    if path.is_dir():
-        candidate = path / RECORDING_FILE
-        if not candidate.is_file():
-            raise RecordingNotFound(
-                f"{path}: no {RECORDING_FILE} in this folder (was the run made with --no-rerun?); "
-                f"give a run folder written by `dawr-mj run` or an .rrd file"
-            )
-        path = candidate
-    elif not path.exists():
-        raise RecordingNotFound(f"{path}: no such file or folder; give a run folder or an .rrd file")
-    elif not path.is_file():  # reading a pipe or a device for the magic bytes could block forever
-        raise RecordingNotFound(f"{path}: not a regular file; give a run folder or an .rrd file")
-    with path.open("rb") as fh:
-        if fh.read(len(RRD_MAGIC)) != RRD_MAGIC:
-            raise RecordingNotFound(f"{path}: not a rerun recording (an .rrd file starts with {RRD_MAGIC!r})")
-    return path
+from dawr_mj.io.rrd_file import open_recording
+from dawr_mj.runners.lifetime import dying_with_this_process
 
 
 class ViewerUnavailable(DawrError):
@@ -108,22 +87,23 @@ def bundled_viewer() -> Path | None:
 
 def replay(path: Path) -> int:
     """Open `path` in the viewer (listening on 127.0.0.1 only) and wait for it to close. Raises
-    `RecordingNotFound` for a path that holds no recording and `ViewerUnavailable`, with the
-    command to run elsewhere, when no viewer can open here or it exits with an error."""
-    rrd = resolve_recording(path).resolve()
+    `RecordingNotFound` for a path that holds no recording, `RecordingDamaged` for one rerun
+    cannot read whole, and `ViewerUnavailable`, with the command to run elsewhere, when no viewer
+    can open here or it exits with an error. Ctrl-C (KeyboardInterrupt) stops the viewer, then
+    propagates."""
+    rrd = open_recording(path)
     elsewhere = f"open it where there is one: rerun {shlex.quote(str(rrd))}"
     problem = display_problem()
     if problem is not None:
         raise ViewerUnavailable(f"cannot open the viewer here: {problem}; {elsewhere}")
     command = [*viewer_command(), *VIEWER_BIND, str(rrd)]
-    print(f"opening {rrd} in the rerun viewer")
+    print(f"opening {rrd} in the rerun viewer", flush=True)
     with tempfile.TemporaryFile() as log:  # a file, not a pipe: a long session never fills it up
+        viewer = start_viewer(command, log, advice=elsewhere)
         try:
-            code = subprocess.call(command, stdin=subprocess.DEVNULL, stderr=log)
-        except OSError as exc:
-            raise ViewerUnavailable(
-                f"cannot start the rerun viewer {command[0]}: {exc.strerror or exc}; {elsewhere}"
-            ) from None
+            code = viewer.wait()
+        finally:
+            stop_viewer(viewer)
         if code != 0:
             raise ViewerUnavailable(
                 f"the rerun viewer ({command[0]}) failed with exit code {code}: {last_line(log)}; {elsewhere}"
@@ -144,9 +124,9 @@ def serve_web(path: Path, port: int | None = None) -> NoReturn:
     127.0.0.1:`port` (a free port if None), the recording over gRPC on another free port of
     127.0.0.1. Prints one line on stdout, `open URL`, once the page answers. Ctrl-C
     (KeyboardInterrupt) stops the viewer, then propagates. Raises `RecordingNotFound`,
-    `PortUnavailable` for a `port` taken or not allowed, `ViewerUnavailable` when the viewer cannot
-    start or exits."""
-    rrd = resolve_recording(path).resolve()
+    `RecordingDamaged`, `PortUnavailable` for a `port` taken or not allowed, `ViewerUnavailable`
+    when the viewer cannot start or exits."""
+    rrd = open_recording(path)
     binary = bundled_viewer()  # the binary itself, so that stopping it stops the servers
     command = [str(binary)] if binary else viewer_command()
     if command is None:
@@ -155,7 +135,9 @@ def serve_web(path: Path, port: int | None = None) -> NoReturn:
         require_free_port(port)
     web_port = port if port is not None else free_port()
     grpc_port = free_port(other_than=web_port)
-    argv = [*command, "--web-viewer", *VIEWER_BIND, "--web-viewer-port", str(web_port),
+    # --serve-web: what --web-viewer does, less opening a browser itself (on the machine that serves,
+    # perhaps not the user's) as a child that stopping the viewer's process group would kill
+    argv = [*command, "--serve-web", *VIEWER_BIND, "--web-viewer-port", str(web_port),
             "--port", str(grpc_port), str(rrd)]
     with tempfile.TemporaryFile() as log:  # a file, not a pipe: a long session never fills it up
         viewer = start_viewer(argv, log)
@@ -211,14 +193,17 @@ def free_port(other_than: int | None = None) -> int:
             return port
 
 
-def start_viewer(argv: list[str], log) -> subprocess.Popen:
-    """Start the viewer in its own session (stopped with whatever it starts: `stop_viewer`), its
-    output into `log`."""
+def start_viewer(argv: list[str], log, *, advice: str = "") -> subprocess.Popen:
+    """Start the viewer, its output into `log`: in its own session, so that `stop_viewer` stops
+    it with whatever it starts, and killed by the kernel if this process ends without stopping
+    it (SIGKILL: `lifetime`). Called from the main thread (the kernel watches the thread that
+    starts it). `advice` ends the message of a viewer that cannot be started."""
     try:
         return subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=log, stderr=log,
-                                start_new_session=True)
+                                start_new_session=True, preexec_fn=dying_with_this_process())
     except OSError as exc:
-        raise ViewerUnavailable(f"cannot start the rerun viewer {argv[0]}: {exc.strerror or exc}") from None
+        raise ViewerUnavailable(f"cannot start the rerun viewer {argv[0]}: {exc.strerror or exc}"
+                                + (f"; {advice}" if advice else "")) from None
 
 
 def stop_viewer(viewer: subprocess.Popen) -> None:

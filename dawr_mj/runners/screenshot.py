@@ -17,13 +17,13 @@ from pathlib import Path
 
 from dawr_mj.artifacts import replacing
 from dawr_mj.io.recording import TIMELINE
+from dawr_mj.io.rrd_file import open_recording
 from dawr_mj.runners.replay import (
     VIEWER_BIND,
     ViewerUnavailable,
     bundled_viewer,
     free_port,
     last_line,
-    resolve_recording,
     start_viewer,
     stop_viewer,
     viewer_command,
@@ -40,10 +40,12 @@ _VULKAN_DRIVERS = "/usr/share/vulkan/icd.d"  # where Linux's Vulkan loader finds
 def screenshot(path: Path, at: float, out: Path, *, size: tuple[int, int] = (1920, 1080)) -> Path:
     """Write the viewer's PNG of the recording `path` (a run folder or an .rrd) at sim time `at`
     [s] to `out` (atomically); returns `out`. Raises `ViewerUnavailable` with the reason (no
-    viewer, no renderer, a time outside the recording, a viewer that does not answer)."""
+    viewer, no renderer, a time outside the recording, a viewer that does not answer),
+    `RecordingNotFound` or `RecordingDamaged`. Ctrl-C (KeyboardInterrupt) stops the viewer, then
+    propagates."""
     from rerun.experimental import ViewerClient
 
-    rrd = resolve_recording(path).resolve()
+    rrd = open_recording(path)
     bundled = bundled_viewer()  # the binary itself, so that stopping it stops the viewer
     command = [str(bundled)] if bundled else viewer_command()
     if command is None:
@@ -52,7 +54,7 @@ def screenshot(path: Path, at: float, out: Path, *, size: tuple[int, int] = (192
     argv = [*command, "--headless", *VIEWER_BIND, "--port", str(port),
             "--window-size", f"{size[0]}x{size[1]}", str(rrd)]
     with tempfile.TemporaryFile() as log:
-        viewer = start_viewer(argv, log)  # its own session: stopped with whatever it starts
+        viewer = start_viewer(argv, log)  # never outlives this process, however it ends
         try:
             client = _connect(ViewerClient, viewer, port, log)
             start, end = _timeline(client, viewer, log)

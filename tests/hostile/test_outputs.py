@@ -7,19 +7,22 @@
 - `--out ""`, a symlinked `--out` and links planted at the names a run writes.
 - A metric against an unsaturated twin that diverged is undefined: null with its reason, marked in
   the table, and a gate on it fails saying why.
-- `dawr-mj replay` binds the viewer to 127.0.0.1 and fails (exit 2, one line) when it cannot open.
+- `dawr-mj replay` binds the viewer to 127.0.0.1, fails (exit 2, one line) when it cannot open, and
+  leaves no viewer behind however it ends (Ctrl-C, SIGTERM, SIGKILL).
 """
 
 from __future__ import annotations
 
 import json
 import os
+import shutil
 import stat
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+import psutil
 import pytest
 import yaml
 from hypothesis import given, settings
@@ -27,9 +30,17 @@ from hypothesis import strategies as st
 
 from dawr_mj.artifacts import write_atomic
 from dawr_mj.errors import OutputError
+from dawr_mj.io.rrd_file import resolve_recording
 from dawr_mj.io.run_folder import LOCK_FILE, RECORD_FILE, RunFolder
-from dawr_mj.runners.replay import resolve_recording
-from tests.conftest import ROOT, SCENARIOS, paper_document, run_cli
+from tests.conftest import (
+    ROOT,
+    SCENARIOS,
+    STOPS,
+    paper_document,
+    run_cli,
+    start_cli,
+    stop_once_started,
+)
 
 PAPER = str(SCENARIOS / "paper_position.yaml")
 TINY = ["--set", "duration=0.3", "--set", "disturbances.0.start=0.05", "--set", "disturbances.0.end=0.2",
@@ -323,12 +334,14 @@ def test_a_gate_on_a_metric_against_a_diverged_twin_fails_saying_why(diverging):
 
 
 @pytest.fixture
-def recording(tmp_path):
-    """A run folder's recording.rrd as far as replay looks (its magic bytes): the viewer is tested
-    here, not the recording (test_cli_replay opens real ones)."""
+def recording(cli_run, tmp_path):
+    """A real recording (replay reads it whole before a viewer starts) in a run folder of this
+    test: the viewer is tested here, not the recording (tests/runners/test_replay.py opens it)."""
+    shared, proc = cli_run("run", PAPER, *TINY)
+    assert proc.returncode == 0, proc.stderr
     path = tmp_path / "run" / "recording.rrd"
     path.parent.mkdir()
-    path.write_bytes(b"RRF0 not a real recording")
+    shutil.copyfile(shared / "recording.rrd", path)
     return path
 
 
@@ -349,6 +362,7 @@ def _replay(path: Path, env: dict) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=120)
 
 
+@pytest.mark.slow
 def test_replay_binds_the_viewer_to_loopback(recording, tmp_path):
     env = _viewer(tmp_path, f'#!/bin/sh\nprintf "%s\\n" "$@" > {tmp_path / "argv"}\n')
     proc = _replay(recording.parent, env)
@@ -364,11 +378,13 @@ def test_a_viewer_that_exits_at_once_with_an_error_fails_replay(recording, tmp_p
                          f"Error: no GPU adapter; open it where there is one: rerun {recording}")
 
 
+@pytest.mark.slow
 def test_a_viewer_that_cannot_be_started_fails_replay(recording, tmp_path):
     env = _viewer(tmp_path, "#!/nonexistent/interpreter\n")
     assert_refused(_replay(recording, env), "cannot start the rerun viewer", f"rerun {recording}")
 
 
+@pytest.mark.slow
 def test_replay_without_a_display_fails_with_the_command_to_run_elsewhere(recording):
     proc = _replay(recording, {"DISPLAY": ""})
     assert_refused(proc, "cannot open the viewer here: no display",
@@ -390,3 +406,19 @@ def test_the_real_viewer_listens_on_loopback_and_its_failure_is_seen(recording, 
     assert_refused(proc, "failed with exit code 1", "X server")
     said = log.read_text()
     assert "Listening for gRPC connections on 127.0.0.1:" in said and "0.0.0.0" not in said
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("how", "code", "said"), STOPS)
+def test_a_stopped_replay_takes_its_viewer_with_it(recording, tmp_path, how, code, said):
+    """A viewer window left open (this `rerun` sleeps): whatever ends replay ends the viewer too,
+    and replay says so in one line (SIGKILL leaves it no word)."""
+    proc = start_cli("replay", str(recording), env=_viewer(tmp_path, "#!/bin/sh\nexec sleep 600\n"))
+
+    def viewer() -> list[psutil.Process]:  # once the shell script has become `sleep`
+        return [child for child in psutil.Process(proc.pid).children() if child.cmdline()[:1] == ["sleep"]]
+
+    out, err, left = stop_once_started(proc, how, viewer, "the viewer")
+    assert left == [] and proc.returncode == code, err
+    assert out == f"opening {recording} in the rerun viewer\n"
+    assert err == ("" if said is None else f"{said}: the viewer is stopped\n")

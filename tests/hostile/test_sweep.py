@@ -25,7 +25,7 @@ from dawr_mj.io.run_folder import LOCK_FILE, RunFolder, folder_held
 from dawr_mj.runners.sweep.runner import run_sweep
 from dawr_mj.runners.sweep.spec import load_sweep
 from dawr_mj.runners.sweep.table import PARTS, RESULTS
-from tests.conftest import ROOT, run_cli
+from tests.conftest import ROOT, run_cli, signals_as_on_a_terminal
 from tests.runners.sweep.test_runner import write_spec
 
 WORKERS = 2
@@ -153,16 +153,6 @@ def _descendants(root: int) -> list[tuple[Proc, int]]:
     return below
 
 
-def _signals_as_on_a_terminal() -> None:
-    """In the child, before it runs dawr-mj: SIGINT and SIGTERM neither ignored nor blocked, as a
-    shell started from a terminal has them. A test process may hold either (an ignored or blocked
-    signal is inherited across exec, and Python then leaves Ctrl-C ignored), which would test the
-    runner's state instead of dawr-mj's handling."""
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, signal.SIG_DFL)
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
-
-
 def _start(*args: str, parts: Path | None = None) -> tuple[subprocess.Popen, list[Proc]]:
     """`dawr-mj ARGS` with stdout and stderr on pipes, once its worker processes run (and, given
     `parts`, a first chunk is there): the process and all its descendants (the workers,
@@ -170,7 +160,7 @@ def _start(*args: str, parts: Path | None = None) -> tuple[subprocess.Popen, lis
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen([sys.executable, "-m", "dawr_mj", *args], cwd=ROOT, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
-                            preexec_fn=_signals_as_on_a_terminal)
+                            preexec_fn=signals_as_on_a_terminal)
     deadline = time.monotonic() + 120
     while True:
         assert proc.poll() is None, proc.communicate()

@@ -8,7 +8,6 @@ import selectors
 import signal
 import socket
 import subprocess
-import sys
 import time
 import urllib.parse
 import urllib.request
@@ -20,7 +19,7 @@ import pytest
 from rerun.chunk import RrdReader
 
 from dawr_mj.runners.replay import bundled_viewer, free_port, viewer_command
-from tests.conftest import ROOT, SCENARIOS, SHORT, run_cli
+from tests.conftest import SCENARIOS, SHORT, listening, run_cli, start_cli, still_listening, still_running
 
 
 @pytest.fixture(scope="module")
@@ -74,6 +73,7 @@ def test_no_rerun_writes_no_recording(run_folders):
     assert "recording.rrd" not in proc.stdout
 
 
+@pytest.mark.slow
 def test_replay_without_display_fails_with_the_command_to_run_elsewhere(run_folders, no_display):
     base, _, _ = run_folders
     proc = run_cli("replay", str(base["with"]))
@@ -136,37 +136,11 @@ def test_a_pipe_is_refused_without_blocking(tmp_path):
 URL_LINE = re.compile(r"open (http://127\.0\.0\.1:(\d+)/\?url=(\S+))\n")
 
 
-def _start_web(*args: str) -> subprocess.Popen:
-    """`dawr-mj replay ARGS` in its own session, with Ctrl-C's default handling (a test run in the
-    background inherits SIGINT ignored, and Python then never raises KeyboardInterrupt)."""
-    return subprocess.Popen(
-        [sys.executable, "-m", "dawr_mj", "replay", *args], cwd=ROOT,
-        env={**os.environ, "PYTHONPATH": str(ROOT)}, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE, text=True,
-        start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
-
-
 def _first_line(proc: subprocess.Popen, timeout: float) -> str:
     with selectors.DefaultSelector() as selector:
         selector.register(proc.stdout, selectors.EVENT_READ)
         assert selector.select(timeout), f"no line on stdout within {timeout} s"
     return proc.stdout.readline()
-
-
-def _listening(pid: int) -> list:
-    """The addresses the process `pid` and its descendants listen on now (TCP, IPv4 and IPv6).
-    The tree is read at the call; a process that exits while it is read listens on nothing (the
-    viewer starts short-lived helpers)."""
-    parent = psutil.Process(pid)
-    addresses = []
-    for process in [parent, *parent.children(recursive=True)]:
-        try:
-            connections = process.net_connections(kind="inet")
-        except psutil.NoSuchProcess:
-            continue
-        addresses += [c.laddr for c in connections if c.status == psutil.CONN_LISTEN]
-    return addresses
 
 
 def _streamed(grpc_url: str, into) -> list[tuple[str, int]]:
@@ -195,10 +169,11 @@ def _chunks(rrd) -> list[tuple[str, int]]:
 
 
 @contextlib.contextmanager
-def _web_replay(*args: str):
-    """`dawr-mj replay ARGS --web` started, its first stdout line read: yields (the process, the
-    line, the process tree then: dawr-mj and the viewer). Nothing of the tree survives the test."""
-    proc = _start_web(*args, "--web")
+def _web_replay(*args: str, env: dict | None = None):
+    """`dawr-mj replay ARGS --web` started (`env` added to its environment), its first stdout line
+    read: yields (the process, the line, the process tree then: dawr-mj and the viewer). Nothing of
+    the tree survives the test."""
+    proc = start_cli("replay", *args, "--web", env=env)
     tree: list[psutil.Process] = []
     try:
         line = _first_line(proc, timeout=90)
@@ -216,10 +191,17 @@ def _web_replay(*args: str):
 
 @pytest.mark.slow
 def test_replay_web_serves_the_recording_on_localhost_only_until_ctrl_c(run_folders, tmp_path, no_display):
+    """The page and the recording served on 127.0.0.1 only, until Ctrl-C, and no browser opened:
+    the URL is the user's to open (rerun's `--web-viewer` would start the browser that BROWSER
+    names, as it would on a desktop)."""
     base, _, _ = run_folders
     rrd = base["with"] / "recording.rrd"
     port = free_port()
-    with _web_replay(str(base["with"]), "--port", str(port)) as (proc, line, tree):
+    browser = tmp_path / "browser"
+    browser.write_text(f'#!/bin/sh\necho "$@" >> {tmp_path / "opened"}\n')
+    browser.chmod(0o755)
+    environment = {"BROWSER": str(browser)}
+    with _web_replay(str(base["with"]), "--port", str(port), env=environment) as (proc, line, tree):
         match = URL_LINE.fullmatch(line)
         assert match and int(match[2]) == port, line
         grpc = re.fullmatch(r"rerun\+http://127\.0\.0\.1:(\d+)/proxy", urllib.parse.unquote(match[3]))
@@ -233,9 +215,9 @@ def test_replay_web_serves_the_recording_on_localhost_only_until_ctrl_c(run_fold
         assert _streamed(grpc[0], tmp_path / "streamed.rrd") == _chunks(rrd)
 
         assert len(tree) >= 2  # dawr-mj and the viewer
-        listening = _listening(proc.pid)
-        assert {a.port for a in listening} == {port, int(grpc[1])}
-        assert {a.ip for a in listening} == {"127.0.0.1"}, listening
+        addresses = listening(proc.pid)
+        assert {a.port for a in addresses} == {port, int(grpc[1])}
+        assert {a.ip for a in addresses} == {"127.0.0.1"}, addresses
 
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=60)
@@ -248,6 +230,7 @@ def test_replay_web_serves_the_recording_on_localhost_only_until_ctrl_c(run_fold
         for open_port in (port, int(grpc[1])):
             with pytest.raises(ConnectionRefusedError), socket.create_connection(("127.0.0.1", open_port), 2):
                 pass
+    assert not (tmp_path / "opened").exists()
 
 
 @pytest.mark.slow
@@ -262,6 +245,19 @@ def test_replay_web_sigterm_stops_the_viewer_too(run_folders, no_display):
         assert err.endswith("terminated (SIGTERM): the web viewer is stopped\n"), err
         _, alive = psutil.wait_procs(tree, timeout=10)
         assert alive == []
+
+
+@pytest.mark.slow
+def test_a_killed_web_replay_takes_its_viewer_and_ports_with_it(run_folders, no_display):
+    """SIGKILL runs no handler in dawr-mj: the kernel ends the viewer (runners/lifetime.py)."""
+    base, _, _ = run_folders
+    with _web_replay(str(base["with"])) as (proc, line, tree):
+        assert URL_LINE.fullmatch(line) and len(tree) >= 2
+        ports = {address.port for address in listening(proc.pid)}
+        assert len(ports) == 2  # the page's and the recording's
+        proc.kill()
+        proc.wait(timeout=30)
+        assert still_running(tree, within=10) == [] and still_listening(ports, within=10) == set()
 
 
 @pytest.mark.parametrize(("args", "message"), [

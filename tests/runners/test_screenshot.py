@@ -8,10 +8,20 @@ from pathlib import Path
 
 import matplotlib.image
 import numpy as np
+import psutil
 import pytest
 
 from dawr_mj.io.figures.palette import FIXED
-from tests.conftest import SCENARIOS, SHORT, run_cli
+from tests.conftest import (
+    SCENARIOS,
+    SHORT,
+    STOPS,
+    listening,
+    run_cli,
+    start_cli,
+    still_listening,
+    stop_once_started,
+)
 
 
 @pytest.fixture(scope="module")
@@ -75,3 +85,24 @@ def test_a_time_outside_the_recording_is_refused_in_one_line(recording, tmp_path
 def test_screenshot_arguments_are_checked_before_any_viewer_starts(recording, args, says):
     proc = run_cli("replay", str(recording), *args)
     assert proc.returncode == 2 and says in proc.stderr and "Traceback" not in proc.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("how", "code", "said"), STOPS)
+def test_a_stopped_screenshot_takes_its_viewer_and_port_with_it(recording, tmp_path, how, code, said):
+    """What `timeout` sends to a screenshot that takes too long (SIGTERM, then SIGKILL), and
+    Ctrl-C: the headless viewer, whatever it started and its port end with dawr-mj, which says
+    so in one line (SIGKILL: it cannot), and no picture is written."""
+    shot = tmp_path / "shot.png"
+    proc = start_cli("replay", str(recording), "--screenshot", "1.5", "--out", str(shot))
+    ports: set[int] = set()
+
+    def viewer_listening() -> list[psutil.Process]:
+        ports.update(address.port for address in listening(proc.pid))
+        return psutil.Process(proc.pid).children(recursive=True) if ports else []
+
+    _, err, left = stop_once_started(proc, how, viewer_listening, "the headless viewer listening")
+    assert left == [] and proc.returncode == code, err
+    assert err == ("" if said is None else f"{said}: the headless viewer is stopped\n")
+    assert not shot.exists() and not list(tmp_path.glob(".*.tmp"))
+    assert still_listening(ports, within=10) == set()

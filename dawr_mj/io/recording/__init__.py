@@ -55,10 +55,11 @@ Modules: `layout` (entity names, colours), `signals` (time series, limits, event
 """
 
 from dawr_mj.io.recording.blueprint import build_blueprint
-from dawr_mj.io.recording.layout import APPLICATION_ID, RECORDING_FILE, TIMELINE, RecordingLayout
+from dawr_mj.io.recording.layout import TIMELINE, RecordingLayout
 from dawr_mj.io.recording.scene import VIEW_PERIOD, end_effector_frame
 from dawr_mj.io.recording.signals import SERIES_TOLERANCE
 from dawr_mj.io.recording.writer import RecordingOverhead, log_outcome, measure_overhead, write_recording
+from dawr_mj.io.rrd_file import APPLICATION_ID, RECORDING_FILE
 
 __all__ = [
     "APPLICATION_ID",

@@ -21,8 +21,6 @@ if TYPE_CHECKING:
     from dawr_mj.analysis.outcome import ScenarioOutcome
 
 TIMELINE = "sim_time"
-RECORDING_FILE = "recording.rrd"
-APPLICATION_ID = "dawr_mj"
 LIMITS = "limits"
 """Entity root of the effort limits: `limits/JOINT/upper`, `limits/JOINT/lower` (one for all runs)."""
 EVENTS = "events"

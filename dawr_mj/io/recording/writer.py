@@ -15,10 +15,11 @@ from dawr_mj.builders.rows import simulate
 from dawr_mj.conventions import TWIN
 from dawr_mj.io.recording.blueprint import build_blueprint
 from dawr_mj.io.recording.info import info_markdown
-from dawr_mj.io.recording.layout import APPLICATION_ID, RECORDING_FILE, RecordingLayout
+from dawr_mj.io.recording.layout import RecordingLayout
 from dawr_mj.io.recording.scene import VIEW_PERIOD, SceneGeometry, log_scene
 from dawr_mj.io.recording.signals import SERIES_TOLERANCE, log_events, log_limits, log_signals
 from dawr_mj.io.recording.viewer_urdf import viewer_urdf
+from dawr_mj.io.rrd_file import APPLICATION_ID, RECORDING_FILE
 
 if TYPE_CHECKING:
     from dawr_mj.analysis.outcome import ScenarioOutcome

@@ -1,5 +1,5 @@
 """The commands' exit codes, and SIGTERM taken as Ctrl-C by the commands that run long (sweep, study,
-replay --web)."""
+replay)."""
 
 from __future__ import annotations
 
@@ -12,8 +12,9 @@ EXIT_TERMINATED = 143  # the shell's code for SIGTERM
 
 
 class Terminated(KeyboardInterrupt):
-    """SIGTERM during a sweep: raised where the sweep is, so that it stops as on Ctrl-C (workers
-    ended, finished runs kept) rather than dying with its workers still running."""
+    """SIGTERM during a sweep or a replay: raised where the command is, so that it stops as on
+    Ctrl-C (workers ended and finished runs kept, the viewer stopped) rather than dying with what
+    it started still running."""
 
 
 @contextlib.contextmanager

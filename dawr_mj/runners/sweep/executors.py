@@ -15,13 +15,11 @@ their chunks, and each worker also dies with its parent process when that is kil
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import multiprocessing
 import os
 import select
 import signal
 import socket
-import sys
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -30,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from dawr_mj.errors import DawrError
+from dawr_mj.runners.lifetime import die_with_parent
 
 EXECUTORS = ("local", "ray")
 
@@ -114,8 +113,6 @@ def _signals_held(signals=(signal.SIGINT, signal.SIGTERM)):
             signal.raise_signal(caught[0])
 
 
-PR_SET_PDEATHSIG = 1
-"""Linux prctl(2) option: the signal a process receives when its parent ends."""
 ORPHAN_POLL_SECONDS = 0.5
 """Where there is no pidfd (not Linux): how often a worker checks that its sweep still runs."""
 
@@ -132,11 +129,7 @@ def _die_with(owner: int) -> None:
     under `spawn`).
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if sys.platform.startswith("linux"):
-        try:
-            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-        except (OSError, AttributeError):  # no prctl in this libc: the watch below still works
-            pass
+    die_with_parent()  # where it cannot (no prctl), the watch below still works
     try:
         watch = os.pidfd_open(owner)
     except ProcessLookupError:  # the sweep ended while this worker started
