@@ -73,13 +73,14 @@ def check_recording(rrd: Path) -> Path:
         warnings.simplefilter("ignore")
         try:
             reader = RrdReader(rrd)
-            stores = reader.recordings() + reader.blueprints()
-            if not reader.recordings():
-                raise RecordingDamaged(f"{rrd}: not a whole rerun recording: it holds no recording; {anew}")
+            recordings = reader.recordings()
+            stores = recordings + reader.blueprints()
             chunks = sum(1 for store in stores for _ in reader.stream(store=store))
         except (RuntimeError, ValueError, OSError) as exc:  # what rerun raises for what it cannot read
             raise RecordingDamaged(f"{rrd}: not a whole rerun recording, damaged or cut short (rerun: "
                                    f"{_rerun_says(exc, rrd)}); {anew}") from None
+        if not recordings:
+            raise RecordingDamaged(f"{rrd}: not a whole rerun recording: it holds no recording; {anew}")
         ours = any(store.application_id == APPLICATION_ID for store in stores)
         if ours and not _has_footer(reader, stores):
             raise RecordingDamaged(f"{rrd}: not a whole rerun recording, cut short: it lacks the footer that "
