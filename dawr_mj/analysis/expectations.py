@@ -131,7 +131,7 @@ def measured(outcome: ScenarioOutcome) -> Measured:
     undefined for it."""
     runs = {**outcome.result.traces, TWIN_NAME: outcome.result.twin}
     failures = {
-        label: f"{label} diverged at t = {trace.diverged_at:.6g} s"
+        label: f"{label} {trace.status} at t = {trace.diverged_at:.6g} s"
         for label, trace in runs.items()
         if trace.status != "ok"
     }

@@ -52,9 +52,10 @@ compensators and the twin are compared on the same terms. Definitions (e = y - y
   simulated arm was where the real arm's stops would not have let it go.
 
 The metrics that compare a row with the twin (`NEEDS_TWIN`) are undefined (NaN, `null` in
-metrics.json, with the reason under the row's `undefined`) when the twin or the row diverged: a
-comparison over the samples before the divergence is not the metric, and looked perfect (J of
-1e-37 against a twin that blew up at 29 ms). `undefined_metrics` says which and why.
+metrics.json, with the reason under the row's `undefined`) when the twin or the row diverged (or
+its law failed): a comparison over the samples before the divergence is not the metric, and
+looked perfect (J of 1e-37 against a twin that blew up at 29 ms); a row without a sample (it ended
+at the first step) has every metric undefined. `undefined_metrics` says which and why.
 """
 
 from __future__ import annotations
@@ -98,12 +99,16 @@ NEEDS_TWIN = ("J", "tracking_deviation", "l2_gain", "unwinding_time")
 
 
 def undefined_metrics(trace: Trace, twin: Trace) -> dict[str, str]:
-    """{metric: why it is undefined} for `trace`'s metrics that cannot be had: those of `NEEDS_TWIN`
-    when the twin diverged, or the row itself did (the twin first: it undoes every row's)."""
+    """{metric: why it is undefined} for `trace`'s metrics that cannot be had: every metric of a
+    row that ended before its first sample; else those of `NEEDS_TWIN` when the twin ended early
+    (diverged, or its law failed), or the row itself did (the twin first: it undoes every row's)."""
+    if trace.t.size == 0:
+        return dict.fromkeys(METRICS, f"'{trace.label}' {trace.status} at t = {trace.diverged_at:.6g} s, "
+                                      "before its first sample")
     if twin.status != "ok":
-        reason = f"the unsaturated twin diverged at t = {twin.diverged_at:.6g} s"
+        reason = f"the unsaturated twin {twin.status} at t = {twin.diverged_at:.6g} s"
     elif trace.status != "ok":
-        reason = f"'{trace.label}' diverged at t = {trace.diverged_at:.6g} s"
+        reason = f"'{trace.label}' {trace.status} at t = {trace.diverged_at:.6g} s"
     else:
         return {}
     return dict.fromkeys(NEEDS_TWIN, reason)
@@ -207,9 +212,12 @@ def overshoot_sides(
     the sign of its mean error over the disturbance windows; without windows, over the steps
     before t_r in which its actuator clamped (`clamped_steps` with `effort_limit`, `saturation`); without
     either, over all steps before t_r. A mean of exactly zero counts as +1. Without a release,
-    -sign(y_d(end) - y_d(0)) (the classical step's side, 0 for a zero step).
+    -sign(y_d(end) - y_d(0)) (the classical step's side, 0 for a zero step). A reference without
+    a sample (every row ended at the first step) has no side: 0.
     """
     e = reference.e
+    if e.shape[0] == 0:
+        return np.zeros(e.shape[1])
     if release_index is None:
         return -np.sign(reference.y_d[-1] - reference.y_d[0])
     before = np.arange(e.shape[0]) < release_index

@@ -46,22 +46,28 @@ class ScenarioOutcome:
         return self.result.twin if label == TWIN else self.result.traces[label]
 
     def undefined(self, label: str) -> dict[str, str]:
-        """{metric: why} for the row's metrics that are undefined because a run diverged
+        """{metric: why} for the row's metrics that are undefined because a run ended early
         (`metrics.undefined_metrics`); NaN in `metrics`, null in metrics.json."""
         return undefined_metrics(self.trace(label), self.result.twin)
 
     def diverged(self) -> dict[str, str]:
         """{label: "diverged at t = T s: REASON"} for every row (the twin too) that diverged."""
-        return {
-            label: f"diverged at t = {trace.diverged_at:.6g} s: {trace.reason}"
-            for label in self.metrics
-            if (trace := self.trace(label)).status != "ok"
-        }
+        return {label: trace.ended for label, trace in self._runs().items() if trace.status == "diverged"}
+
+    def failed(self) -> dict[str, str]:
+        """{label: REASON} for every row whose law failed (`dawr_mj.sim.law_calls`: it raised or
+        gave back what is not x_c); the reason names the law, the call, the step and the time."""
+        return {label: trace.reason for label, trace in self._runs().items() if trace.status == "failed"}
+
+    def _runs(self) -> dict[str, Trace]:
+        """Every row's trace by label, the twin's under "unsaturated"."""
+        return {label: self.trace(label) for label in self.metrics}
 
     def metrics_document(self) -> dict:
-        """The `metrics.json` contract: {"scenario", "compensators": {COMP: {METRIC: VALUE}}}; a row
-        whose metrics are undefined because a run diverged has them null and says why under
-        "undefined": {METRIC: REASON}.
+        """The `metrics.json` contract: {"scenario", "compensators": {COMP: {METRIC: VALUE}}}; every
+        row has its "status" ("ok", "diverged", "failed"), and one that ended early "diverged_at"
+        or "failed_at" [s] and its "reason"; a row whose metrics are undefined because a run
+        ended early has them null and says why under "undefined": {METRIC: REASON}.
 
         With the sensitivity measured (`dawr_mj.analysis.sensitivity`), every row also carries
         "sensitivity": {METRIC: CHANGE} (the relative change of each metric under the perturbed
@@ -82,9 +88,7 @@ class ScenarioOutcome:
             entry = {metric: shape(metrics[metric]) for metric in METRICS}
             trace = self.trace(comp)
             entry["status"] = trace.status
-            if trace.status != "ok":
-                entry["diverged_at"] = trace.diverged_at
-                entry["reason"] = trace.reason
+            entry.update(trace.ending_fields())
             undefined = self.undefined(comp)
             if undefined:
                 entry["undefined"] = undefined
@@ -127,7 +131,7 @@ class ScenarioOutcome:
 
     def metrics_frame(self):
         """The metrics as a pandas DataFrame: one row per (row label, output), in run order (the
-        compensators, then "unsaturated"), columns `row`, `output`, `status` ("ok" or "diverged")
+        compensators, then "unsaturated"), columns `row`, `output`, `status` ("ok", "diverged", "failed")
         and one float64 column per metric of `metrics.METRICS` (NaN where undefined; units as in
         metrics.json). Needs pandas (`pip install 'dawr_mj[pandas]'`)."""
         from dawr_mj.sim.tables import require_pandas

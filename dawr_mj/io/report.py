@@ -140,7 +140,7 @@ def _metrics_table(outcome: ScenarioOutcome) -> str:
         trace = runs[comp]
         ok = trace.status == "ok"
         undefined = outcome.undefined(comp)  # {metric: why}: measured against a twin that diverged
-        status = "ok" if ok else f"diverged at t = {trace.diverged_at:.6g} s: {trace.reason}"
+        status = "ok" if ok else trace.ended
         rows = []
         for j, name in enumerate(names):
             force = forces[j] if exp.output.is_joint_position else any_force

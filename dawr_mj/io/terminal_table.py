@@ -5,9 +5,10 @@ Each header carries its unit, built from the outputs' units (`Output.units`): `o
 column gives each row's and the headers read `[unit]`, `[unit s]`. A settling or unwinding time
 of exactly 0 (the output already within its band at t_r and for the rest of the run: there was
 nothing to settle) reads `in band`, explained in a note under the table; `never`: not within the
-run. A row whose run diverged reads `NAME (diverged)`, and a metric that is undefined because
-a run diverged (a metric against the twin, `metrics.undefined_metrics`) reads `undefined`: the
-numbers of what ran before a divergence must not pass for results; notes under the table say so.
+run. A row whose run diverged reads `NAME (diverged)`, one whose law failed (it raised or gave
+back what is not x_c) `NAME (failed)`, and a metric that is undefined because a run ended early
+(a metric against the twin, `metrics.undefined_metrics`) reads `undefined`: the numbers of what
+ran before a divergence must not pass for results; notes under the table say so.
 A sensitive row (`dawr_mj.analysis.sensitivity`: a headline metric moves by more than 1 % when the initial
 state moves by a hair, so its numbers are not reproducible across MuJoCo releases) reads
 `NAME ~`, with a legend under the table.
@@ -64,6 +65,12 @@ DIVERGED_NOTE = (
     "(diverged): the run stopped early (see below); its numbers cover only what it ran; "
     f"{UNDEFINED}: a metric against the twin, with the twin or the row diverged"
 )
+FAILED = " (failed)"
+"""After the name of a row whose law failed."""
+FAILED_NOTE = (
+    "(failed): the row's law raised or gave back what is not x_c (see stderr); its numbers cover "
+    "only what it ran"
+)
 SENSITIVE = " ~"
 """After the name of a sensitive row."""
 SENSITIVE_NOTE = (
@@ -104,6 +111,7 @@ def outcome_table(outcome: ScenarioOutcome) -> str:
     return metrics_table(
         outcome.metrics, outcome.output_names, outcome.experiment.output.units,
         diverged=set(outcome.diverged()),
+        failed=set(outcome.failed()),
         undefined={label: outcome.undefined(label) for label in outcome.metrics},
         sensitive=set(outcome.sensitive_rows()),
     )
@@ -115,12 +123,14 @@ def metrics_table(
     units: list[str] | None = None,
     *,
     diverged: set[str] = frozenset(),
+    failed: set[str] = frozenset(),
     undefined: dict[str, dict[str, str]] | None = None,
     sensitive: set[str] = frozenset(),
 ) -> str:
     """One row per compensator (per output when there are several), the units in the headers.
 
-    diverged: the labels of the rows whose run diverged, marked `(diverged)`; undefined: {label:
+    diverged: the labels of the rows whose run diverged, marked `(diverged)`; failed: those whose
+    law failed, marked `(failed)`; undefined: {label:
     {metric: why}} for the metrics shown as `undefined` (`ScenarioOutcome.undefined`); sensitive:
     the labels of the sensitive rows, marked ` ~` (`ScenarioOutcome.sensitive_rows`).
 
@@ -141,6 +151,7 @@ def metrics_table(
     for comp, values in metrics.items():
         block = []
         label = comp + (SENSITIVE if comp in sensitive else "") + (DIVERGED if comp in diverged else "")
+        label += FAILED if comp in failed else ""
         lacking = undefined.get(comp, {})
         for j, name in enumerate(output_names):
             row = [label if j == 0 else ""] + ([name] if several else []) + ([units[j]] if mixed else [])
@@ -169,6 +180,8 @@ def metrics_table(
         lines.append(IN_BAND_NOTE)
     if diverged or any(undefined.values()):
         lines.append(DIVERGED_NOTE)
+    if failed:
+        lines.append(FAILED_NOTE)
     if sensitive & set(metrics):
         lines.append(SENSITIVE_NOTE)
     return "\n".join(lines)

@@ -1,6 +1,7 @@
 """The `dawr-mj` command line: the parser, a function per command that adds its arguments and its
 implementation (`dawr_mj.runners.commands`), and `main`, which runs the command. Exit codes: 0
-success, 1 a failed check, 2 bad input, 130 interrupted, 143 terminated (SIGTERM: sweep and study).
+success, 1 a failed check, 2 bad input, 3 a law failed mid-run (run, compare), 130 interrupted, 143
+terminated (SIGTERM: sweep and study).
 
 Parsing and `--help` import nothing heavy: each command imports what it needs when it runs.
 """
@@ -48,6 +49,8 @@ exit codes:
   1    a check failed: an expect: bound does not hold (dawr-mj check)
   2    bad input: one line per problem, naming the file, the field, the value
        and what is allowed
+  3    a law failed mid-run (run, compare): it raised or gave back what is
+       not x_c; its row ends there, every other row and file is written
   130  interrupted (Ctrl-C): files are written whole or not at all
   143  terminated (SIGTERM) during a sweep or study: stopped as on Ctrl-C"""
 

@@ -101,8 +101,9 @@ def row_metrics(result: RunResult, judging: Judging) -> dict[str, dict[str, np.n
 def judge(experiment: Experiment, result: RunResult) -> Judging:
     """How every row of this run is judged (`metrics.Judging`): the release, the settling band
     (`metrics.settling_band`, else `metrics.default_band`), the overshoot's side per output,
-    taken from the saturated uncompensated row if it ran, else from the first saturated row, the
-    effort limits and the saturation policy a clamp is judged by, and the joints' ranges from the URDF
+    taken from the saturated uncompensated row if it ran, else from the first saturated row (of
+    those whose law did not fail and that recorded a sample, else the twin), the effort limits and
+    the saturation policy a clamp is judged by, and the joints' ranges from the URDF
     (`RobotDescription.joint_range`), whether or not the plant enforces them."""
     scenario, output = experiment.scenario, experiment.output
     band = scenario.metrics.settling_band
@@ -111,7 +112,9 @@ def judge(experiment: Experiment, result: RunResult) -> Judging:
         if band is not None
         else default_band(experiment.reference.step, output.units)
     )
-    rows = result.traces
+    # a failed law's row, or one that ended at once, says nothing of the scenario's release or side
+    rows = {label: trace for label, trace in result.traces.items()
+            if trace.status != "failed" and trace.t.size}
     reference = rows.get("none") or next(iter(rows.values()), result.twin)
     release = release_index_of(reference, result.release_time)
     windows = [(d.start, d.end) for d in [*experiment.disturbances, *experiment.wrenches]]

@@ -26,7 +26,9 @@ semi-implicit Euler step, it keeps Theorem 1 exact in discrete time):
    `Actuation.saturation_seen` states).
 
 A row whose command is huge or not finite, or whose MuJoCo state went bad, stops there; it keeps
-what it recorded up to then and the trace says when and why.
+what it recorded up to then and the trace says when and why (status `diverged`). A law that
+raises or gives back what is not x_c ends its own rows the same way, with status `failed`
+(`dawr_mj.sim.law_calls`, which makes every call into a law); the other rows run on unchanged.
 
 The recorded arrays are the working buffers (time-major, so that each step's rows are
 contiguous): step k reads row views of `q[k]`, and MuJoCo's results are copied straight into
@@ -43,6 +45,7 @@ from dawr_mj.compensators import StepSignals
 from dawr_mj.conventions import DIVERGED_CONTROL, control_is_huge
 from dawr_mj.plant.forces import PlantForces
 from dawr_mj.plant.mujoco_plant import Plant
+from dawr_mj.sim.law_calls import LawCalls
 from dawr_mj.sim.progress import Progress
 from dawr_mj.sim.row_batch import RowBatch
 from dawr_mj.sim.trace import Trace
@@ -96,12 +99,16 @@ class Record:
         )
         self.length = [n] * rows
         """Steps each row ran: n, or the step at which it ended."""
-        self.failure: list[tuple[float, str] | None] = [None] * rows
-        """(time [s], reason) for a row that ended early."""
+        self.failure: list[tuple[float, str, str] | None] = [None] * rows
+        """(time [s], reason, status) for a row that ended early."""
+        self.live = np.ones(rows, dtype=bool)
+        """Whether each row still runs."""
 
-    def end(self, row: int, steps: int, h: float, reason: str) -> None:
-        """Row `row` ended after `steps` recorded steps of h [s], for `reason`."""
-        self.length[row], self.failure[row] = steps, (steps * h, reason)
+    def end(self, row: int, steps: int, h: float, reason: str, status: str = "diverged") -> None:
+        """Row `row` ended after `steps` recorded steps of h [s], for `reason`: `diverged` (the
+        closed loop or the plant) or `failed` (its law)."""
+        self.length[row], self.failure[row] = steps, (steps * h, reason, status)
+        self.live[row] = False
 
     def _measured_row(self, r: int, cut: int) -> tuple[np.ndarray, ...] | None:
         return None if self.measured is None else tuple(a[:cut, r].copy() for a in self.measured)
@@ -129,7 +136,7 @@ class Record:
                     f_wall=np.zeros(cut) if self.f_wall is None else self.f_wall[:cut, r].copy(),
                     d=self.d[:cut, r].copy(),
                     measured=self._measured_row(r, cut),
-                    status="ok" if failure is None else "diverged",
+                    status="ok" if failure is None else failure[2],
                     diverged_at=None if failure is None else failure[0],
                     reason="" if failure is None else failure[1],
                     output_names=list(output_names),
@@ -140,12 +147,6 @@ class Record:
                 )
             )
         return traces
-
-
-def _rows_of(signals: StepSignals, rows: slice) -> StepSignals:
-    """The signals of some rows only: views of the batch's buffers, so made once per run."""
-    views = {name: getattr(signals, name)[rows] for name in ("e", "de", "x_c", "excess_accel", "u", "sat_u")}
-    return StepSignals(**views, h=signals.h)
 
 
 def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace]:
@@ -173,7 +174,6 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
     plant.reset(batch.q0)
     laws = batch.laws
     needs_excess = any(law.needs_excess_accel for law, _ in laws)
-    command_laws = [(law, rows_of) for law, rows_of in laws if law.corrects_command]
     sensing, actuation = exp.sensing, exp.actuation
     sensing.reset(rows, nv)
     actuation.reset(rows, nv, n_sat)
@@ -206,8 +206,18 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
     u_sat, sat_tick_sat, excess_sat = u[:n_sat], sat_tick[:n_sat], excess[:n_sat]
     minv_excess_sat, excess_accel_sat = minv_excess[:n_sat], excess_accel[:n_sat]
     signals = StepSignals(e=e, de=de, x_c=x_c, excess_accel=excess_accel, u=u, sat_u=sat_tick, h=period)
-    law_views = [(law, rows_of, _rows_of(signals, rows_of)) for law, rows_of in laws]
+    names = [labels[r.start] if saturated[r.start] else law.name for law, r in laws]  # a twin row runs none
+    calls = LawCalls(laws, signals, names, a_y, rec.live)
     alive = list(range(rows))
+
+    def fail(ended: list[tuple[slice, str]], k: int) -> None:
+        """End the live rows of each failed law at step k."""
+        for law_rows, reason in ended:
+            for r in range(rows)[law_rows]:
+                if rec.live[r]:
+                    alive.remove(r)
+                    rec.end(r, k, h, reason, status="failed")
+
     report_every = max(1, n // PROGRESS_UPDATES)
     next_report = report_every if progress is not None else n  # n: never, k < n
 
@@ -229,8 +239,7 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
             if tick:
                 y, dy = output.measure_rows(q_s, qd_s, f_s)
                 _pid(y, dy, reference[k], x_c, gains, e, de, a_y)
-                for law, rows_of in command_laws:  # a law's plant-input correction, through a_y
-                    law.correct_accel(a_y[rows_of])
+                fail(calls.correct_accel(k, k * h), k)  # a law's plant-input correction, through a_y
                 controller.force_rows(q_s, qd_s, y, a_y, u)
                 if control_is_huge(u):  # rows that ended still compute: their q stays at zero
                     for r in [r for r in alive if control_is_huge(u[r])]:
@@ -258,11 +267,9 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
                     model.inverse_inertia_times_rows(q_s[:n_sat], excess_sat, minv_excess_sat)
                     excess_accel_sat[:] = output.output_accel_rows(q_s[:n_sat], minv_excess_sat)
             rec.u[k], rec.x_c[k] = u, x_c
-            for law, rows_of, signals in law_views:
-                if law.uses_x_aw:  # the record starts at zero, as x_aw does for the other laws
-                    rec.x_aw[k, rows_of] = law.x_aw
-                if hold_ends:
-                    law.advance_in_place(signals)  # signals.x_c is a view of the rows' x_c
+            fail(calls.record_x_aw(rec.x_aw[k], k, k * h), k)  # zero for the laws without x_aw
+            if hold_ends:
+                fail(calls.advance(k, k * h), k)  # each law's x_c of step k + 1 over its rows of x_c
             if not alive:
                 break
     if progress is not None and n:

@@ -13,9 +13,9 @@ Units, for an output in U ("m", "rad" or "N") and a joint in "rad" or "m": y, y_
 x_aw_pos [U]; dy and x_aw_vel [U/s]; x_c [U s]; q [rad or m]; qd [rad/s or m/s]; u, sat_u and d
 [N m or N]; f_wall [N] (0 without a wall). Each field's metadata holds its unit (`unit`); the
 schema's metadata holds `scenario` (the name), `units` (JSON: column -> unit) and `rows` (JSON:
-per row its label, whether it was saturated, its status and, if it diverged, when and why).
-Rows follow the run's row order (the compensators as listed, the twin last), then time; a
-diverged row holds only the samples it recorded.
+per row its label, whether it was saturated, its status and, if it ended early, when and why:
+`Trace.ending_fields`). Rows follow the run's row order (the compensators as listed, the twin
+last), then time; a diverged (or failed) row holds only the samples it recorded.
 
 Long (`traces_long`): columns `time` [s], `row`, `output` (the output's or the joint's name; ""
 for f_wall and f_wall_measured), `signal` (the column's SIGNAL: "y", "q", "f_wall", ...) and
@@ -128,7 +128,7 @@ def _metadata(result: RunResult, cols: list[Column]) -> dict[bytes, bytes]:
     units = {"time": "s", **{c.title: c.unit for c in cols}}
     rows = [
         {"row": label, "saturated": trace.saturated, "status": trace.status, "samples": len(trace.t),
-         **({"diverged_at": trace.diverged_at, "reason": trace.reason} if trace.status != "ok" else {})}
+         **trace.ending_fields()}
         for label, trace in _labelled(result)
     ]
     return {

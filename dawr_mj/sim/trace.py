@@ -45,8 +45,9 @@ class Trace:
     [N m or N]; y, y_d, e and x_aw's position part in the output's unit (`output_units`), dy and
     x_aw's velocity part in that unit per s, x_c in that unit times s; f_wall [N].
     `TRACE_AXES` names every array's axes and `axis_labels` gives their labels.
-    `status` is "ok" or "diverged"; then `diverged_at` [s] and `reason` say when and why, and the
-    arrays end at the last finite step.
+    `status` is "ok", "diverged" (the closed loop or the plant gave up) or "failed" (the row's law
+    raised or gave back what is not x_c, `dawr_mj.sim.law_calls`); then `diverged_at` [s], the
+    time the row ended, and `reason` say when and why, and the arrays end at the last good step.
     """
 
     label: str
@@ -75,6 +76,21 @@ class Trace:
     """Per output, its unit ("m", "rad" or "N": `Output.units`); empty when not known."""
     joint_units: list[str] = field(default_factory=list)
     """Per joint, "rad" (revolute) or "m" (prismatic); empty when not known."""
+
+    @property
+    def ended(self) -> str:
+        """Why the row ended early, on one line: "diverged at t = T s: REASON", "failed: REASON"
+        (a failed law's reason says when); "" for a row that ran to the end."""
+        if self.status == "ok":
+            return ""
+        if self.status == "failed":
+            return f"failed: {self.reason}"
+        return f"{self.status} at t = {self.diverged_at:.6g} s: {self.reason}"
+
+    def ending_fields(self) -> dict:
+        """How files record a row that ended early: {"diverged_at" or "failed_at": T [s], "reason":
+        REASON}; {} for a row that ran to the end."""
+        return {} if self.status == "ok" else {f"{self.status}_at": self.diverged_at, "reason": self.reason}
 
     @property
     def e(self) -> np.ndarray:

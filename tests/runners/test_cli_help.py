@@ -61,7 +61,8 @@ def test_the_top_level_help_gives_examples_exit_codes_and_where_the_scenarios_ar
                     "dawr-mj sweep scenarios/sweeps/uncertainty_position.yaml", "dawr-mj study "):
         assert f"\n  {example}" in out, example
     codes = out[out.index("\nexit codes:\n"):]
-    for line in ("0    success", "1    a check failed", "2    bad input", "130  interrupted"):
+    for line in ("0    success", "1    a check failed", "2    bad input", "3    a law failed mid-run",
+                 "130  interrupted"):
         assert f"\n  {line}" in codes, line
 
 

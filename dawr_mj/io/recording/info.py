@@ -58,5 +58,5 @@ def info_markdown(
         trace = traces[run]
         if trace.status != "ok":
             when = f"{trace.diverged_at:.6g} s"
-            lines.append(f"\n**{run} diverged at t = {when}**: {trace.reason}; its data ends there.")
+            lines.append(f"\n**{run} {trace.status} at t = {when}**: {trace.reason}; its data ends there.")
     return "\n".join(lines) + "\n"

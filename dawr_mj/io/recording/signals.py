@@ -104,7 +104,8 @@ def log_limits(rec: rr.RecordingStream, layout: RecordingLayout, t_end: float) -
 
 
 def log_events(rec: rr.RecordingStream, layout: RecordingLayout, traces: dict[str, Trace]) -> None:
-    """The timeline's events: where each disturbance window opens and closes, where a run diverged."""
+    """The timeline's events: where each disturbance window opens and closes, where a run diverged
+    or its law failed."""
     events = []
     for window in layout.windows:
         events.append((window.start, f"disturbance on: {window.label}", "INFO"))
@@ -112,7 +113,7 @@ def log_events(rec: rr.RecordingStream, layout: RecordingLayout, traces: dict[st
     for run in layout.runs:
         trace = traces[run]
         if trace.status != "ok":
-            events.append((trace.diverged_at, f"{run} diverged: {trace.reason}", "ERROR"))
+            events.append((trace.diverged_at, f"{run} {trace.status}: {trace.reason}", "ERROR"))
     if not events:
         return
     events.sort(key=lambda e: e[0])

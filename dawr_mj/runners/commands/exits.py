@@ -7,6 +7,9 @@ import contextlib
 import signal
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_ROW_FAILED = 3
+"""`run`, `compare`: a row's law failed mid-run (it raised or gave back what is not x_c); every
+other row, and the files, were written as usual."""
 EXIT_INTERRUPTED = 130  # the shell's code for SIGINT
 EXIT_TERMINATED = 143  # the shell's code for SIGTERM
 

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
-from dawr_mj.runners.commands.exits import EXIT_OK
+from dawr_mj.runners.commands.exits import EXIT_OK, EXIT_ROW_FAILED
 
 
 def run(args) -> int:
@@ -48,11 +49,16 @@ def run(args) -> int:
     for path in written:
         print(f"wrote {path}")
     print(f"report: {(out / REPORT_FILE).absolute()}")
-    return EXIT_OK
+    failed = outcome.failed()
+    for reason in failed.values():  # last: one line per failed row, below the progress display
+        print(f"error: {reason}; its row ended there, the other rows and the files are complete",
+              file=sys.stderr)
+    return EXIT_ROW_FAILED if failed else EXIT_OK
 
 
 def print_outcome(scenario, outcome) -> None:
-    """The run's heading, model parity, metrics table and the rows that diverged, on stdout."""
+    """The run's heading, model parity, metrics table and the rows that diverged, on stdout (a
+    row whose law failed is marked in the table; `run` says why on stderr)."""
     from dawr_mj.io.terminal_table import outcome_table
 
     print(f"{scenario.name}: {scenario.description}")

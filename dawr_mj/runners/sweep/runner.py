@@ -18,7 +18,8 @@ A point runs all compensators and the unsaturated twin together, and the points 
 differ only in parameters a batch carries per row (`dawr_mj.sim.row_batch`: friction, limits, masses,
 gains) run as rows of one simulation, with the numbers each would have alone. A point that fails
 validation (a `ScenarioError`), raises, or diverges becomes rows with that status and the message;
-it never ends the sweep. `plan_sweep` says what a sweep would run and about how
+a law that fails mid-run (`dawr_mj.sim.law_calls`) is that law's `error` row alone. Nothing ends
+the sweep. `plan_sweep` says what a sweep would run and about how
 long it would take, without running it (`dawr-mj sweep --dry-run`).
 """
 
@@ -106,12 +107,14 @@ def _rows_of(outcome) -> list[RunRow]:
     rows = []
     for label in [*outcome.result.traces, TWIN]:
         trace = outcome.result.twin if label == TWIN else outcome.result.traces[label]
+        if trace.status == "failed":  # its law's failure, not a result: no metrics
+            rows.append(RunRow(label, "error", trace.reason, None))
+            continue
         values = outcome.metrics[label]
         # metric-major, output-minor: the order of `metric_columns`
         cells = [float(values[metric][j]) for metric in METRICS for j in range(len(names))]
-        error = None if trace.status == "ok" else f"diverged at t = {trace.diverged_at:.6g} s: {trace.reason}"
-        status = "ok" if trace.status == "ok" else "diverged"
-        rows.append(RunRow(label, status, error, dict(zip(columns, cells, strict=True)), over_range))
+        rows.append(RunRow(label, trace.status, trace.ended or None, dict(zip(columns, cells, strict=True)),
+                           over_range))
     return rows
 
 
@@ -147,9 +150,16 @@ def _run_batch(job: SweepJob, batch: list[tuple[int, Any]], labels: list[str]):
         outcomes = run_experiments([exp for _, exp in batch], compensators=list(job.compensators))
     except Exception as exc:  # noqa: BLE001 - attributed below, point by point
         if len(batch) > 1:
-            return [item for member in batch for item in _run_batch(job, [member], labels)]
+            return _point_by_point(job, batch, labels)
         return [(batch[0][0], _failed(labels, exc))]
+    if len(batch) > 1 and any(outcome.failed() for outcome in outcomes):
+        # a law fails on all the rows it runs in a batch: alone, each point's rows fail only by its own values
+        return _point_by_point(job, batch, labels)
     return [(i, _rows_of(outcome)) for (i, _), outcome in zip(batch, outcomes, strict=True)]
+
+
+def _point_by_point(job: SweepJob, batch: list[tuple[int, Any]], labels: list[str]):
+    return [item for member in batch for item in _run_batch(job, [member], labels)]
 
 
 def _memory_batches(members: list[tuple[int, Any]], *, rows_per_point: int,
