@@ -133,16 +133,16 @@ def _assert_failed(proc, folder, cls):
     assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
     assert lines[0].startswith("error: law 'failing' ") and CASES[cls] in lines[0], lines[0]
     doc = json.loads((folder / "out" / "metrics.json").read_text())
-    rows = doc["compensators"]
-    assert rows["none"]["status"] == rows["daw"]["status"] == doc["unsaturated"]["status"] == "ok"
-    failing = rows["failing"]
+    rows = dict(doc["compensators"])
+    failing = rows.pop("failing")
+    assert {row["status"] for row in [*rows.values(), doc["unsaturated"]]} == {"ok"}
     assert failing["status"] == "failed" and CASES[cls] in failing["reason"]
     assert failing["failed_at"] == pytest.approx(0.1) and "diverged_at" not in failing
     assert failing["undefined"]["J"] == "'failing' failed at t = 0.1 s"
     table = pq.read_table(folder / "out" / "traces.parquet")
     labels = table["row"].to_pylist()
-    samples = {label: labels.count(label) for label in ("none", "daw", "failing", "unsaturated")}
-    assert samples == {"none": 300, "daw": 300, "failing": 100, "unsaturated": 300}
+    samples = {label: labels.count(label) for label in [*rows, "failing", "unsaturated"]}
+    assert samples == {**dict.fromkeys(rows, 300), "failing": 100, "unsaturated": 300}
     meta = {row["row"]: row for row in json.loads(table.schema.metadata[b"rows"])}
     assert meta["failing"]["status"] == "failed" and CASES[cls] in meta["failing"]["reason"]
     assert "failing (failed)" in proc.stdout and "(failed): the row's law" in proc.stdout

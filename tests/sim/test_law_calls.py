@@ -85,7 +85,7 @@ class HostileInPlace(Hostile):
 
     def advance_in_place(self, s):
         now = self._now("advance")
-        s.x_c += s.h * s.e
+        np.add(s.x_c, s.h * s.e, out=s.x_c)
         if now:
             _, _, action, value = self.plan
             if action == "raise":
