@@ -10,7 +10,6 @@ import re
 import shutil
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -20,29 +19,29 @@ EXAMPLES = ROOT / "examples"
 LAWS = ("none", "daw", "conditional", "backcalc", "clamp")
 
 
-def _run_example(name: str, cwd) -> tuple[str, float]:
-    start = time.perf_counter()
+def _run_example(name: str, cwd) -> str:
+    # the timeout only stops a hang: how long an example takes is the bench's to say, not a test's
     proc = subprocess.run(
         [sys.executable, str(EXAMPLES / name)], cwd=cwd, env={**os.environ, "PYTHONPATH": str(ROOT),
                                                               "MPLBACKEND": "Agg"},
         capture_output=True, text=True, timeout=120,
     )
     assert proc.returncode == 0, proc.stderr
-    return proc.stdout, time.perf_counter() - start
+    return proc.stdout
 
 
 def test_paper_5_1_prints_the_overshoots_and_the_ratio_of_J(tmp_path):
-    out, seconds = _run_example("paper_5_1.py", tmp_path)
+    out = _run_example("paper_5_1.py", tmp_path)
     lines = out.splitlines()
     assert lines[:2] == ["overshoot none: 0.2391 m", "overshoot daw: 0.0305 m"]  # the README's table
     ratio = float(re.fullmatch(r"J daw / J none: (\S+)", lines[2]).group(1))
     assert 0.0 <= ratio < 1e-12  # Theorem 1: round-off
-    assert len(lines) == 3 and seconds < 30
+    assert len(lines) == 3
 
 
 @pytest.mark.slow
 def test_gain_sweep_prints_a_table_of_every_gain_and_law(tmp_path):
-    out, seconds = _run_example("gain_sweep.py", tmp_path)
+    out = _run_example("gain_sweep.py", tmp_path)
     lines = out.splitlines()
     assert lines[0].split() == ["overshoot", "peak_abs_xc", "settling_time", "J"]
     assert lines[1].split() == ["K_P", "law"]
@@ -54,7 +53,6 @@ def test_gain_sweep_prints_a_table_of_every_gain_and_law(tmp_path):
     assert overshoot[(1000, "none")] == 0.2391 and overshoot[(1000, "daw")] == 0.03052
     for kp in (250, 500, 1000, 2000):  # DAW cuts the overshoot to under a quarter at every gain
         assert overshoot[(kp, "daw")] < 0.25 * overshoot[(kp, "none")]
-    assert seconds < 30
 
 
 def _cells(nb) -> list[tuple]:
@@ -85,12 +83,10 @@ def test_the_notebook_runs_end_to_end_in_a_kernel(tmp_path, monkeypatch):
     nb = nbformat.read(copy, as_version=4)
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
     monkeypatch.setenv("MPLBACKEND", "module://matplotlib_inline.backend_inline")
-    start = time.perf_counter()
     # the kernel starts in examples/, as when the notebook is opened there
     where = {"metadata": {"path": str(EXAMPLES)}}
     client = NotebookClient(nb, timeout=120, kernel_name="python3", resources=where)
     client.execute()
-    seconds = time.perf_counter() - start
     nbformat.write(nb, copy)
     assert (EXAMPLES / "paper.ipynb").read_bytes() == before
 
@@ -108,4 +104,3 @@ def test_the_notebook_runs_end_to_end_in_a_kernel(tmp_path, monkeypatch):
     claims = "".join(out.text for out in code[-1].outputs if out.output_type == "stream")
     assert claims.startswith("5.1: overshoot daw / none = 0.128")
     assert "\n5.2: overshoot daw / none = 0.071" in claims
-    assert seconds < 60

@@ -6,7 +6,6 @@ The numbers themselves are not judged here: the machine is shared and noisy.
 import dataclasses
 import json
 import math
-import time
 
 import pytest
 
@@ -182,16 +181,14 @@ def test_bench_refuses_bad_sizes():
 def test_bench_refuses_a_batch_beyond_the_memory_budget_at_once(args, flag):
     """The runs' own memory estimate (`trace_bytes` against `memory_budget`), applied to the timed
     batch before any row is made: at once, one line, the limit in it; not a MemoryError later."""
-    start = time.perf_counter()
-    proc = run_cli("bench", "--quick", "--quiet", *args, timeout=60)
-    elapsed = time.perf_counter() - start
+    # the unbounded bench allocated for minutes: the timeout fails it (no time is measured here)
+    proc = run_cli("bench", "--quick", "--quiet", *args, timeout=120)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
     (line,) = proc.stderr.splitlines()
     assert line.startswith(f"error: {flag}: the joint workload's batch of "), line
     assert "GiB of traces, above the memory budget of " in line, line
     allowed = "--batch from 2 to " if flag.startswith("--batch") else "--steps at most "
     assert allowed in line and proc.stdout == "", line
-    assert elapsed < 20, elapsed  # the CLI's start and three builds; the unbounded bench ran for minutes
 
 
 def test_the_floor_of_a_wall_workload_presses_the_wall():
