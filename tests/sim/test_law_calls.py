@@ -15,7 +15,6 @@ from dawr_mj.builders.experiment import build
 from dawr_mj.builders.rows import simulate
 from dawr_mj.compensators import Compensator
 from dawr_mj.compensators.registry import register_compensator
-from dawr_mj.sim.law_calls import refusal, shown
 from dawr_mj.sim.trace import Trace
 from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import paper_document
@@ -49,33 +48,27 @@ class Hostile(Compensator):
         super().__init__(gains, rows)
         self.calls = {"advance": 0, "correct_accel": 0}
 
-    def _now(self, call: str) -> bool:
+    def _act(self, call: str, written: np.ndarray, returned):
+        """What `call` returns this time: `returned`, or at the planned step the plan's act (raise
+        the value, write it over `written`, or return it)."""
         step = self.calls[call]
         self.calls[call] += 1
-        return self.plan[0] == call and self.plan[1] == step
-
-    def correct_accel(self, a_y):
-        if not self._now("correct_accel"):
-            return None
+        if self.plan[:2] != (call, step):
+            return returned
         _, _, action, value = self.plan
         if action == "raise":
             raise value
         if action == "write":
-            a_y[:] = value
-            return None
+            written[:] = value
+            return returned
         return value
+
+    def correct_accel(self, a_y):
+        return self._act("correct_accel", a_y, None)
 
     def advance(self, s):
         x_c = s.x_c + s.h * s.e
-        if not self._now("advance"):
-            return x_c
-        _, _, action, value = self.plan
-        if action == "raise":
-            raise value
-        if action == "write":
-            x_c[:] = value
-            return x_c
-        return value
+        return self._act("advance", x_c, x_c)
 
 
 class HostileInPlace(Hostile):
@@ -84,13 +77,8 @@ class HostileInPlace(Hostile):
     name = "hostile_in_place"
 
     def advance_in_place(self, s):
-        now = self._now("advance")
         np.add(s.x_c, s.h * s.e, out=s.x_c)
-        if now:
-            _, _, action, value = self.plan
-            if action == "raise":
-                raise value
-            s.x_c[:] = value
+        self._act("advance", s.x_c, None)
 
 
 def _array(dtype, shape, fill):
@@ -160,6 +148,7 @@ def _assert_same(trace: Trace, other: Trace) -> None:
         assert np.array_equal(getattr(trace, name), getattr(other, name)), name
 
 
+@pytest.mark.slow
 @settings(max_examples=40)
 @given(plan=_plans())
 def test_a_hostile_law_ends_its_own_row_and_no_other(experiment, without, plan):
@@ -181,14 +170,20 @@ def test_a_hostile_law_ends_its_own_row_and_no_other(experiment, without, plan):
     assert np.all(np.isfinite(hostile.x_c))
 
 
-def test_an_interrupt_from_a_law_still_interrupts(experiment):
+@pytest.mark.slow
+def test_a_law_s_sys_exit_ends_its_row_but_an_interrupt_still_interrupts(experiment):
     register_compensator(Hostile.name, Hostile)
+    Hostile.plan = ("advance", 10, "raise", SystemExit(0))
+    result = simulate(experiment, ["none", Hostile.name])
+    assert result.traces[Hostile.name].status == "failed" and result.traces["none"].status == "ok"
     Hostile.plan = ("advance", 10, "raise", KeyboardInterrupt())
     with pytest.raises(KeyboardInterrupt):
         simulate(experiment, ["none", Hostile.name])
 
 
 def test_a_refused_value_is_named_with_what_was_expected():
+    from dawr_mj.sim.law_calls import refusal, shown
+
     assert refusal(np.zeros((2, 3)), (1, 1)) == "returned an array of shape (2, 3), expected (1, 1)"
     assert refusal(None, (1, 1)) == "returned None, expected an array of shape (1, 1)"
     assert refusal(1j, (1, 1)) == "returned complex 1j, expected an array of shape (1, 1)"
