@@ -6,26 +6,27 @@ Each law (`Compensator`) of a batch works on a slice of its rows. Per step the l
 `uses_x_aw`) and, at the end of a hold, `advance_in_place`. A call that raises (any exception,
 `SystemExit` too; KeyboardInterrupt still interrupts), an `advance` that returns anything but a
 real array of shape (rows, m) (None, a complex, a bool or object array, the wrong shape: refused,
-never coerced), a `correct_accel` that returns anything but None, or a call that leaves a
-non-finite number in the law's live rows of x_c (or of a_y) is the law's failure: `LawCalls`
+never coerced), a `correct_accel` that returns anything but None, or a NaN or infinity the law
+left in its live rows of x_c (or, from `correct_accel`, of a_y) is the law's failure: `LawCalls`
 stops calling the law, zeroes its rows' x_c and a_y (they go on being computed, unused, as a
-diverged row's do) and hands the loop the rows and the reason, e.g. `law 'my_law' raised
-ZeroDivisionError('division by zero') in advance at step 1234 (t = 1.234 s)`; the loop ends those
-rows at that step with status `failed` (`Record.end`). The other laws' rows run on as if the
-failed law had never been there.
+diverged row's do) and hands the loop the rows, the step and the reason, e.g. `law 'my_law'
+raised ZeroDivisionError('division by zero') in advance at step 1234 (t = 1.234 s)`; the loop
+ends those rows at that step with status `failed` (`Record.end`). The other laws' rows run on as
+if the failed law had never been there.
 
 The checks cost the built-in laws (trusted: their own fast in-place steps run as they are)
-one pass over x_c per hold, for finiteness. Another class (a plugin) that keeps the generic
-`advance_in_place` has its `advance` called here and the returned value checked before it is
-written into x_c; one with an `advance_in_place` of its own writes x_c itself, and the finiteness
-check judges it.
+nothing per step beyond the calls themselves: a non-finite x_c or a_y makes the command u
+non-finite, which the loop's divergence rule checks every control step anyway; only then does
+`blame` look at x_c and a_y, to tell a law's NaN from a closed loop that gave up. Another class
+(a plugin) that keeps the generic `advance_in_place` has its `advance` called here and the
+returned value checked before it is written into x_c; one with an `advance_in_place` of its own
+writes x_c itself.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from dawr_mj.compensators import Compensator, StepSignals
@@ -34,16 +35,8 @@ from dawr_mj.compensators.declaration import builtin_laws
 SHOWN_CHARS = 200
 """The longest an exception or a returned value is shown in a reason (one line)."""
 
-
-@numba.njit(cache=True)
-def _first_bad_row(values, live):
-    """The first row r with live[r] whose values[r] (rows, m) are not all finite, else -1."""
-    for r in range(values.shape[0]):
-        if live[r]:
-            for j in range(values.shape[1]):
-                if not np.isfinite(values[r, j]):
-                    return r
-    return -1
+Failure = tuple[slice, int, str]
+"""A failed law's rows, the step at which they end and the reason."""
 
 
 def shown(value: object) -> str:
@@ -74,7 +67,7 @@ def is_built_in(law: Compensator) -> bool:
     return any(type(law) is declared.law for declared in builtin_laws().values())
 
 
-@dataclass
+@dataclass(eq=False)
 class _Call:
     """One law object of the batch and what it is called with (views of the loop's buffers)."""
 
@@ -83,7 +76,6 @@ class _Call:
     name: str
     signals: StepSignals
     a_y: np.ndarray
-    live: np.ndarray
     checked: bool
     """Its `advance` is called here and its value checked (a plugin with the generic in-place step)."""
 
@@ -93,15 +85,15 @@ class LawCalls:
 
     laws: (law, rows) as `RowBatch.laws`; signals: the batch's `StepSignals` (each law gets views
     of its rows); names: each law's name in reasons; a_y: (rows, m) the loop's output acceleration
-    command; live: (rows,) bool, the rows still running (the loop's `Record.live`).
-    `correct_accel` and `advance` return the failures of the step: (rows, reason) per failed law.
+    command; h: the plant's step [s]. Each call at step k returns the failures it found, as
+    `Failure`s (none: an empty list).
     """
 
     def __init__(self, laws: list[tuple[Compensator, slice]], signals: StepSignals, names: list[str],
-                 a_y: np.ndarray, live: np.ndarray):
-        self._x_c, self._a_y, self._live = signals.x_c, a_y, live
+                 a_y: np.ndarray, h: float):
+        self._x_c, self._a_y, self._h = signals.x_c, a_y, h
         self._calls = [
-            _Call(law, rows, name, _rows_of(signals, rows), a_y[rows], live[rows],
+            _Call(law, rows, name, _rows_of(signals, rows), a_y[rows],
                   checked=not is_built_in(law) and type(law).advance_in_place is Compensator.advance_in_place)
             for (law, rows), name in zip(laws, names, strict=True)
         ]
@@ -113,8 +105,18 @@ class LawCalls:
         self._commanding = [call for call in self._calls if call.law.corrects_command]
         self._recording = [call for call in self._calls if call.law.uses_x_aw]
 
-    def correct_accel(self, k: int, t: float) -> list[tuple[slice, str]]:
-        """Each commanding law's correction of its rows of a_y, in place (a control step k at t [s])."""
+    @property
+    def commanding(self) -> bool:
+        """Whether a law still to be called corrects a_y (`correct_accel`)."""
+        return bool(self._commanding)
+
+    @property
+    def recording(self) -> bool:
+        """Whether a law still to be called keeps an x_aw to record."""
+        return bool(self._recording)
+
+    def correct_accel(self, k: int) -> list[Failure]:
+        """Each commanding law's correction of its rows of a_y, in place (a control step k)."""
         failed = []
         for call in self._commanding:
             try:
@@ -122,18 +124,15 @@ class LawCalls:
             except KeyboardInterrupt:
                 raise
             except BaseException as exc:  # noqa: BLE001 - SystemExit too: a law never ends the run
-                failed.append((call, f"raised {shown(exc)}"))
+                failed.append((call, f"raised {shown(exc)}", "correct_accel", k))
                 continue
             if returned is not None:  # a correction returned instead of made in place would be lost
-                failed.append((call, f"returned {shown(returned)}, expected None (it corrects a_y in place)"))
-                continue
-            bad = _first_bad_row(call.a_y, call.live)
-            if bad >= 0:
-                failed.append((call, f"made a_y non-finite ({shown(call.a_y[bad].tolist())})"))
-        return self._failures(failed, "correct_accel", k, t)
+                why = f"returned {shown(returned)}, expected None (it corrects a_y in place)"
+                failed.append((call, why, "correct_accel", k))
+        return self._failures(failed) if failed else []
 
-    def record_x_aw(self, x_aw: np.ndarray, k: int, t: float) -> list[tuple[slice, str]]:
-        """Copy each recording law's x_aw into x_aw (rows, 2, m), the record of step k at t [s]."""
+    def record_x_aw(self, x_aw: np.ndarray, k: int) -> list[Failure]:
+        """Copy each recording law's x_aw into x_aw (rows, 2, m), the record of step k."""
         failed = []
         for call in self._recording:
             try:
@@ -141,11 +140,11 @@ class LawCalls:
             except KeyboardInterrupt:
                 raise
             except BaseException as exc:  # noqa: BLE001
-                failed.append((call, f"raised {shown(exc)}"))
-        return self._failures(failed, "reading x_aw", k, t)
+                failed.append((call, f"raised {shown(exc)}", "reading x_aw", k))
+        return self._failures(failed) if failed else []
 
-    def advance(self, k: int, t: float) -> list[tuple[slice, str]]:
-        """Advance every law: x_c of step k + 1 over the loop's x_c (the end of a hold at step k, t [s])."""
+    def advance(self, k: int) -> list[Failure]:
+        """Advance every law: x_c of step k + 1 over the loop's x_c (the end of a hold at step k)."""
         failed = []
         for call in self._calls:
             try:
@@ -153,7 +152,7 @@ class LawCalls:
                     value = call.law.advance(call.signals)
                     why = refusal(value, call.signals.x_c.shape)
                     if why is not None:
-                        failed.append((call, why))
+                        failed.append((call, why, "advance", k))
                         continue
                     call.signals.x_c[:] = value
                 else:
@@ -161,29 +160,36 @@ class LawCalls:
             except KeyboardInterrupt:
                 raise
             except BaseException as exc:  # noqa: BLE001
-                failed.append((call, f"raised {shown(exc)}"))
-        for call, _ in failed:
-            self._x_c[call.rows] = 0.0  # out of the finiteness check below, and finite from now on
-        bad = _first_bad_row(self._x_c, self._live)
-        while bad >= 0:
-            call = self._owner[bad]
-            failed.append((call, f"produced a non-finite x_c ({shown(self._x_c[bad].tolist())})"))
-            self._x_c[call.rows] = 0.0
-            bad = _first_bad_row(self._x_c, self._live)
-        return self._failures(failed, "advance", k, t)
+                failed.append((call, f"raised {shown(exc)}", "advance", k))
+        return self._failures(failed) if failed else []
 
-    def _failures(self, failed: list[tuple[_Call, str]], where: str, k: int,
-                  t: float) -> list[tuple[slice, str]]:
-        """Stop calling the failed laws, zero their rows; their rows and reasons."""
+    def blame(self, rows: list[int], k: int) -> list[Failure]:
+        """Of `rows`, whose command u is non-finite or huge at control step k, those whose law left
+        x_c non-finite (its last advance, at step k - 1) or a_y (its correct_accel, at step k):
+        their laws' failures. The rest diverged."""
+        failed = []
+        for r in rows:
+            call = self._owner[r]
+            if call not in self._calls or any(failure[0] is call for failure in failed):
+                continue
+            x_c, a_y = self._x_c[r], self._a_y[r]
+            if not np.all(np.isfinite(x_c)):
+                failed.append((call, f"produced a non-finite x_c ({shown(x_c.tolist())})", "advance", k - 1))
+            elif call.law.corrects_command and not np.all(np.isfinite(a_y)):
+                failed.append((call, f"made a_y non-finite ({shown(a_y.tolist())})", "correct_accel", k))
+        return self._failures(failed) if failed else []
+
+    def _failures(self, failed: list[tuple[_Call, str, str, int]]) -> list[Failure]:
+        """Stop calling the failed laws and zero their rows; their `Failure`s."""
         ended = []
-        for call, why in failed:
-            self._calls.remove(call)
-            for calls in (self._commanding, self._recording):
+        for call, why, where, k in failed:
+            for calls in (self._calls, self._commanding, self._recording):
                 if call in calls:
                     calls.remove(call)
             self._x_c[call.rows] = 0.0
             self._a_y[call.rows] = 0.0
-            ended.append((call.rows, f"law '{call.name}' {why} in {where} at step {k} (t = {t:.6g} s)"))
+            reason = f"law '{call.name}' {why} in {where} at step {k} (t = {k * self._h:.6g} s)"
+            ended.append((call.rows, k, reason))
         return ended
 
 

@@ -207,16 +207,16 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
     minv_excess_sat, excess_accel_sat = minv_excess[:n_sat], excess_accel[:n_sat]
     signals = StepSignals(e=e, de=de, x_c=x_c, excess_accel=excess_accel, u=u, sat_u=sat_tick, h=period)
     names = [labels[r.start] if saturated[r.start] else law.name for law, r in laws]  # a twin row runs none
-    calls = LawCalls(laws, signals, names, a_y, rec.live)
+    calls = LawCalls(laws, signals, names, a_y, h)
     alive = list(range(rows))
 
-    def fail(ended: list[tuple[slice, str]], k: int) -> None:
-        """End the live rows of each failed law at step k."""
-        for law_rows, reason in ended:
+    def fail(failures: list[tuple[slice, int, str]]) -> None:
+        """End the live rows of each failed law where it failed."""
+        for law_rows, step, reason in failures:
             for r in range(rows)[law_rows]:
                 if rec.live[r]:
                     alive.remove(r)
-                    rec.end(r, k, h, reason, status="failed")
+                    rec.end(r, step, h, reason, status="failed")
 
     report_every = max(1, n // PROGRESS_UPDATES)
     next_report = report_every if progress is not None else n  # n: never, k < n
@@ -239,12 +239,17 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
             if tick:
                 y, dy = output.measure_rows(q_s, qd_s, f_s)
                 _pid(y, dy, reference[k], x_c, gains, e, de, a_y)
-                fail(calls.correct_accel(k, k * h), k)  # a law's plant-input correction, through a_y
+                if calls.commanding and (failures := calls.correct_accel(k)):  # its plant-input correction
+                    fail(failures)
                 controller.force_rows(q_s, qd_s, y, a_y, u)
                 if control_is_huge(u):  # rows that ended still compute: their q stays at zero
-                    for r in [r for r in alive if control_is_huge(u[r])]:
-                        alive.remove(r)
-                        rec.end(r, k, h, DIVERGED_CONTROL)
+                    huge = [r for r in alive if control_is_huge(u[r])]
+                    if failures := calls.blame(huge, k):  # a NaN a law left in x_c or a_y: its failure
+                        fail(failures)
+                    for r in huge:
+                        if rec.live[r]:
+                            alive.remove(r)
+                            rec.end(r, k, h, DIVERGED_CONTROL)
             if not joint_output:  # the true output is recorded, at every step
                 rec.y[k], rec.dy[k] = (
                     (y, dy) if tick and not sensing.records else output.measure_rows(qk, qdk, f_now)
@@ -267,9 +272,10 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
                     model.inverse_inertia_times_rows(q_s[:n_sat], excess_sat, minv_excess_sat)
                     excess_accel_sat[:] = output.output_accel_rows(q_s[:n_sat], minv_excess_sat)
             rec.u[k], rec.x_c[k] = u, x_c
-            fail(calls.record_x_aw(rec.x_aw[k], k, k * h), k)  # zero for the laws without x_aw
-            if hold_ends:
-                fail(calls.advance(k, k * h), k)  # each law's x_c of step k + 1 over its rows of x_c
+            if calls.recording and (failures := calls.record_x_aw(rec.x_aw[k], k)):  # others' stays zero
+                fail(failures)
+            if hold_ends and (failures := calls.advance(k)):  # x_c of step k + 1 over each law's rows
+                fail(failures)
             if not alive:
                 break
     if progress is not None and n:
