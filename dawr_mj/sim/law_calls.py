@@ -166,7 +166,8 @@ class LawCalls:
     def blame(self, rows: list[int], k: int) -> list[Failure]:
         """Of `rows`, whose command u is non-finite or huge at control step k, those whose law left
         x_c non-finite (its last advance, at step k - 1) or a_y (its correct_accel, at step k):
-        their laws' failures. The rest diverged."""
+        their laws' failures. The rest diverged. (At the run's end, k is the control step that
+        would follow the last advance.)"""
         failed = []
         for r in rows:
             call = self._owner[r]

@@ -278,6 +278,9 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
                 fail(failures)
             if not alive:
                 break
+        else:  # a NaN the run's last advance left in x_c meets no control step: look for it here
+            if n >= every and (failures := calls.blame(list(alive), n - n % every)):
+                fail(failures)
     if progress is not None and n:
         progress.simulated((k + 1) * h)  # where the batch ended: n h, or when its last row did
 

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from dawr_mj.builders.experiment import build
@@ -151,6 +151,8 @@ def _assert_same(trace: Trace, other: Trace) -> None:
 @pytest.mark.slow
 @settings(max_examples=40)
 @given(plan=_plans())
+@example(plan=(HostileInPlace, "advance", STEPS - 1, ("write", math.nan)))  # no control step follows it
+@example(plan=(Hostile, "advance", 0, ("raise", SystemExit(0))))
 def test_a_hostile_law_ends_its_own_row_and_no_other(experiment, without, plan):
     cls, call, step, (action, value) = plan
     register_compensator(cls.name, cls)
