@@ -268,7 +268,7 @@ def test_a_readme_whose_docs_cannot_be_written_is_refused_before_the_suite(tmp_p
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("figure", "said"), [
-    ("study.jpg", "field '--figure': got '{path}'; a file name ending in .png, .pdf, .svg"),
+    ("study.jpg", "{path}: field '--figure': got '.jpg'; a file name ending in .png, .pdf, .svg"),
     ("plain/figures/study.png",
      "{path} cannot be written: its folder {path.parent} lies under {folder}, which is a file"),
 ])

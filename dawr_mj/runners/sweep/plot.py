@@ -392,6 +392,7 @@ def study_figure_format(path: Path) -> str:
     fmt = Path(path).suffix.lower().lstrip(".")
     if fmt not in FORMATS:
         endings = ", ".join(f".{name}" for name in FORMATS)
-        raise ScenarioError([Problem("", "--figure", str(path),
+        # the path as the file: a long path shown as the value would be cut before its suffix
+        raise ScenarioError([Problem(str(path), "--figure", Path(path).suffix,
                                      f"a file name ending in {endings}: the format it is written in")])
     return fmt
