@@ -19,11 +19,10 @@ Vector3 = Annotated[list[Finite], Field(min_length=3, max_length=3)]
 class Strict(BaseModel):
     """Unknown keys are refused, and every value must have its field's type: numbers are numbers
     (an integer where a float is asked is one), booleans are booleans, strings are strings;
-    nothing is converted (pydantic's lax mode reads `true` as 1 and "100" as 100). A field's
-    docstring is its description (`FieldInfo.description`): the unit it declares (`[N or N m]`)
-    is read from there into messages (`dawr_mj.spec.messages`)."""
+    nothing is converted (pydantic's lax mode reads `true` as 1 and "100" as 100). The unit a
+    field's docstring declares (`[N or N m]`) is read into messages (`dawr_mj.spec.messages`)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, use_attribute_docstrings=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
 def is_folder_name(name: str) -> bool:

@@ -3,11 +3,13 @@ as the document spells it, what the field takes, and a suggestion for a typo."""
 
 from __future__ import annotations
 
+import ast
+import inspect
 import re
+import textwrap
 from typing import Any, NamedTuple, get_args, get_origin
 
 from pydantic import BaseModel, ValidationError
-from pydantic.fields import FieldInfo
 
 from dawr_mj.compensators.registry import known_names
 from dawr_mj.errors import Problem, _show, did_you_mean
@@ -60,7 +62,7 @@ def classified_problems(exc: ValidationError, file: str, root: type[BaseModel]) 
             expected = re.findall(r"'([^']*)'", err.get("ctx", {}).get("expected", ""))
             message = _message(err) + did_you_mean(value, expected)
         else:
-            message = _message(err, place.field)
+            message = _message(err, place)
         problems.append((Problem(file, field, value, message), kind))
     return _dedupe(problems)
 
@@ -88,9 +90,9 @@ def _is_type_tag(part: str) -> bool:
     )
 
 
-def _message(err: dict, field: FieldInfo | None = None) -> str:
+def _message(err: dict, place: _Place | None = None) -> str:
     if err["type"] in _EXPECTED_TYPES:
-        return _type_message(err["type"], err.get("input"), field)
+        return _type_message(err["type"], err.get("input"), place)
     msg = err["msg"]
     msg = msg.replace("Value error, ", "")
     replacements = {
@@ -124,15 +126,16 @@ _DECLARED_UNIT = re.compile(r"\[(?=[^\]]*[A-Za-z])([A-Za-z0-9][A-Za-z0-9 /^*.,]*
 range such as `[0, 1]`)."""
 
 
-def _type_message(kind: str, value: Any, field: FieldInfo | None = None) -> str:
-    """What the field takes, and why the value is not that when YAML makes it look alike; `field`
-    (the schema's, if known) gives the unit of a number written with one."""
+def _type_message(kind: str, value: Any, place: _Place | None = None) -> str:
+    """What the field takes, and why the value is not that when YAML makes it look alike; the
+    field's docstring (at `place` in the schema, if known) gives the unit of a number written
+    with one."""
     expected = _EXPECTED_TYPES[kind]
     if kind in ("float_type", "int_type"):
         if isinstance(value, bool):
             return f"{expected} (a boolean is not a number)"
         if isinstance(value, str) and (written := _NUMBER_WITH_UNIT.fullmatch(value)) is not None:
-            declared = _DECLARED_UNIT.search(getattr(field, "description", None) or "")
+            declared = _DECLARED_UNIT.search(field_docstring(place.owner, place.name) if place else "")
             unit = f" in {declared.group(1)} (the field's unit)" if declared else ""
             return f"{expected}{unit}, written without its unit: {written.group('number')}"
         if isinstance(value, str):
@@ -172,8 +175,11 @@ class _Place(NamedTuple):
     """The location without union-member tags."""
     model: Any
     """The model it ends in, or None."""
-    field: FieldInfo | None
-    """The last field it names (a list index or mapping key inside it aside), or None."""
+    owner: Any
+    """The model that has the last field it names (a list index or mapping key inside it
+    aside), or None."""
+    name: str
+    """That field's name."""
 
 
 def _walk(root: type[BaseModel], loc: list[str]) -> _Place:
@@ -182,7 +188,7 @@ def _walk(root: type[BaseModel], loc: list[str]) -> _Place:
     models: list[Any] = [root]
     keys = 0
     clean = []
-    field = None
+    owner, name = None, ""
     for part in loc:
         if keys:
             keys -= 1
@@ -193,10 +199,31 @@ def _walk(root: type[BaseModel], loc: list[str]) -> _Place:
             models = [TAGGED_MODELS[part]]
             continue
         else:
-            field = next((m.model_fields[part] for m in models if part in m.model_fields), None)
-            models, keys = ([], 0) if field is None else field_models(field.annotation)
+            owner, name = next((m for m in models if part in m.model_fields), None), part
+            models, keys = ([], 0) if owner is None else field_models(owner.model_fields[part].annotation)
         clean.append(part)
-    return _Place(clean, models[0] if len(models) == 1 else None, field)
+    return _Place(clean, models[0] if len(models) == 1 else None, owner, name)
+
+
+def field_docstring(model: Any, name: str) -> str:
+    """The docstring written under field `name`'s annotation in the body of `model` or of the
+    base that declares it ("" if none, or if the class has no source). Read from the source only
+    when a message asks for it: pydantic's `use_attribute_docstrings` reads every model's source
+    at import, about 0.15 s of every command."""
+    for cls in getattr(model, "__mro__", ()):
+        if name not in vars(cls).get("__annotations__", {}):
+            continue
+        try:
+            body = ast.parse(textwrap.dedent(inspect.getsource(cls))).body[0].body
+        except (OSError, TypeError, SyntaxError, IndexError, AttributeError):
+            return ""
+        for statement, after in zip(body, body[1:], strict=False):  # each statement and the next
+            if (isinstance(statement, ast.AnnAssign) and isinstance(statement.target, ast.Name)
+                    and statement.target.id == name and isinstance(after, ast.Expr)
+                    and isinstance(after.value, ast.Constant) and isinstance(after.value.value, str)):
+                return after.value.value
+        return ""
+    return ""
 
 
 def field_models(annotation: Any) -> tuple[list[Any], int]:
