@@ -172,7 +172,7 @@ def planned_files(labels: Sequence[str], *, recording: bool = True, info: bool =
                   figures: FigureOptions = DEFAULT_FIGURES) -> list[str]:
     """The names `write_outputs` writes for saturated rows `labels`, in its order: to refuse,
     before a simulation, a folder whose own files a run would replace (`RunFolder.refuse_foreign`)."""
-    from dawr_mj.io.recording import RECORDING_FILE
+    from dawr_mj.io.rrd_file import RECORDING_FILE  # not io.recording: it imports rerun
     from dawr_mj.io.report import REPORT_FILE
     from dawr_mj.sim.tables import TRACES_FILE
 
