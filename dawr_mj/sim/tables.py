@@ -146,14 +146,30 @@ def traces_table(result: RunResult) -> pa.Table:
     labels = [label for label, trace in labelled for _ in range(len(trace.t))]
     fields = [pa.field("row", pa.string(), nullable=False),
               pa.field("time", pa.float64(), nullable=False, metadata={"unit": "s"})]
-    arrays = [pa.array(labels, pa.string()),
-              pa.array(np.concatenate([trace.t for _, trace in labelled]), pa.float64())]
+    arrays = [_strings(labels), _floats(np.concatenate([trace.t for _, trace in labelled]))]
     for col in cols:
         fields.append(pa.field(col.title, pa.float64(), metadata={"unit": col.unit}))
-        values = np.concatenate([np.asarray(col.read(trace), dtype=np.float64) for _, trace in labelled])
-        arrays.append(pa.array(values, pa.float64()))
+        arrays.append(_floats(np.concatenate([np.asarray(col.read(trace), dtype=np.float64)
+                                              for _, trace in labelled])))
     schema = pa.schema(fields, metadata=_metadata(result, cols))
     return pa.Table.from_arrays(arrays, schema=schema)
+
+
+# A run's table is built from Arrow buffers, not with `pa.array`: `pa.array` imports pandas (about
+# 0.3 s) to ask whether its input is a pandas object, and a plain run uses no pandas.
+def _floats(values: np.ndarray) -> pa.Array:
+    """float64 `values` as an Arrow array (no nulls: a NaN stays a NaN, as `pa.array` keeps it)."""
+    values = np.ascontiguousarray(values, dtype=np.float64)
+    return pa.Array.from_buffers(pa.float64(), len(values), [None, pa.py_buffer(values)])
+
+
+def _strings(texts: list[str]) -> pa.Array:
+    """`texts` as an Arrow string array (no nulls)."""
+    encoded = [text.encode() for text in texts]
+    offsets = np.zeros(len(encoded) + 1, dtype=np.int32)
+    np.cumsum([len(b) for b in encoded], out=offsets[1:])
+    return pa.Array.from_buffers(pa.string(), len(encoded), [None, pa.py_buffer(offsets),
+                                                             pa.py_buffer(b"".join(encoded))])
 
 
 def traces_long(result: RunResult) -> pa.Table:
