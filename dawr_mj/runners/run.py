@@ -132,9 +132,9 @@ VERSIONED = ("dawr_mj", "mujoco", "pin", "example-robot-data", "numpy", "numba",
 """The distributions whose versions `run_info.json` records: everything that shapes the numbers."""
 
 
-def utc_now() -> str:
-    """The current time, ISO 8601 in UTC, to the second."""
-    return datetime.now(UTC).isoformat(timespec="seconds")
+def utc_now(moment: datetime | None = None) -> str:
+    """`moment` (default: now), ISO 8601 in UTC, to the second."""
+    return (moment or datetime.now(UTC)).astimezone(UTC).isoformat(timespec="seconds")
 
 
 def run_info(scenario: Scenario, *, command: list[str], started: str, overrides: Sequence[str] = ()) -> dict:
@@ -172,8 +172,8 @@ def planned_files(labels: Sequence[str], *, recording: bool = True, info: bool =
                   figures: FigureOptions = DEFAULT_FIGURES) -> list[str]:
     """The names `write_outputs` writes for saturated rows `labels`, in its order: to refuse,
     before a simulation, a folder whose own files a run would replace (`RunFolder.refuse_foreign`)."""
-    from dawr_mj.io.rrd_file import RECORDING_FILE  # not io.recording: it imports rerun
     from dawr_mj.io.report import REPORT_FILE
+    from dawr_mj.io.rrd_file import RECORDING_FILE  # not io.recording: it imports rerun
     from dawr_mj.sim.tables import TRACES_FILE
 
     return ["metrics.json", TRACES_FILE, *figures.figure_names(labels), *([RUN_INFO_FILE] if info else []),

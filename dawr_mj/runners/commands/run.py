@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from datetime import UTC, datetime
 from pathlib import Path
 
 from dawr_mj.runners.commands.exits import EXIT_OK, EXIT_ROW_FAILED
@@ -10,6 +11,14 @@ from dawr_mj.runners.commands.exits import EXIT_OK, EXIT_ROW_FAILED
 
 def run(args) -> int:
     from dawr_mj.artifacts import require_output_folder, write_error
+    from dawr_mj.spec.loading import load_scenario
+
+    started = datetime.now(UTC)  # run_info's start: before the scenario is read
+    # the scenario and the folder first: a refusal comes before MuJoCo, Pinocchio and matplotlib load
+    scenario = load_scenario(args.scenario, args.overrides)
+    out = args.out or Path("runs") / scenario.name
+    require_output_folder(out)  # before the run: a long simulation must not end in an unusable folder
+
     from dawr_mj.builders.experiment import build
     from dawr_mj.compensators import COMPENSATORS
     from dawr_mj.io.figures.options import FigureOptions, check_joints
@@ -17,12 +26,7 @@ def run(args) -> int:
     from dawr_mj.io.run_folder import RunFolder
     from dawr_mj.runners.run import planned_files, run_experiment, run_info, utc_now, write_outputs
     from dawr_mj.sim.progress import announce, terminal_progress
-    from dawr_mj.spec.loading import load_scenario
 
-    started = utc_now()
-    scenario = load_scenario(args.scenario, args.overrides)
-    out = args.out or Path("runs") / scenario.name
-    require_output_folder(out)  # before the run: a long simulation must not end in an unusable folder
     # compare: every built-in law side by side, and the scenario's own laws, with the scenario's
     # parameters where it lists them (an installed law it does not list is not run)
     own = [name for name in scenario.compensator_names if name not in COMPENSATORS]
@@ -39,7 +43,8 @@ def run(args) -> int:
             outcome = run_experiment(experiment, compensators=compensators, progress=progress,
                                      sensitivity=not args.no_sensitivity)
         print_outcome(scenario, outcome)
-        info = run_info(scenario, command=args.command_line, started=started, overrides=args.overrides)
+        info = run_info(scenario, command=args.command_line, started=utc_now(started),
+                        overrides=args.overrides)
         try:
             with terminal_progress(scenario.name, quiet=args.quiet) as progress:
                 written = write_outputs(outcome, folder, recording=not args.no_rerun, info=info,
