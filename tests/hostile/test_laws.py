@@ -127,25 +127,31 @@ def _run(folder, compensators, *options):
                 cwd=folder)
 
 
-def _assert_failed(proc, folder, cls):
+def _assert_failed(proc, folder, failing: dict[str, str]):
+    """The run's laws named in `failing` (label: plugin class) ended their rows at 0.1 s with
+    their class's reason, one stderr line each; every other row ran to the end."""
     assert proc.returncode == 3, proc.stdout + proc.stderr
     lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
-    assert lines[0].startswith("error: law 'failing' ") and CASES[cls] in lines[0], lines[0]
+    assert len(lines) == len(failing) and "Traceback" not in proc.stderr, proc.stderr
+    for line, (label, cls) in zip(lines, failing.items(), strict=True):
+        assert line.startswith(f"error: law '{label}' ") and CASES[cls] in line, line
     doc = json.loads((folder / "out" / "metrics.json").read_text())
     rows = dict(doc["compensators"])
-    failing = rows.pop("failing")
+    for label, cls in failing.items():
+        row = rows.pop(label)
+        assert row["status"] == "failed" and CASES[cls] in row["reason"]
+        assert row["failed_at"] == pytest.approx(0.1) and "diverged_at" not in row
+        assert row["undefined"]["J"] == f"'{label}' failed at t = 0.1 s"
+        assert f"{label} (failed)" in proc.stdout
     assert {row["status"] for row in [*rows.values(), doc["unsaturated"]]} == {"ok"}
-    assert failing["status"] == "failed" and CASES[cls] in failing["reason"]
-    assert failing["failed_at"] == pytest.approx(0.1) and "diverged_at" not in failing
-    assert failing["undefined"]["J"] == "'failing' failed at t = 0.1 s"
     table = pq.read_table(folder / "out" / "traces.parquet")
     labels = table["row"].to_pylist()
-    samples = {label: labels.count(label) for label in [*rows, "failing", "unsaturated"]}
-    assert samples == {**dict.fromkeys(rows, 300), "failing": 100, "unsaturated": 300}
+    samples = {label: labels.count(label) for label in [*rows, *failing, "unsaturated"]}
+    assert samples == {**dict.fromkeys(rows, 300), **dict.fromkeys(failing, 100), "unsaturated": 300}
     meta = {row["row"]: row for row in json.loads(table.schema.metadata[b"rows"])}
-    assert meta["failing"]["status"] == "failed" and CASES[cls] in meta["failing"]["reason"]
-    assert "failing (failed)" in proc.stdout and "(failed): the row's law" in proc.stdout
+    for label, cls in failing.items():
+        assert meta[label]["status"] == "failed" and CASES[cls] in meta[label]["reason"]
+    assert "(failed): the row's law" in proc.stdout
     return doc
 
 
@@ -155,7 +161,7 @@ def test_a_law_that_raises_ends_its_row_and_every_other_row_and_file_is_the_same
     those of the run without the law, to the bit."""
     failing = {"name": "failing", "class": "failing_laws:Raises"}
     proc = _run(tmp_path, ["none", "daw", failing])
-    doc = _assert_failed(proc, tmp_path, "Raises")
+    doc = _assert_failed(proc, tmp_path, {"failing": "Raises"})
     written = {line.rsplit("/", 1)[-1] for line in proc.stdout.splitlines() if line.startswith("wrote ")}
     assert {"metrics.json", "traces.parquet", "overlay.png", "failing.png", "recording.rrd",
             "report.html", "run_info.json"} <= written
@@ -172,10 +178,12 @@ def test_a_law_that_raises_ends_its_row_and_every_other_row_and_file_is_the_same
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("cls", [c for c in CASES if c != "Raises"])
-def test_a_law_that_gives_back_what_is_not_x_c_or_exits_ends_only_its_row(tmp_path, cls):
-    proc = _run(tmp_path, [{"name": "failing", "class": f"failing_laws:{cls}"}, "daw"], "--no-rerun")
-    doc = _assert_failed(proc, tmp_path, cls)
+def test_laws_that_give_back_what_is_not_x_c_or_exit_end_only_their_own_rows(tmp_path):
+    """Five such laws in one batch beside daw: each fails in its own way and ends its own row."""
+    failing = {cls.lower(): cls for cls in CASES if cls != "Raises"}
+    laws = [{"name": label, "class": f"failing_laws:{cls}"} for label, cls in failing.items()]
+    proc = _run(tmp_path, [*laws, "daw"], "--no-rerun")
+    doc = _assert_failed(proc, tmp_path, failing)
     assert doc["compensators"]["daw"]["overshoot"] is not None
 
 
