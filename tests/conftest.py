@@ -28,9 +28,12 @@ FORCE_WALL_RUN = ("run", str(SCENARIOS / "panda_force_wall.yaml"), *FORCE_WALL)
 """`cli_run`'s arguments of that run, with its recording and figures."""
 
 # no test is judged by how long it takes: on a loaded machine (the suite runs on every CPU) a first
-# example can take seconds (imports, compilation), which Hypothesis would report as a failure
-settings.register_profile("no_timing", deadline=None, suppress_health_check=[HealthCheck.too_slow])
-settings.load_profile("no_timing")
+# example can take seconds (imports, compilation), which Hypothesis would report as a failure. And
+# every run of the suite tries the same examples (derandomized, no example database): a property
+# test that fails fails every time, on every machine, not once in a while in CI.
+settings.register_profile("ci", deadline=None, suppress_health_check=[HealthCheck.too_slow],
+                          derandomize=True, database=None)
+settings.load_profile("ci")
 
 
 @pytest.fixture(scope="session", autouse=True)

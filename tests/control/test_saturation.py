@@ -66,7 +66,9 @@ def test_scale_keeps_the_direction_and_puts_the_binding_joint_on_its_limit(case)
         assert np.array_equal(out, u)  # nothing to cut back
         return
     s = 1.0 / ratio.max()  # the smallest factor that brings every joint within its limit
-    np.testing.assert_allclose(out, s * u, rtol=4e-16 * u.size, atol=0.0)  # out = s u: one direction
+    # out = s u: one direction (to a rounding: relative, or among subnormals one ulp of 5e-324 each)
+    tiny = np.finfo(float).smallest_subnormal
+    np.testing.assert_allclose(out, s * u, rtol=4e-16 * u.size, atol=u.size * tiny)
     assert np.all(out * u >= 0.0)  # no joint changes side (a subnormal may round to zero)
     at_limit = np.abs(out) == limit
     binding = ratio == ratio.max()
