@@ -206,9 +206,6 @@ def write_outputs(
         with RunFolder(out_dir) as folder:
             return write_outputs(outcome, folder, recording=recording, info=info, progress=progress,
                                  figures=figures)
-    from dawr_mj.io.figures.overlay import (
-        write_figures,  # matplotlib takes 0.3 s to import: only writers pay it
-    )
     from dawr_mj.io.report import REPORT_FILE, write_report
     from dawr_mj.sim.tables import TRACES_FILE, traces_parquet
 
@@ -220,6 +217,8 @@ def write_outputs(
         write_atomic(stage / TRACES_FILE, traces_parquet(outcome.result))
         written.append(stage / TRACES_FILE)
         announce(progress, f"figures ({len(outcome.result.traces) + 1} {figures.fmt.upper()})")
+        from dawr_mj.io.figures.overlay import write_figures  # matplotlib (0.3 s or more): in its stage
+
         written += write_figures(outcome.result, stage, effort_limit=outcome.experiment.plant.effort_limit,
                                  options=figures)
         if info is not None:

@@ -15,6 +15,7 @@ from dawr_mj.runners.bench import report as bench_report
 from dawr_mj.runners.bench.common import DEFAULT_SCENARIO, WORKLOADS, Sizes, interleaved_medians
 from dawr_mj.runners.bench.floor import Floor
 from dawr_mj.runners.bench.scaling import panda_with
+from dawr_mj.runners.bench.stages import StageClock
 from dawr_mj.spec.loading import load_scenario
 from tests.conftest import run_cli
 
@@ -137,6 +138,23 @@ def test_bench_report_has_every_key():
         "file_bytes": {"max": 10e6, "met": r["file_bytes"] <= 10e6},
     }
 
+    stages = report["stages"]
+    assert stages["repeats"] == 1 and stages["overrides"] == list(TINY.overrides)
+    assert set(stages["scenarios"]) == {"paper_position", "panda_push"}
+    for entry in stages["scenarios"].values():
+        # every stage a run goes through, in the order a terminal shows them
+        assert [key for key in entry if key.endswith("_s")] == [
+            "total_s", "imports_s", "read_s", "build_s", "simulation_s", "metrics_s", "metrics_json_s",
+            "traces_parquet_s", "figures_s", "recording_rrd_s", "report_html_s", "interpreter_s"]
+        assert all(entry[key] > 0 for key in entry if key.endswith("_s") and key != "interpreter_s")
+        timed = [k for k in entry if k.endswith("_s") and k not in ("total_s", "interpreter_s")]
+        in_process = sum(entry[k] for k in timed)  # one round: the stages of one process
+        assert in_process <= entry["total_s"]
+        assert entry["interpreter_s"] == pytest.approx(entry["total_s"] - in_process)
+        work = entry["imports_s"] + entry["simulation_s"]
+        assert entry["total_over_work"] == pytest.approx(entry["total_s"] / work)
+        assert entry["targets"] == {"total_over_work": {"max": 2.0, "met": entry["total_over_work"] <= 2.0}}
+
     sweeps = report["sweeps"]["sweeps"]
     assert set(sweeps) == {"uncertainty_position", "uncertainty_lugre"}
     for name, entry in sweeps.items():
@@ -150,8 +168,23 @@ def test_bench_report_has_every_key():
     assert all(math.isfinite(x) for x in _numbers(report))
     assert {"mujoco", "pinocchio", "numpy", "cpu", "load_average"} <= set(report["machine"])
     text = bench_report.format_report(report)
-    for name in ("joint", "wall_force", "task_force", "MuJoCo stepping", "compare", "uncertainty_lugre"):
+    for name in ("joint", "wall_force", "task_force", "MuJoCo stepping", "compare", "uncertainty_lugre",
+                 "stages of `dawr-mj run`", "panda_push: total"):
         assert name in text
+
+
+def test_a_stage_clock_keeps_each_stage_and_the_simulation_from_its_first_report():
+    ticks = iter([0.0, 1.0, 3.0, 3.5, 4.0, 10.0])
+    clock = StageClock(clock=lambda: next(ticks))
+    clock.stage("build")          # 0
+    clock.simulated(0.1)          # 1: the build ends, the simulation begins
+    clock.simulated(0.2)          # (no tick: the simulation goes on)
+    clock.stage("metrics")        # 3
+    clock.stage("figures (3 PNG)")  # 3.5
+    clock.stage("traces.parquet")  # 4
+    clock.close()                 # 10
+    assert clock.times == {"build": 1.0, "simulation": 2.0, "metrics": 0.5, "figures": 0.5,
+                           "traces_parquet": 6.0}
 
 
 @pytest.mark.slow

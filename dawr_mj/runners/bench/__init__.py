@@ -30,14 +30,16 @@ The top-level `floor_us`, `single_ratio`, `batch_ratio` and their times are the 
 `mujoco_batch` MuJoCo's `mujoco.batch.Batch` against a per-row `mj_step` loop (`mujoco_stepping`),
 `recording` the recording's cost in process, `sweeps` the throughput of whole sweeps with one
 simulation per point and with points as rows of one (`sweep_throughput`), `end_to_end` wall times
-of whole commands in fresh processes. The plain one-row loop is not timed here (no
+of whole commands in fresh processes, `stages` where the time of one `run` goes (imports,
+read, build, simulation, metrics, each file written, the interpreter), for paper_position and
+panda_push. The plain one-row loop is not timed here (no
 `reference_ratio`): it is a test oracle (`tests/oracle_loop.py`), not a loop the package runs.
 
 The loop under test is `dawr_mj.sim.loop.run_rows`, the one every command runs.
 
 A module per benchmark: `floor` (the floor and its wall push), `workloads`, `scaling`, `mujoco_batch`,
-`recording`, `sweeps` and `end_to_end` (the imports, the runs and the compare ratio, in one interleaved
-schedule); `common` holds what they share (the scenarios, `Sizes`, `interleaved_medians`, the
-targets' verdicts) and `report` puts the sections together (`report`, `format_report`). The command
+`recording`, `sweeps`, `end_to_end` (the imports, the runs and the compare ratio, in one interleaved
+schedule) and `stages`; `common` holds what they share (the scenarios, `Sizes`, `interleaved_medians`,
+the targets' verdicts) and `report` puts the sections together (`report`, `format_report`). The command
 that checks its arguments and prints the report is `dawr_mj.runners.commands.bench`.
 """

@@ -18,6 +18,7 @@ from dawr_mj.runners.bench.floor import FLOOR
 from dawr_mj.runners.bench.mujoco_batch import mujoco_batch
 from dawr_mj.runners.bench.recording import recording_cost
 from dawr_mj.runners.bench.scaling import scaling
+from dawr_mj.runners.bench.stages import STAGED_SCENARIOS, stage_times
 from dawr_mj.runners.bench.sweeps import SWEEPS, sweep_throughput
 from dawr_mj.runners.bench.workloads import measure
 from dawr_mj.sim.progress import Progress, announce
@@ -60,6 +61,9 @@ def report(sizes: Sizes = FULL, *, quick: bool = False, progress: Progress | Non
         out["sweeps"] = sweep_throughput(sizes)
         announce(progress, f"end to end: commands in fresh processes, {sizes.end_to_end_repeats} rounds")
         out["end_to_end"] = end_to_end(sizes=sizes)
+        announce(progress, f"stages of `run` ({', '.join(STAGED_SCENARIOS)}), "
+                           f"{sizes.end_to_end_repeats} rounds")
+        out["stages"] = stage_times(sizes)
     out["load_average_end"] = list(os.getloadavg())
     out["elapsed_s"] = time.perf_counter() - start
     return out
@@ -151,5 +155,15 @@ def format_report(report: dict) -> str:
             f"`dawr-mj compare --no-rerun`: paper_force {e['compare_force_s']:.2f} s, paper_position "
             f"{e['compare_position_s']:.2f} s, ratio {e['compare_ratio']:.2f} {_met(e, 'compare_ratio')}",
         ]
+    if "stages" in report:
+        lines.append("stages of `dawr-mj run` in a fresh process (s, medians; target: total <= "
+                     "2 x (imports + simulation)):")
+        for name, entry in report["stages"]["scenarios"].items():
+            parts = ", ".join(f"{key[:-2]} {value:.2f}" for key, value in entry.items()
+                              if key.endswith("_s") and key != "total_s")
+            target = entry["targets"]["total_over_work"]
+            lines.append(f"  {name}: total {entry['total_s']:.2f} = {parts}; "
+                         f"total / (imports + simulation) {entry['total_over_work']:.2f} "
+                         f"({'met' if target['met'] else 'MISSED'})")
     lines.append(f"bench took {report['elapsed_s']:.0f} s")
     return "\n".join(lines)
