@@ -288,15 +288,24 @@ def _envelope(t: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if n <= 2 * BUCKETS:
         return t, v
     edges = _buckets(n)
-    lo = np.minimum.reduceat(v, edges[:-1])
-    hi = np.maximum.reduceat(v, edges[:-1])
-    picks = []
-    for start, stop, a, b in zip(edges[:-1], edges[1:], lo, hi, strict=True):
-        chunk = v[start:stop]
-        i, k = start + int(np.argmax(chunk == a)), start + int(np.argmax(chunk == b))
-        picks += sorted((i, k))
-    index = np.array(picks)
+    starts = edges[:-1]
+    bucket = np.repeat(np.arange(starts.size), np.diff(edges))  # each sample's bucket
+    lo = np.minimum.reduceat(v, starts)
+    hi = np.maximum.reduceat(v, starts)
+    i = _first_in_bucket(v == lo[bucket], bucket, starts)  # where each bucket's minimum is
+    k = _first_in_bucket(v == hi[bucket], bucket, starts)  # and its maximum
+    index = np.column_stack([np.minimum(i, k), np.maximum(i, k)]).ravel()  # in time order
     return t[index], v[index]
+
+
+def _first_in_bucket(hit: np.ndarray, bucket: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """Per bucket, the first sample where `hit` holds; its first sample where none does (a bucket
+    whose extreme is NaN)."""
+    first = starts.copy()
+    hits = np.flatnonzero(hit)
+    found, at = np.unique(bucket[hits], return_index=True)  # hits are sorted: the first per bucket
+    first[found] = hits[at]
+    return first
 
 
 def _line(ax, t: np.ndarray, v: np.ndarray, **style) -> None:

@@ -72,6 +72,29 @@ def test_long_lines_keep_their_extremes_when_thinned():
     assert _envelope(short, short)[1] is short
 
 
+def _envelope_oracle(t, v):
+    """The envelope written plainly: per bucket, the first minimum and first maximum, in order."""
+    edges = np.linspace(0, t.size, BUCKETS + 1).astype(int)
+    picks = []
+    for start, stop in zip(edges[:-1], edges[1:], strict=True):
+        chunk = v[start:stop]
+        lo, hi = np.min(chunk), np.max(chunk)
+        i, k = start + int(np.argmax(chunk == lo)), start + int(np.argmax(chunk == hi))
+        picks += sorted((i, k))
+    return t[picks], v[picks]
+
+
+@pytest.mark.parametrize("n", [3001, 10_007, 100_000])
+def test_the_envelope_picks_the_samples_the_plain_loop_picks(n):
+    rng = np.random.default_rng(n)
+    t = np.arange(n) * 1e-3
+    v = np.round(rng.normal(size=n), 1)  # ties: the first of equal extremes is kept
+    v[n // 3 : n // 3 + 40] = np.nan  # a NaN bucket (a diverged row's tail)
+    v[n // 2] = np.inf
+    for got, want in zip(_envelope(t, v), _envelope_oracle(t, v), strict=True):
+        np.testing.assert_array_equal(got, want)
+
+
 @pytest.mark.slow
 def test_run_writes_the_figures_beside_metrics_json(cli_run):
     out, result = cli_run("run", str(SCENARIOS / "paper_position.yaml"), "--no-rerun")  # shared: test_cli
