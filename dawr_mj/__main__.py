@@ -1,5 +1,3 @@
-import sys
+from dawr_mj.runners.cli import entry
 
-from dawr_mj.runners.cli import main
-
-sys.exit(main())
+entry()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import NoReturn
 
 from dawr_mj.errors import DawrError
 from dawr_mj.runners.commands.bench import bench as _bench
@@ -23,6 +24,7 @@ from dawr_mj.runners.commands.run import run as _run
 from dawr_mj.runners.commands.suite import suite as _suite
 from dawr_mj.runners.commands.sweep import study as _study
 from dawr_mj.runners.commands.sweep import sweep as _sweep
+from dawr_mj.runners.lifetime import exit_skipping_teardown
 
 DESCRIPTION = """\
 Anti-windup experiments on robot arms: MuJoCo simulates the arm, Pinocchio is
@@ -428,5 +430,12 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_INTERRUPTED
 
 
+def entry() -> NoReturn:
+    """The `dawr-mj` console script and `python -m dawr_mj`: `main`, then an exit without the
+    interpreter's teardown (`lifetime.exit_skipping_teardown`: up to 1.9 s of a run's wall time).
+    `main` is for a caller in Python, whose process goes on."""
+    exit_skipping_teardown(main())
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

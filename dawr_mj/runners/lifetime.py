@@ -8,6 +8,7 @@ holds for a program dawr-mj runs (the rerun viewer), made between fork and exec.
 
 - `die_with_parent()`: from inside the child, e.g. a sweep worker as it starts.
 - `dying_with_this_process()`: a `preexec_fn` for `subprocess.Popen`.
+- `exit_skipping_teardown(code)`: how the `dawr-mj` command itself ends, once its work is done.
 
 Elsewhere than on Linux neither can do anything: a sweep worker also watches its sweep itself
 (runners/sweep/executors.py).
@@ -15,11 +16,13 @@ Elsewhere than on Linux neither can do anything: a sweep worker also watches its
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import os
 import signal
 import sys
 from collections.abc import Callable
+from typing import NoReturn
 
 PR_SET_PDEATHSIG = 1
 """Linux prctl(2) option: the signal a process receives when its parent ends."""
@@ -55,3 +58,18 @@ def dying_with_this_process() -> Callable[[], None] | None:
             os._exit(1)
 
     return preexec
+
+
+def exit_skipping_teardown(code: int) -> NoReturn:
+    """End this process with exit status `code`: the exit handlers run (rerun's flush, Ray's
+    shutdown, multiprocessing's joins, coverage's save) and stdout and stderr are flushed, but the
+    interpreter's teardown is skipped. Freeing a run's objects one by one (matplotlib's figures,
+    MuJoCo's and Pinocchio's models, numba's compiled code) took 0.7 to 1.9 s after the work was
+    done, and nothing of it is seen: every file is written and closed (atomically) before."""
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe or stream: nobody reads it any more
+            pass
+    os._exit(code)

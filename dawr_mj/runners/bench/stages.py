@@ -9,7 +9,8 @@ seconds of each stage as JSON. The stages are the ones a terminal shows (`sim.pr
 simulation starts at the loop's first progress report, 1/`PROGRESS_UPDATES` into it, as the
 terminal's bar does. An import a stage makes lazily (rerun in the recording, matplotlib in the
 figures) counts in that stage. `interpreter_s` is the rest of the process's wall time: Python's
-start and exit, outside what the process can time itself.
+start and exit, outside what the process can time itself (the child ends as `dawr-mj` does,
+without the interpreter's teardown: `runners.lifetime.exit_skipping_teardown`).
 
 `stage_times` runs paper_position and panda_push in turn, `end_to_end_repeats` rounds, and takes
 each stage's median; the target (issue: a run costs its simulation) is `total_s <= 2 x (imports_s +
@@ -134,4 +135,6 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    from dawr_mj.runners.lifetime import exit_skipping_teardown
+
+    exit_skipping_teardown(main(sys.argv[1:]))  # as `dawr-mj` ends, so that interpreter_s is its
