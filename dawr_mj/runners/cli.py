@@ -9,6 +9,7 @@ Parsing and `--help` import nothing heavy: each command imports what it needs wh
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 from typing import NoReturn
@@ -430,10 +431,23 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_INTERRUPTED
 
 
+COMMAND_ENVIRONMENT = {"MUJOCO_GL": "disable"}
+"""Set in the `dawr-mj` process unless the user's environment sets them: no command renders with
+MuJoCo (the viewer is rerun's), and MuJoCo's default OpenGL backend, GLFW, took 0.1 s of every
+import of MuJoCo to load. Not set by importing dawr_mj: a Python caller's process is its own."""
+
+
+def prepare_process() -> None:
+    """What the `dawr-mj` process sets before a command: `COMMAND_ENVIRONMENT`."""
+    for name, value in COMMAND_ENVIRONMENT.items():
+        os.environ.setdefault(name, value)
+
+
 def entry() -> NoReturn:
-    """The `dawr-mj` console script and `python -m dawr_mj`: `main`, then an exit without the
-    interpreter's teardown (`lifetime.exit_skipping_teardown`: up to 1.9 s of a run's wall time).
-    `main` is for a caller in Python, whose process goes on."""
+    """The `dawr-mj` console script and `python -m dawr_mj`: `prepare_process`, `main`, then an
+    exit without the interpreter's teardown (`lifetime.exit_skipping_teardown`: up to 1.9 s of a
+    run's wall time). `main` is for a caller in Python, whose process goes on."""
+    prepare_process()
     exit_skipping_teardown(main())
 
 

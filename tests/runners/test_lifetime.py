@@ -1,6 +1,8 @@
-"""How dawr-mj ends: `exit_skipping_teardown` runs the exit handlers and flushes the output, and
-skips the interpreter's teardown (runners/lifetime.py). In real subprocesses."""
+"""How the dawr-mj process starts (`cli.prepare_process`) and ends (`lifetime.exit_skipping_teardown`:
+the exit handlers run, the output is flushed, the interpreter's teardown is skipped). In real
+subprocesses."""
 
+import os
 import subprocess
 import sys
 import textwrap
@@ -54,3 +56,19 @@ def test_python_m_dawr_mj_ends_with_the_commands_status(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "dawr_mj", "run", str(tmp_path / "none.yaml")],
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and "none.yaml" in bad.stderr
+
+
+PROBE = ("from dawr_mj.runners.cli import prepare_process; prepare_process(); import mujoco, os, sys; "
+         "print(os.environ['MUJOCO_GL'], 'mujoco.glfw' in sys.modules)")
+
+
+def _probe(env: dict) -> str:
+    full = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"} | env
+    return subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, env=full,
+                          timeout=120, check=True).stdout.strip()
+
+
+def test_the_command_loads_no_opengl_backend_unless_asked():
+    """`dawr-mj` renders nothing with MuJoCo: GLFW is not loaded, unless the user's MUJOCO_GL asks."""
+    assert _probe({}) == "disable False"
+    assert _probe({"MUJOCO_GL": "glfw"}) == "glfw True"

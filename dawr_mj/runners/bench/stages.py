@@ -134,7 +134,9 @@ def main(argv: list[str]) -> int:
     return 0
 
 
-if __name__ == "__main__":
+if __name__ == "__main__":  # started and ended as `dawr-mj` is, so that the times are its
+    from dawr_mj.runners.cli import prepare_process
     from dawr_mj.runners.lifetime import exit_skipping_teardown
 
-    exit_skipping_teardown(main(sys.argv[1:]))  # as `dawr-mj` ends, so that interpreter_s is its
+    prepare_process()
+    exit_skipping_teardown(main(sys.argv[1:]))
