@@ -350,12 +350,13 @@ def _add_numbers(sub) -> None:
 
 
 def _add_figure_arguments(parser: argparse.ArgumentParser) -> None:
-    from dawr_mj.io.figures.options import DEFAULT_JOINT_CAP, FORMATS, PRESETS
+    from dawr_mj.io.figures.options import ALL_JOINTS, DEFAULT_JOINT_CAP, FORMATS, PRESETS
 
     parser.add_argument(
-        "--joints", type=_names, default=None, metavar="NAME[,NAME...]",
-        help="the joints the figures show, in this order (default: all, those held at the effort "
-        f"limit longest first, at most {DEFAULT_JOINT_CAP})",
+        "--joints", type=_names, default=None, metavar=f"NAME[,NAME...]|{ALL_JOINTS}",
+        help="the joints the figures show, in this order, or 'all' (default: those that reach "
+        f"their effort limit, the longest at it first, at most {DEFAULT_JOINT_CAP}; every joint "
+        "if none does)",
     )
     parser.add_argument("--figure-format", choices=FORMATS, default="png",
                         help="the figures' file format (default: png; pdf and svg are vector)")

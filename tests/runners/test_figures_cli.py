@@ -42,7 +42,7 @@ def test_an_unknown_joint_is_one_line_of_bad_input_and_nothing_is_written(tmp_pa
     assert result.stderr.strip().splitlines() == [
         f"error: {SCENARIOS / 'panda_push.yaml'}: field '--joints': got 'panda_jiont2'; one of the robot's "
         "joints: panda_joint1, panda_joint2, panda_joint3, panda_joint4, panda_joint5, panda_joint6, "
-        "panda_joint7 (did you mean 'panda_joint2'?)"
+        "panda_joint7, or all alone (did you mean 'panda_joint2'?)"
     ]
     assert _visible(out) == set() and result.stdout == ""
 

@@ -64,12 +64,15 @@ PRESETS: dict[str, FigurePreset] = {
 DEFAULT_JOINT_CAP = 9
 """Without `--joints`, a figure shows at most this many joints (3 x 3 cells), those held at the
 limit longest: a 30-joint robot's figure would be panels too small to read. `--joints` lifts it."""
+ALL_JOINTS = "all"
+"""`--joints all`: every joint, saturating ones first (the default draws only those)."""
 
 
 @dataclass(frozen=True)
 class FigureOptions:
-    """The run's figure choices. joints: the joints to draw, in the user's order (None: all, the
-    saturating ones first, up to `DEFAULT_JOINT_CAP`); fmt: one of `FORMATS`; preset: a `PRESETS` key."""
+    """The run's figure choices. joints: the joints to draw, in the user's order; `(ALL_JOINTS,)`
+    every joint; None the joints that reach their effort limit (`dawr_mj.io.figures.layout`), up
+    to `DEFAULT_JOINT_CAP`; fmt: one of `FORMATS`; preset: a `PRESETS` key."""
 
     joints: tuple[str, ...] | None = None
     fmt: str = "png"
@@ -88,14 +91,16 @@ class FigureOptions:
 
 
 DEFAULT_FIGURES = FigureOptions()
-"""Every joint (saturating first), PNG, the screen preset: today's figures."""
+"""The joints that reach their limit, PNG, the screen preset."""
 
 
 def check_joints(joints: Sequence[str] | None, robot_joints: Sequence[str], *, file: str) -> None:
     """Raise `ScenarioError` naming `--joints`, the first unknown name and the robot's joints
-    (`file`: the scenario the robot comes from); None (all joints) is always fine."""
+    (`file`: the scenario the robot comes from); None and `ALL_JOINTS` alone are always fine."""
+    if joints is not None and tuple(joints) == (ALL_JOINTS,):
+        return
     for name in joints or ():
         if name not in robot_joints:
             known = ", ".join(robot_joints)
-            allowed = f"one of the robot's joints: {known}{did_you_mean(name, robot_joints)}"
+            allowed = f"one of the robot's joints: {known}, or {ALL_JOINTS} alone{did_you_mean(name, robot_joints)}"
             raise ScenarioError([Problem(file, "--joints", name, allowed)])

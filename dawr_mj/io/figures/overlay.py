@@ -17,6 +17,7 @@ the same bytes in every format. Files are written atomically.
 from __future__ import annotations
 
 import io
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,7 +30,7 @@ from matplotlib.patches import Patch
 
 from dawr_mj.artifacts import write_atomic
 from dawr_mj.conventions import TWIN, effort_unit
-from dawr_mj.io.figures.layout import Cell, cells, rows_of
+from dawr_mj.io.figures.layout import Cell, cells, left_out, rows_of
 from dawr_mj.io.figures.options import DEFAULT_FIGURES, FigureOptions, FigurePreset
 from dawr_mj.io.figures.palette import (
     DISTURBANCE,
@@ -145,11 +146,21 @@ def _draw(result: RunResult, traces: list[Trace], title: str, effort_limit: np.n
         rows_needed = -(-len(handles) // across)
         # as few rows as fit, evenly filled; the title heads the legend (a suptitle and an outside
         # legend would be drawn one on the other)
+        heading = f"{getattr(result.scenario, 'name', '')} ({title})"
+        if omitted := left_out(result.twin, list(result.traces.values()), options.joints):
+            heading += f"\nnot drawn, never at the effort limit: {_names_list(omitted)}"
         fig.legend(handles=handles, loc="outside upper center", fontsize=style.legend_size,
-                   ncols=-(-len(handles) // rows_needed), frameon=False,
-                   title=f"{getattr(result.scenario, 'name', '')} ({title})",
+                   ncols=-(-len(handles) // rows_needed), frameon=False, title=heading,
                    title_fontsize=style.font_size)
     return fig
+
+
+def _names_list(names: list[str]) -> str:
+    """Names sharing a stem written once: "panda_joint1, 3, 5" (a narrow figure's heading)."""
+    stem = os.path.commonprefix(names).rstrip("0123456789")
+    if len(names) < 2 or not stem:
+        return ", ".join(names)
+    return ", ".join([names[0], *(name[len(stem):] for name in names[1:])])
 
 
 def _rc(style: FigurePreset) -> dict:

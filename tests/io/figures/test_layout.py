@@ -14,8 +14,8 @@ from hypothesis import strategies as st
 from PIL import Image
 
 from dawr_mj.errors import ScenarioError
-from dawr_mj.io.figures.layout import cells, joint_order, rows_of
-from dawr_mj.io.figures.options import DEFAULT_JOINT_CAP, PRESETS, FigureOptions, check_joints
+from dawr_mj.io.figures.layout import cells, joint_order, left_out, rows_of
+from dawr_mj.io.figures.options import ALL_JOINTS, DEFAULT_JOINT_CAP, PRESETS, FigureOptions, check_joints
 from dawr_mj.io.figures.overlay import _draw, draw_figures, write_figures
 from dawr_mj.sim.trace import RunResult, Trace
 from dawr_mj.spec.loading import validate_scenario
@@ -66,12 +66,22 @@ def test_joints_are_cells_at_most_three_across(joints, columns, cell_rows):
     assert len(fig.legends) == 1 and not any(ax.get_legend() for ax in fig.axes)  # one legend per figure
 
 
-def test_the_saturating_joint_is_the_first_cell_and_the_per_law_figures_keep_the_order():
+def test_by_default_only_the_saturating_joints_are_drawn_and_the_heading_names_the_others():
     peaks = [0.5, 0.9, 0.2, 0.5, 0.8, 3.0, 0.1]  # only j6 passes the limit, as in panda_push
-    figures = draw_figures(_result(["none", "daw"], peaks), effort_limit=np.full(7, LIMIT))
+    for fig in draw_figures(_result(["none", "daw"], peaks), effort_limit=np.full(7, LIMIT)).values():
+        assert [title for title, _, _ in _cells_drawn(fig)] == ["j6"]
+        assert fig.legends[0].get_title().get_text().endswith(
+            "\nnot drawn, never at the effort limit: j1, 2, 3, 4, 5, 7")
+
+
+def test_joints_all_draws_every_joint_saturating_first_in_every_figure():
+    peaks = [0.5, 0.9, 0.2, 0.5, 0.8, 3.0, 0.1]
+    figures = draw_figures(_result(["none", "daw"], peaks), effort_limit=np.full(7, LIMIT),
+                           options=FigureOptions(joints=(ALL_JOINTS,)))
     for fig in figures.values():
         assert [title for title, _, _ in _cells_drawn(fig)] == ["j6", "j1", "j2", "j3", "j4", "j5", "j7"]
         assert _cells_drawn(fig)[0][1:] == (0, 0)  # top left
+        assert "not drawn" not in fig.legends[0].get_title().get_text()
 
 
 @settings(max_examples=40, deadline=None)
@@ -79,17 +89,28 @@ def test_the_saturating_joint_is_the_first_cell_and_the_per_law_figures_keep_the
 def test_joints_are_ordered_by_time_at_the_limit_then_by_joint_order(peaks):
     result = _result(["none", "daw"], peaks)
     held = [np.count_nonzero(np.abs(result.traces["none"].u[:, i]) > LIMIT) for i in range(len(peaks))]
-    order = joint_order(list(result.traces.values()), result.twin.joint_names, None)
-    assert order == sorted(range(len(peaks)), key=lambda i: (-held[i], i))[:DEFAULT_JOINT_CAP]
+    order = sorted(range(len(peaks)), key=lambda i: (-held[i], i))
+    drawn = joint_order(list(result.traces.values()), result.twin.joint_names, None)
+    assert drawn == ([i for i in order if held[i]] or order)[:DEFAULT_JOINT_CAP]
+    assert joint_order(list(result.traces.values()), result.twin.joint_names, (ALL_JOINTS,)) == order
 
 
 def test_without_joints_a_figure_shows_the_nine_longest_at_the_limit_and_joints_lifts_the_cap():
-    peaks = [0.5] * 11 + [3.0]
+    peaks = [1.5] * 11 + [3.0]  # all saturate, j12 the longest
     result = _result(["none"], peaks)
     (shown,) = cells(result.twin, list(result.traces.values()), None)
     assert len(shown) == DEFAULT_JOINT_CAP == 9 and shown[0].title == "j12"
     (chosen,) = cells(result.twin, list(result.traces.values()), result.twin.joint_names)
     assert [cell.title for cell in chosen] == result.twin.joint_names
+    (every,) = cells(result.twin, list(result.traces.values()), (ALL_JOINTS,))
+    assert len(every) == 12 and every[0].title == "j12"
+
+
+def test_with_no_joint_at_its_limit_every_joint_is_drawn():
+    result = _result(["none"], [0.5, 0.9, 0.2])
+    (shown,) = cells(result.twin, list(result.traces.values()), None)
+    assert [cell.title for cell in shown] == ["j1", "j2", "j3"]
+    assert left_out(result.twin, list(result.traces.values()), None) == []
 
 
 def test_joints_draws_only_those_in_the_order_given():
@@ -102,20 +123,25 @@ def test_joints_draws_only_those_in_the_order_given():
 def test_an_unknown_joint_names_the_option_the_value_and_the_robots_joints():
     check_joints(None, ["a", "b"], file="s.yaml")
     check_joints(("b",), ["a", "b"], file="s.yaml")
+    check_joints((ALL_JOINTS,), ["a", "b"], file="s.yaml")
     with pytest.raises(ScenarioError) as caught:
         check_joints(("panda_joint6", "panda_jiont2"), ["panda_joint2", "panda_joint6"], file="s.yaml")
     assert str(caught.value) == ("s.yaml: field '--joints': got 'panda_jiont2'; one of the robot's joints: "
-                                 "panda_joint2, panda_joint6 (did you mean 'panda_joint2'?)")
+                                 "panda_joint2, panda_joint6, or all alone (did you mean 'panda_joint2'?)")
+    with pytest.raises(ScenarioError, match="got 'all'"):
+        check_joints((ALL_JOINTS, "a"), ["a", "b"], file="s.yaml")
 
 
 def test_task_space_outputs_come_first_then_each_joints_effort_saturating_first():
-    result = _result(["none"], [0.5, 2.0, 0.5], outputs=["f_e", "t1"])
+    result = _result(["none"], [1.5, 2.0, 0.5], outputs=["f_e", "t1"])
     groups = cells(result.twin, list(result.traces.values()), None)
     assert [[(c.title, c.output, c.actuator) for c in group] for group in groups] == [
         [("f_e", 0, None), ("t1", 1, None)],
-        [("j2 effort", None, 1), ("j1 effort", None, 0), ("j3 effort", None, 2)],
+        [("j2 effort", None, 1), ("j1 effort", None, 0)],  # j3 never reaches its limit
     ]
-    assert [len(row) for row in rows_of(groups, 2)] == [2, 2, 1]  # outputs never share a row with efforts
+    assert [len(row) for row in rows_of(groups, 2)] == [2, 2]  # outputs never share a row with efforts
+    assert [len(row) for row in rows_of(cells(result.twin, list(result.traces.values()), (ALL_JOINTS,)), 2)] \
+        == [2, 2, 1]
 
 
 def _effort_axes(fig):
@@ -125,7 +151,7 @@ def _effort_axes(fig):
 @pytest.mark.parametrize("laws", [["none"], ["none", "daw"], ["none", "daw", "clamp"],
                                   ["none", "daw", "conditional", "backcalc", "clamp"]])
 def test_past_two_laws_the_overlay_draws_u_one_small_panel_per_law_on_one_scale(laws):
-    figures = draw_figures(_result(laws, [3.0, 0.5]), effort_limit=np.full(2, LIMIT))
+    figures = draw_figures(_result(laws, [3.0, 2.0]), effort_limit=np.full(2, LIMIT))
     efforts = _effort_axes(figures["overlay"])
     per_cell = len(laws) if len(laws) > 2 else 1
     assert len(efforts) == 2 * per_cell
@@ -144,7 +170,7 @@ def test_past_two_laws_the_overlay_draws_u_one_small_panel_per_law_on_one_scale(
 
 
 def _write(tmp_path, options, name="a"):
-    return write_figures(_result(["none", "daw"], [3.0, 0.5]), tmp_path / name,
+    return write_figures(_result(["none", "daw"], [3.0, 2.0]), tmp_path / name,
                          effort_limit=np.full(2, LIMIT), options=options)
 
 
@@ -179,7 +205,7 @@ def test_a_presets_png_has_its_width_in_inches_and_its_dpi(tmp_path, preset, wid
 
 def test_paper_text_stays_readable_when_printed():
     for name in ("paper-1col", "paper-2col"):
-        fig = _draw(_result(["none", "daw"], [3.0, 0.5]), [], "none, daw", None, FigureOptions(preset=name))
+        fig = _draw(_result(["none", "daw"], [3.0, 2.0]), [], "none, daw", None, FigureOptions(preset=name))
         texts = [ax.yaxis.label for ax in fig.axes] + [t for ax in fig.axes for t in ax.get_yticklabels()]
         texts += list(fig.legends[0].get_texts())
         assert min(text.get_fontsize() for text in texts) >= 7
