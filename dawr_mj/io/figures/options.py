@@ -102,5 +102,6 @@ def check_joints(joints: Sequence[str] | None, robot_joints: Sequence[str], *, f
     for name in joints or ():
         if name not in robot_joints:
             known = ", ".join(robot_joints)
-            allowed = f"one of the robot's joints: {known}, or {ALL_JOINTS} alone{did_you_mean(name, robot_joints)}"
+            hint = did_you_mean(name, robot_joints)
+            allowed = f"one of the robot's joints: {known}, or {ALL_JOINTS} alone{hint}"
             raise ScenarioError([Problem(file, "--joints", name, allowed)])
