@@ -9,7 +9,6 @@ Parsing and `--help` import nothing heavy: each command imports what it needs wh
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 from typing import NoReturn
@@ -25,7 +24,7 @@ from dawr_mj.runners.commands.run import run as _run
 from dawr_mj.runners.commands.suite import suite as _suite
 from dawr_mj.runners.commands.sweep import study as _study
 from dawr_mj.runners.commands.sweep import sweep as _sweep
-from dawr_mj.runners.lifetime import exit_skipping_teardown
+from dawr_mj.runners.lifetime import exit_skipping_teardown, prepare_process
 
 DESCRIPTION = """\
 Anti-windup experiments on robot arms: MuJoCo simulates the arm, Pinocchio is
@@ -430,18 +429,6 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:  # every file is written atomically: nothing is left half-written
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-
-
-COMMAND_ENVIRONMENT = {"MUJOCO_GL": "disable"}
-"""Set in the `dawr-mj` process unless the user's environment sets them: no command renders with
-MuJoCo (the viewer is rerun's), and MuJoCo's default OpenGL backend, GLFW, took 0.1 s of every
-import of MuJoCo to load. Not set by importing dawr_mj: a Python caller's process is its own."""
-
-
-def prepare_process() -> None:
-    """What the `dawr-mj` process sets before a command: `COMMAND_ENVIRONMENT`."""
-    for name, value in COMMAND_ENVIRONMENT.items():
-        os.environ.setdefault(name, value)
 
 
 def entry() -> NoReturn:

@@ -8,10 +8,12 @@ holds for a program dawr-mj runs (the rerun viewer), made between fork and exec.
 
 - `die_with_parent()`: from inside the child, e.g. a sweep worker as it starts.
 - `dying_with_this_process()`: a `preexec_fn` for `subprocess.Popen`.
-- `exit_skipping_teardown(code)`: how the `dawr-mj` command itself ends, once its work is done.
 
 Elsewhere than on Linux neither can do anything: a sweep worker also watches its sweep itself
 (runners/sweep/executors.py).
+
+And how the `dawr-mj` process itself starts (`prepare_process()`) and ends once its work is done
+(`exit_skipping_teardown(code)`).
 """
 
 from __future__ import annotations
@@ -58,6 +60,18 @@ def dying_with_this_process() -> Callable[[], None] | None:
             os._exit(1)
 
     return preexec
+
+
+COMMAND_ENVIRONMENT = {"MUJOCO_GL": "disable"}
+"""Set in the `dawr-mj` process unless the user's environment sets them: no command renders with
+MuJoCo (the viewer is rerun's), and MuJoCo's default OpenGL backend, GLFW, took 0.1 s of every
+import of MuJoCo to load. Not set by importing dawr_mj: a Python caller's process is its own."""
+
+
+def prepare_process() -> None:
+    """What the `dawr-mj` process sets before a command: `COMMAND_ENVIRONMENT`."""
+    for name, value in COMMAND_ENVIRONMENT.items():
+        os.environ.setdefault(name, value)
 
 
 def exit_skipping_teardown(code: int) -> NoReturn:

@@ -21,6 +21,7 @@ from dawr_mj.conventions import TWIN
 from dawr_mj.io.figures.options import DEFAULT_FIGURES, FigureOptions
 from dawr_mj.io.locked_versions import lock_status
 from dawr_mj.io.run_folder import RunFolder
+from dawr_mj.runners.lifetime import die_with_parent
 from dawr_mj.sim.experiment import Experiment
 from dawr_mj.sim.progress import Progress, announce
 from dawr_mj.sim.trace import RunResult
@@ -188,12 +189,16 @@ def write_outputs(
     info: dict | None = None,
     progress: Progress | None = None,
     figures: FigureOptions = DEFAULT_FIGURES,
+    figure_workers: int | None = 1,
 ) -> list[Path]:
     """Write metrics.json, traces.parquet (every row's trace, `dawr_mj.sim.tables`), the figures
     (overlay.png, COMP.png; `figures`: their joints, format and preset), if given `info` (see
     `run_info`) run_info.json, unless `recording` is False recording.rrd, and last report.html
     (the page that shows and links them, `dawr_mj.io.report`) into out_dir; `progress` is told each
-    stage. Returns the files written.
+    stage. Returns the files written. `figure_workers` > 1 (None: one per CPU): the figures are saved
+    in that many forked processes while run_info.json and the recording are written
+    (`dawr_mj.io.figures.background`; the command line's choice: a Python caller's process is not
+    forked unless it asks).
 
     out_dir is a folder, or a `RunFolder` the caller holds (the CLI holds it from before the
     simulation). Either way the run owns the folder (`dawr_mj.io.run_folder`): the files are made in
@@ -205,7 +210,7 @@ def write_outputs(
     if not isinstance(out_dir, RunFolder):
         with RunFolder(out_dir) as folder:
             return write_outputs(outcome, folder, recording=recording, info=info, progress=progress,
-                                 figures=figures)
+                                 figures=figures, figure_workers=figure_workers)
     from dawr_mj.io.report import REPORT_FILE, write_report
     from dawr_mj.sim.tables import TRACES_FILE, traces_parquet
 
@@ -217,18 +222,21 @@ def write_outputs(
         write_atomic(stage / TRACES_FILE, traces_parquet(outcome.result))
         written.append(stage / TRACES_FILE)
         announce(progress, f"figures ({len(outcome.result.traces) + 1} {figures.fmt.upper()})")
-        from dawr_mj.io.figures.overlay import write_figures  # matplotlib (0.3 s or more): in its stage
+        from dawr_mj.io.figures.background import figures_in_background  # matplotlib (0.3 s or more)
 
-        written += write_figures(outcome.result, stage, effort_limit=outcome.experiment.plant.effort_limit,
-                                 options=figures)
-        if info is not None:
-            write_json(stage / RUN_INFO_FILE, info)
-            written.append(stage / RUN_INFO_FILE)
-        if recording:
-            from dawr_mj.io.recording import RECORDING_FILE, write_recording  # rerun loads only when asked
+        with figures_in_background(outcome.result, stage, effort_limit=outcome.experiment.plant.effort_limit,
+                                   options=figures, workers=figure_workers,
+                                   worker_start=die_with_parent) as pending:
+            if info is not None:
+                write_json(stage / RUN_INFO_FILE, info)
+            if recording:
+                from dawr_mj.io.recording import RECORDING_FILE, write_recording  # rerun: only if asked
 
-            announce(progress, RECORDING_FILE)
-            written.append(write_recording(outcome, stage / RECORDING_FILE))
+                announce(progress, RECORDING_FILE)
+                recorded = write_recording(outcome, stage / RECORDING_FILE)
+            announce(progress, "figures (the rest)")  # waiting for the workers, if any
+        written += pending.files + ([stage / RUN_INFO_FILE] if info is not None else [])
+        written += [recorded] if recording else []
         announce(progress, REPORT_FILE)
         names = [path.name for path in written]
         report = write_report(outcome, stage / REPORT_FILE, files=names, info=info, out_dir=folder.path)

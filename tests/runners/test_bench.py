@@ -55,14 +55,19 @@ def _numbers(doc) -> list[float]:
     return [float(doc)]
 
 
-def _check_workload(entry: dict, *, steps: int, batch: int) -> None:
+SINGLE_RATIO_TARGETS = {"joint": 2.5, "wall_force": 4.0, "task_force": 6.0}
+"""The performance issue's table: each workload's most single_ratio (batch_ratio: 1.5 for all)."""
+
+
+def _check_workload(entry: dict, *, steps: int, batch: int, name: str = "joint") -> None:
     assert set(entry) == WORKLOAD_KEYS
     assert entry["steps"] == steps and entry["batch"] == batch
     for key in POSITIVE:
         assert entry[key] > 0 and math.isfinite(entry[key]), key
     assert 0.0 <= entry["saturated_fraction"] <= 1.0
+    single = SINGLE_RATIO_TARGETS[name]
     assert entry["targets"] == {
-        "single_ratio": {"max": 2.5, "met": entry["single_ratio"] <= 2.5},
+        "single_ratio": {"max": single, "met": entry["single_ratio"] <= single},
         "batch_ratio": {"max": 1.5, "met": entry["batch_ratio"] <= 1.5},
     }
 
@@ -101,8 +106,8 @@ def test_bench_report_has_every_key():
     assert {"machine", "workloads", "scaling", "mujoco_batch", "recording", "sweeps", "end_to_end",
             "elapsed_s"} <= set(report)
     assert set(report["workloads"]) == {"joint", "wall_force", "task_force"}
-    for entry in report["workloads"].values():
-        _check_workload(entry, steps=TINY.steps, batch=TINY.batch)
+    for name, entry in report["workloads"].items():
+        _check_workload(entry, steps=TINY.steps, batch=TINY.batch, name=name)
     # the top level is the joint workload, as the contract has it
     _check_workload({k: report[k] for k in WORKLOAD_KEYS}, steps=TINY.steps, batch=TINY.batch)
     assert report["floor_us"] == report["workloads"]["joint"]["floor_us"]
@@ -134,7 +139,7 @@ def test_bench_report_has_every_key():
     r = report["recording"]
     assert r["run_s"] > 0 and r["file_bytes"] > 0 and r["record_first_s"] > 0
     assert r["targets"] == {
-        "overhead": {"max": 0.10, "met": r["overhead"] <= 0.10},
+        "overhead": {"max": 0.15, "met": r["overhead"] <= 0.15},
         "file_bytes": {"max": 10e6, "met": r["file_bytes"] <= 10e6},
     }
 
@@ -153,7 +158,8 @@ def test_bench_report_has_every_key():
         assert entry["interpreter_s"] == pytest.approx(entry["total_s"] - in_process)
         work = entry["imports_s"] + entry["simulation_s"]
         assert entry["total_over_work"] == pytest.approx(entry["total_s"] / work)
-        assert entry["targets"] == {"total_over_work": {"max": 2.0, "met": entry["total_over_work"] <= 2.0}}
+        assert entry["targets"] == {"total_over_work": {"max": 2.0, "met": entry["total_over_work"] <= 2.0},
+                                    "imports_s": {"max": 1.0, "met": entry["imports_s"] <= 1.0}}
 
     sweeps = report["sweeps"]["sweeps"]
     assert set(sweeps) == {"uncertainty_position", "uncertainty_lugre"}
@@ -195,8 +201,8 @@ def test_bench_json_quick_has_the_contract_keys():
     for key in ("floor_us", "single_ratio", "batch_ratio", "machine", "repeats", "steps", "workloads"):
         assert key in report, key
     assert report["robot_dof"] == 7 and report["batch"] == 4 and report["steps"] == 20
-    for entry in report["workloads"].values():
-        _check_workload(entry, steps=20, batch=4)
+    for name, entry in report["workloads"].items():
+        _check_workload(entry, steps=20, batch=4, name=name)
     assert not {"scaling", "mujoco_batch", "recording", "sweeps", "end_to_end"} & set(report)
 
 

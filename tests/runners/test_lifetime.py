@@ -1,4 +1,4 @@
-"""How the dawr-mj process starts (`cli.prepare_process`) and ends (`lifetime.exit_skipping_teardown`:
+"""How the dawr-mj process starts (`lifetime.prepare_process`) and ends (`lifetime.exit_skipping_teardown`:
 the exit handlers run, the output is flushed, the interpreter's teardown is skipped). In real
 subprocesses."""
 
@@ -58,7 +58,7 @@ def test_python_m_dawr_mj_ends_with_the_commands_status(tmp_path):
     assert bad.returncode == 2 and "none.yaml" in bad.stderr
 
 
-PROBE = ("from dawr_mj.runners.cli import prepare_process; prepare_process(); import mujoco, os, sys; "
+PROBE = ("from dawr_mj.runners.lifetime import prepare_process; prepare_process(); import mujoco, os, sys; "
          "print(os.environ['MUJOCO_GL'], 'mujoco.glfw' in sys.modules)")
 
 

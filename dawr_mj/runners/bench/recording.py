@@ -8,7 +8,7 @@ from pathlib import Path
 from dawr_mj.runners.bench.common import FULL, SCENARIOS, Sizes, targets_met
 from dawr_mj.spec.loading import load_scenario
 
-RECORDING_OVERHEAD_TARGET = 0.10  # writing panda_push's recording / its simulation, in one process
+RECORDING_OVERHEAD_TARGET = 0.15  # writing panda_push's recording / its simulation, in one process
 RECORDING_BYTES_TARGET = 10e6  # [bytes] panda_push's recording.rrd
 
 

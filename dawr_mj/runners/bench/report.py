@@ -156,14 +156,13 @@ def format_report(report: dict) -> str:
             f"{e['compare_position_s']:.2f} s, ratio {e['compare_ratio']:.2f} {_met(e, 'compare_ratio')}",
         ]
     if "stages" in report:
-        lines.append("stages of `dawr-mj run` in a fresh process (s, medians; target: total <= "
-                     "2 x (imports + simulation)):")
+        lines.append("stages of `dawr-mj run` in a fresh process (s, medians; targets: total <= "
+                     "2 x (imports + simulation), imports <= 1 s):")
         for name, entry in report["stages"]["scenarios"].items():
             parts = ", ".join(f"{key[:-2]} {value:.2f}" for key, value in entry.items()
                               if key.endswith("_s") and key != "total_s")
-            target = entry["targets"]["total_over_work"]
             lines.append(f"  {name}: total {entry['total_s']:.2f} = {parts}; "
                          f"total / (imports + simulation) {entry['total_over_work']:.2f} "
-                         f"({'met' if target['met'] else 'MISSED'})")
+                         f"{_met(entry, 'total_over_work')}, imports {_met(entry, 'imports_s')}")
     lines.append(f"bench took {report['elapsed_s']:.0f} s")
     return "\n".join(lines)

@@ -13,8 +13,8 @@ start and exit, outside what the process can time itself (the child ends as `daw
 without the interpreter's teardown: `runners.lifetime.exit_skipping_teardown`).
 
 `stage_times` runs paper_position and panda_push in turn, `end_to_end_repeats` rounds, and takes
-each stage's median; the target (issue: a run costs its simulation) is `total_s <= 2 x (imports_s +
-simulation_s)` for each.
+each stage's median; the targets (issue: a run costs its simulation) are `total_s <= 2 x (imports_s +
+simulation_s)` and `imports_s <= 1.0` for each.
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ from pathlib import Path
 _STARTED = time.perf_counter()  # a child's imports are timed from here: import nothing heavy above
 STAGED_SCENARIOS = ("paper_position", "panda_push")
 TOTAL_OVER_WORK_TARGET = 2.0  # a run's wall time / (its imports + its simulation)
+IMPORTS_TARGET = 1.0  # [s] what `dawr-mj run` imports before it builds
 
 
 class StageClock:
@@ -84,7 +85,8 @@ def measure_one(scenario: Path, out: Path, overrides: list[str]) -> dict:
     info = run_info(spec, command=["bench", "stages", str(scenario)], started=utc_now(), overrides=overrides)
     with RunFolder(out) as folder:
         clock.stage("metrics.json")
-        write_outputs(outcome, folder, info=info, progress=clock, figures=FigureOptions())
+        write_outputs(outcome, folder, info=info, progress=clock, figures=FigureOptions(),
+                      figure_workers=None)  # as the command does
     clock.close()
     return {"imports_s": imports_s, **{f"{name}_s": seconds for name, seconds in clock.times.items()}}
 
@@ -121,8 +123,9 @@ def stage_times(sizes=None, scenarios: tuple[str, ...] = STAGED_SCENARIOS) -> di
         entry = {key: statistics.median(run.get(key, 0.0) for run in runs) for key in keys}
         work = entry["imports_s"] + entry.get("simulation_s", 0.0)
         entry["total_over_work"] = entry["total_s"] / work
-        entry["targets"] = targets_met({"total_over_work": entry["total_over_work"]},
-                                       {"total_over_work": TOTAL_OVER_WORK_TARGET})
+        measured = {"total_over_work": entry["total_over_work"], "imports_s": entry["imports_s"]}
+        entry["targets"] = targets_met(measured, {"total_over_work": TOTAL_OVER_WORK_TARGET,
+                                                  "imports_s": IMPORTS_TARGET})
         out[name] = entry
     return {"repeats": sizes.end_to_end_repeats, "overrides": list(sizes.overrides), "scenarios": out}
 
@@ -135,8 +138,7 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":  # started and ended as `dawr-mj` is, so that the times are its
-    from dawr_mj.runners.cli import prepare_process
-    from dawr_mj.runners.lifetime import exit_skipping_teardown
+    from dawr_mj.runners.lifetime import exit_skipping_teardown, prepare_process
 
     prepare_process()
     exit_skipping_teardown(main(sys.argv[1:]))

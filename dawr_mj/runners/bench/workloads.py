@@ -28,7 +28,14 @@ from dawr_mj.spec.loading import load_scenario
 WORKLOAD_OVERRIDES = {"wall_force": ("disturbances.0.start=0.05",)}
 """Moves a workload's saturation into the timed window: the slider's 98 N push starts at 1 s, after
 the first 2000 steps of 0.1 ms, so without this nothing would clamp there (no M^-1 solves)."""
-TARGETS = {"single_ratio": 2.5, "batch_ratio": 1.5}
+TARGETS = {
+    "joint": {"single_ratio": 2.5, "batch_ratio": 1.5},
+    "wall_force": {"single_ratio": 4.0, "batch_ratio": 1.5},
+    "task_force": {"single_ratio": 6.0, "batch_ratio": 1.5},
+}
+"""Each workload's most `single_ratio` and `batch_ratio` (the performance issue's table): the
+wall-force and task-space outputs have work per step of their own (the wall's force sensor, the
+task Jacobians), which a single run of two rows cannot spread."""
 
 
 def _saturated_fraction(trace: Trace, effort_limit: np.ndarray) -> float:
@@ -39,9 +46,10 @@ def _saturated_fraction(trace: Trace, effort_limit: np.ndarray) -> float:
 
 
 def workload(
-    scenario: Path, *, steps: int, repeats: int, batch: int, overrides: tuple[str, ...] = ()
+    scenario: Path, *, steps: int, repeats: int, batch: int, overrides: tuple[str, ...] = (),
+    targets: dict[str, float] = TARGETS["joint"],
 ) -> dict:
-    """One workload's entry: its floor and the loop under test, timed interleaved."""
+    """One workload's entry: its floor and the loop under test, timed interleaved, against `targets`."""
     exp = with_steps(build(load_scenario(scenario, list(overrides))), steps)
     floor = Floor(exp, steps)
     single_rows, batch_rows = daw_rows(2), daw_rows(batch)
@@ -77,7 +85,7 @@ def workload(
         "single_step_ratio": single_s / floor_s,
         "batch_us_per_run_step": batch_s / batch * us,
         "batch_ratio": ratios["batch_ratio"],
-        "targets": targets_met(ratios, TARGETS),
+        "targets": targets_met(ratios, targets),
     }
 
 
@@ -120,5 +128,6 @@ def measure(sizes: Sizes = FULL, *, progress: Progress | None = None) -> dict:
             repeats=sizes.repeats,
             batch=sizes.batch,
             overrides=WORKLOAD_OVERRIDES.get(name, ()),
+            targets=TARGETS[name],
         )
     return {**workloads["joint"], "workloads": workloads}

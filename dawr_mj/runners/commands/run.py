@@ -48,7 +48,7 @@ def run(args) -> int:
         try:
             with terminal_progress(scenario.name, quiet=args.quiet) as progress:
                 written = write_outputs(outcome, folder, recording=not args.no_rerun, info=info,
-                                        progress=progress, figures=figures)
+                                        progress=progress, figures=figures, figure_workers=None)
         except OSError as exc:
             raise write_error(out, exc) from None
     for path in written:
