@@ -90,10 +90,10 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import numba
 import numpy as np
 import pinocchio as pin
 
+from dawr_mj.control import task_space_kernels as kernels
 from dawr_mj.control.outputs import Output
 from dawr_mj.robot.model import RobotModel
 
@@ -132,77 +132,10 @@ def _row(x) -> np.ndarray:
 
 
 def _matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """a[r] @ x[r] for every row: a (rows, m, n) or one (m, n) for all, x (rows, n) -> (rows, m).
-
-    The stacked matmul calls BLAS once per row with that row's operands, so each row's numbers
-    are those of the one-row product `a[r] @ x[r]`.
-    """
-    return np.matmul(a, x[..., None])[..., 0]
-
-
-# ---- the elementwise steps between the BLAS products, row by row --------------------------------
-# Each kernel does, operation for operation, what the numpy expression it names does: numba without
-# fastmath neither reorders nor fuses (FMA) floating-point operations, so the numbers are the same
-# (of a product of two NaNs, which NaN comes out may differ). The products stay numpy's: OpenBLAS
-# sums them in an order of its own, with FMA, which a loop here would not reproduce.
-
-
-@numba.njit(cache=True)
-def _half_trace_form(A, out):
-    """out[r] = 0.5 * (np.trace(A[r]) * np.eye(3) - A[r]) for A, out (rows, 3, 3): L(E) of E, or
-    1/2 (tr(W E) I - W E) of W E. numpy's trace adds the diagonal to 0.0 in order."""
-    for r in range(A.shape[0]):
-        trace = ((0.0 + A[r, 0, 0]) + A[r, 1, 1]) + A[r, 2, 2]
-        for i in range(3):
-            for j in range(3):
-                out[r, i, j] = 0.5 * (trace * (1.0 if i == j else 0.0) - A[r, i, j])
-
-
-@numba.njit(cache=True)
-def _rotation_errors(E, y):
-    """y[r, 3:6] = rotation_error(E[r]) for E (rows, 3, 3), y (rows, 6)."""
-    for r in range(E.shape[0]):
-        y[r, 3] = 0.5 * (E[r, 2, 1] - E[r, 1, 2])
-        y[r, 4] = 0.5 * (E[r, 0, 2] - E[r, 2, 0])
-        y[r, 5] = 0.5 * (E[r, 1, 0] - E[r, 0, 1])
-
-
-@numba.njit(cache=True)
-def _skews(w, W):
-    """W[r] = pin.skew(w[r]) = [[0, -w2, w1], [w2, 0, -w0], [-w1, w0, 0]] for w (rows, 3)."""
-    for r in range(w.shape[0]):
-        W[r, 0, 0], W[r, 0, 1], W[r, 0, 2] = 0.0, -w[r, 2], w[r, 1]
-        W[r, 1, 0], W[r, 1, 1], W[r, 1, 2] = w[r, 2], 0.0, -w[r, 0]
-        W[r, 2, 0], W[r, 2, 1], W[r, 2, 2] = -w[r, 1], w[r, 0], 0.0
-
-
-@numba.njit(cache=True)
-def _mirror_upper(A, M):
-    """M[r] = np.triu(A[r]) + np.triu(A[r], 1).T (`RobotModel.inertia` of crba's A): the upper
-    triangle mirrored, each entry formed as that sum forms it (x + 0.0 turns -0.0 into 0.0)."""
-    n = A.shape[1]
-    for r in range(A.shape[0]):
-        for i in range(n):
-            for j in range(n):
-                M[r, i, j] = A[r, i, j] + 0.0 if i <= j else 0.0 + A[r, j, i]
-
-
-@numba.njit(cache=True)
-def _wall_force_rows(y, jac, stiffness, radius):
-    """y[r, 0] = k_e * (r_s - y[r, 0]) and jac[r, 0] *= -k_e: the pose's n^T (c - p_w) made the
-    wall force k_e pen, pen = r_s - n^T (c - p_w) (`TaskSpaceWallForce`)."""
-    for r in range(y.shape[0]):
-        y[r, 0] = stiffness * (radius - y[r, 0])
-        for j in range(jac.shape[2]):
-            jac[r, 0, j] *= -stiffness
-
-
-@numba.njit(cache=True)
-def _postures(q, qd, kp, kd, q_n, out):
-    """out = -kp * (q - q_n) - kd * qd (eq. ii's qdd_0) for q, qd, out (rows, nv), the rest (nv,)."""
-    for r in range(q.shape[0]):
-        for j in range(q.shape[1]):
-            out[r, j] = -kp[j] * (q[r, j] - q_n[j]) - kd[j] * qd[r, j]
+    """a[r] @ x[r] for every row: a (rows, m, n), x (rows, n) -> (rows, m), numpy's numbers."""
+    out = np.empty(a.shape[:2])
+    kernels.matvecs(np.ascontiguousarray(a), np.ascontiguousarray(x), out)
+    return out
 
 
 class _Kinematics(NamedTuple):
@@ -210,8 +143,9 @@ class _Kinematics(NamedTuple):
 
     keys: list[bytes]
     """q[r].tobytes(): the exact values the rows are remembered by."""
-    first: list[int]
-    """The first row with row r's q (r itself if none before it): equal rows are computed once."""
+    first: np.ndarray
+    """(rows,) the first row with row r's q (r itself if none before it): equal rows are
+    computed once."""
     y: np.ndarray
     """(rows, 6) the output (after the output's `_output_geometry`)."""
     jac: np.ndarray
@@ -225,7 +159,8 @@ class _Kinematics(NamedTuple):
 
     def rows(self, start: int, stop: int) -> _Kinematics:
         """Rows start..stop - 1 (views)."""
-        first = [f - start if f >= start else i for i, f in enumerate(self.first[start:stop])]
+        first = self.first[start:stop] - start
+        first[first < 0] = np.flatnonzero(first < 0)
         return _Kinematics(self.keys[start:stop], first, *(field[start:stop] for field in self[2:]))
 
 
@@ -348,15 +283,10 @@ class TaskSpacePose(Output):
                 self.pin_model, self.pin_data, q[r], self.frame, pin.LOCAL_WORLD_ALIGNED
             )
             placement[r] = pin.updateFramePlacement(self.pin_model, self.pin_data, self.frame).homogeneous
-        E = np.ascontiguousarray(placement[:, :3, :3]) @ self.R0.T
-        L = np.empty((rows, 3, 3))
-        _half_trace_form(E, L)
-        y = np.empty((rows, TASK_DIM))
-        np.matmul(self.axes, (placement[:, :3, 3] - self.origin)[..., None], out=y[:, :3, None])
-        _rotation_errors(E, y)
-        jac = np.empty((rows, TASK_DIM, nv))
-        np.matmul(self.axes, jac6[:, :3], out=jac[:, :3])
-        np.matmul(L, jac6[:, 3:], out=jac[:, 3:])
+        E, L = np.empty((rows, 3, 3)), np.empty((rows, 3, 3))
+        y, jac = np.empty((rows, TASK_DIM)), np.empty((rows, TASK_DIM, nv))
+        first = np.array(first, dtype=np.int64)
+        kernels.poses(first, jac6, placement, self.R0, self.axes, self.origin, E, L, y, jac)
         self._output_geometry(y, jac)
         return _Kinematics(keys, first, y, jac, jac6, E, L)
 
@@ -365,54 +295,46 @@ class TaskSpacePose(Output):
         acceleration at qdd = 0 and L(E) w' + 1/2 (tr(W E) I - W E) w (module docstring)."""
         rows = len(kin.keys)
         acc = np.empty((rows, 6))
+        first = kin.first.copy()
         for r, earlier in enumerate(kin.first):
             if earlier != r and qd[r].tobytes() == qd[earlier].tobytes():
-                acc[r] = acc[earlier]
                 continue
+            first[r] = r
             pin.forwardKinematics(self.pin_model, self.pin_data, q[r], qd[r], self._zero)
             acc[r] = pin.getFrameClassicalAcceleration(
                 self.pin_model, self.pin_data, self.frame, pin.LOCAL_WORLD_ALIGNED
             ).vector
-        w = _matvec(kin.jac6[:, 3:], qd)
-        W = np.empty((rows, 3, 3))
-        _skews(w, W)
-        WE = W @ kin.E
-        Ldot = np.empty((rows, 3, 3))
-        _half_trace_form(WE, Ldot)
         bias = np.empty((rows, TASK_DIM))
-        np.matmul(self.axes, acc[:, :3, None], out=bias[:, :3, None])
-        np.add(_matvec(kin.L, acc[:, 3:]), _matvec(Ldot, w), out=bias[:, 3:])
+        kernels.biases(first, kin.jac6, kin.E, kin.L, acc, np.ascontiguousarray(qd), self.axes, bias)
         self._output_bias(bias)
         return bias
 
+    def _crba_rows(self, q: np.ndarray, kin: _Kinematics) -> np.ndarray:
+        """crba(q) (rows, nv, nv) at the distinct rows of `kin` (at q); the upper triangle holds M."""
+        nv = self.robot.nv
+        crba = np.empty((len(kin.keys), nv, nv))
+        for r, earlier in enumerate(kin.first):
+            if earlier == r:
+                crba[r] = pin.crba(self.robot.model, self.robot.data, q[r])
+        return crba
+
     def _inertia_rows(self, q: np.ndarray, kin: _Kinematics) -> np.ndarray:
         """M(q) (rows, nv, nv) at the rows of `kin` (at q), with `RobotModel.inertia`'s numbers
-        (crba, then `_mirror_upper`)."""
-        rows, nv = len(kin.keys), self.robot.nv
-        crba = np.empty((rows, nv, nv))
-        for r, earlier in enumerate(kin.first):
-            crba[r] = crba[earlier] if earlier != r else pin.crba(self.robot.model, self.robot.data, q[r])
+        (crba, then its upper triangle mirrored)."""
+        crba = self._crba_rows(q, kin)
+        crba[:] = crba[kin.first]
         M = np.empty_like(crba)
-        _mirror_upper(crba, M)
+        kernels.mirror_upper(crba, M)
         return M
 
     @staticmethod
     def _inverse_rows(M: np.ndarray, jac: np.ndarray) -> np.ndarray:
-        """J^# = M^-1 J_y^T (J_y M^-1 J_y^T)^-1 (rows, nv, 6) of M (rows, nv, nv), J_y (rows, 6, nv)."""
-        minv_jt = np.linalg.solve(M, jac.transpose(0, 2, 1))
-        gram = jac @ minv_jt
-        try:
-            return minv_jt @ np.linalg.inv(gram)
-        except np.linalg.LinAlgError:
-            inverse = np.empty_like(minv_jt)
-            for r in range(len(gram)):
-                try:
-                    inverse[r] = minv_jt[r] @ np.linalg.inv(gram[r])
-                except np.linalg.LinAlgError:
-                    # a singular pose (or a rotation error of 90 degrees, where L(E) is singular):
-                    # the command is undefined, and NaN lets the loop report the row as diverged
-                    inverse[r] = np.nan
-            return inverse
+        """J^# = M^-1 J_y^T (J_y M^-1 J_y^T)^-1 (rows, nv, 6) of M (rows, nv, nv), J_y (rows, 6, nv);
+        NaN rows where J_y M^-1 J_y^T is singular (`task_space_kernels.dynamic_inverses`)."""
+        inverse = np.empty(M.shape[:2] + jac.shape[1:2])
+        if kernels.dynamic_inverses(np.ascontiguousarray(M), np.ascontiguousarray(jac), inverse) < 0:
+            raise np.linalg.LinAlgError("Singular matrix")
+        return inverse
 
     # ---- what the loop and the controller ask of an output -----------------------------------
     # Subclasses change single coordinates through `_output_geometry` and `_output_bias`.
@@ -478,12 +400,14 @@ class TaskSpacePose(Output):
 
     def _command_rows(self, q: np.ndarray, qd: np.ndarray, a_y: np.ndarray) -> np.ndarray:
         kin = self._kinematics(q)
-        M = self._inertia_rows(q, kin)
-        inverse = self._inverse_rows(M, kin.jac)
-        posture = np.empty_like(q)
-        _postures(q, qd, self.posture_kp, self.posture_kd, self.posture_q, posture)
-        qdd = (_matvec(inverse, a_y - self._bias_rows(q, qd, kin)) + posture
-               - _matvec(inverse, _matvec(kin.jac, posture)))
+        rows, nv = q.shape
+        bias = self._bias_rows(q, qd, kin)
+        M, inverse = np.empty((rows, nv, nv)), np.empty((rows, nv, TASK_DIM))
+        qdd = np.empty((rows, nv))
+        if kernels.commands(kin.first, self._crba_rows(q, kin), kin.jac, bias, np.ascontiguousarray(q),
+                            np.ascontiguousarray(qd), np.ascontiguousarray(a_y), self.posture_kp,
+                            self.posture_kd, self.posture_q, M, inverse, qdd) < 0:
+            raise np.linalg.LinAlgError("Singular matrix")
         if self.timestep is None:
             return qdd
         h = self.timestep
@@ -574,7 +498,7 @@ class TaskSpaceWallForce(TaskSpacePose):
 
     def _output_geometry(self, y: np.ndarray, jac: np.ndarray) -> None:
         # the pose's first coordinate is n^T (c - p_w): pen = r - that
-        _wall_force_rows(y, jac, self.k_e, self.radius)
+        kernels.wall_force_rows(y, jac, self.k_e, self.radius)
 
     def _output_bias(self, bias: np.ndarray) -> None:
         bias[:, 0] *= -self.k_e

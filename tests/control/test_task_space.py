@@ -10,6 +10,7 @@ import pytest
 
 from dawr_mj.builders.experiment import build
 from dawr_mj.control import task_space
+from dawr_mj.control import task_space_kernels as kernels
 from dawr_mj.control.task_space import TaskSpacePose, TaskSpaceWallForce, rotation_error, task_axes
 from dawr_mj.errors import ScenarioError
 from dawr_mj.robot.model import RobotModel
@@ -339,32 +340,31 @@ def _special(shape, seed):
 
 @pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning", "ignore:overflow:RuntimeWarning")
 def test_each_kernel_does_what_its_numpy_expression_does_bit_for_bit():
-    """The numba steps between the products (dawr_mj.control.task_space) against the numpy expressions
+    """The numba steps between the products (dawr_mj.control.task_space_kernels) against the numpy expressions
     of the one-row formulas, on random and special numbers."""
     for seed in range(50):
         A, w = _special((5, 3, 3), seed), _special((5, 3), seed + 100)
         A[0] = [[-0.0, 1.0, 0.0], [-0.0, -0.0, 2.0], [0.0, -0.0, -0.0]]  # a trace of -0.0s
-        out = np.empty_like(A)
-        task_space._half_trace_form(A, out)
-        assert all(_same(out[r], 0.5 * (np.trace(A[r]) * np.eye(3) - A[r])) for r in range(5))
-        y = np.zeros((5, 6))
-        task_space._rotation_errors(A, y)
-        assert all(_same(y[r, 3:], rotation_error(A[r])) for r in range(5))
-        W = np.empty_like(A)
-        task_space._skews(w, W)
-        assert all(_same(W[r], pin.skew(w[r])) for r in range(5))
+        for r in range(5):
+            out, y, W = np.empty((3, 3)), np.zeros(6), np.empty((3, 3))
+            kernels.half_trace(A[r], out)
+            kernels.rotation_error(A[r], y)
+            kernels.skew(w[r], W)
+            assert _same(out, 0.5 * (np.trace(A[r]) * np.eye(3) - A[r]))
+            assert _same(y[3:], rotation_error(A[r])) and _same(W, pin.skew(w[r]))
         crba = _special((3, 7, 7), seed + 200)
         M = np.empty_like(crba)
-        task_space._mirror_upper(crba, M)
+        kernels.mirror_upper(crba, M)
         assert all(_same(M[r], np.triu(crba[r]) + np.triu(crba[r], 1).T) for r in range(3))
         q, qd = _special((4, 7), seed + 300), _special((4, 7), seed + 400)
         kp, kd, q_n = _special(7, seed + 500), _special(7, seed + 600), _special(7, seed + 700)
-        posture = np.empty_like(q)
-        task_space._postures(q, qd, kp, kd, q_n, posture)
-        assert all(_same(posture[r], -kp * (q[r] - q_n) - kd * qd[r]) for r in range(4))
+        for r in range(4):
+            posture = np.empty(7)
+            kernels.posture(q[r], qd[r], kp, kd, q_n, posture)
+            assert _same(posture, -kp * (q[r] - q_n) - kd * qd[r])
         y, jac = _special((4, 6), seed + 800), _special((4, 6, 7), seed + 900)
         y_np, jac_np = y.copy(), jac.copy()
-        task_space._wall_force_rows(y, jac, 5000.0, 0.02)
+        kernels.wall_force_rows(y, jac, 5000.0, 0.02)
         for r in range(4):
             y_np[r, 0] = 5000.0 * (0.02 - y_np[r, 0])
             jac_np[r, 0] *= -5000.0
