@@ -75,15 +75,17 @@ and y_r'' = L(E) w' + 1/2 (tr(W E) I - W E) w with W = [w]x: exact, with no seri
 invertible for rotation errors below 90 degrees.
 
 **Rows at once.** The loop asks for all rows of a batch together (`Output`'s `*_rows` forms). Each
-row's configuration costs one Pinocchio pass for the geometry (`computeFrameJacobian`, whose
+distinct configuration costs one Pinocchio pass for the geometry (`computeFrameJacobian`, whose
 joint placements also place the point frame), one for b_y (`forwardKinematics` with qdd = 0) and
-one `crba`; the rest is arithmetic on (rows, ...) stacks. numpy's stacked matmul and its LAPACK
-solvers work slice by slice with the BLAS and LAPACK calls of the one-row products, and small
-numba kernels do the elementwise steps between them in numpy's order of operations, so every row
-gets, bit for bit, the numbers of the formulas above evaluated for it alone (tests/control/test_task_space.py
-keeps a plain one-row copy of them as the reference: the chaotic closed loop would amplify any
-rounding change). One step asks for the kinematics of each q several times (measure, controller,
-compensator input): they are remembered by q's exact values.
+one `crba`; the rest is a few numba kernels over the (rows, ...) stacks
+(`dawr_mj.control.task_space_kernels`), which call numpy's own BLAS and LAPACK routines with the
+arguments numpy's matmul and `np.linalg` pass them and do the elementwise steps in numpy's order of
+operations, so every row gets, bit for bit, the numbers of the formulas above evaluated for it
+alone with numpy (tests/control/test_task_space.py keeps a plain one-row copy of them as the
+reference: the chaotic closed loop would amplify any rounding change). Equal rows (the twin and
+the saturated rows before anything saturates) are computed once. One step asks for the
+kinematics of each q several times (measure, controller, compensator input): they are remembered
+by q's exact values.
 """
 
 from __future__ import annotations
@@ -274,10 +276,7 @@ class TaskSpacePose(Output):
         placement = np.empty((rows, 4, 4))
         seen: dict[bytes, int] = {}
         first = [seen.setdefault(key, r) for r, key in enumerate(keys)]
-        for r, earlier in enumerate(first):
-            if earlier != r:  # equal rows (the twin, before anything saturates): computed once
-                jac6[r], placement[r] = jac6[earlier], placement[earlier]
-                continue
+        for r in seen.values():  # equal rows (the twin, before anything saturates): computed once
             # the Jacobian's pass computes the joints' placements: the frame's is one product more
             jac6[r] = pin.computeFrameJacobian(
                 self.pin_model, self.pin_data, q[r], self.frame, pin.LOCAL_WORLD_ALIGNED
@@ -295,17 +294,15 @@ class TaskSpacePose(Output):
         acceleration at qdd = 0 and L(E) w' + 1/2 (tr(W E) I - W E) w (module docstring)."""
         rows = len(kin.keys)
         acc = np.empty((rows, 6))
-        first = kin.first.copy()
-        for r, earlier in enumerate(kin.first):
-            if earlier != r and qd[r].tobytes() == qd[earlier].tobytes():
-                continue
-            first[r] = r
+        qd = np.ascontiguousarray(qd)
+        first = kernels.equal_rows(kin.first, qd.view(np.int64))  # equal q and qd
+        for r in np.flatnonzero(first == np.arange(rows)):
             pin.forwardKinematics(self.pin_model, self.pin_data, q[r], qd[r], self._zero)
             acc[r] = pin.getFrameClassicalAcceleration(
                 self.pin_model, self.pin_data, self.frame, pin.LOCAL_WORLD_ALIGNED
             ).vector
         bias = np.empty((rows, TASK_DIM))
-        kernels.biases(first, kin.jac6, kin.E, kin.L, acc, np.ascontiguousarray(qd), self.axes, bias)
+        kernels.biases(first, kin.jac6, kin.E, kin.L, acc, qd, self.axes, bias)
         self._output_bias(bias)
         return bias
 

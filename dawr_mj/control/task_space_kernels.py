@@ -94,6 +94,20 @@ def wall_force_rows(y, jac, stiffness, radius):
 
 
 @numba.njit(cache=True)
+def equal_rows(first, bits):
+    """first[r] where row r's bits (rows, n) (a float array's int64 view) equal those of row
+    first[r], else r: of rows equal in one quantity (first), those equal in another too."""
+    same = first.copy()
+    for r in range(first.shape[0]):
+        e = first[r]
+        for j in range(bits.shape[1]):
+            if bits[r, j] != bits[e, j]:
+                same[r] = r
+                break
+    return same
+
+
+@numba.njit(cache=True)
 def matvecs(a, x, out):
     """out[r] = a[r] @ x[r] (numpy's `np.matmul(a, x[..., None], False)[..., 0]`) for a (rows, m, n), x
     (rows, n) and out (rows, m), rows contiguous."""
@@ -111,13 +125,14 @@ def poses(first, jac6, placement, R0, axes, origin, E, L, y, jac):
 
     first (rows,): each row's first equal row; jac6 (rows, 6, nv): the point frame's Jacobian
     [J_c; J_w]; placement (rows, 4, 4): its homogeneous placement [R c; 0 1]; R0 (3, 3), axes
-    (3, 3) (A), origin (3,) (o). Out: E, L (rows, 3, 3), y (rows, 6), jac (rows, 6, nv)."""
+    (3, 3) (A), origin (3,) (o); jac6 and placement are read at the first rows only, and jac6's
+    other rows are filled with them. Out: E, L (rows, 3, 3), y (rows, 6), jac (rows, 6, nv)."""
     R = np.empty((3, 3))
     offset = np.empty(3)
     for r in range(first.shape[0]):
         e = first[r]
         if e != r:
-            E[r], L[r], y[r], jac[r] = E[e], L[e], y[e], jac[e]
+            jac6[r], E[r], L[r], y[r], jac[r] = jac6[e], E[e], L[e], y[e], jac[e]
             continue
         R[:, :] = placement[r, :3, :3]
         matmul(R, R0, E[r], True)  # R @ R0.T

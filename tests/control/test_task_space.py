@@ -10,7 +10,6 @@ import pytest
 
 from dawr_mj.builders.experiment import build
 from dawr_mj.control import task_space
-from dawr_mj.control import task_space_kernels as kernels
 from dawr_mj.control.task_space import TaskSpacePose, TaskSpaceWallForce, rotation_error, task_axes
 from dawr_mj.errors import ScenarioError
 from dawr_mj.robot.model import RobotModel
@@ -19,6 +18,7 @@ from dawr_mj.robot.urdf import load_description
 from dawr_mj.runners.run import run_scenario
 from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import FORCE_WALL_RUN, paper_document, shipped_document, shipped_outcome
+from tests.control.numbers import same as _same
 
 PANDA = known_robots()["panda"]
 Q0 = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8])
@@ -232,16 +232,6 @@ class PlainTaskOutput:
         return self.jacobian(q)[0] * (y[0] / self.out.k_e) if self.force else 0.0
 
 
-def _same(a, b) -> bool:
-    """Equal bit for bit: dtype, shape and bytes, so -0.0 differs from 0.0. Any NaN equals any NaN:
-    which operand's NaN a product of two NaNs returns is the hardware's choice, and numba may order
-    the operands of a product otherwise than numpy (no finite number depends on it)."""
-    a, b = np.array(a), np.array(b)
-    if a.dtype.kind == "f":
-        a[np.isnan(a)], b[np.isnan(b)] = np.nan, np.nan
-    return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
-
-
 FORMS = {
     "pose": dict(axes=task_axes(np.array([-1.0, 0.0, 0.0])), origin=np.zeros(3)),
     "pose, exact discrete form": dict(axes=np.eye(3), origin=np.zeros(3), timestep=1e-3),
@@ -324,51 +314,6 @@ def test_the_inertia_rows_are_the_models_inertia_bit_for_bit(model):
     kin = out._kinematics(q)
     for r, M in enumerate(out._inertia_rows(q, kin)):
         assert _same(M, model.inertia(q[r]))
-
-
-SPECIAL = np.array([0.0, -0.0, 1.0, -2.5, 1e-300, -1e300, np.inf, -np.inf, np.nan])
-
-
-def _special(shape, seed):
-    """Random numbers, a third of them signed zeros, infinities, NaN and extremes."""
-    rng = np.random.default_rng(seed)
-    x = rng.normal(size=shape)
-    pick = rng.uniform(size=shape) < 0.33
-    x[pick] = rng.choice(SPECIAL, size=int(pick.sum()))
-    return x
-
-
-@pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning", "ignore:overflow:RuntimeWarning")
-def test_each_kernel_does_what_its_numpy_expression_does_bit_for_bit():
-    """The numba steps between the products (dawr_mj.control.task_space_kernels) against the numpy expressions
-    of the one-row formulas, on random and special numbers."""
-    for seed in range(50):
-        A, w = _special((5, 3, 3), seed), _special((5, 3), seed + 100)
-        A[0] = [[-0.0, 1.0, 0.0], [-0.0, -0.0, 2.0], [0.0, -0.0, -0.0]]  # a trace of -0.0s
-        for r in range(5):
-            out, y, W = np.empty((3, 3)), np.zeros(6), np.empty((3, 3))
-            kernels.half_trace(A[r], out)
-            kernels.rotation_error(A[r], y)
-            kernels.skew(w[r], W)
-            assert _same(out, 0.5 * (np.trace(A[r]) * np.eye(3) - A[r]))
-            assert _same(y[3:], rotation_error(A[r])) and _same(W, pin.skew(w[r]))
-        crba = _special((3, 7, 7), seed + 200)
-        M = np.empty_like(crba)
-        kernels.mirror_upper(crba, M)
-        assert all(_same(M[r], np.triu(crba[r]) + np.triu(crba[r], 1).T) for r in range(3))
-        q, qd = _special((4, 7), seed + 300), _special((4, 7), seed + 400)
-        kp, kd, q_n = _special(7, seed + 500), _special(7, seed + 600), _special(7, seed + 700)
-        for r in range(4):
-            posture = np.empty(7)
-            kernels.posture(q[r], qd[r], kp, kd, q_n, posture)
-            assert _same(posture, -kp * (q[r] - q_n) - kd * qd[r])
-        y, jac = _special((4, 6), seed + 800), _special((4, 6, 7), seed + 900)
-        y_np, jac_np = y.copy(), jac.copy()
-        kernels.wall_force_rows(y, jac, 5000.0, 0.02)
-        for r in range(4):
-            y_np[r, 0] = 5000.0 * (0.02 - y_np[r, 0])
-            jac_np[r, 0] *= -5000.0
-        assert _same(y, y_np) and _same(jac, jac_np)
 
 
 def _pose_doc(h, *, discrete, duration=1.5):
