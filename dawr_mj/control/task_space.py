@@ -289,14 +289,19 @@ class TaskSpacePose(Output):
         self._output_geometry(y, jac)
         return _Kinematics(keys, first, y, jac, jac6, E, L)
 
-    def _bias_rows(self, q: np.ndarray, qd: np.ndarray, kin: _Kinematics) -> np.ndarray:
+    def _bias_rows(self, q: np.ndarray, qd: np.ndarray, kin: _Kinematics,
+                   first: np.ndarray | None = None) -> np.ndarray:
         """b_y = Jdot_y qd (rows, 6) at the rows of `kin` (at q): the point's classical
-        acceleration at qdd = 0 and L(E) w' + 1/2 (tr(W E) I - W E) w (module docstring)."""
+        acceleration at qdd = 0 and L(E) w' + 1/2 (tr(W E) I - W E) w (module docstring).
+        `first`: (rows,) each row's first row with equal q and qd, if known."""
         rows = len(kin.keys)
         acc = np.empty((rows, 6))
         qd = np.ascontiguousarray(qd)
-        first = kernels.equal_rows(kin.first, qd.view(np.int64))  # equal q and qd
-        for r in np.flatnonzero(first == np.arange(rows)):
+        if first is None:
+            first = kernels.equal_rows(kin.first, qd.view(np.int64))
+        for r, earlier in enumerate(first.tolist()):
+            if earlier != r:  # its q and qd are an earlier row's: `biases` copies that row's
+                continue
             pin.forwardKinematics(self.pin_model, self.pin_data, q[r], qd[r], self._zero)
             acc[r] = pin.getFrameClassicalAcceleration(
                 self.pin_model, self.pin_data, self.frame, pin.LOCAL_WORLD_ALIGNED
@@ -310,7 +315,7 @@ class TaskSpacePose(Output):
         """crba(q) (rows, nv, nv) at the distinct rows of `kin` (at q); the upper triangle holds M."""
         nv = self.robot.nv
         crba = np.empty((len(kin.keys), nv, nv))
-        for r, earlier in enumerate(kin.first):
+        for r, earlier in enumerate(kin.first.tolist()):
             if earlier == r:
                 crba[r] = pin.crba(self.robot.model, self.robot.data, q[r])
         return crba
@@ -398,12 +403,14 @@ class TaskSpacePose(Output):
     def _command_rows(self, q: np.ndarray, qd: np.ndarray, a_y: np.ndarray) -> np.ndarray:
         kin = self._kinematics(q)
         rows, nv = q.shape
-        bias = self._bias_rows(q, qd, kin)
+        q, qd, a_y = np.ascontiguousarray(q), np.ascontiguousarray(qd), np.ascontiguousarray(a_y)
+        same_state, same_command = kernels.state_and_command_rows(  # equal q and qd, and a_y too
+            kin.first, qd.view(np.int64), a_y.view(np.int64))
+        bias = self._bias_rows(q, qd, kin, same_state)
         M, inverse = np.empty((rows, nv, nv)), np.empty((rows, nv, TASK_DIM))
         qdd = np.empty((rows, nv))
-        if kernels.commands(kin.first, self._crba_rows(q, kin), kin.jac, bias, np.ascontiguousarray(q),
-                            np.ascontiguousarray(qd), np.ascontiguousarray(a_y), self.posture_kp,
-                            self.posture_kd, self.posture_q, M, inverse, qdd) < 0:
+        if kernels.commands(kin.first, same_command, self._crba_rows(q, kin), kin.jac, bias, q, qd, a_y,
+                            self.posture_kp, self.posture_kd, self.posture_q, M, inverse, qdd) < 0:
             raise np.linalg.LinAlgError("Singular matrix")
         if self.timestep is None:
             return qdd
@@ -514,7 +521,9 @@ class TaskSpaceWallForce(TaskSpacePose):
 
     def feedforward_rows(self, q: np.ndarray, y: np.ndarray) -> np.ndarray:
         """`feedforward` for every row: (rows, nv)."""
-        return self._jacobians(q)[:, 0] * (y[:, 0] / self.k_e)[:, None]
+        out = np.empty(q.shape)
+        kernels.wall_feedforwards(self._jacobians(q), np.ascontiguousarray(y), self.k_e, out)
+        return out
 
     def inertia(self, model: RobotModel, q0: np.ndarray) -> np.ndarray:
         """As the pose output's, with Lambda_n / k_e for the force (eq. 42), (6,)."""

@@ -108,6 +108,24 @@ def equal_rows(first, bits):
 
 
 @numba.njit(cache=True)
+def state_and_command_rows(first, qd_bits, a_y_bits):
+    """`equal_rows` twice: of rows with equal q (first), those with equal qd too, and of those,
+    the ones with equal a_y too."""
+    same_state = equal_rows(first, qd_bits)
+    return same_state, equal_rows(same_state, a_y_bits)
+
+
+@numba.njit(cache=True)
+def wall_feedforwards(jac, y, stiffness, out):
+    """out = jac[:, 0] * (y[:, 0] / k_e)[:, None] for jac (rows, m, nv), y (rows, m), out (rows,
+    nv): J_y[0]^T f_e / k_e of `TaskSpaceWallForce.feedforward_rows`."""
+    for r in range(jac.shape[0]):
+        scale = y[r, 0] / stiffness
+        for j in range(jac.shape[2]):
+            out[r, j] = jac[r, 0, j] * scale
+
+
+@numba.njit(cache=True)
 def matvecs(a, x, out):
     """out[r] = a[r] @ x[r] (numpy's `np.matmul(a, x[..., None], False)[..., 0]`) for a (rows, m, n), x
     (rows, n) and out (rows, m), rows contiguous."""
@@ -202,13 +220,14 @@ def dynamic_inverses(M, jac, out):
 
 
 @numba.njit(cache=True)
-def commands(first, crba, jac, bias, q, qd, a_y, kp, kd, q_n, M, inv, qdd):
+def commands(first, same, crba, jac, bias, q, qd, a_y, kp, kd, q_n, M, inv, qdd):
     """Eq. (ii) at every row: qdd = J^# (a_y - b_y) + N qdd_0, formed as
     (J^# (a_y - b_y) + qdd_0) - J^# (J_y qdd_0), with M from crba's upper triangle.
 
-    first (rows,): each row's first row with equal q; crba (rows, nv, nv); jac (rows, m, nv);
-    bias, a_y (rows, m); q, qd (rows, nv); kp, kd, q_n (nv,) the posture task. Out: M (rows, nv,
-    nv), inv (rows, nv, m) J^#, qdd (rows, nv). Returns `SINGULAR_INERTIA` if some M is singular."""
+    first (rows,): each row's first row with equal q; same (rows,): with equal q, qd and a_y
+    (its qdd is copied); crba (rows, nv, nv); jac (rows, m, nv); bias, a_y (rows, m); q, qd
+    (rows, nv); kp, kd, q_n (nv,) the posture task. Out: M (rows, nv, nv), inv (rows, nv, m) J^#,
+    qdd (rows, nv). Returns `SINGULAR_INERTIA` if some M is singular."""
     rows, m, nv = jac.shape
     qdd_0 = np.empty(nv)
     error = np.empty(m)
@@ -221,6 +240,9 @@ def commands(first, crba, jac, bias, q, qd, a_y, kp, kd, q_n, M, inv, qdd):
             mirror(crba[r], M[r])
             if _dynamic_inverse(M[r], jac[r], inv[r]) == SINGULAR_INERTIA:
                 return SINGULAR_INERTIA
+        if same[r] != r:
+            qdd[r] = qdd[same[r]]
+            continue
         posture(q[r], qd[r], kp, kd, q_n, qdd_0)
         for i in range(m):
             error[i] = a_y[r, i] - bias[r, i]
