@@ -1,12 +1,22 @@
 """numpy's BLAS and LAPACK from numba (dawr_mj.control.numpy_blas): each call gives numpy's own
 numbers, bit for bit, for the shapes and layouts the task-space kernels use, on random and on
-special numbers."""
+special numbers, with the backend this process found and, in a subprocess, with numpy calls
+(DAWR_MJ_NUMPY_BLAS=numpy); a task-space scenario writes the same bytes with both."""
+
+import filecmp
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from dawr_mj.control import numpy_blas
+from dawr_mj.control import numpy_blas, task_space_kernels
 from tests.control.numbers import same, special
+
+ROOT = Path(__file__).resolve().parents[2]
+NUMPY_CALLS = {**os.environ, numpy_blas.FORCE_NUMPY_CALLS: "numpy"}
 
 SHAPES = [(3, 3, 3), (3, 3, 7), (6, 7, 6), (7, 6, 6)]  # (m, n, p) of the kernels' products
 
@@ -48,3 +58,51 @@ def test_a_singular_matrix_is_reported_as_numpy_raises_for_it():
     with pytest.raises(np.linalg.LinAlgError):
         np.linalg.inv(singular)
     assert numpy_blas.inverse(singular, np.empty((6, 6))) > 0
+
+
+def test_the_backend_is_numpys_openblas_where_the_wheel_has_it_unless_numpy_calls_are_forced():
+    forced = os.environ.get(numpy_blas.FORCE_NUMPY_CALLS) == "numpy"
+    library = numpy_blas.numpy_openblas()
+    assert numpy_blas.LIBRARY == (None if forced else library)
+    assert numpy_blas.BACKEND == ("numpy's OpenBLAS" if numpy_blas.LIBRARY else "numpy calls")
+
+
+def test_the_functions_calling_the_backend_and_only_they_are_cached_in_its_folder():
+    cached_per_backend = [numpy_blas.inverse, task_space_kernels.poses, task_space_kernels.biases,
+                          task_space_kernels.matvecs, task_space_kernels.dynamic_inverses,
+                          task_space_kernels.commands]
+    for kernel in cached_per_backend:
+        assert Path(kernel.stats.cache_path).name == numpy_blas.CACHE_FOLDER, kernel
+    for kernel in (task_space_kernels.skew, task_space_kernels.mirror_upper, numpy_blas.matmul):
+        assert Path(kernel.stats.cache_path).name == "__pycache__", kernel
+
+
+def test_numpy_calls_give_the_same_bits_in_a_process_that_forces_them():
+    here = Path(__file__).relative_to(ROOT)
+    run = subprocess.run(
+        [sys.executable, "-m", "pytest", str(here), "-q", "-n", "0", "-p", "no:cacheprovider",
+         "-k", "not forces_them and not both_backends"],
+        cwd=ROOT, env=NUMPY_CALLS, capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "8 passed" in run.stdout, run.stdout
+    backend = subprocess.run(
+        [sys.executable, "-c", "from dawr_mj.control import numpy_blas; print(numpy_blas.BACKEND)"],
+        cwd=ROOT, env=NUMPY_CALLS, capture_output=True, text=True, check=True)
+    assert backend.stdout.strip() == "numpy calls"
+
+
+@pytest.mark.slow
+def test_a_task_space_scenario_writes_the_same_bytes_with_both_backends(tmp_path):
+    def run(env, out):
+        subprocess.run(
+            [sys.executable, "-m", "dawr_mj.runners.cli", "run", "scenarios/panda_force_wall.yaml",
+             "--set", "duration=1.8", "--set", "disturbances.0.end=1.7",  # the pull saturates joint 6
+             "--no-rerun", "--no-sensitivity", "-q", "--out", str(out)],
+            cwd=ROOT, env=env, check=True)
+        return out
+
+    unforced = {k: v for k, v in os.environ.items() if k != numpy_blas.FORCE_NUMPY_CALLS}
+    found = run(unforced, tmp_path / "found")
+    forced = run(NUMPY_CALLS, tmp_path / "numpy_calls")
+    for name in ("traces.parquet", "metrics.json"):
+        assert filecmp.cmp(found / name, forced / name, shallow=False), name
