@@ -7,8 +7,7 @@ from collections.abc import Sequence
 import rerun.blueprint as rrb
 
 from dawr_mj.control.outputs import WALL_GROUP
-from dawr_mj.conventions import TWIN
-from dawr_mj.io.recording.layout import EVENTS, LIMITS, TIMELINE, RecordingLayout
+from dawr_mj.io.recording.layout import EVENTS, TIMELINE, RecordingLayout
 
 Eye = tuple[Sequence[float], Sequence[float]]
 """A 3D view's eye position and look target [m]."""
@@ -27,44 +26,38 @@ def build_blueprint(layout: RecordingLayout, *, eye: Eye | None = None) -> rrb.B
     saturates longest.
     """
     runs, p = layout.runs, layout.path
-    saturated = [r for r in runs if r != TWIN]  # the twin has no compensator: x_aw = 0 there
 
     def series(name: str, entities: list[str]) -> rrb.TimeSeriesView:
         return rrb.TimeSeriesView(
             name=name, origin="/", contents=[f"/{e}" for e in entities], plot_legend=rrb.Corner2D.LeftTop
         )
 
-    def effort(joint: str) -> rrb.TimeSeriesView:
-        entities = [p(r, joint, leaf) for r in runs for leaf in ("u", "sat_u")]
-        if joint in layout.limited_joints:
-            entities += [p(LIMITS, joint, "upper"), p(LIMITS, joint, "lower")]
-        return series(f"{joint}: u vs sat(u)", entities)
+    def effort(joint: str) -> rrb.TimeSeriesView:  # every run's u and sat(u), and the limits
+        return series(f"{joint}: u vs sat(u)", [p(joint, "effort")])
 
     def disturbance(joints: Sequence[str]) -> rrb.TimeSeriesView:
         name = f"{joints[0]}: d" if len(joints) == 1 else "d (every joint)"
-        return series(name, [p(r, j, "d") for r in runs for j in joints])
+        return series(name, [p(j, "d") for j in joints])
 
     def details(output: str, joints: Sequence[str]) -> rrb.Tabs:
-        views = [
-            series(f"{output}: e", [p(r, output, "e") for r in runs]),
-            series(f"{output}: x_aw pos", [p(r, output, "x_aw", "pos") for r in saturated]),
-            series(f"{output}: x_aw vel", [p(r, output, "x_aw", "vel") for r in saturated]),
+        views = [  # the twin has no compensator, so no x_aw series
+            series(f"{output}: e", [p(output, "e")]),
+            series(f"{output}: x_aw pos", [p(output, "x_aw", "pos")]),
+            series(f"{output}: x_aw vel", [p(output, "x_aw", "vel")]),
         ]
         if joints:
             views.append(disturbance(joints))
         return rrb.Tabs(*views, name=f"{output}: details")
 
     def contact() -> rrb.TimeSeriesView:
-        return series("contact force f_wall", [p(r, WALL_GROUP, "f_wall") for r in runs])
+        return series("contact force f_wall", [p(WALL_GROUP, "f_wall")])
 
     tabs = []
     for output in layout.outputs:
         panels: list = [
-            series(
-                f"{output}: {layout.y_name} vs {layout.yd_name}",
-                [p(r, output, layout.y_name) for r in runs] + [p(TWIN, output, layout.yd_name)],
-            ),
-            series(f"{output}: x_c", [p(r, output, "x_c") for r in runs]),
+            # every run's output and the reference
+            series(f"{output}: {layout.y_name} vs {layout.yd_name}", [p(output, layout.y_name)]),
+            series(f"{output}: x_c", [p(output, "x_c")]),
         ]
         if layout.outputs_are_joints:
             panels.append(effort(output))

@@ -21,8 +21,6 @@ if TYPE_CHECKING:
     from dawr_mj.analysis.outcome import ScenarioOutcome
 
 TIMELINE = "sim_time"
-LIMITS = "limits"
-"""Entity root of the effort limits: `limits/JOINT/upper`, `limits/JOINT/lower` (one for all runs)."""
 EVENTS = "events"
 """Entity of the timeline's events (disturbance windows, divergence), a text log."""
 
@@ -94,12 +92,12 @@ class RecordingLayout:
 
     @property
     def limited_joints(self) -> tuple[str, ...]:
-        """The joints with a finite effort limit: those get `limits/JOINT/upper` and `lower`."""
+        """The joints with a finite effort limit: their `JOINT/effort` also draws +-limit."""
         pairs = zip(self.joints, self.effort_limit, strict=False)
         return tuple(joint for joint, limit in pairs if np.isfinite(limit))
 
     def path(self, *parts: str) -> str:
-        """`RUN/GROUP/LEAF` with each part escaped (joint names may hold any character)."""
+        """`GROUP/LEAF` or `RUN/scene/...` with each part escaped (joint names may hold any character)."""
         return "/".join(rr.escape_entity_path_part(p) for p in parts)
 
     def color(self, run: str) -> tuple[int, int, int]:

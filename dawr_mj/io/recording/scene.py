@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
+import pyarrow as pa
 import rerun as rr
 from rerun.urdf import UrdfTree
 
@@ -160,18 +161,31 @@ def log_scene(
     chunks = list(tree.stream())
     rec.send_chunks(chunks)
     _tint(rec, chunks, f"/{layout.path(run, layout.robot)}/visual_geometries/", layout.tint(run))
+    color = layout.color(run)
     # The run's implicit frame tf#/RUN/scene carries the offset; the URDF's root link hangs off it,
-    # so everything logged under RUN/scene is in the robot's base frame.
-    rec.log(base, rr.Transform3D(translation=offset), static=True)
+    # so everything logged under RUN/scene is in the robot's base frame. What never changes is
+    # logged once per entity, every archetype of it in one call.
+    placed = [
+        rr.Transform3D(translation=offset),
+        rr.Points3D([[0.0, 0.0, -0.1 * scene.size]], radii=[0.0], labels=[run], colors=[color]),
+    ]
+    wall = scene.wall
+    if wall is not None:
+        w, x, y, z = quat_z_to(wall.normal)
+        thickness = 0.005 * scene.size
+        placed.append(
+            rr.Boxes3D(
+                centers=[np.asarray(wall.point) - wall.normal * thickness],
+                half_sizes=[[0.3 * scene.size, 0.3 * scene.size, thickness]],
+                quaternions=[rr.Quaternion(xyzw=[x, y, z, w])],
+                colors=[(150, 150, 170, 120)],
+                fill_mode="solid",
+            )
+        )
+    rec.log(base, *placed, static=True)
     rec.log(
         f"{base}/mount",
         rr.Transform3D(parent_frame=f"tf#/{base}", child_frame=f"{run}/{tree.root_link().name}"),
-        static=True,
-    )
-    color = layout.color(run)
-    rec.log(
-        f"{base}/name",
-        rr.Points3D([[0.0, 0.0, -0.1 * scene.size]], radii=[0.0], labels=[run], colors=[color]),
         static=True,
     )
 
@@ -180,7 +194,37 @@ def log_scene(
     if len(q) == 0:
         return
     moved = keep_held(q.T, JOINT_TOLERANCE)  # (nv, samples)
-    names = list(trace.joint_names)
+    _log_joints(rec, f"{base}/joints", tree, list(trace.joint_names), t, q, moved)
+
+    force = trace.f_wall[sample]
+    shown = moved.any(axis=0)
+    if wall is not None:
+        shown |= keep_held(force, FORCE_TOLERANCE * relative_tolerance(force, 1.0))
+    ee = scene.end_effector(q[shown])
+    times = [sim_time(t[shown])]
+    rec.send_columns(f"{base}/end_effector", indexes=times, columns=rr.Points3D.columns(positions=ee))
+    marker = rr.Points3D.from_fields(colors=[color], radii=[0.01 * scene.size])
+    path = rr.LineStrips3D([ee], colors=[color], radii=[0.002 * scene.size])
+    rec.log(f"{base}/end_effector", marker, path, static=True)
+
+    if wall is None:
+        return
+    # The arrow starts where the contact sphere meets the wall and shows the force on the robot.
+    contact = ee - wall.sphere_radius * wall.normal
+    vectors = force[shown, None] * scene.force_scale * wall.normal[None, :]
+    rec.send_columns(
+        f"{base}/contact_force", indexes=times,
+        columns=rr.Arrows3D.columns(origins=contact, vectors=vectors),
+    )
+    rec.log(f"{base}/contact_force", rr.Arrows3D.from_fields(colors=[color]), static=True)
+
+
+def _log_joints(rec: rr.RecordingStream, entity: str, tree: UrdfTree, names: list[str], t: np.ndarray,
+                q: np.ndarray, moved: np.ndarray) -> None:
+    """Every moving joint's transform over time, all in one entity (each names its child frame):
+    joint j's at the view samples `moved[j]`."""
+    parts: dict[str, list] = {"translation": [], "quaternion": [], "parent_frame": [], "child_frame": []}
+    stamps = []
     for joint in tree.joints():
         if joint.joint_type not in _MOVING_JOINTS:
             continue
@@ -194,45 +238,21 @@ def log_scene(
         else:
             continue  # not simulated: the URDF loader's static transform (value 0) stays
         mask = moved[j]
-        columns = joint.compute_transform_columns(values[mask].tolist(), clamp=False)
-        entity = f"{base}/joints/{rr.escape_entity_path_part(joint.name)}"
-        rec.send_columns(entity, indexes=[sim_time(t[mask])], columns=columns)
-
-    wall = scene.wall
-    force = trace.f_wall[sample]
-    shown = moved.any(axis=0)
-    if wall is not None:
-        shown |= keep_held(force, FORCE_TOLERANCE * relative_tolerance(force, 1.0))
-    ee = scene.end_effector(q[shown])
-    times = [sim_time(t[shown])]
-    rec.send_columns(f"{base}/end_effector", indexes=times, columns=rr.Points3D.columns(positions=ee))
-    marker = rr.Points3D.from_fields(colors=[color], radii=[0.01 * scene.size])
-    rec.log(f"{base}/end_effector", marker, static=True)
-    rec.log(f"{base}/path", rr.LineStrips3D([ee], colors=[color], radii=[0.002 * scene.size]), static=True)
-
-    if wall is None:
+        for column in joint.compute_transform_columns(values[mask].tolist(), clamp=False):
+            field = column.component_descriptor().component.partition(":")[2]
+            parts[field].append(column.as_arrow_array().flatten())
+        stamps.append(t[mask])
+    if not stamps:
         return
-    w, x, y, z = quat_z_to(wall.normal)
-    thickness = 0.005 * scene.size
-    rec.log(
-        f"{base}/wall",
-        rr.Boxes3D(
-            centers=[np.asarray(wall.point) - wall.normal * thickness],
-            half_sizes=[[0.3 * scene.size, 0.3 * scene.size, thickness]],
-            quaternions=[rr.Quaternion(xyzw=[x, y, z, w])],
-            colors=[(150, 150, 170, 120)],
-            fill_mode="solid",
-        ),
-        static=True,
+    order = np.argsort(np.concatenate(stamps), kind="stable")  # time order, joints in URDF order
+    flat = {field: pa.concat_arrays(arrays).take(order) for field, arrays in parts.items()}
+    columns = rr.Transform3D.columns(
+        translation=np.asarray(flat["translation"].flatten()).reshape(-1, 3),
+        quaternion=np.asarray(flat["quaternion"].flatten()).reshape(-1, 4),
+        parent_frame=flat["parent_frame"].to_pylist(),
+        child_frame=flat["child_frame"].to_pylist(),
     )
-    # The arrow starts where the contact sphere meets the wall and shows the force on the robot.
-    contact = ee - wall.sphere_radius * wall.normal
-    vectors = force[shown, None] * scene.force_scale * wall.normal[None, :]
-    rec.send_columns(
-        f"{base}/contact_force", indexes=times,
-        columns=rr.Arrows3D.columns(origins=contact, vectors=vectors),
-    )
-    rec.log(f"{base}/contact_force", rr.Arrows3D.from_fields(colors=[color]), static=True)
+    rec.send_columns(entity, indexes=[sim_time(np.concatenate(stamps)[order])], columns=columns)
 
 
 def _tint(rec: rr.RecordingStream, chunks, prefix: str, rgb: tuple[int, int, int]) -> None:

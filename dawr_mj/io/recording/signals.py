@@ -1,18 +1,26 @@
 """The runs' time series in a recording: every signal of the trace, thinned for the viewer.
 
-A time-series view draws straight lines between samples. Each series is sent with the samples
-`dawr_mj.io.thinning.keep_linear` keeps for a tolerance of `SERIES_TOLERANCE` of the series' own
-peak-to-peak range: the drawn line is within that of every sample of the trace, the kept samples
-are the trace's values unchanged (float64) at its sample times, and the first and last samples,
-the largest and the smallest (the peaks the metrics report) and every sample of a chattering
-stretch are kept. The exact arrays of every sample
-are in the run folder's `traces.parquet`; `tolerance=0` sends every sample that does not lie on
-the line through its neighbours exactly.
+A time-series view selects entities, not series, so each entity holds what one panel overlays:
+every run's series of one signal (the reference with the outputs, the effort limits with u and
+sat(u)), one scalar per series and sample, named and coloured by a static `SeriesLines`. Each
+entity goes in one `send_columns`: the rerun calls are per entity, and they, not the samples,
+were most of what writing a recording cost.
+
+A time-series view draws straight lines between samples. The series of an entity share their
+sample times: `dawr_mj.io.thinning.keep_linear` (its `groups`) keeps the samples where every one
+of them needs one, for a tolerance of `SERIES_TOLERANCE` of each series' own peak-to-peak range:
+each drawn line is within that of every sample of its trace, the kept samples are the trace's
+values unchanged (float64) at its sample times, and the first and last samples, the largest and
+the smallest (the peaks the metrics report) and every sample of a chattering stretch are kept.
+A run that diverged ends early: its series is the entity's last, so the rows after its end just
+hold one scalar fewer. The exact arrays of every sample are in the run folder's
+`traces.parquet`; `tolerance=0` sends every sample that does not lie on the line through its
+neighbours exactly.
 """
 
 from __future__ import annotations
 
-from functools import cache
+from dataclasses import dataclass
 
 import numpy as np
 import rerun as rr
@@ -20,7 +28,7 @@ import rerun as rr
 from dawr_mj.control.outputs import WALL_GROUP
 from dawr_mj.conventions import TWIN
 from dawr_mj.io.figures.palette import LIMIT_ON_DARK, REFERENCE_ON_DARK
-from dawr_mj.io.recording.layout import EVENTS, LIMITS, TIMELINE, RecordingLayout
+from dawr_mj.io.recording.layout import EVENTS, TIMELINE, RecordingLayout
 from dawr_mj.io.thinning import extremes, keep_linear, relative_tolerance
 from dawr_mj.sim.trace import Trace
 
@@ -38,69 +46,97 @@ def sim_time(t: np.ndarray) -> rr.TimeColumn:
     return rr.TimeColumn(TIMELINE, duration=np.round(np.asarray(t) * 1e9).astype("timedelta64[ns]"))
 
 
-@cache
-def _style(rgb: tuple[int, int, int], name: str, width: float) -> rr.SeriesLines:
-    # zoomed out, rerun would average a chattering u into a line the PNGs never show: keep each
-    # pixel column's min and max, as the figures' envelopes do
-    return rr.SeriesLines(colors=[rgb], names=[name], widths=[width], aggregation_policy="minmax")
+@dataclass(frozen=True)
+class Series:
+    """One line of a panel: a run's signal (or the reference, a limit) and how it is drawn."""
+
+    values: np.ndarray
+    """Samples at the first len(values) sample times of the recording."""
+    name: str
+    rgb: tuple[int, int, int]
+    width: float = 1.5
+
+
+def plotted_series(layout: RecordingLayout, traces: dict[str, Trace]) -> dict[str, list[Series]]:
+    """Every time-series entity of the recording (see the package docstring for the paths) and its
+    series, in legend order."""
+    entities: dict[str, list[Series]] = {}
+
+    def add(parts: tuple[str, ...], values: np.ndarray, name: str, rgb: tuple[int, int, int],
+            width: float = 1.5) -> None:
+        entities.setdefault(layout.path(*parts), []).append(Series(np.asarray(values, dtype=float), name, rgb, width))
+
+    for run in layout.runs:
+        trace, color = traces[run], layout.color(run)
+        light = tuple(int(c + (255 - c) * 0.55) for c in color)  # u drawn paler than sat(u)
+        for j, joint in enumerate(layout.joints):
+            add((joint, "q"), trace.q[:, j], run, color)
+            add((joint, "effort"), trace.u[:, j], f"{run} u", light, 1.0)
+            add((joint, "effort"), trace.sat_u[:, j], f"{run} sat(u)", color, 2.0)
+            add((joint, "d"), trace.d[:, j], run, color)
+        for i, group in enumerate(layout.outputs):
+            if not layout.outputs_are_joints:
+                add((group, layout.y_name), trace.y[:, i], run, color)
+            add((group, "e"), trace.e[:, i], run, color)
+            add((group, "x_c"), trace.x_c[:, i], run, color)
+            if run != TWIN:  # the twin runs no compensator: its x_aw is zero
+                add((group, "x_aw", "pos"), trace.x_aw[:, 0, i], run, color)
+                add((group, "x_aw", "vel"), trace.x_aw[:, 1, i], run, color)
+        if layout.has_wall:
+            add((WALL_GROUP, "f_wall"), trace.f_wall, run, color)
+        if trace.measured is not None:  # imperfect sensing: what the controller read, beside the truth
+            q_measured, qd_measured, f_measured = trace.measured
+            for j, joint in enumerate(layout.joints):
+                add((joint, "q_measured"), q_measured[:, j], f"{run} measured", light, 1.0)
+                add((joint, "qd_measured"), qd_measured[:, j], f"{run} measured", light, 1.0)
+            if layout.has_wall:
+                add((WALL_GROUP, "f_wall_measured"), f_measured, f"{run} measured", light, 1.0)
+    twin = traces[TWIN]
+    for i, group in enumerate(layout.outputs):  # one reference for every run (it depends on time alone)
+        add((group, layout.y_name), twin.y_d[:, i], "reference", REFERENCE_ON_DARK, 1.0)
+    for joint, limit in zip(layout.joints, layout.effort_limit, strict=False):
+        if np.isfinite(limit):  # flat over the whole recording
+            flat = np.ones(len(twin.t))
+            add((joint, "effort"), limit * flat, "effort limit", LIMIT_ON_DARK, 1.0)
+            add((joint, "effort"), -limit * flat, "effort limit", LIMIT_ON_DARK, 1.0)
+    return {path: [s for s in series if len(s.values)] for path, series in entities.items()}
 
 
 def log_signals(
-    rec: rr.RecordingStream, layout: RecordingLayout, run: str, trace: Trace, *, tolerance: float
+    rec: rr.RecordingStream, layout: RecordingLayout, traces: dict[str, Trace], *, tolerance: float
 ) -> None:
-    """One run's time series (see the package docstring for the paths), thinned together."""
-    color = layout.color(run)
-    light = tuple(int(c + (255 - c) * 0.55) for c in color)  # u drawn paler than sat(u)
-    series: list[tuple[tuple[str, ...], np.ndarray, tuple]] = []  # (path parts, values, style)
-
-    def add(parts: tuple[str, ...], values: np.ndarray, name: str, rgb=color, width: float = 1.5) -> None:
-        series.append((parts, values, (rgb, name, width)))
-
-    for j, joint in enumerate(layout.joints):
-        add((joint, "q"), trace.q[:, j], run)
-        add((joint, "u"), trace.u[:, j], f"{run} u", rgb=light, width=1.0)
-        add((joint, "sat_u"), trace.sat_u[:, j], f"{run} sat(u)", width=2.0)
-        add((joint, "d"), trace.d[:, j], run)
-    for i, group in enumerate(layout.outputs):
-        if not layout.outputs_are_joints:
-            add((group, layout.y_name), trace.y[:, i], run)
-        if run == TWIN:  # one reference for every run (it depends on time alone)
-            add((group, layout.yd_name), trace.y_d[:, i], "reference", rgb=REFERENCE_ON_DARK, width=1.0)
-        add((group, "e"), trace.e[:, i], run)
-        add((group, "x_c"), trace.x_c[:, i], run)
-        if run != TWIN:  # the twin runs no compensator: its x_aw is zero
-            add((group, "x_aw", "pos"), trace.x_aw[:, 0, i], run)
-            add((group, "x_aw", "vel"), trace.x_aw[:, 1, i], run)
-    if layout.has_wall:
-        add((WALL_GROUP, "f_wall"), trace.f_wall, run)
-    if trace.measured is not None:  # imperfect sensing: what the controller read, beside the truth
-        q_measured, qd_measured, f_measured = trace.measured
-        for j, joint in enumerate(layout.joints):
-            add((joint, "q_measured"), q_measured[:, j], f"{run} measured", rgb=light, width=1.0)
-            add((joint, "qd_measured"), qd_measured[:, j], f"{run} measured", rgb=light, width=1.0)
-        if layout.has_wall:
-            add((WALL_GROUP, "f_wall_measured"), f_measured, f"{run} measured", rgb=light, width=1.0)
-    if len(trace.t) == 0:
+    """Every run's time series, one entity per panel, thinned together (see the module docstring)."""
+    t = max((trace.t for trace in traces.values()), key=len)
+    for trace in traces.values():  # runs share one clock; a diverged one stops early on it
+        if not np.array_equal(trace.t, t[: len(trace.t)]):
+            raise ValueError("the runs' sample times differ: their series cannot share entities")
+    entities = {path: sorted(series, key=lambda s: -len(s.values))
+                for path, series in plotted_series(layout, traces).items() if series}
+    if not len(t) or not entities:
         return
-    values = np.vstack([np.asarray(v, dtype=float) for _, v, _ in series])
-    keep = keep_linear(trace.t, values, relative_tolerance(values, tolerance), always=extremes(values))
-    for (parts, _, style), row, mask in zip(series, values, keep, strict=True):
-        entity = layout.path(run, *parts)
-        columns = rr.Scalars.columns(scalars=row[mask])
-        rec.send_columns(entity, indexes=[sim_time(trace.t[mask])], columns=columns)
-        rec.log(entity, _style(*style), static=True)
-
-
-def log_limits(rec: rr.RecordingStream, layout: RecordingLayout, t_end: float) -> None:
-    """Each limited joint's effort limit +-limit as two flat lines over the run, for the u panels."""
-    times = [sim_time(np.array([0.0, t_end]))]
-    for joint, limit in zip(layout.joints, layout.effort_limit, strict=False):
-        if not np.isfinite(limit):
-            continue
-        for leaf, sign in (("upper", 1.0), ("lower", -1.0)):
-            entity = layout.path(LIMITS, joint, leaf)
-            rec.send_columns(entity, indexes=times, columns=rr.Scalars.columns(scalars=[sign * limit] * 2))
-            rec.log(entity, _style(LIMIT_ON_DARK, "effort limit", 1.0), static=True)
+    rows = [s for series in entities.values() for s in series]
+    lengths = np.array([len(s.values) for s in rows])
+    # a series that ends early holds its last value on (it adds no split) and keeps its last sample
+    values = np.vstack([np.pad(s.values, (0, len(t) - len(s.values)), mode="edge") for s in rows])
+    always = extremes(values)
+    always[np.arange(len(rows)), lengths - 1] = True
+    groups = np.repeat(np.arange(len(entities)), [len(series) for series in entities.values()])
+    keep = keep_linear(t, values, relative_tolerance(values, tolerance), always=always, groups=groups)
+    first = 0
+    for (path, series), mask in zip(entities.items(), keep, strict=True):
+        sent = np.flatnonzero(mask)
+        block = values[first : first + len(series)][:, sent].T  # (samples, series)
+        present = sent[:, None] < lengths[first : first + len(series)][None, :]  # a prefix of each row
+        first += len(series)
+        columns = rr.Scalars.columns(scalars=block[present]).partition(present.sum(axis=1))
+        rec.send_columns(path, indexes=[sim_time(t[sent])], columns=columns)
+        # zoomed out, rerun would average a chattering u into a line the PNGs never show: keep each
+        # pixel column's min and max, as the figures' envelopes do
+        style = rr.SeriesLines(
+            colors=[s.rgb for s in series], names=[s.name for s in series], widths=[s.width for s in series],
+            aggregation_policy="minmax",
+        )
+        rec.log(path, style, static=True)
 
 
 def log_events(rec: rr.RecordingStream, layout: RecordingLayout, traces: dict[str, Trace]) -> None:

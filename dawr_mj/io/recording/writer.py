@@ -17,7 +17,7 @@ from dawr_mj.io.recording.blueprint import build_blueprint
 from dawr_mj.io.recording.info import info_markdown
 from dawr_mj.io.recording.layout import RecordingLayout
 from dawr_mj.io.recording.scene import VIEW_PERIOD, SceneGeometry, log_scene
-from dawr_mj.io.recording.signals import SERIES_TOLERANCE, log_events, log_limits, log_signals
+from dawr_mj.io.recording.signals import SERIES_TOLERANCE, log_events, log_signals
 from dawr_mj.io.recording.viewer_urdf import viewer_urdf
 from dawr_mj.io.rrd_file import APPLICATION_ID, RECORDING_FILE
 
@@ -72,10 +72,7 @@ def log_outcome(
 ) -> None:
     """Log every run's signals and 3D scene, the limits, the events and `info` to `rec`."""
     rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)  # URDFs are z-up
-    for run in layout.runs:
-        log_signals(rec, layout, run, traces[run], tolerance=tolerance)
-    twin = traces[TWIN]
-    log_limits(rec, layout, float(twin.t[-1]) if len(twin.t) else 0.0)
+    log_signals(rec, layout, traces, tolerance=tolerance)
     log_events(rec, layout, traces)
     with viewer_urdf(scene.urdf, outcome.experiment.meshes) as urdf:
         for i, run in enumerate(layout.runs):
