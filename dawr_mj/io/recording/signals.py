@@ -69,6 +69,7 @@ def plotted_series(layout: RecordingLayout, traces: dict[str, Trace]) -> dict[st
     for run in layout.runs:
         trace, color = traces[run], layout.color(run)
         light = tuple(int(c + (255 - c) * 0.55) for c in color)  # u drawn paler than sat(u)
+        error = trace.e  # computed on each access
         for j, joint in enumerate(layout.joints):
             add((joint, "q"), trace.q[:, j], run, color)
             add((joint, "effort"), trace.u[:, j], f"{run} u", light, 1.0)
@@ -77,7 +78,7 @@ def plotted_series(layout: RecordingLayout, traces: dict[str, Trace]) -> dict[st
         for i, group in enumerate(layout.outputs):
             if not layout.outputs_are_joints:
                 add((group, layout.y_name), trace.y[:, i], run, color)
-            add((group, "e"), trace.e[:, i], run, color)
+            add((group, "e"), error[:, i], run, color)
             add((group, "x_c"), trace.x_c[:, i], run, color)
             if run != TWIN:  # the twin runs no compensator: its x_aw is zero
                 add((group, "x_aw", "pos"), trace.x_aw[:, 0, i], run, color)
@@ -117,7 +118,10 @@ def log_signals(
     rows = [s for series in entities.values() for s in series]
     lengths = np.array([len(s.values) for s in rows])
     # a series that ends early holds its last value on (it adds no split) and keeps its last sample
-    values = np.vstack([np.pad(s.values, (0, len(t) - len(s.values)), mode="edge") for s in rows])
+    values = np.empty((len(rows), len(t)))
+    for row, s in zip(values, rows, strict=True):
+        row[: len(s.values)] = s.values
+        row[len(s.values) :] = s.values[-1]
     always = extremes(values)
     always[np.arange(len(rows)), lengths - 1] = True
     groups = np.repeat(np.arange(len(entities)), [len(series) for series in entities.values()])
