@@ -7,44 +7,48 @@ blueprint, embedded in the file, that opens the 3D view (framed on every arm) be
 panels overlaying the runs.
 
 Every time-varying value is on the timeline `sim_time` (a duration: the simulation time t_k of
-sample k, rounded to whole nanoseconds). Entity paths, with RUN a compensator (`none`, `daw`, ...)
-or `unsaturated` (the twin), JOINT a joint of the URDF and OUTPUT a controlled output:
+sample k, rounded to whole nanoseconds). A time-series entity holds what one panel of the
+blueprint draws, one named, coloured series per run (the viewer selects entities, not series):
+with RUN a compensator (`none`, `daw`, ...) or `unsaturated` (the twin), JOINT a joint of the
+URDF and OUTPUT a controlled output, the entity paths (and their series) are
 
-    RUN/JOINT/q            joint position q [m or rad]
-    RUN/JOINT/u            commanded force u of eq. (9) [N or N m]
-    RUN/JOINT/sat_u        applied force sat(u) [N or N m]
-    RUN/JOINT/d            disturbance force d [N or N m]
-    unsaturated/OUTPUT/q_d reference of a joint-position output (OUTPUT = JOINT), the same for
-                           every run and so recorded once, with the twin; or
-    RUN/wall/f_e           the wall-force output [N] (force control, sec. 5.2), and
-                           unsaturated/wall/f_d its reference
-    RUN/OUTPUT/y           a task-space output (OUTPUT = f_e [N], t1, t2, n, x, y, z [m], rx, ry,
-                           rz; dawr_mj.control.task_space), and unsaturated/OUTPUT/y_d its reference
-    RUN/OUTPUT/e           tracking error y - y_d
-    RUN/OUTPUT/x_c         controller state x_c (the PID's integral of e + x_aw,pos, eq. 8)
-    RUN/OUTPUT/x_aw/pos    compensator state, position part (eq. 18); not for the twin, which
-    RUN/OUTPUT/x_aw/vel    runs no compensator (x_aw = 0); velocity part
-    RUN/wall/f_wall        normal force the wall exerts on the robot [N] (scenarios with a wall)
-    limits/JOINT/upper, lower   the actuator's effort limit +-u_max [N or N m], one for all runs
+    JOINT/q                joint position q [m or rad] (series: RUN)
+    JOINT/effort           commanded force u of eq. (9) (`RUN u`), applied sat(u) (`RUN sat(u)`)
+                           [N or N m], and for a limited joint the effort limit +-u_max
+                           (`effort limit`, twice)
+    JOINT/d                disturbance force d [N or N m] (RUN)
+    OUTPUT/q               for joint-position outputs (OUTPUT = JOINT): every run's q and the
+                           reference q_d (`reference`, the same for every run: once); or
+    wall/f_e               the wall-force output [N] (force control, sec. 5.2) and f_d; or
+    OUTPUT/y               a task-space output (OUTPUT = f_e [N], t1, t2, n, x, y, z [m], rx, ry,
+                           rz; dawr_mj.control.task_space) and y_d
+    OUTPUT/e               tracking error y - y_d (RUN)
+    OUTPUT/x_c             controller state x_c (the PID's integral of e + x_aw,pos, eq. 8)
+    OUTPUT/x_aw/pos        compensator state, position part (eq. 18); not for the twin, which
+    OUTPUT/x_aw/vel        runs no compensator (x_aw = 0); velocity part
+    wall/f_wall            normal force the wall exerts on the robot [N] (scenarios with a wall)
+    JOINT/q_measured, JOINT/qd_measured, wall/f_wall_measured
+                           with imperfect sensing, what the controller read (`RUN measured`)
     events                 disturbance windows opening and closing, runs diverging (a text log)
 
     RUN/ROBOT/...          the URDF's visual geometry, as rerun's URDF loader logs it (ROBOT is
                            the URDF's robot name; a mesh that cannot be found is left out);
                            its frames are named RUN/LINK
-    RUN/scene              the run's place in the 3D view (runs stand side by side along y);
-                           RUN/scene/mount hangs the URDF's root link there, and
+    RUN/scene              the run's place in the 3D view (runs stand side by side along y), its
+                           name under its robot and the wall plane (point and normal of the
+                           scenario); RUN/scene/mount hangs the URDF's root link there, and
                            RUN/scene/urdf_transforms holds the URDF's fixed joint transforms
-    RUN/scene/joints/JOINT joint transform over time (from the run's q)
-    RUN/scene/end_effector the end-effector point over time
-    RUN/scene/path         the end effector's whole path
-    RUN/scene/name         the run's name, under its robot
-    RUN/scene/wall         the wall plane (point and normal of the scenario)
+    RUN/scene/joints       every moving joint's transform over time (from the run's q), one
+                           entity: each transform names its child frame RUN/LINK
+    RUN/scene/end_effector the end-effector point over time, and its whole path
     RUN/scene/contact_force  the wall's force on the robot, an arrow at the contact point
-    info                   the scenario, the metrics table and the run order, as markdown
+    info                   the scenario, the metrics table, the run order and these paths
 
-So for the paper's slider, `daw/slider/x_c` is DAW's integrator state and `unsaturated/slider/q`
-the twin's position. What is sent is thinned for the viewer, never altered: a time series keeps
-the samples that its drawn line needs to stay within a stated tolerance of every sample
+So for the paper's slider, the series `daw` of `slider/x_c` is DAW's integrator state and
+`unsaturated` of `slider/q` the twin's position. Static parts (styles, the wall, the path) are
+logged once per entity, every archetype of one entity in one call; each entity's samples go in
+one `send_columns`. What is sent is thinned for the viewer, never altered: an entity's series
+keep the samples that their drawn lines need to stay within a stated tolerance of every sample
 (`signals`), the 3D scene is sampled every `VIEW_PERIOD` and a joint is sent again only once it
 has moved (`scene`); every value sent is the trace's own, at its own time. Contact-force arrows
 are scaled so that the largest contact force of the recording is drawn half as long as the scene

@@ -38,6 +38,7 @@ def info_markdown(
         )
     lines += ["", "```", outcome_table(outcome), "```", ""]
     lines.append("Runs in the 3D view, side by side along +y: " + ", ".join(layout.runs) + ".")
+    lines.append(_entity_paths(layout))
     if layout.windows:
         shown = "; ".join(f"{w.label} on [{w.start:g}, {w.end:g}) s" for w in layout.windows)
         lines.append(f"Disturbances (also in `events`): {shown}.")
@@ -60,3 +61,20 @@ def info_markdown(
             when = f"{trace.diverged_at:.6g} s"
             lines.append(f"\n**{run} {trace.status} at t = {when}**: {trace.reason}; its data ends there.")
     return "\n".join(lines) + "\n"
+
+
+def _entity_paths(layout: RecordingLayout) -> str:
+    """Where this recording's signals are: one entity per panel, one series per run."""
+    joint, output = layout.joints[0], layout.outputs[0]
+    y = layout.path(output, layout.y_name)
+    paths = [
+        f"`JOINT/q`, `JOINT/d` (e.g. `{layout.path(joint, 'q')}`): a series per run",
+        "`JOINT/effort`: `RUN u`, `RUN sat(u)` and the `effort limit`",
+        f"`{y}`: every run's {layout.y_name} and the `reference` {layout.yd_name}",
+        f"`{layout.path(output, 'e')}`, `{layout.path(output, 'x_c')}`, "
+        f"`{layout.path(output, 'x_aw', 'pos')}`, `{layout.path(output, 'x_aw', 'vel')}`",
+    ]
+    if layout.has_wall:
+        paths.append("`wall/f_wall`")
+    paths.append("`RUN/scene/joints` (every joint's motion), `RUN/scene/end_effector`, `events`")
+    return "Entities (the viewer's panels draw one each): " + "; ".join(paths) + "."

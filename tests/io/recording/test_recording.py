@@ -58,9 +58,40 @@ def read_entities(path) -> dict[str, dict]:
     return entities
 
 
-def series(entities, entity) -> tuple[np.ndarray, np.ndarray]:
-    rows = entities[f"/{entity}"]["rows"]
-    return np.array([r["time"] for r in rows]), np.array([r["Scalars:scalars"][0] for r in rows])
+REFERENCE_OF = {"q_d": "q", "f_d": "f_e", "y_d": "y"}
+"""The reference is drawn in its output's entity, as the series `reference`."""
+
+
+def locate(address: str) -> tuple[str, str, int]:
+    """(entity, series name, which of the series so named) of a signal named `RUN/GROUP/LEAF` (a
+    run's signal) or `limits/JOINT/upper|lower`: one entity per panel, one series per run."""
+    run, group, leaf = address.split("/", 2)
+    if run == "limits":
+        return f"{group}/effort", "effort limit", ("upper", "lower").index(leaf)
+    if leaf in REFERENCE_OF:  # recorded once, with the twin (no series "RUN reference")
+        return f"{group}/{REFERENCE_OF[leaf]}", "reference" if run == TWIN else f"{run} reference", 0
+    if leaf in ("u", "sat_u"):
+        return f"{group}/effort", f"{run} {'u' if leaf == 'u' else 'sat(u)'}", 0
+    if leaf.endswith("_measured"):
+        return f"{group}/{leaf}", f"{run} measured", 0
+    return f"{group}/{leaf}", run, 0
+
+
+def instance(entities, address: str) -> tuple[str, int] | None:
+    """The entity holding the series `address` (see `locate`) and its index there, or None."""
+    entity, name, nth = locate(address)
+    if f"/{entity}" not in entities:
+        return None
+    names = entities[f"/{entity}"]["static"]["SeriesLines:names"]
+    found = [i for i, n in enumerate(names) if n == name]
+    return (f"/{entity}", found[nth]) if len(found) > nth else None
+
+
+def series(entities, address) -> tuple[np.ndarray, np.ndarray]:
+    """Sample times [ns] and values of one series: its entity's rows that hold it."""
+    entity, i = instance(entities, address)
+    rows = [r for r in entities[entity]["rows"] if len(r["Scalars:scalars"]) > i]
+    return np.array([r["time"] for r in rows]), np.array([r["Scalars:scalars"][i] for r in rows])
 
 
 def assert_follows(entities, entity, t, values, *, fraction=SERIES_TOLERANCE) -> np.ndarray:
@@ -125,7 +156,7 @@ def test_position_signals_equal_the_traces(position):
             if recorded_for(run, leaf):
                 assert_follows(entities, f"{run}/slider/{leaf}", trace.t, expected[leaf])
             else:
-                assert f"/{run}/slider/{leaf}" not in entities
+                assert instance(entities, f"{run}/slider/{leaf}") is None
     # what is recorded once stands for every run: the reference is the same, the twin's x_aw zero
     for trace in result.traces.values():
         np.testing.assert_array_equal(trace.y_d, result.twin.y_d)
@@ -140,12 +171,13 @@ def recorded_for(run: str, leaf: str) -> bool:
 
 
 def test_thinning_keeps_what_moves_and_drops_what_does_not(position):
-    """The held reference costs a few samples; the chattering u of the saturated run keeps its
-    chatter (every sample of it); the whole recording sends a fraction of the samples."""
+    """The q panel (three smooth responses and the held reference, sent at shared times) costs a
+    few samples; the chattering u of the saturated run keeps its chatter (every sample of it); the
+    whole recording sends a fraction of the samples."""
     outcome, _, entities = position
     none = outcome.result.traces["none"]
     reference = series(entities, "unsaturated/slider/q_d")[0]
-    assert len(reference) < len(none.t) / 20
+    assert len(reference) < len(none.t) / 10
     index = assert_follows(entities, "none/slider/u", none.t, none.u[:, 0])
     steps = np.abs(np.diff(none.u[:, 0]))
     chatter = np.flatnonzero(steps > 0.5 * steps.max())  # the largest jumps of u, step to step
@@ -190,22 +222,32 @@ def test_position_has_no_wall_entities(position):
 
 
 def test_series_are_styled_per_run(position):
-    _, _, entities = position
-    names = {run: entities[f"/{run}/slider/x_c"]["static"]["SeriesLines:names"] for run in ("none", "daw")}
-    assert names == {"none": ["none"], "daw": ["daw"]}
-    colors = {run: entities[f"/{run}/slider/x_c"]["static"]["SeriesLines:colors"] for run in ("none", "daw")}
-    assert colors["none"] != colors["daw"]
+    """One entity per panel, a series per run, each named and coloured (the reference, the effort
+    limits beside them)."""
+    outcome, _, entities = position
+    style = entities["/slider/x_c"]["static"]
+    assert style["SeriesLines:names"] == ["none", "daw", "unsaturated"]
+    colors = style["SeriesLines:colors"]
+    assert len(set(colors)) == 3
+    layout = RecordingLayout.of(outcome)
+    assert colors == [int.from_bytes(bytes([*layout.color(r), 255]), "big") for r in layout.runs]
+    assert entities["/slider/q"]["static"]["SeriesLines:names"] == ["none", "daw", "unsaturated", "reference"]
+    assert entities["/slider/effort"]["static"]["SeriesLines:names"] == [
+        "none u", "none sat(u)", "daw u", "daw sat(u)", "unsaturated u", "unsaturated sat(u)",
+        "effort limit", "effort limit",
+    ]
+    assert entities["/slider/x_aw/pos"]["static"]["SeriesLines:names"] == ["none", "daw"]
     # the chattering u keeps its band when zoomed out, as in the PNGs (rerun's default averages it)
     minmax = int(rr.components.AggregationPolicy.MinMax.value)
-    for leaf in ("u", "sat_u", "q", "x_c"):
-        assert entities[f"/none/slider/{leaf}"]["static"]["SeriesLines:aggregation_policy"] == [minmax], leaf
+    for entity in ("effort", "q", "x_c"):
+        assert entities[f"/slider/{entity}"]["static"]["SeriesLines:aggregation_policy"] == [minmax], entity
 
 
 def test_joint_transforms_follow_q(position):
     """The slider's joint transform moves the carriage frame by q along the URDF's x axis."""
     outcome, _, entities = position
     trace = outcome.result.traces["daw"]
-    rows = entities["/daw/scene/joints/slider"]["rows"]
+    rows = entities["/daw/scene/joints"]["rows"]
     stride = view_stride(trace)
     assert stride == 5  # 5 ms of 1 ms steps
     view_times, view_q = sim_time_ns(trace.t[::stride]), trace.q[::stride, 0]
@@ -252,7 +294,7 @@ def test_end_effector_path_is_forward_kinematics(position):
         expected.append(data.oMf[frame].translation.copy())
     points = np.array([r["Points3D:positions"][0] for r in rows])
     np.testing.assert_allclose(points, expected, atol=1e-7)
-    path = np.array(entities["/none/scene/path"]["static"]["LineStrips3D:strips"][0])
+    path = np.array(entities["/none/scene/end_effector"]["static"]["LineStrips3D:strips"][0])
     np.testing.assert_allclose(path, expected, atol=1e-7)
 
 
@@ -304,10 +346,11 @@ def test_blueprint_panels_name_logged_entities(case, panels, request):
             assert expression in entities, f"{view.name}: {expression}"
         # the twin has no compensator, so no x_aw of its own
         runs = ("none", "daw") if "x_aw" in view.name else ("none", "daw", "unsaturated")
+        names = [n for e in view.contents for n in entities[e]["static"]["SeriesLines:names"]]
         for run in runs:
-            assert any(e.startswith(f"/{run}/") for e in view.contents), f"{view.name}: {run}"
+            assert run in names or f"{run} u" in names, f"{view.name}: {run}"
     effort = next(v for v in plots if v.name == "slider: u vs sat(u)")
-    assert {"/limits/slider/upper", "/limits/slider/lower"} <= set(effort.contents)
+    assert entities[effort.contents[0]]["static"]["SeriesLines:names"].count("effort limit") == 2
     three_d = views[0].contents
     assert all(any(e.startswith(c.removesuffix("**")) for c in three_d) for e in entities if "/scene/" in e)
 
@@ -324,7 +367,8 @@ def test_force_output_and_wall(force):
             if recorded_for(run, leaf):
                 assert_follows(entities, f"{run}/wall/{leaf}", trace.t, values)
         assert_follows(entities, f"{run}/slider/q", trace.t, trace.q[:, 0])
-        assert f"/{run}/slider/q_d" not in entities  # the reference belongs to the force output
+        assert "/slider/q_d" not in entities  # the reference belongs to the force output
+    assert instance(entities, "unsaturated/slider/q_d") is None
 
 
 def test_contact_force_arrows(force):
@@ -394,7 +438,7 @@ def test_a_diverged_run_is_recorded_up_to_its_end(tmp_path, steps):
     if steps:  # the run's data ends where it diverged; the others run to the end
         assert_follows(entities, "daw/slider/x_c", traces["daw"].t, traces["daw"].x_c[:, 0])
     else:
-        assert "/daw/slider/x_c" not in entities
+        assert instance(entities, "daw/slider/x_c") is None
     none = outcome.result.traces["none"]
     assert_follows(entities, "none/slider/x_c", none.t, none.x_c[:, 0])
     info = entities["/info"]["static"]["TextDocument:text"][0]
@@ -469,8 +513,11 @@ def test_arm_joints_rotate_by_q(arm):
     trace = outcome.result.traces["daw"]
     stride = view_stride(trace)
     q = trace.q[::stride]
+    every = entities["/daw/scene/joints"]["rows"]  # the arm's joints in one entity, by child frame
+    assert {r["Transform3D:child_frame"][0] for r in every} == {"daw/upper", "daw/fore"}
     for j, (joint, origin) in enumerate([("shoulder", 0.0), ("elbow", 0.3)]):
-        rows = entities[f"/daw/scene/joints/{joint}"]["rows"]
+        child = "daw/upper" if joint == "shoulder" else "daw/fore"
+        rows = [r for r in every if r["Transform3D:child_frame"][0] == child]
         sent = np.isin(sim_time_ns(trace.t[::stride]), [r["time"] for r in rows])
         assert sent.sum() == len(rows) > 10
         quat = np.array([r["Transform3D:quaternion"][0] for r in rows])  # x y z w
@@ -479,7 +526,8 @@ def test_arm_joints_rotate_by_q(arm):
         np.testing.assert_allclose(quat[:, [0, 2]], 0.0, atol=1e-7)
         translation = np.array([r["Transform3D:translation"][0] for r in rows])
         np.testing.assert_allclose(translation, [[0, 0, origin]] * len(rows), atol=1e-7)
-    assert "/daw/scene/joints/flange" not in entities  # fixed: the URDF loader's static transform
+    # fixed: the URDF loader's static transform stays, nothing is sent over time for it
+    assert not [r for r in every if r["Transform3D:child_frame"][0] not in ("daw/upper", "daw/fore")]
 
 
 def test_arm_signals_per_joint_and_end_effector(arm):
@@ -608,9 +656,9 @@ def test_effort_limits_and_events_are_recorded(position):
     limit = float(outcome.experiment.plant.effort_limit[0])
     t_end = sim_time_ns(outcome.result.twin.t)[-1]
     for leaf, sign in (("upper", 1.0), ("lower", -1.0)):
-        times, values = series(entities, f"limits/slider/{leaf}")
-        np.testing.assert_array_equal(times, [0, t_end])
-        np.testing.assert_array_equal(values, [sign * limit] * 2)
+        times, values = series(entities, f"limits/slider/{leaf}")  # flat, sent with u and sat(u)
+        assert times[0] == 0 and times[-1] == t_end
+        np.testing.assert_array_equal(values, sign * limit)
     events = entities["/events"]["rows"]
     assert [(r["time"], r["TextLog:text"][0]) for r in events] == [
         (1_000_000_000, "disturbance on: joint_force on slider"),
