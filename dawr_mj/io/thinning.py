@@ -105,7 +105,7 @@ def relative_tolerance(values: np.ndarray, fraction: float) -> np.ndarray:
     return fraction * span
 
 
-def _keep(t: np.ndarray | None, values: np.ndarray, tolerance, always, *, held: bool, groups=None) -> np.ndarray:
+def _keep(t: np.ndarray | None, values: np.ndarray, tolerance, always, *, held: bool, groups=None):
     values = np.asarray(values, dtype=float)
     single = values.ndim == 1 and groups is None
     v = np.ascontiguousarray(np.atleast_2d(values))
@@ -182,9 +182,8 @@ def _bisect(t, v, tol, members, forced, size: int, held: bool, keep) -> None:
                 depth -= 1
                 start, step = starts[depth], sizes[depth]
                 end = min(start + step, n - 1)
-                if step == 1 or (
-                    forced[g, end] == forced[g, start + 1] and _within(t, v, tol, members[g], start, end, held)
-                ):
+                inside = forced[g, end] != forced[g, start + 1]  # a named sample strictly inside
+                if step == 1 or (not inside and _within(t, v, tol, members[g], start, end, held)):
                     keep[g, start] = True
                     keep[g, end] = True
                     continue

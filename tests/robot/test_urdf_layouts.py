@@ -149,14 +149,15 @@ def test_a_missing_mesh_warns_once_and_the_run_goes_on_without_it(tmp_path):
         for joint in ("shoulder", "elbow"):
             # the 3D scene (every 4 ms, a joint sent again once it moved): the rotation by q about y
             times, q = series(entities, f"{run}/{joint}/q")  # thinned: the line through it is q
-            rows = entities[f"/{run}/scene/joints/{joint}"]["rows"]
+            child = f"{run}/upper" if joint == "shoulder" else f"{run}/fore"  # the arm's joints: one entity
+            rows = [r for r in entities[f"/{run}/scene/joints"]["rows"] if r["Transform3D:child_frame"] == [child]]
             at = np.array([r["time"] for r in rows])
             assert len(rows) > 20 and np.all(at % 4_000_000 == 0)
             quat = np.array([r["Transform3D:quaternion"][0] for r in rows])  # x y z w
             q_at = np.interp(at, times, q)
             np.testing.assert_allclose(quat[:, 1], np.sin(q_at / 2), atol=1e-4 * np.ptp(q) + 1e-6)
         assert len(entities[f"/{run}/scene/end_effector"]["rows"]) > 20
-        assert entities[f"/{run}/scene/path"]["static"]["LineStrips3D:strips"]
+        assert entities[f"/{run}/scene/end_effector"]["static"]["LineStrips3D:strips"]
     info = entities["/info"]["static"]["TextDocument:text"][0]
     missing = "`package://two_link_description/meshes/fore.stl` (link fore)"
     assert f"Meshes not found, left out of the 3D view: {missing}." in info

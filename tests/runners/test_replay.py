@@ -47,8 +47,12 @@ def test_run_writes_the_recording(run_folders):
     assert f"wrote {rrd}" in proc.stdout
     assert {"metrics.json", "recording.rrd"} <= {p.name for p in base["with"].iterdir()}
     # 2 s at 1 ms: DAW's x_c thinned from 2000 samples (its peak is one of those kept, exactly)
-    rows = [c for c in RrdReader(rrd).stream() if c.entity_path == "/daw/slider/x_c" and not c.is_static]
-    values = np.concatenate([c.to_record_batch().column("Scalars:scalars").flatten() for c in rows])
+    # (the x_c panel's entity: a series per run, DAW's named `daw`)
+    chunks = [c for c in RrdReader(rrd).stream() if c.entity_path == "/slider/x_c"]
+    names = [c.to_record_batch().column("SeriesLines:names")[0].as_py() for c in chunks if c.is_static]
+    daw = names[0].index("daw")
+    rows = [c for c in chunks if not c.is_static]
+    values = np.array([s[daw] for c in rows for s in c.to_record_batch().column("Scalars:scalars").to_pylist()])
     assert 10 < values.shape[0] < 2000
     peak = json.loads((base["with"] / "metrics.json").read_text())["compensators"]["daw"]["peak_abs_xc"]
     assert np.abs(values).max() == pytest.approx(peak, rel=1e-12)

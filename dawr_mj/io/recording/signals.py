@@ -64,7 +64,8 @@ def plotted_series(layout: RecordingLayout, traces: dict[str, Trace]) -> dict[st
 
     def add(parts: tuple[str, ...], values: np.ndarray, name: str, rgb: tuple[int, int, int],
             width: float = 1.5) -> None:
-        entities.setdefault(layout.path(*parts), []).append(Series(np.asarray(values, dtype=float), name, rgb, width))
+        line = Series(np.asarray(values, dtype=float), name, rgb, width)
+        entities.setdefault(layout.path(*parts), []).append(line)
 
     for run in layout.runs:
         trace, color = traces[run], layout.color(run)
