@@ -150,7 +150,8 @@ def test_a_missing_mesh_warns_once_and_the_run_goes_on_without_it(tmp_path):
             # the 3D scene (every 4 ms, a joint sent again once it moved): the rotation by q about y
             times, q = series(entities, f"{run}/{joint}/q")  # thinned: the line through it is q
             child = f"{run}/upper" if joint == "shoulder" else f"{run}/fore"  # the arm's joints: one entity
-            rows = [r for r in entities[f"/{run}/scene/joints"]["rows"] if r["Transform3D:child_frame"] == [child]]
+            every = entities[f"/{run}/scene/joints"]["rows"]
+            rows = [r for r in every if r["Transform3D:child_frame"] == [child]]
             at = np.array([r["time"] for r in rows])
             assert len(rows) > 20 and np.all(at % 4_000_000 == 0)
             quat = np.array([r["Transform3D:quaternion"][0] for r in rows])  # x y z w

@@ -52,7 +52,8 @@ def test_run_writes_the_recording(run_folders):
     names = [c.to_record_batch().column("SeriesLines:names")[0].as_py() for c in chunks if c.is_static]
     daw = names[0].index("daw")
     rows = [c for c in chunks if not c.is_static]
-    values = np.array([s[daw] for c in rows for s in c.to_record_batch().column("Scalars:scalars").to_pylist()])
+    scalars = [s for c in rows for s in c.to_record_batch().column("Scalars:scalars").to_pylist()]
+    values = np.array([s[daw] for s in scalars])
     assert 10 < values.shape[0] < 2000
     peak = json.loads((base["with"] / "metrics.json").read_text())["compensators"]["daw"]["peak_abs_xc"]
     assert np.abs(values).max() == pytest.approx(peak, rel=1e-12)

@@ -109,6 +109,13 @@ class RecordingLayout:
         return tuple(int(round(c + (255 - c) * _TINT_WHITE)) for c in self.color(run))
 
 
+def rgba32(colours) -> np.ndarray:
+    """Colours (r, g, b) or (r, g, b, a) in 0..255 packed as rerun stores them, 0xRRGGBBAA: rerun
+    takes packed colours as they are, and converts anything else on every call."""
+    rgba = np.array([(*c, 255)[:4] for c in colours], dtype=np.uint32).reshape(-1, 4)
+    return (rgba[:, 0] << 24) | (rgba[:, 1] << 16) | (rgba[:, 2] << 8) | rgba[:, 3]
+
+
 def most_saturated(traces: dict[str, Trace], joints: tuple[str, ...]) -> str | None:
     """The joint whose actuator the saturated rows hold at the limit longest (u != sat(u)), or None
     if none saturates: a 7-joint recording should open where the windup is, not on joint 1."""

@@ -21,7 +21,7 @@ import pyarrow as pa
 import rerun as rr
 from rerun.urdf import UrdfTree
 
-from dawr_mj.io.recording.layout import RecordingLayout
+from dawr_mj.io.recording.layout import RecordingLayout, rgba32
 from dawr_mj.io.recording.signals import sim_time
 from dawr_mj.io.thinning import keep_held, relative_tolerance
 from dawr_mj.plant.mujoco_plant import WallContact, quat_z_to
@@ -161,13 +161,13 @@ def log_scene(
     chunks = list(tree.stream())
     rec.send_chunks(chunks)
     _tint(rec, chunks, f"/{layout.path(run, layout.robot)}/visual_geometries/", layout.tint(run))
-    color = layout.color(run)
+    color = rgba32([layout.color(run)])
     # The run's implicit frame tf#/RUN/scene carries the offset; the URDF's root link hangs off it,
     # so everything logged under RUN/scene is in the robot's base frame. What never changes is
     # logged once per entity, every archetype of it in one call.
     placed = [
         rr.Transform3D(translation=offset),
-        rr.Points3D([[0.0, 0.0, -0.1 * scene.size]], radii=[0.0], labels=[run], colors=[color]),
+        rr.Points3D([[0.0, 0.0, -0.1 * scene.size]], radii=[0.0], labels=[run], colors=color),
     ]
     wall = scene.wall
     if wall is not None:
@@ -178,7 +178,7 @@ def log_scene(
                 centers=[np.asarray(wall.point) - wall.normal * thickness],
                 half_sizes=[[0.3 * scene.size, 0.3 * scene.size, thickness]],
                 quaternions=[rr.Quaternion(xyzw=[x, y, z, w])],
-                colors=[(150, 150, 170, 120)],
+                colors=rgba32([(150, 150, 170, 120)]),
                 fill_mode="solid",
             )
         )
@@ -203,8 +203,8 @@ def log_scene(
     ee = scene.end_effector(q[shown])
     times = [sim_time(t[shown])]
     rec.send_columns(f"{base}/end_effector", indexes=times, columns=rr.Points3D.columns(positions=ee))
-    marker = rr.Points3D.from_fields(colors=[color], radii=[0.01 * scene.size])
-    path = rr.LineStrips3D([ee], colors=[color], radii=[0.002 * scene.size])
+    marker = rr.Points3D.from_fields(colors=color, radii=[0.01 * scene.size])
+    path = rr.LineStrips3D([ee], colors=color, radii=[0.002 * scene.size])
     rec.log(f"{base}/end_effector", marker, path, static=True)
 
     if wall is None:
@@ -216,43 +216,48 @@ def log_scene(
         f"{base}/contact_force", indexes=times,
         columns=rr.Arrows3D.columns(origins=contact, vectors=vectors),
     )
-    rec.log(f"{base}/contact_force", rr.Arrows3D.from_fields(colors=[color]), static=True)
+    rec.log(f"{base}/contact_force", rr.Arrows3D.from_fields(colors=color), static=True)
 
 
 def _log_joints(rec: rr.RecordingStream, entity: str, tree: UrdfTree, names: list[str], t: np.ndarray,
                 q: np.ndarray, moved: np.ndarray) -> None:
     """Every moving joint's transform over time, all in one entity (each names its child frame):
-    joint j's at the view samples `moved[j]`."""
-    parts: dict[str, list] = {"translation": [], "quaternion": [], "parent_frame": [], "child_frame": []}
-    stamps = []
+    joint j's at the view samples `moved[j]`, computed by the URDF tree in one batch."""
+    joints, values, stamps = [], [], []
     for joint in tree.joints():
         if joint.joint_type not in _MOVING_JOINTS:
             continue
         if joint.name in names:
             j = names.index(joint.name)
-            values = q[:, j]
+            value = q[:, j]
         elif joint.mimic is not None and joint.mimic.joint in names:
             # Pinocchio may drop a mimic joint from the model; its URDF rule still places the link
             j = names.index(joint.mimic.joint)
-            values = joint.mimic.multiplier * q[:, j] + joint.mimic.offset
+            value = joint.mimic.multiplier * q[:, j] + joint.mimic.offset
         else:
             continue  # not simulated: the URDF loader's static transform (value 0) stays
-        mask = moved[j]
-        for column in joint.compute_transform_columns(values[mask].tolist(), clamp=False):
-            field = column.component_descriptor().component.partition(":")[2]
-            parts[field].append(column.as_arrow_array().flatten())
-        stamps.append(t[mask])
-    if not stamps:
+        joints += [joint.name] * int(moved[j].sum())
+        values.append(value[moved[j]])
+        stamps.append(t[moved[j]])
+    if not joints:
         return
-    order = np.argsort(np.concatenate(stamps), kind="stable")  # time order, joints in URDF order
-    flat = {field: pa.concat_arrays(arrays).take(order) for field, arrays in parts.items()}
-    columns = rr.Transform3D.columns(
-        translation=np.asarray(flat["translation"].flatten()).reshape(-1, 3),
-        quaternion=np.asarray(flat["quaternion"].flatten()).reshape(-1, 4),
-        parent_frame=flat["parent_frame"].to_pylist(),
-        child_frame=flat["child_frame"].to_pylist(),
+    times = np.concatenate(stamps)
+    order = np.argsort(times, kind="stable")  # time order, joints in URDF order
+    one_each = pa.array(np.arange(len(joints) + 1, dtype=np.int32))  # a row per (joint, sample)
+    batches = tree.compute_joint_transform_batches(
+        pa.ListArray.from_arrays(one_each, pa.array(np.array(joints)[order])),
+        pa.ListArray.from_arrays(one_each, pa.array(np.concatenate(values)[order])),
+        clamp=False,
     )
-    rec.send_columns(entity, indexes=[sim_time(np.concatenate(stamps)[order])], columns=columns)
+    transforms = batches.flatten()
+    columns = rr.Transform3D.columns(
+        translation=np.asarray(transforms.field("translation").flatten()).reshape(-1, 3),
+        quaternion=np.asarray(transforms.field("quaternion").flatten()).reshape(-1, 4),
+        parent_frame=transforms.field("parent_frame"),
+        child_frame=transforms.field("child_frame"),
+    )
+    stamps_sent = np.repeat(times[order], batches.value_lengths().to_numpy())
+    rec.send_columns(entity, indexes=[sim_time(stamps_sent)], columns=columns)
 
 
 def _tint(rec: rr.RecordingStream, chunks, prefix: str, rgb: tuple[int, int, int]) -> None:
@@ -266,12 +271,13 @@ def _tint(rec: rr.RecordingStream, chunks, prefix: str, rgb: tuple[int, int, int
             archetype = name.partition(":")[0]
             if ":" in name and archetype not in ("InstancePoses3D", "CoordinateFrame"):
                 archetypes[chunk.entity_path] = archetype
+    packed = rgba32([rgb])
     for entity, archetype in archetypes.items():
         kind = getattr(rr, archetype, None)
         if kind is None:
             continue
         field = _COLOUR_FIELD.get(archetype, "colors")
-        value = rgb if field == "albedo_factor" else [rgb]
+        value = int(packed[0]) if field == "albedo_factor" else packed
         rec.log(entity, kind.from_fields(**{field: value}), static=True)
 
 

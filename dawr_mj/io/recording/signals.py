@@ -28,7 +28,7 @@ import rerun as rr
 from dawr_mj.control.outputs import WALL_GROUP
 from dawr_mj.conventions import TWIN
 from dawr_mj.io.figures.palette import LIMIT_ON_DARK, REFERENCE_ON_DARK
-from dawr_mj.io.recording.layout import EVENTS, TIMELINE, RecordingLayout
+from dawr_mj.io.recording.layout import EVENTS, TIMELINE, RecordingLayout, rgba32
 from dawr_mj.io.thinning import extremes, keep_linear, relative_tolerance
 from dawr_mj.sim.trace import Trace
 
@@ -138,8 +138,10 @@ def log_signals(
         # zoomed out, rerun would average a chattering u into a line the PNGs never show: keep each
         # pixel column's min and max, as the figures' envelopes do
         style = rr.SeriesLines(
-            colors=[s.rgb for s in series], names=[s.name for s in series], widths=[s.width for s in series],
-            aggregation_policy="minmax",
+            colors=rgba32([s.rgb for s in series]),
+            names=np.array([s.name for s in series]),
+            widths=np.array([s.width for s in series], dtype=np.float32),
+            aggregation_policy=rr.components.AggregationPolicy.MinMax,
         )
         rec.log(path, style, static=True)
 
