@@ -39,8 +39,6 @@ FIELD_OF_VIEW = np.radians(50.0)  # narrower than the viewer's, so the framing h
 # The joint types whose value moves the child link; fixed joints stay as the URDF loader logs them.
 _MOVING_JOINTS = ("revolute", "continuous", "prismatic")
 _TOOL_NAME = re.compile(r"(^|_)(tcp|tool\d*|ee|ee_link|end_effector|flange)($|_)", re.IGNORECASE)
-# rerun archetypes the URDF loader uses for visuals, and the field that colours each
-_COLOUR_FIELD = {"Asset3D": "albedo_factor", "Mesh3D": "albedo_factor"}
 _VIEW_DIRECTION = np.array([1.0, 0.0, 0.55]) / np.linalg.norm([1.0, 0.0, 0.55])  # from the front, above
 
 
@@ -151,16 +149,14 @@ def log_scene(
     offset,
     urdf: Path,
 ) -> None:
-    """The URDF arm of one run (`urdf`: its copy for the viewer, `viewer_urdf`), tinted, with its
-    joint motion, end-effector path, wall and contact force."""
+    """The URDF arm of one run (`urdf`: its copy for the viewer, tinted with the run's colour,
+    `viewer_urdf`), with its joint motion, end-effector path, wall and contact force."""
     base = layout.path(run, "scene")
     tree = UrdfTree.from_file_path(
         urdf, entity_path_prefix=run, frame_prefix=f"{run}/",
         static_transform_entity_path=f"{base}/urdf_transforms",
     )
-    chunks = list(tree.stream())
-    rec.send_chunks(chunks)
-    _tint(rec, chunks, f"/{layout.path(run, layout.robot)}/visual_geometries/", layout.tint(run))
+    rec.send_chunks(tree.stream())
     color = rgba32([layout.color(run)])
     # The run's implicit frame tf#/RUN/scene carries the offset; the URDF's root link hangs off it,
     # so everything logged under RUN/scene is in the robot's base frame. What never changes is
@@ -258,27 +254,6 @@ def _log_joints(rec: rr.RecordingStream, entity: str, tree: UrdfTree, names: lis
     )
     stamps_sent = np.repeat(times[order], batches.value_lengths().to_numpy())
     rec.send_columns(entity, indexes=[sim_time(stamps_sent)], columns=columns)
-
-
-def _tint(rec: rr.RecordingStream, chunks, prefix: str, rgb: tuple[int, int, int]) -> None:
-    """Colour every visual the URDF loader logged under `prefix`: meshes get `rgb` as their albedo
-    factor (it multiplies the mesh's own colours, so dark parts stay dark), shapes `rgb` itself."""
-    archetypes: dict[str, str] = {}
-    for chunk in chunks:
-        if not chunk.entity_path.startswith(prefix):
-            continue
-        for name in chunk.to_record_batch().schema.names:
-            archetype = name.partition(":")[0]
-            if ":" in name and archetype not in ("InstancePoses3D", "CoordinateFrame"):
-                archetypes[chunk.entity_path] = archetype
-    packed = rgba32([rgb])
-    for entity, archetype in archetypes.items():
-        kind = getattr(rr, archetype, None)
-        if kind is None:
-            continue
-        field = _COLOUR_FIELD.get(archetype, "colors")
-        value = int(packed[0]) if field == "albedo_factor" else packed
-        rec.log(entity, kind.from_fields(**{field: value}), static=True)
 
 
 def end_effector_frame(model: pin.Model) -> int:

@@ -58,6 +58,43 @@ def viewer_urdf(urdf: Path, meshes: Sequence[MeshFile] | None, *, light: bool = 
         yield copy
 
 
+def tinted(copy: Path, rgb: tuple[int, int, int], name: str) -> Path:
+    """A sibling `name.urdf` of the viewer copy `copy` with every visual's material coloured `rgb`.
+
+    Rerun's URDF loader makes a visual's material colour a mesh's albedo factor (it multiplies the
+    mesh's own colours, so dark parts stay dark) and a shape's colour: each run's arm comes out of
+    the loader tinted, instead of taking a static log per visual afterwards. Each visual gets a
+    material of its own name (a robot-wide material of the old name would take precedence),
+    keeping the texture it had.
+    """
+    root = ElementTree.parse(copy).getroot()
+    shared = {m.get("name"): m for m in root.findall("material")}
+    rgba = " ".join(repr(_linear((c + 0.25) / 255)) for c in rgb) + " 1"
+    for k, visual in enumerate(root.iter("visual")):
+        material = visual.find("material")
+        if material is None:
+            material = ElementTree.SubElement(visual, "material")
+        texture = material.find("texture")
+        if texture is None and material.get("name") in shared:
+            texture = shared[material.get("name")].find("texture")
+        for child in list(material):
+            material.remove(child)
+        material.set("name", f"dawr_mj_tint_{k}")
+        ElementTree.SubElement(material, "color", rgba=rgba)
+        if texture is not None:
+            material.append(texture)
+    path = copy.with_name(f"{name}.urdf")
+    ElementTree.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
+    return path
+
+
+def _linear(srgb: float) -> float:
+    """The linear value of an sRGB-encoded one (IEC 61966-2-1): the loader reads URDF colours as
+    linear and stores them sRGB-encoded in 8 bits. Given (c + 0.25) / 255, it stores c, whether it
+    rounds or truncates (every c of 0..255 checked against rerun 0.41)."""
+    return srgb / 12.92 if srgb <= 0.04045 else ((srgb + 0.055) / 1.055) ** 2.4
+
+
 def _lightened(path: Path, urdf: Path, link: str) -> Path:
     """The light copy of the mesh at `path`, or `path` itself (warned once) if none can be made."""
     copy = viewer_mesh(path)

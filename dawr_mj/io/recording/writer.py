@@ -18,7 +18,7 @@ from dawr_mj.io.recording.info import info_markdown
 from dawr_mj.io.recording.layout import RecordingLayout
 from dawr_mj.io.recording.scene import VIEW_PERIOD, SceneGeometry, log_scene
 from dawr_mj.io.recording.signals import SERIES_TOLERANCE, log_events, log_signals
-from dawr_mj.io.recording.viewer_urdf import viewer_urdf
+from dawr_mj.io.recording.viewer_urdf import tinted, viewer_urdf
 from dawr_mj.io.rrd_file import APPLICATION_ID, RECORDING_FILE
 
 if TYPE_CHECKING:
@@ -77,7 +77,8 @@ def log_outcome(
     with viewer_urdf(scene.urdf, outcome.experiment.meshes) as urdf:
         for i, run in enumerate(layout.runs):
             offset = scene.offset(i, len(layout.runs))
-            log_scene(rec, layout, run, traces[run], scene, offset=offset, urdf=urdf)
+            arm = tinted(urdf, layout.tint(run), rr.escape_entity_path_part(run))
+            log_scene(rec, layout, run, traces[run], scene, offset=offset, urdf=arm)
     info = info_markdown(outcome, layout, scene, traces, tolerance=tolerance)
     rec.log("info", rr.TextDocument(info, media_type="text/markdown"), static=True)
 

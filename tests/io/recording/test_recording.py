@@ -711,3 +711,31 @@ def test_the_camera_sees_every_arm_whole(case, request):
                 assert abs(c @ up) / depth <= np.tan(FIELD_OF_VIEW / 2)
     views = _views(outcome)
     assert views[0].class_identifier == "3D"
+
+
+def test_a_tinted_copy_colours_every_visual_and_keeps_its_texture(tmp_path):
+    """Each visual gets a material of its own with the tint (a robot-wide material of the old name
+    would win over it) and keeps the texture its old material had; the loader reads every channel
+    value back exactly."""
+    from dawr_mj.io.recording.viewer_urdf import tinted
+
+    urdf = tmp_path / "r.urdf"
+    urdf.write_text(
+        '<robot name="r"><material name="wood"><color rgba="0.5 0.3 0.1 1"/>'
+        '<texture filename="/textures/wood.png"/></material>'
+        '<link name="a"><visual><geometry><box size="1 1 1"/></geometry><material name="wood"/></visual></link>'
+        '<link name="b"><visual><geometry><box size="1 1 1"/></geometry></visual></link>'
+        '<joint name="j" type="fixed"><parent link="a"/><child link="b"/></joint></robot>'
+    )
+    for rgb in [(0, 1, 2), (127, 128, 129), (253, 254, 255)]:
+        copy = tinted(urdf, rgb, "run")
+        root = ElementTree.parse(copy).getroot()
+        materials = [v.find("material") for v in root.iter("visual")]
+        assert len({m.get("name") for m in materials}) == 2 and "wood" not in {m.get("name") for m in materials}
+        assert materials[0].find("texture").get("filename") == "/textures/wood.png"
+        colours = {}
+        for chunk in rr.urdf.UrdfTree.from_file_path(copy, entity_path_prefix="x").stream():
+            batch = chunk.to_record_batch()
+            if "Boxes3D:colors" in batch.schema.names:
+                colours[chunk.entity_path] = batch.column("Boxes3D:colors").to_pylist()[0]
+        assert list(colours.values()) == [[_rgba(rgb)]] * 2
