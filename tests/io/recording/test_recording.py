@@ -723,7 +723,8 @@ def test_a_tinted_copy_colours_every_visual_and_keeps_its_texture(tmp_path):
     urdf.write_text(
         '<robot name="r"><material name="wood"><color rgba="0.5 0.3 0.1 1"/>'
         '<texture filename="/textures/wood.png"/></material>'
-        '<link name="a"><visual><geometry><box size="1 1 1"/></geometry><material name="wood"/></visual></link>'
+        '<link name="a"><visual><geometry><box size="1 1 1"/></geometry>'
+        '<material name="wood"/></visual></link>'
         '<link name="b"><visual><geometry><box size="1 1 1"/></geometry></visual></link>'
         '<joint name="j" type="fixed"><parent link="a"/><child link="b"/></joint></robot>'
     )
@@ -731,7 +732,8 @@ def test_a_tinted_copy_colours_every_visual_and_keeps_its_texture(tmp_path):
         copy = tinted(urdf, rgb, "run")
         root = ElementTree.parse(copy).getroot()
         materials = [v.find("material") for v in root.iter("visual")]
-        assert len({m.get("name") for m in materials}) == 2 and "wood" not in {m.get("name") for m in materials}
+        names = {m.get("name") for m in materials}
+        assert len(names) == 2 and "wood" not in names
         assert materials[0].find("texture").get("filename") == "/textures/wood.png"
         colours = {}
         for chunk in rr.urdf.UrdfTree.from_file_path(copy, entity_path_prefix="x").stream():
