@@ -122,10 +122,9 @@ def viewer_mesh(
     if max_faces < 1:
         raise ValueError(f"max_faces must be at least 1, got {max_faces}")
     try:
-        data = source.read_bytes()
+        key = _source_key(source, max_faces)
     except OSError as exc:
         return ViewerMesh(source, source, f"not readable ({exc.strerror or exc})")
-    key = _cache_key(data, source.suffix.lower(), max_faces)
     folder = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     for place in (folder, *_fallback):
         entry = _verified_entry(place, key)
@@ -357,6 +356,23 @@ def shading_normals(
 def _converter_versions() -> str:
     """`_CONVERTERS` with their installed versions, looked up once (each look-up reads metadata)."""
     return " ".join(f"{name}={importlib.metadata.version(name)}" for name in _CONVERTERS)
+
+
+_source_keys: dict[tuple, str] = {}
+"""The cache key of each source file this process hashed, by its path, size, inode and change
+time: a sweep or a bench records the same robot again and again, and hashing its CAD meshes
+(10.5 MB for the Panda) cost more than all the rest of the lookup."""
+
+
+def _source_key(source: Path, max_faces: int) -> str:
+    """`_cache_key` of the file `source`, read and hashed once per version of the file."""
+    stat = source.stat()
+    identity = (str(source.resolve()), stat.st_size, stat.st_ino, stat.st_mtime_ns, stat.st_ctime_ns)
+    identity += (max_faces,)
+    key = _source_keys.get(identity)
+    if key is None:
+        key = _source_keys[identity] = _cache_key(source.read_bytes(), source.suffix.lower(), max_faces)
+    return key
 
 
 def _cache_key(data: bytes, suffix: str, max_faces: int) -> str:

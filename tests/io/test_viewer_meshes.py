@@ -177,6 +177,17 @@ def test_a_cached_copy_is_read_back_not_rewritten(tmp_path):
     assert sum(n for _, n in parts(other.path)) <= 1000
 
 
+def test_a_source_changed_in_place_gets_its_new_light_copy(tmp_path):
+    """The process remembers each source's key by its path and stat, never past a change of it."""
+    source = tmp_path / "part.stl"
+    source.write_bytes(trimesh.creation.box().export(file_type="stl"))
+    first = viewer_mesh(source, cache_dir=tmp_path / "cache")
+    assert viewer_mesh(source, cache_dir=tmp_path / "cache").path == first.path
+    source.write_bytes(trimesh.creation.icosphere(subdivisions=1).export(file_type="stl"))
+    changed = viewer_mesh(source, cache_dir=tmp_path / "cache")
+    assert changed.path != first.path and changed.path.read_bytes() == light_glb(source)
+
+
 @pytest.mark.parametrize(
     "damage",
     [lambda b: b[: len(b) // 2], lambda b: b"XXXX" + b[4:], lambda b: b""],
