@@ -17,7 +17,8 @@ merged vertices is smaller than STL or COLLADA, and every arm's mesh goes throug
 Results are cached under `default_cache_dir()`, keyed by a hash of the source's bytes, the
 parameters (the face budget, the decimator's aggressiveness, the crease angle),
 `CONVERSION_VERSION` and the versions of the libraries that make the file, so a second run reads
-them back in milliseconds. The output is a function of these alone (byte for byte). An entry is
+them back in milliseconds (a process hashes each source once per version of the file: its path,
+size, inode and change times). The output is a function of these alone (byte for byte). An entry is
 named `KEY-DIGEST.glb`, DIGEST a hash of its own bytes, and is used only if its bytes still hash
 to it: an entry cut short (a crash, a full disk) or changed since it was written is rebuilt, not
 shown (hashing a light copy takes well under a millisecond). It is written to a temporary file
