@@ -133,8 +133,8 @@ def _keep(t: np.ndarray | None, values: np.ndarray, tolerance, always, *, held: 
 
 def _members(groups: np.ndarray | None, rows_count: int) -> np.ndarray:
     """(G, m) the rows of each group, padded with `rows_count` (no row)."""
-    if groups is None:
-        return np.arange(rows_count)[:, None]
+    if groups is None:  # contiguous, as below: one compiled signature to load, not two
+        return np.arange(rows_count).reshape(-1, 1)
     groups = np.asarray(groups, dtype=np.int64)
     count = int(groups.max(initial=-1)) + 1
     order = np.argsort(groups, kind="stable")
