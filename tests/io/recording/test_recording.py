@@ -666,6 +666,8 @@ def test_effort_limits_and_events_are_recorded(position):
     ]
     info = entities["/info"]["static"]["TextDocument:text"][0]
     assert "joint_force on slider on [1, 4) s" in info and "traces.parquet" in info
+    # where the signals are: one entity per panel, a series per run
+    assert "`slider/q`: every run's q and the `reference` q_d" in info and "`slider/x_aw/pos`" in info
 
 
 def test_each_arm_is_tinted_with_its_runs_colour(position, arm):
