@@ -21,8 +21,6 @@ if TYPE_CHECKING:
     from dawr_mj.analysis.outcome import ScenarioOutcome
 
 TIMELINE = "sim_time"
-LIMITS = "limits"
-"""Entity root of the effort limits: `limits/JOINT/upper`, `limits/JOINT/lower` (one for all runs)."""
 EVENTS = "events"
 """Entity of the timeline's events (disturbance windows, divergence), a text log."""
 
@@ -94,12 +92,12 @@ class RecordingLayout:
 
     @property
     def limited_joints(self) -> tuple[str, ...]:
-        """The joints with a finite effort limit: those get `limits/JOINT/upper` and `lower`."""
+        """The joints with a finite effort limit: their `JOINT/effort` also draws +-limit."""
         pairs = zip(self.joints, self.effort_limit, strict=False)
         return tuple(joint for joint, limit in pairs if np.isfinite(limit))
 
     def path(self, *parts: str) -> str:
-        """`RUN/GROUP/LEAF` with each part escaped (joint names may hold any character)."""
+        """`GROUP/LEAF` or `RUN/scene/...` with each part escaped (joint names may hold any character)."""
         return "/".join(rr.escape_entity_path_part(p) for p in parts)
 
     def color(self, run: str) -> tuple[int, int, int]:
@@ -109,6 +107,13 @@ class RecordingLayout:
     def tint(self, run: str) -> tuple[int, int, int]:
         """The colour the run's arm is drawn in: its own colour, paled so the mesh's shading shows."""
         return tuple(int(round(c + (255 - c) * _TINT_WHITE)) for c in self.color(run))
+
+
+def rgba32(colours) -> np.ndarray:
+    """Colours (r, g, b) or (r, g, b, a) in 0..255 packed as rerun stores them, 0xRRGGBBAA: rerun
+    takes packed colours as they are, and converts anything else on every call."""
+    rgba = np.array([(*c, 255)[:4] for c in colours], dtype=np.uint32).reshape(-1, 4)
+    return (rgba[:, 0] << 24) | (rgba[:, 1] << 16) | (rgba[:, 2] << 8) | rgba[:, 3]
 
 
 def most_saturated(traces: dict[str, Trace], joints: tuple[str, ...]) -> str | None:

@@ -17,10 +17,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
+import pyarrow as pa
 import rerun as rr
 from rerun.urdf import UrdfTree
 
-from dawr_mj.io.recording.layout import RecordingLayout
+from dawr_mj.io.recording.layout import RecordingLayout, rgba32
 from dawr_mj.io.recording.signals import sim_time
 from dawr_mj.io.thinning import keep_held, relative_tolerance
 from dawr_mj.plant.mujoco_plant import WallContact, quat_z_to
@@ -38,8 +39,6 @@ FIELD_OF_VIEW = np.radians(50.0)  # narrower than the viewer's, so the framing h
 # The joint types whose value moves the child link; fixed joints stay as the URDF loader logs them.
 _MOVING_JOINTS = ("revolute", "continuous", "prismatic")
 _TOOL_NAME = re.compile(r"(^|_)(tcp|tool\d*|ee|ee_link|end_effector|flange)($|_)", re.IGNORECASE)
-# rerun archetypes the URDF loader uses for visuals, and the field that colours each
-_COLOUR_FIELD = {"Asset3D": "albedo_factor", "Mesh3D": "albedo_factor"}
 _VIEW_DIRECTION = np.array([1.0, 0.0, 0.55]) / np.linalg.norm([1.0, 0.0, 0.55])  # from the front, above
 
 
@@ -150,28 +149,39 @@ def log_scene(
     offset,
     urdf: Path,
 ) -> None:
-    """The URDF arm of one run (`urdf`: its copy for the viewer, `viewer_urdf`), tinted, with its
-    joint motion, end-effector path, wall and contact force."""
+    """The URDF arm of one run (`urdf`: its copy for the viewer, tinted with the run's colour,
+    `viewer_urdf`), with its joint motion, end-effector path, wall and contact force."""
     base = layout.path(run, "scene")
     tree = UrdfTree.from_file_path(
         urdf, entity_path_prefix=run, frame_prefix=f"{run}/",
         static_transform_entity_path=f"{base}/urdf_transforms",
     )
-    chunks = list(tree.stream())
-    rec.send_chunks(chunks)
-    _tint(rec, chunks, f"/{layout.path(run, layout.robot)}/visual_geometries/", layout.tint(run))
+    rec.send_chunks(tree.stream())
+    color = rgba32([layout.color(run)])
     # The run's implicit frame tf#/RUN/scene carries the offset; the URDF's root link hangs off it,
-    # so everything logged under RUN/scene is in the robot's base frame.
-    rec.log(base, rr.Transform3D(translation=offset), static=True)
+    # so everything logged under RUN/scene is in the robot's base frame. What never changes is
+    # logged once per entity, every archetype of it in one call.
+    placed = [
+        rr.Transform3D(translation=offset),
+        rr.Points3D([[0.0, 0.0, -0.1 * scene.size]], radii=[0.0], labels=[run], colors=color),
+    ]
+    wall = scene.wall
+    if wall is not None:
+        w, x, y, z = quat_z_to(wall.normal)
+        thickness = 0.005 * scene.size
+        placed.append(
+            rr.Boxes3D(
+                centers=[np.asarray(wall.point) - wall.normal * thickness],
+                half_sizes=[[0.3 * scene.size, 0.3 * scene.size, thickness]],
+                quaternions=[rr.Quaternion(xyzw=[x, y, z, w])],
+                colors=rgba32([(150, 150, 170, 120)]),
+                fill_mode="solid",
+            )
+        )
+    rec.log(base, *placed, static=True)
     rec.log(
         f"{base}/mount",
         rr.Transform3D(parent_frame=f"tf#/{base}", child_frame=f"{run}/{tree.root_link().name}"),
-        static=True,
-    )
-    color = layout.color(run)
-    rec.log(
-        f"{base}/name",
-        rr.Points3D([[0.0, 0.0, -0.1 * scene.size]], radii=[0.0], labels=[run], colors=[color]),
         static=True,
     )
 
@@ -180,25 +190,8 @@ def log_scene(
     if len(q) == 0:
         return
     moved = keep_held(q.T, JOINT_TOLERANCE)  # (nv, samples)
-    names = list(trace.joint_names)
-    for joint in tree.joints():
-        if joint.joint_type not in _MOVING_JOINTS:
-            continue
-        if joint.name in names:
-            j = names.index(joint.name)
-            values = q[:, j]
-        elif joint.mimic is not None and joint.mimic.joint in names:
-            # Pinocchio may drop a mimic joint from the model; its URDF rule still places the link
-            j = names.index(joint.mimic.joint)
-            values = joint.mimic.multiplier * q[:, j] + joint.mimic.offset
-        else:
-            continue  # not simulated: the URDF loader's static transform (value 0) stays
-        mask = moved[j]
-        columns = joint.compute_transform_columns(values[mask].tolist(), clamp=False)
-        entity = f"{base}/joints/{rr.escape_entity_path_part(joint.name)}"
-        rec.send_columns(entity, indexes=[sim_time(t[mask])], columns=columns)
+    _log_joints(rec, f"{base}/joints", tree, list(trace.joint_names), t, q, moved)
 
-    wall = scene.wall
     force = trace.f_wall[sample]
     shown = moved.any(axis=0)
     if wall is not None:
@@ -206,25 +199,12 @@ def log_scene(
     ee = scene.end_effector(q[shown])
     times = [sim_time(t[shown])]
     rec.send_columns(f"{base}/end_effector", indexes=times, columns=rr.Points3D.columns(positions=ee))
-    marker = rr.Points3D.from_fields(colors=[color], radii=[0.01 * scene.size])
-    rec.log(f"{base}/end_effector", marker, static=True)
-    rec.log(f"{base}/path", rr.LineStrips3D([ee], colors=[color], radii=[0.002 * scene.size]), static=True)
+    marker = rr.Points3D.from_fields(colors=color, radii=[0.01 * scene.size])
+    path = rr.LineStrips3D([ee], colors=color, radii=[0.002 * scene.size])
+    rec.log(f"{base}/end_effector", marker, path, static=True)
 
     if wall is None:
         return
-    w, x, y, z = quat_z_to(wall.normal)
-    thickness = 0.005 * scene.size
-    rec.log(
-        f"{base}/wall",
-        rr.Boxes3D(
-            centers=[np.asarray(wall.point) - wall.normal * thickness],
-            half_sizes=[[0.3 * scene.size, 0.3 * scene.size, thickness]],
-            quaternions=[rr.Quaternion(xyzw=[x, y, z, w])],
-            colors=[(150, 150, 170, 120)],
-            fill_mode="solid",
-        ),
-        static=True,
-    )
     # The arrow starts where the contact sphere meets the wall and shows the force on the robot.
     contact = ee - wall.sphere_radius * wall.normal
     vectors = force[shown, None] * scene.force_scale * wall.normal[None, :]
@@ -232,27 +212,48 @@ def log_scene(
         f"{base}/contact_force", indexes=times,
         columns=rr.Arrows3D.columns(origins=contact, vectors=vectors),
     )
-    rec.log(f"{base}/contact_force", rr.Arrows3D.from_fields(colors=[color]), static=True)
+    rec.log(f"{base}/contact_force", rr.Arrows3D.from_fields(colors=color), static=True)
 
 
-def _tint(rec: rr.RecordingStream, chunks, prefix: str, rgb: tuple[int, int, int]) -> None:
-    """Colour every visual the URDF loader logged under `prefix`: meshes get `rgb` as their albedo
-    factor (it multiplies the mesh's own colours, so dark parts stay dark), shapes `rgb` itself."""
-    archetypes: dict[str, str] = {}
-    for chunk in chunks:
-        if not chunk.entity_path.startswith(prefix):
+def _log_joints(rec: rr.RecordingStream, entity: str, tree: UrdfTree, names: list[str], t: np.ndarray,
+                q: np.ndarray, moved: np.ndarray) -> None:
+    """Every moving joint's transform over time, all in one entity (each names its child frame):
+    joint j's at the view samples `moved[j]`, computed by the URDF tree in one batch."""
+    joints, values, stamps = [], [], []
+    for joint in tree.joints():
+        if joint.joint_type not in _MOVING_JOINTS:
             continue
-        for name in chunk.to_record_batch().schema.names:
-            archetype = name.partition(":")[0]
-            if ":" in name and archetype not in ("InstancePoses3D", "CoordinateFrame"):
-                archetypes[chunk.entity_path] = archetype
-    for entity, archetype in archetypes.items():
-        kind = getattr(rr, archetype, None)
-        if kind is None:
-            continue
-        field = _COLOUR_FIELD.get(archetype, "colors")
-        value = rgb if field == "albedo_factor" else [rgb]
-        rec.log(entity, kind.from_fields(**{field: value}), static=True)
+        if joint.name in names:
+            j = names.index(joint.name)
+            value = q[:, j]
+        elif joint.mimic is not None and joint.mimic.joint in names:
+            # Pinocchio may drop a mimic joint from the model; its URDF rule still places the link
+            j = names.index(joint.mimic.joint)
+            value = joint.mimic.multiplier * q[:, j] + joint.mimic.offset
+        else:
+            continue  # not simulated: the URDF loader's static transform (value 0) stays
+        joints += [joint.name] * int(moved[j].sum())
+        values.append(value[moved[j]])
+        stamps.append(t[moved[j]])
+    if not joints:
+        return
+    times = np.concatenate(stamps)
+    order = np.argsort(times, kind="stable")  # time order, joints in URDF order
+    one_each = pa.array(np.arange(len(joints) + 1, dtype=np.int32))  # a row per (joint, sample)
+    batches = tree.compute_joint_transform_batches(
+        pa.ListArray.from_arrays(one_each, pa.array(np.array(joints)[order])),
+        pa.ListArray.from_arrays(one_each, pa.array(np.concatenate(values)[order])),
+        clamp=False,
+    )
+    transforms = batches.flatten()
+    columns = rr.Transform3D.columns(
+        translation=np.asarray(transforms.field("translation").flatten()).reshape(-1, 3),
+        quaternion=np.asarray(transforms.field("quaternion").flatten()).reshape(-1, 4),
+        parent_frame=transforms.field("parent_frame"),
+        child_frame=transforms.field("child_frame"),
+    )
+    stamps_sent = np.repeat(times[order], batches.value_lengths().to_numpy())
+    rec.send_columns(entity, indexes=[sim_time(stamps_sent)], columns=columns)
 
 
 def end_effector_frame(model: pin.Model) -> int:
