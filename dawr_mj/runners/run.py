@@ -234,7 +234,7 @@ def write_outputs(
 
                 announce(progress, RECORDING_FILE)
                 recorded = write_recording(outcome, stage / RECORDING_FILE)
-            announce(progress, "figures (the rest)")  # waiting for the workers, if any
+                announce(progress, "figures (finishing)")  # the workers' figures, written meanwhile
         written += pending.files + ([stage / RUN_INFO_FILE] if info is not None else [])
         written += [recorded] if recording else []
         announce(progress, REPORT_FILE)
