@@ -31,6 +31,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
+from dawr_mj.plant.data_exchange import DataAddresses, put_inputs, take_outputs
 from dawr_mj.robot.native_stderr import native_call
 from dawr_mj.robot.payload import Payload
 from dawr_mj.robot.urdf import RobotDescription, load_description
@@ -48,6 +49,8 @@ WALL_IMPEDANCE = 1e-4
 WALL_SENSOR = "wall_force"
 """The plant's contact sensor on the end effector and the wall: (normal, tangential, tangential)
 force [N] in the contact frame, the normal one first; zero without contact."""
+
+_NO_READING = np.zeros(0)  # `take_outputs`' sensor_out when no sensor is read
 
 BATCH_STEP_ROWS = 16
 """From this many rows on, the plant steps them with `mujoco.batch.Batch` on one thread, which
@@ -155,11 +158,13 @@ class Plant:
         else:
             self.datas = [mujoco.MjData(m) for m in self.models]
             # Per row, the MjData arrays a step touches: fetching a view from MjData costs more
-            # than copying a few numbers, so they are fetched once.
+            # than copying a few numbers, so they are fetched once; the step's copies go by address.
             self._handles = [
                 (m, d, d.ctrl, d.qfrc_applied, d.actuator_force, d.qpos, d.qvel, d.sensordata)
                 for m, d in zip(self.models, self.datas, strict=True)
             ]
+            self._addresses = DataAddresses(self.datas)
+            self._stepped: tuple[tuple[int, ...], np.ndarray] = ((), np.zeros(0, dtype=np.intp))
 
     @property
     def rows(self) -> int:
@@ -214,10 +219,13 @@ class Plant:
         force_out: np.ndarray,
         k: int,
         h: float,
+        wall_out: np.ndarray | None = None,
     ) -> list[tuple[int, str]]:
         """One `mj_step` of each row in `rows`: ctrl (rows, nu) to the actuators, `applied`
         (rows, nv) as `qfrc_applied`; the new qpos, qvel and the applied actuator forces sat(u)
-        are copied into q_out, qd_out, force_out [row]. k: the step's index, h: the step [s].
+        are copied into q_out, qd_out, force_out [row], and with `wall_out` (rows,) the wall's
+        force of the step (`wall_force`) into wall_out[row] (a row that went bad keeps its last
+        one). k: the step's index, h: the step [s].
 
         Returns the rows whose state went bad in this step, with the reason. MuJoCo resets such a
         row's state, which sets its clock back: a clock short of (k + 1) h after the step is the
@@ -226,20 +234,37 @@ class Plant:
         """
         late = (k + 0.5) * h
         if self.batched:
-            return self._step_batch(rows, ctrl, applied, q_out, qd_out, force_out, k, late)
+            failed = self._step_batch(rows, ctrl, applied, q_out, qd_out, force_out, k, late)
+            if wall_out is not None:
+                bad = {r for r, _ in failed}
+                self.wall_forces([r for r in rows if r not in bad] if bad else rows, wall_out)
+            return failed
+        ids = self._row_ids(rows)
+        addresses = self._addresses
+        put_inputs(ids, ctrl, applied, addresses.inputs)
         failed = []
-        handles = self._handles
+        models, datas = self.models, self.datas
         for r in rows:
-            model, data, c, qfrc, force, qpos, qvel, _ = handles[r]
-            c[:] = ctrl[r]
-            qfrc[:] = applied[r]
-            mujoco.mj_step(model, data)
-            force_out[r] = force
-            q_out[r] = qpos
-            qd_out[r] = qvel
+            data = datas[r]
+            mujoco.mj_step(models[r], data)
             if data.time < late or (k == 0 and warning_counts(data)):
                 failed.append((r, "MuJoCo warning: " + ", ".join(warning_counts(data))))
+        if wall_out is None or failed:  # a row that went bad keeps its last reading
+            take_outputs(ids, addresses.outputs, force_out, q_out, qd_out, -1, _NO_READING)
+            if wall_out is not None:
+                bad = {r for r, _ in failed}
+                self.wall_forces([r for r in rows if r not in bad], wall_out)
+        else:
+            take_outputs(ids, addresses.outputs, force_out, q_out, qd_out, self._sensor, wall_out)
         return failed
+
+    def _row_ids(self, rows: list[int]) -> np.ndarray:
+        """`rows` as an index array for the compiled copies; the loop steps the same rows for
+        many steps in a row, so the last one is kept."""
+        key = tuple(rows)
+        if key != self._stepped[0]:
+            self._stepped = key, np.array(key, dtype=np.intp)
+        return self._stepped[1]
 
     def _step_batch(self, rows, ctrl, applied, q_out, qd_out, force_out, k, late):
         bound = self._bound

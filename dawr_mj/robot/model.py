@@ -96,6 +96,7 @@ class RobotModel:
         """Per joint, "m" for a prismatic joint and "rad" for a revolute one (Pinocchio's joint kind)."""
         self._zero = np.zeros(self.nv)
         self._pools: dict[str, pin.ModelPool] = {}
+        self._zero_rows: dict[tuple[int, int], np.ndarray] = {}
 
     def _pool(self, which: str) -> pin.ModelPool:
         """A one-thread `ModelPool` of `model` or `free_model`, made on first use: the batch calls
@@ -116,17 +117,26 @@ class RobotModel:
         """M(q)^-1 tau for every row, into out: all (rows, nv), C-ordered.
 
         Rows whose tau is zero get exactly zero (M^-1 0 = 0) without a solve. From
-        `BATCH_SOLVE_ROWS` rows with a nonzero tau on, one `abaInParallel` call solves them all,
-        which costs less than a Python loop of `aba`; fewer are solved one by one. Both use
+        `BATCH_SOLVE_ROWS` rows with a nonzero tau on, or when every row's is nonzero, one
+        `abaInParallel` call solves them all, which costs less than a Python loop of `aba`; fewer
+        are solved one by one. Both use
         Pinocchio's world-frame ABA (`ABA_CONVENTION`), so a row's numbers are the same to the bit
         whichever way it is solved and whatever other rows share its batch.
         """
         nonzero = _nonzero_rows(tau, out)
-        if nonzero.size >= BATCH_SOLVE_ROWS:
-            pin.abaInParallel(1, self._pool("free"), q.T, np.zeros_like(q).T, tau.T, out.T)
+        # every row nonzero (a single run's one saturated row, often): one call with no Python
+        # loop, which costs less even for one row (its arrays go in without conversions)
+        if nonzero.size >= BATCH_SOLVE_ROWS or nonzero.size == len(tau) > 0:
+            pin.abaInParallel(1, self._pool("free"), q.T, self._rest(q.shape).T, tau.T, out.T)
             return
         for r in nonzero:
             out[r] = pin.aba(self.free_model, self.free_data, q[r], self._zero, tau[r], ABA_CONVENTION)
+
+    def _rest(self, shape: tuple[int, int]) -> np.ndarray:
+        """Zero velocities of `shape` (rows, nv), made once per shape (M^-1 tau's qd = 0)."""
+        if shape not in self._zero_rows:
+            self._zero_rows[shape] = np.zeros(shape)
+        return self._zero_rows[shape]
 
     def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """M(q) qdd + C(q, qd) qd + G(q): (nv,) [N or N m]."""

@@ -200,6 +200,7 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
     excess_accel = np.zeros((rows, m))
     applied = np.zeros((rows, nv))
     f_now = np.zeros(rows)  # the wall force MuJoCo applied in the last step (its sensor's reading)
+    wall_now = f_now if wall else None  # the steps' readings go straight into f_now
     if wall:
         plant.wall_forces(range(rows), f_now)
     # the saturated rows' views, made once (twin rows withhold nothing: u = sat(u))
@@ -257,11 +258,11 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
             # 3. actuate, 4. plant forces, 5. MuJoCo
             ctrl = actuation.command(k, u)
             forces.apply(k, qdk, plant, alive, h, applied)
-            for r, reason in plant.step_rows(alive, ctrl, applied, q[k + 1], qd[k + 1], rec.sat_u[k], k, h):
+            stepped = plant.step_rows(alive, ctrl, applied, q[k + 1], qd[k + 1], rec.sat_u[k], k, h, wall_now)
+            for r, reason in stepped:
                 alive.remove(r)
                 rec.end(r, k + 1, h, reason)
             if wall:
-                plant.wall_forces(alive, f_now)
                 rec.f_wall[k] = f_now
             # 6. compensate
             if tick:  # sat(u) as the laws see it: the drives' model of it for the saturated rows
