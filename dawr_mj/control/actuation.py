@@ -32,6 +32,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from typing import Literal
 
+import numba
 import numpy as np
 
 from dawr_mj.control.saturation import Saturation, SaturationPolicy
@@ -61,10 +62,19 @@ class Actuation(ABC):
         control step: u the controller's command, applied what the actuators delivered in the
         control step's first plant step."""
 
-    def withheld(self, u: np.ndarray, applied: np.ndarray, out: np.ndarray) -> None:
-        """u - sat(u) as the compensators see it (eq. 18's input), into out (rows, nu)."""
-        self.saturation_seen(u, applied, out)
-        np.subtract(u, out, out=out)
+    def latch(
+        self, u: np.ndarray, applied: np.ndarray, saturated_rows: int, seen: np.ndarray,
+        withheld: np.ndarray | None = None,
+    ) -> None:
+        """At a control step, for every row (rows, nu): sat(u) as the compensators see it into
+        `seen` (the twin rows', which clamp nothing: what was applied; the saturated rows':
+        `saturation_seen`) and, with `withheld` (saturated_rows, nu), their u - sat(u) into it
+        (eq. 18's input)."""
+        s = saturated_rows
+        seen[s:] = applied[s:]
+        self.saturation_seen(u[:s], applied[:s], seen[:s])
+        if withheld is not None:
+            np.subtract(u[:s], seen[:s], out=withheld)
 
 
 class DirectActuation(Actuation):
@@ -98,6 +108,26 @@ class DirectActuation(Actuation):
 
     def saturation_seen(self, u, applied, out):
         np.copyto(out, applied)
+
+    def latch(self, u, applied, saturated_rows, seen, withheld=None):
+        """Every row sees what was applied: one compiled pass (the loop calls it every control step)."""
+        _latch_applied(u, applied, saturated_rows, seen, _NOTHING_WITHHELD if withheld is None else withheld,
+                       withheld is not None)
+
+
+_NOTHING_WITHHELD = np.zeros((0, 0))  # `_latch_applied`'s withheld when it is not asked for
+
+
+@numba.njit(cache=True)
+def _latch_applied(u, applied, saturated_rows, seen, withheld, subtract):
+    """`Actuation.latch` where sat(u) as seen is what was applied, for every row: seen = applied,
+    and with `subtract` withheld = u - seen over the first saturated_rows rows."""
+    rows, nu = seen.shape
+    for r in range(rows):
+        for i in range(nu):
+            seen[r, i] = applied[r, i]
+            if subtract and r < saturated_rows:
+                withheld[r, i] = u[r, i] - seen[r, i]
 
 
 class ActuatorDynamics(Actuation):

@@ -23,7 +23,7 @@ semi-implicit Euler step, it keeps Theorem 1 exact in discrete time):
    dynamics; its clamp finds nothing to clamp in a scaled ctrl);
 6. compensate: at the end of a hold, each law advances x_c and its own state with the values of
    the control step (u_k - sat(u_k) through J_y M^-1, eq. 18's input, with the sat(u_k) that
-   `Actuation.saturation_seen` states).
+   `Actuation.latch` states).
 
 A row whose command is huge or not finite, or whose MuJoCo state went bad, stops there; it keeps
 what it recorded up to then and the trace says when and why (status `diverged`). A law that
@@ -204,7 +204,7 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
     if wall:
         plant.wall_forces(range(rows), f_now)
     # the saturated rows' views, made once (twin rows withhold nothing: u = sat(u))
-    u_sat, sat_tick_sat, excess_sat = u[:n_sat], sat_tick[:n_sat], excess[:n_sat]
+    excess_sat = excess[:n_sat]
     minv_excess_sat, excess_accel_sat = minv_excess[:n_sat], excess_accel[:n_sat]
     signals = StepSignals(e=e, de=de, x_c=x_c, excess_accel=excess_accel, u=u, sat_u=sat_tick, h=period)
     names = [labels[r.start] if saturated[r.start] else law.name for law, r in laws]  # a twin row runs none
@@ -266,10 +266,8 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
                 rec.f_wall[k] = f_now
             # 6. compensate
             if tick:  # sat(u) as the laws see it: the drives' model of it for the saturated rows
-                sat_tick[n_sat:] = rec.sat_u[k, n_sat:]
-                actuation.saturation_seen(u_sat, rec.sat_u[k, :n_sat], sat_tick_sat)
+                actuation.latch(u, rec.sat_u[k], n_sat, sat_tick, excess_sat if needs_excess else None)
                 if needs_excess:  # J_y M^-1 (u - sat(u)) of the saturated rows (eq. 18's input)
-                    np.subtract(u_sat, sat_tick_sat, out=excess_sat)
                     model.inverse_inertia_times_rows(q_s[:n_sat], excess_sat, minv_excess_sat)
                     excess_accel_sat[:] = output.output_accel_rows(q_s[:n_sat], minv_excess_sat)
             rec.u[k], rec.x_c[k] = u, x_c

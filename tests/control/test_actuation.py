@@ -15,7 +15,7 @@ from dawr_mj.analysis.metrics import clamped_steps
 from dawr_mj.builders.experiment import build
 from dawr_mj.builders.rows import simulate
 from dawr_mj.compensators import COMPENSATORS, StepSignals
-from dawr_mj.control.actuation import ActuatorDynamics, DirectActuation
+from dawr_mj.control.actuation import Actuation, ActuatorDynamics, DirectActuation
 from dawr_mj.conventions import TWIN
 from dawr_mj.errors import ScenarioError
 from dawr_mj.runners.run import run_experiment
@@ -101,8 +101,26 @@ def test_withheld_is_the_clamps_excess_or_the_applied_forces_shortfall():
         ("applied", [[60.0, -5.0], [-30.0, -1.0]]),
     ]:
         drive = ActuatorDynamics(np.array([100.0, 50.0]), 1e-3, bandwidth_hz=10.0, compensator_input=mode)
-        drive.withheld(u, applied, out)
+        seen = np.zeros((2, 2))
+        drive.latch(u, applied, 2, seen, out)
         assert out.tolist() == expected, mode
+        assert (u - seen).tolist() == expected, mode
+
+
+def test_the_direct_latch_is_the_generic_one_to_the_bit():
+    """The compiled latch of `DirectActuation` gives the generic `Actuation.latch`'s numbers: the
+    twin rows see what was applied, the saturated ones too, and u - sat(u) of the saturated ones."""
+    rng = np.random.default_rng(3)
+    u, applied = rng.normal(size=(5, 3)) * 100.0, rng.normal(size=(5, 3)) * 100.0
+    direct = DirectActuation(np.array([50.0, 60.0, 70.0]))
+    for withheld in (np.zeros((3, 3)), None):
+        seen_fast, seen_generic = np.full((5, 3), np.nan), np.full((5, 3), np.nan)
+        withheld_generic = None if withheld is None else np.full((3, 3), np.nan)
+        direct.latch(u, applied, 3, seen_fast, withheld)
+        Actuation.latch(direct, u, applied, 3, seen_generic, withheld_generic)
+        assert seen_fast.tobytes() == seen_generic.tobytes() == applied.tobytes()
+        if withheld is not None:
+            assert withheld.tobytes() == withheld_generic.tobytes() == (u[:3] - applied[:3]).tobytes()
 
 
 @pytest.mark.parametrize("kw, message", [

@@ -59,3 +59,32 @@ def test_wall_force_is_zero_clear_of_the_wall():
     mujoco.mj_step(plant.model, d)
     assert plant.wall_force(0) == 0.0
     assert plant.wall_penetration(0) == pytest.approx(-0.01)
+
+
+def test_step_rows_copies_each_rows_state_and_wall_reading_as_mujoco_has_them():
+    """`step_rows` moves ctrl and qfrc_applied into the stepped rows' MjData and their qpos, qvel,
+    actuator_force and wall reading out by address: the same doubles as MuJoCo's own arrays, for
+    the rows stepped only, and the same as a batch of simulations gives."""
+    exp = build(validate_scenario(paper_document("paper_force"), file="test.yaml"))
+    rows_plant = Plant(exp.plant, saturated_rows=2, twin_rows=1, stepping="rows")
+    batch_plant = Plant(exp.plant, saturated_rows=2, twin_rows=1, stepping="batch")
+    q0 = np.array([[0.001], [0.004], [0.002]])  # in contact with the wall, each row its own depth
+    for plant in (rows_plant, batch_plant):
+        plant.reset(q0)
+    ctrl, applied = np.array([[150.0], [-20.0], [130.0]]), np.array([[1.0], [2.0], [-3.0]])
+    got = {}
+    for name, plant in (("rows", rows_plant), ("batch", batch_plant)):
+        q, qd, force = (np.full((3, 1), -7.0) for _ in range(3))
+        wall = np.full(3, -7.0)
+        for k in range(3):
+            assert plant.step_rows([0, 2], ctrl, applied, q, qd, force, k, exp.timestep, wall) == []
+        got[name] = q, qd, force, wall
+    q, qd, force, wall = got["rows"]
+    for r in (0, 2):
+        d = rows_plant.datas[r]
+        assert (q[r, 0], qd[r, 0], force[r, 0]) == (d.qpos[0], d.qvel[0], d.actuator_force[0])
+        assert wall[r] == rows_plant.wall_force(r) > 0.0
+    assert force[0, 0] == 100.0 and force[2, 0] == 130.0  # row 0 clamps, the twin does not
+    assert (q[1, 0], qd[1, 0], force[1, 0], wall[1]) == (-7.0, -7.0, -7.0, -7.0)  # not stepped
+    for mine, theirs in zip(got["rows"], got["batch"], strict=True):
+        assert mine.tobytes() == theirs.tobytes()
