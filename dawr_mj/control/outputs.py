@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 
+import numba
 import numpy as np
 import pinocchio as pin
 
@@ -29,7 +30,8 @@ class Output(ABC):
     units: list[str]
     """The m outputs' units: "m", "rad" or "N" (metrics.json and the tables say them)."""
     is_joint_position: bool = False
-    """y = q and y' = qd exactly: the loop may then record q as y without a copy."""
+    """y = q and y' = qd exactly (J_y = I): the loop may then record q as y without a copy, and
+    solve M^-1 (u - sat(u)) straight into the output acceleration."""
 
     @abstractmethod
     def initial(self, q0: np.ndarray) -> np.ndarray:
@@ -204,17 +206,36 @@ class WallForce(Output):
         """The `wall` group, leaves `f_e` and `f_d` (section 5.2's names)."""
         return (WALL_GROUP,), "f_e", "f_d"
 
+    # The batch forms run every control step on a row or two: each is one compiled pass, with
+    # the per-row forms' numbers (the factor k_e j is formed first, as `k_e * j * qd` does).
+
     def measure_rows(self, q, qd, wall_force):
-        return wall_force[:, None].copy(), self.k_e * self.j * qd
+        return _wall_measurement(wall_force, qd, self.k_e * self.j)
 
     def command_accel_rows(self, q, qd, a_y):
-        return a_y / (self.k_e * self.j)
+        return _divided(a_y, self.k_e * self.j)
 
     def output_accel_rows(self, q, qdd):
-        return self.k_e * self.j * qdd
+        return _times(self.k_e * self.j, qdd)
 
     def feedforward_rows(self, q, y):
-        return self.j * y
+        return _times(self.j, y)
+
+
+@numba.njit(cache=True)
+def _wall_measurement(wall_force, qd, rate):
+    """(y, y'): the force (rows,) as a (rows, 1) column, and rate * qd (rows, 1)."""
+    return wall_force.copy().reshape(-1, 1), rate * qd
+
+
+@numba.njit(cache=True)
+def _times(factor, a):
+    return factor * a
+
+
+@numba.njit(cache=True)
+def _divided(a, divisor):
+    return a / divisor
 
 
 WALL_GROUP = "wall"

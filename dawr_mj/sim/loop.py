@@ -188,7 +188,7 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
     wall = exp.plant.wall is not None
     rec = Record(n=n, rows=rows, nv=nv, m=m, q0=batch.q0, joint_output=joint_output, wall=wall, d=forces.d,
                  measured=sensing.records)
-    q, qd = rec.q, rec.qd
+    q, qd, measured = rec.q, rec.qd, rec.measured
 
     # Working buffers of a control step; each law reads and writes views of them, made once.
     e, de, a_y = np.zeros((rows, m)), np.zeros((rows, m)), np.zeros((rows, m))
@@ -196,8 +196,9 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
     u = np.zeros((rows, nv))
     sat_tick = np.zeros((rows, nv))  # sat(u) of the control step, latched for the laws
     excess = np.zeros((rows, nv))
-    minv_excess = np.zeros((rows, nv))
     excess_accel = np.zeros((rows, m))
+    # y = q: J_y = I, so M^-1 (u - sat(u)) is solved straight into excess_accel
+    minv_excess = excess_accel if joint_output else np.zeros((rows, nv))
     applied = np.zeros((rows, nv))
     f_now = np.zeros(rows)  # the wall force MuJoCo applied in the last step (its sensor's reading)
     wall_now = f_now if wall else None  # the steps' readings go straight into f_now
@@ -234,8 +235,8 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
             # 1. sense (held until the next control step)
             if tick:
                 q_s, qd_s, f_s = sensing.measure(k // every, qk, qdk, f_now)
-            if rec.measured is not None:
-                rec.measured[0][k], rec.measured[1][k], rec.measured[2][k] = q_s, qd_s, f_s
+            if measured is not None:
+                measured[0][k], measured[1][k], measured[2][k] = q_s, qd_s, f_s
             # 2. control
             if tick:
                 y, dy = output.measure_rows(q_s, qd_s, f_s)
@@ -268,8 +269,10 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
             if tick:  # sat(u) as the laws see it: the drives' model of it for the saturated rows
                 actuation.latch(u, rec.sat_u[k], n_sat, sat_tick, excess_sat if needs_excess else None)
                 if needs_excess:  # J_y M^-1 (u - sat(u)) of the saturated rows (eq. 18's input)
-                    model.inverse_inertia_times_rows(q_s[:n_sat], excess_sat, minv_excess_sat)
-                    excess_accel_sat[:] = output.output_accel_rows(q_s[:n_sat], minv_excess_sat)
+                    q_sat = q_s[:n_sat]
+                    model.inverse_inertia_times_rows(q_sat, excess_sat, minv_excess_sat)
+                    if not joint_output:
+                        excess_accel_sat[:] = output.output_accel_rows(q_sat, minv_excess_sat)
             rec.u[k], rec.x_c[k] = u, x_c
             if calls.recording and (failures := calls.record_x_aw(rec.x_aw[k], k)):  # others' stays zero
                 fail(failures)
