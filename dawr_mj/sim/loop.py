@@ -23,7 +23,7 @@ semi-implicit Euler step, it keeps Theorem 1 exact in discrete time):
    dynamics; its clamp finds nothing to clamp in a scaled ctrl);
 6. compensate: at the end of a hold, each law advances x_c and its own state with the values of
    the control step (u_k - sat(u_k) through J_y M^-1, eq. 18's input, with the sat(u_k) that
-   `Actuation.saturation_seen` states).
+   `Actuation.latch` states).
 
 A row whose command is huge or not finite, or whose MuJoCo state went bad, stops there; it keeps
 what it recorded up to then and the trace says when and why (status `diverged`). A law that
@@ -188,7 +188,7 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
     wall = exp.plant.wall is not None
     rec = Record(n=n, rows=rows, nv=nv, m=m, q0=batch.q0, joint_output=joint_output, wall=wall, d=forces.d,
                  measured=sensing.records)
-    q, qd = rec.q, rec.qd
+    q, qd, measured = rec.q, rec.qd, rec.measured
 
     # Working buffers of a control step; each law reads and writes views of them, made once.
     e, de, a_y = np.zeros((rows, m)), np.zeros((rows, m)), np.zeros((rows, m))
@@ -196,14 +196,16 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
     u = np.zeros((rows, nv))
     sat_tick = np.zeros((rows, nv))  # sat(u) of the control step, latched for the laws
     excess = np.zeros((rows, nv))
-    minv_excess = np.zeros((rows, nv))
     excess_accel = np.zeros((rows, m))
+    # y = q: J_y = I, so M^-1 (u - sat(u)) is solved straight into excess_accel
+    minv_excess = excess_accel if joint_output else np.zeros((rows, nv))
     applied = np.zeros((rows, nv))
     f_now = np.zeros(rows)  # the wall force MuJoCo applied in the last step (its sensor's reading)
+    wall_now = f_now if wall else None  # the steps' readings go straight into f_now
     if wall:
         plant.wall_forces(range(rows), f_now)
     # the saturated rows' views, made once (twin rows withhold nothing: u = sat(u))
-    u_sat, sat_tick_sat, excess_sat = u[:n_sat], sat_tick[:n_sat], excess[:n_sat]
+    excess_sat = excess[:n_sat]
     minv_excess_sat, excess_accel_sat = minv_excess[:n_sat], excess_accel[:n_sat]
     signals = StepSignals(e=e, de=de, x_c=x_c, excess_accel=excess_accel, u=u, sat_u=sat_tick, h=period)
     names = [labels[r.start] if saturated[r.start] else law.name for law, r in laws]  # a twin row runs none
@@ -233,8 +235,8 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
             # 1. sense (held until the next control step)
             if tick:
                 q_s, qd_s, f_s = sensing.measure(k // every, qk, qdk, f_now)
-            if rec.measured is not None:
-                rec.measured[0][k], rec.measured[1][k], rec.measured[2][k] = q_s, qd_s, f_s
+            if measured is not None:
+                measured[0][k], measured[1][k], measured[2][k] = q_s, qd_s, f_s
             # 2. control
             if tick:
                 y, dy = output.measure_rows(q_s, qd_s, f_s)
@@ -257,20 +259,20 @@ def run_rows(batch: RowBatch, *, progress: Progress | None = None) -> list[Trace
             # 3. actuate, 4. plant forces, 5. MuJoCo
             ctrl = actuation.command(k, u)
             forces.apply(k, qdk, plant, alive, h, applied)
-            for r, reason in plant.step_rows(alive, ctrl, applied, q[k + 1], qd[k + 1], rec.sat_u[k], k, h):
+            stepped = plant.step_rows(alive, ctrl, applied, q[k + 1], qd[k + 1], rec.sat_u[k], k, h, wall_now)
+            for r, reason in stepped:
                 alive.remove(r)
                 rec.end(r, k + 1, h, reason)
             if wall:
-                plant.wall_forces(alive, f_now)
                 rec.f_wall[k] = f_now
             # 6. compensate
             if tick:  # sat(u) as the laws see it: the drives' model of it for the saturated rows
-                sat_tick[n_sat:] = rec.sat_u[k, n_sat:]
-                actuation.saturation_seen(u_sat, rec.sat_u[k, :n_sat], sat_tick_sat)
+                actuation.latch(u, rec.sat_u[k], n_sat, sat_tick, excess_sat if needs_excess else None)
                 if needs_excess:  # J_y M^-1 (u - sat(u)) of the saturated rows (eq. 18's input)
-                    np.subtract(u_sat, sat_tick_sat, out=excess_sat)
-                    model.inverse_inertia_times_rows(q_s[:n_sat], excess_sat, minv_excess_sat)
-                    excess_accel_sat[:] = output.output_accel_rows(q_s[:n_sat], minv_excess_sat)
+                    q_sat = q_s[:n_sat]
+                    model.inverse_inertia_times_rows(q_sat, excess_sat, minv_excess_sat)
+                    if not joint_output:
+                        excess_accel_sat[:] = output.output_accel_rows(q_sat, minv_excess_sat)
             rec.u[k], rec.x_c[k] = u, x_c
             if calls.recording and (failures := calls.record_x_aw(rec.x_aw[k], k)):  # others' stays zero
                 fail(failures)
