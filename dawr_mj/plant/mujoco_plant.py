@@ -157,12 +157,9 @@ class Plant:
             }
         else:
             self.datas = [mujoco.MjData(m) for m in self.models]
-            # Per row, the MjData arrays a step touches: fetching a view from MjData costs more
-            # than copying a few numbers, so they are fetched once; the step's copies go by address.
-            self._handles = [
-                (m, d, d.ctrl, d.qfrc_applied, d.actuator_force, d.qpos, d.qvel, d.sensordata)
-                for m, d in zip(self.models, self.datas, strict=True)
-            ]
+            # fetching a view from MjData costs more than copying a few numbers: the sensors' are
+            # fetched once, and a step's copies go by address
+            self._sensordata = [d.sensordata for d in self.datas]
             self._addresses = DataAddresses(self.datas)
             self._stepped: tuple[tuple[int, ...], np.ndarray] = ((), np.zeros(0, dtype=np.intp))
 
@@ -191,16 +188,16 @@ class Plant:
         """Normal force [N] the wall exerted on the robot during the last step (0 without contact)."""
         if self.batched:
             return float(self._bound["sensordata"][row, self._sensor])
-        return float(self._handles[row][7][self._sensor])
+        return float(self._sensordata[row][self._sensor])
 
     def wall_forces(self, rows, out: np.ndarray) -> None:
         """`wall_force` of each row in `rows` into out[row] (out: (rows,))."""
         if self.batched:
             out[rows] = self._bound["sensordata"][rows, self._sensor]
             return
-        adr, handles = self._sensor, self._handles
+        adr, sensordata = self._sensor, self._sensordata
         for r in rows:
-            out[r] = handles[r][7][adr]
+            out[r] = sensordata[r][adr]
 
     def warnings(self, row: int) -> dict[str, int]:
         """MuJoCo's warnings raised so far in `row`, by name, with how often each was raised."""

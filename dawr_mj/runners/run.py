@@ -226,7 +226,7 @@ def write_outputs(
 
         with figures_in_background(outcome.result, stage, effort_limit=outcome.experiment.plant.effort_limit,
                                    options=figures, workers=figure_workers,
-                                   worker_start=die_with_parent) as pending:
+                                   worker_start=die_with_parent) as figure_files:
             if info is not None:
                 write_json(stage / RUN_INFO_FILE, info)
             if recording:
@@ -235,7 +235,7 @@ def write_outputs(
                 announce(progress, RECORDING_FILE)
                 recorded = write_recording(outcome, stage / RECORDING_FILE)
                 announce(progress, "figures (finishing)")  # the workers' figures, written meanwhile
-        written += pending.files + ([stage / RUN_INFO_FILE] if info is not None else [])
+        written += figure_files + ([stage / RUN_INFO_FILE] if info is not None else [])
         written += [recorded] if recording else []
         announce(progress, REPORT_FILE)
         names = [path.name for path in written]

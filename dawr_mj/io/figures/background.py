@@ -26,43 +26,36 @@ from pathlib import Path
 import numpy as np
 
 from dawr_mj.io.figures.options import DEFAULT_FIGURES, FigureOptions
-from dawr_mj.io.figures.overlay import draw_figures, save_figure
+from dawr_mj.io.figures.overlay import draw_figures, save_as_chosen
 from dawr_mj.sim.trace import RunResult
 
 _DRAWN: dict = {}
 """The figures a worker saves ({file path: (figure, options)}), set before the workers are forked."""
 
 
-class PendingFigures:
-    """The figure files being written; `files` (in `draw_figures`' order) once the block ended."""
-
-    def __init__(self, paths: list[Path]):
-        self.files = paths
-
-
 @contextmanager
 def figures_in_background(result: RunResult, out_dir: Path, *, effort_limit: np.ndarray | None = None,
                           options: FigureOptions = DEFAULT_FIGURES, workers: int | None = 1,
-                          worker_start: Callable[[], None] | None = None) -> Iterator[PendingFigures]:
+                          worker_start: Callable[[], None] | None = None) -> Iterator[list[Path]]:
     """overlay.FMT and one COMP.FMT per compensator in out_dir, written while the block runs (see
-    the module docstring); on leaving the block every file is written, or the first worker's error
-    is raised. `workers`: processes to save them in (None: one per CPU; at most one per figure);
-    `worker_start`: run first in each worker (e.g. to die with this process)."""
+    the module docstring); yields their paths (in `draw_figures`' order), each written once the
+    block is left, or the first worker's error is raised there. `workers`: processes to save them
+    in (None: one per CPU; at most one per figure); `worker_start`: run first in each worker (e.g.
+    to die with this process)."""
     figures = draw_figures(result, effort_limit=effort_limit, options=options)
     paths = {Path(out_dir) / options.file_name(stem): fig for stem, fig in figures.items()}
-    pending = PendingFigures(list(paths))
     workers = min(workers or os.cpu_count() or 1, len(paths))
     if workers <= 1 or "fork" not in multiprocessing.get_all_start_methods():
-        yield pending
+        yield list(paths)
         for path, fig in paths.items():
-            _save(fig, path, options)
+            save_as_chosen(fig, path, options)
         return
     _DRAWN.update({path: (fig, options) for path, fig in paths.items()})
     try:
         with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"),
                                  initializer=worker_start) as pool:
             saved: list[Future] = [pool.submit(_save_drawn, path) for path in paths]
-            yield pending
+            yield list(paths)
             for future in saved:
                 future.result()  # a worker's exception, raised here
     finally:
@@ -72,8 +65,4 @@ def figures_in_background(result: RunResult, out_dir: Path, *, effort_limit: np.
 def _save_drawn(path: Path) -> None:
     """In a worker: save the figure drawn for `path` before the fork."""
     fig, options = _DRAWN[path]
-    _save(fig, path, options)
-
-
-def _save(fig, path: Path, options: FigureOptions) -> None:
-    save_figure(fig, path, fmt=options.fmt, dpi=options.style.dpi)
+    save_as_chosen(fig, path, options)

@@ -66,7 +66,7 @@ def write_figures(result: RunResult, out_dir: Path, *, effort_limit: np.ndarray 
     written = []
     for stem, fig in draw_figures(result, effort_limit=effort_limit, options=options).items():
         written.append(out_dir / options.file_name(stem))
-        _save(fig, written[-1], options)
+        save_as_chosen(fig, written[-1], options)
     return written
 
 
@@ -340,7 +340,8 @@ def _shade_disturbances(ax, result: RunResult) -> None:
         ax.axvspan(d.start, d.end, color=matplotlib_colour(DISTURBANCE), alpha=0.12, linewidth=0)
 
 
-def _save(fig: Figure, path: Path, options: FigureOptions) -> None:
+def save_as_chosen(fig: Figure, path: Path, options: FigureOptions) -> None:
+    """`save_figure` in `options`' format at its preset's dpi."""
     save_figure(fig, path, fmt=options.fmt, dpi=options.style.dpi)
 
 

@@ -19,9 +19,9 @@ LAWS = ["none", "daw", "clamp"]
 def _write(out, workers, **kwargs):
     out.mkdir()
     with figures_in_background(_result(LAWS, [3.0, 2.0]), out, effort_limit=np.full(2, LIMIT),
-                               workers=workers, **kwargs) as pending:
-        listed = list(pending.files)
-    return listed, pending.files
+                               workers=workers, **kwargs) as files:
+        listed = list(files)
+    return listed, files
 
 
 @pytest.mark.parametrize("fmt", ["png", "svg"])
