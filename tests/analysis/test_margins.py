@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from dawr_mj.analysis.margins import disturbance_peak, gravity_extremes, margins
+from dawr_mj.analysis.margins import disturbance_peak, margins
 from dawr_mj.builders.experiment import build
 from dawr_mj.builders.rows import simulate
 from dawr_mj.spec.loading import load_scenario, validate_scenario
@@ -36,16 +36,33 @@ def test_overlapping_windows_add_and_a_push_either_way_counts():
     assert margins(exp).condition_11  # 90 N > 75 N
 
 
-def test_the_slider_has_no_gravity_and_the_panda_gravity_spans_its_ranges():
-    slider = _slider()
-    low, high = gravity_extremes(slider.compiled_plant[0], [(-1.0, 1.0)], slider.q0)
-    assert low == pytest.approx([0.0]) and high == pytest.approx([0.0])
+def test_the_slider_has_no_gravity():
+    result = margins(_slider())
+    assert result.gravity_min == pytest.approx([0.0]) and result.gravity_max == pytest.approx([0.0])
+
+
+@pytest.mark.parametrize(("overrides", "unholdable"), [
+    ((), False),                                               # 98 N against 100 + 25 N: held
+    (("robot.effort_limit=74.0",), False),                     # 98 N against 74 + 25 N: just held
+    (("robot.effort_limit=72.0",), True),                      # 98 N against 72 + 25 N: not
+    (("robot.effort_limit=72.0", "disturbances.0.value=-98.0"), True),  # the other way, the same
+    (("plant.friction.coulomb=0.0", "robot.effort_limit=97.0"), True),  # 98 N against 97 N alone
+])
+def test_a_joint_is_unholdable_once_the_push_beats_its_limit_and_friction_together(overrides, unholdable):
+    result = margins(_slider(*overrides))
+    assert result.condition_11  # every case saturates under the push (eq. 11)
+    assert result.unholdable.tolist() == [unholdable]
+    assert result.hold_limits[0] == pytest.approx(result.effort_limit + result.coulomb)
+
+
+def test_gravity_helps_hold_only_the_way_it_pulls():
     panda = build(load_scenario(SCENARIOS / "panda_push.yaml"))
-    ranges = panda.plant.robot_description().joint_range
-    low, high = gravity_extremes(panda.compiled_plant[0], ranges, panda.q0)
-    at_q0 = panda.model.gravity(panda.q0)  # the controller's model, unperturbed here: the plant's G
-    assert np.all(low <= at_q0 + 1e-9) and np.all(at_q0 <= high + 1e-9)
-    assert high[1] - low[1] > 20.0  # the shoulder's gravity torque swings by tens of N m
+    result = margins(panda)
+    against_positive, against_negative = result.hold_limits
+    assert against_positive == pytest.approx(result.effort_limit + result.coulomb - result.gravity_min)
+    assert against_negative == pytest.approx(result.effort_limit + result.coulomb + result.gravity_max)
+    assert not result.unholdable.any()  # the push saturates joint 6 (eq. 11), which still holds
+    assert result.d_min[1] < 0 < result.d_max[5]  # the push's d: the shoulder one way, joint 6 the other
 
 
 def test_a_push_counts_as_the_generalised_force_the_run_records_at_the_pose_held():

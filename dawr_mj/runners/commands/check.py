@@ -13,7 +13,9 @@ def check(args) -> int:
         scenario_files,
         unchecked_scenarios,
     )
+    from dawr_mj.analysis.margins import margins
     from dawr_mj.runners.run import run_experiment
+    from dawr_mj.runners.setup_warnings import warn
     from dawr_mj.sim.progress import terminal_progress
 
     experiments = prepare(scenario_files(args.paths))
@@ -23,6 +25,7 @@ def check(args) -> int:
     for k, experiment in enumerate(experiments, 1):
         scenario = experiment.scenario
         heading = f"{k} of {len(experiments)}: {scenario.name}"
+        warn(scenario.name, experiment, margins(experiment))  # before its progress: see setup_warnings
         shown = terminal_progress(scenario.name, scenario.duration, quiet=args.quiet, heading=heading)
         with shown as progress:
             # always measured here: a gate on a number that a hair's change moves is refused

@@ -19,12 +19,14 @@ def run(args) -> int:
     out = args.out or Path("runs") / scenario.name
     require_output_folder(out)  # before the run: a long simulation must not end in an unusable folder
 
+    from dawr_mj.analysis.margins import margins
     from dawr_mj.builders.experiment import build
     from dawr_mj.compensators import COMPENSATORS
     from dawr_mj.io.figures.options import FigureOptions, check_joints
     from dawr_mj.io.report import REPORT_FILE
     from dawr_mj.io.run_folder import RunFolder
     from dawr_mj.runners.run import planned_files, run_experiment, run_info, utc_now, write_outputs
+    from dawr_mj.runners.setup_warnings import over_range_note, warn
     from dawr_mj.sim.progress import announce, terminal_progress
 
     # compare: every built-in law side by side, and the scenario's own laws, with the scenario's
@@ -35,14 +37,17 @@ def run(args) -> int:
     with RunFolder(out) as folder:  # held from here: a second run into `out` is refused at once
         folder.refuse_foreign(planned_files(compensators or scenario.compensator_names,
                                             recording=not args.no_rerun, figures=figures))
-        with terminal_progress(scenario.name, scenario.duration, quiet=args.quiet) as progress:
+        with terminal_progress(scenario.name, quiet=args.quiet) as progress:
             announce(progress, "build")
             experiment = build(scenario)
             # the robot's joints are known once its URDF is read: refuse --joints before the simulation
             check_joints(args.joints, experiment.model.joint_names, file=str(args.scenario))
+            found = margins(experiment)
+        warn(scenario.name, experiment, found)  # a joint no pose holds: said before the bar, not after
+        with terminal_progress(scenario.name, scenario.duration, quiet=args.quiet) as progress:
             outcome = run_experiment(experiment, compensators=compensators, progress=progress,
                                      sensitivity=not args.no_sensitivity)
-        print_outcome(scenario, outcome)
+        print_outcome(scenario, outcome, over_range_note(experiment, found))
         info = run_info(scenario, command=args.command_line, started=utc_now(started),
                         overrides=args.overrides)
         try:
@@ -61,8 +66,9 @@ def run(args) -> int:
     return EXIT_ROW_FAILED if failed else EXIT_OK
 
 
-def print_outcome(scenario, outcome) -> None:
-    """The run's heading, model parity, metrics table and the rows that diverged, on stdout (a
+def print_outcome(scenario, outcome, over_range: str | None = None) -> None:
+    """The run's heading, model parity, the joints under condition (11) (`over_range`, from
+    `setup_warnings.over_range_note`), metrics table and the rows that diverged, on stdout (a
     row whose law failed is marked in the table; `run` says why on stderr)."""
     from dawr_mj.io.terminal_table import outcome_table
 
@@ -73,6 +79,8 @@ def print_outcome(scenario, outcome) -> None:
             f"model parity (Pinocchio vs MuJoCo, {report.samples} random states): max |dM| = "
             f"{report.inertia:.1e}, max |d(C qd)| = {report.coriolis:.1e}, max |dG| = {report.gravity:.1e}"
         )
+    if over_range is not None:
+        print(over_range)
     print(outcome_table(outcome))
     for label, why in outcome.diverged().items():
         print(f"{label}: {why}")
