@@ -26,7 +26,7 @@ from dawr_mj.control.controller import NormalFormController
 from dawr_mj.errors import ScenarioError
 from dawr_mj.plant.mujoco_plant import PlantDescription, compile_plant
 from dawr_mj.robot.model import RobotModel, parity
-from dawr_mj.robot.registry import RobotEntry
+from dawr_mj.robot.registry import JointLimits, RobotEntry, joint_limits
 from dawr_mj.robot.urdf import load_description
 from dawr_mj.sim.experiment import Experiment
 from dawr_mj.sim.trace import require_memory
@@ -104,6 +104,8 @@ class LoadCheck:
     parity: float = float("nan")
     """Largest |difference| of M, C qd, G at random states [N m] (`model.parity`)."""
     error: str = ""
+    joints: tuple[JointLimits, ...] = ()
+    """Each controlled joint's range and effort limit, in tree order."""
 
 
 def load_check(entry: RobotEntry) -> LoadCheck:
@@ -123,4 +125,5 @@ def load_check(entry: RobotEntry) -> LoadCheck:
         report = parity(model, compile_plant(plant, saturated=True))
     except Exception as exc:  # noqa: BLE001 - the listing reports any failure to load
         return LoadCheck(False, error=f"{type(exc).__name__}: {exc}")
-    return LoadCheck(True, model.nv, robot.effort, report.worst)
+    joints = joint_limits(robot, model.joint_units)
+    return LoadCheck(True, model.nv, robot.effort, report.worst, joints=joints)

@@ -4,12 +4,13 @@ example-robot-data (by name) and any URDF a scenario names by path."""
 from __future__ import annotations
 
 import importlib.metadata
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 
 from dawr_mj.errors import Problem, ScenarioError, did_you_mean
+from dawr_mj.robot.urdf import RobotDescription
 
 MODELS_DIR = Path(__file__).resolve().parent / "models"
 """The robot descriptions shipped inside the package (package data), one folder per robot."""
@@ -31,6 +32,31 @@ class RobotEntry:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "locked", MappingProxyType(dict(self.locked)))
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """A controlled joint's limits as the URDF gives them: position range [unit] ((-inf, inf)
+    where it has none) and effort limit [N or N m] (0 where it gives none)."""
+
+    name: str
+    lower: float
+    upper: float
+    effort: float
+    unit: str
+    """"rad" for a revolute joint, "m" for a prismatic one."""
+    continuous: bool = False
+    """A URDF `continuous` joint: never position-limited."""
+
+
+def joint_limits(description: RobotDescription, units: Sequence[str]) -> tuple[JointLimits, ...]:
+    """Every controlled joint of `description` (tree order) with its range and effort limit;
+    `units`: each joint's "rad" or "m" (`RobotModel.joint_units`)."""
+    return tuple(
+        JointLimits(name, float(low), float(high), float(effort), unit, name in description.continuous)
+        for name, (low, high), effort, unit in zip(
+            description.joints, description.joint_range, description.effort, units, strict=True)
+    )
 
 
 @dataclass(frozen=True)

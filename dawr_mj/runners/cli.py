@@ -171,7 +171,8 @@ def _add_models(sub) -> None:
     models = sub.add_parser(
         "models", help="list the robots that load, the built-in laws and the installed plugin laws",
         description="List the robots a scenario may name (robot.name): DOF, effort limits and\n"
-        "the model parity (Pinocchio against MuJoCo); then the compensators a scenario may\n"
+        "the model parity (Pinocchio against MuJoCo), and under each its joints, each with its\n"
+        "range and effort limit; then the compensators a scenario may\n"
         "name, each built-in with what it does, and the laws installed in the entry point\n"
         "group dawr_mj.compensators.",
     )

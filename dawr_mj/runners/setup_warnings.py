@@ -17,12 +17,8 @@ import sys
 from typing import IO
 
 from dawr_mj.analysis.margins import Margins
+from dawr_mj.conventions import effort_unit
 from dawr_mj.sim.experiment import Experiment
-
-
-def effort_unit(joint_unit: str) -> str:
-    """The unit of a joint's effort: N for a prismatic joint ("m"), N m for a revolute one."""
-    return "N" if joint_unit == "m" else "N m"
 
 
 def hold_warnings(name: str, experiment: Experiment, found: Margins) -> list[str]:

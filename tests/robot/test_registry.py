@@ -102,19 +102,32 @@ def test_joints_locked_away_from_zero_agree_in_both(locked):
         assert parity(other, _plant(entry, robot)).inertia > 1e-6
 
 
-def test_models_command_lists_every_arm_with_dof_and_effort_limits():
+def test_models_command_lists_every_arm_with_dof_effort_limits_and_joints():
     result = run_cli("models")
     assert result.returncode == 0, result.stderr
+    assert max(map(len, result.stdout.splitlines())) < 100
     table, _, laws = result.stdout.partition("\n\n")  # the robots, then the compensators
-    lines = {line.split()[0]: line for line in table.splitlines()[1:]}
+    lines = {line.split()[0]: line for line in table.splitlines()[1:] if not line.startswith(" ")}
     assert set(lines) == set(ROBOTS)
     listed = laws.splitlines()
     assert listed[0] == f"compensators: {', '.join(builtin_laws())}"
-    assert [line.split(maxsplit=1) for line in listed[1:1 + len(builtin_laws())]] == [
-        [name, law.description] for name, law in builtin_laws().items()]
+    described = " ".join(listed[1:]).split()  # a long description wraps onto indented lines
+    for name, law in builtin_laws().items():
+        start = described.index(name) + 1
+        assert described[start:start + len(law.description.split())] == law.description.split()
     assert re.match(r"panda\s+7\s+87 87 87 87 12 12 12\s+\d\.\de-1[4-6]", lines["panda"])
     assert re.match(r"ur10\s+6\s+330 330 150 54 54 54\s", lines["ur10"])
     assert "does not load" not in result.stdout
+    # under each robot its joints, in the order of q: the range and the effort limit with their units
+    robots = table.splitlines()[1:]
+    ur5 = robots[robots.index(lines["ur5"]) + 1:][:6]
+    assert [line.split()[0] for line in ur5] == ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+                                                 "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]
+    assert ur5[2].split() == ["elbow_joint", "-3.142", "to", "3.142", "rad", "150", "N", "m"]
+    slider = robots[robots.index(lines["slider"]) + 1]
+    assert slider.split() == ["slider", "-1", "to", "1", "m", "100", "N"]
+    kinova = robots[robots.index(lines["kinova"]) + 1]
+    assert kinova.split() == ["j2s6s200_joint_1", "continuous", "40", "N", "m"]
 
 
 def test_the_shipped_models_are_package_data():
