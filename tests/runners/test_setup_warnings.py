@@ -9,7 +9,7 @@ from dawr_mj.analysis.margins import margins
 from dawr_mj.builders.experiment import build
 from dawr_mj.runners.setup_warnings import hold_warnings, over_range_note
 from dawr_mj.spec.loading import load_scenario, validate_scenario
-from tests.conftest import SCENARIOS, paper_document, run_cli, run_cli_on_terminal, screen_lines
+from tests.conftest import ROOT, SCENARIOS, paper_document, run_cli, run_cli_on_terminal, screen_lines
 
 UR5_ELBOW = Path(__file__).resolve().parent / "scenarios" / "ur5_elbow.yaml"
 ELBOW_WARNING = (
@@ -51,6 +51,7 @@ def test_the_ur5_elbow_cannot_be_held_and_only_the_elbow():
     found = margins(ur5)
     assert found.unholdable.tolist() == [False, False, True, False, False, False]
     assert hold_warnings("ur5_elbow", ur5, found) == [ELBOW_WARNING]
+    assert f"```text\n{ELBOW_WARNING}\n```" in (ROOT / "README.md").read_text()  # README quotes it as printed
 
 
 @pytest.fixture(scope="module")
