@@ -57,7 +57,9 @@ def test_the_ur5_elbow_cannot_be_held_and_only_the_elbow():
 @pytest.fixture(scope="module")
 def ur5_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("ur5_elbow")
-    return out, run_cli("run", str(UR5_ELBOW), "--out", str(out), "--no-rerun", "--no-sensitivity")
+    # one joint's figure panels: the figures of six would take longer than the run
+    return out, run_cli("run", str(UR5_ELBOW), "--out", str(out), "--no-rerun", "--no-sensitivity",
+                        "--joints", "elbow_joint")
 
 
 @pytest.mark.slow
@@ -75,7 +77,7 @@ def test_the_ur5_run_warns_on_stderr_and_notes_condition_11_in_its_header(ur5_ru
 
 @pytest.mark.slow
 def test_on_a_terminal_the_warning_comes_after_the_build_and_before_the_bar(tmp_path):
-    short = ["--set", "duration=0.5", "--set", "disturbances.0.end=0.45"]
+    short = ["--set", "duration=0.5", "--set", "disturbances.0.end=0.45", "--joints", "elbow_joint"]
     proc = run_cli_on_terminal("run", str(UR5_ELBOW), "--out", str(tmp_path), "--no-rerun",
                                "--no-sensitivity", *short)
     assert proc.returncode == 0, proc.stderr
