@@ -47,11 +47,13 @@ def hold_warnings(name: str, experiment: Experiment, found: Margins) -> list[str
 def over_range_note(experiment: Experiment, found: Margins) -> str:
     """The header's line: the joints where condition (11) holds, each with d_M and the margin it
     exceeds, or that it holds on none."""
-    joints = [
-        f"{experiment.model.joint_names[j]} (d_M {found.disturbance[j]:.4g} > margin "
-        f"{min(found.upper[j], found.lower[j]):.4g} {effort_unit(experiment.model.joint_units[j])})"
-        for j in map(int, found.over_range.nonzero()[0])
-    ]
+    joints = []
+    for j in map(int, found.over_range.nonzero()[0]):
+        margin = min(found.upper[j], found.lower[j])
+        # a negative margin: gravity and friction outweigh the limit at some pose, pushed or not
+        alone = ": gravity and friction alone exceed the limit in part of the range" if margin < 0 else ""
+        joints.append(f"{experiment.model.joint_names[j]} (d_M {found.disturbance[j]:.4g} > margin "
+                      f"{margin:.4g} {effort_unit(experiment.model.joint_units[j])}{alone})")
     if not joints:
         return "condition (11) holds on no joint: every margin of eq. (10) exceeds the disturbance"
     return f"condition (11) holds on {', '.join(joints)}: saturation expected, the case anti-windup is for"

@@ -40,6 +40,13 @@ def test_a_push_beyond_limit_and_friction_is_warned_about_in_its_direction_and_u
         "be driven to its stop"]
 
 
+def test_a_negative_margin_is_said_to_come_from_gravity_and_friction_alone():
+    weak = _slider("robot.effort_limit=20.0", "disturbances=[]")
+    assert over_range_note(weak, margins(weak)) == (
+        "condition (11) holds on slider (d_M 0 > margin -5 N: gravity and friction alone exceed the limit "
+        "in part of the range): saturation expected, the case anti-windup is for")
+
+
 def test_a_setup_whose_margins_exceed_the_disturbance_is_noted_as_such():
     held = _slider("robot.effort_limit=130.0")
     assert over_range_note(held, margins(held)) == (
