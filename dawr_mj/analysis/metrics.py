@@ -173,16 +173,21 @@ def clamped_steps(trace: Trace, effort_limit: np.ndarray | None = None,
     with sat the `saturation` policy's at `effort_limit` (nv,), never on the twin; without a
     limit, the trace's own sat_u. Under `clip`, |u - clip(u)| and |u| - limit are the same
     floating-point number: a step counts exactly when |u| exceeds the limit."""
-    tolerance = 1e-9 * np.maximum(1.0, np.abs(trace.u))
-    if effort_limit is None:
-        clamped = np.abs(trace.u - trace.sat_u) > tolerance
-    elif trace.saturated:
-        clamped = np.abs(trace.u - saturate(saturation, trace.u, effort_limit)) > tolerance
-    else:
-        clamped = np.zeros(trace.u.shape, dtype=bool)
+    clamped = clamped_actuators(trace, effort_limit, saturation)
     if outputs_are_joints(trace):
         return clamped
     return np.repeat(clamped.any(axis=1, keepdims=True), trace.e.shape[1], axis=1)
+
+
+def clamped_actuators(trace: Trace, effort_limit: np.ndarray | None = None,
+                      saturation: SaturationPolicy = "clip") -> np.ndarray:
+    """(n, nv) bool: `clamped_steps` per actuator, whatever the outputs are."""
+    tolerance = 1e-9 * np.maximum(1.0, np.abs(trace.u))
+    if effort_limit is None:
+        return np.abs(trace.u - trace.sat_u) > tolerance
+    if trace.saturated:
+        return np.abs(trace.u - saturate(saturation, trace.u, effort_limit)) > tolerance
+    return np.zeros(trace.u.shape, dtype=bool)
 
 
 def outside_range(q: np.ndarray, joint_range: np.ndarray) -> np.ndarray:

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dawr_mj.analysis.metrics import METRICS, Judging, undefined_metrics
+from dawr_mj.analysis.runaway import Runaway, runaways
 from dawr_mj.analysis.sensitivity import HEADLINE, PERTURBATION, SENSITIVE_CHANGE, Sensitivity
 from dawr_mj.artifacts import json_ready
 from dawr_mj.conventions import TWIN
@@ -59,6 +60,18 @@ class ScenarioOutcome:
         gave back what is not x_c); the reason names the law, the call, the step and the time."""
         return {label: trace.reason for label, trace in self._runs().items() if trace.status == "failed"}
 
+    def runaways(self, label: str) -> list[Runaway]:
+        """The joints of row `label` that ran away (`dawr_mj.analysis.runaway`: more than a turn
+        from q0, or past their URDF range by more than a stop lets through), in joint order."""
+        model = self.experiment.model
+        return runaways(self.trace(label).q, self.experiment.q0, self.judging.joint_range,
+                        list(model.joint_names), list(model.joint_units))
+
+    def flags(self) -> dict[str, dict[str, list[str]]]:
+        """{label: {joint: [FLAG, ...]}} for every row (the twin too) with a joint that ran away."""
+        found = {label: {r.joint: r.flags for r in self.runaways(label)} for label in self.metrics}
+        return {label: joints for label, joints in found.items() if joints}
+
     def _runs(self) -> dict[str, Trace]:
         """Every row's trace by label, the twin's under "unsaturated"."""
         return {label: self.trace(label) for label in self.metrics}
@@ -66,7 +79,8 @@ class ScenarioOutcome:
     def metrics_document(self) -> dict:
         """The `metrics.json` contract: {"scenario", "compensators": {COMP: {METRIC: VALUE}}}; every
         row has its "status" ("ok", "diverged", "failed"), and one that ended early "diverged_at"
-        or "failed_at" [s] and its "reason"; a row whose metrics are undefined because a run
+        or "failed_at" [s] and its "reason", and its "flags": {JOINT: [FLAG, ...]}, the joints that
+        ran away (`dawr_mj.analysis.runaway`; {} for none); a row whose metrics are undefined because a run
         ended early has them null and says why under "undefined": {METRIC: REASON}.
 
         With the sensitivity measured (`dawr_mj.analysis.sensitivity`), every row also carries
@@ -89,6 +103,7 @@ class ScenarioOutcome:
             trace = self.trace(comp)
             entry["status"] = trace.status
             entry.update(trace.ending_fields())
+            entry["flags"] = {r.joint: r.flags for r in self.runaways(comp)}
             undefined = self.undefined(comp)
             if undefined:
                 entry["undefined"] = undefined
