@@ -28,8 +28,9 @@ labels, units and markers. From a `ScenarioOutcome`:
   when every competitor ties, or there is one competitor, no value is marked: nothing
   distinguishes them.
 - `saturating`: the joints that reach their effort limit (|u| > limit) in some saturated row, in
-  joint order; when the outputs are the joints, `joint_blocks` gives each of them a
-  `HeadlineBlock` of its own (peak error, settling, time saturated), marked the same way.
+  joint order; when the outputs are two or more joints, `joint_blocks` gives each of them a
+  `HeadlineBlock` of its own (peak error, settling, time saturated), marked the same way (with
+  one joint, its block would be the headline again).
 
 The terminal's headline (`dawr_mj.io.terminal_table`) and report.html render this model; every
 metric's definition is in `metrics.DEFINITIONS` (`dawr-mj metrics`).
@@ -57,22 +58,30 @@ TIE = 1e-9
 @dataclass(frozen=True)
 class Column:
     """One headline column: key, its label and unit ({y}: the block's output unit), the metric
-    it is read from (`metrics.DEFINITIONS`; "" for the time saturated, counted from the clamps)
-    and how it goes over the block's outputs: "worst" (max, with the output), "sum" or "norm"."""
+    it is read from (`metrics.DEFINITIONS`; "" for the time saturated, counted from the clamps),
+    how it goes over the block's outputs: "worst" (max, with the output), "sum" or "norm", and
+    what it is, in words (`dawr-mj metrics` prints it)."""
 
     key: str
     label: str
     unit: str
     metric: str
     over_outputs: str
+    text: str
 
 
 HEADLINE_COLUMNS = (
-    Column("peak_error", "peak |e| after release", "{y}", "peak_error_after_release", "worst"),
-    Column("J", "J (eq. 12)", "{y}^2 s^3", "J", "sum"),
-    Column("deviation", "||y - y_twin||", "{y} s^0.5", "tracking_deviation", "norm"),
-    Column("settling", "settle", "s", "settling_time", "worst"),
-    Column("saturated", "time saturated", "s", "", "worst"),
+    Column("peak_error", "peak |e| after release", "{y}", "peak_error_after_release", "worst",
+           "the worst output's `peak_error_after_release`, and which output it is"),
+    Column("J", "J (eq. 12)", "{y}^2 s^3", "J", "sum", "`J` summed over the outputs"),
+    Column("deviation", "||y - y_twin||", "{y} s^0.5", "tracking_deviation", "norm",
+           "the norm of `tracking_deviation` over the outputs, sqrt(sum of squares): ||y - y_twin||_2 "
+           "of them all"),
+    Column("settling", "settle", "s", "settling_time", "worst",
+           "the worst output's `settling_time` (`never` if one never settles)"),
+    Column("saturated", "time saturated", "s", "", "worst",
+           "h x the steps in which the saturation changed the output's command (`saturated_fraction` "
+           "as a time), the worst output's"),
 )
 """The headline block's columns, in order."""
 JOINT_COLUMNS = tuple(c for c in HEADLINE_COLUMNS if c.key in ("peak_error", "settling", "saturated"))
@@ -142,7 +151,7 @@ class Headline:
     saturating: tuple[str, ...]
     """The joints that reach their effort limit in some saturated row."""
     joint_blocks: tuple[HeadlineBlock, ...] = field(default=())
-    """One block per saturating joint when the outputs are the joints; else empty."""
+    """One block per saturating joint when the outputs are two or more joints; else empty."""
 
 
 def _cell_values(outcome: ScenarioOutcome, label: str, column: Column, outputs: list[int],
@@ -158,7 +167,8 @@ def _cell_values(outcome: ScenarioOutcome, label: str, column: Column, outputs: 
     if np.isnan(values).any():  # "never" (or undefined) on one output is the block's worst
         return math.nan, names[int(np.argmax(np.isnan(values)))]
     j = int(np.argmax(values))
-    return float(values[j]), names[j] if values.min() < values[j] else ""  # all equal: no worst one
+    several_alike = len(names) > 1 and values.min() == values[j]
+    return float(values[j]), "" if several_alike else names[j]  # all equal: no worst one
 
 
 def _mark_best(rows: list[dict], columns: tuple[Column, ...], competes: list[bool]) -> None:
@@ -227,7 +237,8 @@ def headline(outcome: ScenarioOutcome) -> Headline:
             reach |= clamped_actuators(trace, judging.effort_limit, "clip").any(axis=0)
     saturating = tuple(name for name, hit in zip(joints, reach, strict=True) if hit)
     joint_blocks = ()
-    if outcome.result.traces and outputs_are_joints(next(iter(outcome.result.traces.values()))):
+    first = next(iter(outcome.result.traces.values()), None)
+    if first is not None and len(joints) > 1 and outputs_are_joints(first):
         joint_blocks = tuple(
             _block(outcome, units[joints.index(name)], [joints.index(name)], JOINT_COLUMNS, statuses,
                    saturated, joint=name)

@@ -3,53 +3,9 @@
 Every metric is per output (an array of length m); `metrics.json` writes a scalar for one output
 and an object keyed by output name for several. Every row of a scenario is judged the same way
 (`Judging`: one release time, one overshoot side and one settling band per output), so that the
-compensators and the twin are compared on the same terms. Definitions (e = y - y_d):
-
-- `overshoot` [output unit]: with the release time t_r (the scenario's `metrics.release_time`,
-  else the end of the last disturbance, else the end of the last reference move) and s the side
-  the output was pushed to (`overshoot_sides`): max(0, max over t >= t_r of -s e(t)), how far the
-  output swings past the reference on the other side (the overshoot the paper's figures judge).
-  Without a release time, the classical step overshoot: s = -sign(y_d(end) - y_d(0)), the same formula on
-  y - y_d(end) over the whole run (0 for a zero step: see `peak_error_after_release`).
-- `peak_error_after_release` [output unit]: max over t >= t_r (or t >= 0) of |e(t)|: two-sided,
-  so an output that keeps running away on the side it was pushed to is not scored zero.
-- `peak_abs_xc` [output unit x s]: max over t of |x_c(t)|, the integrator's largest excursion.
-- `xc_at_release` [output unit x s]: x_c(t_r) (0 without a release time).
-- `error_at_release` [output unit]: e(t_r) = y - y_d at the release sample, how far from the
-  reference the output was when the disturbance let go (what the recovery starts from); 0
-  without a release time (as `xc_at_release`), NaN for a row that diverged before t_r.
-- `iae` [output unit x s]: integral of |e| dt over the run.
-- `settling_time` [s]: after t_r (or t = 0), the time until |e| stays within the settling band
-  for the rest of the run; NaN (`null` in metrics.json) if it never does.
-- `saturated_fraction`: the fraction of steps in which the saturation changed the output's
-  actuator command, u != sat(u) beyond round-off (`clamped_steps`), with sat the experiment's
-  policy (`Judging.saturation`: `clip` cuts only the joints beyond their limits, `scale` cuts
-  every joint of a vector that has one beyond its limit, so a joint scaled down within its own
-  limit counts as saturated too); for outputs that are not joints, any actuator; 0 for the twin,
-  whose actuators have no limit. sat(u) is computed from u and the experiment's limits
-  (`Judging.effort_limit`), not read from the applied force: with drive dynamics (`actuation:`)
-  the applied force lags u, and comparing it with u would count every step. Without drive
-  dynamics the applied force is exactly sat(u), so the two give the same steps; a Judging
-  without a limit (hand-made traces) compares u with the trace's sat_u.
-- `J`: eq. (12), sum over k of (x_c_twin - x_c)^2 h: zero when Theorem 1 holds.
-- `tracking_deviation` [output unit x s^0.5]: ||y - y_twin||_2 = sqrt(sum over k of
-  (y - y_twin)^2 h), the distance from the unsaturated response over the run (the "performance
-  recovery" of the anti-windup literature).
-- `l2_gain`: tracking_deviation / ||d||_2, with ||d||_2 = sqrt(sum over k of |d_k|^2 h) over
-  every joint's d (eq. 1, pushes as J^T f): an empirical L2 gain from the disturbance to the
-  deviation; NaN without a disturbance.
-- `unwinding_time` [s]: after t_r (or t = 0), the time until |x_c - x_c_twin| stays within the
-  settling band (read in the output's unit x s) for the rest of the run; NaN if it never does.
-- `peak_torque_rate` [N/s or N m/s]: max over k of |sat(u)_k+1 - sat(u)_k| / h of the applied
-  actuator forces (what a real drive limits): the output's actuator, or any for outputs that are
-  not joints.
-- `time_at_joint_limit` [s]: h x the number of samples k in which the joint's q_k lies outside
-  its URDF range, q_k < lower or q_k > upper (`Judging.joint_range`; a continuous or unlimited
-  joint never is): the output's joint, or the largest over all joints for outputs that are not
-  joints. With `plant.joint_limits` on, these are exactly the steps in which MuJoCo's limit
-  constraint acts (its joint margin is 0, and its soft constraint lets a joint held against its
-  stop sit slightly past it). It is computed with the limits off too: then it says how long the
-  simulated arm was where the real arm's stops would not have let it go.
+compensators and the twin are compared on the same terms. Every metric's definition and unit
+is data, `DEFINITIONS` (e = y - y_d; `dawr-mj metrics` prints them, README's Metrics table is
+made from them): the one place to read or change what a metric means.
 
 The metrics that compare a row with the twin (`NEEDS_TWIN`) are undefined (NaN, `null` in
 metrics.json, with the reason under the row's `undefined`) when the twin or the row diverged (or
@@ -74,24 +30,72 @@ ABSOLUTE_BANDS = {"m": 1e-3, "rad": 1e-3, "N": 0.5}
 """The default settling band of an output whose step is zero (holding a pose, a force), by unit:
 1 mm, 1 mrad, 0.5 N."""
 
-METRIC_UNITS = {
-    "overshoot": "{y}",
-    "peak_error_after_release": "{y}",
-    "peak_abs_xc": "{y} s",
-    "xc_at_release": "{y} s",
-    "error_at_release": "{y}",
-    "iae": "{y} s",
-    "settling_time": "s",
-    "saturated_fraction": "",
-    "J": "{y}^2 s^3",
-    "tracking_deviation": "{y} s^0.5",
-    "l2_gain": "{y}/{d}",
-    "unwinding_time": "s",
-    "peak_torque_rate": "{f}/s",
-    "time_at_joint_limit": "s",
+@dataclass(frozen=True)
+class Definition:
+    """A metric's unit, {y} standing for the output's unit, {f} for that of the actuator forces it
+    reads (N or N m) and {d} for that of the disturbance over every joint; and what it measures."""
+
+    unit: str
+    text: str
+
+
+DEFINITIONS = {
+    "overshoot": Definition("{y}", (
+        "with the release time t_r (the scenario's `metrics.release_time`, else the end of the last "
+        "disturbance, else the end of the last reference move) and s the side the output was pushed "
+        "to (`overshoot_sides`): max(0, max over t >= t_r of -s e(t)), how far the output swings past "
+        "the reference on the other side (the overshoot the paper's figures judge). Without a release "
+        "time, the classical step overshoot: s = -sign(y_d(end) - y_d(0)), the same formula on "
+        "y - y_d(end) over the whole run (0 for a zero step: see `peak_error_after_release`)")),
+    "peak_error_after_release": Definition("{y}", (
+        "max over t >= t_r (or t >= 0) of |e(t)|: two-sided, so an output that keeps running away on "
+        "the side it was pushed to is not scored zero")),
+    "peak_abs_xc": Definition("{y} s", "max over t of |x_c(t)|, the integrator's largest excursion"),
+    "xc_at_release": Definition("{y} s", "x_c(t_r) (0 without a release time)"),
+    "error_at_release": Definition("{y}", (
+        "e(t_r) = y - y_d at the release sample, how far from the reference the output was when the "
+        "disturbance let go (what the recovery starts from); 0 without a release time (as "
+        "`xc_at_release`), NaN for a row that diverged before t_r")),
+    "iae": Definition("{y} s", "integral of |e| dt over the run"),
+    "settling_time": Definition("s", (
+        "after t_r (or t = 0), the time until |e| stays within the settling band for the rest of the "
+        "run; NaN (`null` in metrics.json, `never` in tables) if it never does")),
+    "saturated_fraction": Definition("", (
+        "the fraction of steps in which the saturation changed the output's actuator command, "
+        "u != sat(u) beyond round-off (`clamped_steps`), with sat the experiment's policy (`clip` cuts "
+        "only the joints beyond their limits, `scale` cuts every joint of a vector that has one beyond "
+        "its limit, so a joint scaled down within its own limit counts as saturated too); for outputs "
+        "that are not joints, any actuator; 0 for the twin, whose actuators have no limit. sat(u) is "
+        "computed from u and the experiment's limits, not read from the applied force: with drive "
+        "dynamics (`actuation:`) the applied force lags u, and comparing it with u would count every "
+        "step")),
+    "J": Definition("{y}^2 s^3", "eq. (12), sum over k of (x_c_twin - x_c)^2 h: zero when Theorem 1 holds"),
+    "tracking_deviation": Definition("{y} s^0.5", (
+        "||y - y_twin||_2 = sqrt(sum over k of (y - y_twin)^2 h), the distance from the unsaturated "
+        "response over the run (the \"performance recovery\" of the anti-windup literature)")),
+    "l2_gain": Definition("{y}/{d}", (
+        "tracking_deviation / ||d||_2, with ||d||_2 = sqrt(sum over k of |d_k|^2 h) over every "
+        "joint's d (eq. 1, pushes as J^T f): an empirical L2 gain from the disturbance to the "
+        "deviation; NaN without a disturbance")),
+    "unwinding_time": Definition("s", (
+        "after t_r (or t = 0), the time until |x_c - x_c_twin| stays within the settling band (read "
+        "in the output's unit x s) for the rest of the run; NaN if it never does")),
+    "peak_torque_rate": Definition("{f}/s", (
+        "max over k of |sat(u)_k+1 - sat(u)_k| / h of the applied actuator forces (what a real drive "
+        "limits): the output's actuator, or any for outputs that are not joints")),
+    "time_at_joint_limit": Definition("s", (
+        "h x the number of samples in which the joint's q lies outside its URDF range, q < lower or "
+        "q > upper (a continuous or unlimited joint never is): the output's joint, or the largest over "
+        "all joints for outputs that are not joints; tables call it `outside range`. With "
+        "`plant.joint_limits` on, these are exactly the steps in which MuJoCo's limit constraint acts "
+        "(its margin is 0, and its soft constraint lets a joint held against its stop sit slightly "
+        "past it); with the limits off it says how long the simulated arm was where the real arm's "
+        "stops would not have let it go")),
 }
-"""Each metric's unit, as this docstring gives it: {y} the output's unit, {f} the unit of the
-actuator forces the metric reads (N or N m), {d} that of the disturbance over every joint."""
+"""Every metric of `METRICS`, in its order: its unit and what it measures (e = y - y_d)."""
+METRIC_UNITS = {metric: definition.unit for metric, definition in DEFINITIONS.items()}
+"""Each metric's unit (`DEFINITIONS`): {y} the output's unit, {f} the unit of the actuator forces
+the metric reads (N or N m), {d} that of the disturbance over every joint."""
 
 
 NEEDS_TWIN = ("J", "tracking_deviation", "l2_gain", "unwinding_time")

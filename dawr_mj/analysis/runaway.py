@@ -36,6 +36,16 @@ RANGE_TOLERANCE = {"rad": 0.1, "m": 0.01}
 """[rad or m] How far past its URDF range a joint may go before it is flagged, by unit."""
 
 
+DEFINITION = (
+    f"a joint whose net displacement from its initial position exceeds a turn (2 pi rad) at some "
+    f"sample, max |q - q0| > 2 pi (revolute joints), or that goes past its URDF range by more than "
+    f"{RANGE_TOLERANCE['rad']:g} rad or {100 * RANGE_TOLERANCE['m']:g} cm (more than a joint stop lets "
+    f"it sink in): \"travelled N turns\", \"left its range by X rad\"; a row's status `ran away` in "
+    f"the table, its \"flags\": {{JOINT: [FLAG, ...]}} in metrics.json; no metric changes"
+)
+"""The flags in words, for `dawr-mj metrics` (the module's docstring says why these)."""
+
+
 @dataclass(frozen=True)
 class Runaway:
     """One joint's runaway in one row: turns, its largest net displacement from q0 in turns (0

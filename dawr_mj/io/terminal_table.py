@@ -1,28 +1,45 @@
-"""Readable metric tables for the terminal: one row per compensator, one column per metric.
+"""Readable metric tables for the terminal: the headline (the default) and the wide table (`--wide`).
 
-Each header carries its unit, built from the outputs' units (`Output.units`): `overshoot [m]`,
-`peak |x_c| [m s]`. When the outputs' units differ (a task-space pose: m and rad), a `unit`
-column gives each row's and the headers read `[unit]`, `[unit s]`. A settling or unwinding time
-of exactly 0 (the output already within its band at t_r and for the rest of the run: there was
-nothing to settle) reads `in band`, explained in a note under the table; `never`: not within the
-run. A row whose run diverged reads `NAME (diverged)`, one whose law failed (it raised or gave
-back what is not x_c) `NAME (failed)`, and a metric that is undefined because a run ended early
-(a metric against the twin, `metrics.undefined_metrics`) reads `undefined`: the numbers of what
-ran before a divergence must not pass for results; notes under the table say so.
-A sensitive row (`dawr_mj.analysis.sensitivity`: a headline metric moves by more than 1 % when the initial
-state moves by a hair, so its numbers are not reproducible across MuJoCo releases) reads
-`NAME ~`, with a legend under the table.
+The headline (`headline_table`) renders `dawr_mj.analysis.headline`'s model within `WIDTH`
+columns: per output kind a title line and one line per law (the twin last, under a rule) with
+the worst joint's peak |e| after release and its name, J, ||y - y_twin||, settle, time saturated
+and a status (`ok`, `diverged`, `failed`, `ran away`, and ` ~` for a sensitive row); `*` marks a
+column's best law. Then, for joint outputs, a block per saturating joint (peak |e|, settle, time
+saturated per law), the runaway flags in words, and footnotes ending "definitions: dawr-mj
+metrics". Joint names lose their common part (`panda_`, `_joint`) only where the full names
+would make a line longer than `WIDTH`.
+
+The wide table (`outcome_table`, `metrics_table`): one row per compensator, one column per
+metric. Each header carries its unit, built from the outputs' units (`Output.units`):
+`overshoot [m]`, `peak |x_c| [m s]`. When the outputs' units differ (a task-space pose: m and
+rad), a `unit` column gives each row's and the headers read `[unit]`, `[unit s]`.
+
+In both, a settling or unwinding time of exactly 0 (the output already within its band at t_r
+and for the rest of the run: there was nothing to settle) reads `in band`, explained in a note
+under the table; `never`: not within the run. A row whose run diverged reads `diverged` (in the
+wide table `NAME (diverged)`), one whose law failed (it raised or gave back what is not x_c)
+`failed`, and a metric that is undefined because a run ended early (a metric against the twin,
+`metrics.undefined_metrics`) reads `undefined`: the numbers of what ran before a divergence must
+not pass for results; notes under the table say so. A sensitive row
+(`dawr_mj.analysis.sensitivity`: a headline metric moves by more than 1 % when the initial state
+moves by a hair, so its numbers are not reproducible across MuJoCo releases) is marked ` ~`, with
+a legend under the table.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import textwrap
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from dawr_mj.analysis.headline import Cell, Column, Headline, HeadlineBlock, HeadlineRow, RowStatus, headline
 from dawr_mj.analysis.metrics import METRIC_UNITS
+from dawr_mj.analysis.runaway import RANGE_TOLERANCE
 from dawr_mj.analysis.sensitivity import PERTURBATION_TEXT, SENSITIVE_CHANGE
+from dawr_mj.conventions import TWIN
 
 if TYPE_CHECKING:
     from dawr_mj.analysis.outcome import ScenarioOutcome
@@ -48,8 +65,9 @@ def _with_unit(metric: str, title: str) -> tuple[str, str, str]:
 COLUMNS = tuple(_with_unit(metric, title) for metric, title in _SHOWN)
 """The terminal's columns: metric, title, unit ({u}: the output's); metrics.json has every metric
 (`metrics.METRICS`, whose docstring gives each unit)."""
-WHEN_NONZERO = (_with_unit("time_at_joint_limit", "at limit"),)
-"""Columns added only when some row has a nonzero value: most runs never reach a joint's stop."""
+WHEN_NONZERO = (_with_unit("time_at_joint_limit", "outside range"),)
+"""Columns added only when some row has a nonzero value: most runs never leave a joint's range
+(`time_at_joint_limit`: the time outside the URDF range, not at the effort limit)."""
 IN_BAND = "in band"
 """A settling or unwinding time of exactly 0."""
 IN_BAND_NOTE = (
@@ -97,6 +115,20 @@ def _fmt(value: float, metric: str = "") -> str:
     if abs(value) >= 1e4 or abs(value) < 1e-3:
         return f"{value:.3e}"
     return f"{value:.4g}"
+
+
+def _aligned(headers: list[list[str]], body: list[list[str] | None], left: int) -> list[str]:
+    """The lines of a table: the header rows (bottom-aligned lines of the column titles), a rule,
+    then `body`'s rows (None: a rule); the first `left` columns left-aligned, the others right."""
+    rows = [row for row in body if row is not None]
+    widths = [max(len(r[i]) for r in [*headers, *rows]) for i in range(len(headers[0]))]
+
+    def line(r: list[str]) -> str:
+        cells = enumerate(zip(r, widths, strict=True))
+        return "  ".join(cell.ljust(w) if i < left else cell.rjust(w) for i, (cell, w) in cells).rstrip()
+
+    rule = "  ".join("-" * w for w in widths)
+    return [*map(line, headers), rule, *(rule if row is None else line(row) for row in body)]
 
 
 def _title(title: str, unit: str, output_unit: str) -> str:
@@ -162,20 +194,11 @@ def metrics_table(
                 row.append(UNDEFINED if key in lacking else IN_BAND if zero else _fmt(value, key))
             block.append(row)
         blocks.append(block)
-    rows = [row for block in blocks for row in block]
-    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
-    left = 1 + several + mixed  # compensator, output name and unit columns read left to right
-
-    def line(r):
-        cells = enumerate(zip(r, widths, strict=True))
-        return "  ".join(cell.ljust(w) if i < left else cell.rjust(w) for i, (cell, w) in cells)
-
-    rule = "  ".join("-" * w for w in widths)
-    lines = [line(header), rule]
+    body: list[list[str] | None] = []
     for b, block in enumerate(blocks):
-        if several and b:
-            lines.append(rule)
-        lines.extend(map(line, block))
+        body += [None] if several and b else []  # a rule between the compensators' blocks
+        body += block
+    lines = _aligned([header], body, left=1 + several + mixed)  # name, output and unit read left to right
     if in_band:
         lines.append(IN_BAND_NOTE)
     if diverged or any(undefined.values()):
@@ -185,3 +208,203 @@ def metrics_table(
     if sensitive & set(metrics):
         lines.append(SENSITIVE_NOTE)
     return "\n".join(lines)
+
+
+# ---- the headline: `dawr_mj.analysis.headline`'s model within WIDTH columns
+
+WIDTH = 100
+"""The headline's lines are at most this long (footnotes are wrapped to it)."""
+_HEADERS = {
+    "peak_error": ("peak |e|", "after release"),
+    "J": ("J", "(eq. 12)"),
+    "deviation": ("||y - y_twin||",),
+    "settling": ("settle",),
+    "saturated": ("time", "saturated"),
+}
+"""Each headline column's title (`Column.label`) in lines, so that the headline fits `WIDTH`."""
+BEST = "*"
+"""After a column's best value."""
+RAN_AWAY = "ran away"
+"""The status of a row in which a joint ran away (`dawr_mj.analysis.runaway`)."""
+BEST_NOTE = (f"{BEST}: the column's best law (lowest; ties share it, no mark when all tie); the twin "
+             f"({TWIN}) is the reference, not a law")
+SETTLED_IN_BAND_NOTE = f"{IN_BAND}: a settle time of 0: |e| within the settling band from t_r to the end"
+OVER_OUTPUTS_NOTE = ("over several outputs: peak |e|, settle and time saturated are the worst one's, J is "
+                     "summed and ||y - y_twin|| is their norm, sqrt(sum of squares)")
+NEVER_NOTE = "never: not within the run (settle: |e| does not stay within the settling band)"
+RAN_AWAY_NOTE = (f"{RAN_AWAY}: a joint went more than a turn from its initial position, or more than "
+                 f"{RANGE_TOLERANCE['rad']:g} rad ({100 * RANGE_TOLERANCE['m']:g} cm) past its URDF range")
+DEFINITIONS_NOTE = "definitions: dawr-mj metrics; every metric of every output: --wide"
+
+
+def _status(status: RowStatus) -> str:
+    """`ok`, `diverged`, `failed`, `ran away` (or two of them), ` ~` after a sensitive row's."""
+    words = [status.state] if status.state != "ok" else []
+    words += [RAN_AWAY] if status.runaways else []
+    return ", ".join(words or ["ok"]) + (SENSITIVE if status.sensitive else "")
+
+
+def _value(cell: Cell, key: str) -> str:
+    """A cell: its value (`_fmt`), `undefined`, `never` or `in band`, then `*` for the best or a
+    space (the numbers stay aligned)."""
+    if cell.undefined:
+        text = UNDEFINED
+    elif key in ("settling",) and cell.value == 0:
+        text = IN_BAND
+    else:
+        text = _fmt(cell.value, "settling_time" if key == "settling" else "")
+    return text + (BEST if cell.best else " ")
+
+
+def _unit(column: Column, unit: str) -> str:
+    return f"[{column.unit.format(y=unit)}]"
+
+
+def _kind_title(block: HeadlineBlock, joints: bool) -> list[str]:
+    """The block's title: its outputs and their unit, wrapped to `WIDTH`."""
+    n = len(block.outputs)
+    what = f"{n} joints" if joints and n > 1 else ", ".join(block.outputs)
+    return textwrap.wrap(f"{what} [{block.unit}]", WIDTH, subsequent_indent="  ")
+
+
+def _law_rows(block: HeadlineBlock, cells) -> list[list[str] | None]:
+    """The laws' rows, then a rule and the twin's; `cells(row)` gives a row's cells after its label."""
+    laws = [[row.label, *cells(row)] for row in block.rows if not row.twin]
+    twin = [[row.label, *cells(row)] for row in block.rows if row.twin]
+    return [*laws, *([None, *twin] if twin else [])]
+
+
+def _headline_block(block: HeadlineBlock, joints: bool, short: dict[str, str]) -> list[str]:
+    columns = block.columns
+    worst = len(block.outputs) > 1  # the worst output's name beside the peak |e|
+    titles = [("law",), _HEADERS[columns[0].key], *([("worst", "joint" if joints else "output")] * worst),
+              *(_HEADERS[c.key] for c in columns[1:]), ("status",)]
+    units = ["", _unit(columns[0], block.unit), *[""] * worst, *(_unit(c, block.unit) for c in columns[1:]), ""]
+
+    def cells(row: HeadlineRow) -> list[str]:
+        peak = row.cells[columns[0].key]
+        rest = [_value(row.cells[c.key], c.key) for c in columns[1:]]
+        name = [short.get(peak.output, peak.output)] * worst
+        return [_value(peak, columns[0].key), *name, *rest, _status(row.status)]
+
+    depth = max(map(len, titles))
+    headers = [[(("",) * (depth - len(t)) + t)[i] for t in titles] for i in range(depth)]
+    lines = _aligned([*headers, units], _law_rows(block, cells), left=1)
+    # the worst output's name and the status read left to right
+    return [*_kind_title(block, joints), *_left_columns(lines, [2] * worst + [len(titles) - 1], headers, units)]
+
+
+def _left_columns(lines: list[str], columns: list[int], headers, units) -> list[str]:
+    """`lines` with `columns` (indices) left-aligned: `_aligned` right-aligns all but the first."""
+    rule = lines[len(headers) + 1]
+    spans, start = [], 0
+    for dashes in rule.split("  "):
+        spans.append((start, start + len(dashes)))
+        start += len(dashes) + 2
+    out = []
+    for line in lines:
+        padded = line.ljust(len(rule))
+        for c in columns:
+            a, b = spans[c]
+            padded = padded[:a] + padded[a:b].strip().ljust(b - a) + padded[b:]
+        out.append(padded.rstrip())
+    return out
+
+
+def _joint_blocks(blocks: tuple[HeadlineBlock, ...], short: dict[str, str]) -> list[str]:
+    """The saturating joints' blocks side by side, as many per table as fit `WIDTH`."""
+    if not blocks:
+        return []
+    lines = ["saturating joints (they reach their effort limit in some row), per law:"]
+    labels = [row.label for row in blocks[0].rows]
+    label_width = max(len(label) for label in labels)
+    per_joint = 2 + sum(2 + max(len(_HEADERS[c.key][-1]), len(_unit(c, blocks[0].unit)), 9)
+                        for c in blocks[0].columns)
+    fit = max(1, (WIDTH - label_width) // per_joint)
+    for first in range(0, len(blocks), fit):
+        chunk = blocks[first:first + fit]
+        titles = [("law",)] + [_HEADERS[c.key] for b in chunk for c in b.columns]
+        units = [""] + [_unit(c, b.unit) for b in chunk for c in b.columns]
+        depth = max(map(len, titles))
+        headers = [[(("",) * (depth - len(t)) + t)[i] for t in titles] for i in range(depth)]
+        rows = [[label] + [_value(b.rows[r].cells[c.key], c.key) for b in chunk for c in b.columns]
+                for r, label in enumerate(labels)]
+        twin = [r for r, row in enumerate(blocks[0].rows) if row.twin]
+        body = [row for r, row in enumerate(rows) if r not in twin]
+        body += [None, *(rows[r] for r in twin)] if twin else []
+        table = _aligned([*headers, units], body, left=1)
+        rule = table[len(headers) + 1]
+        starts = [0]
+        for dashes in rule.split("  "):
+            starts.append(starts[-1] + len(dashes) + 2)
+        names = ""
+        for k, b in enumerate(chunk):  # each joint's name over its first column
+            at = starts[1 + k * len(b.columns)]
+            names = names.ljust(at) + short.get(b.joint, b.joint)
+        lines += [names, *table]
+    return lines
+
+
+def _runaway_lines(model: Headline) -> list[str]:
+    """The runaway flags in words, one wrapped paragraph per row that has any."""
+    rows = {row.label: row.status.runaways for row in model.blocks[0].rows} if model.blocks else {}
+    lines = []
+    for label, runaways in rows.items():
+        if runaways:
+            said = "; ".join(f"{r.joint} {', '.join(r.flags)}" for r in runaways)
+            lines += textwrap.wrap(f"{RAN_AWAY}: {label}: {said}", WIDTH, subsequent_indent="  ")
+    return lines
+
+
+def _short_names(names: list[str]) -> dict[str, str]:
+    """{name: the name without the part every name shares, at an `_`}: `panda_joint6` -> `joint6`,
+    `shoulder_lift_joint` -> `shoulder_lift`; {} when nothing is shared or it would leave two alike."""
+    if len(names) < 2:
+        return {}
+    prefix = os.path.commonprefix(names)
+    prefix = prefix[:prefix.rfind("_") + 1]
+    suffix = os.path.commonprefix([n[::-1] for n in names])[::-1]
+    suffix = suffix[suffix.find("_"):] if "_" in suffix else ""
+    short = {n: n[len(prefix):len(n) - len(suffix)] for n in names}
+    return short if all(short.values()) and len(set(short.values())) == len(names) else {}
+
+
+def headline_table(outcome: ScenarioOutcome) -> str:
+    """The default table: the headline of `outcome` (the module's docstring says what it holds)."""
+    model = headline(outcome)
+    joints = bool(model.joint_blocks) or outputs_are_joints_of(outcome)
+    for short in ({}, _short_names(list(outcome.experiment.model.joint_names))):
+        lines = []
+        for block in model.blocks:
+            lines += _headline_block(block, joints, short)
+        lines += _joint_blocks(model.joint_blocks, short)
+        if max(map(len, lines)) <= WIDTH:
+            break
+    if model.saturating and not model.joint_blocks and not joints:
+        lines += textwrap.wrap("saturating joints (they reach their effort limit in some row): "
+                               + ", ".join(model.saturating), WIDTH, subsequent_indent="  ")
+    lines += _runaway_lines(model)
+    rows = [row for block in (*model.blocks, *model.joint_blocks) for row in block.rows]
+    cells = [(key, cell) for row in rows for key, cell in row.cells.items()]
+    notes = [BEST_NOTE] + [OVER_OUTPUTS_NOTE] * any(len(block.outputs) > 1 for block in model.blocks)
+    if any(key == "settling" and cell.value == 0 for key, cell in cells):
+        notes.append(SETTLED_IN_BAND_NOTE)
+    if any(cell.never for _, cell in cells):
+        notes.append(NEVER_NOTE)
+    if any(row.status.state == "diverged" for row in rows) or any(cell.undefined for _, cell in cells):
+        notes.append(DIVERGED_NOTE.replace("(diverged)", "diverged", 1))
+    if any(row.status.state == "failed" for row in rows):
+        notes.append(FAILED_NOTE.replace("(failed)", "failed", 1))
+    if any(row.status.runaways for row in rows):
+        notes.append(RAN_AWAY_NOTE)
+    if any(row.status.sensitive for row in rows):
+        notes.append(SENSITIVE_NOTE)
+    notes.append(DEFINITIONS_NOTE)
+    for note in notes:
+        lines += textwrap.wrap(note, WIDTH, subsequent_indent="  ")
+    return "\n".join(lines)
+
+
+def outputs_are_joints_of(outcome: ScenarioOutcome) -> bool:
+    """Whether the outcome's outputs are its arm's joints (y = q)."""
+    return list(outcome.output_names) == list(outcome.experiment.model.joint_names)

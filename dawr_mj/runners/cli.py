@@ -17,6 +17,7 @@ from dawr_mj.errors import DawrError
 from dawr_mj.runners.commands.bench import bench as _bench
 from dawr_mj.runners.commands.check import check as _check
 from dawr_mj.runners.commands.exits import EXIT_BAD_INPUT, EXIT_INTERRUPTED
+from dawr_mj.runners.commands.metrics import metrics as _metrics
 from dawr_mj.runners.commands.models import models as _models
 from dawr_mj.runners.commands.numbers import numbers as _numbers
 from dawr_mj.runners.commands.replay import replay as _replay
@@ -42,6 +43,7 @@ examples:
   dawr-mj run scenarios/paper_position.yaml    # the paper's sec. 5.1
   dawr-mj compare scenarios/panda_push.yaml    # every built-in compensator
   dawr-mj check                                # every expect: block (as CI)
+  dawr-mj metrics                              # what each metric and column means
   dawr-mj sweep scenarios/sweeps/uncertainty_position.yaml
   dawr-mj study scenarios/sweeps/robustness_position_*.yaml --figure study.png
   dawr-mj numbers README.md --check            # README's numbers against the code
@@ -88,8 +90,8 @@ def _parser() -> argparse.ArgumentParser:
         dest="command", required=True, parser_class=_Parser, title="commands", metavar="COMMAND",
         help="`dawr-mj COMMAND --help` shows its arguments and examples",
     )
-    for add_command in (_add_run, _add_compare, _add_check, _add_models, _add_study, _add_bench, _add_replay,
-                        _add_sweep, _add_suite, _add_numbers):
+    for add_command in (_add_run, _add_compare, _add_check, _add_models, _add_metrics, _add_study, _add_bench,
+                        _add_replay, _add_sweep, _add_suite, _add_numbers):
         add_command(sub)  # each sets its parser's `handler`, which `main` calls with the arguments
     return parser
 
@@ -138,6 +140,11 @@ def _add_scenario_command(sub, name: str, *, help: str, description: str, exampl
         "(it marks the rows whose numbers are chaotic, ~ in the table, for 1.2-1.8 x the simulation "
         "time: a few %% of a whole run with its figures)",
     )
+    run.add_argument(
+        "--wide", action="store_true",
+        help="print every metric of every output (one line per output, over 100 columns) instead "
+        "of the headline: one line per law, the best marked",
+    )
     _add_figure_arguments(run)
     _add_quiet(run)
 
@@ -176,6 +183,15 @@ def _add_models(sub) -> None:
         "group dawr_mj.compensators.",
     )
     models.set_defaults(handler=_models)
+
+
+def _add_metrics(sub) -> None:
+    metrics = sub.add_parser(
+        "metrics", help="list every metric with its unit and definition, and the table's columns",
+        description="List every metric of metrics.json with its unit and what it measures, the\n"
+        "columns of the headline table that run and compare print, and the runaway flags.",
+    )
+    metrics.set_defaults(handler=_metrics)
 
 
 def _add_study(sub) -> None:

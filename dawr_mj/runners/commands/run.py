@@ -42,7 +42,7 @@ def run(args) -> int:
             check_joints(args.joints, experiment.model.joint_names, file=str(args.scenario))
             outcome = run_experiment(experiment, compensators=compensators, progress=progress,
                                      sensitivity=not args.no_sensitivity)
-        print_outcome(scenario, outcome)
+        print_outcome(scenario, outcome, wide=args.wide)
         info = run_info(scenario, command=args.command_line, started=utc_now(started),
                         overrides=args.overrides)
         try:
@@ -61,10 +61,11 @@ def run(args) -> int:
     return EXIT_ROW_FAILED if failed else EXIT_OK
 
 
-def print_outcome(scenario, outcome) -> None:
-    """The run's heading, model parity, metrics table and the rows that diverged, on stdout (a
-    row whose law failed is marked in the table; `run` says why on stderr)."""
-    from dawr_mj.io.terminal_table import outcome_table
+def print_outcome(scenario, outcome, *, wide: bool = False) -> None:
+    """The run's heading, model parity, metrics table (the headline; `wide`: every metric of every
+    output) and the rows that diverged, on stdout (a row whose law failed is marked in the table;
+    `run` says why on stderr)."""
+    from dawr_mj.io.terminal_table import headline_table, outcome_table
 
     print(f"{scenario.name}: {scenario.description}")
     report = outcome.experiment.parity
@@ -73,6 +74,6 @@ def print_outcome(scenario, outcome) -> None:
             f"model parity (Pinocchio vs MuJoCo, {report.samples} random states): max |dM| = "
             f"{report.inertia:.1e}, max |d(C qd)| = {report.coriolis:.1e}, max |dG| = {report.gravity:.1e}"
         )
-    print(outcome_table(outcome))
+    print(outcome_table(outcome) if wide else headline_table(outcome))
     for label, why in outcome.diverged().items():
         print(f"{label}: {why}")
