@@ -229,8 +229,8 @@ RAN_AWAY = "ran away"
 BEST_NOTE = (f"{BEST}: the column's best law (lowest; ties share it, no mark when all tie); the twin "
              f"({TWIN}) is the reference, not a law")
 SETTLED_IN_BAND_NOTE = f"{IN_BAND}: a settle time of 0: |e| within the settling band from t_r to the end"
-OVER_OUTPUTS_NOTE = ("over several outputs: peak |e|, settle and time saturated are the worst one's, J is "
-                     "summed and ||y - y_twin|| is their norm, sqrt(sum of squares)")
+OVER_OUTPUTS_NOTE = ("over several outputs: J is summed, ||y - y_twin|| is their norm (the root of the sum "
+                     "of squares), the others are the worst output's")
 NEVER_NOTE = "never: not within the run (settle: |e| does not stay within the settling band)"
 RAN_AWAY_NOTE = (f"{RAN_AWAY}: a joint went more than a turn from its initial position, or more than "
                  f"{RANGE_TOLERANCE['rad']:g} rad ({100 * RANGE_TOLERANCE['m']:g} cm) past its URDF range")

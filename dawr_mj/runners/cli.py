@@ -113,7 +113,8 @@ def _add_compare(sub) -> None:
         "laws (plugins it lists) and the twin on the scenario, with its parameters for the\n"
         "laws it lists; print and write what `run` does.",
         examples=("dawr-mj compare scenarios/paper_force.yaml",
-                  "dawr-mj compare scenarios/panda_push.yaml --out runs/push --no-rerun"),
+                  "dawr-mj compare scenarios/panda_push.yaml --out runs/push --no-rerun",
+                  "dawr-mj compare scenarios/panda_push.yaml --wide    # every metric of every joint"),
     )
 
 
@@ -190,6 +191,7 @@ def _add_metrics(sub) -> None:
         "metrics", help="list every metric with its unit and definition, and the table's columns",
         description="List every metric of metrics.json with its unit and what it measures, the\n"
         "columns of the headline table that run and compare print, and the runaway flags.",
+        epilog=_examples("dawr-mj metrics"),
     )
     metrics.set_defaults(handler=_metrics)
 

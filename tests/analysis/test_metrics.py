@@ -581,3 +581,11 @@ def test_on_a_real_arm_the_saturated_fraction_is_the_steps_the_applied_force_dif
     assert fraction[5] > 0.3  # joint 6 is held at its limit through the push
     # clip never cuts a joint within its limit; scale does (the push's whole torque vector shrinks)
     assert np.any(applied_differs & within) == (policy == "scale")
+
+
+def test_the_definitions_are_every_metric_in_order_each_with_its_unit():
+    from dawr_mj.analysis.metrics import DEFINITIONS
+
+    assert tuple(DEFINITIONS) == METRICS
+    assert METRIC_UNITS == {metric: definition.unit for metric, definition in DEFINITIONS.items()}
+    assert all(definition.text and not definition.text.endswith(".") for definition in DEFINITIONS.values())

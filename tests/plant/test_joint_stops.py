@@ -146,12 +146,12 @@ def test_metrics_json_the_sweep_table_and_the_terminal_table_carry_the_time_at_t
     assert doc["unsaturated"]["time_at_joint_limit"] == dict.fromkeys(joints, 0.0)
     assert "time_at_joint_limit.panda_joint6" in metric_columns(joints)
     table = metrics_table(outcome.metrics, joints, outcome.experiment.output.units).splitlines()
-    assert table[0].endswith("at limit [s]")
+    assert table[0].endswith("outside range [s]")
     assert table[2 + WRIST].split()[0] == "panda_joint6" and table[2 + WRIST].endswith(" 0.063")
     # a run in which no joint leaves its range does not show the column
     quiet = {label: {**values, "time_at_joint_limit": np.zeros(7)}
              for label, values in outcome.metrics.items()}
-    assert "at limit" not in metrics_table(quiet, joints, outcome.experiment.output.units)
+    assert "outside range" not in metrics_table(quiet, joints, outcome.experiment.output.units)
 
 
 @pytest.mark.slow
