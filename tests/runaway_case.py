@@ -13,7 +13,9 @@ RUNAWAY_SCENARIO = {
     "plant": {"timestep": 0.001, "integrator": "euler"},
     "controller": {"output": "position", "gains": {"level": "frequency", "wn": 15.0}},
     "reference": {"kind": "prefiltered_step", "step": 0.0},
-    "disturbances": [{"kind": "joint_force", "joint": "elbow_joint", "value": 200.0, "start": 0.2, "end": 1.5}],
+    "disturbances": [
+        {"kind": "joint_force", "joint": "elbow_joint", "value": 200.0, "start": 0.2, "end": 1.5},
+    ],
     "compensators": ["none", "daw"],
 }
 

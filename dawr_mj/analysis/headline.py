@@ -44,7 +44,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from dawr_mj.analysis.metrics import clamped_actuators, clamped_steps, outputs_are_joints
+from dawr_mj.analysis.metrics import clamped_actuators, clamped_steps
 from dawr_mj.analysis.runaway import Runaway
 from dawr_mj.conventions import TWIN
 
@@ -150,6 +150,8 @@ class Headline:
     blocks: tuple[HeadlineBlock, ...]
     saturating: tuple[str, ...]
     """The joints that reach their effort limit in some saturated row."""
+    joint_outputs: bool = False
+    """Whether the outputs are the arm's joints (y = q)."""
     joint_blocks: tuple[HeadlineBlock, ...] = field(default=())
     """One block per saturating joint when the outputs are two or more joints; else empty."""
 
@@ -189,7 +191,8 @@ def _mark_best(rows: list[dict], columns: tuple[Column, ...], competes: list[boo
 
 
 def _block(outcome: ScenarioOutcome, unit: str, outputs: list[int], columns: tuple[Column, ...],
-           statuses: dict[str, RowStatus], saturated: dict[str, np.ndarray], joint: str = "") -> HeadlineBlock:
+           statuses: dict[str, RowStatus], saturated: dict[str, np.ndarray],
+           joint: str = "") -> HeadlineBlock:
     cells = []
     for label in outcome.metrics:
         undefined = outcome.undefined(label)
@@ -232,17 +235,17 @@ def headline(outcome: ScenarioOutcome) -> Headline:
     )
     joints = list(outcome.experiment.model.joint_names)
     reach = np.zeros(len(joints), dtype=bool)
-    for label, trace in outcome.result.traces.items():
+    for trace in outcome.result.traces.values():
         if trace.t.size:  # the clip policy's clamps: exactly the steps with |u| > limit
             reach |= clamped_actuators(trace, judging.effort_limit, "clip").any(axis=0)
     saturating = tuple(name for name, hit in zip(joints, reach, strict=True) if hit)
+    joint_outputs = outcome.output_names == joints
     joint_blocks = ()
-    first = next(iter(outcome.result.traces.values()), None)
-    if first is not None and len(joints) > 1 and outputs_are_joints(first):
+    if joint_outputs and len(joints) > 1:
         joint_blocks = tuple(
             _block(outcome, units[joints.index(name)], [joints.index(name)], JOINT_COLUMNS, statuses,
                    saturated, joint=name)
             for name in saturating
         )
     scenario = outcome.experiment.scenario
-    return Headline(scenario.name, scenario.description, blocks, saturating, joint_blocks)
+    return Headline(scenario.name, scenario.description, blocks, saturating, joint_outputs, joint_blocks)

@@ -164,7 +164,8 @@ def _metrics_table(outcome: ScenarioOutcome) -> str:
             rows.append(f'<tr data-compensator="{_e(comp)}">{"".join(cells)}</tr>')
         bodies.append('<tbody class="comp">\n' + "\n".join(rows) + "\n</tbody>")
     note = (
-        "<p>Definitions: the docstring of <code>dawr_mj.analysis.metrics</code>; the same numbers are in "
+        "<p>Definitions: <code>dawr-mj metrics</code> (<code>dawr_mj.analysis.metrics.DEFINITIONS</code>); "
+        "the same numbers are in "
         "<code>metrics.json</code>. <em>never</em>: the run did not settle (or unwind) within the band; "
         "-: undefined (e.g. an L2 gain without a disturbance); <em>undefined</em>: measured against "
         "the unsaturated twin, which (or the row itself) diverged (the cell's tooltip says when).</p>"

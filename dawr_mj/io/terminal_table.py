@@ -64,7 +64,7 @@ def _with_unit(metric: str, title: str) -> tuple[str, str, str]:
 
 COLUMNS = tuple(_with_unit(metric, title) for metric, title in _SHOWN)
 """The terminal's columns: metric, title, unit ({u}: the output's); metrics.json has every metric
-(`metrics.METRICS`, whose docstring gives each unit)."""
+(`metrics.DEFINITIONS` gives each one's unit and meaning)."""
 WHEN_NONZERO = (_with_unit("time_at_joint_limit", "outside range"),)
 """Columns added only when some row has a nonzero value: most runs never leave a joint's range
 (`time_at_joint_limit`: the time outside the URDF range, not at the effort limit)."""
@@ -79,16 +79,16 @@ UNDEFINED = "undefined"
 """A metric that cannot be had: measured against a twin (or on a row) that diverged."""
 DIVERGED = " (diverged)"
 """After the name of a row whose run diverged."""
-DIVERGED_NOTE = (
-    "(diverged): the run stopped early (see below); its numbers cover only what it ran; "
+_DIVERGED_MEANS = (
+    "the run stopped early (see below); its numbers cover only what it ran; "
     f"{UNDEFINED}: a metric against the twin, with the twin or the row diverged"
 )
+DIVERGED_NOTE = f"(diverged): {_DIVERGED_MEANS}"
 FAILED = " (failed)"
 """After the name of a row whose law failed."""
-FAILED_NOTE = (
-    "(failed): the row's law raised or gave back what is not x_c (see stderr); its numbers cover "
-    "only what it ran"
-)
+_FAILED_MEANS = ("the row's law raised or gave back what is not x_c (see stderr); its numbers cover only "
+                 "what it ran")
+FAILED_NOTE = f"(failed): {_FAILED_MEANS}"
 SENSITIVE = " ~"
 """After the name of a sensitive row."""
 SENSITIVE_NOTE = (
@@ -249,7 +249,7 @@ def _value(cell: Cell, key: str) -> str:
     space (the numbers stay aligned)."""
     if cell.undefined:
         text = UNDEFINED
-    elif key in ("settling",) and cell.value == 0:
+    elif key == "settling" and cell.value == 0:
         text = IN_BAND
     else:
         text = _fmt(cell.value, "settling_time" if key == "settling" else "")
@@ -267,6 +267,12 @@ def _kind_title(block: HeadlineBlock, joints: bool) -> list[str]:
     return textwrap.wrap(f"{what} [{block.unit}]", WIDTH, subsequent_indent="  ")
 
 
+def _title_lines(titles: list[tuple[str, ...]]) -> list[list[str]]:
+    """The header rows of columns whose titles have one or more lines, bottom-aligned."""
+    depth = max(map(len, titles))
+    return [[(("",) * (depth - len(t)) + t)[i] for t in titles] for i in range(depth)]
+
+
 def _law_rows(block: HeadlineBlock, cells) -> list[list[str] | None]:
     """The laws' rows, then a rule and the twin's; `cells(row)` gives a row's cells after its label."""
     laws = [[row.label, *cells(row)] for row in block.rows if not row.twin]
@@ -279,7 +285,8 @@ def _headline_block(block: HeadlineBlock, joints: bool, short: dict[str, str]) -
     worst = len(block.outputs) > 1  # the worst output's name beside the peak |e|
     titles = [("law",), _HEADERS[columns[0].key], *([("worst", "joint" if joints else "output")] * worst),
               *(_HEADERS[c.key] for c in columns[1:]), ("status",)]
-    units = ["", _unit(columns[0], block.unit), *[""] * worst, *(_unit(c, block.unit) for c in columns[1:]), ""]
+    units = ["", _unit(columns[0], block.unit), *[""] * worst, *(_unit(c, block.unit) for c in columns[1:])]
+    units.append("")  # status
 
     def cells(row: HeadlineRow) -> list[str]:
         peak = row.cells[columns[0].key]
@@ -287,20 +294,27 @@ def _headline_block(block: HeadlineBlock, joints: bool, short: dict[str, str]) -
         name = [short.get(peak.output, peak.output)] * worst
         return [_value(peak, columns[0].key), *name, *rest, _status(row.status)]
 
-    depth = max(map(len, titles))
-    headers = [[(("",) * (depth - len(t)) + t)[i] for t in titles] for i in range(depth)]
+    headers = _title_lines(titles)
     lines = _aligned([*headers, units], _law_rows(block, cells), left=1)
     # the worst output's name and the status read left to right
-    return [*_kind_title(block, joints), *_left_columns(lines, [2] * worst + [len(titles) - 1], headers, units)]
+    named = [2] * worst + [len(titles) - 1]
+    return [*_kind_title(block, joints), *_left_columns(lines, named, len(headers) + 1)]
 
 
-def _left_columns(lines: list[str], columns: list[int], headers, units) -> list[str]:
-    """`lines` with `columns` (indices) left-aligned: `_aligned` right-aligns all but the first."""
-    rule = lines[len(headers) + 1]
+def _spans(rule: str) -> list[tuple[int, int]]:
+    """(start, end) of each column of an `_aligned` table, from its rule line."""
     spans, start = [], 0
     for dashes in rule.split("  "):
         spans.append((start, start + len(dashes)))
         start += len(dashes) + 2
+    return spans
+
+
+def _left_columns(lines: list[str], columns: list[int], header_lines: int) -> list[str]:
+    """`lines` (`_aligned`'s, `header_lines` above the rule) with `columns` (indices)
+    left-aligned: `_aligned` right-aligns all but the first."""
+    rule = lines[header_lines]
+    spans = _spans(rule)
     out = []
     for line in lines:
         padded = line.ljust(len(rule))
@@ -311,38 +325,35 @@ def _left_columns(lines: list[str], columns: list[int], headers, units) -> list[
     return out
 
 
+def _joint_table(chunk: tuple[HeadlineBlock, ...], short: dict[str, str]) -> list[str]:
+    """Saturating joints' blocks side by side: each joint's name over its columns, one row per law."""
+    titles = [("law",)] + [_HEADERS[c.key] for b in chunk for c in b.columns]
+    units = [""] + [_unit(c, b.unit) for b in chunk for c in b.columns]
+    headers = _title_lines(titles)
+    by_label = [{row.label: row for row in b.rows} for b in chunk]  # every block has the same rows
+
+    def cells(row: HeadlineRow) -> list[str]:
+        return [_value(rows[row.label].cells[c.key], c.key) for b, rows in zip(chunk, by_label, strict=True)
+                for c in b.columns]
+
+    table = _aligned([*headers, units], _law_rows(chunk[0], cells), left=1)
+    spans = _spans(table[len(headers) + 1])
+    names = ""
+    for k, b in enumerate(chunk):  # each joint's name over its first column
+        names = names.ljust(spans[1 + k * len(b.columns)][0]) + short.get(b.joint, b.joint)
+    return [names, *table]
+
+
 def _joint_blocks(blocks: tuple[HeadlineBlock, ...], short: dict[str, str]) -> list[str]:
-    """The saturating joints' blocks side by side, as many per table as fit `WIDTH`."""
+    """The saturating joints' blocks, as many side by side as fit `WIDTH`."""
     if not blocks:
         return []
-    lines = ["saturating joints (they reach their effort limit in some row), per law:"]
-    labels = [row.label for row in blocks[0].rows]
-    label_width = max(len(label) for label in labels)
-    per_joint = 2 + sum(2 + max(len(_HEADERS[c.key][-1]), len(_unit(c, blocks[0].unit)), 9)
-                        for c in blocks[0].columns)
-    fit = max(1, (WIDTH - label_width) // per_joint)
-    for first in range(0, len(blocks), fit):
-        chunk = blocks[first:first + fit]
-        titles = [("law",)] + [_HEADERS[c.key] for b in chunk for c in b.columns]
-        units = [""] + [_unit(c, b.unit) for b in chunk for c in b.columns]
-        depth = max(map(len, titles))
-        headers = [[(("",) * (depth - len(t)) + t)[i] for t in titles] for i in range(depth)]
-        rows = [[label] + [_value(b.rows[r].cells[c.key], c.key) for b in chunk for c in b.columns]
-                for r, label in enumerate(labels)]
-        twin = [r for r, row in enumerate(blocks[0].rows) if row.twin]
-        body = [row for r, row in enumerate(rows) if r not in twin]
-        body += [None, *(rows[r] for r in twin)] if twin else []
-        table = _aligned([*headers, units], body, left=1)
-        rule = table[len(headers) + 1]
-        starts = [0]
-        for dashes in rule.split("  "):
-            starts.append(starts[-1] + len(dashes) + 2)
-        names = ""
-        for k, b in enumerate(chunk):  # each joint's name over its first column
-            at = starts[1 + k * len(b.columns)]
-            names = names.ljust(at) + short.get(b.joint, b.joint)
-        lines += [names, *table]
-    return lines
+    for fit in range(len(blocks), 0, -1):
+        chunks = [blocks[first:first + fit] for first in range(0, len(blocks), fit)]
+        lines = [line for chunk in chunks for line in _joint_table(chunk, short)]
+        if max(map(len, lines)) <= WIDTH:
+            break
+    return ["saturating joints (they reach their effort limit in some row), per law:", *lines]
 
 
 def _runaway_lines(model: Headline) -> list[str]:
@@ -372,7 +383,7 @@ def _short_names(names: list[str]) -> dict[str, str]:
 def headline_table(outcome: ScenarioOutcome) -> str:
     """The default table: the headline of `outcome` (the module's docstring says what it holds)."""
     model = headline(outcome)
-    joints = bool(model.joint_blocks) or outputs_are_joints_of(outcome)
+    joints = model.joint_outputs
     for short in ({}, _short_names(list(outcome.experiment.model.joint_names))):
         lines = []
         for block in model.blocks:
@@ -392,9 +403,9 @@ def headline_table(outcome: ScenarioOutcome) -> str:
     if any(cell.never for _, cell in cells):
         notes.append(NEVER_NOTE)
     if any(row.status.state == "diverged" for row in rows) or any(cell.undefined for _, cell in cells):
-        notes.append(DIVERGED_NOTE.replace("(diverged)", "diverged", 1))
+        notes.append(f"diverged: {_DIVERGED_MEANS}")
     if any(row.status.state == "failed" for row in rows):
-        notes.append(FAILED_NOTE.replace("(failed)", "failed", 1))
+        notes.append(f"failed: {_FAILED_MEANS}")
     if any(row.status.runaways for row in rows):
         notes.append(RAN_AWAY_NOTE)
     if any(row.status.sensitive for row in rows):
@@ -404,7 +415,3 @@ def headline_table(outcome: ScenarioOutcome) -> str:
         lines += textwrap.wrap(note, WIDTH, subsequent_indent="  ")
     return "\n".join(lines)
 
-
-def outputs_are_joints_of(outcome: ScenarioOutcome) -> bool:
-    """Whether the outcome's outputs are its arm's joints (y = q)."""
-    return list(outcome.output_names) == list(outcome.experiment.model.joint_names)

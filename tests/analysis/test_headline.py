@@ -24,7 +24,8 @@ def test_panda_push_headline_reads_the_metrics_worst_joint_sum_and_norm():
     rows = _rows(block)
     assert list(rows) == ["none", "daw", "unsaturated"] and rows["unsaturated"].twin
     none, m = rows["none"].cells, outcome.metrics["none"]
-    assert none["peak_error"].value == m["peak_error_after_release"].max() and none["peak_error"].output == "panda_joint6"
+    assert none["peak_error"].value == m["peak_error_after_release"].max()
+    assert none["peak_error"].output == "panda_joint6"
     assert none["J"].value == m["J"].sum()
     assert none["deviation"].value == np.sqrt(np.sum(m["tracking_deviation"] ** 2))
     assert none["settling"].value == np.nanmax(m["settling_time"])
@@ -38,7 +39,8 @@ def test_panda_push_headline_reads_the_metrics_worst_joint_sum_and_norm():
     assert [b.joint for b in model.joint_blocks] == ["panda_joint4", "panda_joint6"]
     assert _rows(model.joint_blocks[1])["none"].cells["peak_error"].value == m["peak_error_after_release"][5]
     # joint 6 ran past where its stop would be: flagged, though the run is ok
-    assert rows["none"].status.state == "ok" and [r.joint for r in rows["none"].status.runaways] == ["panda_joint6"]
+    assert rows["none"].status.state == "ok"
+    assert [r.joint for r in rows["none"].status.runaways] == ["panda_joint6"]
 
 
 def test_ties_and_never_follow_the_rules():

@@ -85,6 +85,11 @@ def test_outputs_in_different_units_get_a_unit_column_and_the_headers_say_unit()
 
 # ---- the headline: the default table of `run` and `compare`
 
+
+def _law_lines(lines: list[str], outcome) -> dict[str, str]:
+    """{label: its line} of the lines that start with a row's label."""
+    return {line.split()[0]: line for line in lines if line.split() and line.split()[0] in outcome.metrics}
+
 HEADLINE_CASES = ("paper_position", "panda_push", "panda_push_stops", "panda_force_wall", "panda_step",
                   "ur5_payload", "panda_wall")
 """Shipped scenarios of every output kind (a slider, a 7-joint arm, a force and a task-space pose,
@@ -109,7 +114,8 @@ def test_the_panda_push_headline_reads_one_line_per_law_with_the_best_marked():
     assert lines[at + 1].split() == ["panda_joint4", "panda_joint6"]
     assert lines[at + 6].split() == ["none", "0.3118", "0.614", "0.118", "1.943", "0.757", "3.058"]
     assert "ran away: none: panda_joint6 left its range by 0.191 rad" in lines
-    assert lines[-1] == DEFINITIONS_NOTE == "definitions: dawr-mj metrics; every metric of every output: --wide"
+    assert lines[-1] == DEFINITIONS_NOTE
+    assert DEFINITIONS_NOTE == "definitions: dawr-mj metrics; every metric of every output: --wide"
     assert "outside range" not in "\n".join(lines) and "at limit" not in "\n".join(lines)
 
 
@@ -133,7 +139,7 @@ def test_every_kind_of_output_fits_100_columns_and_ends_with_the_definitions():
 def test_a_runaway_is_its_status_and_its_flags_in_words():
     outcome = runaway_outcome()
     lines = headline_table(outcome).splitlines()
-    rows = {line.split()[0]: line for line in lines[:9] if line.split() and line.split()[0] in outcome.metrics}
+    rows = _law_lines(lines[:9], outcome)
     assert rows["none"].endswith("ran away") and rows["daw"].endswith("ran away")
     assert rows["unsaturated"].endswith("ok")
     assert "118.4*" in rows["none"]  # the two-sided peak error: never 0
@@ -147,7 +153,7 @@ def test_diverged_rows_are_no_competitors_and_their_twin_metrics_read_undefined(
 
     outcome = run_scenario(_unstable_arm())  # 0.3 s: DAW and the twin diverge, none does not
     lines = headline_table(outcome).splitlines()
-    rows = {line.split()[0]: line for line in lines[:9] if line.split() and line.split()[0] in outcome.metrics}
+    rows = _law_lines(lines[:9], outcome)
     assert rows["daw"].endswith("diverged")
     assert rows["unsaturated"].endswith("diverged, ran away")  # its torque blew up: so did its joints
     assert rows["none"].split()[-1] == "ok" and "undefined" in rows["none"]  # against a diverged twin

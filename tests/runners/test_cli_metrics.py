@@ -17,7 +17,8 @@ def test_metrics_lists_every_metric_with_its_unit_and_its_definition():
     assert proc.returncode == 0 and proc.stderr == ""
     lines = proc.stdout.splitlines()
     assert max(map(len, lines)) <= 100
-    names = [line.split(" [")[0] for line in lines if line.split(" [")[0] in METRICS and not line.startswith(" ")]
+    heads = [line.split(" [")[0] for line in lines if not line.startswith(" ")]
+    names = [head for head in heads if head in METRICS]
     assert names == list(METRICS)  # each once, in metrics.json's order
     assert "J [y^2 s^3]" in lines and "saturated_fraction" in lines and "peak_torque_rate [f/s]" in lines
     flat = _flat(proc.stdout)

@@ -12,7 +12,8 @@ Two kinds of block:
 
 - **run blocks** (`cheap`): tables from single runs of the shipped scenarios
   (`dawr_mj.runners.numbers.runs`), seconds each, and the table of the built-in laws from their
-  declarations (`dawr_mj.runners.numbers.laws`); always regenerated, and checked by a test.
+  declarations (`dawr_mj.runners.numbers.laws`), the metrics' definitions and the headline table
+  (`dawr_mj.runners.numbers.metrics`); always regenerated, and checked by a test.
 - **study blocks**: findings of sweeps of hundreds to 10,000 points (`dawr_mj.runners.numbers.studies`),
   regenerated only with `--with-studies`, which runs (or resumes) each sweep into
   `RUNS/NAME/` and reads its `results.parquet`. Each study block opens with a stamp: the
@@ -117,7 +118,7 @@ def _cached_outcomes() -> Callable:
 
 
 def _blocks() -> dict[str, Block]:
-    from dawr_mj.runners.numbers import laws, runs, studies
+    from dawr_mj.runners.numbers import laws, metrics, runs, studies
 
     made = [
         Block("paper_5_1", lambda c: runs.paper_table(c.outcome, "paper_position")),
@@ -128,6 +129,8 @@ def _blocks() -> dict[str, Block]:
         Block("task_space", lambda c: runs.task_space_table(c.outcome)),
         Block("file_sizes", lambda c: runs.sizes_table(c.outcome)),
         Block("laws", lambda c: laws.laws_table()),
+        Block("metric_definitions", lambda c: metrics.definitions_table()),
+        Block("headline", lambda c: metrics.headline_example(c.outcome)),
     ]
     made += [Block(name, make, cheap=False, inputs=inputs) for name, make, inputs in studies.STUDIES]
     return {block.name: block for block in made}
