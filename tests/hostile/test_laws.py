@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -142,7 +143,7 @@ def _assert_failed(proc, folder, failing: dict[str, str]):
         assert row["status"] == "failed" and CASES[cls] in row["reason"]
         assert row["failed_at"] == pytest.approx(0.1) and "diverged_at" not in row
         assert row["undefined"]["J"] == f"'{label}' failed at t = 0.1 s"
-        assert f"{label} (failed)" in proc.stdout
+        assert re.search(rf"^{label} .*  failed", proc.stdout, re.MULTILINE), proc.stdout  # its status
     assert {row["status"] for row in [*rows.values(), doc["unsaturated"]]} == {"ok"}
     table = pq.read_table(folder / "out" / "traces.parquet")
     labels = table["row"].to_pylist()
@@ -151,7 +152,7 @@ def _assert_failed(proc, folder, failing: dict[str, str]):
     meta = {row["row"]: row for row in json.loads(table.schema.metadata[b"rows"])}
     for label, cls in failing.items():
         assert meta[label]["status"] == "failed" and CASES[cls] in meta[label]["reason"]
-    assert "(failed): the row's law" in proc.stdout
+    assert "failed: the row's law" in proc.stdout
     return doc
 
 

@@ -291,7 +291,7 @@ def diverging(tmp_path_factory):
 
 @pytest.mark.slow
 def test_metrics_against_a_diverged_twin_are_null_with_the_reason_and_marked(diverging, tmp_path):
-    proc = run_cli("run", str(diverging), "--out", str(tmp_path / "o"), "--no-rerun", "--quiet")
+    proc = run_cli("run", str(diverging), "--out", str(tmp_path / "o"), "--no-rerun", "--quiet", "--wide")
     assert proc.returncode == 0, proc.stderr
     doc = json.loads((tmp_path / "o" / "metrics.json").read_text())
     assert doc["unsaturated"]["status"] == "diverged" and doc["compensators"]["none"]["status"] == "ok"
@@ -305,7 +305,7 @@ def test_metrics_against_a_diverged_twin_are_null_with_the_reason_and_marked(div
             if line.startswith(("none ", "daw", "unsaturated")) and ": diverged at" not in line}
     assert set(rows) == {"none", "daw (diverged)", "unsaturated (diverged)"}
     for line in rows.values():
-        cells = line.split()  # ... unwind, sat. frac, J, ||y - y_twin||, at limit
+        cells = line.split()  # ... unwind, sat. frac, J, ||y - y_twin||, outside range
         assert [cells[-5], cells[-3], cells[-2]] == ["undefined"] * 3
     assert "(diverged): the run stopped early" in proc.stdout
     report = (tmp_path / "o" / "report.html").read_text()  # the page says what the table says
