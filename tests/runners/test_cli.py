@@ -11,7 +11,9 @@ from tests.conftest import SCENARIOS, paper_document, run_cli
 def test_run_prints_a_table_and_writes_metrics(cli_run):
     out, proc = cli_run("run", str(SCENARIOS / "paper_position.yaml"), "--no-rerun")  # shared: test_overlay
     assert proc.returncode == 0, proc.stderr
-    assert "compensator" in proc.stdout and "daw" in proc.stdout and "none" in proc.stdout
+    lines = proc.stdout.splitlines()  # the headline: a line per law, the definitions' pointer
+    assert [line.split()[0] for line in lines if line.startswith(("none ", "daw "))] == ["none", "daw"]
+    assert "definitions: dawr-mj metrics; every metric of every output: --wide" in lines
     doc = json.loads((out / "metrics.json").read_text())
     assert doc["scenario"] == "paper_position"
     for comp in ("none", "daw"):

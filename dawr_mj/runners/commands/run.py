@@ -65,12 +65,17 @@ def print_outcome(scenario, outcome, *, wide: bool = False) -> None:
     """The run's heading, model parity, metrics table (the headline; `wide`: every metric of every
     output) and the rows that diverged, on stdout (a row whose law failed is marked in the table;
     `run` says why on stderr)."""
-    from dawr_mj.io.terminal_table import headline_table, outcome_table
+    import textwrap
 
-    print(f"{scenario.name}: {scenario.description}")
+    from dawr_mj.io.terminal_table import WIDTH, headline_table, outcome_table
+
+    def say(line: str) -> None:  # within the table's width, as the table itself
+        print("\n".join(textwrap.wrap(line, WIDTH, subsequent_indent="  ")))
+
+    say(f"{scenario.name}: {scenario.description}")
     report = outcome.experiment.parity
     if report is not None:
-        print(
+        say(
             f"model parity (Pinocchio vs MuJoCo, {report.samples} random states): max |dM| = "
             f"{report.inertia:.1e}, max |d(C qd)| = {report.coriolis:.1e}, max |dG| = {report.gravity:.1e}"
         )
