@@ -47,7 +47,7 @@ def run(args) -> int:
         with terminal_progress(scenario.name, scenario.duration, quiet=args.quiet) as progress:
             outcome = run_experiment(experiment, compensators=compensators, progress=progress,
                                      sensitivity=not args.no_sensitivity)
-        print_outcome(scenario, outcome, over_range_note(experiment, found))
+        print_outcome(scenario, outcome, over_range_note(experiment, found), wide=args.wide)
         info = run_info(scenario, command=args.command_line, started=utc_now(started),
                         overrides=args.overrides)
         try:
@@ -66,21 +66,27 @@ def run(args) -> int:
     return EXIT_ROW_FAILED if failed else EXIT_OK
 
 
-def print_outcome(scenario, outcome, over_range: str | None = None) -> None:
+def print_outcome(scenario, outcome, over_range: str | None = None, *, wide: bool = False) -> None:
     """The run's heading, model parity, the joints under condition (11) (`over_range`, from
-    `setup_warnings.over_range_note`), metrics table and the rows that diverged, on stdout (a
-    row whose law failed is marked in the table; `run` says why on stderr)."""
-    from dawr_mj.io.terminal_table import outcome_table
+    `setup_warnings.over_range_note`), metrics table (the headline; `wide`: every metric of every
+    output) and the rows that diverged, on stdout (a row whose law failed is marked in the table;
+    `run` says why on stderr)."""
+    import textwrap
 
-    print(f"{scenario.name}: {scenario.description}")
+    from dawr_mj.io.terminal_table import WIDTH, headline_table, outcome_table
+
+    def say(line: str) -> None:  # within the table's width, as the table itself
+        print("\n".join(textwrap.wrap(line, WIDTH, subsequent_indent="  ")))
+
+    say(f"{scenario.name}: {scenario.description}")
     report = outcome.experiment.parity
     if report is not None:
-        print(
+        say(
             f"model parity (Pinocchio vs MuJoCo, {report.samples} random states): max |dM| = "
             f"{report.inertia:.1e}, max |d(C qd)| = {report.coriolis:.1e}, max |dG| = {report.gravity:.1e}"
         )
     if over_range is not None:
-        print(over_range)
-    print(outcome_table(outcome))
+        say(over_range)
+    print(outcome_table(outcome) if wide else headline_table(outcome))
     for label, why in outcome.diverged().items():
         print(f"{label}: {why}")
