@@ -25,7 +25,12 @@ shown (hashing a light copy takes well under a millisecond). It is written to a 
 and renamed into place: processes may share the cache.
 
 A file that cannot be converted is never an error: the viewer then gets the original file (as
-before this module) and `ViewerMesh.reason` says why, for the caller to warn once.
+before this module) and `ViewerMesh.reason` says why, for the caller to warn once. A conversion
+that fails is a function of the same key, so the cache keeps its reason too (`KEY.failed`): later
+runs skip the attempt (1.3 s for example-robot-data's UR5 upper arm, which decimation cannot bring
+under 4000 triangles) and get `ViewerMesh.known`, so that a warning the user can do nothing about
+is said once per cache, not on every run. A source that cannot be read is not kept: it may be
+readable next time.
 """
 
 from __future__ import annotations
@@ -42,6 +47,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+FAILED = ".failed"
+"""The suffix of a cache entry that keeps why a source could not be lightened (`KEY.failed`)."""
 
 CONVERSION_VERSION = 1
 """Bumped whenever the conversion changes what it writes: older cache entries are then not used."""
@@ -77,6 +85,10 @@ class ViewerMesh:
     source: Path
     path: Path
     reason: str = ""
+    kept: Path | None = None
+    """The cache entry that keeps this failure's reason (`KEY.failed`), None if none does."""
+    known: bool = False
+    """`kept` was there before this call: an earlier run found the failure (and said so)."""
 
     @property
     def is_light(self) -> bool:
@@ -131,17 +143,21 @@ def viewer_mesh(
         entry = _verified_entry(place, key)
         if entry is not None:
             return ViewerMesh(source, entry)
+        reason = _known_failure(place / f"{key}{FAILED}")
+        if reason:
+            return ViewerMesh(source, source, reason, kept=place / f"{key}{FAILED}", known=True)
     try:
         glb = light_glb(source, max_faces=max_faces)
     except MeshConversionError as exc:
-        return ViewerMesh(source, source, str(exc))
-    name = f"{key}-{_digest(glb)}.glb"
-    for place in (folder, _temporary_folder):
         try:
-            return ViewerMesh(source, _write_atomically(place() if callable(place) else place, name, glb))
-        except OSError as exc:
-            failure = exc
-    return ViewerMesh(source, source, f"no folder to write its light copy in ({failure.strerror or failure})")
+            kept = _store(folder, f"{key}{FAILED}", str(exc).encode("utf-8"))
+        except OSError:  # not kept: only this call knows, as before the cache kept failures
+            kept = None
+        return ViewerMesh(source, source, str(exc), kept=kept)
+    try:
+        return ViewerMesh(source, _store(folder, f"{key}-{_digest(glb)}.glb", glb))
+    except OSError as failure:
+        return ViewerMesh(source, source, f"no folder to write its light copy in ({failure.strerror or failure})")
 
 
 def mesh_bytes(
@@ -406,6 +422,23 @@ def _verified_entry(folder: Path, key: str) -> Path | None:
         except OSError:  # unreadable, or not ours to remove: not used either way
             continue
     return None
+
+
+def _known_failure(entry: Path) -> str:
+    """The reason a `KEY.failed` entry keeps, or "" (none, unreadable or empty: convert again)."""
+    try:
+        return entry.read_text(encoding="utf-8").strip()
+    except (OSError, UnicodeDecodeError):
+        return ""
+
+
+def _store(folder: Path, name: str, data: bytes) -> Path:
+    """`data` written atomically as `name` in `folder`, else in this process's temporary cache;
+    the last `OSError` if neither can be written."""
+    try:
+        return _write_atomically(folder, name, data)
+    except OSError:
+        return _write_atomically(_temporary_folder(), name, data)
 
 
 def _write_atomically(folder: Path, name: str, data: bytes) -> Path:

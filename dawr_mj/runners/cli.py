@@ -198,6 +198,7 @@ def _add_study(sub) -> None:
         "--workers", type=_positive_int, default=None, metavar="N", help="worker processes (default: CPUs)"
     )
     study.add_argument("--title", default="", help="the figure's title")
+    _add_quiet(study)
 
 
 def _add_bench(sub) -> None:
@@ -228,9 +229,10 @@ def _add_replay(sub) -> None:
     replay = sub.add_parser(
         "replay", help="open a recording (run folder or .rrd file) in the rerun viewer",
         description="Open a recording in the rerun viewer (its server on 127.0.0.1); without a display,\n"
-        "say so and give the command to run where there is one. With --screenshot T --out FILE.png,\n"
-        "render the viewer headless at sim time T instead (software Vulkan is enough). With --web,\n"
-        "serve rerun's web viewer on 127.0.0.1 and print the URL to open; Ctrl-C stops it.",
+        "say so, name --web and --screenshot, and give the command to run where there is one.\n"
+        "With --screenshot T --out FILE.png, render the viewer headless at sim time T instead\n"
+        "(software Vulkan is enough). With --web, serve rerun's web viewer on 127.0.0.1 and print\n"
+        "the URL to open; Ctrl-C stops it.",
         epilog=_examples("dawr-mj replay runs/paper_position",
                          "dawr-mj replay runs/paper_position --screenshot 4.0 --out release.png",
                          "dawr-mj replay runs/paper_position --web --port 9090"),
@@ -295,6 +297,7 @@ def _add_sweep(sub) -> None:
     sweep.add_argument(
         "--dry-run", action="store_true", help="list the points and an estimated time; run and write nothing"
     )
+    _add_quiet(sweep)
 
 
 def _add_suite(sub) -> None:

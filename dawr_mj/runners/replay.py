@@ -3,7 +3,8 @@
 PATH is a run folder holding `recording.rrd` (what `dawr-mj run` writes) or an `.rrd` file. The
 viewer is a desktop window. Where it cannot open (Linux or BSD without DISPLAY or WAYLAND_DISPLAY,
 e.g. over ssh or in CI; no viewer binary; a viewer that exits with an error) the command fails
-with one line saying why and giving the command to run on a machine that can (exit 2).
+with one line saying why and giving the command to run on a machine that can (exit 2); without a
+display, that line names `--web` and `--screenshot` first, which need none.
 
 `dawr-mj replay PATH --web [--port N]` (`serve_web`) needs no display: rerun serves its web viewer
 over HTTP and the recording over gRPC, and the command prints the URL to open in a browser (it
@@ -53,12 +54,15 @@ VIEWER_BIND = ("--bind", "127.0.0.1")
 ANSI_COLOURS = re.compile(r"\x1b\[[0-9;]*m")  # the colours of rerun's log lines
 
 
+NO_DISPLAY = "no display (DISPLAY and WAYLAND_DISPLAY are not set)"
+
+
 def display_problem() -> str | None:
     """Why no viewer window can open here, or None if it can."""
     has_display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
     # macOS and Windows always have a window server; other systems show windows through X11/Wayland
     if sys.platform not in ("darwin", "win32") and not has_display:
-        return "no display (DISPLAY and WAYLAND_DISPLAY are not set)"
+        return NO_DISPLAY
     if viewer_command() is None:
         return "no rerun viewer found (pip install rerun-sdk provides it)"
     return None
@@ -94,6 +98,11 @@ def replay(path: Path) -> int:
     rrd = open_recording(path)
     elsewhere = f"open it where there is one: rerun {shlex.quote(str(rrd))}"
     problem = display_problem()
+    if problem == NO_DISPLAY:  # --web and --screenshot need no display: they come first
+        given = f"dawr-mj replay {shlex.quote(str(path))}"
+        raise ViewerUnavailable(f"cannot open the viewer here: {problem}; serve it to a browser with "
+                                f"{given} --web, render a frame with {given} --screenshot T --out FILE.png, "
+                                f"or {elsewhere}")
     if problem is not None:
         raise ViewerUnavailable(f"cannot open the viewer here: {problem}; {elsewhere}")
     command = [*viewer_command(), *VIEWER_BIND, str(rrd)]

@@ -3,7 +3,8 @@
 The loop and the writers know nothing of terminals: they call a `Progress` when given one
 (`loop.run_rows(..., progress=...)`, `run.run_experiment`, `run.write_outputs`, `bench.report`)
 and cost nothing without one. `terminal_progress` makes one only when stderr is a terminal and
-`--quiet` was not given, so pipes, files and CI logs see none of it and stdout never changes.
+`--quiet` was not given (`shows_progress`, the rule a sweep's bar of runs follows too), so pipes,
+files and CI logs see none of it and stdout never changes.
 """
 
 from __future__ import annotations
@@ -99,11 +100,17 @@ class TerminalProgress:
         self.close()
 
 
+def shows_progress(quiet: bool = False) -> bool:
+    """Whether a command shows its progress: on a terminal (stderr) and without `--quiet`. Every
+    command decides by this, the bar of simulated time here and a sweep's bar of runs alike."""
+    return not quiet and sys.stderr.isatty()
+
+
 def terminal_progress(
     name: str, duration: float | None = None, *, quiet: bool = False, heading: str = ""
 ) -> contextlib.AbstractContextManager[TerminalProgress | None]:
     """A `TerminalProgress` on stderr to use with `with`; `nullcontext()` (which gives None) when
     `quiet` or when stderr is not a terminal."""
-    if quiet or not sys.stderr.isatty():
+    if not shows_progress(quiet):
         return contextlib.nullcontext()
     return TerminalProgress(name, duration, file=sys.stderr, heading=heading)

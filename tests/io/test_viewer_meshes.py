@@ -20,6 +20,7 @@ from dawr_mj.io.viewer_meshes import (
     CREASE_ANGLE,
     DEFAULT_MAX_FACES,
     MeshConversionError,
+    ViewerMesh,
     default_cache_dir,
     light_glb,
     mesh_bytes,
@@ -247,7 +248,22 @@ def test_a_mesh_trimesh_cannot_convert_stays_the_original_with_a_reason(tmp_path
     assert not light.is_light
     assert light.path == source and source.read_bytes() == UNLOADABLE[name]
     assert light.reason.startswith(("trimesh cannot load it", "it holds no triangles"))
-    assert not (tmp_path / "cache").exists() or not any((tmp_path / "cache").iterdir())
+    # the cache keeps the failure alone (no light copy), and the next call reads it back
+    assert [p.suffix for p in (tmp_path / "cache").iterdir()] == [".failed"]
+    assert light.kept.read_text(encoding="utf-8") == light.reason and not light.known
+    again = viewer_mesh(source, cache_dir=tmp_path / "cache")
+    assert again == ViewerMesh(source, source, light.reason, kept=light.kept, known=True)
+
+
+def test_a_kept_failure_is_tried_again_when_the_source_changes_or_the_entry_is_empty(tmp_path):
+    source = tmp_path / "nothing.stl"
+    source.write_bytes(UNLOADABLE["nothing.stl"])
+    failed = viewer_mesh(source, cache_dir=tmp_path / "cache")
+    failed.kept.write_text("")  # a damaged entry keeps no reason: convert again
+    assert viewer_mesh(source, cache_dir=tmp_path / "cache") == failed
+    source.write_bytes(SMALL_STL.read_bytes())  # now it converts: another key, no failure known
+    light = viewer_mesh(source, cache_dir=tmp_path / "cache")
+    assert light.is_light and light.kept is None and not light.known
 
 
 def test_a_missing_file_stays_itself_with_a_reason(tmp_path):

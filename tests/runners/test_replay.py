@@ -79,13 +79,16 @@ def test_no_rerun_writes_no_recording(run_folders):
 
 
 @pytest.mark.slow
-def test_replay_without_display_fails_with_the_command_to_run_elsewhere(run_folders, no_display):
+def test_replay_without_display_names_web_and_screenshot_then_the_command_to_run_elsewhere(
+        run_folders, no_display):
     base, _, _ = run_folders
     proc = run_cli("replay", str(base["with"]))
     assert proc.returncode == 2, proc.stderr
+    given = f"dawr-mj replay {base['with']}"
     assert proc.stderr == (
         "error: cannot open the viewer here: no display (DISPLAY and WAYLAND_DISPLAY are not set); "
-        f"open it where there is one: rerun {base['with'] / 'recording.rrd'}\n"
+        f"serve it to a browser with {given} --web, render a frame with {given} --screenshot T "
+        f"--out FILE.png, or open it where there is one: rerun {base['with'] / 'recording.rrd'}\n"
     )
 
 

@@ -13,7 +13,8 @@ from dawr_mj.io.viewer_meshes import viewer_mesh
 from dawr_mj.robot.meshes import MeshFile, mesh_files, resolve_uri
 
 _warned: set[Path] = set()
-"""Meshes this process already said it could not lighten: a sweep records the same robot often."""
+"""Meshes this process already said it could not lighten: a sweep records the same robot often
+(and a cache that cannot keep the failure, `ViewerMesh.known`, does not remember it across runs)."""
 
 
 @contextmanager
@@ -96,13 +97,16 @@ def _linear(srgb: float) -> float:
 
 
 def _lightened(path: Path, urdf: Path, link: str) -> Path:
-    """The light copy of the mesh at `path`, or `path` itself (warned once) if none can be made."""
+    """The light copy of the mesh at `path`, or `path` itself if none can be made: warned once per
+    cache (an installed robot's mesh is nothing the user can change; the cache keeps the failure,
+    `ViewerMesh.known`), else once per process."""
     copy = viewer_mesh(path)
-    if not copy.is_light and path not in _warned:
+    if not copy.is_light and not copy.known and path not in _warned:
         _warned.add(path)
+        once = f"; said once ({copy.kept} keeps it)" if copy.kept is not None else ""
         print(
             f"warning: {urdf}: link '{link}': mesh {path} goes into the recording as it is, not as a "
-            f"light copy ({copy.reason})",
+            f"light copy ({copy.reason}){once}",
             file=sys.stderr,
         )
     return copy.path

@@ -12,6 +12,7 @@ from dawr_mj.runners.commands.exits import EXIT_OK, stopped, terminate_as_interr
 def sweep(args) -> int:
     from dawr_mj.runners.sweep.runner import plan_sweep, run_sweep
     from dawr_mj.runners.sweep.spec import load_sweep
+    from dawr_mj.sim.progress import shows_progress
 
     spec = load_sweep(args.spec)
     if args.dry_run:
@@ -27,6 +28,7 @@ def sweep(args) -> int:
                 workers=args.workers,
                 address=args.address,
                 resume=args.resume,
+                progress=shows_progress(args.quiet),
                 overrides=args.overrides,
                 limit=args.limit,
                 batch=args.batch,
@@ -42,12 +44,13 @@ def sweep(args) -> int:
 def study(args) -> int:
     from dawr_mj.runners.sweep.runner import run_study
     from dawr_mj.runners.sweep.spec import load_sweep
+    from dawr_mj.sim.progress import shows_progress
 
     specs = [load_sweep(path) for path in args.specs]
     try:
         with terminate_as_interrupt():
             reports = run_study(specs, root=args.root, figure=args.figure, workers=args.workers,
-                                title=args.title)
+                                title=args.title, progress=shows_progress(args.quiet))
     except KeyboardInterrupt as stop:
         what, code = stopped(stop)
         print(f"{what}: the finished runs are kept under {args.root}; run the same command again",

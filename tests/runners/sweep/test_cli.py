@@ -8,7 +8,7 @@ import pytest
 
 from dawr_mj.runners.sweep.runner import plan_sweep, run_sweep
 from dawr_mj.runners.sweep.spec import load_sweep
-from tests.conftest import run_cli
+from tests.conftest import run_cli, run_cli_on_terminal
 from tests.runners.sweep.test_runner import write_spec
 
 # listed against the grain (descending values, daw before none): the table must not follow the listing
@@ -52,6 +52,7 @@ def test_limit_then_resume_gives_the_table_of_the_whole_sweep(full, tmp_path):
     proc = run_cli("sweep", str(spec), "--out", str(out), "--workers", "1", "--limit", "2")
     assert proc.returncode == 0, proc.stderr
     assert "2 of 4 points (0 already done, 2 run" in proc.stdout
+    assert BAR not in proc.stderr  # stderr is a pipe here: no bar drawn into it
     # the first two points in the spec's order: coulomb 30 (listed first) with both disturbances
     assert [(r["plant.friction.coulomb"], r["disturbances.0.value"]) for r in _rows(out)][::3] == [
         (30.0, 80.0), (30.0, 98.0)]
@@ -63,6 +64,22 @@ def test_limit_then_resume_gives_the_table_of_the_whole_sweep(full, tmp_path):
     proc = run_cli("sweep", str(spec), "--out", str(out), "--resume", "--limit", "1")
     assert proc.returncode == 0 and "1 of 4 points (1 already done, 0 run" in proc.stdout, proc.stderr
     assert (out / "results.parquet").read_bytes() == (reference / "results.parquet").read_bytes()
+
+
+BAR = "%|"
+"""What tqdm's bar of runs draws (`spec: 50%|#####     | 1/2 [...]`)."""
+
+
+@pytest.mark.slow
+def test_the_bar_of_runs_is_drawn_on_a_terminal_only_and_not_with_quiet(tmp_path):
+    spec = _spec(tmp_path)
+    shown = run_cli_on_terminal("sweep", str(spec), "--out", str(tmp_path / "shown"), "--workers", "1",
+                                "--limit", "1")
+    quiet = run_cli_on_terminal("sweep", str(spec), "--out", str(tmp_path / "quiet"), "--workers", "1",
+                                "--limit", "1", "--quiet")
+    assert shown.returncode == quiet.returncode == 0, shown.stderr + quiet.stderr
+    assert BAR in shown.stderr and "1/1" in shown.stderr
+    assert BAR not in quiet.stderr
 
 
 @pytest.fixture(scope="module")

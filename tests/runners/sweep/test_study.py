@@ -26,6 +26,7 @@ def test_a_study_runs_each_sweep_and_draws_them_side_by_side(tmp_path):
             "--workers", "1")
     done = run_cli(*args)
     assert done.returncode == 0, done.stderr
+    assert "%|" not in done.stderr  # stderr is a pipe: no bar of runs (`sim.progress.shows_progress`)
     assert f"wrote {figure}" in done.stdout
     axes = (("noise", "sensing.position_noise", [1.0e-5, 1.0e-4]), ("delay", "sensing.delay", [0, 2]))
     for name, key, values in axes:
