@@ -2,10 +2,10 @@
 
 `dawr-mj suite --readme README.md` runs the suite as usual and then writes, beside that README:
 
-    docs/suite/league.md             the full league table (the suite's league.md)
+    docs/suite/league.md             the whole league, a section per metric (the suite's league.md)
     docs/figures/suite_heatmap.png   the heatmap (the suite's suite_heatmap.png)
-    README.md                        between its markers only: the overshoot and deviation tables,
-                                     the link to the full table and the heatmap
+    README.md                        between its markers only: league.md's overshoot and deviation
+                                     tables, the link to league.md and the heatmap
 
 The README holds the generated part between `BEGIN` and `END`, each alone on its line, once;
 everything outside them is the authors' and stays byte for byte. A README without the markers,
@@ -30,9 +30,8 @@ GENERATED_NOTE = "<!-- written by `dawr-mj suite --readme README.md`: change the
 LEAGUE_DOC = Path("docs") / "suite" / "league.md"
 """Where the full league table goes, relative to the README's folder (the block links to it)."""
 HEATMAP_DOC = Path("docs") / "figures" / "suite_heatmap.png"
-README_METRICS = (("overshoot", "overshoot"),
-                  ("tracking_deviation", "deviation from the twin, ||y - y_twin||_2"))
-"""The metrics the README shows, one table each (the full table has them all)."""
+README_METRICS = ("overshoot", "tracking_deviation")
+"""The metrics the README shows, one table each (league.md has them all)."""
 
 
 def readme_span(path: Path, text: str) -> tuple[int, int]:
@@ -74,24 +73,19 @@ def check_publishable(readme: Path) -> None:
 
 
 def readme_block(suite) -> str:
-    """What goes between the markers: per `README_METRICS` a table (one row per scenario, its
-    output in brackets; one column per law), then the links to the full table and the heatmap."""
-    from dawr_mj.runners.suite.table import cell_text
+    """What goes between the markers: per `README_METRICS` the table of league.md's section
+    (`league.metric_table`: a row per scenario, a column per law, the best in bold), then the links
+    to the full table and the heatmap."""
+    from dawr_mj.runners.suite.league import heading, metric_table
 
-    labels = suite.row_labels()
     form = "short form" if suite.short else "full form"
     lines = [GENERATED_NOTE, ""]
-    for metric, title in README_METRICS:
-        lines += [f"**{title}** (suite version {SUITE_VERSION}, {form}; `NAME+tanh`: NAME with the "
-                  "smoothed friction estimate)", "",
-                  "| scenario (output) | " + " | ".join(labels) + " |",
-                  "|---|" + "---:|" * len(labels)]
-        for result in suite.scenarios:
-            cells = [cell_text(suite.value(result, label, metric)) for label in labels]
-            lines.append(f"| {result.scenario.name} ({result.scenario.joint}) | " + " | ".join(cells) + " |")
-        lines.append("")
-    lines += [f"Every number of the full table: [{LEAGUE_DOC.as_posix()}]({LEAGUE_DOC.as_posix()}).", "",
-              f"![benchmark suite: distance from the twin]({HEATMAP_DOC.as_posix()})", ""]
+    for metric in README_METRICS:
+        lines += [f"**{heading(metric)}** (suite version {SUITE_VERSION}, {form}; y: the output's unit; "
+                  "`NAME+tanh`: NAME with the smoothed friction estimate; `(best)`: the law to its left at "
+                  "its best setting; bold: the best law)", "", *metric_table(suite, metric), ""]
+    lines += [f"Every metric, the settings and the scenarios: [{LEAGUE_DOC.as_posix()}]({LEAGUE_DOC.as_posix()}).",
+              "", f"![benchmark suite: distance from the twin]({HEATMAP_DOC.as_posix()})", ""]
     return "\n".join(lines)
 
 

@@ -1,7 +1,8 @@
 """`dawr-mj suite` end to end: choose, plan, run, write the tables, publish into a README.
 
-The parts live beside it: the suite's scenarios, plans and results (`definition`), its tables and
-heatmap (`table`), its README section (`publish`); this module runs them in order.
+The parts live beside it: the suite's scenarios, plans and results (`definition`), its league as
+people read it (`league`), its files and heatmap (`table`), its README section (`publish`); this
+module runs them in order.
 """
 
 from __future__ import annotations
@@ -27,10 +28,10 @@ from dawr_mj.runners.suite.table import planned_files, write_tables
 
 def run_suite(out: Path, *, laws: Sequence[str] | None = None, scenarios: Sequence[str] | None = None,
               short: bool = False, folder: Path = SUITE_DIR, progress: Callable[[str], None] | None = None,
-              readme: Path | None = None) -> list[Path]:
-    """Run the suite (see the module doc) and write its files into `out`; returns their paths.
-    With `readme`, also publish it there (`publish`: the README, its markers and its folders are
-    checked first).
+              readme: Path | None = None) -> tuple[SuiteResult, list[Path]]:
+    """Run the suite (see the module doc) and write its files into `out`; returns the suite and
+    the paths written. With `readme`, also publish it there (`publish`: the README, its markers and
+    its folders are checked first).
 
     Every name is checked and every scenario built before anything runs; `out` is held from then
     on (`RunFolder`: a second suite into it is refused at once, and so is a file at one of the
@@ -60,8 +61,8 @@ def run_suite(out: Path, *, laws: Sequence[str] | None = None, scenarios: Sequen
             raise write_error(out, exc) from None
     written = [Path(out) / name for name in names]
     if readme is None:
-        return written
+        return suite, written
     try:
-        return written + publish(suite, Path(out), readme)
+        return suite, written + publish(suite, Path(out), readme)
     except OSError as exc:
         raise write_error(Path(readme).parent, exc) from None

@@ -1,4 +1,5 @@
-"""The benchmark suite's files: the league table (Markdown, CSV), the heatmap, suite.json and timing.json.
+"""The benchmark suite's files: the league table (Markdown, `league`; CSV), the heatmap, suite.json
+and timing.json.
 
 Every file but timing.json is a function of the suite's results alone (no times, no absolute
 paths), so the same suite gives the same league.md, league.csv, suite.json and heatmap byte for
@@ -16,24 +17,19 @@ import numpy as np
 
 from dawr_mj.artifacts import write_atomic, write_json
 from dawr_mj.conventions import TWIN
-from dawr_mj.runners.suite.definition import BEST_CRITERION, SCANS, SUITE_VERSION, TABLE_METRICS, SuiteResult
+from dawr_mj.runners.suite.definition import BEST_CRITERION, SUITE_VERSION, TABLE_METRICS, SuiteResult
+from dawr_mj.runners.suite.league import league_markdown, unit
 
 LEAGUE_MD, LEAGUE_CSV, SUITE_JSON, HEATMAP = "league.md", "league.csv", "suite.json", "suite_heatmap.png"
 TIMING = "timing.json"
 
-UNITS = {"overshoot": "{y}", "peak_error_after_release": "{y}", "iae": "{y} s", "error_at_release": "{y}",
-         "settling_time": "s", "tracking_deviation": "{y} s^0.5", "J": "{y}^2 s^3"}
-"""Each table metric's unit, {y} the scenario's output unit."""
-SHORT_NAMES = {"overshoot": "overshoot", "peak_error_after_release": "peak err after rel.", "iae": "IAE",
-               "error_at_release": "error at rel.", "settling_time": "settling", "tracking_deviation":
-               "dev. from twin", "J": "J (DAW's objective)"}
-"""The Markdown table's column names (the CSV keeps the metric names)."""
-OBJECTIVE_NOTE = ("J (eq. 12, the integrator state's distance from the twin's) is DAW's own design "
-                  "objective: Theorem 1 makes it zero for DAW, so it is no neutral score.")
+
+METRICS_SUFFIX = ".metrics.json"
+"""Each scenario's metrics.json is NAME.metrics.json."""
 
 
 def metrics_file(name: str) -> str:
-    return f"{name}.metrics.json"
+    return f"{name}{METRICS_SUFFIX}"
 
 
 def planned_files(scenarios: list[str]) -> list[str]:
@@ -54,53 +50,6 @@ def write_tables(suite: SuiteResult, folder: Path) -> list[str]:
     return planned_files([result.scenario.name for result in suite.scenarios])
 
 
-def _unit(metric: str, unit: str) -> str:
-    return UNITS[metric].format(y=unit)
-
-
-def cell_text(value: float) -> str:
-    """A table value as the Markdown tables show it: 3 significant digits, `-` if undefined."""
-    return "-" if not math.isfinite(value) else f"{value:.3g}"
-
-
-def league_markdown(suite: SuiteResult) -> str:
-    """One row per law, one column group per scenario (its metrics, then the setting)."""
-    header, rule = ["law"], ["---"]
-    for result in suite.scenarios:
-        name = result.scenario.name
-        header += [f"{name}: {SHORT_NAMES[m]} [{_unit(m, result.unit)}]" for m in TABLE_METRICS]
-        header.append(f"{name}: setting")
-        rule += ["---:"] * len(TABLE_METRICS) + ["---"]
-    lines = [f"# Benchmark suite, version {SUITE_VERSION}{' (short form)' if suite.short else ''}", "",
-             "| " + " | ".join(header) + " |", "|" + "|".join(rule) + "|"]
-    for label in suite.row_labels():
-        cells = [label]
-        for result in suite.scenarios:
-            cells += [cell_text(suite.value(result, label, m)) for m in TABLE_METRICS]
-            cells.append(result.settings[label])
-        lines.append("| " + " | ".join(cells) + " |")
-    lines += ["", *_notes(suite)]
-    return "\n".join(lines) + "\n"
-
-
-def _notes(suite: SuiteResult) -> list[str]:
-    scans = "; ".join(f"{scan.law}: {scan.symbol} ({scan.parameter})"
-                      for scan in SCANS if scan.law in suite.laws)
-    notes = [
-        "Each scenario's numbers are those of the output its file names (`# suite-joint:`): "
-        + ", ".join(f"{r.scenario.name}: {r.scenario.joint}" for r in suite.scenarios) + ".",
-        "Every value is the run's metrics.json value (`NAME.metrics.json`; error at rel. is e = y - y_d at "
-        "the release sample, 0 without a release). `-`: undefined (never settled, or diverged).",
-        OBJECTIVE_NOTE,
-    ]
-    if scans:
-        notes.append(f"`LAW (best)`: the baseline at the value of its scan ({scans}) with the smallest "
-                     f"{BEST_CRITERION} from the twin on that scenario; the setting column says which.")
-    notes.append("What each scenario tests:")
-    notes += [f"- {r.scenario.name}: {r.scenario.what}" for r in suite.scenarios]
-    return notes
-
-
 def league_csv(suite: SuiteResult) -> str:
     """The same table for programs: full precision, empty for undefined, one header row."""
     buffer = io.StringIO()
@@ -108,7 +57,7 @@ def league_csv(suite: SuiteResult) -> str:
     header = ["law"]
     for result in suite.scenarios:
         name = result.scenario.name
-        header += [f"{name}/{m} [{_unit(m, result.unit)}]" for m in TABLE_METRICS] + [f"{name}/setting"]
+        header += [f"{name}/{m} [{unit(m, result.unit)}]" for m in TABLE_METRICS] + [f"{name}/setting"]
     writer.writerow(header)
     for label in suite.row_labels():
         row = [label]

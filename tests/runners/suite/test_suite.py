@@ -33,9 +33,10 @@ from dawr_mj.runners.suite.definition import (
     suite_laws,
     suite_scenarios,
 )
+from dawr_mj.runners.suite.league import BEST, METRICS, best_laws, cell_text, heading, mean_ranks, metric_table
 from dawr_mj.runners.suite.table import heatmap_matrix
 from dawr_mj.spec.loading import load_scenario
-from tests.conftest import run_cli
+from tests.conftest import run_cli, run_cli_on_terminal
 
 FILES = sorted(p.stem for p in SUITE_DIR.glob("*.yaml"))
 NAMES = list(suite_scenarios())
@@ -82,11 +83,45 @@ def test_the_short_suite_writes_every_file_with_a_row_per_law_and_a_group_per_sc
         columns = [c.split("/")[1].split(" [")[0] for c in header if c.startswith(f"{name}/")]
         assert columns == [*TABLE_METRICS, "setting"]
     markdown = (out / "league.md").read_text()
-    table_lines = [line for line in markdown.splitlines() if line.startswith("| ")]
-    assert len(table_lines) == 1 + len(expected_rows)  # the header and one line per row
-    assert "J (DAW's objective)" in table_lines[0] and "DAW's own design objective" in markdown
-    assert f"version {SUITE_VERSION} (short form)" in markdown
+    assert f"version {SUITE_VERSION} (short form)" in markdown and "DAW's own design objective" in markdown
+    sections = markdown.split("\n## ")[1:]
+    assert [section.splitlines()[0] for section in sections[:len(TABLE_METRICS)]] == [
+        heading(metric) for metric in TABLE_METRICS]  # a section per metric, in the CSV's order
+    for metric, section in zip(TABLE_METRICS, sections, strict=False):
+        table = [line for line in section.splitlines() if line.startswith("| ")]
+        twin = [] if metric in ("tracking_deviation", "J") else [TWIN]  # 0 by definition there: no column
+        shown = [label for label in expected_rows if label != TWIN]
+        headers = [BEST if label.endswith("(best)") else label for label in [*shown, *twin]]
+        assert table[0] == "| scenario (y) | " + " | ".join(headers) + " |"
+        assert [line.split(" | ")[0] for line in table[1:]] == [
+            f"| {name} ({document['unit']})" for name, document in zip(NAMES, _scenarios(out), strict=True)]
+        assert max(map(len, table)) <= 145, metric  # one table of ~130 columns, not one of 129 columns
     assert (out / "suite_heatmap.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _scenarios(out) -> list[dict]:
+    return json.loads((out / "suite.json").read_text())["scenarios"]
+
+
+@pytest.mark.slow
+def test_the_suite_prints_each_law_s_mean_rank_per_metric_in_100_columns(short_suite):
+    out, result = short_suite
+    lines = result.stdout.splitlines()
+    assert max(map(len, lines)) <= 100
+    assert lines[0].startswith(f"Benchmark suite v{SUITE_VERSION} (short form): each law's mean rank over "
+                               f"{len(NAMES)} scenarios")
+    header = next(line for line in lines if line.startswith("law "))
+    assert header.split() == ["law", *" ".join(METRICS[m].column for m in TABLE_METRICS).split()]
+    rows = {line[:15].strip(): line[15:].split() for line in lines[lines.index(header) + 2:][:9]}
+    laws = [label for label in SuiteResult([], LAWS, True, 0.0).row_labels() if label != TWIN]
+    assert list(rows) == laws and TWIN not in result.stdout.split("reference")[0]
+    for column in range(len(TABLE_METRICS)):  # one best (or tied best) per column, the smallest mean
+        cells = [rows[law][column] for law in laws]
+        best = min(float(cell.rstrip("*")) for cell in cells)
+        assert {float(c.rstrip("*")) for c in cells if c.endswith("*")} == {best}
+        assert all(1.0 <= float(cell.rstrip("*")) <= len(laws) for cell in cells)
+    assert f"wrote {len(NAMES)} NAME.metrics.json in {out}" in result.stdout
+    assert not any(line.startswith(f"wrote {out / NAMES[0]}") for line in lines)  # not one line each
 
 
 @pytest.mark.slow
@@ -133,11 +168,12 @@ def test_a_best_baseline_is_never_worse_than_its_default_on_the_criterion(short_
 
 @pytest.mark.slow
 def test_subsets_run_only_what_they_name_and_the_same_suite_gives_the_same_files(tmp_path):
-    args = ["suite", "--short", "--laws", "daw,none", "--scenarios", "ur5_payload,two_link_step", "-q"]
+    args = ["suite", "--short", "--laws", "daw,none", "--scenarios", "ur5_payload,two_link_step"]
     first, second = tmp_path / "a", tmp_path / "b"
     for out in (first, second):
         result = run_cli(*args, "--out", str(out))
         assert result.returncode == 0, result.stderr
+        assert "1 of 2" not in result.stderr  # no progress into a pipe, --quiet or not
     header, rows = _table(first)
     assert list(rows) == ["daw", "none", TWIN]  # no baseline: no scan rows
     assert list(dict.fromkeys(c.split("/")[0] for c in header[1:])) == ["ur5_payload", "two_link_step"]
@@ -149,6 +185,16 @@ def test_subsets_run_only_what_they_name_and_the_same_suite_gives_the_same_files
     text = (first / "suite.json").read_text()  # nothing of where or when it ran
     assert str(tmp_path) not in text and "seconds" not in text
     assert json.loads((first / "timing.json").read_text())["seconds"] > 0
+
+
+@pytest.mark.slow
+def test_on_a_terminal_the_suite_names_each_scenario_as_it_starts_but_not_with_quiet(tmp_path):
+    args = ["suite", "--short", "--laws", "none", "--scenarios", "paper_position,paper_position+tanh"]
+    shown = run_cli_on_terminal(*args, "--out", str(tmp_path / "shown"))
+    quiet = run_cli_on_terminal(*args, "--out", str(tmp_path / "quiet"), "--quiet")
+    assert shown.returncode == quiet.returncode == 0, shown.stderr + quiet.stderr
+    assert shown.stderr.splitlines() == ["1 of 2: paper_position", "2 of 2: paper_position+tanh"]
+    assert quiet.stderr == "" and shown.stdout.replace("shown", "quiet") == quiet.stdout
 
 
 @pytest.mark.slow
@@ -293,6 +339,44 @@ def test_the_heatmap_divides_each_scenario_by_its_largest_deviation(laws, column
             assert np.allclose(matrix[:, j][np.isfinite(matrix[:, j])], column / column.max())
 
 
+def _suite_of(metric: str, columns: list[list[float]]) -> SuiteResult:
+    """A suite of `none`, `daw`, `conditional` (rows of each column: one scenario each) with these
+    values of `metric`, the twin at 0.5."""
+    suite = _synthetic_suite(np.zeros((3, len(columns))))
+    for result, column in zip(suite.scenarios, columns, strict=True):
+        for law, value in zip(suite.laws, column, strict=True):
+            result.values[law][metric] = value
+        result.values[TWIN][metric] = 0.5
+    return suite
+
+
+def test_the_best_law_is_the_smallest_magnitude_never_the_twin_nor_undefined_nor_a_tie_of_all():
+    suite = _suite_of("error_at_release", [[-0.1, 0.2, -0.3], [math.nan, 0.4, 0.4], [0.7, 0.7, 0.7],
+                                           [math.nan, math.nan, math.nan]])
+    best = [best_laws(suite, result, "error_at_release") for result in suite.scenarios]
+    assert best == [{"none"}, {"daw", "conditional"}, set(), set()]  # the twin's 0.5 never counts
+    table = metric_table(suite, "error_at_release")
+    assert table[0] == "| scenario (y) | none | daw | conditional | unsaturated |"
+    assert table[2] == "| s0 (m) | **-0.1** | 0.2 | -0.3 | 0.5 |"
+    assert table[3] == "| s1 (m) | - | **0.4** | **0.4** | 0.5 |" and "**" not in table[4] + table[5]
+
+
+def test_a_law_s_rank_is_its_place_per_scenario_averaged_ties_sharing_undefined_last():
+    suite = _suite_of("overshoot", [[3.0, 1.0, 2.0], [1.0, 1.0, math.nan], [math.nan, math.nan, 5.0]])
+    ranks = {law: by_metric["overshoot"] for law, by_metric in mean_ranks(suite).items()}
+    # s0: 3, 1, 2; s1: 1.5, 1.5, 3; s2: 2.5, 2.5, 1
+    assert ranks == {"none": pytest.approx(7 / 3), "daw": pytest.approx(5 / 3), "conditional": 2.0}
+    assert TWIN not in mean_ranks(suite)
+
+
+@pytest.mark.parametrize(("value", "text"), [
+    (0.0, "0"), (451.0, "451"), (0.0448, "0.0448"), (6.56e-05, "6.56e-5"), (-0.000133, "-1.33e-4"),
+    (3.81e-10, "3.81e-10"), (12345.0, "1.23e4"), (math.nan, "-"), (math.inf, "-"),
+])
+def test_a_cell_has_three_significant_digits_and_a_short_exponent(value, text):
+    assert cell_text(value) == text
+
+
 def test_the_suite_takes_its_laws_from_the_registry():
     assert suite_laws()[: len(LAWS)] == LAWS and "mraw" in LAWS
 
@@ -414,9 +498,11 @@ def test_readme_publishes_the_tables_between_the_markers_and_the_docs_beside_it(
     assert text.startswith(before + "<!-- suite:begin -->\n")
     assert text.endswith("<!-- suite:end -->\n" + after)
     block = text[len(before):len(text) - len(after)]
-    assert "| scenario (output) | none | daw | unsaturated |" in block
-    assert "| two_link_step (shoulder) |" in block and "| two_link_step+tanh (shoulder) |" in block
+    assert "| scenario (y) | none | daw | unsaturated |" in block  # overshoot: the twin's beside the laws'
+    assert "| scenario (y) | none | daw |\n" in block  # the deviation from the twin: no column of zeros
+    assert "| two_link_step (rad) |" in block and "| two_link_step+tanh (rad) |" in block
     assert block.count("|---|") == 2 and "short form" in block  # overshoot and deviation
+    assert f"**{heading('overshoot')}**" in block and f"**{heading('tracking_deviation')}**" in block
     assert "](docs/suite/league.md)" in block and "](docs/figures/suite_heatmap.png)" in block
     # published again: the same README (the generated part replaced, not appended)
     again = run_cli(*PUBLISH, "--out", str(tmp_path / "out"), "--readme", str(readme))
