@@ -157,7 +157,8 @@ def viewer_mesh(
     try:
         return ViewerMesh(source, _store(folder, f"{key}-{_digest(glb)}.glb", glb))
     except OSError as failure:
-        return ViewerMesh(source, source, f"no folder to write its light copy in ({failure.strerror or failure})")
+        reason = f"no folder to write its light copy in ({failure.strerror or failure})"
+        return ViewerMesh(source, source, reason)
 
 
 def mesh_bytes(

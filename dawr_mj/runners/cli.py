@@ -305,8 +305,9 @@ def _add_suite(sub) -> None:
         "suite", help="the benchmark suite: every law on every suite scenario, a league table",
         description="Run every law (built-ins and plugins) on every scenario of scenarios/suite/,\n"
         "and each file's variants (NAME+VARIANT), the baselines also at their best setting per\n"
-        "scenario, and write DIR/league.md, league.csv, suite_heatmap.png, suite.json,\n"
-        "timing.json and each scenario's NAME.metrics.json.",
+        "scenario; print each law's mean rank per metric, and write DIR/league.md (a table per\n"
+        "metric), league.csv, suite_heatmap.png, suite.json, timing.json and each scenario's\n"
+        "NAME.metrics.json.",
         epilog=_examples("dawr-mj suite --out runs/suite",
                          "dawr-mj suite --short --laws none,daw,backcalc "
                          "--scenarios paper_position,paper_position+tanh",

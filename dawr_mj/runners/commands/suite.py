@@ -31,5 +31,6 @@ def suite(args) -> int:
         if path not in per_scenario:
             print(f"wrote {path}")
         elif path == per_scenario[0]:  # the suite's own files first, then these in one line
-            print(f"wrote {len(per_scenario)} NAME{METRICS_SUFFIX} in {Path(args.out)} (each scenario's runs)")
+            print(f"wrote {len(per_scenario)} NAME{METRICS_SUFFIX} in {Path(args.out)} "
+                  "(each scenario's runs)")
     return EXIT_OK

@@ -2,10 +2,12 @@
 
 `dawr-mj suite` runs the scenarios of `scenarios/suite/` (`SUITE_VERSION`), each once, with every
 law of the registry (the built-ins, registered and installed plugins) as rows of one batch beside
-the unsaturated twin, and writes into DIR (`suite_run.run_suite` runs it, `suite_table` formats the
-files):
+the unsaturated twin, prints each law's mean rank per metric (`league.league_summary`) and writes
+into DIR (`runner.run_suite` runs it, `table` writes the files, `league` formats what people read):
 
-    DIR/league.md, league.csv   one row per law, one column group per scenario (`TABLE_METRICS`)
+    DIR/league.md               a section per metric (`TABLE_METRICS`): a row per scenario, a
+                                column per law, the best in bold (`league.league_markdown`)
+    DIR/league.csv              one row per law, one column group per scenario (`TABLE_METRICS`)
     DIR/suite_heatmap.png       laws x scenarios: tracking_deviation from the twin, per scenario
                                 divided by its largest value among the rows shown
     DIR/suite.json              version, scenarios, laws, every table value (byte-stable: no times,

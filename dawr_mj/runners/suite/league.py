@@ -2,9 +2,10 @@
 and the mean ranks `dawr-mj suite` prints.
 
 A metric's section is one table: a row per scenario (its output's unit y in brackets; which
-output it is, the notes say), a column per row of the league (the laws, each scanned baseline's best right after it,
-the twin last), the best law of each scenario in bold. It stays within about 120 columns however
-many scenarios the suite has; the full vector of one scenario is in league.csv and suite.json.
+output that is, the scenarios section says), a column per row of the league (the laws, each
+scanned baseline's best right after it as `(best)`, the twin last), the best law of each scenario
+in bold. Its width grows with the laws, not the scenarios: about 130 columns for the nine rows of
+the built-ins, where league.csv's one table has 129 columns of values.
 
 "Best" is the smallest magnitude (error_at_release is signed, the rest are >= 0) among the laws:
 the twin is the reference every law is measured against, not one of them, and an undefined value
@@ -26,6 +27,7 @@ from dawr_mj.runners.suite.definition import (
     SCANS,
     SUITE_VERSION,
     TABLE_METRICS,
+    ScenarioResult,
     SuiteResult,
     best_label,
 )
@@ -86,7 +88,7 @@ def laws_of(suite: SuiteResult) -> list[str]:
     return [label for label in suite.row_labels() if label != TWIN]
 
 
-def best_laws(suite: SuiteResult, result, metric: str) -> set[str]:
+def best_laws(suite: SuiteResult, result: ScenarioResult, metric: str) -> set[str]:
     """The laws with the smallest defined magnitude of `metric` on one scenario (ties: each);
     none when every law has the same (the metric does not tell them apart there)."""
     orders = {label: _order(suite.value(result, label, metric)) for label in laws_of(suite)}
@@ -126,9 +128,8 @@ def league_markdown(suite: SuiteResult) -> str:
              "One section per metric: a row per scenario (y, the unit of the output it is read at, in "
              "brackets), a column per law; the best law of each scenario in **bold** (the smallest "
              f"magnitude; `{TWIN}` is the reference, never bold, and has no column where the metric is "
-             f"its distance from it); `{BEST}`: the law to its left at its "
-             "best setting (the settings section says which). Every value at full precision: league.csv "
-             "and suite.json.", ""]
+             f"its distance from it); `{BEST}`: the law to its left at its best setting (the settings "
+             "section says which). Every value at full precision: league.csv and suite.json.", ""]
     for metric in TABLE_METRICS:
         lines += [f"## {heading(metric)}", "", *metric_table(suite, metric), ""]
     scanned = [scan.law for scan in SCANS if scan.law in suite.laws]
@@ -153,7 +154,8 @@ def _notes(suite: SuiteResult) -> list[str]:
                       for scan in SCANS if scan.law in suite.laws)
     notes = [
         "Every value is the run's metrics.json value (`NAME.metrics.json`; the error at the release is "
-        "e = y - y_d at the release sample, 0 without a release). `-`: undefined (never settled, or diverged).",
+        "e = y - y_d at the release sample, 0 without a release). `-`: undefined (never settled, or "
+        "diverged).",
         OBJECTIVE_NOTE,
     ]
     if scans:
@@ -193,9 +195,10 @@ def league_summary(suite: SuiteResult) -> str:
         rows.append(cells)
     widths = [max(len(row[i]) for row in [header, *rows]) for i in range(len(header))]
 
-    def line(cells: list[str]) -> str:
-        return "  ".join([cells[0].ljust(widths[0]), *(c.rjust(w) for c, w in zip(cells[1:], widths[1:],
-                                                                                  strict=True))]).rstrip()
+    def line(cells: list[str]) -> str:  # the law left-aligned, the ranks right-aligned
+        aligned = [cell.rjust(width) if i else cell.ljust(width)
+                   for i, (cell, width) in enumerate(zip(cells, widths, strict=True))]
+        return "  ".join(aligned).rstrip()
 
     form = "short form" if suite.short else "full form"
     lines = [f"Benchmark suite v{SUITE_VERSION} ({form}): each law's mean rank over {len(suite.scenarios)} "

@@ -84,7 +84,8 @@ def readme_block(suite) -> str:
         lines += [f"**{heading(metric)}** (suite version {SUITE_VERSION}, {form}; y: the output's unit; "
                   "`NAME+tanh`: NAME with the smoothed friction estimate; `(best)`: the law to its left at "
                   "its best setting; bold: the best law)", "", *metric_table(suite, metric), ""]
-    lines += [f"Every metric, the settings and the scenarios: [{LEAGUE_DOC.as_posix()}]({LEAGUE_DOC.as_posix()}).",
+    league = LEAGUE_DOC.as_posix()
+    lines += [f"Every metric, the settings and the scenarios: [{league}]({league}).",
               "", f"![benchmark suite: distance from the twin]({HEATMAP_DOC.as_posix()})", ""]
     return "\n".join(lines)
 

@@ -33,7 +33,15 @@ from dawr_mj.runners.suite.definition import (
     suite_laws,
     suite_scenarios,
 )
-from dawr_mj.runners.suite.league import BEST, METRICS, best_laws, cell_text, heading, mean_ranks, metric_table
+from dawr_mj.runners.suite.league import (
+    BEST,
+    METRICS,
+    best_laws,
+    cell_text,
+    heading,
+    mean_ranks,
+    metric_table,
+)
 from dawr_mj.runners.suite.table import heatmap_matrix
 from dawr_mj.spec.loading import load_scenario
 from tests.conftest import run_cli, run_cli_on_terminal
