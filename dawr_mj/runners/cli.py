@@ -217,6 +217,7 @@ def _add_study(sub) -> None:
         "--workers", type=_positive_int, default=None, metavar="N", help="worker processes (default: CPUs)"
     )
     study.add_argument("--title", default="", help="the figure's title")
+    _add_quiet(study)
 
 
 def _add_bench(sub) -> None:
@@ -247,9 +248,10 @@ def _add_replay(sub) -> None:
     replay = sub.add_parser(
         "replay", help="open a recording (run folder or .rrd file) in the rerun viewer",
         description="Open a recording in the rerun viewer (its server on 127.0.0.1); without a display,\n"
-        "say so and give the command to run where there is one. With --screenshot T --out FILE.png,\n"
-        "render the viewer headless at sim time T instead (software Vulkan is enough). With --web,\n"
-        "serve rerun's web viewer on 127.0.0.1 and print the URL to open; Ctrl-C stops it.",
+        "say so, name --web and --screenshot, and give the command to run where there is one.\n"
+        "With --screenshot T --out FILE.png, render the viewer headless at sim time T instead\n"
+        "(software Vulkan is enough). With --web, serve rerun's web viewer on 127.0.0.1 and print\n"
+        "the URL to open; Ctrl-C stops it.",
         epilog=_examples("dawr-mj replay runs/paper_position",
                          "dawr-mj replay runs/paper_position --screenshot 4.0 --out release.png",
                          "dawr-mj replay runs/paper_position --web --port 9090"),
@@ -314,6 +316,7 @@ def _add_sweep(sub) -> None:
     sweep.add_argument(
         "--dry-run", action="store_true", help="list the points and an estimated time; run and write nothing"
     )
+    _add_quiet(sweep)
 
 
 def _add_suite(sub) -> None:
@@ -321,8 +324,9 @@ def _add_suite(sub) -> None:
         "suite", help="the benchmark suite: every law on every suite scenario, a league table",
         description="Run every law (built-ins and plugins) on every scenario of scenarios/suite/,\n"
         "and each file's variants (NAME+VARIANT), the baselines also at their best setting per\n"
-        "scenario, and write DIR/league.md, league.csv, suite_heatmap.png, suite.json,\n"
-        "timing.json and each scenario's NAME.metrics.json.",
+        "scenario; print each law's mean rank per metric, and write DIR/league.md (a table per\n"
+        "metric), league.csv, suite_heatmap.png, suite.json, timing.json and each scenario's\n"
+        "NAME.metrics.json.",
         epilog=_examples("dawr-mj suite --out runs/suite",
                          "dawr-mj suite --short --laws none,daw,backcalc "
                          "--scenarios paper_position,paper_position+tanh",
