@@ -74,9 +74,10 @@ def test_the_ur5_run_warns_on_stderr_and_notes_condition_11_in_its_header(ur5_ru
     out, proc = ur5_run
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == ELBOW_WARNING + "\n"  # piped: the warning, and no progress
-    heading = proc.stdout.splitlines()[:3]
+    heading = proc.stdout.replace("\n  ", " ").splitlines()[:3]  # the heading's lines, unwrapped
     assert heading[2] == ("condition (11) holds on elbow_joint (d_M 200 > margin 132.1 N m): saturation "
                           "expected, the case anti-windup is for")
+    assert max(map(len, proc.stdout.splitlines())) <= 100  # wrapped to the table's width
     assert (out / "metrics.json").is_file()  # a warning, not a refusal: the run is complete
     # what the warning foretold: the elbow is driven through turns, the table marks no row failed
     assert "failed" not in proc.stdout
