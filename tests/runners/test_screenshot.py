@@ -11,7 +11,7 @@ import numpy as np
 import psutil
 import pytest
 
-from dawr_mj.io.figures.palette import FIXED
+from dawr_mj.io.figures.palette import DISTURBANCE, FIXED
 from tests.conftest import (
     SCENARIOS,
     SHORT,
@@ -50,6 +50,7 @@ def test_a_screenshot_at_a_sim_time_is_a_picture_of_the_runs(recording, tmp_path
     assert float(image[..., :3].std()) > 0.05  # not one flat colour
     # none's red and daw's blue lines are drawn (the palette's colours, on the dark theme)
     assert _share_near(image, FIXED["none"]) > 1e-4 and _share_near(image, FIXED["daw"]) > 1e-4
+    assert _share_near(image, DISTURBANCE, 25) > 1e-4  # each panel's bar over the disturbance window
     assert not list(tmp_path.glob(".*.tmp"))
     assert _viewers_of(recording) == []  # the headless viewer is stopped, whatever started it
 

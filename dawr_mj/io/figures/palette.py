@@ -37,10 +37,11 @@ EXTRA: tuple[RGB, ...] = ((140, 86, 75), (227, 119, 194), (188, 189, 34), (127, 
 
 REFERENCE_ON_LIGHT: RGB = (0, 0, 0)
 """The reference y_d on a white figure."""
-REFERENCE_ON_DARK: RGB = (235, 235, 235)
-"""The reference y_d on the rerun viewer's dark theme (black would vanish there)."""
-LIMIT_ON_DARK: RGB = (170, 170, 170)
-"""The effort limits +-u_max in the rerun viewer: light grey, fainter than the reference."""
+REFERENCE_IN_VIEWER: RGB = (150, 150, 150)
+"""The reference y_d in the rerun viewer: a mid grey, seen on its dark theme and its light one
+(black would vanish on the first, light grey on the second)."""
+LIMIT_IN_VIEWER: RGB = (150, 150, 150)
+"""The effort limits +-u_max in the rerun viewer, the same mid grey (they share no panel)."""
 DISTURBANCE: RGB = (230, 171, 2)
 """The shade of a disturbance window: amber, no law's hue (red would read as `none`'s)."""
 

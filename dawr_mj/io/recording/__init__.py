@@ -2,9 +2,9 @@
 
 `write_recording(outcome, path)` writes one `.rrd` file holding every compensator's saturated run
 and the unsaturated twin, a 3D scene per run (the URDF arm driven by the run's joint values,
-tinted with the run's colour, the wall, the end-effector path and the contact force) and a
-blueprint, embedded in the file, that opens the 3D view (framed on every arm) beside time-series
-panels overlaying the runs.
+tinted with the run's colour, the wall, the end-effector path, the contact force, the push and
+the joints at their limit) and a blueprint, embedded in the file, that opens the 3D view (a strip
+framed on every arm) above time-series panels overlaying the runs, the side panels collapsed.
 
 Every time-varying value is on the timeline `sim_time` (a duration: the simulation time t_k of
 sample k, rounded to whole nanoseconds). A time-series entity holds what one panel of the
@@ -29,6 +29,8 @@ URDF and OUTPUT a controlled output, the entity paths (and their series) are
     wall/f_wall            normal force the wall exerts on the robot [N] (scenarios with a wall)
     JOINT/q_measured, JOINT/qd_measured, wall/f_wall_measured
                            with imperfect sensing, what the controller read (`RUN measured`)
+    PANEL/disturbance      under each of the entities above, a bar over the disturbance windows
+                           along the bottom of its panel (`disturbance on: ...`)
     events                 disturbance windows opening and closing, runs diverging (a text log)
 
     RUN/ROBOT/...          the URDF's visual geometry, as rerun's URDF loader logs it (ROBOT is
@@ -42,6 +44,10 @@ URDF and OUTPUT a controlled output, the entity paths (and their series) are
                            entity: each transform names its child frame RUN/LINK
     RUN/scene/end_effector the end-effector point over time, and its whole path
     RUN/scene/contact_force  the wall's force on the robot, an arrow at the contact point
+    RUN/scene/push         while an `ee_wrench` acts, an arrow ending on the point it pushes,
+                           along its force, labelled `push F N` (nothing outside its window)
+    RUN/scene/saturated    a sphere at the origin of each joint whose actuator is at its limit
+                           (u != sat(u)), none while none is (no entity for the twin)
     info                   the scenario, the metrics table, the run order and these paths
 
 So for the paper's slider, the series `daw` of `slider/x_c` is DAW's integrator state and
@@ -52,7 +58,7 @@ keep the samples that their drawn lines need to stay within a stated tolerance o
 (`signals`), the 3D scene is sampled every `VIEW_PERIOD` and a joint is sent again only once it
 has moved (`scene`); every value sent is the trace's own, at its own time. Contact-force arrows
 are scaled so that the largest contact force of the recording is drawn half as long as the scene
-is large; `info` states the scale.
+is large, push arrows so that the largest push is a quarter; `info` states the scales.
 
 Modules: `layout` (entity names, colours), `signals` (time series, limits, events), `scene` (the
 3D arms), `viewer_urdf` (the URDF copy the viewer reads), `blueprint`, `info`, `writer`.

@@ -41,9 +41,13 @@ def info_markdown(
     lines.append(_entity_paths(layout))
     if layout.windows:
         shown = "; ".join(f"{w.label} on [{w.start:g}, {w.end:g}) s" for w in layout.windows)
-        lines.append(f"Disturbances (also in `events`): {shown}.")
+        lines.append(f"Disturbances (also in `events`; the amber bar along each panel's bottom): {shown}.")
     if layout.limited_joints:
-        lines.append("Effort limits are the grey lines of the u vs sat(u) panels.")
+        lines.append("Effort limits are the grey lines of the u vs sat(u) panels; in the 3D view a magenta "
+                     "sphere marks a joint while its actuator is at the limit.")
+    if scene.pushes:
+        lines.append(f"Push arrows (amber, while the push acts) end on the point pushed: "
+                     f"{scene.push_scale * 1000:.3g} mm per N.")
     if scene.force_scale > 0:
         lines.append(f"Contact-force arrows: {scene.force_scale * 1000:.3g} mm per N.")
     meshes = outcome.experiment.meshes or ()
@@ -76,5 +80,7 @@ def _entity_paths(layout: RecordingLayout) -> str:
     ]
     if layout.has_wall:
         paths.append("`wall/f_wall`")
-    paths.append("`RUN/scene/joints` (every joint's motion), `RUN/scene/end_effector`, `events`")
+    paths.append("`PANEL/disturbance` (the window's bar under each of those)")
+    paths.append("`RUN/scene/joints` (every joint's motion), `RUN/scene/end_effector`, `RUN/scene/push`, "
+                 "`RUN/scene/saturated`, `events`")
     return "Entities (the viewer's panels draw one each): " + "; ".join(paths) + "."

@@ -13,7 +13,7 @@ from xml.etree import ElementTree
 import numpy as np
 import rerun as rr
 
-from dawr_mj.conventions import TWIN
+from dawr_mj.conventions import TWIN, effort_unit
 from dawr_mj.io.figures.palette import colours
 from dawr_mj.sim.trace import Trace, samples_at_limit
 
@@ -44,7 +44,9 @@ class RecordingLayout:
     control, `wall` for the wall-force output, the task-space coordinates); `y_name`, `yd_name`
     the leaves of the output and its reference (`q`/`q_d`, `y`/`y_d`); `robot` the URDF's robot
     name, under which rerun's URDF loader logs the geometry; `effort_limit` each joint's actuator
-    limit [N or N m] (inf: none); `windows` the disturbance windows.
+    limit [N or N m] (inf: none); `windows` the disturbance windows; `output_units`, `joint_units`
+    each output's and joint's unit ("m", "rad", "N"; empty: not known), for the panels' titles;
+    `release` the release time t_r [s] (None: no release).
     """
 
     runs: tuple[str, ...]
@@ -58,6 +60,9 @@ class RecordingLayout:
     """The output tab the blueprint opens on: the joint that saturates longest (None: the first)."""
     effort_limit: tuple[float, ...] = ()
     windows: tuple[Window, ...] = ()
+    output_units: tuple[str, ...] = ()
+    joint_units: tuple[str, ...] = ()
+    release: float | None = None
 
     @classmethod
     def of(cls, outcome: ScenarioOutcome) -> RecordingLayout:
@@ -78,6 +83,9 @@ class RecordingLayout:
             opening=most_saturated(outcome.result.traces, outputs) if outputs == joints else None,
             effort_limit=tuple(float(x) for x in np.broadcast_to(exp.plant.effort_limit, len(joints))),
             windows=windows,
+            output_units=tuple(exp.output.units),
+            joint_units=tuple(exp.model.joint_units),
+            release=exp.release_time,
         )
 
     @property
@@ -95,6 +103,21 @@ class RecordingLayout:
         """The joints with a finite effort limit: their `JOINT/effort` also draws +-limit."""
         pairs = zip(self.joints, self.effort_limit, strict=False)
         return tuple(joint for joint, limit in pairs if np.isfinite(limit))
+
+    def output_unit(self, output: str) -> str:
+        """The unit of `output`'s y ("m", "rad", "N"), or "" if not known."""
+        units = dict(zip(self.outputs, self.output_units, strict=False))
+        return units.get(output, "")
+
+    def effort_unit(self, joint: str) -> str:
+        """The unit of `joint`'s u, sat(u) and d ("N m", "N"), or "" if not known."""
+        units = dict(zip(self.joints, self.joint_units, strict=False))
+        return effort_unit(units.get(joint, ""))
+
+    def limit(self, joint: str) -> float:
+        """`joint`'s effort limit u_max [N or N m] (inf: none)."""
+        limits = dict(zip(self.joints, self.effort_limit, strict=False))
+        return limits.get(joint, float("inf"))
 
     def path(self, *parts: str) -> str:
         """`GROUP/LEAF` or `RUN/scene/...` with each part escaped (joint names may hold any character)."""

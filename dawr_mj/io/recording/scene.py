@@ -6,6 +6,10 @@ moved more than `JOINT_TOLERANCE` since the last one it sent (`dawr_mj.io.thinni
 still arm costs a few samples, a moving one every view sample. The end effector, its path and the
 contact force are computed where any joint sent a sample, so they always match the arm drawn.
 Each arm is tinted with its run's colour (`RecordingLayout.tint`).
+
+While a push (`ee_wrench`) acts, an arrow ends at the point it acts on, along its force, labelled
+with it; while a joint's actuator is at its limit (u != sat(u)) a sphere marks the joint. Both are
+sent at the view samples where they appear, move or vanish (an empty batch: nothing drawn).
 """
 
 from __future__ import annotations
@@ -21,6 +25,8 @@ import pyarrow as pa
 import rerun as rr
 from rerun.urdf import UrdfTree
 
+from dawr_mj.conventions import in_window
+from dawr_mj.io.figures.palette import DISTURBANCE
 from dawr_mj.io.recording.layout import RecordingLayout, rgba32
 from dawr_mj.io.recording.signals import sim_time
 from dawr_mj.io.thinning import keep_held, relative_tolerance
@@ -34,7 +40,12 @@ VIEW_PERIOD = 5e-3  # [s] between 3D samples: 200 per simulated second, smooth e
 JOINT_TOLERANCE = 2e-4  # [rad or m]: a link 1 m out moves 0.2 mm before its pose is sent again
 FORCE_TOLERANCE = 1e-3  # of the largest contact force: the arrow's length before it is sent again
 SIZING_SAMPLES = 25  # configurations per run that size the 3D scene
-FIELD_OF_VIEW = np.radians(50.0)  # narrower than the viewer's, so the framing holds in a narrow panel
+FIELD_OF_VIEW = np.radians(50.0)  # vertical; narrower than the viewer's, so the framing holds
+VIEW_ASPECT = 4.0  # width / height the framing counts on: the blueprint's 3D strip is 4.8 in 1920x1080
+LINK_MARGIN = 0.08  # of the scene's size: how far a link's mesh reaches past its frame, for the framing
+PUSH_LENGTH = 0.25  # of the scene's size: the arrow of the largest push
+SATURATED = (230, 0, 230)  # the mark of a joint at its effort limit: magenta, no law's hue
+SATURATED_RADIUS = 0.07  # of the scene's size: wider than the link round the joint, not hidden in it
 
 # The joint types whose value moves the child link; fixed joints stay as the URDF loader logs them.
 _MOVING_JOINTS = ("revolute", "continuous", "prismatic")
@@ -43,12 +54,27 @@ _VIEW_DIRECTION = np.array([1.0, 0.0, 0.55]) / np.linalg.norm([1.0, 0.0, 0.55]) 
 
 
 @dataclass(frozen=True)
+class Push:
+    """An `ee_wrench` as the 3D view draws it: on Pinocchio frame `frame` at `point` (the frame's
+    coordinates [m]), `force` [N] in the world frame, on [start, end) [s]."""
+
+    frame: int
+    point: np.ndarray
+    force: np.ndarray
+    start: float
+    end: float
+
+    @property
+    def label(self) -> str:
+        return f"push {np.linalg.norm(self.force):.0f} N"
+
+
+@dataclass(frozen=True)
 class SceneGeometry:
     """What the 3D scenes of all runs share: the URDF, the end-effector point, sizes and scales.
 
     `ee_frame` and `ee_point` name the end effector: the wall's contact sphere centre when the
-    scenario has a wall, else the origin of `end_effector_frame`'s choice. `low`, `high` bound
-    where one arm's frames go [m], in its base frame.
+    scenario has a wall, else the origin of `end_effector_frame`'s choice.
     """
 
     urdf: Path
@@ -60,8 +86,9 @@ class SceneGeometry:
     spacing: float
     force_scale: float  # [m/N]
     wall: WallContact | None
-    low: np.ndarray
-    high: np.ndarray
+    points: np.ndarray
+    """Where one arm's frames go (the configurations that size the scene), (n, 3) [m], base frame."""
+    pushes: tuple[Push, ...] = ()
 
     @classmethod
     def of(cls, outcome: ScenarioOutcome, traces: dict[str, Trace], *, view_period: float) -> SceneGeometry:
@@ -76,20 +103,30 @@ class SceneGeometry:
         # Size the scene from where the frames go: a few configurations spread over each run, and
         # those where a joint is at its extremes (the peak excursion after the release, say).
         data = model.createData()
-        points = [np.zeros(3)]
+        points, sizing = [np.zeros(3)], []
         for trace in traces.values():
             if len(trace.q) == 0:
                 continue
             spread = np.linspace(0, len(trace.q) - 1, min(SIZING_SAMPLES, len(trace.q))).astype(int)
             picks = np.unique(np.concatenate([spread, trace.q.argmin(axis=0), trace.q.argmax(axis=0)]))
+            sizing.append(trace.q[picks])
             for q in trace.q[picks]:
                 pin.framesForwardKinematics(model, data, q)
                 points.extend(f.translation.copy() for f in data.oMf)  # pinocchio reuses its arrays
         points = np.array(points)
-        low, high = points.min(axis=0), points.max(axis=0)
-        extent = high - low
+        extent = points.max(axis=0) - points.min(axis=0)
         size = max(float(np.linalg.norm(extent)), 0.2)
         f_max = max((float(np.abs(t.f_wall).max()) for t in traces.values() if len(t.f_wall)), default=0.0)
+        pushes = tuple(
+            Push(model.getFrameId(w.body), np.asarray(w.point, dtype=float), np.asarray(w.force, dtype=float),
+                 float(w.start), float(w.end))
+            for w in exp.wrenches if np.any(w.force)
+        )
+        shown = [points, [[0.0, 0.0, -0.1 * size]]]  # the run's name, under its robot
+        for push in pushes:  # each push arrow's tail, where the arm goes
+            for q in sizing:
+                tail = push.force * push_scale(pushes, size)
+                shown.append(_point_of(model, push.frame, push.point, q) - tail)
         return cls(
             urdf=exp.plant.urdf,
             model=model,
@@ -97,11 +134,11 @@ class SceneGeometry:
             ee_point=ee_point,
             stride=stride,
             size=size,
-            spacing=float(extent[1]) + size,  # the arm's sideways sweep, then a gap of its size
+            spacing=float(extent[1]) + 0.75 * size,  # the arm's sideways sweep, then a gap
             force_scale=0.5 * size / f_max if f_max > 0 else 0.0,
             wall=wall,
-            low=low,
-            high=high,
+            points=np.vstack(shown),
+            pushes=pushes,
         )
 
     def offset(self, index: int, count: int) -> list[float]:
@@ -109,34 +146,48 @@ class SceneGeometry:
         return [0.0, (index - (count - 1) / 2) * self.spacing, 0.0]
 
     def camera(self, count: int) -> tuple[np.ndarray, np.ndarray]:
-        """(eye position, look target) [m] from which a pinhole of `FIELD_OF_VIEW` sees every one of
-        `count` arms whole: the target is the centre of their box, the eye on `_VIEW_DIRECTION` just
-        far enough that every corner of the box lies inside the view, plus a tenth."""
-        half_row = (count - 1) / 2 * self.spacing
-        low = self.low - [0.0, half_row, 0.0]
-        high = self.high + [0.0, half_row, 0.0]
-        target = (low + high) / 2
+        """(eye position, look target) [m] from which a pinhole of `FIELD_OF_VIEW` high and
+        `VIEW_ASPECT` times as wide sees every one of `count` arms whole: the target is the centre of
+        the box round the places their frames go (`points`), the eye on `_VIEW_DIRECTION` just far
+        enough that each of those places, widened by `LINK_MARGIN` for the meshes round the frames, lies
+        inside the view, plus a tenth."""
+        row = np.concatenate([self.points + self.offset(i, count) for i in range(count)])
+        target = (row.min(axis=0) + row.max(axis=0)) / 2
         back = _VIEW_DIRECTION
         right = np.cross([0.0, 0.0, 1.0], back)
         right /= np.linalg.norm(right)
         up = np.cross(back, right)
-        corners = np.array([[x, y, z] for x in (low[0], high[0]) for y in (low[1], high[1])
-                            for z in (low[2], high[2])]) - target
+        c = row - target
         reach = np.tan(FIELD_OF_VIEW / 2)
-        # a corner c at depth D - c.back in front of the eye needs |c.right|, |c.up| <= depth * reach
-        needed = corners @ back + np.maximum(np.abs(corners @ right), np.abs(corners @ up)) / reach
-        distance = 1.1 * max(float(needed.max()), self.size)
+        # a point c at depth D - c.back in front of the eye needs |c.up| <= depth * reach and
+        # |c.right| <= depth * reach * VIEW_ASPECT
+        sideways = np.abs(c @ right) / VIEW_ASPECT
+        needed = c @ back + (np.maximum(sideways, np.abs(c @ up)) + LINK_MARGIN * self.size) / reach
+        distance = 1.1 * max(float(needed.max()), 0.5 * self.size)
         return target + distance * back, target
 
     def end_effector(self, q: np.ndarray) -> np.ndarray:
         """End-effector point in the robot's base frame for each row of q: (n, 3) [m]."""
+        return self.point_of(self.ee_frame, self.ee_point, q)
+
+    def point_of(self, frame: int, point: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """`point` of Pinocchio frame `frame` in the robot's base frame for each row of q: (n, 3) [m]."""
+        return _point_of(self.model, frame, point, q)
+
+    def joint_origins(self, q: np.ndarray) -> np.ndarray:
+        """Every moving joint's origin in the robot's base frame for each row of q: (n, nv, 3) [m]
+        (Pinocchio's joints 1.., one degree of freedom each in the arms this harness drives)."""
         data = self.model.createData()
-        out = np.empty((len(q), 3))
+        out = np.empty((len(q), self.model.njoints - 1, 3))
         for k, qk in enumerate(q):
             pin.forwardKinematics(self.model, data, qk)
-            placement = pin.updateFramePlacement(self.model, data, self.ee_frame)
-            out[k] = placement.translation + placement.rotation @ self.ee_point
+            out[k] = [data.oMi[j].translation for j in range(1, self.model.njoints)]
         return out
+
+    @property
+    def push_scale(self) -> float:
+        """[m/N]: the largest push is drawn `PUSH_LENGTH` of the scene long."""
+        return push_scale(self.pushes, self.size)
 
 
 def log_scene(
@@ -202,6 +253,9 @@ def log_scene(
     marker = rr.Points3D.from_fields(colors=color, radii=[0.01 * scene.size])
     path = rr.LineStrips3D([ee], colors=color, radii=[0.002 * scene.size])
     rec.log(f"{base}/end_effector", marker, path, static=True)
+    _log_pushes(rec, f"{base}/push", scene, t, q, shown)
+    at_limit = trace.u[sample] != trace.sat_u[sample]
+    _log_saturation(rec, f"{base}/saturated", scene, t, q, shown, at_limit)
 
     if wall is None:
         return
@@ -213,6 +267,76 @@ def log_scene(
         columns=rr.Arrows3D.columns(origins=contact, vectors=vectors),
     )
     rec.log(f"{base}/contact_force", rr.Arrows3D.from_fields(colors=color), static=True)
+
+
+def _point_of(model: pin.Model, frame: int, point: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """`point` of frame `frame` in the base frame for each row of q: (n, 3) [m]."""
+    data = model.createData()
+    out = np.empty((len(q), 3))
+    for k, qk in enumerate(q):
+        pin.forwardKinematics(model, data, qk)
+        placement = pin.updateFramePlacement(model, data, frame)
+        out[k] = placement.translation + placement.rotation @ point
+    return out
+
+
+def push_scale(pushes: tuple[Push, ...], size: float) -> float:
+    """[m/N]: the largest of `pushes` is drawn `PUSH_LENGTH` of the scene's `size` long."""
+    largest = max((float(np.linalg.norm(p.force)) for p in pushes), default=0.0)
+    return PUSH_LENGTH * size / largest if largest > 0 else 0.0
+
+
+def _changes(flags: np.ndarray) -> np.ndarray:
+    """The samples (rows of `flags`, (n, k)) where any of the k flags differs from the sample
+    before (the first: where any is set): where something appears or vanishes."""
+    changed = flags.any(axis=1)
+    changed[1:] = (flags[1:] != flags[:-1]).any(axis=1)
+    return changed
+
+
+def _log_pushes(rec: rr.RecordingStream, entity: str, scene: SceneGeometry, t: np.ndarray, q: np.ndarray,
+                shown: np.ndarray) -> None:
+    """Each push as an arrow ending at its point of application, along its force, while it acts:
+    at the view samples where it starts or ends, and where the arm was sent while it acts."""
+    if not scene.pushes:
+        return
+    active = np.array([in_window(t, p.start, p.end) for p in scene.pushes]).T  # (samples, pushes)
+    sent = np.flatnonzero((shown & active.any(axis=1)) | _changes(active))
+    if not len(sent):
+        return
+    origins, vectors, labels = [], [], []
+    for p, push in enumerate(scene.pushes):
+        on = sent[active[sent, p]]
+        at = scene.point_of(push.frame, push.point, q[on])
+        vector = push.force * scene.push_scale
+        origins.append(at - vector)
+        vectors.append(np.broadcast_to(vector, at.shape))
+        labels += [(k, push.label) for k in on]
+    # rows in time order, pushes in scenario order within a row
+    order = np.argsort([k for k, _ in labels], kind="stable")
+    columns = rr.Arrows3D.columns(
+        origins=np.concatenate(origins)[order], vectors=np.concatenate(vectors)[order],
+        labels=[labels[i][1] for i in order],
+    ).partition(active[sent].sum(axis=1))
+    rec.send_columns(entity, indexes=[sim_time(t[sent])], columns=columns)
+    rec.log(entity, rr.Arrows3D.from_fields(colors=rgba32([DISTURBANCE]),
+                                            radii=[0.01 * scene.size]), static=True)
+
+
+def _log_saturation(rec: rr.RecordingStream, entity: str, scene: SceneGeometry, t: np.ndarray,
+                    q: np.ndarray, shown: np.ndarray, at_limit: np.ndarray) -> None:
+    """A sphere at each joint whose actuator is at its limit, at the view samples where one
+    appears or vanishes and where the arm was sent while one is shown. Nothing for a run that
+    never saturates (the twin)."""
+    if not at_limit.any():
+        return
+    sent = np.flatnonzero((shown & at_limit.any(axis=1)) | _changes(at_limit))
+    origins = scene.joint_origins(q[sent])  # (sent, nv, 3)
+    marked = at_limit[sent]
+    columns = rr.Points3D.columns(positions=origins[marked]).partition(marked.sum(axis=1))
+    rec.send_columns(entity, indexes=[sim_time(t[sent])], columns=columns)
+    mark = rr.Points3D.from_fields(colors=rgba32([SATURATED]), radii=[SATURATED_RADIUS * scene.size])
+    rec.log(entity, mark, static=True)
 
 
 def _log_joints(rec: rr.RecordingStream, entity: str, tree: UrdfTree, names: list[str], t: np.ndarray,

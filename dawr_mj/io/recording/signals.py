@@ -27,7 +27,7 @@ import rerun as rr
 
 from dawr_mj.control.outputs import WALL_GROUP
 from dawr_mj.conventions import TWIN
-from dawr_mj.io.figures.palette import LIMIT_ON_DARK, REFERENCE_ON_DARK
+from dawr_mj.io.figures.palette import DISTURBANCE, LIMIT_IN_VIEWER, REFERENCE_IN_VIEWER
 from dawr_mj.io.recording.layout import EVENTS, TIMELINE, RecordingLayout, rgba32
 from dawr_mj.io.thinning import extremes, keep_linear, relative_tolerance
 from dawr_mj.sim.trace import Trace
@@ -95,12 +95,12 @@ def plotted_series(layout: RecordingLayout, traces: dict[str, Trace]) -> dict[st
                 add((WALL_GROUP, "f_wall_measured"), f_measured, f"{run} measured", light, 1.0)
     twin = traces[TWIN]
     for i, group in enumerate(layout.outputs):  # one reference for every run (it depends on time alone)
-        add((group, layout.y_name), twin.y_d[:, i], "reference", REFERENCE_ON_DARK, 1.0)
+        add((group, layout.y_name), twin.y_d[:, i], "reference", REFERENCE_IN_VIEWER, 1.5)
     for joint, limit in zip(layout.joints, layout.effort_limit, strict=False):
         if np.isfinite(limit):  # flat over the whole recording
             flat = np.ones(len(twin.t))
-            add((joint, "effort"), limit * flat, "effort limit", LIMIT_ON_DARK, 1.0)
-            add((joint, "effort"), -limit * flat, "effort limit", LIMIT_ON_DARK, 1.0)
+            add((joint, "effort"), limit * flat, "effort limit", LIMIT_IN_VIEWER, 1.0)
+            add((joint, "effort"), -limit * flat, "effort limit", LIMIT_IN_VIEWER, 1.0)
     return {path: [s for s in series if len(s.values)] for path, series in entities.items()}
 
 
@@ -144,6 +144,47 @@ def log_signals(
             aggregation_policy=rr.components.AggregationPolicy.MinMax,
         )
         rec.log(path, style, static=True)
+    log_windows(rec, layout, entities)
+
+
+WINDOW_BAR = "disturbance"
+"""The leaf, under each time-series entity, of the bar that marks the disturbance windows."""
+WINDOW_BAR_MARGIN = 0.04
+"""How far below a panel's lowest value its window bar is drawn, as a fraction of its range."""
+
+
+def window_bar(path: str) -> str:
+    """The entity of the bar that marks the disturbance windows in the panel of entity `path`."""
+    return f"{path}/{WINDOW_BAR}"
+
+
+def log_windows(rec: rr.RecordingStream, layout: RecordingLayout, entities: dict[str, list[Series]]) -> None:
+    """Under each time-series entity, a thick amber bar along the bottom of its panel over each
+    disturbance window (a time-series view cannot shade a band): two samples per window, a NaN
+    between windows so that the line breaks there. An effort panel's bar sits at -1.25 u_max,
+    inside the axis the blueprint fixes at +-1.3 u_max."""
+    if not layout.windows:
+        return
+    windows = sorted(layout.windows, key=lambda w: w.start)
+    times = np.array([t for w in windows for t in (w.start, w.end, w.end)])[:-1]
+    gaps = np.zeros(len(times), dtype=bool)
+    gaps[2::3] = True
+    name = "disturbance on" if len(windows) > 1 else f"disturbance on: {windows[0].label}"
+    limits = {layout.path(j, "effort"): 1.25 * layout.limit(j) for j in layout.limited_joints}
+    for path, series in entities.items():
+        drawn = np.concatenate([s.values for s in series])
+        drawn = drawn[np.isfinite(drawn)]
+        if path in limits:
+            level = -limits[path]
+        elif len(drawn):
+            low, high = float(drawn.min()), float(drawn.max())
+            level = low - WINDOW_BAR_MARGIN * ((high - low) or max(abs(low), 1e-3))
+        else:
+            continue
+        values = np.where(gaps, np.nan, level)
+        bar = window_bar(path)
+        rec.send_columns(bar, indexes=[sim_time(times)], columns=rr.Scalars.columns(scalars=values))
+        rec.log(bar, rr.SeriesLines(colors=rgba32([DISTURBANCE]), names=[name], widths=[5.0]), static=True)
 
 
 def log_events(rec: rr.RecordingStream, layout: RecordingLayout, traces: dict[str, Trace]) -> None:

@@ -15,9 +15,10 @@ from dawr_mj.io.figures.overlay import _draw
 from dawr_mj.io.figures.palette import (
     EXTRA,
     FIXED,
+    LIMIT_IN_VIEWER,
     OTHER_LINE_STYLE,
     OTHER_MARKER,
-    REFERENCE_ON_DARK,
+    REFERENCE_IN_VIEWER,
     colours,
     line_style,
     marker,
@@ -81,7 +82,9 @@ def test_the_recording_colours_each_run_as_the_figures_do():
                              yd_name="q_d", has_wall=False, robot="r")
     for label in (*LAWS, TWIN):
         assert matplotlib_colour(layout.color(label)) == pytest.approx(_expected(label)), label
-    assert sum(REFERENCE_ON_DARK) / 3 > 200  # the reference stays visible on the viewer's dark theme
+    # the reference and the limits stay visible on the viewer's dark theme and on its light one
+    for grey in (REFERENCE_IN_VIEWER, LIMIT_IN_VIEWER):
+        assert all(abs(c - 0) > 100 and abs(c - 255) > 100 for c in grey)
 
 
 def test_the_figures_draw_each_law_in_its_declared_line_style_and_the_sweep_plot_with_its_marker():

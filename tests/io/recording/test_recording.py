@@ -308,6 +308,10 @@ def test_blueprint_and_name_are_embedded(position):
     assert "paper_position" in info and "daw" in info and "J (eq. 12)" in info
 
 
+EFFORT = "u (pale) vs sat(u), limits +-u_max"
+"""An effort panel's title, before its unit."""
+
+
 def _views(outcome) -> list:
     """Every view of the outcome's blueprint, depth first."""
     import rerun.blueprint as rrb
@@ -328,10 +332,10 @@ def _views(outcome) -> list:
 @pytest.mark.parametrize(
     ("case", "panels"),
     [
-        ("position", ["slider: q vs q_d", "slider: x_c", "slider: u vs sat(u)", "slider: e",
-                      "slider: x_aw pos", "slider: x_aw vel", "slider: d"]),
-        ("force", ["wall: f_e vs f_d", "wall: x_c", "slider: u vs sat(u)", "wall: e", "wall: x_aw pos",
-                   "wall: x_aw vel", "slider: d"]),
+        ("position", ["slider: q vs q_d [m]", "slider: x_c [m s]", f"slider: {EFFORT} [N]", "slider: e [m]",
+                      "slider: x_aw pos [m]", "slider: x_aw vel [m/s]", "slider: d [N]"]),
+        ("force", ["wall: f_e vs f_d [N]", "wall: x_c [N s]", f"slider: {EFFORT} [N]", "wall: e [N]",
+                   "wall: x_aw pos [N]", "wall: x_aw vel [N/s]", "slider: d [N]"]),
     ],
 )
 def test_blueprint_panels_name_logged_entities(case, panels, request):
@@ -349,7 +353,7 @@ def test_blueprint_panels_name_logged_entities(case, panels, request):
         names = [n for e in view.contents for n in entities[e]["static"]["SeriesLines:names"]]
         for run in runs:
             assert run in names or f"{run} u" in names, f"{view.name}: {run}"
-    effort = next(v for v in plots if v.name == "slider: u vs sat(u)")
+    effort = next(v for v in plots if v.name == f"slider: {EFFORT} [N]")
     assert entities[effort.contents[0]]["static"]["SeriesLines:names"].count("effort limit") == 2
     three_d = views[0].contents
     assert all(any(e.startswith(c.removesuffix("**")) for c in three_d) for e in entities if "/scene/" in e)
@@ -688,8 +692,9 @@ def test_each_arm_is_tinted_with_its_runs_colour(position, arm):
 
 @pytest.mark.parametrize("case", ["position", "arm"])
 def test_the_camera_sees_every_arm_whole(case, request):
-    """Every frame of every arm, at every view sample, lies inside the eye's field of view."""
-    from dawr_mj.io.recording.scene import FIELD_OF_VIEW, SceneGeometry
+    """Every frame of every arm, at every view sample, lies inside the eye's field of view (as high
+    as FIELD_OF_VIEW, VIEW_ASPECT times as wide: the blueprint's 3D strip)."""
+    from dawr_mj.io.recording.scene import FIELD_OF_VIEW, VIEW_ASPECT, SceneGeometry
 
     outcome = request.getfixturevalue(case)[0]
     traces = {**outcome.result.traces, TWIN: outcome.result.twin}
@@ -709,7 +714,7 @@ def test_the_camera_sees_every_arm_whole(case, request):
                 c = frame.translation + offset - eye
                 depth = -(c @ back)
                 assert depth > 0
-                assert abs(c @ right) / depth <= np.tan(FIELD_OF_VIEW / 2)
+                assert abs(c @ right) / depth <= VIEW_ASPECT * np.tan(FIELD_OF_VIEW / 2)
                 assert abs(c @ up) / depth <= np.tan(FIELD_OF_VIEW / 2)
     views = _views(outcome)
     assert views[0].class_identifier == "3D"
@@ -743,3 +748,168 @@ def test_a_tinted_copy_colours_every_visual_and_keeps_its_texture(tmp_path):
             if "Boxes3D:colors" in batch.schema.names:
                 colours[chunk.entity_path] = batch.column("Boxes3D:colors").to_pylist()[0]
         assert list(colours.values()) == [[_rgba(rgb)]] * 2
+
+
+@pytest.fixture(scope="module")
+def push(tmp_path_factory):
+    """panda_push cut short: 120 N on the hand on [0.2, 0.6) s, joint 6 at its limit meanwhile."""
+    overrides = ["duration=0.9", "disturbances.0.start=0.2", "disturbances.0.end=0.6"]
+    outcome = run_scenario(load_scenario(SCENARIOS / "panda_push.yaml", overrides))
+    path = write_recording(outcome, tmp_path_factory.mktemp("push") / RECORDING_FILE)
+    return outcome, path, read_entities(path)
+
+
+def _view_samples(trace) -> tuple[np.ndarray, slice]:
+    """The 3D scene's sample times [ns] and the slice of the trace's samples they are."""
+    sample = slice(None, None, view_stride(trace))
+    return sim_time_ns(trace.t[sample]), sample
+
+
+def _latest(entity: dict, component: str, times: np.ndarray) -> list:
+    """What a latest-at query of `component` returns at each of `times` [ns] ([] before any row)."""
+    rows = [r for r in entity["rows"] if component in r]
+    stamps = np.array([r["time"] for r in rows])
+    index = np.searchsorted(stamps, times, side="right") - 1
+    return [rows[i][component] if i >= 0 else [] for i in index]
+
+
+@pytest.mark.slow  # the push fixture builds, runs and records a 7-joint arm: about 5 s
+def test_the_push_is_an_arrow_onto_the_hand_only_while_it_acts(push):
+    """Each run's arrow ends at the point of the hand the force acts on, points along the force,
+    says it, and is drawn at the view samples inside the window only (an empty batch elsewhere)."""
+    from dawr_mj.io.figures.palette import DISTURBANCE
+    from dawr_mj.io.recording.scene import SceneGeometry
+
+    outcome, _, entities = push
+    traces = {**outcome.result.traces, TWIN: outcome.result.twin}
+    scene = SceneGeometry.of(outcome, traces, view_period=VIEW_PERIOD)
+    wrench = outcome.experiment.wrenches[0]
+    frame = outcome.experiment.model.model.getFrameId(wrench.body)
+    for run, trace in traces.items():
+        entity = entities[f"/{run}/scene/push"]
+        assert entity["static"]["Arrows3D:colors"] == [_rgba(DISTURBANCE)]
+        times, sample = _view_samples(trace)
+        origins = _latest(entity, "Arrows3D:origins", times)
+        vectors = _latest(entity, "Arrows3D:vectors", times)
+        labels = _latest(entity, "Arrows3D:labels", times)
+        acting = (trace.t[sample] >= wrench.start - 1e-12) & (trace.t[sample] < wrench.end - 1e-12)
+        assert acting.any() and not acting.all()
+        assert [len(o) for o in origins] == [int(a) for a in acting], run
+        # the arrow is sent again only where the arm was: it ends where the hand was then
+        poses = held(*series_of_joints(entities, run, trace), times)
+        for k in np.flatnonzero(acting):
+            tip = np.array(origins[k][0]) + np.array(vectors[k][0])
+            hand = scene.point_of(frame, np.asarray(wrench.point), poses[k][None, :])[0]
+            np.testing.assert_allclose(tip, hand, atol=1e-5)
+            direction = np.array(vectors[k][0]) / np.linalg.norm(vectors[k][0])
+            np.testing.assert_allclose(direction, wrench.force / np.linalg.norm(wrench.force), atol=1e-6)
+            assert labels[k] == ["push 120 N"]
+
+
+def series_of_joints(entities, run, trace) -> tuple[np.ndarray, np.ndarray]:
+    """The joint values the 3D view holds for `run` (rebuilt from the times its joint transforms
+    were sent: each sent sample is the trace's own q there), as (times [ns], q rows)."""
+    rows = entities[f"/{run}/scene/joints"]["rows"]
+    stamps = np.unique([r["time"] for r in rows])
+    full = sim_time_ns(trace.t)
+    return stamps, trace.q[np.searchsorted(full, stamps)]
+
+
+@pytest.mark.slow  # the push fixture builds, runs and records a 7-joint arm: about 5 s
+def test_saturated_joints_are_marked_only_while_their_actuator_is_at_its_limit(push):
+    """At every view sample a run's marks are the origins of exactly the joints with u != sat(u)
+    there; the twin, which never saturates, has none."""
+    from dawr_mj.io.recording.scene import SATURATED, SceneGeometry
+
+    outcome, _, entities = push
+    traces = {**outcome.result.traces, TWIN: outcome.result.twin}
+    scene = SceneGeometry.of(outcome, traces, view_period=VIEW_PERIOD)
+    assert f"/{TWIN}/scene/saturated" not in entities
+    for run, trace in outcome.result.traces.items():
+        entity = entities[f"/{run}/scene/saturated"]
+        assert entity["static"]["Points3D:colors"] == [_rgba(SATURATED)]
+        times, sample = _view_samples(trace)
+        at_limit = trace.u[sample] != trace.sat_u[sample]
+        assert at_limit.any() and not at_limit.all(), run
+        marks = _latest(entity, "Points3D:positions", times)
+        assert [len(m) for m in marks] == list(at_limit.sum(axis=1)), run
+        poses = held(*series_of_joints(entities, run, trace), times)
+        for k in np.flatnonzero(at_limit.any(axis=1)):
+            origins = scene.joint_origins(poses[k][None, :])[0]
+            np.testing.assert_allclose(marks[k], origins[at_limit[k]], atol=1e-5)
+
+
+def test_every_panel_marks_the_disturbance_window_below_its_lines(position):
+    """Each time-series entity has a bar over the window [start, end), under its lowest value (an
+    effort panel's at -1.25 u_max, inside its axis), and its panel shows it."""
+    outcome, _, entities = position
+    window = outcome.experiment.scenario.disturbances[0]
+    limit = float(outcome.experiment.plant.effort_limit[0])
+    plotted = [e for e, entry in entities.items() if "Scalars:scalars" in str(entry["rows"][:1])
+               and not e.endswith("/disturbance")]
+    assert "/slider/q" in plotted and "/slider/effort" in plotted
+    for entity in plotted:
+        bar = entities[f"{entity}/disturbance"]
+        assert [r["time"] for r in bar["rows"]] == list(sim_time_ns(np.array([window.start, window.end])))
+        level = {v for r in bar["rows"] for v in r["Scalars:scalars"]}
+        assert len(level) == 1, entity
+        lowest = min(v for r in entities[entity]["rows"] for v in r["Scalars:scalars"])
+        if entity == "/slider/effort":
+            assert level == {-1.25 * limit}
+        else:
+            assert level.pop() < lowest, entity
+        assert bar["static"]["SeriesLines:names"] == ["disturbance on: joint_force on slider"]
+    for view in _views(outcome):
+        if view.class_identifier == "TimeSeries":
+            panels = [e for e in view.contents if not e.endswith("disturbance")]
+            assert all(f"{e}/disturbance" in view.contents for e in panels), view.name
+
+
+@pytest.mark.slow  # the push fixture builds, runs and records a 7-joint arm: about 5 s
+def test_the_blueprint_gives_the_window_to_the_plots_and_selects_the_push(push):
+    """Read back from the file: the blueprint and selection panels start collapsed, the time panel
+    small, paused, on sim_time, with the disturbance window selected."""
+    import rerun.blueprint as rrb
+
+    _, path, _ = push
+    reader = RrdReader(path)
+    panels = {}
+    for chunk in reader.stream(store=reader.blueprints()[0]):
+        if chunk.entity_path.endswith("_panel"):
+            row = chunk.to_record_batch().to_pylist()[-1]
+            fields = {k.split(":")[1]: v[0] for k, v in row.items() if ":" in k}
+            panels.setdefault(chunk.entity_path, {}).update(fields)
+    collapsed = rrb.components.PanelState.Collapsed.value
+    assert panels["/blueprint_panel"]["state"] == collapsed
+    assert panels["/selection_panel"]["state"] == collapsed
+    assert panels["/time_panel"] == {
+        "state": collapsed, "timeline": TIMELINE, "play_state": rrb.components.PlayState.Paused.value,
+        "time_selection": {"min": 200_000_000, "max": 600_000_000},
+    }
+
+
+@pytest.mark.slow  # the push fixture builds, runs and records a 7-joint arm: about 5 s
+def test_the_panels_say_their_units_and_only_the_output_shows_a_legend(push):
+    """The output's panel names every run in its legend, in a right corner (the push starts on the
+    left); the others hide theirs. An effort axis spans +-1.3 u_max, as the figures' do."""
+    import rerun.blueprint as rrb
+
+    from dawr_mj.io.recording import build_blueprint
+
+    outcome, _, _ = push
+    blueprint = build_blueprint(RecordingLayout.of(outcome))
+    plots = blueprint.root_container.contents[1]
+    assert plots.active_tab == rrb.Tabs(rrb.Spatial3DView(), active_tab=5).active_tab  # panda_joint6
+    views = [v for v in _views(outcome) if v.class_identifier == "TimeSeries"]
+    limit = float(outcome.experiment.plant.effort_limit[5])
+    for view in views:
+        if view.name.startswith("panda_joint6"):
+            assert view.name.endswith(("[rad]", "[rad s]", "[rad/s]", "[N m]")), view.name
+        legend = view.properties["PlotLegend"]
+        shown = ": q vs q_d" in view.name  # each joint tab's output panel
+        assert legend.visible.as_arrow_array().to_pylist() == [shown], view.name
+        if shown:
+            assert legend.corner.as_arrow_array().to_pylist() == [rrb.Corner2D.RightTop.value]
+        if "u (pale)" in view.name and view.name.startswith("panda_joint6"):
+            axis = view.properties["ScalarAxis"].range.as_arrow_array().to_pylist()
+            assert axis == [[-1.3 * limit, 1.3 * limit]]
