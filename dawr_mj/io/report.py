@@ -1,51 +1,59 @@
 """report.html: one self-contained page per run (and per compare), beside the files it shows.
 
-Its sections: the scenario's name and description and what ran; the metrics table (every metric
-of every row, the twin included, per output for several outputs, each value with its unit,
-`metrics.METRIC_UNITS`); the figures, linked by relative paths to the PNGs in the same folder (so
-the page stays a few kB and the folder moves as one); the scenario as run (the source file's
-text, the `--set` overrides, the validated scenario with every default filled in); where the run
-came from (run_info.json without its times); the files; how to replay the recording.
+Its sections: the scenario's name and description and what ran; the headline (per law the few
+numbers that tell the laws apart, the best of each marked, then the saturating joints) and, folded
+below it, every metric of every row (`dawr_mj.io.report_tables`); the figures, embedded as data
+URIs so that the one file travels alone (up to `EMBED_LIMIT` of them; above it, and for a PDF,
+linked by relative paths to the files in the same folder, as the page then says); the scenario as
+run (the source file's text, the `--set` overrides, the validated scenario with every default
+filled in); where the run came from (run_info.json without its times); the files; how to replay
+the recording.
 
-No scripts and nothing fetched from elsewhere: plain HTML and one <style> block. Every string
-that comes from the scenario, the command line or the machine is HTML-escaped. The page depends
-on the run alone (the start and end times stay in run_info.json): the same run gives the same
-bytes.
+No scripts and nothing fetched from elsewhere: plain HTML and one <style> block, laid out to fit
+a 1400 px window without scrolling sideways (the full table scrolls inside its own box). Every
+string that comes from the scenario, the command line or the machine is HTML-escaped. The page
+depends on the run alone (the start and end times stay in run_info.json): the same run gives
+the same bytes.
 """
 
 from __future__ import annotations
 
+import base64
 import html
-import math
 import shlex
 from pathlib import Path
 
-import numpy as np
 import yaml
 
-from dawr_mj.analysis.metrics import metric_unit
 from dawr_mj.analysis.outcome import ScenarioOutcome
 from dawr_mj.artifacts import write_atomic
-from dawr_mj.builders.output import joint_units
-from dawr_mj.conventions import METRICS, TWIN
+from dawr_mj.conventions import TWIN
 from dawr_mj.io.locked_versions import describe
-from dawr_mj.io.terminal_table import SENSITIVE, SENSITIVE_NOTE
+from dawr_mj.io.report_tables import full_table, headline_tables
 
 REPORT_FILE = "report.html"
-_NEVER = ("settling_time", "unwinding_time")
-"""Metrics whose undefined value (NaN) means the run never got there."""
+EMBED_LIMIT = 8 * 2**20
+"""[bytes] The most figure data (base64 text) a page embeds: 8 MB, which a browser opens at once
+and a mail still carries (a run's PNGs are 0.2 to 2 MB); above it every figure is linked."""
 _STYLE = """
-body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 90em; padding: 0 1em; color: #222; }
+body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 84em; padding: 0 1em; color: #222; }
 h1 { margin-bottom: 0.2em; } h2 { border-bottom: 1px solid #ccc; padding-bottom: 0.2em; margin-top: 1.6em; }
-table { border-collapse: collapse; font-size: 0.9em; }
+table { border-collapse: collapse; font-size: 0.9em; margin: 0.6em 0; }
+caption { text-align: left; font-weight: bold; padding: 0.2em 0; }
 th, td { border: 1px solid #ddd; padding: 0.25em 0.5em; text-align: right; vertical-align: top; }
-th { background: #f4f4f4; } td.name, th.name { text-align: left; }
+th { background: #f4f4f4; font-weight: 600; } td.name, th.name { text-align: left; }
+td.best { font-weight: bold; background: #e3f4e1; } tr.twin td { color: #666; font-style: italic; }
 tbody.comp { border-top: 2px solid #999; }
-.unit { color: #777; font-size: 0.85em; } .bad { color: #b00; }
+.unit { color: #777; font-size: 0.85em; font-weight: normal; } .bad { color: #b00; }
+.wide { overflow-x: auto; } .wide table { font-size: 0.8em; } .wide th { vertical-align: bottom; }
+ul.notes { font-size: 0.85em; color: #444; }
+summary { cursor: pointer; margin: 0.6em 0; }
 pre { background: #f7f7f7; border: 1px solid #ddd; padding: 0.6em; overflow-x: auto; font-size: 0.85em; }
-figure { margin: 1em 0; } figure img { max-width: 100%; border: 1px solid #eee; }
+figure { margin: 1em 0; } figure img { width: 100%; border: 1px solid #eee; }
+figure.overlay { max-width: 70em; } figcaption { font-size: 0.85em; color: #444; }
+div.laws { display: grid; grid-template-columns: repeat(2, minmax(0, 1fr)); gap: 0 1.5em; }
 dl { display: grid; grid-template-columns: max-content auto; gap: 0.2em 1em; } dt { font-weight: bold; }
-dd { margin: 0; }
+dd { margin: 0; overflow-wrap: anywhere; }
 """
 
 
@@ -53,24 +61,21 @@ def _e(value) -> str:
     return html.escape(str(value), quote=True)
 
 
-def _fmt(metric: str, value: float) -> str:
-    if math.isnan(value):
-        return "never" if metric in _NEVER else "-"
-    return f"{value:.6g}"
-
-
 def write_report(
     outcome: ScenarioOutcome, path: Path, *, files: list[str], info: dict | None, out_dir: Path
 ) -> Path:
-    """Write `render_report(...)` to `path` atomically; returns `path`."""
-    page = render_report(outcome, files=files, info=info, out_dir=out_dir)
+    """Write `render_report(...)` to `path` atomically, the figures among `files` read from beside
+    it; returns `path`."""
+    page = render_report(outcome, files=files, info=info, out_dir=out_dir, beside=Path(path).parent)
     write_atomic(path, page.encode("utf-8"))
     return Path(path)
 
 
-def render_report(outcome: ScenarioOutcome, *, files: list[str], info: dict | None, out_dir: Path) -> str:
+def render_report(outcome: ScenarioOutcome, *, files: list[str], info: dict | None, out_dir: Path,
+                  beside: Path | None = None, embed_limit: int = EMBED_LIMIT) -> str:
     """The page for `outcome`, whose folder `out_dir` holds `files` (names) beside it; `info` is
-    the run's `run.run_info`, or None."""
+    the run's `run.run_info`, or None. The figures are read from `beside` (default `out_dir`: a
+    run writes them to a staging folder first) and embedded up to `embed_limit` bytes."""
     scenario = outcome.experiment.scenario
     command = info.get("command", []) if info else []
     title = f"{scenario.name}: dawr-mj {command[1]}" if len(command) > 1 else scenario.name
@@ -82,10 +87,11 @@ def render_report(outcome: ScenarioOutcome, *, files: list[str], info: dict | No
         f"<h1>{_e(scenario.name)}</h1>",
         f"<p>{_e(scenario.description)}</p>" if scenario.description else "",
         _summary(outcome),
-        "<h2>Metrics</h2>",
-        _metrics_table(outcome),
+        "<h2>Headline</h2>",
+        headline_tables(outcome),
+        full_table(outcome),
         "<h2>Figures</h2>",
-        _figures(outcome, files),
+        _figures(outcome, files, Path(beside if beside is not None else out_dir), embed_limit),
         "<h2>Scenario as run</h2>",
         _scenario(outcome, info),
         "<h2>Provenance</h2>",
@@ -123,82 +129,56 @@ def _dl(rows: list[tuple[str, str]]) -> str:
     return f"<dl>\n{items}\n</dl>"
 
 
-def _metrics_table(outcome: ScenarioOutcome) -> str:
-    """One row per compensator and output (a tbody per compensator), one column per metric."""
-    exp = outcome.experiment
-    names, units = outcome.output_names, exp.output.units
-    forces = ["N" if unit == "m" else "N m" for unit in joint_units(exp.model)]
-    any_force = " or ".join(sorted(set(forces)))
-    several = len(names) > 1
-    runs = {**outcome.result.traces, TWIN: outcome.result.twin}
-    sensitive = set(outcome.sensitive_rows())
-    head = ['<th class="name">compensator</th>', '<th class="name">status</th>']
-    head += ['<th class="name">output</th>'] if several else []
-    head += [f"<th>{_e(metric)}</th>" for metric in METRICS]
-    bodies = []
-    for comp, values in outcome.metrics.items():
-        trace = runs[comp]
-        ok = trace.status == "ok"
-        undefined = outcome.undefined(comp)  # {metric: why}: measured against a twin that diverged
-        status = "ok" if ok else trace.ended
-        rows = []
-        for j, name in enumerate(names):
-            force = forces[j] if exp.output.is_joint_position else any_force
-            cells = []
-            if j == 0:
-                span = f' rowspan="{len(names)}"' if several else ""
-                mark = SENSITIVE if comp in sensitive else ""
-                cells.append(f'<td class="name"{span}>{_e(comp + mark)}</td>')
-                kind = "" if ok else " bad"
-                cells.append(f'<td class="name{kind}"{span}>{_e(status)}</td>')
-            if several:
-                cells.append(f'<td class="name">{_e(name)}</td>')
-            for metric in METRICS:
-                if metric in undefined:
-                    cells.append(f'<td class="bad" title="{_e(undefined[metric])}">undefined</td>')
-                    continue
-                value = float(np.asarray(values[metric])[j])
-                unit = metric_unit(metric, units[j], force=force, disturbance=any_force)
-                shown = f' <span class="unit">{_e(unit)}</span>' if unit and not math.isnan(value) else ""
-                cells.append(f"<td>{_e(_fmt(metric, value))}{shown}</td>")
-            rows.append(f'<tr data-compensator="{_e(comp)}">{"".join(cells)}</tr>')
-        bodies.append('<tbody class="comp">\n' + "\n".join(rows) + "\n</tbody>")
-    note = (
-        "<p>Definitions: the docstring of <code>dawr_mj.analysis.metrics</code>; the same numbers are in "
-        "<code>metrics.json</code>. <em>never</em>: the run did not settle (or unwind) within the band; "
-        "-: undefined (e.g. an L2 gain without a disturbance); <em>undefined</em>: measured against "
-        "the unsaturated twin, which (or the row itself) diverged (the cell's tooltip says when).</p>"
-    )
-    if sensitive:
-        note += f"\n<p>{_e(SENSITIVE_NOTE)}</p>"
-    return f'<table class="metrics">\n<thead><tr>{"".join(head)}</tr></thead>\n' + "\n".join(bodies) + (
-        "\n</table>\n" + note
-    )
-
-
-def _figures(outcome: ScenarioOutcome, files: list[str]) -> str:
+def _figures(outcome: ScenarioOutcome, files: list[str], folder: Path, embed_limit: int) -> str:
+    """The overlay at the page's width, each law's figure two to a row; embedded as data URIs
+    while their base64 text stays within `embed_limit` bytes, else (and for a PDF) linked."""
     captions = {"overlay": "every compensator together"}
     captions.update({label: f"{label} beside the unsaturated twin" for label in outcome.result.traces})
     shown = [name for name in files if Path(name).suffix in _FIGURE_SUFFIXES and Path(name).stem in captions]
     if not shown:
         return "<p>No figures.</p>"
-    figures = [
-        f"<figure>\n{_figure_view(name, captions[Path(name).stem])}\n"
-        f"<figcaption><code>{_e(name)}</code>: {_e(captions[Path(name).stem])}; per output: y against y_d, "
-        "the controller state x_c, u (band) and sat(u) (dashed)</figcaption>\n</figure>"
-        for name in shown
-    ]
-    return "<p>The figure files beside this page, linked (not embedded).</p>\n" + "\n".join(figures)
+    data = {name: base64.b64encode((folder / name).read_bytes()).decode("ascii")
+            for name in shown if Path(name).suffix in _MEDIA_TYPES}
+    size = sum(map(len, data.values()))
+    embedded = size <= embed_limit
+    if not embedded:
+        note = (f"<p>The figures ({_megabytes(size)}) are more than this page embeds ({_megabytes(embed_limit)}): "
+                "they are linked to the files beside it, so keep the page in its folder.</p>")
+    elif data:
+        note = (f"<p>The figures are embedded ({_megabytes(size)}): this file alone shows them; the same "
+                "files are beside it.</p>")
+    else:
+        note = ""
+    if len(data) < len(shown):
+        note += "\n<p>A PDF is linked: browsers do not show one inside a page.</p>"
+
+    def figure(name: str) -> str:
+        stem = Path(name).stem
+        source = f"data:{_MEDIA_TYPES[Path(name).suffix]};base64,{data[name]}" if embedded and name in data else name
+        return (f'<figure class="{"overlay" if stem == "overlay" else "law"}">\n{_figure_view(name, source, captions[stem])}\n'
+                f"<figcaption><code>{_e(name)}</code>: {_e(captions[stem])}; per output: y against y_d, "
+                "the controller state x_c, u (band) and sat(u) (dashed)</figcaption>\n</figure>")
+
+    overlays = [figure(name) for name in shown if Path(name).stem == "overlay"]
+    laws = [figure(name) for name in shown if Path(name).stem != "overlay"]
+    grid = ['<div class="laws">', *laws, "</div>"] if laws else []
+    return "\n".join([note, *overlays, *grid])
 
 
 _FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
+_MEDIA_TYPES = {".png": "image/png", ".svg": "image/svg+xml"}
+"""The figure formats a page shows in an <img>, and the media type of their data URI."""
 
 
-def _figure_view(name: str, caption: str) -> str:
-    """An image for PNG and SVG; a link for a PDF, which browsers do not show in an <img>."""
+def _megabytes(size: int) -> str:
+    return f"{size / 2**20:.1f} MB"
+
+
+def _figure_view(name: str, source: str, caption: str) -> str:
+    """An image for PNG and SVG (`source`: the file's name or its data URI); a link for a PDF."""
     if name.endswith(".pdf"):
         return f'<a href="{_e(name)}">{_e(name)} (PDF)</a>'
-    return f'<img src="{_e(name)}" alt="{_e(caption)}">'
+    return f'<img src="{_e(source)}" alt="{_e(caption)}">'
 
 
 def _scenario(outcome: ScenarioOutcome, info: dict | None) -> str:

@@ -88,8 +88,9 @@ def table_columns(metrics: dict[str, dict[str, np.ndarray]]) -> tuple[tuple[str,
     return COLUMNS + shown
 
 
-def _fmt(value: float, metric: str = "") -> str:
-    """A value for the table; NaN reads `never` for a time (it never settled), else `-`."""
+def format_value(value: float, metric: str = "") -> str:
+    """A value to 4 significant digits (as report.html shows it too); NaN reads `never` for a time
+    since the release (it never settled), else `-`."""
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "never" if value is not None and metric in _SINCE_RELEASE else "-"
     if value == 0:
@@ -159,7 +160,7 @@ def metrics_table(
                 value = float(values[key][j])
                 zero = key in _SINCE_RELEASE and value == 0
                 in_band |= zero
-                row.append(UNDEFINED if key in lacking else IN_BAND if zero else _fmt(value, key))
+                row.append(UNDEFINED if key in lacking else IN_BAND if zero else format_value(value, key))
             block.append(row)
         blocks.append(block)
     rows = [row for block in blocks for row in block]
