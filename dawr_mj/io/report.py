@@ -51,6 +51,7 @@ summary { cursor: pointer; margin: 0.6em 0; }
 pre { background: #f7f7f7; border: 1px solid #ddd; padding: 0.6em; overflow-x: auto; font-size: 0.85em; }
 figure { margin: 1em 0; } figure img { width: 100%; border: 1px solid #eee; }
 figure.overlay { max-width: 70em; } figcaption { font-size: 0.85em; color: #444; }
+div.joints { display: flex; flex-wrap: wrap; gap: 0 2em; }
 div.laws { display: grid; grid-template-columns: repeat(2, minmax(0, 1fr)); gap: 0 1.5em; }
 dl { display: grid; grid-template-columns: max-content auto; gap: 0.2em 1em; } dt { font-weight: bold; }
 dd { margin: 0; overflow-wrap: anywhere; }
@@ -151,13 +152,13 @@ def _figures(outcome: ScenarioOutcome, files: list[str], folder: Path, embed_lim
         note = ""
     if len(data) < len(shown):
         note += "\n<p>A PDF is linked: browsers do not show one inside a page.</p>"
+    note += "\n<p>Per output: y against y_d, the controller state x_c, u (band) and sat(u) (dashed).</p>"
 
     def figure(name: str) -> str:
         stem = Path(name).stem
         source = f"data:{_MEDIA_TYPES[Path(name).suffix]};base64,{data[name]}" if embedded and name in data else name
         return (f'<figure class="{"overlay" if stem == "overlay" else "law"}">\n{_figure_view(name, source, captions[stem])}\n'
-                f"<figcaption><code>{_e(name)}</code>: {_e(captions[stem])}; per output: y against y_d, "
-                "the controller state x_c, u (band) and sat(u) (dashed)</figcaption>\n</figure>")
+                f"<figcaption><code>{_e(name)}</code>: {_e(captions[stem])}</figcaption>\n</figure>")
 
     overlays = [figure(name) for name in shown if Path(name).stem == "overlay"]
     laws = [figure(name) for name in shown if Path(name).stem != "overlay"]

@@ -76,9 +76,11 @@ def headline_tables(outcome: ScenarioOutcome) -> str:
     for block in model.blocks:
         caption = f"outputs in {block.unit}: {', '.join(block.outputs)}" if several else ""
         parts.append(_block_table(block, caption))
-    if model.joint_blocks:
+    one_output = len(outcome.output_names) == 1  # its own block would repeat the headline
+    if model.joint_blocks and not one_output:
         parts.append(f"<h3>The saturating joints: {_e(', '.join(model.saturating))}</h3>")
-        parts.extend(_block_table(block, block.joint) for block in model.joint_blocks)
+        parts.append('<div class="joints">\n' + "\n".join(_block_table(block, block.joint)
+                                                         for block in model.joint_blocks) + "\n</div>")
     elif model.saturating:
         parts.append(f"<p>Joints at their effort limit in some row: {_e(', '.join(model.saturating))}.</p>")
     else:
@@ -99,8 +101,10 @@ def _block_table(block: HeadlineBlock, caption: str) -> str:
 def _headline_row(block: HeadlineBlock, row: HeadlineRow) -> str:
     status = row.status
     label = row.label + (SENSITIVE if status.sensitive else "")
-    words = [status.state] + [flag for runaway in status.runaways for flag in runaway.flags()]
-    kind = "" if status.state == "ok" and not status.runaways else " bad"
+    # a joint's own block names only that joint's runaways
+    runaways = [r for r in status.runaways if r.joint == block.joint or not block.joint]
+    words = [status.state] + [f"{r.joint} {flag}" for r in runaways for flag in r.flags]
+    kind = "" if len(words) == 1 and status.state == "ok" else " bad"
     cells = [f'<td class="name">{_e(label)}</td>', f'<td class="name{kind}">{_e("; ".join(words))}</td>']
     for column in block.columns:
         cells.append(_headline_cell(row.cells[column.key], time=column.metric == "settling_time"))
