@@ -45,7 +45,7 @@ th { background: #f4f4f4; font-weight: 600; } td.name, th.name { text-align: lef
 td.best { font-weight: bold; background: #e3f4e1; } tr.twin td { color: #666; font-style: italic; }
 tbody.comp { border-top: 2px solid #999; }
 .unit { color: #777; font-size: 0.85em; font-weight: normal; } .bad { color: #b00; }
-.wide { overflow-x: auto; } .wide table { font-size: 0.8em; } .wide th { vertical-align: bottom; }
+.wide { overflow-x: auto; } .wide table { font-size: 0.8em; } .wide th { vertical-align: bottom; } .wide td { white-space: nowrap; }
 ul.notes { font-size: 0.85em; color: #444; }
 summary { cursor: pointer; margin: 0.6em 0; }
 pre { background: #f7f7f7; border: 1px solid #ddd; padding: 0.6em; overflow-x: auto; font-size: 0.85em; }

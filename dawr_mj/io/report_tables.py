@@ -101,11 +101,11 @@ def _block_table(block: HeadlineBlock, caption: str) -> str:
 def _headline_row(block: HeadlineBlock, row: HeadlineRow) -> str:
     status = row.status
     label = row.label + (SENSITIVE if status.sensitive else "")
-    # a joint's own block names only that joint's runaways
+    # a joint's own block shows only that joint's runaways, without its name; one flag a line
     runaways = [r for r in status.runaways if r.joint == block.joint or not block.joint]
-    words = [status.state] + [f"{r.joint} {flag}" for r in runaways for flag in r.flags]
+    words = [status.state] + [f"{'' if block.joint else r.joint + ' '}{flag}" for r in runaways for flag in r.flags]
     kind = "" if len(words) == 1 and status.state == "ok" else " bad"
-    cells = [f'<td class="name">{_e(label)}</td>', f'<td class="name{kind}">{_e("; ".join(words))}</td>']
+    cells = [f'<td class="name">{_e(label)}</td>', f'<td class="name{kind}">{"<br>".join(map(_e, words))}</td>']
     for column in block.columns:
         cells.append(_headline_cell(row.cells[column.key], time=column.metric == "settling_time"))
     twin = ' class="twin"' if row.twin else ""
