@@ -45,7 +45,8 @@ th { background: #f4f4f4; font-weight: 600; } td.name, th.name { text-align: lef
 td.best { font-weight: bold; background: #e3f4e1; } tr.twin td { color: #666; font-style: italic; }
 tbody.comp { border-top: 2px solid #999; }
 .unit { color: #777; font-size: 0.85em; font-weight: normal; } .bad { color: #b00; }
-.wide { overflow-x: auto; } .wide table { font-size: 0.8em; } .wide th { vertical-align: bottom; } .wide td { white-space: nowrap; }
+.wide { overflow-x: auto; } .wide table { font-size: 0.8em; }
+.wide th { vertical-align: bottom; } .wide td { white-space: nowrap; }
 ul.notes { font-size: 0.85em; color: #444; }
 summary { cursor: pointer; margin: 0.6em 0; }
 pre { background: #f7f7f7; border: 1px solid #ddd; padding: 0.6em; overflow-x: auto; font-size: 0.85em; }
@@ -143,7 +144,8 @@ def _figures(outcome: ScenarioOutcome, files: list[str], folder: Path, embed_lim
     size = sum(map(len, data.values()))
     embedded = size <= embed_limit
     if not embedded:
-        note = (f"<p>The figures ({_megabytes(size)}) are more than this page embeds ({_megabytes(embed_limit)}): "
+        note = (f"<p>The figures ({_megabytes(size)}) are more than this page embeds "
+                f"({_megabytes(embed_limit)}): "
                 "they are linked to the files beside it, so keep the page in its folder.</p>")
     elif data:
         note = (f"<p>The figures are embedded ({_megabytes(size)}): this file alone shows them; the same "
@@ -156,8 +158,10 @@ def _figures(outcome: ScenarioOutcome, files: list[str], folder: Path, embed_lim
 
     def figure(name: str) -> str:
         stem = Path(name).stem
-        source = f"data:{_MEDIA_TYPES[Path(name).suffix]};base64,{data[name]}" if embedded and name in data else name
-        return (f'<figure class="{"overlay" if stem == "overlay" else "law"}">\n{_figure_view(name, source, captions[stem])}\n'
+        inline = embedded and name in data
+        source = f"data:{_MEDIA_TYPES[Path(name).suffix]};base64,{data[name]}" if inline else name
+        kind = "overlay" if stem == "overlay" else "law"
+        return (f'<figure class="{kind}">\n{_figure_view(name, source, captions[stem])}\n'
                 f"<figcaption><code>{_e(name)}</code>: {_e(captions[stem])}</figcaption>\n</figure>")
 
     overlays = [figure(name) for name in shown if Path(name).stem == "overlay"]

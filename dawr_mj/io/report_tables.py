@@ -103,9 +103,11 @@ def _headline_row(block: HeadlineBlock, row: HeadlineRow) -> str:
     label = row.label + (SENSITIVE if status.sensitive else "")
     # a joint's own block shows only that joint's runaways, without its name; one flag a line
     runaways = [r for r in status.runaways if r.joint == block.joint or not block.joint]
-    words = [status.state] + [f"{'' if block.joint else r.joint + ' '}{flag}" for r in runaways for flag in r.flags]
+    words = [status.state]
+    words += [f"{'' if block.joint else r.joint + ' '}{flag}" for r in runaways for flag in r.flags]
     kind = "" if len(words) == 1 and status.state == "ok" else " bad"
-    cells = [f'<td class="name">{_e(label)}</td>', f'<td class="name{kind}">{"<br>".join(map(_e, words))}</td>']
+    flags = "<br>".join(map(_e, words))
+    cells = [f'<td class="name">{_e(label)}</td>', f'<td class="name{kind}">{flags}</td>']
     for column in block.columns:
         cells.append(_headline_cell(row.cells[column.key], time=column.metric == "settling_time"))
     twin = ' class="twin"' if row.twin else ""
@@ -116,7 +118,8 @@ def _headline_cell(cell: Cell, *, time: bool) -> str:
     if cell.undefined:
         return f'<td class="bad" title="{_e(cell.undefined)}">{UNDEFINED}</td>'
     text = _number(cell.value, time=time)
-    where = f' <span class="unit">{_e(cell.output)}</span>' if cell.output and not math.isnan(cell.value) else ""
+    shown = cell.output and not math.isnan(cell.value)
+    where = f' <span class="unit">{_e(cell.output)}</span>' if shown else ""
     if cell.best:
         return f'<td class="best">{_e(text)}{BEST}{where}</td>'
     return f"<td>{_e(text)}{where}</td>"
@@ -153,7 +156,8 @@ def full_table(outcome: ScenarioOutcome) -> str:
                 mark = SENSITIVE if comp in sensitive else ""
                 cells.append(f'<td class="name"{span}>{_e(comp + mark)}</td>')
                 kind = "" if trace.status == "ok" else " bad"
-                cells.append(f'<td class="name{kind}"{span}>{_e("ok" if trace.status == "ok" else trace.ended)}</td>')
+                status = "ok" if trace.status == "ok" else trace.ended
+                cells.append(f'<td class="name{kind}"{span}>{_e(status)}</td>')
             if several:
                 cells.append(f'<td class="name">{_e(name)}</td>')
             for metric in METRICS:

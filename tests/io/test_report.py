@@ -209,7 +209,8 @@ def test_the_headline_has_a_row_per_law_and_marks_the_models_best(folders):
                                 "||y - y_twin|| [m s^0.5]", "settle [s]", "time saturated [s]"]
     outcome = _short_outcome()
     (block,) = headline(outcome).blocks
-    assert [row[0] for row in table["rows"]] == [row.label for row in block.rows] == ["none", "daw", "unsaturated"]
+    labels = [row.label for row in block.rows]
+    assert [row[0] for row in table["rows"]] == labels == ["none", "daw", "unsaturated"]
     for shown, row in zip(table["rows"], block.rows, strict=True):
         assert shown[1:3] == [(row.label, "name"), (row.status.state, "name")]  # law, status, then the values
         for (text, kind), column in zip(shown[3:], block.columns, strict=True):
@@ -294,7 +295,8 @@ def test_a_multi_output_run_has_a_row_per_compensator_and_output(cli_run):
     assert [row[1] for row in page.rows[1:7]] == joints[1:]  # later rows of a block: output first
     assert all(len(row) == 2 + len(METRICS) for row in page.rows[1:7])
     value = doc["compensators"]["none"]["overshoot"][joints[0]]
-    assert _number(first[4]) == pytest.approx(value, rel=5e-4, abs=1e-300) and page.headers[3] == "overshoot [rad]"
+    assert _number(first[4]) == pytest.approx(value, rel=5e-4, abs=1e-300)
+    assert page.headers[3] == "overshoot [rad]"
 
 
 @pytest.mark.slow
@@ -324,7 +326,8 @@ addEventListener("load", () => {
   const out = document.createElement("pre");
   out.id = "measured";
   out.textContent = JSON.stringify({closed, open: measure(), inner_width: innerWidth,
-    images: [...document.images].map(i => ({data: i.src.startsWith("data:"), decoded: i.complete && i.naturalWidth > 0}))});
+    images: [...document.images].map(i => ({data: i.src.startsWith("data:"),
+                                             decoded: i.complete && i.naturalWidth > 0}))});
   document.body.append(out);
 });
 </script>"""
@@ -336,10 +339,12 @@ decoded; writes it as JSON into the DOM, where `--dump-dom` prints it."""
 def _in_browser(page, tmp_path) -> dict:
     """What headless Chromium in a `WINDOW` window measures of the page at `page` (`_PROBE`)."""
     probe = tmp_path / "probe.html"
-    probe.write_text(page.read_text(encoding="utf-8").replace("</body>", _PROBE + "\n</body>"), encoding="utf-8")
+    text = page.read_text(encoding="utf-8")
+    probe.write_text(text.replace("</body>", _PROBE + "\n</body>"), encoding="utf-8")
     proc = subprocess.run(
         [_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync", "--no-first-run", f"--user-data-dir={tmp_path / 'profile'}",
+         "--disable-component-update", "--disable-sync", "--no-first-run",
+         f"--user-data-dir={tmp_path / 'profile'}",
          f"--window-size={WINDOW[0]},{WINDOW[1]}", "--run-all-compositor-stages-before-draw",
          "--virtual-time-budget=10000", "--dump-dom", probe.as_uri()],
         capture_output=True, text=True, timeout=120,
@@ -367,5 +372,6 @@ def test_in_a_browser_the_page_fits_1400_px_and_its_figures_decode(case, folders
 
 def test_without_chromium_the_browser_tests_fail_saying_how_to_install_it(monkeypatch, tmp_path):
     monkeypatch.setenv("PATH", str(tmp_path))  # a PATH without chromium
-    with pytest.raises(pytest.fail.Exception, match=r"install Debian's chromium \(as root: apt-get install -y chromium\)"):
+    saying = r"install Debian's chromium \(as root: apt-get install -y chromium\)"
+    with pytest.raises(pytest.fail.Exception, match=saying):
         _chromium()
