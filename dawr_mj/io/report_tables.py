@@ -186,9 +186,8 @@ def _notes(outcome: ScenarioOutcome, *, headline_notes: bool) -> str:
     notes.append(f"{IN_BAND_NOTE}; never: not within the run; -: undefined (e.g. an L2 gain without "
                  f"a disturbance); {UNDEFINED}: measured against the unsaturated twin, which (or the row "
                  "itself) diverged (the cell's tooltip says when)")
-    if not headline_notes:
-        notes.append("definitions: the docstring of dawr_mj.analysis.metrics")
     if outcome.sensitive_rows():
         notes.append(SENSITIVE_NOTE)
+    notes.append("definitions: dawr-mj metrics (dawr_mj.analysis.metrics.DEFINITIONS)")
     items = "\n".join(f"<li>{_e(note)}</li>" for note in notes)
     return f'<ul class="notes">\n{items}\n</ul>'
