@@ -50,7 +50,7 @@ tbody.comp { border-top: 2px solid #999; }
 ul.notes { font-size: 0.85em; color: #444; }
 summary { cursor: pointer; margin: 0.6em 0; }
 pre { background: #f7f7f7; border: 1px solid #ddd; padding: 0.6em; overflow-x: auto; font-size: 0.85em; }
-figure { margin: 1em 0; } figure img { width: 100%; border: 1px solid #eee; }
+figure { margin: 1em 0; } figure img { max-width: 100%; border: 1px solid #eee; }  /* never upscaled */
 figure.overlay { max-width: 70em; } figcaption { font-size: 0.85em; color: #444; }
 div.joints { display: flex; flex-wrap: wrap; gap: 0 2em; }
 div.laws { display: grid; grid-template-columns: repeat(2, minmax(0, 1fr)); gap: 0 1.5em; }
@@ -143,18 +143,19 @@ def _figures(outcome: ScenarioOutcome, files: list[str], folder: Path, embed_lim
             for name in shown if Path(name).suffix in _MEDIA_TYPES}
     size = sum(map(len, data.values()))
     embedded = size <= embed_limit
+    notes = []
     if not embedded:
-        note = (f"<p>The figures ({_megabytes(size)}) are more than this page embeds "
-                f"({_megabytes(embed_limit)}): "
-                "they are linked to the files beside it, so keep the page in its folder.</p>")
+        notes.append(f"The figures ({_megabytes(size)}) are more than this page embeds "
+                     f"({_megabytes(embed_limit)}): they are linked to the files beside it, so keep the page "
+                     "in its folder.")
     elif data:
-        note = (f"<p>The figures are embedded ({_megabytes(size)}): this file alone shows them; the same "
-                "files are beside it.</p>")
-    else:
-        note = ""
+        notes.append(f"The figures are embedded ({_megabytes(size)}): this file alone shows them; the same "
+                     "files are beside it.")
     if len(data) < len(shown):
-        note += "\n<p>A PDF is linked: browsers do not show one inside a page.</p>"
-    note += "\n<p>Per output: y against y_d, the controller state x_c, u (band) and sat(u) (dashed).</p>"
+        notes.append("The PDFs are linked to the files beside this page: browsers do not show a PDF "
+                     "inside one.")
+    notes.append("Per output: y against y_d, the controller state x_c, u (band) and sat(u) (dashed).")
+    note = "\n".join(f"<p>{_e(text)}</p>" for text in notes)
 
     def figure(name: str) -> str:
         stem = Path(name).stem

@@ -108,17 +108,19 @@ def _headline_row(block: HeadlineBlock, row: HeadlineRow) -> str:
     kind = "" if len(words) == 1 and status.state == "ok" else " bad"
     flags = "<br>".join(map(_e, words))
     cells = [f'<td class="name">{_e(label)}</td>', f'<td class="name{kind}">{flags}</td>']
+    several = len(block.outputs) > 1  # which output a worst value comes from, when there is a choice
     for column in block.columns:
-        cells.append(_headline_cell(row.cells[column.key], time=column.metric == "settling_time"))
+        time = column.metric == "settling_time"
+        cells.append(_headline_cell(row.cells[column.key], time=time, named=several))
     twin = ' class="twin"' if row.twin else ""
     return f'<tr{twin} data-law="{_e(row.label)}">{"".join(cells)}</tr>'
 
 
-def _headline_cell(cell: Cell, *, time: bool) -> str:
+def _headline_cell(cell: Cell, *, time: bool, named: bool) -> str:
     if cell.undefined:
         return f'<td class="bad" title="{_e(cell.undefined)}">{UNDEFINED}</td>'
     text = _number(cell.value, time=time)
-    shown = cell.output and not math.isnan(cell.value)
+    shown = named and cell.output and not math.isnan(cell.value)
     where = f' <span class="unit">{_e(cell.output)}</span>' if shown else ""
     if cell.best:
         return f'<td class="best">{_e(text)}{BEST}{where}</td>'

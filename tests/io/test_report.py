@@ -216,6 +216,7 @@ def test_the_headline_has_a_row_per_law_and_marks_the_models_best(folders):
         for (text, kind), column in zip(shown[3:], block.columns, strict=True):
             cell = row.cells[column.key]
             assert (kind == "best") == cell.best == text.endswith("*"), (row.label, column.key, text)
+            assert " " not in text or text == "in band"  # one output: no output's name after the value
             if column.key == "settling" and (cell.never or cell.value == 0):
                 assert text == ("never" if cell.never else "in band"), (row.label, text)
             else:
