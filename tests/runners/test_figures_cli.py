@@ -5,6 +5,7 @@ links them, and the previous run's PNGs go)."""
 
 from __future__ import annotations
 
+import base64
 import struct
 import xml.etree.ElementTree as ElementTree
 
@@ -69,7 +70,9 @@ def test_svg_on_a_paper_column_twice_gives_the_same_bytes_and_a_pdf_run_replaces
     root = ElementTree.fromstring((a / "overlay.svg").read_bytes())
     assert root.get("width") == "252pt"  # 3.5 in
     report = (a / "report.html").read_text()
-    assert all(f'<img src="{name}"' in report for name in svgs)
+    for name in svgs:  # embedded: the page travels alone
+        encoded = base64.b64encode((a / name).read_bytes()).decode("ascii")
+        assert f'<img src="data:image/svg+xml;base64,{encoded}"' in report, name
 
     result = run_cli("run", *PAPER, "--out", str(a), "--figure-format", "pdf")
     assert result.returncode == 0, result.stderr
