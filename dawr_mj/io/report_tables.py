@@ -11,8 +11,9 @@ Both read the way the terminal's tables do: headers in words with their units, n
 significant digits (`terminal_table.format_value`), a settling or unwinding time of 0 as `in band`
 (already within its band at release: nothing to settle) and one that never came as `never`, a
 metric against a diverged twin as `undefined` (its tooltip says why), a sensitive row `NAME ~`.
-The best value of a headline column is bold on a green ground and starred, so it survives print
-and greyscale.
+The headline's status and footnotes are the terminal's (`terminal_table.status_text`, its notes),
+a row's runaway flags listed once under the tables; the best value of a column is starred, bold
+and on a green ground, so it survives print and greyscale.
 """
 
 from __future__ import annotations
@@ -22,24 +23,30 @@ import math
 
 import numpy as np
 
-from dawr_mj.analysis.headline import Cell, HeadlineBlock, HeadlineRow, headline
+from dawr_mj.analysis.headline import Cell, Headline, HeadlineBlock, HeadlineRow, headline
 from dawr_mj.analysis.metrics import metric_unit
 from dawr_mj.analysis.outcome import ScenarioOutcome
 from dawr_mj.builders.output import joint_units
 from dawr_mj.conventions import METRICS, TWIN
 from dawr_mj.io.terminal_table import (
+    BEST,
+    BEST_NOTE,
     COLUMNS,
     IN_BAND,
     IN_BAND_NOTE,
+    NEVER_NOTE,
+    OVER_OUTPUTS_NOTE,
+    RAN_AWAY,
+    RAN_AWAY_NOTE,
     SENSITIVE,
     SENSITIVE_NOTE,
+    SETTLED_IN_BAND_NOTE,
     UNDEFINED,
     WHEN_NONZERO,
     format_value,
+    status_text,
 )
 
-BEST = "*"
-"""After a headline value that is (one of) its column's best."""
 _SINCE_RELEASE = ("settling_time", "unwinding_time")
 """Times counted from the release: 0 reads `in band`, NaN `never`."""
 _TITLES = {
@@ -85,8 +92,9 @@ def headline_tables(outcome: ScenarioOutcome) -> str:
         parts.append(f"<p>Joints at their effort limit in some row: {_e(', '.join(model.saturating))}.</p>")
     else:
         parts.append("<p>No joint reaches its effort limit in any row.</p>")
-    parts.append(_notes(outcome, headline_notes=True))
-    return "\n".join(parts)
+    parts.append(_runaways(model))
+    parts.append(_headline_notes(model, several_outputs=len(outcome.output_names) > 1))
+    return "\n".join(part for part in parts if part)
 
 
 def _block_table(block: HeadlineBlock, caption: str) -> str:
@@ -99,21 +107,25 @@ def _block_table(block: HeadlineBlock, caption: str) -> str:
 
 
 def _headline_row(block: HeadlineBlock, row: HeadlineRow) -> str:
-    status = row.status
-    label = row.label + (SENSITIVE if status.sensitive else "")
-    # a joint's own block shows only that joint's runaways, without its name; one flag a line
-    runaways = [r for r in status.runaways if r.joint == block.joint or not block.joint]
-    words = [status.state]
-    words += [f"{'' if block.joint else r.joint + ' '}{flag}" for r in runaways for flag in r.flags]
-    kind = "" if len(words) == 1 and status.state == "ok" else " bad"
-    flags = "<br>".join(map(_e, words))
-    cells = [f'<td class="name">{_e(label)}</td>', f'<td class="name{kind}">{flags}</td>']
+    status = status_text(row.status)
+    kind = "" if status == "ok" else " bad"
+    cells = [f'<td class="name">{_e(row.label)}</td>', f'<td class="name{kind}">{_e(status)}</td>']
     several = len(block.outputs) > 1  # which output a worst value comes from, when there is a choice
     for column in block.columns:
         time = column.metric == "settling_time"
         cells.append(_headline_cell(row.cells[column.key], time=time, named=several))
     twin = ' class="twin"' if row.twin else ""
     return f'<tr{twin} data-law="{_e(row.label)}">{"".join(cells)}</tr>'
+
+
+def _runaways(model: Headline) -> str:
+    """Each row's runaway flags in words, once for every block (a row's joints are the same in all)."""
+    items = [
+        f"<li>{_e(RAN_AWAY)}: {_e(row.label)}: "
+        + _e("; ".join(f"{r.joint} {', '.join(r.flags)}" for r in row.status.runaways)) + "</li>"
+        for row in (model.blocks[0].rows if model.blocks else ()) if row.status.runaways
+    ]
+    return '<ul class="runaways">\n' + "\n".join(items) + "\n</ul>" if items else ""
 
 
 def _headline_cell(cell: Cell, *, time: bool, named: bool) -> str:
@@ -176,20 +188,36 @@ def full_table(outcome: ScenarioOutcome) -> str:
     return (
         f"<details>\n<summary>Every metric, {what}: the numbers of <code>metrics.json</code></summary>\n"
         f'<div class="wide">\n<table class="metrics">\n<thead><tr>{"".join(head)}</tr></thead>\n'
-        + "\n".join(bodies) + "\n</table>\n</div>\n" + _notes(outcome, headline_notes=False) + "\n</details>"
+        + "\n".join(bodies) + "\n</table>\n</div>\n" + _full_notes(outcome) + "\n</details>"
     )
 
 
-def _notes(outcome: ScenarioOutcome, *, headline_notes: bool) -> str:
-    notes = []
-    if headline_notes:
-        notes.append(f"{BEST} and a green ground: the column's best law (the twin does not compete; "
-                     "none is marked when every law ties)")
-    notes.append(f"{IN_BAND_NOTE}; never: not within the run; -: undefined (e.g. an L2 gain without "
-                 f"a disturbance); {UNDEFINED}: measured against the unsaturated twin, which (or the row "
-                 "itself) diverged (the cell's tooltip says when)")
-    if outcome.sensitive_rows():
-        notes.append(SENSITIVE_NOTE)
-    notes.append("definitions: dawr-mj metrics (dawr_mj.analysis.metrics.DEFINITIONS)")
+def _headline_notes(model: Headline, *, several_outputs: bool) -> str:
+    """The terminal headline's footnotes that apply to `model`."""
+    rows = [row for block in model.blocks for row in block.rows]
+    cells = [cell for row in rows for cell in row.cells.values()]
+    notes = [f"{BEST_NOTE}; its cell is green"]
+    notes += [OVER_OUTPUTS_NOTE] if several_outputs else []
+    notes += [SETTLED_IN_BAND_NOTE] if any(row.cells["settling"].value == 0 for row in rows) else []
+    notes += [NEVER_NOTE] if any(cell.never for cell in cells) else []
+    notes += [f"{UNDEFINED}: measured against the unsaturated twin, which (or the row itself) diverged "
+              "(the cell's tooltip says when)"] if any(cell.undefined for cell in cells) else []
+    notes += [RAN_AWAY_NOTE] if any(row.status.runaways for row in rows) else []
+    notes += [SENSITIVE_NOTE] if any(row.status.sensitive for row in rows) else []
+    return _list([*notes, _DEFINITIONS])
+
+
+def _full_notes(outcome: ScenarioOutcome) -> str:
+    notes = [f"{IN_BAND_NOTE}; never: not within the run; -: undefined (e.g. an L2 gain without a "
+             f"disturbance); {UNDEFINED}: measured against the unsaturated twin, which (or the row itself) "
+             "diverged (the cell's tooltip says when)"]
+    notes += [SENSITIVE_NOTE] if outcome.sensitive_rows() else []
+    return _list([*notes, _DEFINITIONS])
+
+
+_DEFINITIONS = "definitions: dawr-mj metrics (dawr_mj.analysis.metrics.DEFINITIONS)"
+
+
+def _list(notes: list[str]) -> str:
     items = "\n".join(f"<li>{_e(note)}</li>" for note in notes)
     return f'<ul class="notes">\n{items}\n</ul>'

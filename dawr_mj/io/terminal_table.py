@@ -238,8 +238,9 @@ RAN_AWAY_NOTE = (f"{RAN_AWAY}: a joint went more than a turn from its initial po
 DEFINITIONS_NOTE = "definitions: dawr-mj metrics; every metric of every output: --wide"
 
 
-def _status(status: RowStatus) -> str:
-    """`ok`, `diverged`, `failed`, `ran away` (or two of them), ` ~` after a sensitive row's."""
+def status_text(status: RowStatus) -> str:
+    """`ok`, `diverged`, `failed`, `ran away` (or two of them), ` ~` after a sensitive row's (the
+    headline's status column, here and in report.html)."""
     words = [status.state] if status.state != "ok" else []
     words += [RAN_AWAY] if status.runaways else []
     return ", ".join(words or ["ok"]) + (SENSITIVE if status.sensitive else "")
@@ -293,7 +294,7 @@ def _headline_block(block: HeadlineBlock, joints: bool, short: dict[str, str]) -
         peak = row.cells[columns[0].key]
         rest = [_value(row.cells[c.key], c.key) for c in columns[1:]]
         name = [short.get(peak.output, peak.output)] * worst
-        return [_value(peak, columns[0].key), *name, *rest, _status(row.status)]
+        return [_value(peak, columns[0].key), *name, *rest, status_text(row.status)]
 
     headers = _title_lines(titles)
     lines = _aligned([*headers, units], _law_rows(block, cells), left=1)

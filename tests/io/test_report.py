@@ -18,9 +18,11 @@ from dawr_mj.compensators import COMPENSATORS
 from dawr_mj.conventions import METRICS
 from dawr_mj.io.locked_versions import describe, lock_status
 from dawr_mj.io.report import EMBED_LIMIT, REPORT_FILE, render_report
+from dawr_mj.io.terminal_table import RAN_AWAY_NOTE, status_text
 from dawr_mj.runners.run import run_scenario
 from dawr_mj.spec.loading import load_scenario
 from tests.conftest import ARM_RUN, SCENARIOS, SHORT, paper_document, run_cli
+from tests.runaway_case import runaway_outcome
 
 VOID = {"meta", "img", "br", "hr", "link", "input", "col", "area", "base", "wbr", "source"}
 CHROMIUM = "chromium"
@@ -212,7 +214,7 @@ def test_the_headline_has_a_row_per_law_and_marks_the_models_best(folders):
     labels = [row.label for row in block.rows]
     assert [row[0] for row in table["rows"]] == labels == ["none", "daw", "unsaturated"]
     for shown, row in zip(table["rows"], block.rows, strict=True):
-        assert shown[1:3] == [(row.label, "name"), (row.status.state, "name")]  # law, status, then the values
+        assert shown[1:3] == [(row.label, "name"), (status_text(row.status), "name")]  # then the values
         for (text, kind), column in zip(shown[3:], block.columns, strict=True):
             cell = row.cells[column.key]
             assert (kind == "best") == cell.best == text.endswith("*"), (row.label, column.key, text)
@@ -223,6 +225,28 @@ def test_the_headline_has_a_row_per_law_and_marks_the_models_best(folders):
                 assert _number(text) == pytest.approx(cell.value, rel=5e-4, abs=1e-300), (row.label, text)
     assert any(kind == "best" for row in table["rows"] for _, kind in row[3:])  # daw beats none somewhere
     assert not any(kind == "best" for _, kind in table["rows"][-1][3:])  # the twin never competes
+
+
+@pytest.mark.slow
+def test_a_runaway_reads_as_its_peak_error_with_its_flags_once_and_the_saturating_joints_follow():
+    outcome = runaway_outcome()  # a UR5's elbow spins ~19 turns under 200 N m, with or without DAW
+    text = render_report(outcome, files=[], info=None, out_dir=SCENARIOS)
+    page = Page(text)
+    assert page.errors == []
+    model = headline(outcome)
+    main, *joints = page.headlines
+    assert len(joints) == len(model.joint_blocks) >= 1 and "elbow_joint" in model.saturating
+    rows = {row[0]: row for row in main["rows"]}
+    for label in ("none", "daw"):
+        assert rows[label][2] == ("ran away", "name bad")
+        peak, _, joint = rows[label][3][0].partition(" ")
+        assert _number(peak) > 100 and joint == "elbow_joint"  # two-sided: a runaway never reads as small
+        flags = next(r for r in model.blocks[0].rows if r.label == label).status.runaways
+        said = "; ".join(f"{r.joint} {', '.join(r.flags)}" for r in flags)
+        assert text.count(f"<li>ran away: {label}: {html.escape(said)}</li>") == 1
+    assert rows["unsaturated"][2] == ("ok", "name")
+    assert f"<li>{html.escape(RAN_AWAY_NOTE)}</li>" in text
+    assert f"<h3>The saturating joints: {', '.join(model.saturating)}</h3>" in text
 
 
 @pytest.mark.slow
