@@ -106,8 +106,9 @@ def table_columns(metrics: dict[str, dict[str, np.ndarray]]) -> tuple[tuple[str,
     return COLUMNS + shown
 
 
-def _fmt(value: float, metric: str = "") -> str:
-    """A value for the table; NaN reads `never` for a time (it never settled), else `-`."""
+def format_value(value: float, metric: str = "") -> str:
+    """A value to 4 significant digits (as report.html shows it too); NaN reads `never` for a time
+    since the release (it never settled), else `-`."""
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "never" if value is not None and metric in _SINCE_RELEASE else "-"
     if value == 0:
@@ -191,7 +192,7 @@ def metrics_table(
                 value = float(values[key][j])
                 zero = key in _SINCE_RELEASE and value == 0
                 in_band |= zero
-                row.append(UNDEFINED if key in lacking else IN_BAND if zero else _fmt(value, key))
+                row.append(UNDEFINED if key in lacking else IN_BAND if zero else format_value(value, key))
             block.append(row)
         blocks.append(block)
     body: list[list[str] | None] = []
@@ -237,22 +238,23 @@ RAN_AWAY_NOTE = (f"{RAN_AWAY}: a joint went more than a turn from its initial po
 DEFINITIONS_NOTE = "definitions: dawr-mj metrics; every metric of every output: --wide"
 
 
-def _status(status: RowStatus) -> str:
-    """`ok`, `diverged`, `failed`, `ran away` (or two of them), ` ~` after a sensitive row's."""
+def status_text(status: RowStatus) -> str:
+    """`ok`, `diverged`, `failed`, `ran away` (or two of them), ` ~` after a sensitive row's (the
+    headline's status column, here and in report.html)."""
     words = [status.state] if status.state != "ok" else []
     words += [RAN_AWAY] if status.runaways else []
     return ", ".join(words or ["ok"]) + (SENSITIVE if status.sensitive else "")
 
 
 def _value(cell: Cell, key: str) -> str:
-    """A cell: its value (`_fmt`), `undefined`, `never` or `in band`, then `*` for the best or a
+    """A cell: its value (`format_value`), `undefined`, `never` or `in band`, then `*` for the best or a
     space (the numbers stay aligned)."""
     if cell.undefined:
         text = UNDEFINED
     elif key == "settling" and cell.value == 0:
         text = IN_BAND
     else:
-        text = _fmt(cell.value, "settling_time" if key == "settling" else "")
+        text = format_value(cell.value, "settling_time" if key == "settling" else "")
     return text + (BEST if cell.best else " ")
 
 
@@ -292,7 +294,7 @@ def _headline_block(block: HeadlineBlock, joints: bool, short: dict[str, str]) -
         peak = row.cells[columns[0].key]
         rest = [_value(row.cells[c.key], c.key) for c in columns[1:]]
         name = [short.get(peak.output, peak.output)] * worst
-        return [_value(peak, columns[0].key), *name, *rest, _status(row.status)]
+        return [_value(peak, columns[0].key), *name, *rest, status_text(row.status)]
 
     headers = _title_lines(titles)
     lines = _aligned([*headers, units], _law_rows(block, cells), left=1)
