@@ -36,12 +36,19 @@ RANGE_TOLERANCE = {"rad": 0.1, "m": 0.01}
 """[rad or m] How far past its URDF range a joint may go before it is flagged, by unit."""
 
 
+RAN_AWAY = "ran away"
+"""A row's status when one of its joints went more than a turn from q0."""
+OFF_RANGE = "off range"
+"""A row's status when one of its joints went past its range by more than the tolerance (and none
+ran away)."""
+
 DEFINITION = (
     f"a joint whose net displacement from its initial position exceeds a turn (2 pi rad) at some "
     f"sample, max |q - q0| > 2 pi (revolute joints), or that goes past its URDF range by more than "
     f"{RANGE_TOLERANCE['rad']:g} rad or {100 * RANGE_TOLERANCE['m']:g} cm (more than a joint stop lets "
-    f"it sink in): \"travelled N turns\", \"left its range by X rad\"; a row's status `ran away` in "
-    f"the table, its \"flags\": {{JOINT: [FLAG, ...]}} in metrics.json; no metric changes"
+    f"it sink in): \"travelled N turns\", \"left its range by X rad\"; a row's status `ran away` (a turn) "
+    f"or `off range` (its range only) in the table, its \"flags\": {{JOINT: [FLAG, ...]}} in "
+    f"metrics.json; no metric changes"
 )
 """The flags in words, for `dawr-mj metrics` (the module's docstring says why these)."""
 
@@ -58,14 +65,39 @@ class Runaway:
     unit: str
 
     @property
+    def ran_away(self) -> bool:
+        """More than a turn from q0 (a revolute joint)."""
+        return self.turns > 1.0
+
+    @property
+    def off_range(self) -> bool:
+        """Past its URDF range by more than `RANGE_TOLERANCE`."""
+        return self.beyond > RANGE_TOLERANCE[self.unit]
+
+    @property
     def flags(self) -> list[str]:
         """The flags in words, "travelled 23.5 turns", "left its range by 141 rad"; [] if none."""
         words = []
-        if self.turns > 1.0:
+        if self.ran_away:
             words.append(f"travelled {self.turns:.3g} turns")
-        if self.beyond > RANGE_TOLERANCE[self.unit]:
+        if self.off_range:
             words.append(f"left its range by {self.beyond:.3g} {self.unit}")
         return words
+
+
+def statuses(found: list[Runaway] | tuple[Runaway, ...]) -> list[str]:
+    """A row's status word for its flagged joints, [] for none: `ran away` (a joint beyond a turn),
+    else `off range` (joints past their range only: a swing the real arm's stops would have held,
+    not a runaway); the flags in words say which joint did what."""
+    if any(r.ran_away for r in found):
+        return [RAN_AWAY]
+    return [OFF_RANGE] if found else []
+
+
+def flags_sentence(label: str, found: list[Runaway] | tuple[Runaway, ...]) -> str:
+    """One row's flags in words, for the table and the report:
+    `daw: elbow_joint travelled 19 turns, left its range by 116 rad`."""
+    return f"{label}: " + "; ".join(f"{r.joint} {', '.join(r.flags)}" for r in found)
 
 
 def runaways(q: np.ndarray, q0: np.ndarray, joint_range: np.ndarray, joint_names: list[str],
@@ -81,6 +113,6 @@ def runaways(q: np.ndarray, q0: np.ndarray, joint_range: np.ndarray, joint_names
         turns = float(moved[j]) / TURN if unit == "rad" else 0.0
         beyond = max(float(past[j]), 0.0) if np.isfinite(past[j]) else 0.0
         runaway = Runaway(name, turns, beyond, unit)
-        if runaway.flags:
+        if runaway.ran_away or runaway.off_range:
             found.append(runaway)
     return found

@@ -26,24 +26,25 @@ import numpy as np
 from dawr_mj.analysis.headline import Cell, Headline, HeadlineBlock, HeadlineRow, headline
 from dawr_mj.analysis.metrics import metric_unit
 from dawr_mj.analysis.outcome import ScenarioOutcome
+from dawr_mj.analysis.runaway import flags_sentence
 from dawr_mj.builders.output import joint_units
 from dawr_mj.conventions import METRICS, TWIN
 from dawr_mj.io.terminal_table import (
     BEST,
     BEST_NOTE,
     COLUMNS,
+    FLAGGED,
     IN_BAND,
     IN_BAND_NOTE,
     NEVER_NOTE,
     OVER_OUTPUTS_NOTE,
-    RAN_AWAY,
-    RAN_AWAY_NOTE,
     SENSITIVE,
     SENSITIVE_NOTE,
     SETTLED_IN_BAND_NOTE,
     UNDEFINED,
     WHEN_NONZERO,
     format_value,
+    runaway_notes,
     status_text,
 )
 
@@ -121,8 +122,7 @@ def _headline_row(block: HeadlineBlock, row: HeadlineRow) -> str:
 def _runaways(model: Headline) -> str:
     """Each row's runaway flags in words, once for every block (a row's joints are the same in all)."""
     items = [
-        f"<li>{_e(RAN_AWAY)}: {_e(row.label)}: "
-        + _e("; ".join(f"{r.joint} {', '.join(r.flags)}" for r in row.status.runaways)) + "</li>"
+        f"<li>{_e(FLAGGED)}: {_e(flags_sentence(row.label, row.status.runaways))}</li>"
         for row in (model.blocks[0].rows if model.blocks else ()) if row.status.runaways
     ]
     return '<ul class="runaways">\n' + "\n".join(items) + "\n</ul>" if items else ""
@@ -202,7 +202,7 @@ def _headline_notes(model: Headline, *, several_outputs: bool) -> str:
     notes += [NEVER_NOTE] if any(cell.never for cell in cells) else []
     notes += [f"{UNDEFINED}: measured against the unsaturated twin, which (or the row itself) diverged "
               "(the cell's tooltip says when)"] if any(cell.undefined for cell in cells) else []
-    notes += [RAN_AWAY_NOTE] if any(row.status.runaways for row in rows) else []
+    notes += runaway_notes(rows)
     notes += [SENSITIVE_NOTE] if any(row.status.sensitive for row in rows) else []
     return _list([*notes, _DEFINITIONS])
 

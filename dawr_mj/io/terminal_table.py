@@ -37,7 +37,7 @@ import numpy as np
 
 from dawr_mj.analysis.headline import Cell, Column, Headline, HeadlineBlock, HeadlineRow, RowStatus, headline
 from dawr_mj.analysis.metrics import METRIC_UNITS
-from dawr_mj.analysis.runaway import RANGE_TOLERANCE
+from dawr_mj.analysis.runaway import OFF_RANGE, RAN_AWAY, RANGE_TOLERANCE, flags_sentence, statuses
 from dawr_mj.analysis.sensitivity import PERTURBATION_TEXT, SENSITIVE_CHANGE
 from dawr_mj.conventions import TWIN
 
@@ -225,25 +225,32 @@ _HEADERS = {
 """Each headline column's title (`Column.label`) in lines, so that the headline fits `WIDTH`."""
 BEST = "*"
 """After a column's best value."""
-RAN_AWAY = "ran away"
-"""The status of a row in which a joint ran away (`dawr_mj.analysis.runaway`)."""
 BEST_NOTE = (f"{BEST}: the column's best law (lowest; ties share it, no mark when all tie); the twin "
              f"({TWIN}) is the reference, not a law")
 SETTLED_IN_BAND_NOTE = f"{IN_BAND}: a settle time of 0: |e| within the settling band from t_r to the end"
 OVER_OUTPUTS_NOTE = ("over several outputs: J is summed, ||y - y_twin|| is their norm (the root of the sum "
                      "of squares), the others are the worst output's")
 NEVER_NOTE = "never: not within the run (settle: |e| does not stay within the settling band)"
-RAN_AWAY_NOTE = (f"{RAN_AWAY}: a joint went more than a turn from its initial position, or more than "
-                 f"{RANGE_TOLERANCE['rad']:g} rad ({100 * RANGE_TOLERANCE['m']:g} cm) past its URDF range")
+RAN_AWAY_NOTE = f"{RAN_AWAY}: a joint went more than a turn from its initial position"
+OFF_RANGE_NOTE = (f"{OFF_RANGE}: a joint went more than {RANGE_TOLERANCE['rad']:g} rad "
+                  f"({100 * RANGE_TOLERANCE['m']:g} cm) past its URDF range (a stop would have held it)")
+FLAGGED = "flagged"
+"""Before each row's runaway flags in words, under the table."""
 DEFINITIONS_NOTE = "definitions: dawr-mj metrics; every metric of every output: --wide"
 
 
 def status_text(status: RowStatus) -> str:
-    """`ok`, `diverged`, `failed`, `ran away` (or two of them), ` ~` after a sensitive row's (the
-    headline's status column, here and in report.html)."""
+    """`ok`, `diverged`, `failed`, `ran away`, `off range` (or two of them), ` ~` after a sensitive
+    row's (the headline's status column, here and in report.html)."""
     words = [status.state] if status.state != "ok" else []
-    words += [RAN_AWAY] if status.runaways else []
+    words += statuses(status.runaways)
     return ", ".join(words or ["ok"]) + (SENSITIVE if status.sensitive else "")
+
+
+def runaway_notes(rows) -> list[str]:
+    """The notes for the runaway statuses that `rows` (headline rows) show, here and in report.html."""
+    said = {word for row in rows for word in statuses(row.status.runaways)}
+    return [note for word, note in ((RAN_AWAY, RAN_AWAY_NOTE), (OFF_RANGE, OFF_RANGE_NOTE)) if word in said]
 
 
 def _value(cell: Cell, key: str) -> str:
@@ -364,8 +371,8 @@ def _runaway_lines(model: Headline) -> list[str]:
     lines = []
     for label, runaways in rows.items():
         if runaways:
-            said = "; ".join(f"{r.joint} {', '.join(r.flags)}" for r in runaways)
-            lines += textwrap.wrap(f"{RAN_AWAY}: {label}: {said}", WIDTH, subsequent_indent="  ")
+            lines += textwrap.wrap(f"{FLAGGED}: {flags_sentence(label, runaways)}", WIDTH,
+                                   subsequent_indent="  ")
     return lines
 
 
@@ -408,8 +415,7 @@ def headline_table(outcome: ScenarioOutcome) -> str:
         notes.append(f"diverged: {_DIVERGED_MEANS}")
     if any(row.status.state == "failed" for row in rows):
         notes.append(f"failed: {_FAILED_MEANS}")
-    if any(row.status.runaways for row in rows):
-        notes.append(RAN_AWAY_NOTE)
+    notes += runaway_notes(rows)
     if any(row.status.sensitive for row in rows):
         notes.append(SENSITIVE_NOTE)
     notes.append(DEFINITIONS_NOTE)

@@ -5,7 +5,16 @@ import math
 import numpy as np
 import pytest
 
-from dawr_mj.analysis.runaway import RANGE_TOLERANCE, TURN, runaways
+from dawr_mj.analysis.runaway import (
+    OFF_RANGE,
+    RAN_AWAY,
+    RANGE_TOLERANCE,
+    TURN,
+    Runaway,
+    flags_sentence,
+    runaways,
+    statuses,
+)
 from tests.conftest import shipped_outcome
 from tests.runaway_case import runaway_outcome
 
@@ -53,3 +62,14 @@ def test_turns_count_net_displacement_and_ranges_only_where_a_joint_has_one():
     calm = runaways(np.array([[0.0], [TURN - 0.01]]), np.zeros(1), np.array([[-1.0, TURN - 0.05]]),
                     ["j"], ["rad"])
     assert calm == []
+
+
+def test_a_row_reads_ran_away_past_a_turn_and_off_range_when_only_its_range_was_left():
+    spun = Runaway("elbow", turns=19.0, beyond=116.0, unit="rad")
+    swung = Runaway("wrist", turns=0.1, beyond=0.19, unit="rad")
+    assert (spun.ran_away, spun.off_range, swung.ran_away, swung.off_range) == (True, True, False, True)
+    assert statuses([swung]) == [OFF_RANGE]
+    assert statuses([swung, spun]) == [RAN_AWAY]  # one word: the worst; the flags say the rest
+    assert statuses([]) == []
+    assert flags_sentence("daw", [spun, swung]) == (
+        "daw: elbow travelled 19 turns, left its range by 116 rad; wrist left its range by 0.19 rad")

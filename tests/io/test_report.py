@@ -243,7 +243,7 @@ def test_a_runaway_reads_as_its_peak_error_with_its_flags_once_and_the_saturatin
         assert _number(peak) > 100 and joint == "elbow_joint"  # two-sided: a runaway never reads as small
         flags = next(r for r in model.blocks[0].rows if r.label == label).status.runaways
         said = "; ".join(f"{r.joint} {', '.join(r.flags)}" for r in flags)
-        assert text.count(f"<li>ran away: {label}: {html.escape(said)}</li>") == 1
+        assert text.count(f"<li>flagged: {label}: {html.escape(said)}</li>") == 1
     assert rows["unsaturated"][2] == ("ok", "name")
     assert f"<li>{html.escape(RAN_AWAY_NOTE)}</li>" in text
     assert f"<h3>The saturating joints: {', '.join(model.saturating)}</h3>" in text

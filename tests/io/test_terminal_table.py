@@ -103,17 +103,17 @@ def test_the_panda_push_headline_reads_one_line_per_law_with_the_best_marked():
         "                  peak |e|  worst                   J                               time",
         "law          after release  joint            (eq. 12)  ||y - y_twin||  settle  saturated  status",
         "                     [rad]                [rad^2 s^3]     [rad s^0.5]     [s]        [s]",
-        "-----------  -------------  ------------  -----------  --------------  ------  ---------  --------",
-        "none                1.943   panda_joint6      0.2422          0.8422   0.757      3.058   ran away",
+        "-----------  -------------  ------------  -----------  --------------  ------  ---------  ---------",
+        "none                1.943   panda_joint6      0.2422          0.8422   0.757      3.058   off range",
         "daw                0.1711*  panda_joint6   4.291e-04*         0.2771*  0.405*     2.978*  ok",
-        "-----------  -------------  ------------  -----------  --------------  ------  ---------  --------",
+        "-----------  -------------  ------------  -----------  --------------  ------  ---------  ---------",
         "unsaturated        0.1152   panda_joint6           0               0   0.462          0   ok",
     ]
     # the saturating joints' block: joints 4 and 6, side by side
     at = lines.index("saturating joints (they reach their effort limit in some row), per law:")
     assert lines[at + 1].split() == ["panda_joint4", "panda_joint6"]
     assert lines[at + 6].split() == ["none", "0.3118", "0.614", "0.118", "1.943", "0.757", "3.058"]
-    assert "ran away: none: panda_joint6 left its range by 0.191 rad" in lines
+    assert "flagged: none: panda_joint6 left its range by 0.191 rad" in lines
     assert lines[-1] == DEFINITIONS_NOTE
     assert DEFINITIONS_NOTE == "definitions: dawr-mj metrics; every metric of every output: --wide"
     assert "outside range" not in "\n".join(lines) and "at limit" not in "\n".join(lines)
@@ -143,7 +143,7 @@ def test_a_runaway_is_its_status_and_its_flags_in_words():
     assert rows["none"].endswith("ran away") and rows["daw"].endswith("ran away")
     assert rows["unsaturated"].endswith("ok")
     assert "118.4*" in rows["none"]  # the two-sided peak error: never 0
-    flags = " ".join(line.strip() for line in lines if line.startswith(("ran away: daw", "  ")))
+    flags = " ".join(line.strip() for line in lines if line.startswith(("flagged: daw", "  ")))
     assert "elbow_joint travelled 19 turns, left its range by 116 rad" in flags
     assert RAN_AWAY_NOTE.split(" past")[0] in " ".join(lines)
 
