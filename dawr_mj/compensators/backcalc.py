@@ -59,6 +59,7 @@ class BackcalcParams(LawParams):
 
 LAW = BuiltIn(
     BackCalculation, rank=40, description="Back-calculation (tracking) anti-windup.", params=BackcalcParams,
-    colour=(148, 103, 189),  # purple
+    colour=(204, 121, 167),  # reddish purple (Okabe-Ito)
+    line_style="--",
     marker="v",
 )

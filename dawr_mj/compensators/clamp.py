@@ -44,7 +44,7 @@ class ClampParams(LawParams):
 LAW = BuiltIn(
     IntegratorClamp, rank=50, description="The integrator state clamped to [-limit, limit] per output.",
     params=ClampParams,
-    colour=(255, 127, 14),  # orange
+    colour=(230, 159, 0),  # orange (Okabe-Ito)
     marker="D",
 )
 

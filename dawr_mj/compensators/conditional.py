@@ -36,6 +36,7 @@ class ConditionalIntegration(Compensator):
 LAW = BuiltIn(
     ConditionalIntegration, rank=30,
     description="Conditional integration: hold x_c while integrating e would deepen the saturation.",
-    colour=(44, 160, 44),  # green
+    colour=(0, 158, 115),  # bluish green (Okabe-Ito)
+    line_style="--",
     marker="^",
 )

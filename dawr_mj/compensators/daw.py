@@ -49,6 +49,6 @@ class DynamicAntiWindup(Compensator):
 
 LAW = BuiltIn(
     DynamicAntiWindup, rank=20, description="The paper's compensator, eq. (18).",
-    colour=(31, 119, 180),  # blue
+    colour=(0, 114, 178),  # blue (Okabe-Ito)
     marker="s",
 )

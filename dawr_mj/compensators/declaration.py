@@ -35,7 +35,8 @@ RGB = tuple[int, int, int]
 """A 0-255 RGB colour."""
 
 LINE_STYLES = ("-", "--", "-.", ":")
-"""The line styles a law may be drawn with (matplotlib's names); the twin is drawn dotted or dashed."""
+"""The line styles a law may be drawn with (matplotlib's names); the built-ins use - and -- (the
+twin is drawn dash-dot, the reference dotted)."""
 
 MARKERS = ("o", "s", "^", "v", "<", ">", "D", "d", "P", "X", "*", "h", "H", "p", "8")
 """The markers a law may be drawn with in sweep plots (matplotlib's names)."""
@@ -63,7 +64,7 @@ class BuiltIn:
         unique, so that the order never hangs on module names.
     description: one line, for `dawr-mj models` and README's table.
     colour: its colour in every figure, sweep plot and recording (`dawr_mj.io.figures.palette`).
-    marker: its marker in sweep plots; line_style: its line in figures and sweep plots.
+    marker: its marker in figures and sweep plots; line_style: its line in both.
     params: its parameters (`LawParams` itself: none), each None by default (the law's own default).
     """
 

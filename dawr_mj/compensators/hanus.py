@@ -69,6 +69,7 @@ class ConditioningTechnique(BackCalculation):
 LAW = BuiltIn(
     ConditioningTechnique, rank=70,
     description="Hanus's conditioning technique: back-calculation at T_t = T_i = kp / ki, nothing to tune.",
-    colour=(200, 0, 200),  # magenta: far from every other law's colour and from the plugins' extras
+    colour=(136, 34, 85),  # wine (Tol muted): the darkest law, dashed as backcalc is
+    line_style="--",
     marker="X",
 )

@@ -150,6 +150,7 @@ LAW = BuiltIn(
     description="Model-recovery anti-windup: a copy of the arm driven by the withheld force, with a PD "
                 "stabiliser of its own.",
     params=MrawParams,
-    colour=(23, 190, 207),  # cyan
+    colour=(136, 204, 238),  # light cyan (Tol muted): far from daw's blue in grey
+    line_style="--",
     marker="P",
 )

@@ -24,7 +24,7 @@ class NoCompensator(Compensator):
 
 LAW = BuiltIn(
     NoCompensator, rank=10, description="No anti-windup: the integrator runs on.",
-    colour=(214, 39, 40),  # red: the windup every other law is measured against
+    colour=(213, 94, 0),  # vermillion (Okabe-Ito): the windup every other law is measured against
     marker="o",
 )
 

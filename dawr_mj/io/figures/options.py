@@ -33,12 +33,22 @@ class FigurePreset:
     line_scale: float
     """Multiplies every line width (law lines are 1.3 pt at 1)."""
     width: float | None = None
+    page_height: float | None = None
+    """A paper's page: the figure is at most this tall, its panels shrunk to fit (None: no limit)."""
+    min_panel_height: float = 0.0
+    """The panels shrink no further than this (below it a 7-8 pt panel's ticks and title collide)."""
 
     def figure_size(self, columns: int, panel_rows: int) -> tuple[float, float]:
         """(width, height) in inches of a figure of `columns` cells across and `panel_rows` panels
-        down; the legend and title take their room out of the panels (constrained layout)."""
+        down, at most `page_height` tall; the legend and title take their room out of the panels
+        (constrained layout)."""
         width = self.width if self.width is not None else self.column_width * columns
-        return width, self.panel_height * panel_rows
+        height = self.panel_height * panel_rows
+        return width, height if self.page_height is None else min(height, self.page_height)
+
+    def fits(self, panel_rows: int) -> bool:
+        """Whether `panel_rows` panels down fit the page at `min_panel_height` or taller."""
+        return self.page_height is None or panel_rows * self.min_panel_height <= self.page_height
 
     def legend_columns(self, width: float) -> int:
         """Legend entries that fit across `width` inches: the longest ("sat(u) applied", its
@@ -53,11 +63,14 @@ PRESETS: dict[str, FigurePreset] = {
         FigurePreset("screen", column_width=8.0, panel_height=3.0, max_columns=3, dpi=100, font_size=10,
                      tick_size=10, legend_size=8, line_scale=1.0),
         # IEEE one column (3.5 in) and two columns (7.16 in): 7-8 pt text as printed, thinner lines,
-        # 300 dpi; one column holds two joints across, or its panels would be too narrow to read
+        # 300 dpi, at most a page's 9.5 in of text height; one column holds two joints across, or
+        # its panels would be too narrow to read
         FigurePreset("paper-1col", column_width=1.75, width=3.5, panel_height=1.2, max_columns=2, dpi=300,
-                     font_size=8, tick_size=7, legend_size=7, line_scale=0.6),
+                     font_size=8, tick_size=7, legend_size=7, line_scale=0.6, page_height=9.5,
+                     min_panel_height=0.8),
         FigurePreset("paper-2col", column_width=2.39, width=7.16, panel_height=1.4, max_columns=3, dpi=300,
-                     font_size=8, tick_size=7, legend_size=7, line_scale=0.7),
+                     font_size=8, tick_size=7, legend_size=7, line_scale=0.7, page_height=9.5,
+                     min_panel_height=0.8),
     )
 }
 

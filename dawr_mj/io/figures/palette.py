@@ -1,11 +1,19 @@
-"""One colour per compensator, the same in every figure, sweep plot and recording.
+"""One colour and one line style per compensator, the same in every figure, sweep plot and recording.
 
 People compare a run's PNGs, a sweep's summary and the rerun viewer side by side; if `none` were
 blue in one and red in another they would read one law for the other. So the colours are read
-here and nowhere else: each built-in law has the colour its declaration gives
+here and nowhere else: each built-in law has the colour and line style its declaration gives
 (`dawr_mj.compensators.declaration`), the twin its fixed grey, and any other label (a plugin
 law) takes the next free colour of `EXTRA`, in the order the labels come (a run's rows always
 come in the scenario's order, so a run's figures and its recording agree).
+
+The built-ins' colours are Okabe and Ito's (hanus and mraw: two of Paul Tol's "muted"), which stay
+apart for red-green colour-blind readers (none's vermillion is not conditional's bluish green). No
+seven colours stay apart in greyscale, so each law also has a line style: two laws whose grey
+(`grey_level`, the luminance Pillow's greyscale conversion gives) is within `GREY_APART` of each
+other are drawn one solid and one dashed, and in every figure each has its own marker. The
+reference is the dotted line (the paper's "(the dotted line)"), the unsaturated twin a thin grey
+dash-dot: no law is drawn in either style.
 
 Colours are 0-255 RGB triples; `matplotlib_colour` turns one into what matplotlib takes.
 """
@@ -18,7 +26,13 @@ from dawr_mj.compensators.declaration import RGB, builtin_laws
 from dawr_mj.conventions import TWIN
 
 TWIN_COLOUR: RGB = (110, 110, 110)
-"""The unsaturated twin's grey, drawn dotted or dashed: a reference, not a competitor."""
+"""The unsaturated twin's grey, drawn thin and dash-dot (`TWIN_LINE_STYLE`): a reference, not a competitor."""
+TWIN_LINE_STYLE = "-."
+"""The twin's line style in figures and sweep plots; no built-in law is drawn dash-dot."""
+REFERENCE_LINE_STYLE = ":"
+"""The reference y_d's line style: dotted, as in the paper's figures; no built-in law is drawn dotted."""
+GREY_APART = 25
+"""Two built-in laws whose greys (`grey_level`, 0-255) are closer than this have different line styles."""
 
 FIXED: dict[str, RGB] = {**{name: law.colour for name, law in builtin_laws().items()}, TWIN: TWIN_COLOUR}
 """The built-in laws' colours (their declarations', in rank order) and the unsaturated twin's."""
@@ -26,14 +40,15 @@ FIXED: dict[str, RGB] = {**{name: law.colour for name, law in builtin_laws().ite
 LINE_STYLES: dict[str, str] = {name: law.line_style for name, law in builtin_laws().items()}
 """Each built-in law's line style in figures and sweep plots (its declaration's)."""
 MARKERS: dict[str, str] = {name: law.marker for name, law in builtin_laws().items()}
-"""Each built-in law's marker in sweep plots (its declaration's)."""
+"""Each built-in law's marker in figures (sparse) and sweep plots (its declaration's)."""
 OTHER_LINE_STYLE = "-"
 """The line style of any other law (a plugin)."""
 OTHER_MARKER = "^"
 """The marker of any other law (a plugin)."""
 
-EXTRA: tuple[RGB, ...] = ((140, 86, 75), (227, 119, 194), (188, 189, 34), (127, 127, 127))
-"""Colours for other labels (plugin laws), in turn; they repeat past four."""
+EXTRA: tuple[RGB, ...] = ((51, 34, 136), (68, 170, 153), (153, 153, 51), (204, 102, 119))
+"""Colours for other labels (plugin laws), in turn (Tol's muted indigo, teal, olive, rose); past
+four they repeat."""
 
 REFERENCE_ON_LIGHT: RGB = (0, 0, 0)
 """The reference y_d on a white figure."""
@@ -41,8 +56,8 @@ REFERENCE_ON_DARK: RGB = (235, 235, 235)
 """The reference y_d on the rerun viewer's dark theme (black would vanish there)."""
 LIMIT_ON_DARK: RGB = (170, 170, 170)
 """The effort limits +-u_max in the rerun viewer: light grey, fainter than the reference."""
-DISTURBANCE: RGB = (230, 171, 2)
-"""The shade of a disturbance window: amber, no law's hue (red would read as `none`'s)."""
+DISTURBANCE: RGB = (150, 150, 150)
+"""The shade of a disturbance window: neutral grey, no law's hue (amber read as clamp's orange)."""
 
 
 def colours(labels: Iterable[str]) -> dict[str, RGB]:
@@ -72,3 +87,9 @@ def marker(label: str) -> str:
 def matplotlib_colour(rgb: RGB) -> tuple[float, float, float]:
     """`rgb` as matplotlib's 0-1 floats."""
     return tuple(c / 255.0 for c in rgb)
+
+
+def grey_level(rgb: RGB) -> float:
+    """`rgb`'s grey, 0-255, as a greyscale print or Pillow's `convert("L")` gives it (ITU-R 601-2 luma)."""
+    r, g, b = rgb
+    return (299 * r + 587 * g + 114 * b) / 1000

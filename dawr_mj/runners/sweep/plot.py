@@ -9,7 +9,16 @@ What a sweep's axes allow decides the figure (`summary_figure`):
   and a note naming the axes that vary too but are not drawn.
 
 Colours are the palette's (`dawr_mj.io.figures.palette`); legends list the compensators in one fixed order
-(`legend_order`) and sit below the panels, the title above them.
+(`legend_order`) and sit below the panels, the title above them. Axes are labelled in words with
+units (`METRIC_WORDS`: "peak error after release, panda_joint6 [rad]", not the table's column).
+
+A row that diverged has no value, and is never drawn as one: on a line plot it is a cross in the
+law's colour on the panel's top edge, named in the legend ("diverged"); on a heatmap a hatched
+cell. A row counts as diverged when its simulation gave up (status "diverged") or when its error
+after the release exceeded the joint's whole range of motion (`output_ranges`): the arm ran off
+(the plant does not stop it at the URDF's limits), and its overshoot, measured on the other side,
+would read 0 (none at 5 Hz in `robustness_panda_bandwidth`: 14.6 rad of error, 0 overshoot).
+A failed row (the law raised) is not drawn; the x label counts both.
 """
 
 from __future__ import annotations
@@ -25,7 +34,7 @@ import pyarrow as pa
 from dawr_mj.analysis.metrics import METRICS, NEEDS_TWIN, metric_unit
 from dawr_mj.conventions import TWIN, effort_unit
 from dawr_mj.errors import Problem, ScenarioError
-from dawr_mj.io.figures.palette import FIXED, colours, line_style, marker, matplotlib_colour
+from dawr_mj.io.figures.palette import FIXED, TWIN_LINE_STYLE, colours, line_style, marker, matplotlib_colour
 from dawr_mj.runners.sweep.spec import PlotSpec, SweepSpec
 
 MAX_ANNOTATED_CELLS = 12
@@ -36,6 +45,27 @@ round-off (~1e-32), which would flatten every other value."""
 NO_VALUE = {"facecolor": "0.85", "hatch": "///", "edgecolor": "0.45"}
 """How a heatmap cell without a value (the run diverged or failed) is drawn."""
 NO_VALUE_LABEL = "hatched grey: no value (the run diverged or failed)"
+DIVERGED_STYLE = {"marker": "x", "linestyle": "none", "markersize": 6, "markeredgewidth": 1.4}
+"""How a diverged row is drawn on a line plot: a cross on the panel's top edge, in the law's colour."""
+DIVERGED_LABEL = "diverged (top edge)"
+PEAK_ERROR = "peak_error_after_release"
+METRIC_WORDS = {
+    "overshoot": "overshoot",
+    PEAK_ERROR: "peak error after release",
+    "peak_abs_xc": "peak |x_c|",
+    "xc_at_release": "x_c at release",
+    "error_at_release": "error at release",
+    "iae": "integral of |error|",
+    "settling_time": "settling time",
+    "saturated_fraction": "fraction of time saturated",
+    "J": "J, eq. (12)",
+    "tracking_deviation": "deviation from the twin",
+    "l2_gain": "L2 gain",
+    "unwinding_time": "unwinding time",
+    "peak_torque_rate": "peak effort rate",
+    "time_at_joint_limit": "time at a joint stop",
+}
+"""Each metric in words, for axis labels (the table's column names stay as they are)."""
 
 
 def legend_order(labels: Iterable[str]) -> list[str]:
@@ -80,9 +110,31 @@ def column_units(experiment) -> dict[str, str]:
     return units
 
 
+def output_ranges(experiment) -> dict[str, float]:
+    """{peak error column: the width of its joint's range of motion} for the base experiment's
+    joint position outputs whose URDF range is finite: past it, a row ran off (module docstring)."""
+    output = experiment.output
+    if not output.is_joint_position:
+        return {}
+    ranges = experiment.plant.robot_description().joint_range
+    widths = {}
+    for j, name in enumerate(output.names):
+        lower, upper = ranges[j] if j < len(ranges) else (-math.inf, math.inf)
+        if math.isfinite(upper - lower) and upper > lower:
+            widths[PEAK_ERROR if len(output.names) == 1 else f"{PEAK_ERROR}.{name}"] = float(upper - lower)
+    return widths
+
+
+def _words(column: str) -> str:
+    """A metric column in words: "peak error after release, panda_joint6"."""
+    metric, _, output = column.partition(".")
+    words = METRIC_WORDS.get(metric, metric.replace("_", " "))
+    return f"{words}, {output}" if output else words
+
+
 def _with_unit(column: str, units: Mapping[str, str]) -> str:
     unit = units.get(column, "")
-    return f"{column} [{unit}]" if unit else column
+    return f"{_words(column)} [{unit}]" if unit else _words(column)
 
 
 def _is_log(column: str, plot: PlotSpec) -> bool:
@@ -98,18 +150,38 @@ def _x_of(plot: PlotSpec, x: float) -> float:
 
 
 def _x_name(plot: PlotSpec) -> str:
-    return plot.x_label or (f"mismatch of {plot.x} [%]" if plot.relative_to else plot.x)
+    key = plot.x.replace("_", " ")  # a key without the spec's x_label: its words at least
+    return plot.x_label or (f"mismatch of {key} [%]" if plot.relative_to else key)
 
 
-def _x_label(rows: list[dict], plot: PlotSpec) -> str:
-    failed = sum(1 for r in rows if r["status"] != "ok")
-    return _x_name(plot) + (f"\n({failed} rows diverged or failed: not drawn)" if failed else "")
+def _x_label(rows: list[dict], plot: PlotSpec, columns: list[str] = (),
+             ranges: Mapping[str, float] | None = None) -> str:
+    diverged = sum(1 for r in rows if any(_diverged(r, c, ranges) for c in columns)) if columns else sum(
+        1 for r in rows if r["status"] == "diverged")
+    failed = sum(1 for r in rows if r["status"] not in ("ok", "diverged"))
+    notes = ([f"{diverged} rows diverged: x on the top edge"] if diverged else []) + (
+        [f"{failed} failed: not drawn"] if failed else [])
+    return _x_name(plot) + (f"\n({'; '.join(notes)})" if notes else "")
 
 
-def _value(row: dict, column: str) -> float:
+def _diverged(row: dict, column: str, ranges: Mapping[str, float] | None = None) -> bool:
+    """Whether the row diverged, as far as `column` is concerned: its simulation gave up, or its
+    output's error after the release exceeded the joint's range (`output_ranges`)."""
+    if row["status"] == "diverged":
+        return True
+    _, dot, output = column.partition(".")
+    peak = PEAK_ERROR + dot + output
+    width = (ranges or {}).get(peak)
+    value = row.get(peak)
+    return row["status"] == "ok" and width is not None and value is not None and float(value) > width
+
+
+def _value(row: dict, column: str, ranges: Mapping[str, float] | None = None) -> float:
     """The row's metric, NaN where there is none: a diverged or failed run, an undefined metric."""
     value = row[column]
-    return float(value) if row["status"] == "ok" and value is not None else math.nan
+    if row["status"] != "ok" or value is None or _diverged(row, column, ranges):
+        return math.nan
+    return float(value)
 
 
 # --------------------------------------------------------------------------------------------
@@ -137,22 +209,26 @@ def _log_axis(panel, values: list[float]) -> None:
         )
 
 
-def _draw_panel(panel, rows: list[dict], column: str, plot: PlotSpec, *, single_axis: bool) -> None:
+def _draw_panel(panel, rows: list[dict], column: str, plot: PlotSpec, *, single_axis: bool,
+                ranges: Mapping[str, float] | None = None) -> None:
     """One metric column against the plot's x, one line per compensator (points only when other
-    axes vary too); J on a logarithmic axis."""
+    axes vary too), its diverged rows crosses on the top edge; J on a logarithmic axis."""
     comps = legend_order(r["compensator"] for r in rows)
     palette = colours(r["compensator"] for r in rows)  # table order: a run's order, as its figures
-    values = []
+    values, crosses = [], []
     for comp in comps:
         if comp == TWIN and _measured_against_twin(column):
             continue
-        ok = sorted((_x_of(plot, r[plot.x]), v) for r in rows
-                    if r["compensator"] == comp and not math.isnan(v := _value(r, column)))
+        mine = [r for r in rows if r["compensator"] == comp]
+        ok = sorted((_x_of(plot, r[plot.x]), v) for r in mine
+                    if not math.isnan(v := _value(r, column, ranges)))
+        colour = matplotlib_colour(palette[comp])
+        crosses += [(_x_of(plot, r[plot.x]), colour) for r in mine if _diverged(r, column, ranges)]
         if not ok:
             continue
-        twin = comp == TWIN  # the twin: a dashed line, no markers
-        style = {"color": matplotlib_colour(palette[comp]), "marker": "" if twin else marker(comp),
-                 "linestyle": "--" if twin else line_style(comp)}
+        twin = comp == TWIN  # the twin: its dash-dot line, no markers
+        style = {"color": colour, "marker": "" if twin else marker(comp),
+                 "linestyle": TWIN_LINE_STYLE if twin else line_style(comp)}
         if not single_axis:
             style["linestyle"] = "none"  # other axes vary too: points, not a curve
             style["marker"] = style["marker"] or "x"
@@ -162,6 +238,9 @@ def _draw_panel(panel, rows: list[dict], column: str, plot: PlotSpec, *, single_
         _log_axis(panel, values)
     panel.set_xscale(plot.x_scale)
     panel.grid(True, alpha=0.3)
+    for x, colour in crosses:  # on the top edge whatever the scale: a diverged row has no value
+        panel.plot([x], [1.0], transform=panel.get_xaxis_transform(), clip_on=False, color=colour,
+                   label=DIVERGED_LABEL, **DIVERGED_STYLE)
 
 
 def _legend_below(fig, panels) -> None:
@@ -170,21 +249,27 @@ def _legend_below(fig, panels) -> None:
     for panel in panels:
         for handle, label in zip(*panel.get_legend_handles_labels(), strict=True):
             handles.setdefault(label, handle)
+    diverged = handles.pop(DIVERGED_LABEL, None)
     order = legend_order(handles)
+    entries = [handles[label] for label in order]
+    if diverged is not None:  # the cross in black: each drawn cross has its law's colour
+        from matplotlib.lines import Line2D
+
+        entries.append(Line2D([], [], color="black", **DIVERGED_STYLE))
+        order.append(DIVERGED_LABEL)
     if order:
-        fig.legend([handles[label] for label in order], order, loc="outside lower center",
-                   ncol=len(order), fontsize=8, frameon=False)
+        fig.legend(entries, order, loc="outside lower center", ncol=len(order), fontsize=8, frameon=False)
 
 
 def _lines_figure(plt, table, plot: PlotSpec, columns: list[str], units: Mapping[str, str], *,
-                  axes: list[str], title: str):
+                  axes: list[str], title: str, ranges: Mapping[str, float] | None = None):
     rows = table.to_pylist()
     fig, panels = plt.subplots(len(columns), 1, figsize=(7.0, 2.3 * len(columns) + 1.0), sharex=True,
                                squeeze=False, layout="constrained")
     for panel, column in zip(panels[:, 0], columns, strict=True):
-        _draw_panel(panel, rows, column, plot, single_axis=len(axes) == 1)
+        _draw_panel(panel, rows, column, plot, single_axis=len(axes) == 1, ranges=ranges)
         panel.set_ylabel(_with_unit(column, units), fontsize=8)
-    label = _x_label(rows, plot)
+    label = _x_label(rows, plot, columns, ranges)
     others = [a for a in axes if a != plot.x]
     if others:
         verb = "varies" if len(others) == 1 else "vary"
@@ -211,7 +296,8 @@ def _tick(value, plot: PlotSpec, key: str) -> str:
     return f"{value:g}" if isinstance(value, float) else str(value)
 
 
-def _cells(rows: list[dict], comp: str, column: str, xs: list, ys: list, x: str, y: str) -> np.ndarray:
+def _cells(rows: list[dict], comp: str, column: str, xs: list, ys: list, x: str, y: str,
+           ranges: Mapping[str, float] | None = None) -> np.ndarray:
     """(len(ys), len(xs)) values of one compensator's column; NaN where there is none."""
     where = {(json.dumps(r[x]), json.dumps(r[y])): r for r in rows if r["compensator"] == comp}
     grid = np.full((len(ys), len(xs)), math.nan)
@@ -219,7 +305,7 @@ def _cells(rows: list[dict], comp: str, column: str, xs: list, ys: list, x: str,
         for j, xv in enumerate(xs):
             row = where.get((json.dumps(xv), json.dumps(yv)))
             if row is not None:
-                grid[i, j] = _value(row, column)
+                grid[i, j] = _value(row, column, ranges)
     return grid
 
 
@@ -248,7 +334,7 @@ def _annotate(panel, grid: np.ndarray, image) -> None:
 
 
 def _heatmap_figure(plt, table, plot: PlotSpec, columns: list[str], units: Mapping[str, str], *,
-                    y: str, title: str):
+                    y: str, title: str, ranges: Mapping[str, float] | None = None):
     from matplotlib.colors import LogNorm
     from matplotlib.patches import Patch, Rectangle
 
@@ -266,7 +352,7 @@ def _heatmap_figure(plt, table, plot: PlotSpec, columns: list[str], units: Mappi
     any_missing = False
     for r, column in enumerate(columns):
         shown = [c for c in comps if not (c == TWIN and _measured_against_twin(column))]
-        grids = {c: _cells(rows, c, column, xs, ys, plot.x, y) for c in shown}
+        grids = {c: _cells(rows, c, column, xs, ys, plot.x, y, ranges) for c in shown}
         cells = np.concatenate([g.ravel() for g in grids.values()])
         norm = _norm(cells, _is_log(column, plot))
         image = None
@@ -295,7 +381,7 @@ def _heatmap_figure(plt, table, plot: PlotSpec, columns: list[str], units: Mappi
             if r == len(columns) - 1:
                 panel.set_xlabel(_x_name(plot), fontsize=8)
             if k == 0:
-                panel.set_ylabel(y, fontsize=8)
+                panel.set_ylabel(y.replace("_", " "), fontsize=8)
         if image is not None:
             bar = fig.colorbar(image, ax=list(panels[r, :]), shrink=0.95, pad=0.01)
             label = _with_unit(column, units)
@@ -331,30 +417,33 @@ def _pyplot():
 
 
 def summary_figure(table, plot: PlotSpec, *, axes: list[str], grid_axes: list[str] | None = None,
-                   units: Mapping[str, str] | None = None, title: str = ""):
+                   units: Mapping[str, str] | None = None, title: str = "",
+                   ranges: Mapping[str, float] | None = None):
     """The sweep's summary as a matplotlib Figure (the caller closes it): heatmaps when `axes` are
     exactly two grid axes (`grid_axes`: those of `axes` under the spec's `grid`), else one panel
-    per metric column against the plot's x. `units`: each metric column's unit (`column_units`)."""
+    per metric column against the plot's x. `units`: each metric column's unit (`column_units`);
+    `ranges`: the outputs' ranges a row's error must stay within (`output_ranges`)."""
     plt = _pyplot()
     units = units or {}
     columns = [c for name in plot.metrics for c in metric_series(table, name)]
     grid_axes = list(axes) if grid_axes is None else grid_axes
     if len(axes) == 2 and set(axes) == set(grid_axes):
         other = next(a for a in axes if a != plot.x)
-        return _heatmap_figure(plt, table, plot, columns, units, y=other, title=title)
-    return _lines_figure(plt, table, plot, columns, units, axes=axes, title=title)
+        return _heatmap_figure(plt, table, plot, columns, units, y=other, title=title, ranges=ranges)
+    return _lines_figure(plt, table, plot, columns, units, axes=axes, title=title, ranges=ranges)
 
 
 def plot_summary(table, plot: PlotSpec, path: Path, *, axes: list[str], grid_axes: list[str] | None = None,
-                 units: Mapping[str, str] | None = None, title: str = "") -> None:
+                 units: Mapping[str, str] | None = None, title: str = "",
+                 ranges: Mapping[str, float] | None = None) -> None:
     """Write `summary_figure` as a PNG at `path` (atomically)."""
-    fig = summary_figure(table, plot, axes=axes, grid_axes=grid_axes, units=units, title=title)
+    fig = summary_figure(table, plot, axes=axes, grid_axes=grid_axes, units=units, title=title, ranges=ranges)
     _save(fig, path)
     _pyplot().close(fig)
 
 
 def plot_study(sweeps: list[tuple[object, PlotSpec]], path: Path, *, title: str = "",
-               units: Mapping[str, str] | None = None) -> None:
+               units: Mapping[str, str] | None = None, ranges: Mapping[str, float] | None = None) -> None:
     """Write a figure of several one-axis sweeps side by side, in the format `path`'s suffix
     names (`study_figure_format`): one column per (table, plot) pair, one row per metric (the
     i-th metric of every plot: they must have as many), one line per compensator, the legend once."""
@@ -373,10 +462,11 @@ def plot_study(sweeps: list[tuple[object, PlotSpec]], path: Path, *, title: str 
             if len(columns) != 1:
                 raise ValueError(f"'{name}' names {len(columns)} columns; a study panel shows one "
                                  "(METRIC.OUTPUT)")
-            _draw_panel(panels[i, col], rows, columns[0], plot, single_axis=True)
+            _draw_panel(panels[i, col], rows, columns[0], plot, single_axis=True, ranges=ranges)
             if col == 0:
                 panels[i, col].set_ylabel(_with_unit(name, units), fontsize=8)
-        panels[-1, col].set_xlabel(_x_label(rows, plot), fontsize=8)
+        shown = [c for name in plot.metrics for c in metric_series(table, name)]
+        panels[-1, col].set_xlabel(_x_label(rows, plot, shown, ranges), fontsize=8)
     if title:
         fig.suptitle(title, fontsize=11)
     _legend_below(fig, panels.ravel())

@@ -511,17 +511,24 @@ def _figure(spec: SweepSpec, job: SweepJob, table, out: Path) -> Path | None:
 
         plot_map(table, plot, path, units=_units(job), title=spec.description or spec.label)
         return path
-    plot_summary(table, plot, path, axes=spec.axis_keys, grid_axes=list(spec.grid), units=_units(job),
-                 title=spec.description or spec.label)
+    units, ranges = _units_and_ranges(job)
+    plot_summary(table, plot, path, axes=spec.axis_keys, grid_axes=list(spec.grid), units=units,
+                 title=spec.description or spec.label, ranges=ranges)
     return path
 
 
 def _units(job: SweepJob) -> dict[str, str]:
     """Each metric column's unit, from the base scenario's outputs and joints (one build)."""
-    from dawr_mj.builders.experiment import build
-    from dawr_mj.runners.sweep.plot import column_units
+    return _units_and_ranges(job)[0]
 
-    return column_units(build(job.scenario(Point.of([]))))
+
+def _units_and_ranges(job: SweepJob) -> tuple[dict[str, str], dict[str, float]]:
+    """`column_units` and `output_ranges` of the base scenario (one build)."""
+    from dawr_mj.builders.experiment import build
+    from dawr_mj.runners.sweep.plot import column_units, output_ranges
+
+    experiment = build(job.scenario(Point.of([])))
+    return column_units(experiment), output_ranges(experiment)
 
 
 def run_study(specs: list[SweepSpec], *, root: Path, figure: Path, workers: int | None = None,
@@ -540,6 +547,7 @@ def run_study(specs: list[SweepSpec], *, root: Path, figure: Path, workers: int 
         run_sweep(spec, out=Path(root) / spec.label, workers=workers, resume=True, progress=progress)
         for spec in specs
     ]
+    units, ranges = _units_and_ranges(prepare_job(specs[0]))
     plot_study([(report.table, summary_plot_spec(spec, report.table)) for spec, report in zip(specs, reports,
-               strict=True)], figure, title=title, units=_units(prepare_job(specs[0])))
+               strict=True)], figure, title=title, units=units, ranges=ranges)
     return reports
