@@ -66,9 +66,11 @@ TWIN_NAME = "unsaturated twin"
 REFERENCE_STYLE = {"color": matplotlib_colour(REFERENCE_ON_LIGHT), "linestyle": REFERENCE_LINE_STYLE,
                    "linewidth": 1.2}
 LAW_WIDTH = 1.3
-MARKER_SPACING = 0.12
-"""A law's markers every this fraction of the panel's diagonal: sparse, a marker per stretch."""
+MARKER_SPACING = 0.1
+"""A law's markers every this fraction of its samples (of the run's time): sparse, ten per line."""
 MARKER_SIZE = 3.5
+LIMIT_LABEL = "_effort limit"
+"""The limit lines' label (a leading _: matplotlib's legends leave it out; the figure's has its own entry)."""
 _LIMIT_STYLE = {"color": "0.15", "linewidth": 0.8, "linestyle": (0, (6, 3))}
 _COMMAND_STYLE = {"alpha": 0.35, "linewidth": 0.6}
 _APPLIED_WIDTH = 1.2
@@ -317,7 +319,8 @@ def _draw_effort(ax, i: int, laws: list[Trace], canvas: _Canvas) -> None:
     unit = effort_unit(twin.joint_units[i] if len(twin.joint_units) == twin.u.shape[1] else "")
     if limit is not None:
         for sign in (1.0, -1.0):
-            ax.axhline(sign * limit, **{**_LIMIT_STYLE, "linewidth": canvas.width(_LIMIT_STYLE["linewidth"])})
+            ax.axhline(sign * limit, label=LIMIT_LABEL,
+                       **{**_LIMIT_STYLE, "linewidth": canvas.width(_LIMIT_STYLE["linewidth"])})
         ax.set_ylim(-EFFORT_SPAN * limit, EFFORT_SPAN * limit)
         _note_peaks(ax, i, laws, EFFORT_SPAN * limit, unit, canvas)
     if canvas.small_multiples:  # the panel's law, in its colour: the legend alone would not say which
@@ -447,7 +450,12 @@ def _first_in_bucket(hit: np.ndarray, bucket: np.ndarray, starts: np.ndarray) ->
 
 
 def _line(ax, t: np.ndarray, v: np.ndarray, **style) -> None:
-    ax.plot(*_envelope(t, v), **style)
+    t, v = _envelope(t, v)
+    if "markevery" in style:  # (start, spacing) as fractions of the samples: even in time, where
+        start, spacing = style["markevery"]  # a spacing along the path would bunch up where u chatters
+        step = max(1, int(t.size * spacing))
+        style = {**style, "markevery": (int(start * t.size) % step, step)}
+    ax.plot(t, v, **style)
 
 
 def _band(ax, t: np.ndarray, v: np.ndarray, *, color, alpha: float, linewidth: float) -> None:

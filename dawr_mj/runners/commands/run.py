@@ -21,6 +21,7 @@ def run(args) -> int:
 
     from dawr_mj.builders.experiment import build
     from dawr_mj.compensators import COMPENSATORS
+    from dawr_mj.io.figures.layout import check_page
     from dawr_mj.io.figures.options import FigureOptions, check_joints
     from dawr_mj.io.report import REPORT_FILE
     from dawr_mj.io.run_folder import RunFolder
@@ -40,6 +41,9 @@ def run(args) -> int:
             experiment = build(scenario)
             # the robot's joints are known once its URDF is read: refuse --joints before the simulation
             check_joints(args.joints, experiment.model.joint_names, file=str(args.scenario))
+            laws = len(compensators or scenario.compensator_names)  # and --joints a page's worth
+            check_page(args.joints, experiment.model.joint_names, experiment.output.names, laws,
+                       figures.style, file=str(args.scenario))
             outcome = run_experiment(experiment, compensators=compensators, progress=progress,
                                      sensitivity=not args.no_sensitivity)
         print_outcome(scenario, outcome)

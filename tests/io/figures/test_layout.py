@@ -16,7 +16,7 @@ from PIL import Image
 from dawr_mj.errors import ScenarioError
 from dawr_mj.io.figures.layout import cells, joint_order, left_out, rows_of
 from dawr_mj.io.figures.options import ALL_JOINTS, DEFAULT_JOINT_CAP, PRESETS, FigureOptions, check_joints
-from dawr_mj.io.figures.overlay import _draw, draw_figures, write_figures
+from dawr_mj.io.figures.overlay import LIMIT_LABEL, _draw, draw_figures, write_figures
 from dawr_mj.sim.trace import RunResult, Trace
 from dawr_mj.spec.loading import validate_scenario
 from tests.conftest import paper_document
@@ -53,17 +53,58 @@ def _cells_drawn(fig) -> list[tuple[str, int, int]]:
             for ax in fig.axes if ax.get_title()]
 
 
-@pytest.mark.parametrize("joints, columns, cell_rows", [(1, 1, 1), (2, 2, 1), (3, 3, 1), (7, 3, 3)])
-def test_joints_are_cells_at_most_three_across(joints, columns, cell_rows):
+@pytest.mark.parametrize("joints, row_sizes", [(1, [1]), (2, [2]), (3, [3]), (4, [2, 2]), (5, [3, 2]),
+                                               (7, [3, 2, 2])])
+def test_joints_are_cells_at_most_three_across_and_no_cell_is_left_empty(joints, row_sizes):
     peaks = [0.5] * joints  # none saturates: joint order
     fig = _draw(_result(["none", "daw"], peaks), [], "none, daw", np.full(joints, LIMIT))
     drawn = _cells_drawn(fig)
     assert [title for title, _, _ in drawn] == [f"j{i + 1}" for i in range(joints)]
-    assert {column for _, _, column in drawn} == set(range(columns))
-    assert sorted({row for _, row, _ in drawn}) == [3 * k for k in range(cell_rows)]  # y, x_c, u per cell
+    rows = sorted({row for _, row, _ in drawn})
+    assert rows == [3 * k for k in range(len(row_sizes))]  # y, x_c, u per cell
+    across = fig.axes[0].get_subplotspec().get_gridspec().ncols
+    for row, size in zip(rows, row_sizes, strict=True):
+        spans = sorted((ax.get_subplotspec().colspan.start, ax.get_subplotspec().colspan.stop)
+                       for ax in fig.axes if ax.get_title() and ax.get_subplotspec().rowspan.start == row)
+        assert len(spans) == size
+        assert [start for start, _ in spans] == [k * across // size for k in range(size)]
+        assert spans[-1][1] == across  # the row's cells fill it: a shorter row's are wider
     assert len(fig.axes) == 3 * joints
-    assert fig.get_size_inches() == pytest.approx((8.0 * columns, 9.0 * cell_rows))
+    assert fig.get_size_inches() == pytest.approx((8.0 * row_sizes[0], 9.0 * len(row_sizes)))
     assert len(fig.legends) == 1 and not any(ax.get_legend() for ax in fig.axes)  # one legend per figure
+
+
+@pytest.mark.parametrize("preset", ["paper-1col", "paper-2col"])
+def test_a_paper_figure_is_at_most_a_page_and_leaves_out_the_joints_that_do_not_fit(preset):
+    peaks = [3.0, 2.9, 2.8, 2.7, 2.6, 2.5, 2.4, 2.3, 2.2]  # nine joints, all at the limit, j1 longest
+    style = PRESETS[preset]
+    figures = draw_figures(_result(["none", "daw"], peaks), effort_limit=np.full(9, LIMIT),
+                           options=FigureOptions(preset=preset))
+    for fig in figures.values():
+        assert fig.get_size_inches()[1] <= style.page_height
+        assert len({ax.get_subplotspec().get_gridspec().nrows for ax in fig.axes}) == 1
+    drawn = [title for title, _, _ in _cells_drawn(figures["overlay"])]
+    fit = {"paper-1col": 6, "paper-2col": 9}[preset]  # 11 panels of 0.8 in: 3 or 2 rows of 3 panels
+    assert drawn == [f"j{i + 1}" for i in range(fit)]  # the longest at the limit kept
+    heading = figures["overlay"].legends[0].get_title().get_text()
+    if fit < 9:
+        assert f"not drawn, no room on a {preset} page: j7, 8, 9" in heading
+    assert [title for title, _, _ in _cells_drawn(figures["none"])] == drawn  # the overlay's cells
+
+
+def test_a_joints_list_that_cannot_fit_a_page_is_refused_naming_how_many_fit():
+    from dawr_mj.io.figures.layout import check_page
+
+    joints = [f"j{i + 1}" for i in range(7)]
+    style = PRESETS["paper-2col"]
+    check_page(("j1", "j2", "j3"), joints, joints, 7, style, file="s.yaml")  # 3 x 9 panels: one row
+    check_page(None, joints, joints, 7, style, file="s.yaml")  # the default drops what does not fit
+    check_page((ALL_JOINTS,), joints, joints, 7, PRESETS["screen"], file="s.yaml")  # a screen has no page
+    with pytest.raises(ScenarioError) as err:
+        check_page((ALL_JOINTS,), joints, joints, 7, style, file="s.yaml")
+    assert str(err.value) == ("s.yaml: field '--joints': got 'all'; at most 3 joints: a paper-2col figure "
+                              "of 7 compensators is at most 9.5 in tall (one page); name fewer, or use "
+                              "--figure-preset screen")
 
 
 def test_by_default_only_the_saturating_joints_are_drawn_and_the_heading_names_the_others():
@@ -159,7 +200,7 @@ def test_past_two_laws_the_overlay_draws_u_one_small_panel_per_law_on_one_scale(
         panels = [ax for ax in efforts if ax.get_label() == joint]
         assert len({ax.get_ylim() for ax in panels}) == 1  # shared y-limits
         for ax in panels:
-            limits = sorted(line.get_ydata()[0] for line in ax.get_lines() if line.get_linestyle() == "-.")
+            limits = sorted(line.get_ydata()[0] for line in ax.get_lines() if line.get_label() == LIMIT_LABEL)
             assert limits == [-LIMIT, LIMIT]  # each small panel keeps the limit lines
         if per_cell > 1:
             assert [ax.get_ylabel().split("\n")[0] for ax in panels] == laws

@@ -149,10 +149,12 @@ def test_every_axis_has_its_unit_and_the_effort_panel_says_what_its_lines_are():
                      _with_units(_trace("unsaturated", t, False, 0.5)))
     fig = _draw(result, list(result.traces.values()), "none", np.array([2.0, 2.0]))
     labels = {ax.get_label(): ax.get_ylabel() for ax in fig.axes}
-    assert labels["y.0"] == "$y$ [m]" and labels["y.1"] == "$y$ [rad]"  # the cells' titles name them
-    assert labels["x_c.0"] == "$x_c$ [m s]"
-    assert labels["x_c.1"] == "$x_c$ [rad s]"
-    assert labels["u.0"] == "effort [N]" and labels["u.1"] == "effort [N m]"
+    # in words, with units; the cells' titles name the outputs
+    assert labels["y.0"] == "position\n$y$ [m]" and labels["y.1"] == "angle\n$y$ [rad]"
+    assert labels["x_c.0"] == "integrator\n$x_c$ [m s]"
+    assert labels["x_c.1"] == "integrator\n$x_c$ [rad s]"
+    assert labels["u.0"] == "effort\n$u$ [N]" and labels["u.1"] == "effort\n$u$ [N m]"
+    assert {ax.get_xlabel() for ax in fig.axes} - {""} == {"time $t$ [s]"}
     assert [ax.get_title() for ax in fig.axes if ax.get_title()] == ["shoulder", "elbow"]
     (legend,) = fig.legends  # one legend for the figure, its effort entries among the laws'
     entries = [text.get_text() for text in legend.get_texts()]
@@ -190,3 +192,45 @@ def test_a_law_whose_x_c_is_the_twins_says_so_where_the_lines_coincide():
                               for text in ax.texts]
     assert all("= twin's (Theorem 1)" in note for note in notes["daw"])
     assert len(notes["daw"]) == 2 and notes["none"] == []
+
+
+def test_the_effort_axis_spans_1_3_limits_and_notes_where_u_peaks_beyond_it():
+    from dawr_mj.io.figures.overlay import EFFORT_SPAN, _draw
+
+    t = np.linspace(0.0, 5.0, 200)
+    wild, tame = _with_units(_trace("none", t, True, 10.0)), _with_units(_trace("daw", t, True, 0.5))
+    result = _result({"none": wild, "daw": tame}, _with_units(_trace("unsaturated", t, False, 0.5)))
+    fig = _draw(result, list(result.traces.values()), "none, daw", np.array([2.0, 2.0]))
+    for ax in (ax for ax in fig.axes if ax.get_label().startswith("u.")):
+        assert ax.get_ylim() == pytest.approx((-EFFORT_SPAN * 2.0, EFFORT_SPAN * 2.0))
+        notes = [text.get_text() for text in ax.texts]
+        assert len(notes) == 1 and notes[0].startswith("none: $u$ peaks at ")  # daw stays inside
+    shoulder = [text.get_text() for ax in fig.axes if ax.get_label() == "u.0" for text in ax.texts][0]
+    k = int(np.argmax(np.abs(wild.u[:, 0])))
+    assert shoulder == f"none: $u$ peaks at {wild.u[k, 0]:.3g} N, {t[k]:.3g} s"
+
+
+def test_the_legend_draws_the_reference_dotted_the_twin_dash_dot_and_u_as_its_panels_do():
+    from matplotlib.colors import to_rgba
+
+    from dawr_mj.io.figures.overlay import TWIN_NAME, _draw
+
+    t = np.linspace(0.0, 5.0, 200)
+    result = _result({"daw": _trace("daw", t, True, 1.0)}, _trace("unsaturated", t, False, 0.5))
+    fig = _draw(result, [result.traces["daw"]], "daw", np.array([2.0, 2.0]))
+    (legend,) = fig.legends
+    entries = dict(zip([text.get_text() for text in legend.get_texts()], legend.legend_handles, strict=True))
+    assert entries["reference $y_d$"].get_linestyle() == ":"  # the paper's dotted reference
+    assert entries[TWIN_NAME].get_linestyle() == "-."
+    y_panel = next(ax for ax in fig.axes if ax.get_label() == "y.0")
+    styles = {line.get_label(): line.get_linestyle() for line in y_panel.get_lines()}
+    assert styles["unsaturated"] == "-." and styles["daw"] == "-" and ":" in styles.values()
+    u_panel = next(ax for ax in fig.axes if ax.get_label() == "u.0")
+    (band,) = u_panel.collections  # u commanded: a band, and its swatch a patch of the same colour
+    swatch = entries["$u$ commanded"]
+    assert to_rgba(swatch.get_facecolor()) == pytest.approx(to_rgba(band.get_facecolor()[0]))
+    applied = next(line for line in u_panel.get_lines() if line.get_linestyle() == "-")
+    assert swatch.get_facecolor()[:3] == pytest.approx(to_rgba(applied.get_color())[:3])
+    line = entries["sat$(u)$ applied"]
+    assert (line.get_color(), line.get_linestyle(), line.get_marker()) == (
+        applied.get_color(), applied.get_linestyle(), applied.get_marker())

@@ -15,10 +15,15 @@ from dawr_mj.io.figures.overlay import _draw
 from dawr_mj.io.figures.palette import (
     EXTRA,
     FIXED,
+    GREY_APART,
     OTHER_LINE_STYLE,
     OTHER_MARKER,
+    REFERENCE_LINE_STYLE,
     REFERENCE_ON_DARK,
+    REFERENCE_ON_LIGHT,
+    TWIN_LINE_STYLE,
     colours,
+    grey_level,
     line_style,
     marker,
     matplotlib_colour,
@@ -107,4 +112,39 @@ def test_the_figures_draw_each_law_in_its_declared_line_style_and_the_sweep_plot
         assert drawn[name] == (law.marker, law.line_style), name
     assert drawn["mine"] == (OTHER_MARKER, OTHER_LINE_STYLE) and (marker("mine"), line_style("mine")) == (
         OTHER_MARKER, OTHER_LINE_STYLE)
-    assert drawn[TWIN] == ("", "--")
+    assert drawn[TWIN] == ("", TWIN_LINE_STYLE)
+
+
+def _looks() -> dict[str, tuple[float, str]]:
+    """What tells each drawn line apart in greyscale: its grey and its line style."""
+    looks = {name: (grey_level(FIXED[name]), line_style(name)) for name in builtin_laws()}
+    looks[TWIN] = (grey_level(FIXED[TWIN]), TWIN_LINE_STYLE)
+    looks["reference"] = (grey_level(REFERENCE_ON_LIGHT), REFERENCE_LINE_STYLE)
+    return looks
+
+
+def _alike_in_grey(looks: dict[str, tuple[float, str]]) -> list[tuple[str, str]]:
+    """The pairs of lines a greyscale print cannot tell apart: close greys and one line style."""
+    names = list(looks)
+    return [(a, b) for i, a in enumerate(names) for b in names[i + 1:]
+            if abs(looks[a][0] - looks[b][0]) < GREY_APART and looks[a][1] == looks[b][1]]
+
+
+def test_in_greyscale_every_two_lines_differ_in_grey_or_in_line_style():
+    assert _alike_in_grey(_looks()) == []
+    # the twin and the reference have styles of their own: no law reads as either
+    assert not {TWIN_LINE_STYLE, REFERENCE_LINE_STYLE} & {line_style(name) for name in builtin_laws()}
+    assert len({law.marker for law in builtin_laws().values()}) == len(builtin_laws())
+    # the check can fail: the former palette (matplotlib's tab10, every law solid) did
+    former = {"none": (214, 39, 40), "daw": (31, 119, 180), "conditional": (44, 160, 44),
+              "backcalc": (148, 103, 189), "clamp": (255, 127, 14)}
+    alike = _alike_in_grey({name: (grey_level(rgb), "-") for name, rgb in former.items()})
+    assert ("none", "daw") in alike and ("daw", "conditional") in alike
+
+
+def test_the_greys_are_those_of_pillows_greyscale_conversion():
+    from PIL import Image
+
+    for rgb in (*FIXED.values(), *EXTRA):
+        grey = Image.new("RGB", (1, 1), rgb).convert("L").getpixel((0, 0))
+        assert abs(grey - grey_level(rgb)) <= 1, rgb

@@ -84,7 +84,7 @@ def test_one_axis_lines_follow_the_fixed_order_and_the_palette():
                          axes=["plant.friction.coulomb"], units=UNITS, title="a title")
     panels = _data_axes(fig)
     assert len(panels) == 2
-    assert [p.get_ylabel() for p in panels] == ["overshoot [m]", "J [m^2 s^3]"]
+    assert [p.get_ylabel() for p in panels] == ["overshoot [m]", "J, eq. (12) [m^2 s^3]"]
     assert _figure_legend_labels(fig) == ["none", "daw", "clamp", "mylaw", TWIN]
     assert all(p.get_legend() is None for p in panels)  # one legend for the figure, none on a panel
     palette = colours([*comps, TWIN])
@@ -271,3 +271,53 @@ def test_column_units_come_from_the_outputs_and_the_joints():
     force = column_units(build(load_scenario(SCENARIOS / "paper_force.yaml")))
     assert force["overshoot"] == "N"
     assert not any(math.isnan(len(u)) for u in force.values())
+
+
+# --------------------------------------------------------------------------------------------
+# Diverged rows, and axes in words
+
+
+def test_a_diverged_row_and_one_past_its_joints_range_are_crosses_on_the_top_edge_never_values():
+    from dawr_mj.runners.sweep.plot import DIVERGED_LABEL, PEAK_ERROR
+
+    rows = []
+    for x in (5.0, 10.0, 20.0):
+        for comp in ("none", "daw", TWIN):
+            # none at 5 ran off (an error of 14 rad on a joint of 3.8 rad, its overshoot 0 on the
+            # other side); daw at 20 gave up; every other row is fine
+            peak = 14.5 if (comp, x) == ("none", 5.0) else 0.2
+            status = "diverged" if (comp, x) == ("daw", 20.0) else "ok"
+            rows.append({"x": x, "compensator": comp, "status": status, "error": "",
+                         "overshoot": 0.0 if peak > 1 else 0.1, PEAK_ERROR: peak})
+    table = pa.Table.from_pylist(rows)
+    fig = summary_figure(table, PlotSpec(x="x", metrics=["overshoot", PEAK_ERROR]), axes=["x"],
+                         units={"overshoot": "rad", PEAK_ERROR: "rad"}, ranges={PEAK_ERROR: 3.77})
+    panels = _data_axes(fig)
+    assert [p.get_ylabel() for p in panels] == ["overshoot [rad]", "peak error after release [rad]"]
+    for panel in panels:
+        drawn = {line.get_label(): list(line.get_xdata()) for line in panel.lines
+                 if line.get_label() != DIVERGED_LABEL}
+        assert drawn["none"] == [10.0, 20.0] and drawn["daw"] == [5.0, 10.0]  # no 0 overshoot at 5
+        crosses = [line for line in panel.lines if line.get_label() == DIVERGED_LABEL]
+        edge = sorted((line.get_xdata()[0], line.get_ydata()[0]) for line in crosses)
+        assert edge == [(5.0, 1.0), (20.0, 1.0)]  # y in axes fraction: the top edge
+        assert all(line.get_marker() == "x" and not line.get_clip_on() for line in crosses)
+        colours_of = {line.get_xdata()[0]: to_rgb(line.get_color()) for line in crosses}
+        assert colours_of[5.0] == pytest.approx(matplotlib_colour(FIXED["none"]))  # in the law's colour
+    assert _figure_legend_labels(fig)[-1] == DIVERGED_LABEL
+    assert "2 rows diverged: x on the top edge" in panels[-1].get_xlabel()
+    # without the joint's range only the row that gave up is a cross; the other is drawn as it measured
+    fig = summary_figure(table, PlotSpec(x="x", metrics=["overshoot"]), axes=["x"])
+    (panel,) = _data_axes(fig)
+    assert [line.get_xdata()[0] for line in panel.lines if line.get_label() == DIVERGED_LABEL] == [20.0]
+
+
+def test_metric_axes_are_named_in_words_with_units():
+    from dawr_mj.runners.sweep.plot import _with_unit, _x_name
+
+    column = "peak_error_after_release.panda_joint6"
+    assert _with_unit(column, {column: "rad"}) == "peak error after release, panda_joint6 [rad]"
+    assert _with_unit("J", {"J": "m^2 s^3"}) == "J, eq. (12) [m^2 s^3]"
+    assert _with_unit("iae", {}) == "integral of |error|"
+    assert _x_name(PlotSpec(x="plant.friction.coulomb")) == "plant.friction.coulomb"
+    assert _x_name(PlotSpec(x="actuation.bandwidth_hz")) == "actuation.bandwidth hz"
