@@ -18,22 +18,23 @@ from dawr_mj.io.figures import palette
 from dawr_mj.spec.laws import BUILTIN_NAMES, SPEC_MODELS, CompensatorName
 from tests.conftest import ROOT, SCENARIOS
 
-TODAY = {  # rank order, colour, marker, parameters: what the built-ins were before they declared it
-    "none": ((214, 39, 40), "o", []),
-    "daw": ((31, 119, 180), "s", []),
-    "conditional": ((44, 160, 44), "^", []),
-    "backcalc": ((148, 103, 189), "v", ["tracking_time"]),
-    "clamp": ((255, 127, 14), "D", ["limit"]),
-    "mraw": ((23, 190, 207), "P", ["natural_frequency", "damping"]),
+TODAY = {  # rank order, colour (Okabe-Ito, Tol), marker, line style, parameters
+    "none": ((213, 94, 0), "o", "-", []),
+    "daw": ((0, 114, 178), "s", "-", []),
+    "conditional": ((0, 158, 115), "^", "--", []),
+    "backcalc": ((204, 121, 167), "v", "--", ["tracking_time"]),
+    "clamp": ((230, 159, 0), "D", "-", ["limit"]),
+    "mraw": ((136, 204, 238), "P", "--", ["natural_frequency", "damping"]),
+    "hanus": ((136, 34, 85), "X", "--", []),
 }
 
 
 def test_the_built_ins_keep_their_order_colours_markers_and_parameters():
     laws = builtin_laws()
     assert list(laws)[:len(TODAY)] == list(TODAY)
-    for name, (colour, marker, parameters) in TODAY.items():
+    for name, (colour, marker, style, parameters) in TODAY.items():
         law = laws[name]
-        assert (law.colour, law.marker, law.line_style, law.parameters) == (colour, marker, "-", parameters)
+        assert (law.colour, law.marker, law.line_style, law.parameters) == (colour, marker, style, parameters)
 
 
 def test_everything_that_names_the_built_ins_reads_their_declarations():

@@ -47,6 +47,19 @@ def test_an_unknown_joint_is_one_line_of_bad_input_and_nothing_is_written(tmp_pa
     assert _visible(out) == set() and result.stdout == ""
 
 
+@pytest.mark.slow
+def test_joints_too_many_for_a_paper_page_are_one_line_of_bad_input_and_nothing_is_written(tmp_path):
+    out = tmp_path / "out"
+    result = run_cli("compare", *PUSH, "--out", str(out), "--joints", "all", "--figure-preset", "paper-2col")
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [
+        f"error: {SCENARIOS / 'panda_push.yaml'}: field '--joints': got 'all'; at most 3 joints: a "
+        "paper-2col figure of 7 compensators is at most 9.5 in tall (one page); name fewer, or use "
+        "--figure-preset screen"
+    ]
+    assert _visible(out) == set() and result.stdout == ""
+
+
 def test_an_empty_joint_name_is_refused_by_the_parser(tmp_path):
     result = run_cli("run", *PAPER, "--out", str(tmp_path / "out"), "--joints", "slider,")
     assert result.returncode == 2 and "Traceback" not in result.stderr

@@ -153,7 +153,7 @@ def test_two_grid_axes_draw_a_heatmap_per_metric_and_compensator():
     bars = [a for a in fig.axes if a.get_label() == "<colorbar>"]
     # J spans 12 decades here: the darkest colour stands for everything 1e-9 below the largest
     assert [b.get_ylabel() for b in bars] == ["overshoot [m]",
-                                              "J [m^2 s^3]\n(darkest: below 1e-09 of the largest)"]
+                                              "J, eq. (12) [m^2 s^3]\n(darkest: below 1e-09 of the largest)"]
     # cell (y i, x j) is the point (x_j, y_i): rows y upwards, columns x across
     rows = table.to_pylist()
     none = panels[0].images[0].get_array()
