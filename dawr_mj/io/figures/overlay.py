@@ -17,7 +17,7 @@ The effort axis spans +-`EFFORT_SPAN` u_max, whatever u does: what windup is abo
 limit, the limits, when u leaves them) stays readable, where an axis fitted to u (-40,000 N m
 against 12 N m in panda_push_scale, 2000 N against 100 N in the paper's 5.2) flattened it all to
 one line. u beyond the edge is clipped there, and its peak is marked at the edge (a triangle at
-its time) and written beside it ("none: u peaks at -4.0e4 N m at t = 3.6 s"). A symmetric-log
+its time) and written inside the panel ("none: u peak -4.1e4 N m, 4.57 s"). A symmetric-log
 or broken axis was not chosen: it would bend sat(u)'s flat stretch and the distance between u and
 the limit that the eye reads, unlike the paper's linear axes; the peak's value is a number anyway.
 
@@ -355,7 +355,7 @@ def _note_peaks(ax, i: int, laws: list[Trace], edge: float, unit: str, canvas: _
         ax.plot([when], [side * edge], linestyle="none", marker="^" if side > 0 else "v", color=colour,
                 markersize=canvas.width(6.0), clip_on=False, zorder=5)
         who = f"{trace.label}: " if len(laws) > 1 else ""
-        text = f"{who}$u$ peaks at {_short(peak)}{' ' + unit if unit else ''}, {when:.3g} s"
+        text = f"{who}$u$ peak {_short(peak)}{' ' + unit if unit else ''}, {when:.3g} s"  # fits a column
         left = when > t_mid  # the note on the side away from the triangle
         note = ax.annotate(text, xy=(0.01 if left else 0.99, 0.5 + 0.5 * side), xycoords="axes fraction",
                            xytext=(0, -side * (2 + 1.2 * canvas.style.legend_size * placed[side])),

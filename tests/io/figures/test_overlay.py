@@ -204,10 +204,10 @@ def test_the_effort_axis_spans_1_3_limits_and_notes_where_u_peaks_beyond_it():
     for ax in (ax for ax in fig.axes if ax.get_label().startswith("u.")):
         assert ax.get_ylim() == pytest.approx((-EFFORT_SPAN * 2.0, EFFORT_SPAN * 2.0))
         notes = [text.get_text() for text in ax.texts]
-        assert len(notes) == 1 and notes[0].startswith("none: $u$ peaks at ")  # daw stays inside
+        assert len(notes) == 1 and notes[0].startswith("none: $u$ peak ")  # daw stays inside
     shoulder = [text.get_text() for ax in fig.axes if ax.get_label() == "u.0" for text in ax.texts][0]
     k = int(np.argmax(np.abs(wild.u[:, 0])))
-    assert shoulder == f"none: $u$ peaks at {wild.u[k, 0]:.3g} N, {t[k]:.3g} s"
+    assert shoulder == f"none: $u$ peak {wild.u[k, 0]:.3g} N, {t[k]:.3g} s"
 
 
 def test_the_legend_draws_the_reference_dotted_the_twin_dash_dot_and_u_as_its_panels_do():
