@@ -17,6 +17,7 @@ from dawr_mj.errors import DawrError
 from dawr_mj.runners.commands.bench import bench as _bench
 from dawr_mj.runners.commands.check import check as _check
 from dawr_mj.runners.commands.exits import EXIT_BAD_INPUT, EXIT_INTERRUPTED
+from dawr_mj.runners.commands.metrics import metrics as _metrics
 from dawr_mj.runners.commands.models import models as _models
 from dawr_mj.runners.commands.numbers import numbers as _numbers
 from dawr_mj.runners.commands.replay import replay as _replay
@@ -42,6 +43,7 @@ examples:
   dawr-mj run scenarios/paper_position.yaml    # the paper's sec. 5.1
   dawr-mj compare scenarios/panda_push.yaml    # every built-in compensator
   dawr-mj check                                # every expect: block (as CI)
+  dawr-mj metrics                              # what each metric and column means
   dawr-mj sweep scenarios/sweeps/uncertainty_position.yaml
   dawr-mj study scenarios/sweeps/robustness_position_*.yaml --figure study.png
   dawr-mj numbers README.md --check            # README's numbers against the code
@@ -88,8 +90,8 @@ def _parser() -> argparse.ArgumentParser:
         dest="command", required=True, parser_class=_Parser, title="commands", metavar="COMMAND",
         help="`dawr-mj COMMAND --help` shows its arguments and examples",
     )
-    for add_command in (_add_run, _add_compare, _add_check, _add_models, _add_study, _add_bench, _add_replay,
-                        _add_sweep, _add_suite, _add_numbers):
+    for add_command in (_add_run, _add_compare, _add_check, _add_models, _add_metrics, _add_study, _add_bench,
+                        _add_replay, _add_sweep, _add_suite, _add_numbers):
         add_command(sub)  # each sets its parser's `handler`, which `main` calls with the arguments
     return parser
 
@@ -111,7 +113,8 @@ def _add_compare(sub) -> None:
         "laws (plugins it lists) and the twin on the scenario, with its parameters for the\n"
         "laws it lists; print and write what `run` does.",
         examples=("dawr-mj compare scenarios/paper_force.yaml",
-                  "dawr-mj compare scenarios/panda_push.yaml --out runs/push --no-rerun"),
+                  "dawr-mj compare scenarios/panda_push.yaml --out runs/push --no-rerun",
+                  "dawr-mj compare scenarios/panda_push.yaml --wide    # every metric of every joint"),
     )
 
 
@@ -137,6 +140,11 @@ def _add_scenario_command(sub, name: str, *, help: str, description: str, exampl
         help="do not run every row again from an initial state 1e-9 of each joint's range away "
         "(it marks the rows whose numbers are chaotic, ~ in the table, for 1.2-1.8 x the simulation "
         "time: a few %% of a whole run with its figures)",
+    )
+    run.add_argument(
+        "--wide", action="store_true",
+        help="print every metric of every output (one line per output, over 100 columns) instead "
+        "of the headline: one line per law, the best marked",
     )
     _add_figure_arguments(run)
     _add_quiet(run)
@@ -171,11 +179,22 @@ def _add_models(sub) -> None:
     models = sub.add_parser(
         "models", help="list the robots that load, the built-in laws and the installed plugin laws",
         description="List the robots a scenario may name (robot.name): DOF, effort limits and\n"
-        "the model parity (Pinocchio against MuJoCo); then the compensators a scenario may\n"
+        "the model parity (Pinocchio against MuJoCo), and under each its joints, each with its\n"
+        "range and effort limit; then the compensators a scenario may\n"
         "name, each built-in with what it does, and the laws installed in the entry point\n"
         "group dawr_mj.compensators.",
     )
     models.set_defaults(handler=_models)
+
+
+def _add_metrics(sub) -> None:
+    metrics = sub.add_parser(
+        "metrics", help="list every metric with its unit and definition, and the table's columns",
+        description="List every metric of metrics.json with its unit and what it measures, the\n"
+        "columns of the headline table that run and compare print, and the runaway flags.",
+        epilog=_examples("dawr-mj metrics"),
+    )
+    metrics.set_defaults(handler=_metrics)
 
 
 def _add_study(sub) -> None:
@@ -198,6 +217,7 @@ def _add_study(sub) -> None:
         "--workers", type=_positive_int, default=None, metavar="N", help="worker processes (default: CPUs)"
     )
     study.add_argument("--title", default="", help="the figure's title")
+    _add_quiet(study)
 
 
 def _add_bench(sub) -> None:
@@ -228,9 +248,10 @@ def _add_replay(sub) -> None:
     replay = sub.add_parser(
         "replay", help="open a recording (run folder or .rrd file) in the rerun viewer",
         description="Open a recording in the rerun viewer (its server on 127.0.0.1); without a display,\n"
-        "say so and give the command to run where there is one. With --screenshot T --out FILE.png,\n"
-        "render the viewer headless at sim time T instead (software Vulkan is enough). With --web,\n"
-        "serve rerun's web viewer on 127.0.0.1 and print the URL to open; Ctrl-C stops it.",
+        "say so, name --web and --screenshot, and give the command to run where there is one.\n"
+        "With --screenshot T --out FILE.png, render the viewer headless at sim time T instead\n"
+        "(software Vulkan is enough). With --web, serve rerun's web viewer on 127.0.0.1 and print\n"
+        "the URL to open; Ctrl-C stops it.",
         epilog=_examples("dawr-mj replay runs/paper_position",
                          "dawr-mj replay runs/paper_position --screenshot 4.0 --out release.png",
                          "dawr-mj replay runs/paper_position --web --port 9090"),
@@ -295,6 +316,7 @@ def _add_sweep(sub) -> None:
     sweep.add_argument(
         "--dry-run", action="store_true", help="list the points and an estimated time; run and write nothing"
     )
+    _add_quiet(sweep)
 
 
 def _add_suite(sub) -> None:
@@ -302,8 +324,9 @@ def _add_suite(sub) -> None:
         "suite", help="the benchmark suite: every law on every suite scenario, a league table",
         description="Run every law (built-ins and plugins) on every scenario of scenarios/suite/,\n"
         "and each file's variants (NAME+VARIANT), the baselines also at their best setting per\n"
-        "scenario, and write DIR/league.md, league.csv, suite_heatmap.png, suite.json,\n"
-        "timing.json and each scenario's NAME.metrics.json.",
+        "scenario; print each law's mean rank per metric, and write DIR/league.md (a table per\n"
+        "metric), league.csv, suite_heatmap.png, suite.json, timing.json and each scenario's\n"
+        "NAME.metrics.json.",
         epilog=_examples("dawr-mj suite --out runs/suite",
                          "dawr-mj suite --short --laws none,daw,backcalc "
                          "--scenarios paper_position,paper_position+tanh",

@@ -48,7 +48,7 @@ from dawr_mj.conventions import TWIN, effort_unit
 from dawr_mj.io.figures.layout import SMALL_MULTIPLES_PAST, Cell, cells, fit_page, left_out
 from dawr_mj.io.figures.options import DEFAULT_FIGURES, FigureOptions, FigurePreset
 from dawr_mj.io.figures.palette import (
-    DISTURBANCE,
+    DISTURBANCE_SHADE,
     FIXED,
     REFERENCE_LINE_STYLE,
     REFERENCE_ON_LIGHT,
@@ -385,7 +385,7 @@ def _legend_handles(canvas: _Canvas) -> list:
         limit = {**_LIMIT_STYLE, "linewidth": canvas.width(_LIMIT_STYLE["linewidth"])}
         handles.append(Line2D([], [], label="effort limit", **limit))
     if getattr(canvas.result.scenario, "disturbances", []):
-        shade = matplotlib_colour(DISTURBANCE)
+        shade = matplotlib_colour(DISTURBANCE_SHADE)
         handles.append(Patch(facecolor=shade, alpha=DISTURBANCE_ALPHA, label="disturbance"))
     return handles
 
@@ -469,7 +469,8 @@ def _band(ax, t: np.ndarray, v: np.ndarray, *, color, alpha: float, linewidth: f
 
 def _shade_disturbances(ax, result: RunResult) -> None:
     for d in getattr(result.scenario, "disturbances", []):
-        ax.axvspan(d.start, d.end, color=matplotlib_colour(DISTURBANCE), alpha=DISTURBANCE_ALPHA, linewidth=0)
+        shade = matplotlib_colour(DISTURBANCE_SHADE)
+        ax.axvspan(d.start, d.end, color=shade, alpha=DISTURBANCE_ALPHA, linewidth=0)
 
 
 def save_as_chosen(fig: Figure, path: Path, options: FigureOptions) -> None:

@@ -52,12 +52,16 @@ four they repeat."""
 
 REFERENCE_ON_LIGHT: RGB = (0, 0, 0)
 """The reference y_d on a white figure."""
-REFERENCE_ON_DARK: RGB = (235, 235, 235)
-"""The reference y_d on the rerun viewer's dark theme (black would vanish there)."""
-LIMIT_ON_DARK: RGB = (170, 170, 170)
-"""The effort limits +-u_max in the rerun viewer: light grey, fainter than the reference."""
-DISTURBANCE: RGB = (150, 150, 150)
-"""The shade of a disturbance window: neutral grey, no law's hue (amber read as clamp's orange)."""
+REFERENCE_IN_VIEWER: RGB = (150, 150, 150)
+"""The reference y_d in the rerun viewer: a mid grey, seen on its dark theme and its light one
+(black would vanish on the first, light grey on the second)."""
+LIMIT_IN_VIEWER: RGB = (150, 150, 150)
+"""The effort limits +-u_max in the rerun viewer, the same mid grey (they share no panel)."""
+DISTURBANCE: RGB = (230, 171, 2)
+"""The rerun viewer's mark of a disturbance (a bar over its window, the push's arrows): amber."""
+DISTURBANCE_SHADE: RGB = (150, 150, 150)
+"""The run figures' shade over a disturbance window: neutral grey, no law's hue (amber read as
+clamp's orange there, and a grey shade survives a greyscale print as it is)."""
 
 
 def colours(labels: Iterable[str]) -> dict[str, RGB]:

@@ -19,6 +19,7 @@ def run(args) -> int:
     out = args.out or Path("runs") / scenario.name
     require_output_folder(out)  # before the run: a long simulation must not end in an unusable folder
 
+    from dawr_mj.analysis.margins import margins
     from dawr_mj.builders.experiment import build
     from dawr_mj.compensators import COMPENSATORS
     from dawr_mj.io.figures.layout import check_page
@@ -26,6 +27,7 @@ def run(args) -> int:
     from dawr_mj.io.report import REPORT_FILE
     from dawr_mj.io.run_folder import RunFolder
     from dawr_mj.runners.run import planned_files, run_experiment, run_info, utc_now, write_outputs
+    from dawr_mj.runners.setup_warnings import over_range_note, warn
     from dawr_mj.sim.progress import announce, terminal_progress
 
     # compare: every built-in law side by side, and the scenario's own laws, with the scenario's
@@ -36,7 +38,7 @@ def run(args) -> int:
     with RunFolder(out) as folder:  # held from here: a second run into `out` is refused at once
         folder.refuse_foreign(planned_files(compensators or scenario.compensator_names,
                                             recording=not args.no_rerun, figures=figures))
-        with terminal_progress(scenario.name, scenario.duration, quiet=args.quiet) as progress:
+        with terminal_progress(scenario.name, quiet=args.quiet) as progress:
             announce(progress, "build")
             experiment = build(scenario)
             # the robot's joints are known once its URDF is read: refuse --joints before the simulation
@@ -44,9 +46,12 @@ def run(args) -> int:
             laws = len(compensators or scenario.compensator_names)  # and --joints a page's worth
             check_page(args.joints, experiment.model.joint_names, experiment.output.names, laws,
                        figures.style, file=str(args.scenario))
+            found = margins(experiment)
+        warn(scenario.name, experiment, found)  # a joint no pose holds: said before the bar, not after
+        with terminal_progress(scenario.name, scenario.duration, quiet=args.quiet) as progress:
             outcome = run_experiment(experiment, compensators=compensators, progress=progress,
                                      sensitivity=not args.no_sensitivity)
-        print_outcome(scenario, outcome)
+        print_outcome(scenario, outcome, over_range_note(experiment, found), wide=args.wide)
         info = run_info(scenario, command=args.command_line, started=utc_now(started),
                         overrides=args.overrides)
         try:
@@ -65,18 +70,27 @@ def run(args) -> int:
     return EXIT_ROW_FAILED if failed else EXIT_OK
 
 
-def print_outcome(scenario, outcome) -> None:
-    """The run's heading, model parity, metrics table and the rows that diverged, on stdout (a
-    row whose law failed is marked in the table; `run` says why on stderr)."""
-    from dawr_mj.io.terminal_table import outcome_table
+def print_outcome(scenario, outcome, over_range: str | None = None, *, wide: bool = False) -> None:
+    """The run's heading, model parity, the joints under condition (11) (`over_range`, from
+    `setup_warnings.over_range_note`), metrics table (the headline; `wide`: every metric of every
+    output) and the rows that diverged, on stdout (a row whose law failed is marked in the table;
+    `run` says why on stderr)."""
+    import textwrap
 
-    print(f"{scenario.name}: {scenario.description}")
+    from dawr_mj.io.terminal_table import WIDTH, headline_table, outcome_table
+
+    def say(line: str) -> None:  # within the table's width, as the table itself
+        print("\n".join(textwrap.wrap(line, WIDTH, subsequent_indent="  ")))
+
+    say(f"{scenario.name}: {scenario.description}")
     report = outcome.experiment.parity
     if report is not None:
-        print(
+        say(
             f"model parity (Pinocchio vs MuJoCo, {report.samples} random states): max |dM| = "
             f"{report.inertia:.1e}, max |d(C qd)| = {report.coriolis:.1e}, max |dG| = {report.gravity:.1e}"
         )
-    print(outcome_table(outcome))
+    if over_range is not None:
+        say(over_range)
+    print(outcome_table(outcome) if wide else headline_table(outcome))
     for label, why in outcome.diverged().items():
         print(f"{label}: {why}")
