@@ -22,6 +22,7 @@ def run(args) -> int:
     from dawr_mj.analysis.margins import margins
     from dawr_mj.builders.experiment import build
     from dawr_mj.compensators import COMPENSATORS
+    from dawr_mj.io.figures.layout import check_page
     from dawr_mj.io.figures.options import FigureOptions, check_joints
     from dawr_mj.io.report import REPORT_FILE
     from dawr_mj.io.run_folder import RunFolder
@@ -42,6 +43,9 @@ def run(args) -> int:
             experiment = build(scenario)
             # the robot's joints are known once its URDF is read: refuse --joints before the simulation
             check_joints(args.joints, experiment.model.joint_names, file=str(args.scenario))
+            laws = len(compensators or scenario.compensator_names)  # and --joints a page's worth
+            check_page(args.joints, experiment.model.joint_names, experiment.output.names, laws,
+                       figures.style, file=str(args.scenario))
             found = margins(experiment)
         warn(scenario.name, experiment, found)  # a joint no pose holds: said before the bar, not after
         with terminal_progress(scenario.name, scenario.duration, quiet=args.quiet) as progress:
