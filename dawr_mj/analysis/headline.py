@@ -24,7 +24,7 @@ labels, units and markers. From a `ScenarioOutcome`:
 - `best`: in each column, the laws with the smallest value (every column is lower-is-better).
   The twin is no competitor, nor is a row that diverged or failed (its numbers cover only what it
   ran); an undefined value (NaN against a twin that diverged) competes with nothing; a settling
-  time that is "never" loses to any time. Values equal within `TIE` (relative) share the best;
+  time that is "never" loses to any time. Values within `TIE` x the column's largest share the best;
   when every competitor ties, or there is one competitor, no value is marked: nothing
   distinguishes them.
 - `saturating`: the joints that reach their effort limit (|u| > limit) in some saturated row, in
@@ -52,7 +52,8 @@ if TYPE_CHECKING:
     from dawr_mj.analysis.outcome import ScenarioOutcome
 
 TIE = 1e-9
-"""Values within this relative difference of the smallest tie for best (round-off)."""
+"""Values within this fraction of the column's largest |value| of the smallest tie for best
+(round-off)."""
 
 
 @dataclass(frozen=True)
@@ -182,8 +183,10 @@ def _mark_best(rows: list[dict], columns: tuple[Column, ...], competes: list[boo
         contenders = sum(competes)
         if contenders < 2 or not finite:
             continue
-        low = min(finite)
-        best = [not math.isnan(v) and v - low <= TIE * max(abs(low), abs(v)) for v in values]
+        low, scale = min(finite), max(map(abs, finite))
+        # relative to the column's largest value: J of 1.7e-32 and 6e-33 against none's 0.014 are
+        # both round-off zeros (Theorem 1), and neither is better
+        best = [not math.isnan(v) and v - low <= TIE * scale for v in values]
         if sum(best) == contenders:
             continue  # every competitor ties (a "never" loses: it is not one of them)
         for row, is_best in zip(rows, best, strict=True):

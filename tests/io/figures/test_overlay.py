@@ -112,9 +112,13 @@ def test_compare_runs_every_compensator_with_the_scenarios_parameters(tmp_path):
     )
     assert result.returncode == 0, result.stderr
     table = result.stdout.splitlines()
-    header = next(i for i, line in enumerate(table) if line.startswith("compensator"))
+    header = next(i for i, line in enumerate(table) if line.startswith("law "))
     laws = list(COMPENSATORS)  # every built-in: none, daw, conditional, backcalc, clamp, ...
-    assert [line.split()[0] for line in table[header + 2:header + 3 + len(laws)]] == [*laws, "unsaturated"]
+    rows = [line.split()[0] for line in table[header + 3:header + 5 + len(laws)] if not line.startswith("-")]
+    assert rows == [*laws, "unsaturated"]  # the headline: units, a rule, the laws, a rule, the twin
+    j = {line.split()[0]: line.split()[2] for line in table[header + 3:header + 4 + len(laws)]}
+    # daw's and mraw's J are round-off zeros beside none's (Theorem 1): they tie for the best
+    assert j["daw"].endswith("*") and j["mraw"].endswith("*") and float(j["daw"].rstrip("*")) < 1e-20
     doc = json.loads((tmp_path / "metrics.json").read_text())
     assert list(doc["compensators"]) == laws
     assert doc["compensators"]["clamp"]["peak_abs_xc"] == pytest.approx(0.01, rel=1e-12)  # --set's limit
