@@ -464,8 +464,8 @@ def test_recording_holds_the_force_its_reference_and_the_saturation(tmp_path):
         views.append(item) if isinstance(item, rrb.View) else pending.extend(item.contents)
     plots = [v for v in views if v.class_identifier == "TimeSeries"]
     names = {v.name for v in plots}
-    assert "f_e: y vs y_d" in names and "panda_joint6: u vs sat(u)" in names
-    assert sum(v.name.endswith("u vs sat(u)") for v in plots) == 7
+    assert "f_e: y vs y_d [N]" in names and "panda_joint6: u (pale) vs sat(u), limits +-u_max [N m]" in names
+    assert sum(" vs sat(u)" in v.name for v in plots) == 7
     for view in plots:
         for expression in view.contents:
             assert expression in entities, f"{view.name}: {expression}"

@@ -246,7 +246,7 @@ def test_suite_readme_keeps_crlf_fenced_examples_and_its_link(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert link.is_symlink() and link.readlink() == target
     part = _assert_kept_around(target.read_bytes(), head, tail)
-    assert "| scenario (output) | none | daw | unsaturated |" in part
+    assert "| scenario (y) | none | daw | unsaturated |" in part
     assert (tmp_path / "docs" / "suite" / "league.md").is_file()  # beside the README as given
 
 

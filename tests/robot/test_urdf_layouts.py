@@ -35,7 +35,8 @@ def _scenario(folder, urdf, **robot) -> dict:
         "plant": {"timestep": 0.002, "friction": {"law": "none"}},
         "controller": {"gains": {"level": "acceleration", "kp": 400.0, "kd": 40.0, "ki": 800.0}},
         "reference": {"step": [0.5, 0.3]},
-        "disturbances": [{"joint": "elbow", "value": 15.0, "start": 0.02, "end": 0.06}],
+        # within what the elbow's 10 N m can hold: no setup warning among the mesh warnings
+        "disturbances": [{"joint": "elbow", "value": 8.0, "start": 0.02, "end": 0.06}],
     }
     path = folder / "scenario.yaml"
     path.write_text(yaml.safe_dump(doc))

@@ -115,7 +115,8 @@ def _scenarios(out) -> list[dict]:
 def test_the_suite_prints_each_law_s_mean_rank_per_metric_in_100_columns(short_suite):
     out, result = short_suite
     lines = result.stdout.splitlines()
-    assert max(map(len, lines)) <= 100
+    league = [line for line in lines if not line.startswith("wrote ")]  # those name the (tmp) folder
+    assert max(map(len, league)) <= 100 and len(league) < len(lines)
     assert lines[0].startswith(f"Benchmark suite v{SUITE_VERSION} (short form): each law's mean rank over "
                                f"{len(NAMES)} scenarios")
     header = next(line for line in lines if line.startswith("law "))
