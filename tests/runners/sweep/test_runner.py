@@ -311,7 +311,7 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_table(tmp_path):
     proc = run_cli("sweep", str(path), "--out", str(out), "--workers", "2", "--resume")
     assert proc.returncode == 0, proc.stderr
     assert f"({len(kept)} already done, {48 - len(kept)} run" in proc.stdout
-    assert not re.search(r"\d+/\d+ \[\d\d:\d\d<\d\d:\d\d", proc.stderr)  # piped: no bar (test_cli: a terminal's)
+    assert not re.search(r"\d+/\d+ \[\d\d:\d\d<\d\d:\d\d", proc.stderr)  # piped: no bar
     assert (out / "results.parquet").read_bytes() == (reference.out / "results.parquet").read_bytes()
     assert not (out / "summary.png").exists()  # two axes and no plot block: no figure
 
