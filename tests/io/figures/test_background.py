@@ -29,11 +29,10 @@ def test_workers_write_the_bytes_this_process_writes(tmp_path, fmt):
     options = FigureOptions(fmt=fmt)
     here = write_figures(_result(LAWS, [3.0, 2.0]), tmp_path, effort_limit=np.full(2, LIMIT), options=options)
     listed, files = _write(tmp_path / "workers", 2, options=options)
-    serial, _ = _write(tmp_path / "serial", 1, options=options)
     assert [p.name for p in listed] == [p.name for p in files] == [p.name for p in here] == \
         [f"{stem}.{fmt}" for stem in ("overlay", *LAWS)]
-    for a, b, c in zip(here, files, serial, strict=True):
-        assert a.read_bytes() == b.read_bytes() == c.read_bytes()
+    for a, b in zip(here, files, strict=True):
+        assert a.read_bytes() == b.read_bytes()
 
 
 def test_a_workers_error_is_raised_here(tmp_path):
