@@ -47,12 +47,9 @@ from dawr_mj.robot.model import RobotModel
 
 @dataclass(frozen=True)
 class Margins:
-    """Eq. (10)'s margins, eq. (11)'s disturbance and what they are made of, each (nv,) [N or N m]."""
+    """What eq. (10)'s margins and eq. (11)'s disturbance are made of, and they, each (nv,)
+    [N or N m]."""
 
-    upper: np.ndarray
-    lower: np.ndarray
-    disturbance: np.ndarray
-    """d_M: the largest |d_j| over the run."""
     effort_limit: np.ndarray
     coulomb: np.ndarray
     """f_c: the plant's Coulomb friction."""
@@ -62,6 +59,21 @@ class Margins:
     d_min: np.ndarray
     d_max: np.ndarray
     """The most negative (<= 0) and most positive (>= 0) d_j over the run."""
+
+    @property
+    def upper(self) -> np.ndarray:
+        """u_max - max_q G - f_c (eq. 10)."""
+        return self.effort_limit - self.gravity_max - self.coulomb
+
+    @property
+    def lower(self) -> np.ndarray:
+        """|u_min - min_q G + f_c|, u_min = -u_max (eq. 10)."""
+        return np.abs(-self.effort_limit - self.gravity_min + self.coulomb)
+
+    @property
+    def disturbance(self) -> np.ndarray:
+        """d_M: the largest |d_j| over the run (eq. 11)."""
+        return np.maximum(-self.d_min, self.d_max)
 
     @property
     def over_range(self) -> np.ndarray:
@@ -121,6 +133,5 @@ def margins(experiment) -> Margins:
     at_q0 = plant_model.gravity(experiment.q0)  # the pose held or started from, even outside the ranges
     g_min, g_max = np.minimum(g_min, at_q0), np.maximum(g_max, at_q0)
     d_min, d_max = disturbance_extremes(experiment)
-    return Margins(upper=limit - g_max - coulomb, lower=np.abs(-limit - g_min + coulomb),
-                   disturbance=np.maximum(-d_min, d_max), effort_limit=limit, coulomb=np.array(coulomb),
-                   gravity_min=g_min, gravity_max=g_max, d_min=d_min, d_max=d_max)
+    return Margins(effort_limit=limit, coulomb=np.array(coulomb), gravity_min=g_min, gravity_max=g_max,
+                   d_min=d_min, d_max=d_max)

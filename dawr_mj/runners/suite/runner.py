@@ -11,8 +11,10 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from dawr_mj.analysis.margins import margins
 from dawr_mj.artifacts import require_output_folder, write_error
 from dawr_mj.io.run_folder import RunFolder
+from dawr_mj.runners.setup_warnings import warn
 from dawr_mj.runners.suite.definition import (
     SUITE_DIR,
     SuiteResult,
@@ -50,6 +52,7 @@ def run_suite(out: Path, *, laws: Sequence[str] | None = None, scenarios: Sequen
         held.refuse_foreign(planned_files(chosen))
         results = []
         for k, plan in enumerate(plans, 1):
+            warn(plan.entry.name, plan.experiment, margins(plan.experiment))  # as run and check do
             if progress is not None:
                 progress(f"{k} of {len(plans)}: {plan.entry.name}")
             results.append(run_plan(plan))

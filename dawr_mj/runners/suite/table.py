@@ -110,8 +110,7 @@ def draw_heatmap(suite: SuiteResult, path: Path) -> None:
     labels, matrix = heatmap_matrix(suite)
     columns = [f"{r.scenario.name}\n({r.scenario.joint})" for r in suite.scenarios]
     fig, ax = plt.subplots(figsize=(1.05 * len(columns) + 3.5, 0.45 * len(labels) + 2.4))
-    cmap = plt.get_cmap("viridis").copy()
-    cmap.set_bad((0.85, 0.85, 0.85))
+    cmap = plt.get_cmap("viridis").with_extremes(bad=(0.85, 0.85, 0.85))
     image = ax.imshow(np.ma.masked_invalid(matrix), cmap=cmap, vmin=0.0, vmax=1.0, aspect="auto")
     for i in range(len(labels)):
         for j in range(len(columns)):

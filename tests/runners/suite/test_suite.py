@@ -44,7 +44,7 @@ from dawr_mj.runners.suite.league import (
 )
 from dawr_mj.runners.suite.table import heatmap_matrix
 from dawr_mj.spec.loading import load_scenario
-from tests.conftest import run_cli, run_cli_on_terminal
+from tests.conftest import ROOT, run_cli, run_cli_on_terminal
 
 FILES = sorted(p.stem for p in SUITE_DIR.glob("*.yaml"))
 NAMES = list(suite_scenarios())
@@ -571,3 +571,19 @@ def test_a_gate_fails_when_its_conclusion_flips(tmp_path):
     fails = [line.split() for line in result.stdout.splitlines() if line.rstrip().endswith("FAIL")]
     assert [line[:2] for line in fails] == [["backcalc_2ms", "overshoot"]], fails
     assert "<= 1.15 x daw" in result.stdout
+
+
+def test_a_suite_scenario_that_no_pose_holds_is_warned_about_before_it_runs(tmp_path, capsys):
+    from dawr_mj.runners.suite.runner import run_suite
+
+    folder = tmp_path / "suite"
+    folder.mkdir()
+    header = ("# suite-version: 2\n# suite-joint: elbow_joint\n"
+              "# suite-short: duration=0.3 disturbances.0.end=0.3\n"
+              "# Benchmark suite: a UR5's elbow pushed with 200 N m, beyond its 150 N m.\n")
+    elbow = (ROOT / "tests" / "runners" / "scenarios" / "ur5_elbow.yaml").read_text()
+    (folder / "ur5_elbow.yaml").write_text(header + elbow)
+    run_suite(tmp_path / "out", laws=["none"], short=True, folder=folder)
+    err = capsys.readouterr().err
+    assert err.startswith("ur5_elbow: warning: elbow_joint cannot be held: d = 200 N m")
+    assert err.count("\n") == 1  # one line, once
